@@ -1,0 +1,146 @@
+//! The optimum ridge kappa*(lambda) of eta, and the critical impedance ratio above which eta
+//! has no interior maximum in kappa (MODEL.md §4).
+//!
+//! A coarse log scan in kappa runs on the engine; each row is then refined in f64 on the model
+//! by golden-section search in ln(kappa) on the bracket around the scan's maximum.
+
+use crate::engine::{Batch, Engine, EngineError, Quantity};
+use crate::model::closed_form;
+use crate::sample::Axis;
+
+/// Points of the coarse scan in kappa.
+pub const COARSE_POINTS: usize = 256;
+/// Relative accuracy of kappa_opt.
+pub const KAPPA_RTOL: f64 = 1e-6;
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RidgeRow {
+    pub lambda: f64,
+    /// The maximiser of eta on [kappa_min, kappa_max] (kappa_max when not interior).
+    pub kappa_opt: f64,
+    pub eta_max: f64,
+    /// Whether the maximum lies strictly inside the range (false: eta still rises at kappa_max).
+    pub interior: bool,
+}
+
+fn eta(kappa: f64, lambda: f64) -> f64 {
+    closed_form(kappa, lambda).eta
+}
+
+/// Slope of eta in ln(kappa) at `kappa` (central difference, f64).
+fn slope(kappa: f64, lambda: f64) -> f64 {
+    let h: f64 = 1e-3;
+    eta(kappa * h.exp(), lambda) - eta(kappa * (-h).exp(), lambda)
+}
+
+/// Golden-section search for the maximum of eta(lambda) on [lo, hi] in ln(kappa).
+fn golden_max(lambda: f64, lo: f64, hi: f64) -> f64 {
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (lo.ln(), hi.ln());
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (eta(c.exp(), lambda), eta(d.exp(), lambda));
+    // |ln(b) - ln(a)| < rtol/4 puts the midpoint within rtol of the maximiser.
+    while b - a > KAPPA_RTOL / 4.0 {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = eta(c.exp(), lambda);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = eta(d.exp(), lambda);
+        }
+    }
+    (0.5 * (a + b)).exp()
+}
+
+/// Refines one row from its coarse scan `scan` over `kappas`.
+fn refine(lambda: f64, kappas: &[f64], scan: &[f32]) -> RidgeRow {
+    let n = kappas.len();
+    let kappa_max = kappas[n - 1];
+    let edge = RidgeRow {
+        lambda,
+        kappa_opt: kappa_max,
+        eta_max: eta(kappa_max, lambda),
+        interior: false,
+    };
+    if slope(kappa_max, lambda) >= 0.0 {
+        return edge;
+    }
+    // The f32 scan can misplace a very flat peak; an f64 rescan of the row is cheap.
+    let mut j = argmax(scan.iter().map(|&v| v as f64));
+    let bracketed = |j: usize| {
+        j > 0 && j + 1 < n && {
+            let m = eta(kappas[j], lambda);
+            eta(kappas[j - 1], lambda) <= m && eta(kappas[j + 1], lambda) <= m
+        }
+    };
+    if !bracketed(j) {
+        j = argmax(kappas.iter().map(|&k| eta(k, lambda)));
+    }
+    let j = j.clamp(1, n - 2);
+    let kappa_opt = golden_max(lambda, kappas[j - 1], kappas[j + 1]);
+    let eta_max = eta(kappa_opt, lambda);
+    if eta_max < edge.eta_max {
+        return edge;
+    }
+    RidgeRow {
+        lambda,
+        kappa_opt,
+        eta_max,
+        interior: true,
+    }
+}
+
+fn argmax(values: impl Iterator<Item = f64>) -> usize {
+    let mut best = (0, f64::NEG_INFINITY);
+    for (i, v) in values.enumerate() {
+        if v > best.1 {
+            best = (i, v);
+        }
+    }
+    best.0
+}
+
+/// The ridge for every lambda of `lambdas`, over kappa in [kappa_min, kappa_max].
+pub fn ridge(
+    engine: &dyn Engine,
+    lambdas: Axis,
+    kappa_min: f64,
+    kappa_max: f64,
+) -> Result<Vec<RidgeRow>, EngineError> {
+    let kappa_axis = Axis::new(kappa_min, kappa_max, COARSE_POINTS, true);
+    let scan = engine.evaluate(&Batch::grid(kappa_axis, lambdas, Quantity::Eta))?;
+    let kappas = kappa_axis.values();
+    Ok(scan
+        .chunks(COARSE_POINTS)
+        .enumerate()
+        .map(|(i, row)| refine(lambdas.value(i), &kappas, row))
+        .collect())
+}
+
+/// The impedance ratio above which eta has no interior maximum below `kappa_max`: bisection on
+/// the sign of d eta/d ln(kappa) at kappa_max (negative: the maximum is interior), to `tol`.
+///
+/// As kappa_max grows this tends to 1/2: for large a = kappa(1+lambda),
+/// `eta = 4 lambda/(1+lambda)^2 + 4 (1 - 2 lambda)/((1+lambda)^2 a) + O(ln(a)^2/a^2)`,
+/// so eta approaches its stiff limit from above exactly when lambda < 1/2.
+pub fn lambda_critical(kappa_max: f64, tol: f64) -> f64 {
+    let interior = |l: f64| slope(kappa_max, l) < 0.0;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    debug_assert!(interior(lo) && !interior(hi));
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if interior(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}

@@ -1,0 +1,48 @@
+//! The command line: clap definitions and one runner per subcommand. No physics here.
+
+mod args;
+mod bench;
+mod map;
+mod point;
+mod ridge;
+
+use clap::{Parser, Subcommand};
+
+pub use args::*;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "sweetspot",
+    version,
+    about = "Stress-wave energy transfer in percussive drilling: efficiency maps, optima and the weight-on-bit sweet spot",
+    long_about = "Explores the 1D percussive-drilling model of Song, Aamo, Kane & Detournay: the fraction eta of a hammer blow's energy that crosses the bit-rock interface, as a function of the scaled interface stiffness kappa and the bit/rock impedance ratio lambda."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Every output for one case, from (kappa, lambda) or from SI inputs.
+    #[command(allow_negative_numbers = true)]
+    Point(point::PointArgs),
+    /// A quantity over a (kappa, lambda) grid: PNG image and NPY/CSV data.
+    #[command(allow_negative_numbers = true)]
+    Map(map::MapArgs),
+    /// The kappa that maximises eta for each lambda, and the critical impedance ratio.
+    #[command(allow_negative_numbers = true)]
+    Ridge(ridge::RidgeArgs),
+    /// Time each engine kernel on fixed sizes.
+    #[command(allow_negative_numbers = true)]
+    Bench(bench::BenchArgs),
+}
+
+pub fn run(cli: Cli) -> crate::Result<()> {
+    match cli.command {
+        Command::Point(a) => point::run(a),
+        Command::Map(a) => map::run(a),
+        Command::Ridge(a) => ridge::run(a),
+        Command::Bench(a) => bench::run(a),
+    }
+}

@@ -1,0 +1,191 @@
+//! `sweetspot point`: every output for one case.
+
+use clap::Args;
+use serde_json::json;
+
+use super::args::{non_negative, positive};
+use crate::model::{closed_form, Physical};
+use crate::InputError;
+
+#[derive(Debug, Args)]
+pub struct PointArgs {
+    /// Scaled interface stiffness kappa = K m_h c^2/(E A)^2.
+    #[arg(long, value_parser = positive, conflicts_with = "stiffness")]
+    pub kappa: Option<f64>,
+    /// Bit/rock impedance ratio lambda = Z/Z_r.
+    #[arg(long, value_parser = non_negative, conflicts_with = "rock_area")]
+    pub lambda: Option<f64>,
+    /// Hammer (piston) mass, kg.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub hammer_mass: Option<f64>,
+    /// Impact velocity, m/s.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub impact_velocity: Option<f64>,
+    /// Bit Young's modulus, Pa.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub bit_modulus: Option<f64>,
+    /// Bit density, kg/m^3.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub bit_density: Option<f64>,
+    /// Bit cross-section, m^2.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub bit_area: Option<f64>,
+    /// Rock Young's modulus, Pa.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub rock_modulus: Option<f64>,
+    /// Rock density, kg/m^3.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub rock_density: Option<f64>,
+    /// Effective radiating area of the rock, m^2.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub rock_area: Option<f64>,
+    /// Interface loading pseudo-stiffness K, N/m.
+    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub stiffness: Option<f64>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl PointArgs {
+    /// The SI inputs, when any was given: all nine are then required.
+    fn physical(&self) -> Result<Option<Physical>, InputError> {
+        let fields = [
+            ("--hammer-mass", self.hammer_mass),
+            ("--impact-velocity", self.impact_velocity),
+            ("--bit-modulus", self.bit_modulus),
+            ("--bit-density", self.bit_density),
+            ("--bit-area", self.bit_area),
+            ("--rock-modulus", self.rock_modulus),
+            ("--rock-density", self.rock_density),
+            ("--rock-area", self.rock_area),
+            ("--stiffness", self.stiffness),
+        ];
+        if fields.iter().all(|(_, v)| v.is_none()) {
+            return Ok(None);
+        }
+        if let Some((flag, _)) = fields.iter().find(|(_, v)| v.is_none()) {
+            return Err(InputError::new(
+                *flag,
+                "(missing)",
+                "SI inputs need all nine of --hammer-mass --impact-velocity --bit-modulus --bit-density --bit-area --rock-modulus --rock-density --rock-area --stiffness",
+            ));
+        }
+        let v = |i: usize| fields[i].1.unwrap_or_default();
+        Ok(Some(Physical {
+            hammer_mass: v(0),
+            impact_velocity: v(1),
+            bit_modulus: v(2),
+            bit_density: v(3),
+            bit_area: v(4),
+            rock_modulus: v(5),
+            rock_density: v(6),
+            rock_area: v(7),
+            stiffness: v(8),
+        }))
+    }
+}
+
+pub fn run(args: PointArgs) -> crate::Result<()> {
+    let physical = args.physical()?;
+    let (kappa, lambda) = match (&physical, args.kappa, args.lambda) {
+        (Some(p), None, None) => {
+            let s = p.scaled();
+            (s.kappa, s.lambda)
+        }
+        (None, Some(k), Some(l)) => (k, l),
+        (None, None, _) => {
+            return Err(InputError::new(
+                "--kappa",
+                "(missing)",
+                "give --kappa and --lambda, or the nine SI inputs",
+            )
+            .into())
+        }
+        (None, Some(_), None) => {
+            return Err(InputError::new(
+                "--lambda",
+                "(missing)",
+                "give --kappa and --lambda, or the nine SI inputs",
+            )
+            .into())
+        }
+        (Some(_), _, _) => {
+            return Err(InputError::new(
+                "--kappa",
+                "(with SI inputs)",
+                "give either --kappa/--lambda or the SI inputs, not both",
+            )
+            .into())
+        }
+    };
+    let c = closed_form(kappa, lambda);
+    let mut out = json!({
+        "kappa": kappa,
+        "lambda": lambda,
+        "eta": c.eta,
+        "eta_frag": c.eta_frag,
+        "eta_rad": c.eta_rad,
+        "eta_refl": c.eta_refl,
+        "ft_max": c.ft_max,
+        "tau_p": c.tau_p,
+    });
+    if let Some(p) = physical {
+        let s = p.scaled();
+        let peak_force = c.ft_max * s.force_scale;
+        let si = json!({
+            "time_scale_s": s.time_scale,
+            "force_scale_n": s.force_scale,
+            "bar_speed_m_per_s": s.bar_speed,
+            "impact_energy_j": s.impact_energy,
+            "transmitted_energy_j": c.eta * s.impact_energy,
+            "peak_force_n": peak_force,
+            "peak_time_s": c.tau_p * s.time_scale,
+            // Spring law on loading: the penetration at the peak force.
+            "penetration_m": peak_force / p.stiffness,
+        });
+        out.as_object_mut()
+            .expect("object")
+            .extend(si.as_object().expect("object").clone());
+    }
+    if args.json {
+        println!("{out}");
+    } else {
+        print_table(&out);
+    }
+    Ok(())
+}
+
+fn print_table(out: &serde_json::Value) {
+    let rows: &[(&str, &str)] = &[
+        ("kappa", "scaled interface stiffness"),
+        ("lambda", "bit/rock impedance ratio"),
+        ("eta", "transmission efficiency"),
+        ("eta_frag", "  dissipated in the interface"),
+        ("eta_rad", "  radiated into the rock"),
+        ("eta_refl", "reflected up the bit"),
+        ("ft_max", "peak force |f_tmax| / F*"),
+        ("tau_p", "peak time / T*"),
+        ("time_scale_s", "T*, s"),
+        ("force_scale_n", "F*, N"),
+        ("bar_speed_m_per_s", "bar speed c, m/s"),
+        ("impact_energy_j", "impact energy, J"),
+        ("transmitted_energy_j", "transmitted energy, J"),
+        ("peak_force_n", "peak force, N"),
+        ("peak_time_s", "peak time, s"),
+        ("penetration_m", "penetration per blow, m"),
+    ];
+    for &(key, label) in rows {
+        if let Some(v) = out.get(key).and_then(|v| v.as_f64()) {
+            println!("{key:<22}{:>22}   {label}", format_number(v));
+        }
+    }
+}
+
+fn format_number(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e4) {
+        format!("{v:.9e}")
+    } else {
+        format!("{v:.12}")
+    }
+}

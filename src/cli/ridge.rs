@@ -1,0 +1,80 @@
+//! `sweetspot ridge`: the optimum kappa for each lambda and the critical impedance ratio.
+
+use clap::Args;
+use serde_json::json;
+
+use super::args::{non_negative_axis, positive};
+use crate::analysis::{lambda_critical, ridge};
+use crate::engine::{self, Backend};
+use crate::sample::Axis;
+use crate::InputError;
+
+#[derive(Debug, Args)]
+pub struct RidgeArgs {
+    /// Lambda values LO:HI:N[:log].
+    #[arg(long, value_parser = non_negative_axis, default_value = "0:1:21")]
+    pub lambda: Axis,
+    /// Upper end of the kappa search; an optimum that runs into it is not interior.
+    #[arg(long, value_parser = positive, default_value = "1e6")]
+    pub kappa_max: f64,
+    /// Lower end of the kappa search.
+    #[arg(long, value_parser = positive, default_value = "1e-6")]
+    pub kappa_min: f64,
+    /// Engine for the coarse scan.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Tolerance on the critical impedance ratio.
+const LAMBDA_TOL: f64 = 1e-6;
+
+pub fn run(args: RidgeArgs) -> crate::Result<()> {
+    if !(10.0..=1e12).contains(&args.kappa_max) {
+        return Err(
+            InputError::new("--kappa-max", args.kappa_max, "must be between 10 and 1e12").into(),
+        );
+    }
+    if args.kappa_min >= args.kappa_max / 10.0 {
+        return Err(InputError::new(
+            "--kappa-min",
+            args.kappa_min,
+            "must be below --kappa-max / 10",
+        )
+        .into());
+    }
+    let engine = engine::select(args.backend, true)?;
+    let rows = ridge(engine.as_ref(), args.lambda, args.kappa_min, args.kappa_max)?;
+    let lc = lambda_critical(args.kappa_max, LAMBDA_TOL);
+    if args.json {
+        println!(
+            "{}",
+            json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max })
+        );
+    } else {
+        println!(
+            "{:>10} {:>16} {:>14}  interior",
+            "lambda", "kappa_opt", "eta_max"
+        );
+        for r in &rows {
+            println!(
+                "{:>10.6} {:>16.9e} {:>14.10}  {}",
+                r.lambda,
+                r.kappa_opt,
+                r.eta_max,
+                if r.interior {
+                    "yes"
+                } else {
+                    "no (runs to --kappa-max)"
+                }
+            );
+        }
+        println!(
+            "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
+            args.kappa_max
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,90 @@
+//! Batch evaluation: one `Engine` interface, a CPU implementation (rayon) and a GPU one (wgpu).
+//!
+//! A batch is a set of cases (a grid given by its axes, generated where it is evaluated, or a
+//! list) and the quantity wanted; the engine returns one f32 per case, in batch order.
+//! Every GPU kernel (shaders/x.wgsl) has a CPU twin of the same name in `cpu`.
+
+pub mod batch;
+pub mod cpu;
+pub mod select;
+
+pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};
+pub use cpu::CpuEngine;
+pub use select::{select, Backend};
+
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum EngineError {
+    /// The request cannot be met with the memory there is (input error: exit code 2).
+    #[error("{what} needs about {needed} but only {available} is available")]
+    TooLarge {
+        what: String,
+        needed: Bytes,
+        available: Bytes,
+    },
+    /// `--backend gpu` (or `--adapter`) and no usable adapter.
+    #[error("{0}")]
+    NoAdapter(String),
+    /// The device failed: validation, out of memory, loss, a map that never completed.
+    #[error("GPU: {0}")]
+    Device(String),
+}
+
+impl EngineError {
+    pub fn is_input(&self) -> bool {
+        matches!(self, EngineError::TooLarge { .. })
+    }
+}
+
+/// A byte count that prints in binary units.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Bytes(pub u64);
+
+impl std::fmt::Display for Bytes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let b = self.0 as f64;
+        let (v, u) = if b >= 1024f64.powi(3) {
+            (b / 1024f64.powi(3), "GiB")
+        } else if b >= 1024f64.powi(2) {
+            (b / 1024f64.powi(2), "MiB")
+        } else if b >= 1024.0 {
+            (b / 1024.0, "KiB")
+        } else {
+            return write!(f, "{} B", self.0);
+        };
+        write!(f, "{v:.1} {u}")
+    }
+}
+
+/// Evaluates batches of cases.
+pub trait Engine: Send + Sync {
+    /// Which kind of engine this is.
+    fn backend(&self) -> Backend;
+    /// One line for stderr and run metadata: the engine and its device.
+    fn describe(&self) -> String;
+    /// The batch's quantity for every case, in batch order (grid: kappa fastest).
+    fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError>;
+}
+
+/// Memory this machine can still give, from /proc/meminfo (MemAvailable); None where unknown.
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses a request whose estimated host memory exceeds what is available.
+pub fn check_host_memory(what: &str, needed: u64) -> Result<(), EngineError> {
+    if let Some(available) = available_memory() {
+        if needed > available {
+            return Err(EngineError::TooLarge {
+                what: what.to_string(),
+                needed: Bytes(needed),
+                available: Bytes(available),
+            });
+        }
+    }
+    Ok(())
+}

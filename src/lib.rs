@@ -1,0 +1,12 @@
+//! sweetspot: stress-wave energy transfer in percussive drilling (MODEL.md), evaluated over
+//! millions of cases on the CPU (rayon) or a GPU (wgpu).
+
+pub mod analysis;
+pub mod cli;
+pub mod engine;
+pub mod error;
+pub mod model;
+pub mod render;
+pub mod sample;
+
+pub use error::{Error, InputError, Result};

@@ -1,0 +1,8 @@
+//! The physics of MODEL.md in f64: pure functions, no I/O, no GPU.
+//! Every other path (the GPU shaders, the f32 kernels) is checked against this module.
+
+pub mod closed_form;
+pub mod groups;
+
+pub use closed_form::{closed_form, ClosedForm};
+pub use groups::{Physical, Scaled};

@@ -1,0 +1,166 @@
+//! A sampled axis `LO:HI:N[:log]` and the checks on it.
+
+use crate::error::InputError;
+
+/// `n` points from `lo` to `hi` inclusive, evenly spaced, or evenly in log when `log`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Axis {
+    pub lo: f64,
+    pub hi: f64,
+    pub n: usize,
+    pub log: bool,
+}
+
+/// What the physics allows for a parameter on an axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Domain {
+    /// Strictly positive (kappa, a duration).
+    Positive,
+    /// Zero or positive (lambda).
+    NonNegative,
+}
+
+/// Parses a finite number for `flag`, with the domain check.
+pub fn parse_value(flag: &str, text: &str, domain: Domain) -> Result<f64, InputError> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| InputError::new(flag, text, "is not a number"))?;
+    check_value(flag, v, domain)
+}
+
+/// Checks a number for `flag`: finite and in the domain.
+pub fn check_value(flag: &str, v: f64, domain: Domain) -> Result<f64, InputError> {
+    if !v.is_finite() {
+        return Err(InputError::new(flag, v, "must be finite"));
+    }
+    match domain {
+        Domain::Positive if v <= 0.0 => Err(InputError::new(flag, v, "must be greater than 0")),
+        Domain::NonNegative if v < 0.0 => Err(InputError::new(flag, v, "must not be negative")),
+        _ => Ok(v),
+    }
+}
+
+impl Axis {
+    pub fn new(lo: f64, hi: f64, n: usize, log: bool) -> Self {
+        Axis { lo, hi, n, log }
+    }
+
+    /// Parses `LO:HI:N` or `LO:HI:N:log` for `flag`; a single number is an axis of one point.
+    pub fn parse(flag: &str, text: &str, domain: Domain) -> Result<Self, InputError> {
+        let parts: Vec<&str> = text.split(':').collect();
+        let err = |reason: &str| InputError::new(flag, text, reason);
+        if parts.len() == 1 {
+            let v = parse_value(flag, parts[0], domain)?;
+            return Ok(Axis::new(v, v, 1, false));
+        }
+        if !(3..=4).contains(&parts.len()) {
+            return Err(err("expected LO:HI:N or LO:HI:N:log"));
+        }
+        let log = match parts.get(3) {
+            None => false,
+            Some(&"log") => true,
+            Some(_) => return Err(err("the fourth field may only be 'log'")),
+        };
+        let lo = parse_value(flag, parts[0], domain).map_err(|e| err(&e.reason))?;
+        let hi = parse_value(flag, parts[1], domain).map_err(|e| err(&e.reason))?;
+        let n: usize = parts[2]
+            .trim()
+            .parse()
+            .map_err(|_| err("the count N must be a whole number"))?;
+        if n == 0 {
+            return Err(err("the count N must be at least 1"));
+        }
+        if log && lo <= 0.0 {
+            return Err(err("a log axis needs LO > 0"));
+        }
+        if hi < lo {
+            return Err(err("HI is below LO (reversed range)"));
+        }
+        if hi == lo && n > 1 {
+            return Err(err("the range is empty (LO = HI) but N > 1"));
+        }
+        Ok(Axis::new(lo, hi, n, log))
+    }
+
+    /// The i-th point (i < n). Endpoints are exact.
+    pub fn value(&self, i: usize) -> f64 {
+        if self.n <= 1 {
+            return self.lo;
+        }
+        if i + 1 == self.n {
+            return self.hi;
+        }
+        let t = i as f64 / (self.n - 1) as f64;
+        if self.log {
+            (self.lo.ln() + t * (self.hi.ln() - self.lo.ln())).exp()
+        } else {
+            self.lo + t * (self.hi - self.lo)
+        }
+    }
+
+    pub fn values(&self) -> Vec<f64> {
+        (0..self.n).map(|i| self.value(i)).collect()
+    }
+
+    /// Fractional index of `v` on the axis (0 at lo, n-1 at hi), for drawing.
+    pub fn position(&self, v: f64) -> f64 {
+        if self.n <= 1 || self.hi == self.lo {
+            return 0.0;
+        }
+        let t = if self.log {
+            (v.ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
+        } else {
+            (v - self.lo) / (self.hi - self.lo)
+        };
+        t * (self.n - 1) as f64
+    }
+
+    /// `LO:HI:N[:log]`, the form it was given in.
+    pub fn spec(&self) -> String {
+        format!(
+            "{}:{}:{}{}",
+            self.lo,
+            self.hi,
+            self.n,
+            if self.log { ":log" } else { "" }
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_linear_and_log() {
+        let a = Axis::parse("--lambda", "0:1:11", Domain::NonNegative).unwrap();
+        assert_eq!(a.n, 11);
+        assert!((a.value(3) - 0.3).abs() < 1e-15);
+        assert_eq!(a.value(10), 1.0);
+        let k = Axis::parse("--kappa", "1e-2:1e2:5:log", Domain::Positive).unwrap();
+        assert!((k.value(2) - 1.0).abs() < 1e-14);
+        assert!((k.position(10.0) - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_ranges_naming_the_flag() {
+        for bad in [
+            "1:0:5",
+            "0:1:0",
+            "0:1",
+            "a:1:3",
+            "0:inf:3",
+            "0:1:3:lin",
+            "1:1:3",
+            "0:1:2.5",
+        ] {
+            let e = Axis::parse("--lambda", bad, Domain::NonNegative).unwrap_err();
+            assert_eq!(e.flag, "--lambda");
+            assert_eq!(e.value, bad);
+        }
+        assert!(Axis::parse("--kappa", "0:1:3:log", Domain::Positive).is_err());
+        assert!(Axis::parse("--kappa", "-1:1:3", Domain::Positive).is_err());
+        assert!(Axis::parse("--lambda", "-0.1:1:3", Domain::NonNegative).is_err());
+    }
+}
