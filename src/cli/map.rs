@@ -14,10 +14,10 @@ use crate::sample::Axis;
 #[derive(Debug, Args)]
 pub struct MapArgs {
     /// Kappa axis LO:HI:N[:log] (columns, left to right).
-    #[arg(long, value_parser = positive_axis, default_value = "1e-2:1e2:1024:log")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive_axis, default_value = "1e-2:1e2:1024:log")]
     pub kappa: Axis,
     /// Lambda axis LO:HI:N[:log] (rows, bottom to top).
-    #[arg(long, value_parser = non_negative_axis, default_value = "0:1:512")]
+    #[arg(long, allow_hyphen_values = true, value_parser = non_negative_axis, default_value = "0:1:512")]
     pub lambda: Axis,
     /// Quantity to map.
     #[arg(long, value_enum, default_value = "eta")]

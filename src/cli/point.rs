@@ -10,37 +10,37 @@ use crate::InputError;
 #[derive(Debug, Args)]
 pub struct PointArgs {
     /// Scaled interface stiffness kappa = K m_h c^2/(E A)^2.
-    #[arg(long, value_parser = positive, conflicts_with = "stiffness")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, conflicts_with = "stiffness")]
     pub kappa: Option<f64>,
     /// Bit/rock impedance ratio lambda = Z/Z_r.
-    #[arg(long, value_parser = non_negative, conflicts_with = "rock_area")]
+    #[arg(long, allow_hyphen_values = true, value_parser = non_negative, conflicts_with = "rock_area")]
     pub lambda: Option<f64>,
     /// Hammer (piston) mass, kg.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub hammer_mass: Option<f64>,
     /// Impact velocity, m/s.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub impact_velocity: Option<f64>,
     /// Bit Young's modulus, Pa.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub bit_modulus: Option<f64>,
     /// Bit density, kg/m^3.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub bit_density: Option<f64>,
     /// Bit cross-section, m^2.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub bit_area: Option<f64>,
     /// Rock Young's modulus, Pa.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub rock_modulus: Option<f64>,
     /// Rock density, kg/m^3.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub rock_density: Option<f64>,
     /// Effective radiating area of the rock, m^2.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub rock_area: Option<f64>,
     /// Interface loading pseudo-stiffness K, N/m.
-    #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub stiffness: Option<f64>,
     /// Print one JSON object on stdout.
     #[arg(long)]

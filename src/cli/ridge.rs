@@ -12,13 +12,13 @@ use crate::InputError;
 #[derive(Debug, Args)]
 pub struct RidgeArgs {
     /// Lambda values LO:HI:N[:log].
-    #[arg(long, value_parser = non_negative_axis, default_value = "0:1:21")]
+    #[arg(long, allow_hyphen_values = true, value_parser = non_negative_axis, default_value = "0:1:21")]
     pub lambda: Axis,
     /// Upper end of the kappa search; an optimum that runs into it is not interior.
-    #[arg(long, value_parser = positive, default_value = "1e6")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, default_value = "1e6")]
     pub kappa_max: f64,
     /// Lower end of the kappa search.
-    #[arg(long, value_parser = positive, default_value = "1e-6")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, default_value = "1e-6")]
     pub kappa_min: f64,
     /// Engine for the coarse scan.
     #[arg(long, value_enum, default_value = "auto")]

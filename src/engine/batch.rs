@@ -7,6 +7,7 @@ use crate::sample::Axis;
 /// An output of the closed form (MODEL.md §3-4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
 pub enum Quantity {
     /// Transmission efficiency eta = eta_frag + eta_rad.
     Eta,
