@@ -80,28 +80,30 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
-    if let Some(o) = &args.output {
-        let lut = args.colormap.lut();
-        let px = render::heatmap(
-            &values,
-            nk as usize,
-            nl as usize,
-            &lut,
-            ColorScale::fit(&values, false),
-        );
-        output::write_png(o, &px, nk as u32, nl as u32)?;
-    }
-    let mut metadata_path = None;
-    if let Some(d) = &args.data {
+    // The image and the data are written side by side.
+    let write_image = || -> crate::Result<()> {
+        if let Some(o) = &args.output {
+            let lut = args.colormap.lut();
+            let scale = ColorScale::fit(&values, false);
+            let px = render::heatmap(&values, nk as usize, nl as usize, &lut, scale);
+            output::write_png(o, &px, nk as u32, nl as u32)?;
+        }
+        Ok(())
+    };
+    let write_data = || -> crate::Result<Option<PathBuf>> {
+        let Some(d) = &args.data else { return Ok(None) };
         if data_csv {
             write_csv(d, &batch, &values)?;
-        } else {
-            output::write_npy(d, &values, &[nl, nk])?;
-            let meta = output::sibling(d, "json");
-            output::write_json(&meta, &metadata(&args, &engine.describe(), &stats))?;
-            metadata_path = Some(meta);
+            return Ok(None);
         }
-    }
+        output::write_npy(d, &values, &[nl, nk])?;
+        let meta = output::sibling(d, "json");
+        output::write_json(&meta, &metadata(&args, &engine.describe(), &stats))?;
+        Ok(Some(meta))
+    };
+    let (image, data) = rayon::join(write_image, write_data);
+    image?;
+    let metadata_path = data?;
     let (k_at, l_at) = (
         args.kappa.value(stats.argmax % nk as usize),
         args.lambda.value(stats.argmax / nk as usize),
@@ -148,21 +150,38 @@ struct Stats {
 
 impl Stats {
     fn of(values: &[f32]) -> Stats {
-        let mut s = Stats {
-            min: f32::INFINITY,
-            max: f32::NEG_INFINITY,
-            argmax: 0,
-        };
-        for (i, &v) in values.iter().enumerate() {
-            if v < s.min {
-                s.min = v;
-            }
-            if v > s.max {
-                s.max = v;
-                s.argmax = i;
-            }
-        }
-        s
+        use rayon::prelude::*;
+        values
+            .par_chunks(1 << 16)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let mut s = Stats {
+                    min: f32::INFINITY,
+                    max: f32::NEG_INFINITY,
+                    argmax: 0,
+                };
+                for (i, &v) in chunk.iter().enumerate() {
+                    s.min = s.min.min(v);
+                    if v > s.max {
+                        s.max = v;
+                        s.argmax = c * (1 << 16) + i;
+                    }
+                }
+                s
+            })
+            .reduce(
+                || Stats {
+                    min: f32::INFINITY,
+                    max: f32::NEG_INFINITY,
+                    argmax: 0,
+                },
+                |a, b| Stats {
+                    min: a.min.min(b.min),
+                    // The first maximum wins, as in a serial scan.
+                    argmax: if b.max > a.max { b.argmax } else { a.argmax },
+                    max: a.max.max(b.max),
+                },
+            )
     }
 }
 

@@ -3,8 +3,8 @@
 
 use rayon::prelude::*;
 
+use super::lanes::{closed_form_row, Lambdas};
 use super::{Backend, Batch, Cases, Engine, EngineError};
-use crate::model;
 
 /// Runs batches on the rayon thread pool.
 #[derive(Debug, Default, Clone)]
@@ -26,7 +26,8 @@ impl Engine for CpuEngine {
     }
 }
 
-/// Twin of shaders/closed_form.wgsl: the closed form of `batch.quantity` for every case.
+/// Twin of shaders/closed_form.wgsl: the closed form of `batch.quantity` for every case,
+/// in f64 lanes (engine::lanes) rounded to f32.
 pub fn closed_form(batch: &Batch, out: &mut [f32]) {
     let q = batch.quantity;
     match &batch.cases {
@@ -36,16 +37,20 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
             out.par_chunks_mut(g.kappa.n)
                 .enumerate()
                 .for_each(|(row, line)| {
-                    let lambda = g.lambda.value(row);
-                    for (o, &kappa) in line.iter_mut().zip(&kappas) {
-                        *o = q.of(&model::closed_form(kappa, lambda)) as f32;
-                    }
+                    closed_form_row(q, &kappas, Lambdas::Row(g.lambda.value(row)), line);
                 });
         }
         Cases::List(list) => {
-            out.par_iter_mut().zip(list.par_iter()).for_each(|(o, c)| {
-                *o = q.of(&model::closed_form(c.kappa, c.lambda)) as f32;
-            });
+            out.par_chunks_mut(LIST_CHUNK)
+                .zip(list.par_chunks(LIST_CHUNK))
+                .for_each(|(o, cases)| {
+                    let kappas: Vec<f64> = cases.iter().map(|c| c.kappa).collect();
+                    let lambdas: Vec<f64> = cases.iter().map(|c| c.lambda).collect();
+                    closed_form_row(q, &kappas, Lambdas::Each(&lambdas), o);
+                });
         }
     }
 }
+
+/// Cases per task for lists.
+const LIST_CHUNK: usize = 4096;

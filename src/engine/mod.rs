@@ -6,6 +6,7 @@
 
 pub mod batch;
 pub mod cpu;
+pub mod lanes;
 pub mod select;
 
 pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};

@@ -56,6 +56,19 @@ pub fn check_output(flag: &str, path: &Path, exts: &[&str]) -> Result<(), Output
     Ok(())
 }
 
+/// A temporary file in the folder of `path`, created with the mode an ordinary file gets
+/// (0666 less the umask) rather than tempfile's private 0600, since it becomes the output.
+fn temp_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut b = tempfile::Builder::new();
+    b.prefix(".sweetspot-").suffix(".tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    b.tempfile_in(parent_dir(path))
+}
+
 fn parent_dir(path: &Path) -> PathBuf {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -72,7 +85,7 @@ pub fn write_atomic(
         path: path.display().to_string(),
         source,
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(parent_dir(path)).map_err(io)?;
+    let mut tmp = temp_beside(path).map_err(io)?;
     {
         let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
         fill(&mut w).map_err(io)?;
@@ -82,28 +95,62 @@ pub fn write_atomic(
     Ok(())
 }
 
-/// RGBA8 pixels as PNG (fast compression: maps are large and mostly smooth).
+/// RGBA8 pixels as PNG. Maps are opaque, so the alpha channel is dropped (RGB8), and rows are
+/// filtered with Sub and compressed fast: large smooth maps encode in a fraction of the time
+/// of adaptive filtering at a similar size.
 pub fn write_png(path: &Path, rgba: &[u8], width: u32, height: u32) -> Result<(), OutputError> {
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::ImageEncoder;
+    let opaque = rgba.chunks_exact(4).all(|p| p[3] == 255);
+    let (data, color) = if opaque {
+        let rgb: Vec<u8> = rgba
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        (std::borrow::Cow::Owned(rgb), image::ExtendedColorType::Rgb8)
+    } else {
+        (
+            std::borrow::Cow::Borrowed(rgba),
+            image::ExtendedColorType::Rgba8,
+        )
+    };
     write_atomic(path, |w| {
-        PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Adaptive)
-            .write_image(rgba, width, height, image::ExtendedColorType::Rgba8)
+        PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Sub)
+            .write_image(&data, width, height, color)
             .map_err(std::io::Error::other)
     })
 }
 
-/// float32 array of `shape`, C order.
+/// The NPY (format 1.0) header for little-endian float32 of `shape`, C order, padded so the
+/// data starts on a 64-byte boundary.
+fn npy_header(shape: &[u64]) -> Vec<u8> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape_text = match dims.len() {
+        1 => format!("({},)", dims[0]),
+        _ => format!("({})", dims.join(", ")),
+    };
+    let mut dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_text}, }}");
+    let unpadded = 10 + dict.len() + 1;
+    dict.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
+    dict.push('\n');
+    let mut h = b"\x93NUMPY\x01\x00".to_vec();
+    h.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+    h.extend_from_slice(dict.as_bytes());
+    h
+}
+
+/// float32 array of `shape`, C order (written in bulk: the values are already little-endian
+/// f32 in memory on every target we build for).
 pub fn write_npy(path: &Path, values: &[f32], shape: &[u64]) -> Result<(), OutputError> {
-    use npyz::WriterBuilder;
     write_atomic(path, |w| {
-        let mut npy = npyz::WriteOptions::new()
-            .default_dtype()
-            .shape(shape)
-            .writer(w)
-            .begin_nd()?;
-        npy.extend(values.iter().copied())?;
-        npy.finish()
+        w.write_all(&npy_header(shape))?;
+        if cfg!(target_endian = "little") {
+            w.write_all(bytemuck::cast_slice(values))
+        } else {
+            values
+                .iter()
+                .try_for_each(|v| w.write_all(&v.to_le_bytes()))
+        }
     })
 }
 

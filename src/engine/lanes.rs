@@ -1,0 +1,189 @@
+//! The closed form of model::closed_form, written for the CPU's vector lanes: the same
+//! factored formula (MODEL.md §3-4), with ln and exp as branch-free polynomials and the
+//! four reciprocals the formula needs taken from one division, so that the compiler turns
+//! a row of cases into AVX2/AVX-512 code. Accuracy: a few ulps of f64 before the result is
+//! rounded to f32 (tests/lanes.rs compares it with model::closed_form over the whole range).
+
+use crate::engine::Quantity;
+
+const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+
+/// ln(m) for m in [sqrt(1/2), sqrt(2)] from s = (m-1)/(m+1) (given as `s`):
+/// ln(m) = 2 atanh(s) = 2 (s + s^3/3 + ... + s^17/17); |s| <= 0.1716, the next term is < 2e-16.
+#[inline(always)]
+fn ln_mantissa(s: f64) -> f64 {
+    let z = s * s;
+    // Horner with fused multiply-adds; two halves in z^2 (Estrin) to shorten the chain.
+    let z2 = z * z;
+    let even = (1.0 / 17.0f64)
+        .mul_add(z2, 1.0 / 13.0)
+        .mul_add(z2, 1.0 / 9.0)
+        .mul_add(z2, 1.0 / 5.0)
+        .mul_add(z2, 1.0);
+    let odd = (1.0 / 15.0f64)
+        .mul_add(z2, 1.0 / 11.0)
+        .mul_add(z2, 1.0 / 7.0)
+        .mul_add(z2, 1.0 / 3.0);
+    let p = odd.mul_add(z, even);
+    2.0 * s * p
+}
+
+/// exp(-t) for t in [0, 700]: -t = -n ln2 + r with |r| <= ln2/2, exp(r) by its Taylor series
+/// to r^13 (remainder below 1e-17), times 2^-n built in the exponent bits.
+#[inline(always)]
+fn exp_neg(t: f64) -> f64 {
+    let t = t.min(700.0);
+    let n = (t * std::f64::consts::LOG2_E).round();
+    let r = n.mul_add(LN2_HI, -t) + n * LN2_LO;
+    // exp(r) = sum r^k/k!, k <= 13, as even and odd halves in r^2 (Estrin) with fused
+    // multiply-adds, so the dependency chain is half as long.
+    let r2 = r * r;
+    let even = (1.0 / 479_001_600.0f64) // 1/12!
+        .mul_add(r2, 1.0 / 3_628_800.0)
+        .mul_add(r2, 1.0 / 40_320.0)
+        .mul_add(r2, 1.0 / 720.0)
+        .mul_add(r2, 1.0 / 24.0)
+        .mul_add(r2, 0.5)
+        .mul_add(r2, 1.0);
+    let odd = (1.0 / 6_227_020_800.0f64) // 1/13!
+        .mul_add(r2, 1.0 / 39_916_800.0)
+        .mul_add(r2, 1.0 / 362_880.0)
+        .mul_add(r2, 1.0 / 5_040.0)
+        .mul_add(r2, 1.0 / 120.0)
+        .mul_add(r2, 1.0 / 6.0)
+        .mul_add(r2, 1.0);
+    let p = odd.mul_add(r, even);
+    // 2^-n: n in [0, 1010], so 1023 - n is a normal exponent.
+    let scale = f64::from_bits(((1023.0 - n) as u64) << 52);
+    p * scale
+}
+
+/// Every output of the closed form, in the order of `Quantity::ALL`.
+#[inline(always)]
+fn closed_form_lane(kappa: f64, lambda: f64) -> [f64; 6] {
+    let one_l = 1.0 + lambda;
+    let inv_one_l = 1.0 / one_l; // per row: hoisted out of the loop by the compiler
+    let a = kappa * one_l;
+    let d = a - 1.0;
+    let near_one = d.abs() < 1e-4;
+    let d_safe = if near_one { 1.0 } else { d };
+    // a = 2^e m with m in [sqrt(1/2), sqrt(2)).
+    let bits = a.to_bits();
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    // The biased exponent as f64 without an int->float conversion (2^52 + e - 2^52).
+    let mut e =
+        f64::from_bits((bits >> 52) | 0x4330_0000_0000_0000) - 4_503_599_627_370_496.0 - 1023.0;
+    let big = m > std::f64::consts::SQRT_2;
+    m = if big { 0.5 * m } else { m };
+    e = if big { e + 1.0 } else { e };
+    // One division gives 1/(m+1), 1/d, 1/a and 1/(a+1).
+    let (m1, a1) = (m + 1.0, a + 1.0);
+    let r = 1.0 / (m1 * d_safe * a * a1);
+    let inv_m1 = d_safe * a * a1 * r;
+    let inv_d = m1 * a * a1 * r;
+    let inv_a = m1 * d_safe * a1 * r;
+    let inv_a1 = m1 * d_safe * a * r;
+    let ln_a = e * LN2_HI + (ln_mantissa((m - 1.0) * inv_m1) + e * LN2_LO);
+    // tau_p = ln(a)/(a-1) (P 12); its series near a = 1 as in model::closed_form::peak_time.
+    let tau_p = if near_one {
+        1.0 - d * (0.5 - d * (1.0 / 3.0 - d * 0.25))
+    } else {
+        ln_a * inv_d
+    };
+    let x = exp_neg(tau_p);
+    let x2 = x * x;
+    let ft_max = 2.0 * x * inv_one_l; // P 12
+    let eta_frag = ft_max * ft_max * one_l * inv_a; // f_tmax^2/kappa
+    let l2 = inv_one_l * inv_one_l;
+    // I1 = 2 kappa/((1+lambda)(a+1)) (1 - x^2 (1 + (3 + 1/a)/a)), I2 = 2 x^2/(1+lambda)^2.
+    let i1 = 2.0 * a * l2 * inv_a1 * (1.0 - x2 * (1.0 + (3.0 + inv_a) * inv_a));
+    let i2 = 2.0 * x2 * l2;
+    let eta_rad = 2.0 * lambda * (i1 + i2);
+    let eta = eta_frag + eta_rad;
+    [eta, eta_frag, eta_rad, 1.0 - eta, ft_max, tau_p]
+}
+
+macro_rules! row_kernel {
+    ($name:ident, $($feature:literal),*) => {
+        #[allow(clippy::missing_safety_doc)]
+        $(#[target_feature(enable = $feature)])*
+        unsafe fn $name<const Q: usize>(kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
+            match lambdas {
+                Lambdas::Row(l) => {
+                    for (o, &k) in out.iter_mut().zip(kappas) {
+                        *o = closed_form_lane(k, l)[Q] as f32;
+                    }
+                }
+                Lambdas::Each(ls) => {
+                    for ((o, &k), &l) in out.iter_mut().zip(kappas).zip(ls) {
+                        *o = closed_form_lane(k, l)[Q] as f32;
+                    }
+                }
+            }
+        }
+    };
+}
+
+row_kernel!(row_avx512, "avx512f", "avx512dq", "fma");
+row_kernel!(row_avx2, "avx2", "fma");
+row_kernel!(row_plain,);
+
+/// The lambda of each case: one for a whole grid row, or one per case.
+#[derive(Clone, Copy)]
+pub enum Lambdas<'a> {
+    Row(f64),
+    Each(&'a [f64]),
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Isa {
+    Avx512,
+    Avx2,
+    Plain,
+}
+
+fn isa() -> Isa {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if is_x86_feature_detected!("avx512f")
+            && is_x86_feature_detected!("avx512dq")
+            && is_x86_feature_detected!("fma")
+        {
+            return Isa::Avx512;
+        }
+        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+            return Isa::Avx2;
+        }
+    }
+    Isa::Plain
+}
+
+fn run<const Q: usize>(isa: Isa, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
+    // SAFETY: the target features were detected on this CPU by `isa()`.
+    unsafe {
+        match isa {
+            Isa::Avx512 => row_avx512::<Q>(kappas, lambdas, out),
+            Isa::Avx2 => row_avx2::<Q>(kappas, lambdas, out),
+            Isa::Plain => row_plain::<Q>(kappas, lambdas, out),
+        }
+    }
+}
+
+/// `q` of the closed form for cases (kappas[i], lambda_i) into `out` (same length as kappas).
+pub fn closed_form_row(q: Quantity, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
+    let isa = isa();
+    match q {
+        Quantity::Eta => run::<0>(isa, kappas, lambdas, out),
+        Quantity::EtaFrag => run::<1>(isa, kappas, lambdas, out),
+        Quantity::EtaRad => run::<2>(isa, kappas, lambdas, out),
+        Quantity::EtaRefl => run::<3>(isa, kappas, lambdas, out),
+        Quantity::FtMax => run::<4>(isa, kappas, lambdas, out),
+        Quantity::TauP => run::<5>(isa, kappas, lambdas, out),
+    }
+}
+
+/// The same lanes in f64, for tests: every quantity of one case.
+pub fn closed_form_lanes_f64(kappa: f64, lambda: f64) -> [f64; 6] {
+    closed_form_lane(kappa, lambda)
+}

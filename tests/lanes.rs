@@ -1,0 +1,69 @@
+//! The vector-lane closed form (the CPU engine's kernel) against the f64 model, which is
+//! itself checked against derived results in tests/closed_form.rs.
+
+use sweetspot::engine::lanes::closed_form_lanes_f64;
+use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, Quantity};
+use sweetspot::model::closed_form;
+use sweetspot::sample::Axis;
+
+fn check(k: f64, l: f64) {
+    let m = closed_form(k, l);
+    let v = closed_form_lanes_f64(k, l);
+    let want = [m.eta, m.eta_frag, m.eta_rad, m.eta_refl, m.ft_max, m.tau_p];
+    for (q, (x, y)) in Quantity::ALL.iter().zip(v.iter().zip(want)) {
+        // A few ulps relative, or absolute 1e-14 for values that are sums near zero.
+        assert!(
+            (x - y).abs() <= 1e-13 * y.abs() + 1e-14,
+            "{} at k={k} l={l}: {x} vs {y}",
+            q.name()
+        );
+    }
+}
+
+#[test]
+fn lanes_match_the_model_over_the_range() {
+    for i in 0..=600 {
+        let k = 10f64.powf(-6.0 + 12.0 * i as f64 / 600.0);
+        for l in [0.0, 1e-3, 0.1, 0.5, 1.0, 3.0, 10.0, 100.0] {
+            check(k, l);
+        }
+    }
+}
+
+#[test]
+fn lanes_match_the_model_around_a_equals_one() {
+    for l in [0.0, 0.3, 5.0] {
+        for e in 1..=16 {
+            for s in [-1.0, 1.0] {
+                let a = 1.0 + s * 10f64.powi(-e);
+                check(a / (1.0 + l), l);
+            }
+        }
+        check(1.0 / (1.0 + l), l);
+    }
+}
+
+#[test]
+fn engine_grid_and_list_agree_with_the_model() {
+    let kappa = Axis::new(1e-6, 1e6, 97, true);
+    let lambda = Axis::new(0.0, 100.0, 13, false);
+    for q in Quantity::ALL {
+        let grid = CpuEngine.evaluate(&Batch::grid(kappa, lambda, q)).unwrap();
+        let cases: Vec<CasePoint> = (0..grid.len())
+            .map(|i| CasePoint {
+                kappa: kappa.value(i % 97),
+                lambda: lambda.value(i / 97),
+            })
+            .collect();
+        let list = CpuEngine.evaluate(&Batch::list(cases.clone(), q)).unwrap();
+        for (i, c) in cases.iter().enumerate() {
+            let want = q.of(&closed_form(c.kappa, c.lambda));
+            assert!(
+                (grid[i] as f64 - want).abs() <= 1e-7 * want.abs() + 1e-12,
+                "{}",
+                q.name()
+            );
+            assert_eq!(grid[i], list[i]);
+        }
+    }
+}
