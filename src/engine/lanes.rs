@@ -6,8 +6,9 @@
 
 use crate::engine::Quantity;
 
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+// ln 2 split as in fdlibm: the high part has 32 trailing zero bits, so n * LN2_HI is exact.
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 
 /// ln(m) for m in [sqrt(1/2), sqrt(2)] from s = (m-1)/(m+1) (given as `s`):
 /// ln(m) = 2 atanh(s) = 2 (s + s^3/3 + ... + s^17/17); |s| <= 0.1716, the next term is < 2e-16.
