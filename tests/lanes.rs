@@ -1,7 +1,7 @@
 //! The vector-lane closed form (the CPU engine's kernel) against the f64 model, which is
 //! itself checked against derived results in tests/closed_form.rs.
 
-use sweetspot::engine::lanes::closed_form_lanes_f64;
+use sweetspot::engine::lanes::{closed_form_lanes_f64, closed_form_row_on, Isa, Lambdas};
 use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, Quantity};
 use sweetspot::model::closed_form;
 use sweetspot::sample::Axis;
@@ -64,6 +64,29 @@ fn engine_grid_and_list_agree_with_the_model() {
                 q.name()
             );
             assert_eq!(grid[i], list[i]);
+        }
+    }
+}
+
+#[test]
+fn every_instruction_set_gives_the_model_values() {
+    let kappas: Vec<f64> = (0..1001)
+        .map(|i| 10f64.powf(-6.0 + 12.0 * i as f64 / 1000.0))
+        .collect();
+    for isa in Isa::available() {
+        for l in [0.0, 0.5, 7.0] {
+            for q in Quantity::ALL {
+                let mut out = vec![0f32; kappas.len()];
+                closed_form_row_on(isa, q, &kappas, Lambdas::Row(l), &mut out);
+                for (&k, &v) in kappas.iter().zip(&out) {
+                    let want = q.of(&closed_form(k, l));
+                    assert!(
+                        (v as f64 - want).abs() <= 1e-7 * want.abs() + 1e-12,
+                        "{isa:?} {} k={k}",
+                        q.name()
+                    );
+                }
+            }
         }
     }
 }

@@ -137,11 +137,28 @@ pub enum Lambdas<'a> {
     Each(&'a [f64]),
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Isa {
+/// The instruction sets the row kernel is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
     Avx512,
     Avx2,
     Plain,
+}
+
+impl Isa {
+    /// Those this CPU can run, best first.
+    pub fn available() -> Vec<Isa> {
+        let best = isa();
+        [Isa::Avx512, Isa::Avx2, Isa::Plain]
+            .into_iter()
+            .filter(|i| match (best, i) {
+                (Isa::Avx512, _) => true,
+                (Isa::Avx2, Isa::Avx512) => false,
+                (Isa::Avx2, _) => true,
+                (Isa::Plain, i) => *i == Isa::Plain,
+            })
+            .collect()
+    }
 }
 
 fn isa() -> Isa {
@@ -173,7 +190,22 @@ fn run<const Q: usize>(isa: Isa, kappas: &[f64], lambdas: Lambdas, out: &mut [f3
 
 /// `q` of the closed form for cases (kappas[i], lambda_i) into `out` (same length as kappas).
 pub fn closed_form_row(q: Quantity, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
-    let isa = isa();
+    closed_form_row_on(isa(), q, kappas, lambdas, out)
+}
+
+/// As `closed_form_row`, on a given instruction set (one of `Isa::available()`), for tests
+/// and benchmarks of each path.
+pub fn closed_form_row_on(
+    isa: Isa,
+    q: Quantity,
+    kappas: &[f64],
+    lambdas: Lambdas,
+    out: &mut [f32],
+) {
+    assert!(
+        Isa::available().contains(&isa),
+        "{isa:?} is not available on this CPU"
+    );
     match q {
         Quantity::Eta => run::<0>(isa, kappas, lambdas, out),
         Quantity::EtaFrag => run::<1>(isa, kappas, lambdas, out),
