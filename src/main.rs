@@ -3,6 +3,7 @@
 use clap::Parser;
 
 fn main() {
+    sweetspot::engine::gpu::context::quiet_vulkan_layers();
     let cli = match sweetspot::cli::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -8,7 +8,7 @@ use serde_json::json;
 
 use super::args::{non_negative_axis, positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
-use crate::render::{self, output, ColorScale, Colormap};
+use crate::render::{output, ColorScale, Colormap};
 use crate::sample::Axis;
 
 #[derive(Debug, Args)]
@@ -35,6 +35,10 @@ pub struct MapArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    /// Overrides WGPU_ADAPTER_NAME.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -62,7 +66,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         }
         None => false,
     };
-    let cases = nk.checked_mul(nl).unwrap_or(u64::MAX);
+    let cases = nk.saturating_mul(nl);
     let per_case = BYTES_PER_CASE + if data_csv { 48 } else { 0 };
     check_host_memory(
         &format!("--kappa x --lambda grid of {nk} x {nl} cases"),
@@ -73,7 +77,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         return Err(crate::InputError::new("--kappa", args.kappa.spec(), "too many points").into());
     }
 
-    let engine = engine::select(args.backend, true)?;
+    let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
     let batch = Batch::grid(args.kappa, args.lambda, args.quantity);
     let t0 = Instant::now();
     let values = engine.evaluate(&batch)?;
@@ -82,13 +86,13 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
 
     if let Some(o) = &args.output {
         let lut = args.colormap.lut();
-        let px = render::heatmap(
+        let px = engine.render_heatmap(
             &values,
             nk as usize,
             nl as usize,
             &lut,
             ColorScale::fit(&values, false),
-        );
+        )?;
         output::write_png(o, &px, nk as u32, nl as u32)?;
     }
     let mut metadata_path = None;

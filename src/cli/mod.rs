@@ -1,5 +1,6 @@
 //! The command line: clap definitions and one runner per subcommand. No physics here.
 
+mod adapters;
 mod args;
 mod bench;
 mod map;
@@ -36,6 +37,8 @@ pub enum Command {
     /// Time each engine kernel on fixed sizes.
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
+    /// Every GPU adapter wgpu finds: backend, type, driver, limits, f64 and timestamps.
+    Adapters(adapters::AdaptersArgs),
 }
 
 pub fn run(cli: Cli) -> crate::Result<()> {
@@ -44,5 +47,6 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Map(a) => map::run(a),
         Command::Ridge(a) => ridge::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Adapters(a) => adapters::run(a),
     }
 }

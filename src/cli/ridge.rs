@@ -23,6 +23,10 @@ pub struct RidgeArgs {
     /// Engine for the coarse scan.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    /// Overrides WGPU_ADAPTER_NAME.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -45,7 +49,7 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         )
         .into());
     }
-    let engine = engine::select(args.backend, true)?;
+    let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
     let rows = ridge(engine.as_ref(), args.lambda, args.kappa_min, args.kappa_max)?;
     let lc = lambda_critical(args.kappa_max, LAMBDA_TOL);
     if args.json {

@@ -6,11 +6,13 @@
 
 pub mod batch;
 pub mod cpu;
+pub mod gpu;
 pub mod select;
 
 pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};
 pub use cpu::CpuEngine;
-pub use select::{select, Backend};
+pub use gpu::GpuEngine;
+pub use select::{select, select_with, Backend};
 
 use thiserror::Error;
 
@@ -65,6 +67,18 @@ pub trait Engine: Send + Sync {
     fn describe(&self) -> String;
     /// The batch's quantity for every case, in batch order (grid: kappa fastest).
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError>;
+    /// RGBA8 heatmap of a `cols x rows` grid of values (row 0 at the bottom), top row first.
+    /// The default is the CPU renderer; the GPU engine renders with shaders/heatmap.wgsl.
+    fn render_heatmap(
+        &self,
+        values: &[f32],
+        cols: usize,
+        rows: usize,
+        lut: &[[u8; 4]],
+        scale: crate::render::ColorScale,
+    ) -> Result<Vec<u8>, EngineError> {
+        Ok(crate::render::heatmap(values, cols, rows, lut, scale))
+    }
 }
 
 /// Memory this machine can still give, from /proc/meminfo (MemAvailable); None where unknown.

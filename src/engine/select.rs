@@ -1,5 +1,15 @@
-//! Choosing the engine: `--backend auto|gpu|cpu`.
+//! Choosing the engine: `--backend auto|gpu|cpu` and `--adapter SUBSTRING`.
+//!
+//! - `cpu`: the CPU engine.
+//! - `gpu`: the best wgpu adapter of any type (discrete, integrated, virtual, software);
+//!   none is an error (exit 1) that says how to get one.
+//! - `auto`: a discrete or integrated GPU when there is one, otherwise the CPU engine (a
+//!   software adapter is slower than the CPU engine, so it is only taken when asked for).
+//! - `--adapter S`, or wgpu's `WGPU_ADAPTER_NAME` when no flag is given, keeps the adapters
+//!   whose name contains S (case-insensitive) and asks for one of them whatever its type;
+//!   no match is an error. wgpu's `WGPU_BACKEND` picks the backends searched.
 
+use super::gpu::{context, GpuEngine, GpuOptions};
 use super::{CpuEngine, Engine, EngineError};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -15,16 +25,100 @@ pub enum Backend {
 
 /// The engine for `backend`; says on stderr which one it took and why when `verbose`.
 pub fn select(backend: Backend, verbose: bool) -> Result<Box<dyn Engine>, EngineError> {
-    let engine: Box<dyn Engine> = match backend {
-        Backend::Cpu | Backend::Auto => Box::new(CpuEngine),
-        Backend::Gpu => {
-            return Err(EngineError::NoAdapter(
-                "--backend gpu: this build has no GPU engine yet".into(),
-            ))
+    select_with(backend, None, verbose)
+}
+
+/// Where an adapter-name filter came from, for messages.
+fn name_filter(adapter: Option<&str>) -> Option<(&'static str, String)> {
+    match adapter {
+        Some(a) => Some(("--adapter", a.to_string())),
+        None => std::env::var("WGPU_ADAPTER_NAME")
+            .ok()
+            .filter(|s| !s.is_empty())
+            .map(|s| ("WGPU_ADAPTER_NAME", s)),
+    }
+}
+
+/// The engine for `backend` on the adapter whose name contains `adapter`, if given.
+pub fn select_with(
+    backend: Backend,
+    adapter: Option<&str>,
+    verbose: bool,
+) -> Result<Box<dyn Engine>, EngineError> {
+    let say = |engine: &dyn Engine, why: &str| {
+        if verbose {
+            eprintln!("engine: {} ({why})", engine.describe());
         }
     };
-    if verbose {
-        eprintln!("engine: {}", engine.describe());
+    if backend == Backend::Cpu {
+        if adapter.is_some() && verbose {
+            eprintln!("warning: --adapter is ignored with --backend cpu");
+        }
+        let e = CpuEngine;
+        say(&e, "--backend cpu");
+        return Ok(Box::new(e));
     }
-    Ok(engine)
+    let mut found = context::adapters(false);
+    context::sort(&mut found);
+    let listed: Vec<String> = found
+        .iter()
+        .map(|a| context::label(&a.get_info()))
+        .collect();
+    let filter = name_filter(adapter);
+    if let Some((source, name)) = &filter {
+        let candidates = context::matching(found, name);
+        let Some(a) = candidates.first() else {
+            return Err(EngineError::NoAdapter(format!(
+                "{source} {name}: no adapter's name contains it (found: {}); \
+                 `sweetspot adapters` lists them",
+                if listed.is_empty() {
+                    format!("none; {}", context::DRIVER_HINT)
+                } else {
+                    listed.join("; ")
+                }
+            )));
+        };
+        let e = GpuEngine::new(a, GpuOptions::default())?;
+        say(&e, &format!("{source} {name}"));
+        return Ok(Box::new(e));
+    }
+    match backend {
+        Backend::Gpu => {
+            let Some(a) = found.first() else {
+                return Err(EngineError::NoAdapter(format!(
+                    "--backend gpu: wgpu found no adapter; {}",
+                    context::DRIVER_HINT
+                )));
+            };
+            let e = GpuEngine::new(a, GpuOptions::default())?;
+            say(&e, "--backend gpu: the best adapter found");
+            Ok(Box::new(e))
+        }
+        _ => {
+            let real = found
+                .iter()
+                .find(|a| context::is_real_gpu(a.get_info().device_type));
+            let why = match real {
+                Some(a) => match GpuEngine::new(a, GpuOptions::default()) {
+                    Ok(e) => {
+                        say(&e, "--backend auto: a discrete or integrated GPU");
+                        return Ok(Box::new(e));
+                    }
+                    Err(err) => format!(
+                        "--backend auto: {} could not be opened ({err})",
+                        context::label(&a.get_info())
+                    ),
+                },
+                None if listed.is_empty() => "--backend auto: no GPU adapter".to_string(),
+                None => format!(
+                    "--backend auto: no discrete or integrated GPU; {} is slower than the CPU \
+                     engine (--backend gpu takes it)",
+                    listed.join(", ")
+                ),
+            };
+            let e = CpuEngine;
+            say(&e, &why);
+            Ok(Box::new(e))
+        }
+    }
 }

@@ -15,19 +15,40 @@ pub struct ColorScale {
 }
 
 impl ColorScale {
+    /// `(offset, inv)` of the affine step shared with shaders/heatmap.wgsl:
+    /// `t = (v - offset) inv` (linear, offset = lo) or `t = (ln(max(v, lo)) - offset) inv`
+    /// (log, offset = ln lo); `inv = 0` for an empty range, where `t = 0.5`.
+    /// A multiply by a reciprocal computed once (not a division per value), so that the GPU,
+    /// whose division is not correctly rounded, gets the same bits.
+    pub fn coefficients(&self) -> (f32, f32) {
+        let (offset, width) = if self.log {
+            let l = self.lo.ln();
+            (l, self.hi.ln() - l)
+        } else {
+            (self.lo, self.hi - self.lo)
+        };
+        let inv = 1.0 / width;
+        if width > 0.0 && inv.is_finite() {
+            (offset, inv)
+        } else {
+            (offset, 0.0)
+        }
+    }
+
     /// Normalised position of `v`; NaN stays NaN.
     pub fn normalise(&self, v: f32) -> f32 {
-        if self.log {
-            let (l, h) = (self.lo.ln(), self.hi.ln());
-            if h > l {
-                (v.max(self.lo).ln() - l) / (h - l)
-            } else {
-                0.5
-            }
-        } else if self.hi > self.lo {
-            (v - self.lo) / (self.hi - self.lo)
-        } else {
+        self.normalise_with(self.coefficients(), v)
+    }
+
+    fn normalise_with(&self, (offset, inv): (f32, f32), v: f32) -> f32 {
+        if v.is_nan() {
+            f32::NAN
+        } else if inv == 0.0 {
             0.5
+        } else if self.log {
+            (v.max(self.lo).ln() - offset) * inv
+        } else {
+            (v - offset) * inv
         }
     }
 
@@ -56,13 +77,14 @@ pub fn heatmap(
     lut: &[[u8; 4]],
     scale: ColorScale,
 ) -> Vec<u8> {
+    let coef = scale.coefficients();
     let mut px = vec![0u8; cols * rows * 4];
     px.par_chunks_exact_mut(cols * 4)
         .enumerate()
         .for_each(|(y, line)| {
             let src = &values[(rows - 1 - y) * cols..][..cols];
             for (p, &v) in line.chunks_exact_mut(4).zip(src) {
-                let t = scale.normalise(v);
+                let t = scale.normalise_with(coef, v);
                 let c = if t.is_nan() {
                     NAN_COLOR
                 } else {

@@ -1,0 +1,248 @@
+//! The closed-form kernel over any number of cases: chunks sized to the limits, two slots
+//! that ping-pong so that the readback of chunk k overlaps the computation of chunk k+1.
+
+use super::chunk::{chunks, dispatch_size, DispatchLimits};
+use super::context::Context;
+use super::layout::Params;
+use super::pipelines::ClosedFormPipeline;
+use crate::engine::{Batch, Cases, EngineError};
+
+/// Bytes a chunk's largest per-case buffer takes: the f32 output, or a list's (kappa, lambda).
+fn bytes_per_case(batch: &Batch) -> u64 {
+    match batch.cases {
+        Cases::Grid(_) => 4,
+        Cases::List(_) => 8,
+    }
+}
+
+/// The buffers of one in-flight chunk.
+struct Slot {
+    params: wgpu::Buffer,
+    cases: wgpu::Buffer,
+    out: wgpu::Buffer,
+    staging: Option<wgpu::Buffer>,
+    bind: wgpu::BindGroup,
+}
+
+impl Slot {
+    fn new(
+        device: &wgpu::Device,
+        pipe: &ClosedFormPipeline,
+        per_chunk: u64,
+        list: bool,
+        readback: bool,
+    ) -> Slot {
+        let buf = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        let params = buf(
+            "params",
+            std::mem::size_of::<Params>() as u64,
+            U::UNIFORM | U::COPY_DST,
+        );
+        let cases = buf(
+            "cases",
+            if list { per_chunk * 8 } else { 8 },
+            U::STORAGE | U::COPY_DST,
+        );
+        let out = buf("out", per_chunk * 4, U::STORAGE | U::COPY_SRC);
+        let staging = readback.then(|| buf("staging", per_chunk * 4, U::MAP_READ | U::COPY_DST));
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("closed_form"),
+            layout: &pipe.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: cases.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: out.as_entire_binding(),
+                },
+            ],
+        });
+        Slot {
+            params,
+            cases,
+            out,
+            staging,
+            bind,
+        }
+    }
+}
+
+/// Timestamp queries around each compute pass (bench: kernel time).
+struct Timer {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+}
+
+impl Timer {
+    fn new(device: &wgpu::Device) -> Timer {
+        let set = device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("kernel time"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 2,
+        });
+        let b = |usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamps"),
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        Timer {
+            set,
+            resolve: b(U::QUERY_RESOLVE | U::COPY_SRC),
+            read: b(U::MAP_READ | U::COPY_DST),
+        }
+    }
+}
+
+/// Runs the closed form of `batch`. With `out`, the values are read back into it (its
+/// length is the batch's); without, only the kernels run, and with `timer` the summed kernel
+/// time in seconds (timestamp queries) is returned.
+pub fn closed_form(
+    ctx: &Context,
+    pipe: &ClosedFormPipeline,
+    limits: &DispatchLimits,
+    target_chunk: u64,
+    batch: &Batch,
+    mut out: Option<&mut [f32]>,
+    timed: bool,
+) -> Result<Option<f64>, EngineError> {
+    let total = batch.len() as u64;
+    if total == 0 {
+        return Ok(None);
+    }
+    let per_chunk = limits.chunk_cases(bytes_per_case(batch), target_chunk);
+    if let Cases::Grid(g) = &batch.cases {
+        // first_col + local and the axis counts are u32 on the device.
+        if g.kappa.n as u64 + per_chunk > u32::MAX as u64 || g.lambda.n as u64 > u32::MAX as u64 {
+            return Err(EngineError::TooLarge {
+                what: format!("a grid of {} x {} cases on the GPU", g.lambda.n, g.kappa.n),
+                needed: crate::engine::Bytes(total * 4),
+                available: crate::engine::Bytes(u32::MAX as u64 * 4),
+            });
+        }
+    }
+    let device = &ctx.device;
+    let list = matches!(batch.cases, Cases::List(_));
+    let readback = out.is_some();
+    let slots: Vec<Slot> = (0..2)
+        .map(|_| Slot::new(device, pipe, per_chunk, list, readback))
+        .collect();
+    let timer = (timed && ctx.timestamps).then(|| Timer::new(device));
+    let period_ns = ctx.queue.get_timestamp_period() as f64;
+    let plan: Vec<(u64, u64)> = chunks(total, per_chunk).collect();
+    let q = batch.quantity.id();
+
+    // Records and submits chunk k into its slot; returns the submission.
+    let submit = |k: usize| -> Result<wgpu::SubmissionIndex, EngineError> {
+        let (first, count) = plan[k];
+        let slot = &slots[k % 2];
+        let (gx, gy, stride) = dispatch_size(count as u32, limits.max_workgroups_per_dimension)
+            .ok_or_else(|| EngineError::Device("chunk larger than the dispatch limit".into()))?;
+        let params = match &batch.cases {
+            Cases::Grid(g) => Params::grid(g, first, count as u32, stride, q),
+            Cases::List(l) => {
+                let cases: Vec<[f32; 2]> = l[first as usize..(first + count) as usize]
+                    .iter()
+                    .map(|c| [c.kappa as f32, c.lambda as f32])
+                    .collect();
+                ctx.queue
+                    .write_buffer(&slot.cases, 0, bytemuck::cast_slice(&cases));
+                Params::list(count as u32, stride, q)
+            }
+        };
+        ctx.queue
+            .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("closed_form"),
+        });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("closed_form"),
+                timestamp_writes: timer.as_ref().map(|t| wgpu::ComputePassTimestampWrites {
+                    query_set: &t.set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
+            });
+            pass.set_pipeline(&pipe.pipeline);
+            pass.set_bind_group(0, &slot.bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        if let Some(staging) = &slot.staging {
+            enc.copy_buffer_to_buffer(&slot.out, 0, staging, 0, count * 4);
+        }
+        if let Some(t) = &timer {
+            enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+            enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
+        }
+        Ok(ctx.queue.submit([enc.finish()]))
+    };
+
+    ctx.scoped("closed_form", || {
+        let mut kernel_s = 0.0;
+        let mut pending = Some(submit(0)?);
+        for k in 0..plan.len() {
+            let Some(this) = pending.take() else {
+                return Err(EngineError::Device(format!(
+                    "chunk {k} was never submitted"
+                )));
+            };
+            // Queue chunk k+1 (into the other slot, whose readback finished) before
+            // waiting for chunk k: the device computes while the host copies. Timed runs
+            // read each chunk's timestamps first, so they stay serial.
+            if timer.is_none() && k + 1 < plan.len() {
+                pending = Some(submit(k + 1)?);
+            }
+            let (first, count) = plan[k];
+            match (&slots[k % 2].staging, out.as_deref_mut()) {
+                (Some(staging), Some(dst)) => {
+                    let slice = staging.slice(..count * 4);
+                    ctx.map_read(slice, this)?;
+                    {
+                        let view = slice
+                            .get_mapped_range()
+                            .map_err(|e| EngineError::Device(format!("reading back: {e}")))?;
+                        dst[first as usize..(first + count) as usize]
+                            .copy_from_slice(bytemuck::cast_slice(&view));
+                    }
+                    staging.unmap();
+                }
+                _ => ctx.wait(this)?,
+            }
+            if let Some(t) = &timer {
+                let slice = t.read.slice(..);
+                ctx.map_read(slice, ctx.queue.submit([]))?;
+                {
+                    let view = slice
+                        .get_mapped_range()
+                        .map_err(|e| EngineError::Device(format!("timestamps: {e}")))?;
+                    let ts: &[u64] = bytemuck::cast_slice(&view);
+                    kernel_s += ts[1].saturating_sub(ts[0]) as f64 * period_ns * 1e-9;
+                }
+                t.read.unmap();
+                if k + 1 < plan.len() {
+                    pending = Some(submit(k + 1)?);
+                }
+            }
+        }
+        Ok(timer.is_some().then_some(kernel_s))
+    })
+}

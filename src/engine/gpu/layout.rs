@@ -1,0 +1,185 @@
+//! Rust twins of the structs declared in shaders/common.wgsl and shaders/heatmap.wgsl.
+//! Sizes and offsets are asserted equal to naga's layout of the WGSL in tests/gpu.rs.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::engine::Grid;
+use crate::render::ColorScale;
+use crate::sample::Axis;
+
+/// Invocations per workgroup of the compute kernels (`@workgroup_size(64)`).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// Grid cases (`MODE_GRID`) or a list (`MODE_LIST`).
+pub const MODE_GRID: u32 = 0;
+pub const MODE_LIST: u32 = 1;
+
+/// WGSL `AxisParams`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
+pub struct AxisParams {
+    pub lo: f32,
+    pub span: f32,
+    pub hi: f32,
+    pub inv_last: f32,
+    pub n: u32,
+    pub is_log: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+impl AxisParams {
+    /// The device's view of `axis`: `lo + t span` or `lo exp(t span)`, t = i/(n-1).
+    /// The span is formed in f64 and rounded once.
+    pub fn of(axis: &Axis) -> Self {
+        let span = if axis.log {
+            (axis.hi / axis.lo).ln()
+        } else {
+            axis.hi - axis.lo
+        };
+        AxisParams {
+            lo: axis.lo as f32,
+            span: span as f32,
+            hi: axis.hi as f32,
+            inv_last: if axis.n > 1 {
+                (1.0 / (axis.n - 1) as f64) as f32
+            } else {
+                0.0
+            },
+            n: axis.n as u32,
+            is_log: axis.log as u32,
+            _pad0: 0,
+            _pad1: 0,
+        }
+    }
+}
+
+/// WGSL `Params`: one chunk of a closed-form batch.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
+pub struct Params {
+    pub kappa: AxisParams,
+    pub lambda: AxisParams,
+    pub first_row: u32,
+    pub first_col: u32,
+    pub count: u32,
+    pub stride: u32,
+    pub quantity: u32,
+    pub mode: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+impl Params {
+    /// Parameters of the grid chunk that starts at case `first` (kappa fastest).
+    pub fn grid(grid: &Grid, first: u64, count: u32, stride: u32, quantity: u32) -> Self {
+        let nk = grid.kappa.n as u64;
+        Params {
+            kappa: AxisParams::of(&grid.kappa),
+            lambda: AxisParams::of(&grid.lambda),
+            first_row: (first / nk) as u32,
+            first_col: (first % nk) as u32,
+            count,
+            stride,
+            quantity,
+            mode: MODE_GRID,
+            ..Default::default()
+        }
+    }
+
+    /// Parameters of a list chunk (its cases are uploaded).
+    pub fn list(count: u32, stride: u32, quantity: u32) -> Self {
+        Params {
+            count,
+            stride,
+            quantity,
+            mode: MODE_LIST,
+            ..Default::default()
+        }
+    }
+}
+
+/// WGSL `HeatParams` (shaders/heatmap.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
+pub struct HeatParams {
+    pub offset: f32,
+    pub inv: f32,
+    pub lo: f32,
+    pub is_log: u32,
+    pub tile_rows: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub nan_color: [u32; 4],
+}
+
+impl HeatParams {
+    pub fn new(scale: &ColorScale, tile_rows: u32, nan_color: [u8; 4]) -> Self {
+        let (offset, inv) = scale.coefficients();
+        HeatParams {
+            offset,
+            inv,
+            lo: scale.lo,
+            is_log: scale.log as u32,
+            tile_rows,
+            nan_color: nan_color.map(u32::from),
+            ..Default::default()
+        }
+    }
+}
+
+/// A struct's name, size and `(field, offset)` pairs.
+pub type StructLayout = (&'static str, usize, Vec<(&'static str, usize)>);
+
+/// The layouts of every shared struct, for the layout test against naga.
+pub fn layouts() -> Vec<StructLayout> {
+    use std::mem::{offset_of, size_of};
+    vec![
+        (
+            "AxisParams",
+            size_of::<AxisParams>(),
+            vec![
+                ("lo", offset_of!(AxisParams, lo)),
+                ("span", offset_of!(AxisParams, span)),
+                ("hi", offset_of!(AxisParams, hi)),
+                ("inv_last", offset_of!(AxisParams, inv_last)),
+                ("n", offset_of!(AxisParams, n)),
+                ("is_log", offset_of!(AxisParams, is_log)),
+                ("_pad0", offset_of!(AxisParams, _pad0)),
+                ("_pad1", offset_of!(AxisParams, _pad1)),
+            ],
+        ),
+        (
+            "Params",
+            size_of::<Params>(),
+            vec![
+                ("kappa", offset_of!(Params, kappa)),
+                ("lambda", offset_of!(Params, lambda)),
+                ("first_row", offset_of!(Params, first_row)),
+                ("first_col", offset_of!(Params, first_col)),
+                ("count", offset_of!(Params, count)),
+                ("stride", offset_of!(Params, stride)),
+                ("quantity", offset_of!(Params, quantity)),
+                ("mode", offset_of!(Params, mode)),
+                ("_pad0", offset_of!(Params, _pad0)),
+                ("_pad1", offset_of!(Params, _pad1)),
+            ],
+        ),
+        (
+            "HeatParams",
+            size_of::<HeatParams>(),
+            vec![
+                ("offset", offset_of!(HeatParams, offset)),
+                ("inv", offset_of!(HeatParams, inv)),
+                ("lo", offset_of!(HeatParams, lo)),
+                ("is_log", offset_of!(HeatParams, is_log)),
+                ("tile_rows", offset_of!(HeatParams, tile_rows)),
+                ("_pad0", offset_of!(HeatParams, _pad0)),
+                ("_pad1", offset_of!(HeatParams, _pad1)),
+                ("_pad2", offset_of!(HeatParams, _pad2)),
+                ("nan_color", offset_of!(HeatParams, nan_color)),
+            ],
+        ),
+    ]
+}

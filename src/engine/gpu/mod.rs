@@ -1,0 +1,192 @@
+//! The GPU engine: WGSL kernels through wgpu on any adapter (a real GPU or a software one
+//! such as Mesa's lavapipe).
+//!
+//! - `context`: adapters (discovery, ranking, name filters), the device, error scopes,
+//!   bounded waits, device loss.
+//! - `pipelines`: shader modules (common.wgsl + kernel), explicit bind-group layouts.
+//! - `chunk`: chunk and tile sizes from the limits; `dispatch`: the chunked closed form with
+//!   overlapped readback; `render`: the heatmap render pass.
+//! - `layout`: the Rust twins of the WGSL structs.
+
+pub mod chunk;
+pub mod context;
+pub mod dispatch;
+pub mod layout;
+pub mod pipelines;
+pub mod render;
+
+use std::time::Duration;
+
+pub use chunk::DispatchLimits;
+pub use context::Context;
+
+use super::{check_host_memory, Backend, Batch, Engine, EngineError};
+use crate::render::ColorScale;
+
+/// Cases per chunk unless the limits demand fewer: 16 Mi cases (64 MiB of f32) keeps the
+/// per-chunk cost (a submit and a map, tens of microseconds) negligible while leaving
+/// several chunks to overlap on large maps.
+pub const TARGET_CHUNK_CASES: u64 = 1 << 24;
+
+/// Knobs of the GPU engine; the defaults are for real use, the rest is a test hook.
+#[derive(Debug, Clone)]
+pub struct GpuOptions {
+    /// Limits below the device's (forces many small chunks and tiles in tests).
+    pub limits: Option<DispatchLimits>,
+    /// Preferred cases per chunk.
+    pub chunk_cases: u64,
+    /// Preferred pixels per render tile.
+    pub tile_pixels: u64,
+    /// Longest wait for one submission.
+    pub timeout: Duration,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        GpuOptions {
+            limits: None,
+            chunk_cases: TARGET_CHUNK_CASES,
+            tile_pixels: render::TILE_PIXELS,
+            timeout: Duration::from_secs(120),
+        }
+    }
+}
+
+/// Batches on a wgpu device.
+pub struct GpuEngine {
+    ctx: Context,
+    closed_form: pipelines::ClosedFormPipeline,
+    heatmap: pipelines::HeatmapPipeline,
+    limits: DispatchLimits,
+    opts: GpuOptions,
+}
+
+impl GpuEngine {
+    /// Opens `adapter` and builds the pipelines (validation errors come back as errors).
+    pub fn new(adapter: &wgpu::Adapter, opts: GpuOptions) -> Result<Self, EngineError> {
+        let ctx = Context::new(adapter, opts.timeout)?;
+        let (closed_form, heatmap) = ctx.scoped("building the pipelines", || {
+            Ok((
+                pipelines::ClosedFormPipeline::new(&ctx.device),
+                pipelines::HeatmapPipeline::new(&ctx.device),
+            ))
+        })?;
+        let mut limits = DispatchLimits::of(&ctx.limits);
+        if let Some(l) = opts.limits {
+            limits = limits.min(l);
+        }
+        Ok(GpuEngine {
+            ctx,
+            closed_form,
+            heatmap,
+            limits,
+            opts,
+        })
+    }
+
+    /// The best adapter of any type (software ones included), or None when there is none.
+    pub fn first_available(opts: GpuOptions) -> Result<Option<Self>, EngineError> {
+        let mut found = context::adapters(false);
+        context::sort(&mut found);
+        match found.first() {
+            Some(a) => Self::new(a, opts).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// The limits chunks and tiles are cut to.
+    pub fn limits(&self) -> DispatchLimits {
+        self.limits
+    }
+
+    /// Kernel time of `batch` in seconds, summed over its chunks from timestamp queries
+    /// (no readback); None when the adapter has no timestamp queries.
+    pub fn kernel_seconds(&self, batch: &Batch) -> Result<Option<f64>, EngineError> {
+        if !self.ctx.timestamps {
+            return Ok(None);
+        }
+        dispatch::closed_form(
+            &self.ctx,
+            &self.closed_form,
+            &self.limits,
+            self.opts.chunk_cases,
+            batch,
+            None,
+            true,
+        )
+    }
+
+    /// Runs `batch` without reading it back (end-to-end minus the copy-out, for bench).
+    pub fn run_only(&self, batch: &Batch) -> Result<(), EngineError> {
+        dispatch::closed_form(
+            &self.ctx,
+            &self.closed_form,
+            &self.limits,
+            self.opts.chunk_cases,
+            batch,
+            None,
+            false,
+        )
+        .map(|_| ())
+    }
+}
+
+impl Engine for GpuEngine {
+    fn backend(&self) -> Backend {
+        Backend::Gpu
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "gpu: {} ({:?}, {:?}, driver {} {})",
+            self.ctx.info.name,
+            self.ctx.info.device_type,
+            self.ctx.info.backend,
+            self.ctx.info.driver,
+            self.ctx.info.driver_info
+        )
+    }
+
+    fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
+        check_host_memory(
+            &format!("reading back {} cases", batch.len()),
+            batch.len() as u64 * 4,
+        )?;
+        let mut out = vec![0f32; batch.len()];
+        dispatch::closed_form(
+            &self.ctx,
+            &self.closed_form,
+            &self.limits,
+            self.opts.chunk_cases,
+            batch,
+            Some(&mut out),
+            false,
+        )?;
+        Ok(out)
+    }
+
+    fn render_heatmap(
+        &self,
+        values: &[f32],
+        cols: usize,
+        rows: usize,
+        lut: &[[u8; 4]],
+        scale: ColorScale,
+    ) -> Result<Vec<u8>, EngineError> {
+        render::heatmap(
+            &self.ctx,
+            &self.heatmap,
+            &self.limits,
+            self.opts.tile_pixels,
+            values,
+            cols,
+            rows,
+            lut,
+            scale,
+        )
+    }
+}

@@ -1,0 +1,480 @@
+//! GPU engine tests: WGSL validated with naga (no adapter needed), Rust/WGSL layouts, and on
+//! whatever adapter exists (lavapipe in CI) the kernels against their CPU twins.
+//!
+//! GPU tests skip with a message when there is no adapter, unless SWEETSPOT_REQUIRE_GPU=1,
+//! under which they fail.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use sweetspot::engine::gpu::{layout, pipelines, DispatchLimits, GpuEngine, GpuOptions};
+use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, EngineError, Quantity};
+use sweetspot::model;
+use sweetspot::render::{self, colormap::lut_index, ColorScale, Colormap};
+use sweetspot::sample::Axis;
+
+// ---------------------------------------------------------------------------------------
+// Without an adapter
+
+fn shader_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders")
+}
+
+fn parse(name: &str, src: &str) -> naga::Module {
+    naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)))
+}
+
+/// Every .wgsl file in shaders/ parses and validates (kernels after common.wgsl, as the
+/// engine compiles them), and every kernel file is one the engine builds.
+#[test]
+fn every_wgsl_file_validates_with_naga() {
+    let common = std::fs::read_to_string(shader_dir().join("common.wgsl")).unwrap();
+    let mut seen = Vec::new();
+    for entry in std::fs::read_dir(shader_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("wgsl") {
+            continue;
+        }
+        let name = path.file_stem().unwrap().to_str().unwrap().to_string();
+        let own = std::fs::read_to_string(&path).unwrap();
+        let src = if name == "common" {
+            own
+        } else {
+            format!("{common}\n{own}")
+        };
+        let module = parse(&name, &src);
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
+        if name != "common" {
+            let built = pipelines::KERNELS.iter().find(|(n, _)| *n == name);
+            let built =
+                built.unwrap_or_else(|| panic!("shaders/{name}.wgsl is not built by the engine"));
+            assert_eq!(built.1, src, "{name}: the embedded source is stale");
+            seen.push(name);
+        }
+    }
+    assert_eq!(seen.len(), pipelines::KERNELS.len());
+}
+
+/// The Rust twins of the WGSL structs have the same size and field offsets as naga computes.
+#[test]
+fn rust_and_wgsl_struct_layouts_agree() {
+    let common = std::fs::read_to_string(shader_dir().join("common.wgsl")).unwrap();
+    let heat = std::fs::read_to_string(shader_dir().join("heatmap.wgsl")).unwrap();
+    let module = parse("heatmap", &format!("{common}\n{heat}"));
+    for (name, size, fields) in layout::layouts() {
+        let ty = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no WGSL struct {name}"))
+            .1;
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{name} is not a struct");
+        };
+        assert_eq!(*span as usize, size, "{name}: size");
+        assert_eq!(members.len(), fields.len(), "{name}: field count");
+        for (m, (fname, off)) in members.iter().zip(&fields) {
+            assert_eq!(m.name.as_deref(), Some(*fname), "{name}: field order");
+            assert_eq!(m.offset as usize, *off, "{name}.{fname}: offset");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// On an adapter
+
+fn require_gpu() -> bool {
+    std::env::var("SWEETSPOT_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+fn open(opts: GpuOptions) -> Option<GpuEngine> {
+    match GpuEngine::first_available(opts) {
+        Ok(Some(e)) => Some(e),
+        Ok(None) if require_gpu() => {
+            panic!("SWEETSPOT_REQUIRE_GPU=1 but no adapter (install mesa-vulkan-drivers)")
+        }
+        Ok(None) => {
+            eprintln!("skipped: no GPU adapter (SWEETSPOT_REQUIRE_GPU=1 makes this a failure)");
+            None
+        }
+        Err(e) => panic!("opening the adapter failed: {e}"),
+    }
+}
+
+/// One engine with the default options, shared by the tests (device creation is slow).
+fn gpu() -> Option<&'static GpuEngine> {
+    static ENGINE: OnceLock<Option<GpuEngine>> = OnceLock::new();
+    ENGINE.get_or_init(|| open(GpuOptions::default())).as_ref()
+}
+
+/// Tiny limits: 3 x 3 workgroups per dispatch, 4 KiB bindings, 6 KiB buffers, 16-pixel
+/// textures, 100-pixel tiles. Every path through the chunking and tiling runs many times.
+fn tiny() -> GpuOptions {
+    GpuOptions {
+        limits: Some(DispatchLimits {
+            max_workgroups_per_dimension: 3,
+            max_storage_buffer_binding_size: 4096,
+            max_buffer_size: 6144,
+            max_texture_dimension_2d: 16,
+        }),
+        tile_pixels: 100,
+        ..GpuOptions::default()
+    }
+}
+
+/// splitmix64: a small, well-mixed counter-based generator for test cases.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform on [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        (lo.ln() + self.unit() * (hi.ln() - lo.ln())).exp()
+    }
+}
+
+/// A fresh seed each run (SWEETSPOT_TEST_SEED reproduces one).
+fn seed() -> u64 {
+    std::env::var("SWEETSPOT_TEST_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_nanos() as u64)
+                .unwrap_or(1)
+        })
+}
+
+/// Random cases over the tested range: kappa log-uniform on [1e-6, 1e6]; lambda uniform on
+/// [0, 100], log-uniform on [1e-6, 100], or 0; and a third of them in a dense band around
+/// a = kappa (1 + lambda) = 1, with |a - 1| log-uniform on [1e-9, 0.5] of either sign.
+/// Inputs are rounded to f32 first, so that the kernel and the twin see the same case.
+fn random_cases(rng: &mut Rng, n: usize) -> Vec<CasePoint> {
+    (0..n)
+        .map(|i| {
+            let lambda = match rng.next() % 3 {
+                0 => 100.0 * rng.unit(),
+                1 => rng.log_uniform(1e-6, 100.0),
+                _ => 0.0,
+            };
+            let kappa = if i % 3 == 0 {
+                let d = rng.log_uniform(1e-9, 0.5) * if rng.next() & 1 == 0 { 1.0 } else { -1.0 };
+                ((1.0 + d) / (1.0 + lambda)).max(1e-6)
+            } else {
+                rng.log_uniform(1e-6, 1e6)
+            };
+            CasePoint {
+                kappa: kappa as f32 as f64,
+                lambda: lambda as f32 as f64,
+            }
+        })
+        .collect()
+}
+
+/// Largest relative error of `got` against the f64 twin over `cases`, with its case.
+fn worst(cases: &[CasePoint], q: Quantity, got: &[f32]) -> (f64, CasePoint) {
+    let mut w = (0.0, cases[0]);
+    for (c, &g) in cases.iter().zip(got) {
+        let want = q.of(&model::closed_form(c.kappa, c.lambda));
+        let rel = ((g as f64 - want) / want).abs();
+        // NaN counts as the worst error.
+        let rel = if rel.is_nan() { f64::INFINITY } else { rel };
+        if rel > w.0 {
+            w = (rel, *c);
+        }
+    }
+    w
+}
+
+/// Target of issue 3: relative error <= 1e-4 on eta and ft_max against the f64 twin.
+const RTOL: f64 = 1e-4;
+
+#[test]
+fn closed_form_random_cases_match_f64_twin() {
+    let Some(gpu) = gpu() else { return };
+    let seed = seed();
+    let mut rng = Rng(seed);
+    let cases = random_cases(&mut rng, 300_000);
+    for q in [
+        Quantity::Eta,
+        Quantity::FtMax,
+        Quantity::TauP,
+        Quantity::EtaFrag,
+    ] {
+        let got = gpu.evaluate(&Batch::list(cases.clone(), q)).unwrap();
+        let (err, at) = worst(&cases, q, &got);
+        eprintln!(
+            "{}: max relative error {err:.3e} at {at:?} (seed {seed})",
+            q.name()
+        );
+        assert!(
+            err <= RTOL,
+            "{}: relative error {err:e} at {at:?}; reproduce with SWEETSPOT_TEST_SEED={seed}",
+            q.name()
+        );
+    }
+}
+
+/// eta_rad and eta_refl are sums and differences: their error is bounded relative to eta
+/// (eta_rad's loading-phase bracket cancels where eta_rad is a vanishing share of eta;
+/// eta_refl = 1 - eta has absolute accuracy), which is what this checks.
+#[test]
+fn closed_form_parts_are_accurate_relative_to_eta() {
+    let Some(gpu) = gpu() else { return };
+    let seed = seed();
+    let cases = random_cases(&mut Rng(seed), 100_000);
+    for q in [Quantity::EtaRad, Quantity::EtaRefl] {
+        let got = gpu.evaluate(&Batch::list(cases.clone(), q)).unwrap();
+        for (c, &g) in cases.iter().zip(&got) {
+            let cf = model::closed_form(c.kappa, c.lambda);
+            let scale = cf.eta.max(if q == Quantity::EtaRefl { 1.0 } else { 0.0 });
+            let err = (g as f64 - q.of(&cf)).abs() / scale;
+            assert!(
+                err <= RTOL,
+                "{}: error {err:e} of eta at {c:?}; SWEETSPOT_TEST_SEED={seed}",
+                q.name()
+            );
+        }
+    }
+}
+
+/// A grid generated on the device from its axes equals the CPU twin's grid.
+#[test]
+fn closed_form_grid_matches_cpu_twin() {
+    let Some(gpu) = gpu() else { return };
+    let batch = |q| {
+        Batch::grid(
+            Axis::new(1e-6, 1e6, 1201, true),
+            Axis::new(0.0, 100.0, 101, false),
+            q,
+        )
+    };
+    for q in [Quantity::Eta, Quantity::FtMax] {
+        let b = batch(q);
+        let got = gpu.evaluate(&b).unwrap();
+        let want = CpuEngine.evaluate(&b).unwrap();
+        let mut w: (f64, usize) = (0.0, 0);
+        for (i, (&g, &c)) in got.iter().zip(&want).enumerate() {
+            let rel = ((g - c) as f64 / c as f64).abs();
+            let rel = if rel.is_nan() { f64::INFINITY } else { rel };
+            if rel > w.0 {
+                w = (rel, i);
+            }
+        }
+        // The device forms the axis points in f32 (a relative error below 1e-6 in kappa),
+        // and the CPU output is rounded to f32: both far inside the tolerance.
+        assert!(
+            w.0 <= RTOL,
+            "{}: {:e} at case {:?}",
+            q.name(),
+            w.0,
+            b.cases.case(w.1)
+        );
+    }
+}
+
+/// Chunked to tiny limits, the results are bit for bit those of the unchunked engine.
+#[test]
+fn chunked_equals_unchunked() {
+    let Some(gpu) = gpu() else { return };
+    let Some(small) = open(tiny()) else { return };
+    let grid = Batch::grid(
+        Axis::new(1e-3, 1e3, 301, true),
+        Axis::new(0.0, 5.0, 217, false),
+        Quantity::Eta,
+    );
+    let a = gpu.evaluate(&grid).unwrap();
+    let b = small.evaluate(&grid).unwrap();
+    assert_eq!(a.len(), 301 * 217);
+    assert!(a == b, "grid: chunked differs from unchunked");
+    let list = Batch::list(random_cases(&mut Rng(seed()), 5000), Quantity::FtMax);
+    assert!(
+        gpu.evaluate(&list).unwrap() == small.evaluate(&list).unwrap(),
+        "list"
+    );
+    // Tiled rendering (16-pixel textures, 100-pixel tiles) equals one tile.
+    let lut = Colormap::Magma.lut();
+    let scale = ColorScale::fit(&a, false);
+    let one = gpu.render_heatmap(&a, 301, 217, &lut, scale).unwrap();
+    let tiled = small.render_heatmap(&a, 301, 217, &lut, scale).unwrap();
+    assert!(one == tiled, "tiled rendering differs");
+}
+
+fn save_pair(name: &str, cols: usize, rows: usize, gpu: &[u8], cpu: &[u8]) -> String {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let (g, c) = (
+        dir.join(format!("{name}-gpu.png")),
+        dir.join(format!("{name}-cpu.png")),
+    );
+    render::output::write_png(&g, gpu, cols as u32, rows as u32).unwrap();
+    render::output::write_png(&c, cpu, cols as u32, rows as u32).unwrap();
+    format!("saved {} and {}", g.display(), c.display())
+}
+
+/// Values that probe every branch of the colour step: a smooth field, NaNs, values below
+/// and above the scale, and values exactly on LUT entry edges (t = k/256).
+fn probe_values(cols: usize, rows: usize, scale: &ColorScale) -> Vec<f32> {
+    let (offset, inv) = scale.coefficients();
+    (0..cols * rows)
+        .map(|i| {
+            let (x, y) = (i % cols, i / cols);
+            match (x + 7 * y) % 11 {
+                0 => f32::NAN,
+                1 => scale.lo - 1.0,
+                2 => scale.hi + 1.0,
+                3 => offset + ((i % 257) as f32 / 256.0) / inv,
+                _ => {
+                    scale.lo
+                        + (scale.hi - scale.lo)
+                            * ((x as f32 * 0.37 + y as f32 * 0.11).sin() * 0.5 + 0.5)
+                }
+            }
+        })
+        .collect()
+}
+
+/// The GPU render pass and the CPU renderer give the same image, pixel for pixel (linear
+/// scale), for every colormap.
+#[test]
+fn heatmap_gpu_equals_cpu_pixel_by_pixel() {
+    let Some(gpu) = gpu() else { return };
+    let (cols, rows) = (333, 129);
+    let scale = ColorScale {
+        lo: -0.25,
+        hi: 1.75,
+        log: false,
+    };
+    let values = probe_values(cols, rows, &scale);
+    for cm in [
+        Colormap::Viridis,
+        Colormap::Magma,
+        Colormap::Cividis,
+        Colormap::Rdbu,
+    ] {
+        let lut = cm.lut();
+        let g = gpu
+            .render_heatmap(&values, cols, rows, &lut, scale)
+            .unwrap();
+        let c = render::heatmap(&values, cols, rows, &lut, scale);
+        if g != c {
+            let bad = g
+                .chunks(4)
+                .zip(c.chunks(4))
+                .position(|(a, b)| a != b)
+                .unwrap_or(0);
+            panic!(
+                "{cm:?}: first differing pixel ({}, {}) of {cols} x {rows}; {}",
+                bad % cols,
+                bad / cols,
+                save_pair(&format!("heatmap-{cm:?}"), cols, rows, &g, &c)
+            );
+        }
+    }
+    // A single-valued map (empty scale range) is mid-colour on both.
+    let flat = vec![0.3f32; 40 * 30];
+    let s = ColorScale::fit(&flat, false);
+    let lut = Colormap::Viridis.lut();
+    assert!(
+        gpu.render_heatmap(&flat, 40, 30, &lut, s).unwrap()
+            == render::heatmap(&flat, 40, 30, &lut, s)
+    );
+}
+
+/// Log scale: WGSL's log is not correctly rounded, so a value on an entry's edge may land on
+/// the neighbouring entry; nothing else may differ.
+#[test]
+fn heatmap_log_scale_within_one_lut_entry() {
+    let Some(gpu) = gpu() else { return };
+    let (cols, rows) = (257, 64);
+    let values: Vec<f32> = (0..cols * rows)
+        .map(|i| {
+            if i % 97 == 0 {
+                f32::NAN
+            } else {
+                10f32.powf(-6.0 + 9.0 * (i as f32 / (cols * rows) as f32))
+            }
+        })
+        .collect();
+    let scale = ColorScale::fit(&values, true);
+    let lut = Colormap::Viridis.lut();
+    let g = gpu
+        .render_heatmap(&values, cols, rows, &lut, scale)
+        .unwrap();
+    let c = render::heatmap(&values, cols, rows, &lut, scale);
+    let mut differ = 0;
+    for (p, (a, b)) in g.chunks(4).zip(c.chunks(4)).enumerate() {
+        if a != b {
+            differ += 1;
+            let v = values[(rows - 1 - p / cols) * cols + p % cols];
+            let i = lut_index(scale.normalise(v)) as i64;
+            let near = [i - 1, i + 1]
+                .iter()
+                .any(|&j| (0..256).contains(&j) && lut[j as usize] == a[..4]);
+            assert!(
+                near,
+                "pixel {p}: {a:?} vs {b:?}; {}",
+                save_pair("heatmap-log", cols, rows, &g, &c)
+            );
+        }
+    }
+    assert!(differ * 1000 <= cols * rows, "{differ} pixels differ");
+}
+
+/// A validation error inside an error scope comes back as EngineError::Device, not a panic.
+#[test]
+fn validation_errors_are_errors() {
+    let Some(gpu) = gpu() else { return };
+    let ctx = gpu.context();
+    let r: Result<(), EngineError> = ctx.scoped("oversized buffer", || {
+        let _b = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: ctx.limits.max_buffer_size.saturating_add(4),
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        Ok(())
+    });
+    assert!(matches!(r, Err(EngineError::Device(_))), "{r:?}");
+    // The device is still usable afterwards.
+    let b = Batch::list(
+        vec![CasePoint {
+            kappa: 1.0,
+            lambda: 0.0,
+        }],
+        Quantity::Eta,
+    );
+    let eta = gpu.evaluate(&b).unwrap()[0] as f64;
+    // eta(kappa = 1, lambda = 0) = 4 e^-2 (MODEL.md §4).
+    assert!((eta - 4.0 * (-2f64).exp()).abs() < 1e-6, "{eta}");
+}
+
+/// Timestamp queries give a positive kernel time wherever the adapter has them.
+#[test]
+fn kernel_time_from_timestamps() {
+    let Some(gpu) = gpu() else { return };
+    let b = Batch::grid(
+        Axis::new(1e-2, 1e2, 512, true),
+        Axis::new(0.0, 1.0, 512, false),
+        Quantity::Eta,
+    );
+    match gpu.kernel_seconds(&b).unwrap() {
+        Some(s) => assert!(s > 0.0 && s < 10.0, "{s}"),
+        None => assert!(!gpu.context().timestamps),
+    }
+}
