@@ -8,7 +8,7 @@ use serde_json::json;
 
 use super::args::{non_negative_axis, positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
-use crate::render::{self, output, ColorScale, Colormap};
+use crate::render::{output, ColorScale, Colormap};
 use crate::sample::Axis;
 
 #[derive(Debug, Args)]
@@ -35,6 +35,10 @@ pub struct MapArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    /// Overrides WGPU_ADAPTER_NAME.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -73,7 +77,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         return Err(crate::InputError::new("--kappa", args.kappa.spec(), "too many points").into());
     }
 
-    let engine = engine::select(args.backend, true)?;
+    let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
     let batch = Batch::grid(args.kappa, args.lambda, args.quantity);
     let t0 = Instant::now();
     let values = engine.evaluate(&batch)?;
@@ -85,7 +89,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         if let Some(o) = &args.output {
             let lut = args.colormap.lut();
             let scale = ColorScale::fit(&values, false);
-            let px = render::heatmap(&values, nk as usize, nl as usize, &lut, scale);
+            let px = engine.render_heatmap(&values, nk as usize, nl as usize, &lut, scale)?;
             output::write_png(o, &px, nk as u32, nl as u32)?;
         }
         Ok(())
