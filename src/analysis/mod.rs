@@ -3,3 +3,4 @@
 pub mod ridge;
 
 pub use ridge::{lambda_critical, ridge, RidgeRow};
+pub mod claims;

@@ -7,8 +7,10 @@ use clap::Args;
 use serde_json::json;
 
 use super::args::{non_negative_axis, positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
+use super::mapfig::{self, MapStyle};
+use super::progress::{allowed, Progress};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
-use crate::render::{self, output, ColorScale, Colormap};
+use crate::render::{self, output, Colormap};
 use crate::sample::Axis;
 
 #[derive(Debug, Args)]
@@ -22,8 +24,9 @@ pub struct MapArgs {
     /// Quantity to map.
     #[arg(long, value_enum, default_value = "eta")]
     pub quantity: Quantity,
-    /// Image of the grid (PNG), lambda up, kappa right.
-    #[arg(short = 'o', long = "output", value_name = "FILE.png")]
+    /// Figure: an annotated map (PNG or SVG), lambda up, kappa right; with --bare the plain
+    /// grid as PNG, one pixel per case.
+    #[arg(short = 'o', long = "output", value_name = "FILE.png|FILE.svg")]
     pub output: Option<PathBuf>,
     /// Data: FILE.npy (float32, shape (n_lambda, n_kappa), metadata in FILE.json) or FILE.csv
     /// (long format kappa,lambda,value).
@@ -32,6 +35,8 @@ pub struct MapArgs {
     /// Colormap of the image.
     #[arg(long, value_enum, default_value = "viridis")]
     pub colormap: Colormap,
+    #[command(flatten)]
+    pub style: MapStyle,
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
@@ -53,7 +58,12 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         (0.0, LAMBDA_MAX),
     );
     if let Some(o) = &args.output {
-        output::check_output("--output", o, &["png"])?;
+        let exts: &[&str] = if args.style.bare {
+            &["png"]
+        } else {
+            &render::export::FIGURE_EXTS
+        };
+        output::check_output("--output", o, exts)?;
     }
     let data_csv = match &args.data {
         Some(d) => {
@@ -62,7 +72,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         }
         None => false,
     };
-    let cases = nk.checked_mul(nl).unwrap_or(u64::MAX);
+    let cases = nk.saturating_mul(nl);
     let per_case = BYTES_PER_CASE + if data_csv { 48 } else { 0 };
     check_host_memory(
         &format!("--kappa x --lambda grid of {nk} x {nl} cases"),
@@ -75,22 +85,37 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
 
     let engine = engine::select(args.backend, true)?;
     let batch = Batch::grid(args.kappa, args.lambda, args.quantity);
+    args.style.check()?;
     let t0 = Instant::now();
+    let spin = Progress::new(
+        None,
+        &format!("evaluating {cases} cases"),
+        allowed(args.json),
+    );
     let values = engine.evaluate(&batch)?;
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
     if let Some(o) = &args.output {
+        spin.message("drawing the map");
+        let scale = args.style.scale(&values)?;
         let lut = args.colormap.lut();
-        let px = render::heatmap(
-            &values,
-            nk as usize,
-            nl as usize,
-            &lut,
-            ColorScale::fit(&values, false),
-        );
-        output::write_png(o, &px, nk as u32, nl as u32)?;
+        let px = render::heatmap(&values, nk as usize, nl as usize, &lut, scale);
+        if args.style.bare {
+            output::write_png(o, &px, nk as u32, nl as u32)?;
+        } else {
+            let grid = mapfig::Grid {
+                values: &values,
+                kappa: args.kappa,
+                lambda: args.lambda,
+                quantity: args.quantity,
+            };
+            let image = mapfig::raster(px, nk as usize, nl as usize);
+            let scene = mapfig::map_scene(engine.as_ref(), &grid, image, &args.style, lut, scale)?;
+            render::export::write_scene(o, &scene)?;
+        }
     }
+    spin.finish();
     let mut metadata_path = None;
     if let Some(d) = &args.data {
         if data_csv {

@@ -2,8 +2,12 @@
 
 mod args;
 mod bench;
+mod curve;
 mod map;
+pub mod mapfig;
+mod paper;
 mod point;
+pub mod progress;
 mod ridge;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +34,12 @@ pub enum Command {
     /// A quantity over a (kappa, lambda) grid: PNG image and NPY/CSV data.
     #[command(allow_negative_numbers = true)]
     Map(map::MapArgs),
+    /// A quantity against kappa, one curve per lambda, optima marked: PNG/SVG and CSV.
+    #[command(allow_negative_numbers = true)]
+    Curve(curve::CurveArgs),
+    /// The paper's analysis from the engine's numbers: figures and report.md/report.html.
+    #[command(allow_negative_numbers = true)]
+    Paper(paper::PaperArgs),
     /// The kappa that maximises eta for each lambda, and the critical impedance ratio.
     #[command(allow_negative_numbers = true)]
     Ridge(ridge::RidgeArgs),
@@ -43,6 +53,8 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Point(a) => point::run(a),
         Command::Map(a) => map::run(a),
         Command::Ridge(a) => ridge::run(a),
+        Command::Curve(a) => curve::run(a),
+        Command::Paper(a) => paper::run(a),
         Command::Bench(a) => bench::run(a),
     }
 }

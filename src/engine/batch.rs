@@ -11,14 +11,19 @@ pub enum Quantity {
     /// Transmission efficiency eta = eta_frag + eta_rad.
     Eta,
     /// Energy dissipated in the interface, over the incident energy.
+    #[value(alias = "eta_frag")]
     EtaFrag,
     /// Energy radiated into the rock, over the incident energy.
+    #[value(alias = "eta_rad")]
     EtaRad,
     /// Energy reflected back up the bit, over the incident energy (1 - eta).
+    #[value(alias = "eta_refl")]
     EtaRefl,
     /// Magnitude of the peak transmitted force (units of F*).
+    #[value(alias = "ft_max")]
     FtMax,
     /// Time of the peak force (units of T*).
+    #[value(alias = "tau_p")]
     TauP,
 }
 

@@ -1,8 +1,19 @@
-//! Colormaps, heatmap rasterising, and the writers for PNG, NPY, CSV and JSON.
+//! Colormaps, heatmap rasterising, annotated figures and plots, and the writers for PNG, SVG,
+//! NPY, CSV and JSON.
 
+pub mod axes;
 pub mod colormap;
+pub mod contour;
+pub mod export;
+pub mod figure;
 pub mod heatmap;
 pub mod output;
+pub mod plot;
+pub mod raster;
+pub mod scene;
+pub mod svg;
+pub mod text;
+pub mod ticks;
 
 pub use colormap::Colormap;
 pub use heatmap::{heatmap, ColorScale};

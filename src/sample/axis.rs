@@ -88,6 +88,9 @@ impl Axis {
         if self.n <= 1 {
             return self.lo;
         }
+        if i == 0 {
+            return self.lo;
+        }
         if i + 1 == self.n {
             return self.hi;
         }

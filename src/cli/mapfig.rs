@@ -1,0 +1,290 @@
+//! Flags of annotated maps (shared by `map` and `paper`) and the glue that turns a computed
+//! grid and its heatmap raster into a figure: colour scale, ridge, contours, maximum.
+
+use std::sync::Arc;
+
+use clap::Args;
+
+use crate::analysis::ridge;
+use crate::engine::{Engine, Quantity};
+use crate::render::contour::contour;
+use crate::render::figure::{self, axis_at, ColorBar, Contour, MapLegend, MapPanel};
+use crate::render::scene::{Raster, Scene};
+use crate::render::ColorScale;
+use crate::sample::Axis;
+use crate::InputError;
+
+/// Contour levels (`0.3,0.5,0.6`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Levels(pub Vec<f64>);
+
+/// Parses comma-separated finite numbers.
+pub fn levels(s: &str) -> Result<Levels, String> {
+    let mut v = Vec::new();
+    for part in s.split(',') {
+        let x: f64 = part
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{part}' is not a number (expected V1,V2,...)"))?;
+        if !x.is_finite() {
+            return Err(format!("'{part}' is not finite"));
+        }
+        v.push(x);
+    }
+    if v.len() > 32 {
+        return Err("at most 32 levels".into());
+    }
+    Ok(Levels(v))
+}
+
+/// Colour limits `LO:HI`.
+pub fn color_range(s: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = s
+        .split_once(':')
+        .ok_or_else(|| "expected LO:HI".to_string())?;
+    let num = |t: &str| -> Result<f64, String> {
+        match t.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(format!("'{t}' is not finite")),
+            Err(_) => Err(format!("'{t}' is not a number (expected LO:HI)")),
+        }
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if hi <= lo {
+        return Err("HI must be above LO".into());
+    }
+    Ok((lo, hi))
+}
+
+/// How an annotated map is drawn.
+#[derive(Debug, Clone, Args, Default)]
+pub struct MapStyle {
+    /// Write the plain grid (PNG, one pixel per case) without axes or annotations.
+    #[arg(long)]
+    pub bare: bool,
+    /// Contour levels, comma-separated (e.g. 0.3,0.5,0.6).
+    #[arg(long, value_parser = levels, value_name = "V1,V2,...")]
+    pub contours: Option<Levels>,
+    /// Fixed colour limits (same colours across maps); default: the map's min and max.
+    #[arg(long, value_parser = color_range, value_name = "LO:HI", allow_hyphen_values = true)]
+    pub range: Option<(f64, f64)>,
+    /// Logarithmic colour scale (needs positive values; non-positive ones take the lowest colour).
+    #[arg(long)]
+    pub log_color: bool,
+    /// Leave out the optimum ridge kappa*(lambda) of eta.
+    #[arg(long)]
+    pub no_ridge: bool,
+    /// Title of the figure (default: the quantity's name).
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+/// Rows of the ridge drawn over a map at most.
+const RIDGE_ROWS: usize = 160;
+
+impl MapStyle {
+    /// Checks the flags against each other before any work.
+    pub fn check(&self) -> Result<(), InputError> {
+        if let Some((lo, hi)) = self.range {
+            if self.log_color && lo <= 0.0 {
+                return Err(InputError::new(
+                    "--range",
+                    format!("{lo}:{hi}"),
+                    "--log-color needs LO > 0",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The colour scale for `values`, checked against the flags.
+    pub fn scale(&self, values: &[f32]) -> Result<ColorScale, InputError> {
+        match self.range {
+            Some((lo, hi)) => {
+                if self.log_color && lo <= 0.0 {
+                    return Err(InputError::new(
+                        "--range",
+                        format!("{lo}:{hi}"),
+                        "--log-color needs LO > 0",
+                    ));
+                }
+                Ok(ColorScale {
+                    lo: lo as f32,
+                    hi: hi as f32,
+                    log: self.log_color,
+                })
+            }
+            None => {
+                let s = ColorScale::fit(values, self.log_color);
+                if self.log_color && !values.iter().any(|v| *v > 0.0) {
+                    return Err(InputError::new(
+                        "--log-color",
+                        "",
+                        "the map has no positive value to scale logarithmically",
+                    ));
+                }
+                Ok(s)
+            }
+        }
+    }
+}
+
+/// A computed grid: `values[row * kappa.n + col]`, row = lambda index.
+pub struct Grid<'a> {
+    pub values: &'a [f32],
+    pub kappa: Axis,
+    pub lambda: Axis,
+    pub quantity: Quantity,
+}
+
+/// The grid's maximum (NaNs ignored): (kappa, lambda, value).
+pub fn maximum(g: &Grid) -> Option<(f64, f64, f64)> {
+    let mut best: Option<(usize, f32)> = None;
+    for (i, &v) in g.values.iter().enumerate() {
+        if v.is_finite() && best.is_none_or(|b| v > b.1) {
+            best = Some((i, v));
+        }
+    }
+    best.map(|(i, v)| {
+        (
+            g.kappa.value(i % g.kappa.n),
+            g.lambda.value(i / g.kappa.n),
+            v as f64,
+        )
+    })
+}
+
+/// The optimum ridge of eta over the map's range, as polylines through the rows where the
+/// optimum lies inside the kappa range.
+pub fn ridge_lines(
+    engine: &dyn Engine,
+    kappa: &Axis,
+    lambda: &Axis,
+) -> Result<Vec<Vec<(f64, f64)>>, crate::engine::EngineError> {
+    if kappa.n < 2 || kappa.hi <= kappa.lo {
+        return Ok(Vec::new());
+    }
+    // The ridge is a smooth curve of the model, drawn at its own resolution, not the grid's.
+    let n = if lambda.n > 1 { RIDGE_ROWS } else { 1 };
+    let rows = Axis::new(lambda.lo, lambda.hi, n, lambda.log);
+    let ridge = ridge(engine, rows, kappa.lo, kappa.hi)?;
+    let mut lines: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur = Vec::new();
+    for r in ridge {
+        if r.interior && r.kappa_opt > kappa.lo {
+            cur.push((r.kappa_opt, r.lambda));
+        } else if !cur.is_empty() {
+            lines.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    Ok(lines.into_iter().filter(|l| l.len() >= 2).collect())
+}
+
+/// Contours of the grid at `levels`, in (kappa, lambda).
+pub fn contour_lines(g: &Grid, levels: &[f64]) -> Vec<Contour> {
+    levels
+        .iter()
+        .map(|&level| {
+            let lines = contour(g.values, g.kappa.n, g.lambda.n, level)
+                .into_iter()
+                .map(|l| {
+                    l.into_iter()
+                        .map(|(c, r)| (axis_at(&g.kappa, c), axis_at(&g.lambda, r)))
+                        .collect()
+                })
+                .collect();
+            (level, lines)
+        })
+        .collect()
+}
+
+/// The raster of a heatmap as a figure's image.
+pub fn raster(rgba: Vec<u8>, cols: usize, rows: usize) -> Raster {
+    Raster {
+        width: cols as u32,
+        height: rows as u32,
+        rgba: Arc::new(rgba),
+    }
+}
+
+/// One annotated panel of `g`, its heatmap `image` framed (ridge computed on `engine`).
+pub fn panel(
+    engine: &dyn Engine,
+    g: &Grid,
+    image: Raster,
+    style: &MapStyle,
+    title: String,
+) -> Result<MapPanel, crate::engine::EngineError> {
+    let ridge = if style.no_ridge {
+        Vec::new()
+    } else {
+        ridge_lines(engine, &g.kappa, &g.lambda)?
+    };
+    let contours = style
+        .contours
+        .as_ref()
+        .map(|l| contour_lines(g, &l.0))
+        .unwrap_or_default();
+    Ok(MapPanel {
+        raster: image,
+        kappa: g.kappa,
+        lambda: g.lambda,
+        title,
+        ridge,
+        contours,
+        maximum: maximum(g),
+    })
+}
+
+/// The colorbar and legend labels for `q`.
+pub fn bar_and_legend(q: Quantity, lut: Vec<[u8; 4]>, scale: ColorScale) -> (ColorBar, MapLegend) {
+    let (long, short) = figure::quantity_label(q);
+    (
+        ColorBar {
+            lut,
+            scale,
+            label: (long.to_string(), short.to_string()),
+        },
+        MapLegend {
+            ridge: "optimum κ^{*}(λ) of η".into(),
+            quantity_symbol: short.to_string(),
+        },
+    )
+}
+
+/// Plot-area size for a grid of `cols x rows` cases.
+pub fn plot_size(cols: usize, rows: usize) -> (u32, u32) {
+    (
+        figure::plot_len(cols, 480, 1200),
+        figure::plot_len(rows, 300, 800),
+    )
+}
+
+/// The whole annotated map of one grid.
+pub fn map_scene(
+    engine: &dyn Engine,
+    g: &Grid,
+    image: Raster,
+    style: &MapStyle,
+    lut: Vec<[u8; 4]>,
+    scale: ColorScale,
+) -> Result<Scene, crate::engine::EngineError> {
+    let (long, _) = figure::quantity_label(g.quantity);
+    let title = style.title.clone().unwrap_or_else(|| capitalise(long));
+    let p = panel(engine, g, image, style, title)?;
+    let (bar, legend) = bar_and_legend(g.quantity, lut, scale);
+    let (pw, ph) = plot_size(g.kappa.n, g.lambda.n);
+    Ok(figure::map_figure(&[p], &bar, &legend, None, pw, ph))
+}
+
+/// First letter upper-case.
+pub fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}

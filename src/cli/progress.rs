@@ -1,0 +1,82 @@
+//! Progress on stderr for long work: drawn only when stderr is a terminal and the command
+//! is not printing JSON, and only once the work has taken more than about a second.
+
+use std::io::IsTerminal;
+use std::sync::mpsc;
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// How long work runs before its progress is shown.
+const DELAY: Duration = Duration::from_millis(900);
+
+/// Whether progress may be drawn: stderr is a terminal and stdout is not JSON.
+pub fn allowed(json: bool) -> bool {
+    !json && std::io::stderr().is_terminal()
+}
+
+/// A bar (or spinner, for work of unknown length) that appears after `DELAY`.
+pub struct Progress {
+    bar: ProgressBar,
+    stop: Option<(mpsc::Sender<()>, std::thread::JoinHandle<()>)>,
+}
+
+impl Progress {
+    /// Steps of known number (`len`), or a spinner when `len` is None.
+    pub fn new(len: Option<u64>, message: &str, allowed: bool) -> Progress {
+        let bar = match len {
+            Some(n) => ProgressBar::with_draw_target(Some(n), ProgressDrawTarget::hidden())
+                .with_style(
+                    ProgressStyle::with_template("{msg:30} [{bar:30}] {pos}/{len} {elapsed}")
+                        .expect("template")
+                        .progress_chars("=> "),
+                ),
+            None => ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden()).with_style(
+                ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("template"),
+            ),
+        };
+        bar.set_message(message.to_string());
+        if !allowed {
+            return Progress { bar, stop: None };
+        }
+        let (tx, rx) = mpsc::channel::<()>();
+        let shown = bar.clone();
+        let handle = std::thread::spawn(move || {
+            if rx.recv_timeout(DELAY) == Err(mpsc::RecvTimeoutError::Timeout) {
+                shown.set_draw_target(ProgressDrawTarget::stderr());
+                shown.enable_steady_tick(Duration::from_millis(120));
+            }
+        });
+        Progress {
+            bar,
+            stop: Some((tx, handle)),
+        }
+    }
+
+    pub fn inc(&self) {
+        self.bar.inc(1);
+    }
+
+    pub fn message(&self, m: &str) {
+        self.bar.set_message(m.to_string());
+    }
+
+    /// Removes the bar from the terminal.
+    pub fn finish(mut self) {
+        self.close();
+    }
+
+    fn close(&mut self) {
+        if let Some((tx, h)) = self.stop.take() {
+            let _ = tx.send(());
+            let _ = h.join();
+        }
+        self.bar.finish_and_clear();
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.close();
+    }
+}

@@ -1,0 +1,517 @@
+//! Annotated maps: the heatmap raster (from render::heatmap or a GPU renderer) framed by axes
+//! with ticks (kappa in decades), a title, a colorbar named for the quantity, the optimum
+//! ridge, contours, a marker at the maximum and a legend. One or several panels side by side
+//! share one colour scale and one colorbar.
+
+use std::sync::Arc;
+
+use super::axes::{
+    self, Scale, Side, GAP, LABEL_GAP, LABEL_SIZE, PAD, TICK_LEN, TICK_SIZE, TITLE_SIZE,
+};
+use super::colormap::LUT_SIZE;
+use super::heatmap::ColorScale;
+use super::scene::{Anchor, Item, Raster, Rect, Rgba, Scene, Text, VAlign};
+use super::text::format_number;
+use crate::engine::Quantity;
+use crate::sample::Axis;
+
+/// Axis labels of the (kappa, lambda) plane.
+pub const KAPPA_LABEL: &str = "scaled interface stiffness κ";
+pub const LAMBDA_LABEL: &str = "impedance ratio λ = Z/Z_{r}";
+
+/// A quantity's name for figures: long form, and the symbol alone where space is short.
+pub fn quantity_label(q: Quantity) -> (&'static str, &'static str) {
+    match q {
+        Quantity::Eta => ("transmission efficiency η", "η"),
+        Quantity::EtaFrag => ("fragmentation efficiency η_{frag}", "η_{frag}"),
+        Quantity::EtaRad => ("radiation efficiency η_{rad}", "η_{rad}"),
+        Quantity::EtaRefl => ("reflected fraction η_{refl}", "η_{refl}"),
+        Quantity::FtMax => ("peak force |f_{t,max}| / F^{*}", "|f_{t,max}|"),
+        Quantity::TauP => ("peak time τ_{p} / T^{*}", "τ_{p}"),
+    }
+}
+
+/// The value of an axis at fractional index `f` (inverse of `Axis::position`).
+pub fn axis_at(a: &Axis, f: f64) -> f64 {
+    if a.n <= 1 || a.hi == a.lo {
+        return a.lo;
+    }
+    let t = f / (a.n - 1) as f64;
+    if a.log {
+        (a.lo.ln() + t * (a.hi.ln() - a.lo.ln())).exp()
+    } else {
+        a.lo + t * (a.hi - a.lo)
+    }
+}
+
+/// The pixel scale of a sampled axis over a plot side of `len` pixels: cell i covers
+/// [i, i+1) len/n, so the sample points sit at cell centres and edges are at index -1/2 and
+/// n - 1/2.
+pub fn axis_scale(a: &Axis, len: f32, flip: bool) -> Scale {
+    let (lo, hi) = (axis_at(a, -0.5), axis_at(a, a.n as f64 - 0.5));
+    let (p0, p1) = if flip { (len, 0.0) } else { (0.0, len) };
+    let (lo, hi) = if a.n <= 1 || a.hi == a.lo {
+        (a.lo, a.lo)
+    } else {
+        (lo, hi)
+    };
+    Scale {
+        lo,
+        hi,
+        log: a.log,
+        p0,
+        p1,
+    }
+}
+
+/// A polyline in data coordinates (kappa, lambda).
+pub type DataLine = Vec<(f64, f64)>;
+/// A contour level and its polylines.
+pub type Contour = (f64, Vec<DataLine>);
+
+/// One map of the figure.
+#[derive(Debug, Clone)]
+pub struct MapPanel {
+    /// The heatmap, one pixel per grid cell, top row = largest lambda.
+    pub raster: Raster,
+    pub kappa: Axis,
+    pub lambda: Axis,
+    /// Panel title (the figure title when there is one panel).
+    pub title: String,
+    /// The optimum ridge kappa*(lambda) as polylines of (kappa, lambda).
+    pub ridge: Vec<Vec<(f64, f64)>>,
+    /// Contours: the level and its polylines of (kappa, lambda).
+    pub contours: Vec<Contour>,
+    /// The maximum of the grid: (kappa, lambda, value).
+    pub maximum: Option<(f64, f64, f64)>,
+}
+
+/// The colour scale of a figure and the name of what it shows.
+#[derive(Debug, Clone)]
+pub struct ColorBar {
+    pub lut: Vec<[u8; 4]>,
+    pub scale: ColorScale,
+    /// Long label and short one (used when the long one is taller than the bar).
+    pub label: (String, String),
+}
+
+/// Labels of the legend's entries.
+#[derive(Debug, Clone)]
+pub struct MapLegend {
+    pub ridge: String,
+    pub quantity_symbol: String,
+}
+
+const RIDGE: Rgba = Rgba::rgb(255, 255, 255);
+const RIDGE_DASH: Rgba = Rgba::rgb(215, 25, 28);
+const CONTOUR: Rgba = Rgba([255, 255, 255, 220]);
+const BAR_W: f32 = 20.0;
+
+/// Pixel size of the plot side for `n` cells: whole multiples of n up to about `min`, n itself
+/// up to `max`, `max` above (nearest-neighbour downsampling).
+pub fn plot_len(n: usize, min: usize, max: usize) -> u32 {
+    let n = n.max(1);
+    if n < min {
+        (n * min.div_ceil(n)).min(max.max(n)) as u32
+    } else {
+        n.min(max) as u32
+    }
+}
+
+/// The raster to embed for a plot side of `w x h`: the heatmap itself when it is not larger,
+/// else a nearest-neighbour reduction (a 16k x 16k map does not go into a figure as is).
+pub fn fit_raster(r: &Raster, w: u32, h: u32) -> Raster {
+    if r.width <= w && r.height <= h {
+        return r.clone();
+    }
+    let (nw, nh) = (r.width.min(w) as usize, r.height.min(h) as usize);
+    let (sw, sh) = (r.width as usize, r.height as usize);
+    let mut px = vec![0u8; nw * nh * 4];
+    for y in 0..nh {
+        let sy = ((2 * y + 1) * sh / (2 * nh)).min(sh - 1);
+        for x in 0..nw {
+            let sx = ((2 * x + 1) * sw / (2 * nw)).min(sw - 1);
+            px[(y * nw + x) * 4..][..4].copy_from_slice(&r.rgba[(sy * sw + sx) * 4..][..4]);
+        }
+    }
+    Raster {
+        width: nw as u32,
+        height: nh as u32,
+        rgba: Arc::new(px),
+    }
+}
+
+/// The figure of `panels` side by side, of plot size `pw x ph` each, sharing `bar`.
+pub fn map_figure(
+    panels: &[MapPanel],
+    bar: &ColorBar,
+    legend: &MapLegend,
+    title: Option<&str>,
+    pw: u32,
+    ph: u32,
+) -> Scene {
+    let (pw, ph) = (pw as f32, ph as f32);
+    // Ticks per panel in local plot coordinates (x from 0, y from 0 at the top).
+    let xs: Vec<Scale> = panels
+        .iter()
+        .map(|p| axis_scale(&p.kappa, pw, false))
+        .collect();
+    let ys: Vec<Scale> = panels
+        .iter()
+        .map(|p| axis_scale(&p.lambda, ph, true))
+        .collect();
+    let xt: Vec<_> = xs.iter().map(|s| axes::choose(s, Side::Bottom)).collect();
+    let yt: Vec<_> = ys.iter().map(|s| axes::choose(s, Side::Left)).collect();
+    let ytick_w = ys
+        .iter()
+        .zip(&yt)
+        .map(|(s, t)| axes::label_extent(s, t, Side::Left))
+        .fold(0.0, f32::max);
+    let xtick_h = xs
+        .iter()
+        .zip(&xt)
+        .map(|(s, t)| axes::label_extent(s, t, Side::Bottom))
+        .fold(0.0, f32::max);
+    // Colorbar ticks, top = high.
+    let cscale = Scale {
+        lo: bar.scale.lo as f64,
+        hi: bar.scale.hi as f64,
+        log: bar.scale.log,
+        p0: ph,
+        p1: 0.0,
+    };
+    let ct = axes::choose(&cscale, Side::Right);
+    let ctick_w = axes::label_extent(&cscale, &ct, Side::Right);
+    let bar_label = {
+        let long = Text::new(0.0, 0.0, bar.label.0.clone(), LABEL_SIZE).vertical();
+        if long.bounds().h <= ph {
+            bar.label.0.clone()
+        } else {
+            bar.label.1.clone()
+        }
+    };
+    let label_h = Text::new(0.0, 0.0, "κλ", LABEL_SIZE).bounds().h;
+    let title_h = Text::new(0.0, 0.0, "Tη", TITLE_SIZE).bounds().h;
+    let ptitle_h = if panels.len() > 1 {
+        Text::new(0.0, 0.0, "Tη", LABEL_SIZE).bounds().h + GAP
+    } else {
+        0.0
+    };
+
+    // Horizontal layout: left margin, panels with gaps, colorbar, its labels.
+    let left = PAD + label_h + LABEL_GAP + ytick_w + TICK_LEN + GAP;
+    let between = ytick_w + TICK_LEN + GAP + 2.0 * PAD;
+    let panels_w = pw * panels.len() as f32 + between * (panels.len() as f32 - 1.0);
+    let bar_x = left + panels_w + 2.0 * PAD;
+    let right_w = 2.0 * PAD + BAR_W + TICK_LEN + GAP + ctick_w + LABEL_GAP + label_h + PAD;
+    let width = (left + panels_w + right_w).ceil();
+    let has_title = title.is_some() && panels.len() > 1 || panels.len() == 1;
+    let top = PAD + if has_title { title_h + LABEL_GAP } else { 0.0 } + ptitle_h;
+
+    // Legend entries, flowed into rows below the x label.
+    let mut entries: Vec<(LegendMark, String)> = Vec::new();
+    if panels.iter().any(|p| !p.ridge.is_empty()) {
+        entries.push((LegendMark::Ridge, legend.ridge.clone()));
+    }
+    if panels.iter().any(|p| !p.contours.is_empty()) {
+        let levels: Vec<String> = panels[0]
+            .contours
+            .iter()
+            .map(|(l, _)| format_number(*l, 3))
+            .collect();
+        entries.push((
+            LegendMark::Contour,
+            format!(
+                "contours of {} at {}",
+                legend.quantity_symbol,
+                levels.join(", ")
+            ),
+        ));
+    }
+    if panels.len() == 1 {
+        if let Some((k, l, v)) = panels[0].maximum {
+            entries.push((
+                LegendMark::Max,
+                format!(
+                    "maximum {} = {} at κ = {}, λ = {}",
+                    legend.quantity_symbol,
+                    format_number(v, 4),
+                    format_number(k, 3),
+                    format_number(l, 3)
+                ),
+            ));
+        }
+    } else if panels.iter().any(|p| p.maximum.is_some()) {
+        entries.push((
+            LegendMark::Max,
+            format!("maximum of {} in each panel", legend.quantity_symbol),
+        ));
+    }
+    let legend_rows = flow(&entries, width - 2.0 * PAD);
+    let row_h = Text::new(0.0, 0.0, "Tη", TICK_SIZE).bounds().h.max(14.0) + GAP;
+    let bottom = TICK_LEN
+        + GAP
+        + xtick_h
+        + LABEL_GAP
+        + label_h
+        + if legend_rows.is_empty() {
+            0.0
+        } else {
+            LABEL_GAP + row_h * legend_rows.len() as f32
+        }
+        + PAD;
+    let height = (top + ph + bottom).ceil();
+    let mut scene = Scene::new(width as u32, height as u32);
+
+    if has_title {
+        let t = if panels.len() == 1 {
+            title.unwrap_or(&panels[0].title).to_string()
+        } else {
+            title.unwrap_or_default().to_string()
+        };
+        scene.text(Text::new(width / 2.0, PAD, t, TITLE_SIZE).anchor(Anchor::Middle, VAlign::Top));
+    }
+    for (i, p) in panels.iter().enumerate() {
+        let px = (left + i as f32 * (pw + between)).round();
+        let py = top.round();
+        let plot = Rect::new(px, py, pw, ph);
+        let (sx, sy) = (xs[i].shifted(px), ys[i].shifted(py));
+        scene.push(Item::Image {
+            rect: plot,
+            raster: fit_raster(&p.raster, pw as u32, ph as u32),
+        });
+        for (level, lines) in &p.contours {
+            let mut labels: Vec<Rect> = Vec::new();
+            for line in lines {
+                let pts: Vec<(f32, f32)> =
+                    line.iter().map(|&(k, l)| (sx.px(k), sy.px(l))).collect();
+                // Every piece long enough to carry it gets the level's value at its middle.
+                let len: f32 = pts
+                    .windows(2)
+                    .map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt())
+                    .sum();
+                let mid = pts.get(pts.len() / 2).copied();
+                scene.push(Item::Line {
+                    points: pts,
+                    color: CONTOUR,
+                    width: 1.3,
+                    dash: None,
+                    clip: Some(plot),
+                });
+                if let (true, Some((x, y))) = (len > 90.0, mid) {
+                    let r =
+                        contour_label(&mut scene, x, y, &format_number(*level, 3), plot, &labels);
+                    labels.extend(r);
+                }
+            }
+        }
+        for line in &p.ridge {
+            let pts: Vec<(f32, f32)> = line.iter().map(|&(k, l)| (sx.px(k), sy.px(l))).collect();
+            scene.push(Item::Line {
+                points: pts.clone(),
+                color: RIDGE,
+                width: 3.5,
+                dash: None,
+                clip: Some(plot),
+            });
+            scene.push(Item::Line {
+                points: pts,
+                color: RIDGE_DASH,
+                width: 2.0,
+                dash: Some((7.0, 4.0)),
+                clip: Some(plot),
+            });
+        }
+        if let Some((k, l, _)) = p.maximum {
+            max_marker(&mut scene, sx.px(k), sy.px(l));
+        }
+        axes::frame(&mut scene, plot);
+        axes::draw(&mut scene, &sx, &xt[i], Side::Bottom, plot.bottom());
+        axes::draw(&mut scene, &sy, &yt[i], Side::Left, plot.x);
+        if panels.len() > 1 {
+            scene.text(
+                Text::new(px + pw / 2.0, py - GAP, p.title.clone(), LABEL_SIZE)
+                    .anchor(Anchor::Middle, VAlign::Bottom),
+            );
+        }
+        let xl_y = plot.bottom() + TICK_LEN + GAP + xtick_h + LABEL_GAP;
+        scene.text(
+            Text::new(px + pw / 2.0, xl_y, KAPPA_LABEL, LABEL_SIZE)
+                .anchor(Anchor::Middle, VAlign::Top),
+        );
+    }
+    // The lambda label, left of the first panel.
+    scene.text(
+        Text::new(PAD, top + ph / 2.0, LAMBDA_LABEL, LABEL_SIZE)
+            .anchor(Anchor::Middle, VAlign::Top)
+            .vertical(),
+    );
+
+    // Colorbar: a 1 x 256 raster of the table, top = high.
+    let bar_rect = Rect::new(bar_x.round(), top.round(), BAR_W, ph);
+    let lut_px: Vec<u8> = bar.lut.iter().rev().flat_map(|c| *c).collect();
+    scene.push(Item::Image {
+        rect: bar_rect,
+        raster: Raster {
+            width: 1,
+            height: LUT_SIZE as u32,
+            rgba: Arc::new(lut_px),
+        },
+    });
+    axes::frame(&mut scene, bar_rect);
+    axes::draw(
+        &mut scene,
+        &cscale.shifted(bar_rect.y),
+        &ct,
+        Side::Right,
+        bar_rect.right(),
+    );
+    scene.text(
+        Text::new(
+            bar_rect.right() + TICK_LEN + GAP + ctick_w + LABEL_GAP,
+            bar_rect.y + ph / 2.0,
+            bar_label,
+            LABEL_SIZE,
+        )
+        .anchor(Anchor::Middle, VAlign::Top)
+        .vertical(),
+    );
+
+    // Legend rows.
+    let mut y = top + ph + TICK_LEN + GAP + xtick_h + LABEL_GAP + label_h + LABEL_GAP;
+    for row in legend_rows {
+        let total: f32 =
+            row.iter().map(|&(_, w)| w).sum::<f32>() + ENTRY_GAP * (row.len() as f32 - 1.0);
+        let mut x = (width - total) / 2.0;
+        for (i, w) in row {
+            let (mark, text) = &entries[i];
+            let cy = y + row_h / 2.0 - GAP / 2.0;
+            match mark {
+                LegendMark::Ridge => {
+                    scene.fill(Rect::new(x, cy - 7.0, SWATCH, 14.0), Rgba::rgb(90, 90, 90));
+                    scene.line(vec![(x + 3.0, cy), (x + SWATCH - 3.0, cy)], RIDGE, 3.5);
+                    scene.push(Item::Line {
+                        points: vec![(x + 3.0, cy), (x + SWATCH - 3.0, cy)],
+                        color: RIDGE_DASH,
+                        width: 2.0,
+                        dash: Some((7.0, 4.0)),
+                        clip: None,
+                    });
+                }
+                LegendMark::Contour => {
+                    scene.fill(Rect::new(x, cy - 7.0, SWATCH, 14.0), Rgba::rgb(90, 90, 90));
+                    scene.line(vec![(x + 3.0, cy), (x + SWATCH - 3.0, cy)], CONTOUR, 1.3);
+                }
+                LegendMark::Max => max_marker(&mut scene, x + SWATCH / 2.0, cy),
+            }
+            scene.text(
+                Text::new(x + SWATCH + GAP, cy, text.clone(), TICK_SIZE)
+                    .anchor(Anchor::Start, VAlign::Middle),
+            );
+            x += w + ENTRY_GAP;
+        }
+        y += row_h;
+    }
+    scene
+}
+
+#[derive(Debug, Clone, Copy)]
+enum LegendMark {
+    Ridge,
+    Contour,
+    Max,
+}
+
+const SWATCH: f32 = 30.0;
+const ENTRY_GAP: f32 = 24.0;
+
+/// Legend entries in rows no wider than `max_w`: (entry index, entry width).
+fn flow(entries: &[(LegendMark, String)], max_w: f32) -> Vec<Vec<(usize, f32)>> {
+    let mut rows: Vec<Vec<(usize, f32)>> = Vec::new();
+    let mut used = 0.0;
+    for (i, (_, text)) in entries.iter().enumerate() {
+        let w = SWATCH + GAP + Text::new(0.0, 0.0, text.clone(), TICK_SIZE).bounds().w;
+        match rows.last_mut() {
+            Some(row) if used + ENTRY_GAP + w <= max_w => {
+                row.push((i, w));
+                used += ENTRY_GAP + w;
+            }
+            _ => {
+                rows.push(vec![(i, w)]);
+                used = w;
+            }
+        }
+    }
+    rows
+}
+
+/// A white ring with a black outline and a black dot: visible on every colormap.
+fn max_marker(scene: &mut Scene, x: f32, y: f32) {
+    scene.push(Item::Circle {
+        cx: x,
+        cy: y,
+        r: 6.5,
+        fill: None,
+        stroke: Some((Rgba::BLACK, 4.5)),
+    });
+    scene.push(Item::Circle {
+        cx: x,
+        cy: y,
+        r: 6.5,
+        fill: None,
+        stroke: Some((Rgba::WHITE, 2.0)),
+    });
+    scene.push(Item::Circle {
+        cx: x,
+        cy: y,
+        r: 1.8,
+        fill: Some(Rgba::BLACK),
+        stroke: None,
+    });
+}
+
+/// The level's value on a translucent plate, kept inside the plot and off the labels already
+/// placed (`taken`); returns where it went, or None when there was no room.
+fn contour_label(
+    scene: &mut Scene,
+    x: f32,
+    y: f32,
+    text: &str,
+    plot: Rect,
+    taken: &[Rect],
+) -> Option<Rect> {
+    let t = Text::new(x, y, text, TICK_SIZE - 2.0).anchor(Anchor::Middle, VAlign::Middle);
+    let b = t.bounds();
+    let dx =
+        (plot.x + 2.0 - (b.x - 3.0)).max(0.0) - ((b.right() + 3.0) - (plot.right() - 2.0)).max(0.0);
+    let dy = (plot.y + 2.0 - (b.y - 2.0)).max(0.0)
+        - ((b.bottom() + 2.0) - (plot.bottom() - 2.0)).max(0.0);
+    let t = Text {
+        x: x + dx,
+        y: y + dy,
+        ..t
+    };
+    let b = t.bounds();
+    let plate = Rect::new(b.x - 3.0, b.y - 1.0, b.w + 6.0, b.h + 2.0);
+    if taken.iter().any(|r| r.overlaps(&plate)) {
+        return None;
+    }
+    scene.fill(plate, Rgba([255, 255, 255, 200]));
+    scene.text(t);
+    Some(plate)
+}
+
+/// Positions of a colour scale's ticks for tests: (value, y offset from the bar top).
+pub fn colorbar_ticks(scale: ColorScale, ph: f32) -> Vec<(f64, f32)> {
+    let s = Scale {
+        lo: scale.lo as f64,
+        hi: scale.hi as f64,
+        log: scale.log,
+        p0: ph,
+        p1: 0.0,
+    };
+    axes::choose(&s, Side::Right)
+        .into_iter()
+        .map(|t| (t.value, s.px(t.value)))
+        .collect()
+}
