@@ -221,15 +221,24 @@ pub fn critical_ratio(
         .iter()
         .filter(|r| (r.lambda - lc).abs() > 1e-3)
         .all(|r| r.interior == (r.lambda < lc));
-    let lc_far = lambda_critical(1e12, 1e-9);
+    // lambda_c grows with kappa_max towards 1/2. Beyond kappa_max ~ 1e9 the central difference
+    // of lambda_critical (step 1e-3 in ln kappa, slope ~ (1 - 2 lambda)/a) sinks below f64
+    // rounding of eta, so the sequence is checked up to 1e8.
+    let far: Vec<f64> = [1e2, 1e4, 1e6, 1e8]
+        .iter()
+        .map(|&k| lambda_critical(k, 1e-9))
+        .collect();
+    let rising = far.windows(2).all(|w| w[0] < w[1]);
+    let lc_far = far[3];
     let second = Claim {
         id: "critical-ratio",
         statement: "above a critical impedance ratio no optimal kappa exists (the paper estimated it by eye)",
         computed: format!(
-            "lambda_c = {lc:.6} for kappa up to {kappa_max:e}; {lc_far:.6} for kappa up to 1e12; the asymptote is 1/2 (eta - 4 lambda/(1+lambda)^2 ~ 4 (1 - 2 lambda)/((1+lambda)^2 a))"
+            "lambda_c = {lc:.6} for kappa up to {kappa_max:e}; lambda_c(kappa_max = 1e2, 1e4, 1e6, 1e8) = {:.6}, {:.6}, {:.6}, {lc_far:.7}; the asymptote is 1/2 (eta - 4 lambda/(1+lambda)^2 ~ 4 (1 - 2 lambda)/((1+lambda)^2 a))",
+            far[0], far[1], far[2]
         ),
-        criterion: "the ridge scan is interior below lambda_c and not above it; lambda_c(1e12) within 1e-3 of 1/2".into(),
-        holds: agree && (lc_far - 0.5).abs() < 1e-3,
+        criterion: "the ridge scan is interior below lambda_c and not above it; lambda_c rises with kappa_max and lambda_c(1e8) is within 1e-5 of 1/2".into(),
+        holds: agree && rising && (lc_far - 0.5).abs() < 1e-5,
     };
     Ok((first, second, rows, lc))
 }

@@ -280,8 +280,8 @@ pub fn map_figure(
             rect: plot,
             raster: fit_raster(&p.raster, pw as u32, ph as u32),
         });
+        let mut labels: Vec<Rect> = Vec::new();
         for (level, lines) in &p.contours {
-            let mut labels: Vec<Rect> = Vec::new();
             for line in lines {
                 let pts: Vec<(f32, f32)> =
                     line.iter().map(|&(k, l)| (sx.px(k), sy.px(l))).collect();

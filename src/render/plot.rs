@@ -71,7 +71,7 @@ pub fn auto_range(values: impl Iterator<Item = f64>, log: bool, floor: Option<f6
             0.5 * hi.abs().max(1.0)
         };
         let lo = match floor {
-            Some(f) if lo >= f => f.max(lo - d),
+            Some(f) if lo >= f => f,
             _ => lo - d,
         };
         (lo, hi + d)
@@ -154,11 +154,13 @@ pub fn line_plot(p: &LinePlot) -> Scene {
         scene.line(vec![(plot.x, y), (plot.right(), y)], grid, 1.0);
     }
     for r in &p.refs {
+        // Vertical lines are labelled at the foot, horizontal ones above the line (below it
+        // when the line runs close to the top).
         let (pts, at) = if r.vertical {
             let x = sx.px(r.value);
             (
                 vec![(x, plot.y), (x, plot.bottom())],
-                (x + GAP, plot.y + GAP),
+                (x + GAP, plot.bottom() - GAP),
             )
         } else {
             let y = sy.px(r.value);
@@ -167,6 +169,7 @@ pub fn line_plot(p: &LinePlot) -> Scene {
                 (plot.x + GAP, y - GAP),
             )
         };
+        let near_top = !r.vertical && at.1 - 24.0 < plot.y;
         scene.push(Item::Line {
             points: pts,
             color: Rgba::rgb(90, 90, 90),
@@ -174,8 +177,9 @@ pub fn line_plot(p: &LinePlot) -> Scene {
             dash: Some((5.0, 4.0)),
             clip: Some(plot),
         });
-        let t = if r.vertical {
-            Text::new(at.0, at.1, r.label.clone(), TICK_SIZE).anchor(Anchor::Start, VAlign::Top)
+        let t = if near_top {
+            Text::new(at.0, at.1 + 2.0 * GAP, r.label.clone(), TICK_SIZE)
+                .anchor(Anchor::Start, VAlign::Top)
         } else {
             Text::new(at.0, at.1, r.label.clone(), TICK_SIZE).anchor(Anchor::Start, VAlign::Bottom)
         };
