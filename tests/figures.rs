@@ -441,3 +441,63 @@ fn small_annotated_map_matches_its_golden_image() {
         "{far} channel values differ by more than 32"
     );
 }
+
+#[test]
+fn panels_side_by_side_share_one_colorbar_and_keep_text_clear() {
+    // The layout of the profile comparison (paper): two panels, one colour scale.
+    let kappa = Axis::new(1e-2, 1e3, 60, true);
+    let lambda = Axis::new(0.0, 1.0, 30, false);
+    let lut = Colormap::Viridis.lut();
+    let scale = ColorScale {
+        lo: 0.0,
+        hi: 1.0,
+        log: false,
+    };
+    let panels: Vec<MapPanel> = ["rigid hammer", "rect:2"]
+        .iter()
+        .map(|t| MapPanel {
+            raster: Raster {
+                width: 60,
+                height: 30,
+                rgba: Arc::new(heatmap(&eta_grid(&kappa, &lambda), 60, 30, &lut, scale)),
+            },
+            kappa,
+            lambda,
+            title: t.to_string(),
+            ridge: Vec::new(),
+            contours: Vec::new(),
+            maximum: Some((1e3, 1.0, 0.99)),
+        })
+        .collect();
+    let bar = ColorBar {
+        lut: lut.clone(),
+        scale,
+        label: ("transmission efficiency η".into(), "η".into()),
+    };
+    let legend = MapLegend {
+        ridge: "optimum".into(),
+        quantity_symbol: "η".into(),
+    };
+    let s = map_figure(&panels, &bar, &legend, Some("by profile"), 360, 260);
+    let plots: Vec<Rect> = s
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Image { rect, raster } if raster.width > 1 => Some(*rect),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(plots.len(), 2);
+    assert!(!plots[0].overlaps(&plots[1]));
+    assert_eq!(
+        s.items
+            .iter()
+            .filter(|i| matches!(i, Item::Image { raster, .. } if raster.width == 1))
+            .count(),
+        1
+    );
+    for p in &plots {
+        assert_clean(&s, Some(*p));
+    }
+    assert!(s.texts().any(|t| t.text == "rect:2") && s.texts().any(|t| t.text == "by profile"));
+}
