@@ -104,6 +104,7 @@ fn map_writes_png_npy_json_and_reports() {
     let out = sweetspot()
         .args([
             "map",
+            "--bare",
             "--backend",
             "cpu",
             "--kappa",
@@ -187,6 +188,7 @@ fn map_pixels_carry_the_colour_of_their_value() {
     sweetspot()
         .args([
             "map",
+            "--bare",
             "--backend",
             "cpu",
             "--kappa",

@@ -36,9 +36,9 @@ pub struct RidgeArgs {
 const LAMBDA_TOL: f64 = 1e-6;
 
 pub fn run(args: RidgeArgs) -> crate::Result<()> {
-    if !(10.0..=1e12).contains(&args.kappa_max) {
+    if !(10.0..=1e8).contains(&args.kappa_max) {
         return Err(
-            InputError::new("--kappa-max", args.kappa_max, "must be between 10 and 1e12").into(),
+            InputError::new("--kappa-max", args.kappa_max, "must be between 10 and 1e8 (beyond 1e8 the slope of eta at kappa_max falls below f64 rounding)").into(),
         );
     }
     if args.kappa_min >= args.kappa_max / 10.0 {
