@@ -1,5 +1,9 @@
-//! What to evaluate: axes, grids and parameter specs.
+//! What to evaluate: axes, grids, parameter distributions and the counter-based random numbers
+//! shared by CPU and GPU.
 
 pub mod axis;
+pub mod dist;
+pub mod rng;
 
 pub use axis::Axis;
+pub use dist::{Bound, Dist};

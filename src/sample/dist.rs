@@ -1,0 +1,463 @@
+//! Distributions of an uncertain input, sampled by inversion: one uniform number `u` in (0, 1)
+//! gives one value, so each uncertain input consumes exactly one u32 of the counter-based
+//! generator (sample/rng.rs) and the GPU twin needs no rejection loop.
+//!
+//! Truncation where physics demands it: a normal input whose quantity must lie above a bound
+//! (a modulus, a density, an area: above 0) is the normal conditioned on lying above it, drawn as
+//! `x = mean + std * Phi^-1(Fa + u (1 - Fa))`, `Fa = Phi((bound - mean)/std)`: exact, no rejection.
+
+/// The lower bound the physics puts on a quantity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    pub min: f64,
+    /// Whether `min` itself is allowed (`>= min`) or not (`> min`).
+    pub inclusive: bool,
+}
+
+impl Bound {
+    pub const POSITIVE: Bound = Bound {
+        min: 0.0,
+        inclusive: false,
+    };
+    pub const NON_NEGATIVE: Bound = Bound {
+        min: 0.0,
+        inclusive: true,
+    };
+    pub const AT_LEAST_ONE: Bound = Bound {
+        min: 1.0,
+        inclusive: true,
+    };
+
+    pub fn admits(&self, v: f64) -> bool {
+        v.is_finite() && (v > self.min || (self.inclusive && v == self.min))
+    }
+
+    /// "greater than 0", "at least 1".
+    pub fn describe(&self) -> String {
+        if self.inclusive {
+            format!("at least {}", self.min)
+        } else {
+            format!("greater than {}", self.min)
+        }
+    }
+}
+
+/// A distribution of one input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dist {
+    Uniform {
+        lo: f64,
+        hi: f64,
+    },
+    /// Normal, truncated below at a bound: `fa = Phi((bound - mean)/std)` (0 when untruncated) and
+    /// `floor`, the least value returned (the bound, or just above it when the bound is excluded):
+    /// the quantile's 1e-9 relative error could otherwise step below the bound at `u -> 0`.
+    Normal {
+        mean: f64,
+        std: f64,
+        fa: f64,
+        floor: f64,
+    },
+    /// Lognormal: `ln x` is normal with mean `ln median` and standard deviation `sigma`.
+    Lognormal {
+        median: f64,
+        sigma: f64,
+    },
+    Triangular {
+        lo: f64,
+        mode: f64,
+        hi: f64,
+    },
+}
+
+/// What is wrong with a distribution: the offending parameter and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistError {
+    pub param: &'static str,
+    pub reason: String,
+}
+
+fn bad(param: &'static str, reason: impl Into<String>) -> DistError {
+    DistError {
+        param,
+        reason: reason.into(),
+    }
+}
+
+impl Dist {
+    pub fn uniform(lo: f64, hi: f64, bound: Bound) -> Result<Dist, DistError> {
+        if hi <= lo {
+            return Err(bad("hi", format!("must be above lo = {lo}")));
+        }
+        if lo < bound.min {
+            return Err(bad(
+                "lo",
+                format!(
+                    "must be {}",
+                    Bound {
+                        inclusive: true,
+                        ..bound
+                    }
+                    .describe()
+                ),
+            ));
+        }
+        Ok(Dist::Uniform { lo, hi })
+    }
+
+    pub fn normal(mean: f64, std: f64, bound: Option<Bound>) -> Result<Dist, DistError> {
+        if std <= 0.0 {
+            return Err(bad(
+                "std",
+                "must be greater than 0 (use a plain number for a fixed value)",
+            ));
+        }
+        let (fa, floor) = match bound {
+            None => (0.0, f64::NEG_INFINITY),
+            Some(b) => {
+                if !b.admits(mean) || mean == b.min {
+                    return Err(bad(
+                        "mean",
+                        format!(
+                            "must be {}",
+                            Bound {
+                                inclusive: false,
+                                ..b
+                            }
+                            .describe()
+                        ),
+                    ));
+                }
+                let floor = if b.inclusive {
+                    b.min
+                } else {
+                    b.min + f64::EPSILON * std
+                };
+                (normal_cdf((b.min - mean) / std), floor)
+            }
+        };
+        Ok(Dist::Normal {
+            mean,
+            std,
+            fa,
+            floor,
+        })
+    }
+
+    pub fn lognormal(median: f64, sigma: f64, bound: Bound) -> Result<Dist, DistError> {
+        if median <= 0.0 {
+            return Err(bad("median", "must be greater than 0"));
+        }
+        if sigma <= 0.0 {
+            return Err(bad(
+                "sigma",
+                "must be greater than 0 (use a plain number for a fixed value)",
+            ));
+        }
+        if bound.min > 0.0 {
+            return Err(bad(
+                "median",
+                format!("a lognormal value can fall below {}", bound.min),
+            ));
+        }
+        Ok(Dist::Lognormal { median, sigma })
+    }
+
+    pub fn triangular(lo: f64, mode: f64, hi: f64, bound: Bound) -> Result<Dist, DistError> {
+        if hi <= lo {
+            return Err(bad("hi", format!("must be above lo = {lo}")));
+        }
+        if !(lo..=hi).contains(&mode) {
+            return Err(bad("mode", format!("must lie in [lo, hi] = [{lo}, {hi}]")));
+        }
+        if lo < bound.min {
+            return Err(bad(
+                "lo",
+                format!(
+                    "must be {}",
+                    Bound {
+                        inclusive: true,
+                        ..bound
+                    }
+                    .describe()
+                ),
+            ));
+        }
+        Ok(Dist::Triangular { lo, mode, hi })
+    }
+
+    /// The value at probability `u` in (0, 1) (the inverse CDF).
+    #[inline(always)]
+    pub fn quantile(&self, u: f64) -> f64 {
+        match *self {
+            Dist::Uniform { lo, hi } => lo + u * (hi - lo),
+            Dist::Normal {
+                mean,
+                std,
+                fa,
+                floor,
+            } => (mean + std * normal_quantile(fa + u * (1.0 - fa))).max(floor),
+            Dist::Lognormal { median, sigma } => median * (sigma * normal_quantile(u)).exp(),
+            Dist::Triangular { lo, mode, hi } => {
+                // CDF: (x-lo)^2/((hi-lo)(mode-lo)) below the mode, 1 - (hi-x)^2/((hi-lo)(hi-mode)) above.
+                let fc = (mode - lo) / (hi - lo);
+                if u < fc {
+                    lo + (u * (hi - lo) * (mode - lo)).sqrt()
+                } else {
+                    hi - ((1.0 - u) * (hi - lo) * (hi - mode)).sqrt()
+                }
+            }
+        }
+    }
+
+    /// The exact mean (for checks and reports).
+    pub fn mean(&self) -> f64 {
+        match *self {
+            Dist::Uniform { lo, hi } => 0.5 * (lo + hi),
+            Dist::Normal { mean, std, fa, .. } => {
+                // E[x | x > b] = mean + std phi(a)/(1 - Phi(a)), a = Phi^-1(fa).
+                if fa == 0.0 {
+                    mean
+                } else {
+                    let a = normal_quantile_refined(fa);
+                    mean + std * normal_pdf(a) / (1.0 - fa)
+                }
+            }
+            Dist::Lognormal { median, sigma } => median * (0.5 * sigma * sigma).exp(),
+            Dist::Triangular { lo, mode, hi } => (lo + mode + hi) / 3.0,
+        }
+    }
+
+    /// The name used in configuration files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Dist::Uniform { .. } => "uniform",
+            Dist::Normal { .. } => "normal",
+            Dist::Lognormal { .. } => "lognormal",
+            Dist::Triangular { .. } => "triangular",
+        }
+    }
+}
+
+/// Standard normal density.
+pub fn normal_pdf(x: f64) -> f64 {
+    (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt()
+}
+
+/// Standard normal CDF `Phi(x) = erfc(-x/sqrt 2)/2` to near f64 precision (set-up code, not hot).
+pub fn normal_cdf(x: f64) -> f64 {
+    0.5 * erfc(-x / std::f64::consts::SQRT_2)
+}
+
+/// Complementary error function: the Maclaurin series of erf for |z| < 2 (terms stay below 3, so
+/// the absolute error is ~1e-16), the continued fraction
+/// `erfc z = exp(-z^2)/sqrt(pi) * 1/(z + (1/2)/(z + 1/(z + (3/2)/(z + ...))))` for z >= 2.
+pub fn erfc(z: f64) -> f64 {
+    if z.is_nan() {
+        return f64::NAN;
+    }
+    if z < 0.0 {
+        return 2.0 - erfc(-z);
+    }
+    if z < 2.0 {
+        // erf z = 2/sqrt(pi) sum (-1)^n z^(2n+1)/(n! (2n+1))
+        let (mut term, mut sum, z2) = (z, z, z * z);
+        for n in 1..200 {
+            term *= -z2 / n as f64;
+            let t = term / (2 * n + 1) as f64;
+            sum += t;
+            if t.abs() < 1e-18 * sum.abs() {
+                break;
+            }
+        }
+        return 1.0 - 2.0 / std::f64::consts::PI.sqrt() * sum;
+    }
+    if z > 27.0 {
+        return 0.0;
+    }
+    // Modified Lentz on the fraction z + a1/(z + a2/(z + ...)), a_k = k/2.
+    let tiny = 1e-300;
+    let mut f = z;
+    let (mut c, mut d) = (z, 0.0);
+    for k in 1..500 {
+        let a = k as f64 / 2.0;
+        d = z + a * d;
+        d = if d.abs() < tiny { tiny } else { d };
+        c = z + a / c;
+        c = if c.abs() < tiny { tiny } else { c };
+        d = 1.0 / d;
+        let delta = c * d;
+        f *= delta;
+        if (delta - 1.0).abs() < 1e-16 {
+            break;
+        }
+    }
+    (-z * z).exp() / std::f64::consts::PI.sqrt() / f
+}
+
+/// Inverse standard normal CDF by Acklam's rational approximations (relative error below
+/// 1.15e-9 over (0, 1)): branch-free apart from the tail test, so the f32 GPU twin is a port.
+#[inline(always)]
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e+01,
+        2.209460984245205e+02,
+        -2.759285104469687e+02,
+        1.383577518672690e+02,
+        -3.066479806614716e+01,
+        2.506628277459239e+00,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e+01,
+        1.615858368580409e+02,
+        -1.556989798598866e+02,
+        6.680131188771972e+01,
+        -1.328068155288572e+01,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-03,
+        -3.223964580411365e-01,
+        -2.400758277161838e+00,
+        -2.549732539343734e+00,
+        4.374664141464968e+00,
+        2.938163982698783e+00,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-03,
+        3.224671290700398e-01,
+        2.445134137142996e+00,
+        3.754408661907416e+00,
+    ];
+    const P_LOW: f64 = 0.02425;
+    if (P_LOW..=1.0 - P_LOW).contains(&p) {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        // Tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)).
+        let (pt, sign) = if p < 0.5 { (p, 1.0) } else { (1.0 - p, -1.0) };
+        let q = (-2.0 * pt.ln()).sqrt();
+        sign * (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    }
+}
+
+/// `normal_quantile` polished by Newton steps on `normal_cdf` (set-up code and tests).
+pub fn normal_quantile_refined(p: f64) -> f64 {
+    let mut x = normal_quantile(p);
+    for _ in 0..3 {
+        let pdf = normal_pdf(x);
+        if pdf == 0.0 {
+            break;
+        }
+        x -= (normal_cdf(x) - p) / pdf;
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_cdf_matches_tabulated_values() {
+        // Phi(0) = 1/2 by symmetry; Phi(-1), Phi(-3), Phi(-6) from the standard tables
+        // (Abramowitz & Stegun 26.2), and erfc(3) = 2.209049699858544e-5.
+        assert_eq!(normal_cdf(0.0), 0.5);
+        assert!((normal_cdf(-1.0) - 0.158_655_253_931_457_05).abs() < 1e-15);
+        assert!((normal_cdf(-3.0) / 1.349_898_031_630_094_6e-3 - 1.0).abs() < 1e-12);
+        assert!((normal_cdf(-6.0) / 9.865_876_450_376_98e-10 - 1.0).abs() < 1e-10);
+        assert!((erfc(3.0) / 2.209_049_699_858_544e-5 - 1.0).abs() < 1e-12);
+        // Continuity where the series hands over to the continued fraction.
+        assert!((erfc(2.0 - 1e-12) - erfc(2.0 + 1e-12)).abs() < 1e-13);
+    }
+
+    #[test]
+    fn acklam_quantile_inverts_the_cdf() {
+        for i in 1..2000 {
+            let p = i as f64 / 2000.0;
+            for p in [p, p * 1e-6] {
+                let x = normal_quantile(p);
+                let exact = normal_quantile_refined(p);
+                assert!(
+                    (x - exact).abs() <= 1.2e-9 * exact.abs() + 1e-14,
+                    "p={p} x={x} exact={exact}"
+                );
+                assert!((normal_cdf(exact) - p).abs() <= 1e-13 * p.max(1e-300).min(1.0) + 1e-16);
+            }
+        }
+    }
+
+    #[test]
+    fn quantiles_reproduce_each_cdf() {
+        // F(Q(u)) = u for the closed-form CDFs of the uniform, triangular and lognormal laws.
+        let t = Dist::triangular(1.0, 2.0, 5.0, Bound::POSITIVE).unwrap();
+        let l = Dist::lognormal(3.0, 0.4, Bound::POSITIVE).unwrap();
+        for i in 1..100 {
+            let u = i as f64 / 100.0;
+            let x = t.quantile(u);
+            let f = if x < 2.0 {
+                (x - 1.0).powi(2) / (4.0 * 1.0)
+            } else {
+                1.0 - (5.0 - x).powi(2) / (4.0 * 3.0)
+            };
+            assert!((f - u).abs() < 1e-12);
+            let y = l.quantile(u);
+            assert!((normal_cdf((y / 3.0).ln() / 0.4) - u).abs() < 1e-8);
+        }
+        assert_eq!(
+            Dist::uniform(2.0, 4.0, Bound::POSITIVE)
+                .unwrap()
+                .quantile(0.25),
+            2.5
+        );
+    }
+
+    #[test]
+    fn truncated_normal_stays_above_its_bound() {
+        // mean/std = 0.5: Phi(-0.5) ~ 31% of the untruncated mass lies below 0 and is cut.
+        let d = Dist::normal(1.0, 2.0, Some(Bound::POSITIVE)).unwrap();
+        let lo = d.quantile(1e-10);
+        assert!(lo > 0.0 && lo < 1e-8, "{lo}");
+        assert!(d.quantile(0.0) > 0.0);
+        assert!(d.quantile(0.5) > 1.0);
+        // Median of the truncated law: Phi((x-1)/2) = Fa + (1-Fa)/2.
+        let Dist::Normal { fa, .. } = d else {
+            unreachable!()
+        };
+        let want = 1.0 + 2.0 * normal_quantile_refined(fa + 0.5 * (1.0 - fa));
+        assert!((d.quantile(0.5) - want).abs() < 1e-8);
+    }
+
+    #[test]
+    fn unphysical_parameters_are_named() {
+        assert_eq!(
+            Dist::uniform(1.0, 1.0, Bound::POSITIVE).unwrap_err().param,
+            "hi"
+        );
+        assert_eq!(
+            Dist::uniform(-1.0, 1.0, Bound::POSITIVE).unwrap_err().param,
+            "lo"
+        );
+        assert_eq!(
+            Dist::normal(-1.0, 1.0, Some(Bound::POSITIVE))
+                .unwrap_err()
+                .param,
+            "mean"
+        );
+        assert_eq!(Dist::normal(1.0, 0.0, None).unwrap_err().param, "std");
+        assert_eq!(
+            Dist::lognormal(0.0, 1.0, Bound::POSITIVE)
+                .unwrap_err()
+                .param,
+            "median"
+        );
+        assert_eq!(
+            Dist::triangular(0.0, 3.0, 2.0, Bound::POSITIVE)
+                .unwrap_err()
+                .param,
+            "mode"
+        );
+    }
+}
