@@ -2,7 +2,9 @@
 //! Every other path (the GPU shaders, the f32 kernels) is checked against this module.
 
 pub mod closed_form;
+pub mod drilling;
 pub mod groups;
 
 pub use closed_form::{closed_form, ClosedForm};
+pub use drilling::{Rig, StiffnessLaw, WobPoint};
 pub use groups::{Physical, Scaled};

@@ -303,7 +303,7 @@ pub fn normal_quantile(p: f64) -> f64 {
         -3.969683028665376e+01,
         2.209460984245205e+02,
         -2.759285104469687e+02,
-        1.383577518672690e+02,
+        1.38357751867269e+02,
         -3.066479806614716e+01,
         2.506628277459239e+00,
     ];
@@ -384,7 +384,7 @@ mod tests {
                     (x - exact).abs() <= 1.2e-9 * exact.abs() + 1e-14,
                     "p={p} x={x} exact={exact}"
                 );
-                assert!((normal_cdf(exact) - p).abs() <= 1e-13 * p.max(1e-300).min(1.0) + 1e-16);
+                assert!((normal_cdf(exact) - p).abs() <= 1e-13 * p.clamp(1e-300, 1.0) + 1e-16);
             }
         }
     }

@@ -4,6 +4,7 @@
 pub mod axis;
 pub mod dist;
 pub mod rng;
+pub mod space;
 
 pub use axis::Axis;
 pub use dist::{Bound, Dist};

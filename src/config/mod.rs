@@ -1,0 +1,734 @@
+//! Drilling configurations in TOML (keys in docs/config.md): hammer, bit, rock, the interface
+//! law K(WOB), the WOB range and the pulse. Any numeric input may be a distribution.
+//!
+//! Every error names the file, the line, the key and the value: unknown keys, missing keys,
+//! wrong types and unphysical values alike.
+
+pub mod tree;
+
+use std::path::Path;
+
+use toml::Spanned;
+
+use crate::sample::axis::{Axis, Domain};
+use crate::sample::dist::{Bound, Dist};
+use crate::sample::space::{self, LawShape, Space, UncertainInput};
+use crate::InputError;
+use tree::{Kind, Node};
+
+/// A numeric input: a number or a distribution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    Fixed(f64),
+    Dist(Dist),
+}
+
+impl Value {
+    /// The nominal value: the number, or the distribution's mean.
+    pub fn nominal(&self) -> f64 {
+        match self {
+            Value::Fixed(v) => *v,
+            Value::Dist(d) => d.mean(),
+        }
+    }
+}
+
+/// A numeric input and where it was written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    /// Dotted key, `rock.modulus`, `interface.points[2][1]`.
+    pub key: String,
+    pub line: usize,
+    pub value: Value,
+}
+
+/// Something given at a line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Located<T> {
+    pub value: T,
+    pub key: String,
+    pub line: usize,
+}
+
+/// A parsed, validated configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    /// The file's name as the user gave it (for messages).
+    pub file: String,
+    /// One input per slot of `sample::space` (absent optional inputs hold their defaults).
+    pub params: Vec<Param>,
+    pub law: LawShape,
+    pub hole_from_bit: bool,
+    /// `interface.wob_ref` given (always for the power law).
+    pub has_wob_ref: bool,
+    pub wob_range: Option<Located<Axis>>,
+    pub bit_length: Option<Param>,
+    pub gamma: Option<Param>,
+    pub pulse: Option<Located<String>>,
+}
+
+/// Known keys of each section.
+const SECTIONS: &[(&str, &[&str])] = &[
+    ("hammer", &["mass", "impact_velocity", "frequency"]),
+    ("bit", &["modulus", "density", "area", "length"]),
+    (
+        "rock",
+        &[
+            "modulus",
+            "density",
+            "area",
+            "specific_energy",
+            "threshold",
+            "hole_area",
+        ],
+    ),
+    (
+        "interface",
+        &[
+            "law",
+            "stiffness_ref",
+            "wob_ref",
+            "exponent",
+            "points",
+            "gamma",
+        ],
+    ),
+    ("wob", &["range"]),
+    ("pulse", &["spec"]),
+];
+
+type Table = [(Spanned<String>, Node)];
+
+struct Ctx<'a> {
+    text: &'a str,
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn line(&self, at: usize) -> usize {
+        tree::line_of(self.text, at)
+    }
+
+    /// `FILE:LINE: KEY VALUE: REASON` (just `FILE:LINE: KEY: REASON` without a value).
+    fn err(&self, at: usize, key: &str, value: &str, reason: impl Into<String>) -> InputError {
+        if value.is_empty() {
+            InputError::new(format!("{}:{}:", self.file, self.line(at)), key, reason)
+        } else {
+            InputError::new(
+                format!("{}:{}: {key}", self.file, self.line(at)),
+                value,
+                reason,
+            )
+        }
+    }
+
+    /// `= <source text>` of a node, shortened.
+    fn shown(&self, node: &Node) -> String {
+        let src = self.text.get(node.span.clone()).unwrap_or("").trim();
+        let src: String = if src.chars().count() > 60 {
+            src.chars().take(57).collect::<String>() + "..."
+        } else {
+            src.to_string()
+        };
+        format!("= {src}")
+    }
+
+    fn bad(&self, key: &str, node: &Node, reason: impl Into<String>) -> InputError {
+        self.err(node.span.start, key, &self.shown(node), reason)
+    }
+}
+
+fn get<'t>(table: &'t Table, name: &str) -> Option<&'t (Spanned<String>, Node)> {
+    table.iter().find(|(k, _)| k.get_ref() == name)
+}
+
+impl Config {
+    /// Reads and parses a configuration file; `flag` names the option that gave the path.
+    pub fn load(flag: &str, path: &Path) -> Result<Config, InputError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(flag, path.display(), format!("cannot be read ({e})")))?;
+        Config::parse(&path.display().to_string(), &text)
+    }
+
+    /// Parses configuration text; `file` names it in messages.
+    pub fn parse(file: &str, text: &str) -> Result<Config, InputError> {
+        let ctx = Ctx { text, file };
+        let root = tree::parse(text).map_err(|(msg, at)| {
+            let msg: Vec<&str> = msg
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect();
+            InputError::new(
+                format!("{file}:{}:", ctx.line(at)),
+                "TOML syntax",
+                msg.join("; "),
+            )
+        })?;
+        let Kind::Table(top) = &root.kind else {
+            return Err(InputError::new(file, "", "not a TOML table"));
+        };
+        // Sections: known names, tables, known keys.
+        for (k, node) in top.iter() {
+            let Some((_, keys)) = SECTIONS.iter().find(|(s, _)| s == k.get_ref()) else {
+                let names: Vec<&str> = SECTIONS.iter().map(|s| s.0).collect();
+                return Err(ctx.err(
+                    k.span().start,
+                    k.get_ref(),
+                    "",
+                    format!("unknown section (known: {})", names.join(", ")),
+                ));
+            };
+            let Kind::Table(entries) = &node.kind else {
+                return Err(ctx.bad(
+                    k.get_ref(),
+                    node,
+                    format!(
+                        "expected a section [{}], found {}",
+                        k.get_ref(),
+                        node.kind.describe()
+                    ),
+                ));
+            };
+            for (e, _) in entries {
+                if !keys.contains(&e.get_ref().as_str()) {
+                    return Err(ctx.err(
+                        e.span().start,
+                        &format!("{}.{}", k.get_ref(), e.get_ref()),
+                        "",
+                        format!(
+                            "unknown key (known in [{}]: {})",
+                            k.get_ref(),
+                            keys.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+        let section = |name: &str, required: bool| -> Result<Option<(&Table, usize)>, InputError> {
+            match get(top, name) {
+                Some((k, node)) => match &node.kind {
+                    Kind::Table(t) => Ok(Some((t.as_slice(), k.span().start))),
+                    _ => unreachable!("checked above"),
+                },
+                None if required => Err(InputError::new(
+                    format!("{file}: [{name}]"),
+                    "(missing)",
+                    "required section",
+                )),
+                None => Ok(None),
+            }
+        };
+        let (hammer, hammer_at) = section("hammer", true)?.expect("required");
+        let (bit, bit_at) = section("bit", true)?.expect("required");
+        let (rock, rock_at) = section("rock", true)?.expect("required");
+        let (iface, iface_at) = section("interface", true)?.expect("required");
+
+        let required = |t: &Table, at: usize, sec: &str, name: &str, bound: Bound| {
+            let key = format!("{sec}.{name}");
+            match get(t, name) {
+                Some((_, node)) => number_leaf(&ctx, &key, node, bound),
+                None => Err(ctx.err(at, &key, "(missing)", format!("required in [{sec}]"))),
+            }
+        };
+        let optional = |t: &Table, sec: &str, name: &str, bound: Bound| {
+            get(t, name)
+                .map(|(_, node)| number_leaf(&ctx, &format!("{sec}.{name}"), node, bound))
+                .transpose()
+        };
+        let fixed = |key: &str, v: f64| Param {
+            key: key.into(),
+            line: 0,
+            value: Value::Fixed(v),
+        };
+        let p = Bound::POSITIVE;
+        let mut params = vec![
+            required(hammer, hammer_at, "hammer", "mass", p)?,
+            required(hammer, hammer_at, "hammer", "impact_velocity", p)?,
+            required(hammer, hammer_at, "hammer", "frequency", p)?,
+            required(bit, bit_at, "bit", "modulus", p)?,
+            required(bit, bit_at, "bit", "density", p)?,
+            required(bit, bit_at, "bit", "area", p)?,
+            required(rock, rock_at, "rock", "modulus", p)?,
+            required(rock, rock_at, "rock", "density", p)?,
+            required(rock, rock_at, "rock", "area", p)?,
+            required(rock, rock_at, "rock", "specific_energy", p)?,
+            optional(rock, "rock", "threshold", Bound::NON_NEGATIVE)?
+                .unwrap_or_else(|| fixed("rock.threshold", 0.0)),
+        ];
+        let hole = optional(rock, "rock", "hole_area", p)?;
+        let hole_from_bit = hole.is_none();
+        params.push(hole.unwrap_or_else(|| fixed("rock.hole_area", f64::NAN)));
+        let bit_length = optional(bit, "bit", "length", p)?;
+        let gamma = optional(iface, "interface", "gamma", Bound::AT_LEAST_ONE)?;
+
+        // The interface law.
+        let law_name = match get(iface, "law") {
+            Some((_, node)) => match &node.kind {
+                Kind::Str(s) => (s.as_str(), node),
+                _ => {
+                    return Err(ctx.bad(
+                        "interface.law",
+                        node,
+                        format!(
+                            "expected \"power\" or \"table\", found {}",
+                            node.kind.describe()
+                        ),
+                    ))
+                }
+            },
+            None => {
+                return Err(ctx.err(
+                    iface_at,
+                    "interface.law",
+                    "(missing)",
+                    "required in [interface] (\"power\" or \"table\")",
+                ))
+            }
+        };
+        let not_for = |name: &str, law: &str| -> Result<(), InputError> {
+            match get(iface, name) {
+                Some((k, _)) => Err(ctx.err(
+                    k.span().start,
+                    &format!("interface.{name}"),
+                    "",
+                    format!("is not a key of law = \"{law}\""),
+                )),
+                None => Ok(()),
+            }
+        };
+        let (law, has_wob_ref) = match law_name.0 {
+            "power" => {
+                not_for("points", "power")?;
+                params.push(required(iface, iface_at, "interface", "stiffness_ref", p)?);
+                params.push(required(iface, iface_at, "interface", "wob_ref", p)?);
+                params.push(required(iface, iface_at, "interface", "exponent", p)?);
+                (LawShape::Power, true)
+            }
+            "table" => {
+                not_for("stiffness_ref", "table")?;
+                not_for("exponent", "table")?;
+                params.push(fixed("interface.stiffness_ref", f64::NAN));
+                let wob_ref = optional(iface, "interface", "wob_ref", p)?;
+                let has = wob_ref.is_some();
+                params.push(wob_ref.unwrap_or_else(|| fixed("interface.wob_ref", f64::NAN)));
+                params.push(fixed("interface.exponent", f64::NAN));
+                let Some((_, points)) = get(iface, "points") else {
+                    return Err(ctx.err(
+                        iface_at,
+                        "interface.points",
+                        "(missing)",
+                        "required with law = \"table\": [[wob, K], ...]",
+                    ));
+                };
+                let (wob, ks) = table_points(&ctx, points)?;
+                if let Some(w) = params.get(space::WOB_REF).filter(|_| has) {
+                    let v = w.value.nominal();
+                    if v < wob[0] || v > wob[wob.len() - 1] {
+                        return Err(InputError::new(
+                            format!("{file}:{}: interface.wob_ref", w.line),
+                            format!("= {v}"),
+                            format!(
+                                "lies outside the table's WOB range {}..{}",
+                                wob[0],
+                                wob[wob.len() - 1]
+                            ),
+                        ));
+                    }
+                    if matches!(w.value, Value::Dist(_)) {
+                        return Err(InputError::new(
+                            format!("{file}:{}: interface.wob_ref", w.line),
+                            "(a distribution)",
+                            "must be a number with law = \"table\"",
+                        ));
+                    }
+                }
+                params.extend(ks);
+                (LawShape::Table { wob }, has)
+            }
+            other => {
+                return Err(ctx.bad(
+                    "interface.law",
+                    law_name.1,
+                    format!("unknown law {other:?} (\"power\" or \"table\")"),
+                ))
+            }
+        };
+
+        // [wob] range.
+        let wob_range = match section("wob", false)? {
+            None => None,
+            Some((t, at)) => match get(t, "range") {
+                None => {
+                    return Err(ctx.err(
+                        at,
+                        "wob.range",
+                        "(missing)",
+                        "required in [wob]: \"LO:HI:N\" in N",
+                    ))
+                }
+                Some((_, node)) => {
+                    let Kind::Str(s) = &node.kind else {
+                        return Err(ctx.bad(
+                            "wob.range",
+                            node,
+                            format!(
+                                "expected a string \"LO:HI:N\", found {}",
+                                node.kind.describe()
+                            ),
+                        ));
+                    };
+                    let axis = Axis::parse("wob.range", s, Domain::Positive)
+                        .map_err(|e| ctx.bad("wob.range", node, e.reason))?;
+                    if let LawShape::Table { wob } = &law {
+                        if axis.lo < wob[0] || axis.hi > wob[wob.len() - 1] {
+                            return Err(ctx.bad(
+                                "wob.range",
+                                node,
+                                format!(
+                                    "leaves the table's WOB range {}..{}",
+                                    wob[0],
+                                    wob[wob.len() - 1]
+                                ),
+                            ));
+                        }
+                    }
+                    Some(Located {
+                        value: axis,
+                        key: "wob.range".into(),
+                        line: ctx.line(node.span.start),
+                    })
+                }
+            },
+        };
+        let pulse = match section("pulse", false)? {
+            None => None,
+            Some((t, _)) => match get(t, "spec") {
+                None => None,
+                Some((_, node)) => match &node.kind {
+                    Kind::Str(s) => Some(Located {
+                        value: s.clone(),
+                        key: "pulse.spec".into(),
+                        line: ctx.line(node.span.start),
+                    }),
+                    _ => {
+                        return Err(ctx.bad(
+                            "pulse.spec",
+                            node,
+                            format!(
+                                "expected a string such as \"exp\", found {}",
+                                node.kind.describe()
+                            ),
+                        ))
+                    }
+                },
+            },
+        };
+        Ok(Config {
+            file: file.to_string(),
+            params,
+            law,
+            hole_from_bit,
+            has_wob_ref,
+            wob_range,
+            bit_length,
+            gamma,
+            pulse,
+        })
+    }
+
+    /// The one place that decides whether the closed form (rigid hammer `exp` pulse, one pass,
+    /// gamma = inf) can evaluate this configuration. Inputs that need the transient solver
+    /// (MODEL.md §3 gamma, §5 bit length, §2 other pulses) are refused here, naming the key.
+    pub fn closed_form_only(&self) -> Result<(), InputError> {
+        let refuse = |key: &str, line: usize, value: String, what: &str| {
+            Err(InputError::new(
+                format!("{}:{line}: {key}", self.file),
+                value,
+                format!("{what} needs the transient solver, which this build does not have (the closed form is for a rigid hammer, one pass, gamma = inf)"),
+            ))
+        };
+        if let Some(l) = &self.bit_length {
+            return refuse(
+                &l.key,
+                l.line,
+                show_value(&l.value),
+                "a bit length (multiple passes)",
+            );
+        }
+        if let Some(g) = &self.gamma {
+            if g.value != Value::Fixed(f64::INFINITY) {
+                return refuse(
+                    &g.key,
+                    g.line,
+                    show_value(&g.value),
+                    "a finite unloading slope gamma",
+                );
+            }
+        }
+        if let Some(p) = &self.pulse {
+            if p.value != "exp" {
+                return refuse(
+                    &p.key,
+                    p.line,
+                    format!("= {:?}", p.value),
+                    "an impact profile other than \"exp\"",
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The sampling space: nominal values in the slots and the uncertain inputs.
+    pub fn space(&self) -> Space {
+        let mut uncertain = Vec::new();
+        for (slot, p) in self.params.iter().enumerate() {
+            if let Value::Dist(d) = p.value {
+                uncertain.push(UncertainInput {
+                    slot,
+                    dist: d,
+                    key: p.key.clone(),
+                });
+            }
+        }
+        Space {
+            base: self.params.iter().map(|p| p.value.nominal()).collect(),
+            uncertain,
+            law: self.law.clone(),
+            hole_from_bit: self.hole_from_bit,
+        }
+    }
+
+    /// The reference WOB at which `mc` evaluates without `--wob`.
+    pub fn wob_ref(&self) -> Option<f64> {
+        self.has_wob_ref
+            .then(|| self.params[space::WOB_REF].value.nominal())
+    }
+
+    /// Checks a WOB given on the command line against the law.
+    pub fn check_wob(&self, flag: &str, wob: f64) -> Result<f64, InputError> {
+        let w = crate::sample::axis::check_value(flag, wob, Domain::Positive)?;
+        if let LawShape::Table { wob: pts } = &self.law {
+            if w < pts[0] || w > pts[pts.len() - 1] {
+                return Err(InputError::new(
+                    flag,
+                    w,
+                    format!(
+                        "lies outside the table's WOB range {}..{}",
+                        pts[0],
+                        pts[pts.len() - 1]
+                    ),
+                ));
+            }
+        }
+        Ok(w)
+    }
+}
+
+fn show_value(v: &Value) -> String {
+    match v {
+        Value::Fixed(x) => format!("= {x}"),
+        Value::Dist(d) => format!("= {{ dist = {:?}, .. }}", d.name()),
+    }
+}
+
+/// A plain number (integer or float), finite, in `bound`.
+fn plain_number(
+    ctx: &Ctx,
+    key: &str,
+    node: &Node,
+    bound: Option<Bound>,
+    allow_inf: bool,
+) -> Result<f64, InputError> {
+    let v = match node.kind {
+        Kind::Int(i) => i as f64,
+        Kind::Float(f) => f,
+        _ => {
+            return Err(ctx.bad(
+                key,
+                node,
+                format!("expected a number, found {}", node.kind.describe()),
+            ))
+        }
+    };
+    if v.is_nan() || (v.is_infinite() && !(allow_inf && v > 0.0)) {
+        return Err(ctx.bad(key, node, "must be finite"));
+    }
+    if let Some(b) = bound {
+        if !(b.admits(v) || (allow_inf && v == f64::INFINITY)) {
+            return Err(ctx.bad(key, node, format!("must be {}", b.describe())));
+        }
+    }
+    Ok(v)
+}
+
+/// A numeric leaf: a number in `bound`, or a distribution table (truncated to `bound`).
+fn number_leaf(ctx: &Ctx, key: &str, node: &Node, bound: Bound) -> Result<Param, InputError> {
+    let line = ctx.line(node.span.start);
+    // gamma -> inf is the paper's case (MODEL.md §3): TOML's `inf` is accepted there.
+    let allow_inf = bound == Bound::AT_LEAST_ONE;
+    let value = match &node.kind {
+        Kind::Int(_) | Kind::Float(_) => Value::Fixed(plain_number(ctx, key, node, Some(bound), allow_inf)?),
+        Kind::Table(t) => Value::Dist(distribution(ctx, key, node, t, bound)?),
+        _ => {
+            return Err(ctx.bad(key, node, format!(
+                "expected a number or a distribution {{ dist = \"uniform\", lo = .., hi = .. }}, found {}",
+                node.kind.describe()
+            )))
+        }
+    };
+    Ok(Param {
+        key: key.to_string(),
+        line,
+        value,
+    })
+}
+
+/// `{ dist = "...", ... }`.
+fn distribution(
+    ctx: &Ctx,
+    key: &str,
+    node: &Node,
+    t: &Table,
+    bound: Bound,
+) -> Result<Dist, InputError> {
+    const KINDS: &[(&str, &[&str])] = &[
+        ("uniform", &["lo", "hi"]),
+        ("normal", &["mean", "std"]),
+        ("lognormal", &["median", "sigma"]),
+        ("triangular", &["lo", "mode", "hi"]),
+    ];
+    let names = || KINDS.iter().map(|k| k.0).collect::<Vec<_>>().join(", ");
+    let Some((_, dn)) = get(t, "dist") else {
+        return Err(ctx.bad(
+            &format!("{key}.dist"),
+            node,
+            format!(
+                "missing: a distribution table needs dist = one of {}",
+                names()
+            ),
+        ));
+    };
+    let Kind::Str(kind) = &dn.kind else {
+        return Err(ctx.bad(
+            &format!("{key}.dist"),
+            dn,
+            format!("expected one of {}, found {}", names(), dn.kind.describe()),
+        ));
+    };
+    let Some((_, params)) = KINDS.iter().find(|k| k.0 == kind) else {
+        return Err(ctx.bad(
+            &format!("{key}.dist"),
+            dn,
+            format!("unknown distribution (one of {})", names()),
+        ));
+    };
+    for (k, _) in t {
+        if k.get_ref() != "dist" && !params.contains(&k.get_ref().as_str()) {
+            return Err(ctx.err(
+                k.span().start,
+                &format!("{key}.{}", k.get_ref()),
+                "",
+                format!(
+                    "unknown key of a {kind} distribution (it takes {})",
+                    params.join(", ")
+                ),
+            ));
+        }
+    }
+    let mut vals = Vec::new();
+    for name in params.iter() {
+        let sub = format!("{key}.{name}");
+        match get(t, name) {
+            Some((_, n)) => vals.push(plain_number(ctx, &sub, n, None, false)?),
+            None => {
+                return Err(ctx.bad(
+                    &sub,
+                    node,
+                    format!("missing: a {kind} distribution takes {}", params.join(", ")),
+                ))
+            }
+        }
+    }
+    let d = match kind.as_str() {
+        "uniform" => Dist::uniform(vals[0], vals[1], bound),
+        "normal" => Dist::normal(vals[0], vals[1], Some(bound)),
+        "lognormal" => Dist::lognormal(vals[0], vals[1], bound),
+        _ => Dist::triangular(vals[0], vals[1], vals[2], bound),
+    };
+    d.map_err(|e| {
+        let sub = format!("{key}.{}", e.param);
+        match get(t, e.param) {
+            Some((_, n)) => ctx.bad(&sub, n, e.reason),
+            None => ctx.bad(&sub, node, e.reason),
+        }
+    })
+}
+
+/// `points = [[wob, K], ...]`: WOB plain and ascending, K a number or a distribution.
+fn table_points(ctx: &Ctx, node: &Node) -> Result<(Vec<f64>, Vec<Param>), InputError> {
+    let key = "interface.points";
+    let Kind::Array(rows) = &node.kind else {
+        return Err(ctx.bad(
+            key,
+            node,
+            format!(
+                "expected an array [[wob, K], ...], found {}",
+                node.kind.describe()
+            ),
+        ));
+    };
+    if rows.len() < 2 {
+        return Err(ctx.bad(key, node, "needs at least two points [wob, K]"));
+    }
+    let (mut wob, mut ks) = (Vec::new(), Vec::new());
+    for (i, row) in rows.iter().enumerate() {
+        let rk = format!("{key}[{i}]");
+        let Kind::Array(pair) = &row.kind else {
+            return Err(ctx.bad(
+                &rk,
+                row,
+                format!("expected a pair [wob, K], found {}", row.kind.describe()),
+            ));
+        };
+        if pair.len() != 2 {
+            return Err(ctx.bad(
+                &rk,
+                row,
+                format!("expected a pair [wob, K], found {} elements", pair.len()),
+            ));
+        }
+        let w = plain_number(
+            ctx,
+            &format!("{rk}[0]"),
+            &pair[0],
+            Some(Bound::POSITIVE),
+            false,
+        )?;
+        if let Some(&prev) = wob.last() {
+            if w <= prev {
+                return Err(ctx.bad(
+                    &format!("{rk}[0]"),
+                    &pair[0],
+                    format!("WOB must increase along the table (previous point: {prev})"),
+                ));
+            }
+        }
+        let k = number_leaf(ctx, &format!("{rk}[1]"), &pair[1], Bound::POSITIVE)?;
+        if let Some(prev) = ks.last().map(|p: &Param| p.value.nominal()) {
+            if k.value.nominal() < prev {
+                return Err(ctx.bad(
+                    &format!("{rk}[1]"),
+                    &pair[1],
+                    format!("K must not decrease with WOB (MODEL.md §6; previous point: {prev})"),
+                ));
+            }
+        }
+        wob.push(w);
+        ks.push(k);
+    }
+    Ok((wob, ks))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,278 @@
+//! Configuration parsing: the examples, the schema, and one message per kind of mistake.
+
+use super::*;
+
+const MINIMAL: &str = r#"
+[hammer]
+mass = 10
+impact_velocity = 8.0
+frequency = 30.0
+
+[bit]
+modulus = 210e9
+density = 7850.0
+area = 3e-3
+
+[rock]
+modulus = 60e9
+density = 2700.0
+area = 6e-3
+specific_energy = 2e8
+
+[interface]
+law = "power"
+stiffness_ref = 2e9
+wob_ref = 1e4
+exponent = 0.5
+
+[wob]
+range = "1e3:5e4:20"
+"#;
+
+fn err(text: &str) -> String {
+    Config::parse("t.toml", text).unwrap_err().to_string()
+}
+
+/// MINIMAL with `old` replaced by `new` (which must occur).
+fn edit(old: &str, new: &str) -> String {
+    assert!(MINIMAL.contains(old), "{old}");
+    MINIMAL.replacen(old, new, 1)
+}
+
+#[test]
+fn examples_parse_and_evaluate_with_the_closed_form() {
+    for name in ["dth_granite.toml", "paper_fe.toml"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples")
+            .join(name);
+        let c = Config::load("--config", &path).unwrap();
+        c.closed_form_only().unwrap();
+        assert!(c.wob_range.is_some());
+    }
+}
+
+#[test]
+fn paper_example_reproduces_the_papers_scales() {
+    // The paper's FE study has T* = 2e-5 s and F* = 2e5 N (MODEL.md §2, texp).
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper_fe.toml");
+    let c = Config::load("--config", &path).unwrap();
+    let s = c.space();
+    let rig = s.rig(&s.base);
+    let sc = rig.physical(1.0).scaled();
+    assert!(
+        (sc.time_scale / 2e-5 - 1.0).abs() < 1e-3,
+        "{}",
+        sc.time_scale
+    );
+    assert!(
+        (sc.force_scale / 2e5 - 1.0).abs() < 1e-3,
+        "{}",
+        sc.force_scale
+    );
+}
+
+#[test]
+fn minimal_config_has_no_uncertain_inputs_and_integer_mass() {
+    let c = Config::parse("t.toml", MINIMAL).unwrap();
+    let s = c.space();
+    assert!(s.uncertain.is_empty());
+    assert_eq!(s.base[space::HAMMER_MASS], 10.0);
+    assert!(c.hole_from_bit);
+    assert_eq!(s.rig(&s.base).hole_area, 3e-3);
+    assert_eq!(c.wob_ref(), Some(1e4));
+}
+
+#[test]
+fn distributions_are_read_with_their_keys() {
+    let c = Config::parse(
+        "t.toml",
+        &edit(
+            "modulus = 60e9",
+            "modulus = { dist = \"uniform\", lo = 50e9, hi = 70e9 }",
+        ),
+    )
+    .unwrap();
+    let s = c.space();
+    assert_eq!(s.uncertain.len(), 1);
+    assert_eq!(s.uncertain[0].key, "rock.modulus");
+    assert_eq!(s.uncertain[0].slot, space::ROCK_MODULUS);
+    assert_eq!(s.base[space::ROCK_MODULUS], 60e9);
+}
+
+#[test]
+fn unknown_keys_name_key_and_line() {
+    let e = err(&edit(
+        "frequency = 30.0",
+        "frequency = 30.0\nfrequencyy = 3",
+    ));
+    assert!(
+        e.starts_with("t.toml:6: hammer.frequencyy: unknown key"),
+        "{e}"
+    );
+    assert!(e.contains("unknown key"), "{e}");
+    let e = err(&format!("{MINIMAL}\n[drill]\nx = 1\n"));
+    assert!(e.starts_with("t.toml:27: drill: unknown section"), "{e}");
+}
+
+#[test]
+fn missing_keys_name_the_key_and_its_section() {
+    let e = err(&edit("mass = 10\n", ""));
+    assert!(e.starts_with("t.toml:2: hammer.mass (missing)"), "{e}");
+    let e = err(&edit("law = \"power\"\n", ""));
+    assert!(e.contains("interface.law (missing)"), "{e}");
+    let e = err(&MINIMAL.replace("[bit]", "[bitt]"));
+    assert!(e.contains("bitt") && e.contains("unknown section"), "{e}");
+    let no_rock = MINIMAL.replace(
+        "[rock]\nmodulus = 60e9\ndensity = 2700.0\narea = 6e-3\nspecific_energy = 2e8\n",
+        "",
+    );
+    assert!(
+        err(&no_rock).contains("[rock] (missing)"),
+        "{}",
+        err(&no_rock)
+    );
+}
+
+#[test]
+fn wrong_types_name_key_line_and_value() {
+    let e = err(&edit("mass = 10", "mass = \"ten\""));
+    assert!(e.starts_with("t.toml:3: hammer.mass = \"ten\""), "{e}");
+    assert!(e.contains("found a string"), "{e}");
+    let e = err(&edit("range = \"1e3:5e4:20\"", "range = 5"));
+    assert!(
+        e.contains("wob.range = 5") && e.contains("expected a string"),
+        "{e}"
+    );
+    let e = err(&edit("law = \"power\"", "law = 1"));
+    assert!(e.contains("interface.law = 1"), "{e}");
+    let e = err(&format!("pulse = 3\n{MINIMAL}"));
+    assert!(
+        e.starts_with("t.toml:1: pulse = 3: expected a section [pulse]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unphysical_values_are_refused() {
+    let e = err(&edit("density = 7850.0", "density = -7850.0"));
+    assert!(
+        e.starts_with("t.toml:9: bit.density = -7850.0: must be greater than 0"),
+        "{e}"
+    );
+    let e = err(&edit("exponent = 0.5", "exponent = 0"));
+    assert!(e.contains("interface.exponent = 0"), "{e}");
+    let e = err(&edit("area = 6e-3", "area = nan"));
+    assert!(e.contains("rock.area = nan: must be finite"), "{e}");
+    let e = err(&edit("range = \"1e3:5e4:20\"", "range = \"5e4:1e3:20\""));
+    assert!(e.contains("wob.range") && e.contains("reversed"), "{e}");
+    let e = err(&edit(
+        "modulus = 60e9",
+        "modulus = { dist = \"normal\", mean = -1e9, std = 1e9 }",
+    ));
+    assert!(e.contains("t.toml:13: rock.modulus.mean = -1e9"), "{e}");
+    let e = err(&edit(
+        "modulus = 60e9",
+        "modulus = { dist = \"uniform\", lo = 70e9, hi = 50e9 }",
+    ));
+    assert!(e.contains("rock.modulus.hi"), "{e}");
+    let e = err(&edit(
+        "modulus = 60e9",
+        "modulus = { dist = \"gauss\", mean = 1 }",
+    ));
+    assert!(
+        e.contains("rock.modulus.dist") && e.contains("unknown distribution"),
+        "{e}"
+    );
+    let e = err(&edit(
+        "modulus = 60e9",
+        "modulus = { dist = \"normal\", mean = 1e9 }",
+    ));
+    assert!(
+        e.contains("rock.modulus.std") && e.contains("missing"),
+        "{e}"
+    );
+    let e = err(&edit(
+        "modulus = 60e9",
+        "modulus = { dist = \"normal\", mean = 1e9, std = 1, lo = 3 }",
+    ));
+    assert!(
+        e.contains("rock.modulus.lo") && e.contains("unknown key"),
+        "{e}"
+    );
+}
+
+#[test]
+fn syntax_errors_give_the_line() {
+    let e = err(&edit("mass = 10", "mass = = 10"));
+    assert!(e.starts_with("t.toml:3: TOML syntax: "), "{e}");
+    assert!(!e.contains('\n'), "{e}");
+}
+
+#[test]
+fn table_law_is_validated() {
+    let table = "law = \"table\"\npoints = [[1e3, 1e9], [1e4, 3e9], [5e4, 6e9]]";
+    let base = edit(
+        "law = \"power\"\nstiffness_ref = 2e9\nwob_ref = 1e4\nexponent = 0.5",
+        table,
+    );
+    let c = Config::parse("t.toml", &base).unwrap();
+    let s = c.space();
+    assert_eq!(s.stiffness(&s.base, 5.5e3), 2e9);
+    assert_eq!(c.wob_ref(), None);
+    let e = err(&base.replace("[1e4, 3e9]", "[1e4, 0.5e9]"));
+    assert!(
+        e.contains("interface.points[1][1]") && e.contains("must not decrease"),
+        "{e}"
+    );
+    let e = err(&base.replace("[1e4, 3e9]", "[1e2, 3e9]"));
+    assert!(
+        e.contains("interface.points[1][0]") && e.contains("increase"),
+        "{e}"
+    );
+    let e = err(&base.replace("[1e4, 3e9]", "[1e4]"));
+    assert!(
+        e.contains("interface.points[1]") && e.contains("pair"),
+        "{e}"
+    );
+    let e = err(&base.replace("1e3:5e4:20", "1e2:5e4:20"));
+    assert!(e.contains("wob.range") && e.contains("table"), "{e}");
+    let e = err(&base.replace("law = \"table\"", "law = \"table\"\nexponent = 1"));
+    assert!(
+        e.contains("interface.exponent") && e.contains("not a key of law"),
+        "{e}"
+    );
+    let e = err(&edit("law = \"power\"", "law = \"linear\""));
+    assert!(
+        e.contains("interface.law") && e.contains("unknown law"),
+        "{e}"
+    );
+}
+
+#[test]
+fn transient_only_inputs_parse_but_are_refused_for_the_closed_form() {
+    for (old, new, key) in [
+        ("area = 3e-3", "area = 3e-3\nlength = 1.2", "bit.length"),
+        (
+            "exponent = 0.5",
+            "exponent = 0.5\ngamma = 5",
+            "interface.gamma",
+        ),
+        ("[wob]", "[pulse]\nspec = \"rect:2\"\n[wob]", "pulse.spec"),
+    ] {
+        let c = Config::parse("t.toml", &edit(old, new)).unwrap();
+        let e = c.closed_form_only().unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains("transient solver"), "{e}");
+    }
+    // gamma = inf is the paper's case and the closed form's.
+    let c = Config::parse(
+        "t.toml",
+        &edit("exponent = 0.5", "exponent = 0.5\ngamma = inf"),
+    )
+    .unwrap();
+    c.closed_form_only().unwrap();
+    let e = err(&edit("exponent = 0.5", "exponent = 0.5\ngamma = 0.5"));
+    assert!(
+        e.contains("interface.gamma = 0.5: must be at least 1"),
+        "{e}"
+    );
+}

@@ -1,0 +1,214 @@
+//! From a drilling rig to the model's numbers and back (MODEL.md §6): the stiffness law
+//! K(WOB), the groups kappa and lambda, the energy per blow and the ROP proxy.
+
+use super::Physical;
+
+/// The SI inputs of a rig that do not depend on the weight on bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rig {
+    /// Hammer (piston) mass `m_h`, kg.
+    pub hammer_mass: f64,
+    /// Impact velocity `V0`, m/s.
+    pub impact_velocity: f64,
+    /// Impact frequency `f_imp`, Hz.
+    pub frequency: f64,
+    /// Bit Young's modulus `E`, Pa.
+    pub bit_modulus: f64,
+    /// Bit density `rho`, kg/m^3.
+    pub bit_density: f64,
+    /// Bit cross-section `A`, m^2.
+    pub bit_area: f64,
+    /// Rock Young's modulus `E_r`, Pa.
+    pub rock_modulus: f64,
+    /// Rock density `rho_r`, kg/m^3.
+    pub rock_density: f64,
+    /// Effective radiating area of the rock `A_r`, m^2.
+    pub rock_area: f64,
+    /// Specific energy of the rock `SE`, J/m^3.
+    pub specific_energy: f64,
+    /// Energy of a blow that breaks nothing, J (0: none).
+    pub threshold: f64,
+    /// Area of the hole the bit drills `A_hole`, m^2.
+    pub hole_area: f64,
+}
+
+/// The kappa and lambda of a rig at interface stiffness K (P 11), without the scales.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Groups {
+    pub kappa: f64,
+    pub lambda: f64,
+}
+
+impl Rig {
+    /// The full physical case at interface stiffness `stiffness` (N/m).
+    pub fn physical(&self, stiffness: f64) -> Physical {
+        Physical {
+            hammer_mass: self.hammer_mass,
+            impact_velocity: self.impact_velocity,
+            bit_modulus: self.bit_modulus,
+            bit_density: self.bit_density,
+            bit_area: self.bit_area,
+            rock_modulus: self.rock_modulus,
+            rock_density: self.rock_density,
+            rock_area: self.rock_area,
+            stiffness,
+        }
+    }
+
+    /// kappa and lambda (P 11) in the few operations the Monte Carlo hot path can afford:
+    /// with `c^2 = E/rho`, `kappa = K m_h c^2/(E A)^2 = K m_h/(rho E A^2)`, and
+    /// `lambda = (E A/c)/(A_r sqrt(E_r rho_r)) = A sqrt(E rho)/(A_r sqrt(E_r rho_r))`.
+    #[inline(always)]
+    pub fn groups(&self, stiffness: f64) -> Groups {
+        Groups {
+            kappa: stiffness * self.hammer_mass
+                / (self.bit_density * self.bit_modulus * self.bit_area * self.bit_area),
+            lambda: self.bit_area / self.rock_area
+                * (self.bit_modulus * self.bit_density / (self.rock_modulus * self.rock_density))
+                    .sqrt(),
+        }
+    }
+
+    /// Kinetic energy of the hammer at impact, `m_h V0^2/2`, J (the incident energy).
+    #[inline(always)]
+    pub fn impact_energy(&self) -> f64 {
+        0.5 * self.hammer_mass * self.impact_velocity * self.impact_velocity
+    }
+
+    /// The ROP proxy in m/h for transmission efficiency `eta` (MODEL.md §6):
+    /// `ROP = f_imp (eta E_impact - E_threshold)^+ / (SE A_hole)`, times 3600 s/h.
+    /// The threshold is subtracted (a blow below it breaks nothing, and the proxy stays
+    /// continuous in eta so that the sweet spot is a smooth maximum).
+    #[inline(always)]
+    pub fn rop(&self, eta: f64) -> f64 {
+        let useful = (eta * self.impact_energy() - self.threshold).max(0.0);
+        3600.0 * self.frequency * useful / (self.specific_energy * self.hole_area)
+    }
+}
+
+/// K(WOB): increasing in WOB (MODEL.md §6).
+#[derive(Debug, Clone, PartialEq)]
+pub enum StiffnessLaw {
+    /// `K = stiffness_ref (wob/wob_ref)^exponent`.
+    Power {
+        stiffness_ref: f64,
+        wob_ref: f64,
+        exponent: f64,
+    },
+    /// Measured points (wob ascending), linear interpolation between them.
+    Table { wob: Vec<f64>, stiffness: Vec<f64> },
+}
+
+impl StiffnessLaw {
+    /// K at `wob` (N). The table law needs `wob` inside its points (checked where parsed).
+    pub fn stiffness(&self, wob: f64) -> f64 {
+        match self {
+            StiffnessLaw::Power {
+                stiffness_ref,
+                wob_ref,
+                exponent,
+            } => stiffness_ref * (wob / wob_ref).powf(*exponent),
+            StiffnessLaw::Table { wob: w, stiffness } => table_interpolate(w, stiffness, wob),
+        }
+    }
+}
+
+/// Linear interpolation in a table with ascending abscissae `x` (clamped at the ends).
+pub fn table_interpolate(x: &[f64], y: &[f64], at: f64) -> f64 {
+    let n = x.len();
+    if at <= x[0] {
+        return y[0];
+    }
+    if at >= x[n - 1] {
+        return y[n - 1];
+    }
+    // First point above `at`: x[j-1] <= at < x[j].
+    let j = x.partition_point(|&v| v <= at);
+    let t = (at - x[j - 1]) / (x[j] - x[j - 1]);
+    y[j - 1] + t * (y[j] - y[j - 1])
+}
+
+/// Everything the `wob` command reports for one weight on bit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct WobPoint {
+    /// Weight on bit, N.
+    pub wob: f64,
+    /// Interface pseudo-stiffness K, N/m.
+    pub stiffness: f64,
+    pub kappa: f64,
+    pub lambda: f64,
+    pub eta: f64,
+    /// Energy transmitted per blow `eta m_h V0^2/2`, J.
+    pub energy: f64,
+    /// ROP proxy, m/h.
+    pub rop: f64,
+}
+
+/// The closed form (rigid hammer, gamma = inf) at one WOB.
+pub fn wob_point(rig: &Rig, law: &StiffnessLaw, wob: f64) -> WobPoint {
+    let stiffness = law.stiffness(wob);
+    let g = rig.groups(stiffness);
+    let eta = super::closed_form(g.kappa, g.lambda).eta;
+    WobPoint {
+        wob,
+        stiffness,
+        kappa: g.kappa,
+        lambda: g.lambda,
+        eta,
+        energy: eta * rig.impact_energy(),
+        rop: rig.rop(eta),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rig() -> Rig {
+        Rig {
+            hammer_mass: 20.0,
+            impact_velocity: 8.0,
+            frequency: 30.0,
+            bit_modulus: 210e9,
+            bit_density: 7850.0,
+            bit_area: 8e-3,
+            rock_modulus: 60e9,
+            rock_density: 2650.0,
+            rock_area: 2e-2,
+            specific_energy: 2e8,
+            threshold: 0.0,
+            hole_area: 1.1e-2,
+        }
+    }
+
+    #[test]
+    fn fast_groups_equal_the_definitions() {
+        // Against Physical::scaled, which follows (P 7, P 11) literally through c and Z.
+        let r = rig();
+        let s = r.physical(3e9).scaled();
+        let g = r.groups(3e9);
+        assert!((g.kappa / s.kappa - 1.0).abs() < 1e-13);
+        assert!((g.lambda / s.lambda - 1.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn rop_is_power_over_specific_energy_times_area() {
+        // eta = 1, no threshold: every joule of 640 J per blow at 30 Hz = 19.2 kW goes into
+        // 2e8 J/m^3 * 1.1e-2 m^2, i.e. 19200/2.2e6 m/s.
+        let r = rig();
+        let want = 19_200.0 / 2.2e6 * 3600.0;
+        assert!((r.rop(1.0) / want - 1.0).abs() < 1e-14);
+        let mut t = r;
+        t.threshold = 700.0;
+        assert_eq!(t.rop(1.0), 0.0);
+    }
+
+    #[test]
+    fn table_interpolates_linearly_and_hits_its_points() {
+        let (x, y) = ([1.0, 2.0, 4.0], [10.0, 20.0, 60.0]);
+        assert_eq!(table_interpolate(&x, &y, 2.0), 20.0);
+        assert_eq!(table_interpolate(&x, &y, 3.0), 40.0);
+        assert_eq!(table_interpolate(&x, &y, 4.0), 60.0);
+        assert_eq!(table_interpolate(&x, &y, 1.5), 15.0);
+    }
+}
