@@ -1,5 +1,10 @@
-//! What the numbers mean: the optimum ridge and the critical impedance ratio.
+//! What the numbers mean: the optimum ridge, the critical impedance ratio, the WOB sweet spot
+//! and Monte Carlo statistics.
 
 pub mod ridge;
+pub mod sobol;
+pub mod stats;
+pub mod sweetspot;
 
 pub use ridge::{lambda_critical, ridge, RidgeRow};
+pub use sweetspot::{sweet_spot, SweetSpot};

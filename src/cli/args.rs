@@ -47,3 +47,37 @@ pub fn warn_range(flag: &str, lo: f64, hi: f64, range: (f64, f64)) {
 pub fn check(flag: &str, v: f64, domain: Domain) -> Result<f64, crate::InputError> {
     check_value(flag, v, domain)
 }
+
+/// A sample count: a whole number >= 1 (`1000000` or `1e6`), at most 1e12.
+pub fn count(s: &str) -> Result<u64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| "is not a number".to_string())?;
+    if !v.is_finite() || v < 1.0 || v.fract() != 0.0 {
+        return Err("must be a whole number of at least 1".into());
+    }
+    if v > 1e12 {
+        return Err("must be at most 1e12".into());
+    }
+    Ok(v as u64)
+}
+
+/// `I/N`: shard I (1-based) of N.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+pub fn shard(s: &str) -> Result<Shard, String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or("expected I/N (shard I of N, 1-based)")?;
+    let i: u64 = i.trim().parse().map_err(|_| "I must be a whole number")?;
+    let n: u64 = n.trim().parse().map_err(|_| "N must be a whole number")?;
+    if n == 0 || i == 0 || i > n {
+        return Err("needs 1 <= I <= N".into());
+    }
+    Ok(Shard { index: i, count: n })
+}

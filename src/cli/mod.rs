@@ -3,8 +3,10 @@
 mod args;
 mod bench;
 mod map;
+mod mc;
 mod point;
 mod ridge;
+mod sobol;
 
 use clap::{Parser, Subcommand};
 
@@ -33,6 +35,8 @@ pub enum Command {
     /// The kappa that maximises eta for each lambda, and the critical impedance ratio.
     #[command(allow_negative_numbers = true)]
     Ridge(ridge::RidgeArgs),
+    /// Monte Carlo over a drilling configuration's uncertain inputs at one WOB (or --sobol).
+    Mc(mc::McArgs),
     /// Time each engine kernel on fixed sizes.
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
@@ -43,6 +47,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Point(a) => point::run(a),
         Command::Map(a) => map::run(a),
         Command::Ridge(a) => ridge::run(a),
+        Command::Mc(a) => mc::run(a),
         Command::Bench(a) => bench::run(a),
     }
 }

@@ -1,10 +1,15 @@
 //! The CPU engine: every kernel on all cores with rayon, in f64.
 //! Each function here is the twin of the shader of the same name in shaders/.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 
+use super::mc::{McJob, McSummary};
 use super::{Backend, Batch, Cases, Engine, EngineError};
+use crate::analysis::stats::sketch_bucket;
 use crate::model;
+use crate::model::drilling::rop_from_energy;
 
 /// Runs batches on the rayon thread pool.
 #[derive(Debug, Default, Clone)]
@@ -23,6 +28,10 @@ impl Engine for CpuEngine {
         let mut out = vec![0f32; batch.len()];
         closed_form(batch, &mut out);
         Ok(out)
+    }
+
+    fn monte_carlo(&self, job: &McJob, blocks: Range<u64>) -> Result<McSummary, EngineError> {
+        Ok(monte_carlo(job, blocks))
     }
 }
 
@@ -47,5 +56,133 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
                 *o = q.of(&model::closed_form(c.kappa, c.lambda)) as f32;
             });
         }
+    }
+}
+
+/// eta for each (kappa, lambda) pair: the batch closed-form kernel of the Monte Carlo path.
+/// A faster (SIMD) kernel with the same contract drops in here.
+#[inline]
+pub fn closed_form_eta_batch(kappa: &[f64], lambda: &[f64], eta: &mut [f64]) {
+    for ((e, &k), &l) in eta.iter_mut().zip(kappa).zip(lambda) {
+        *e = model::closed_form(k, l).eta;
+    }
+}
+
+/// Per-worker state of `monte_carlo`: the running summary and the block's scratch arrays.
+struct Worker {
+    summary: McSummary,
+    slots: Vec<f64>,
+    kappa: Vec<f64>,
+    lambda: Vec<f64>,
+    energy: Vec<f64>,
+    threshold: Vec<f64>,
+    factor: Vec<f64>,
+    eta: Vec<f64>,
+}
+
+impl Worker {
+    fn new(job: &McJob) -> Worker {
+        let b = super::mc::MC_BLOCK as usize;
+        Worker {
+            summary: job.empty_summary(),
+            slots: job.space.base.clone(),
+            kappa: vec![0.0; b],
+            lambda: vec![0.0; b],
+            energy: vec![0.0; b],
+            threshold: vec![0.0; b],
+            factor: vec![0.0; b],
+            eta: vec![0.0; b],
+        }
+    }
+}
+
+/// Twin of shaders/monte_carlo.wgsl: the summary of blocks `blocks` of `job` (engine::mc).
+/// Blocks run in parallel; each is generated, evaluated and reduced in three passes over
+/// `MC_BLOCK` samples, so memory is flat in the sample count.
+pub fn monte_carlo(job: &McJob, blocks: Range<u64>) -> McSummary {
+    let blocks = blocks.start..blocks.end.min(job.blocks());
+    let nb = blocks.end.saturating_sub(blocks.start);
+    // Contiguous runs of blocks, a few per thread, each with one set of accumulators. How the
+    // blocks are split does not change the result: every merge is exact (engine::mc).
+    let parts = nb.min(4 * rayon::current_num_threads() as u64).max(1);
+    (0..parts)
+        .into_par_iter()
+        .map(|p| {
+            let mut w = Worker::new(job);
+            for b in blocks.start + nb * p / parts..blocks.start + nb * (p + 1) / parts {
+                mc_block(job, b, &mut w);
+            }
+            w.summary
+        })
+        .reduce(
+            || job.empty_summary(),
+            |mut a, b| {
+                a.merge(&b);
+                a
+            },
+        )
+}
+
+fn mc_block(job: &McJob, b: u64, w: &mut Worker) {
+    let space = &job.space;
+    let key = job.key();
+    let samples = job.block_samples(b);
+    let len = (samples.end - samples.start) as usize;
+    let fixed_k = (!space.law_uncertain()).then(|| space.stiffness(&space.base, job.wob));
+    // 1. Draw the inputs (sample i depends only on (seed, i)) and form the groups (P 11).
+    for (k, i) in samples.enumerate() {
+        space.draw(key, i, 0, &mut w.slots);
+        let rig = space.rig(&w.slots);
+        let stiffness = fixed_k.unwrap_or_else(|| space.stiffness(&w.slots, job.wob));
+        let g = rig.groups(stiffness);
+        w.kappa[k] = g.kappa;
+        w.lambda[k] = g.lambda;
+        w.energy[k] = rig.impact_energy();
+        w.threshold[k] = rig.threshold;
+        w.factor[k] = rig.rop_factor();
+    }
+    // 2. The closed form, batched.
+    closed_form_eta_batch(&w.kappa[..len], &w.lambda[..len], &mut w.eta[..len]);
+    // 3. Reduce: shifted sums in index order, extremes, sketch and histogram counts.
+    let s = &mut w.summary;
+    let sh = job.shift;
+    let mut s1 = [0.0f64; 5];
+    let mut s2 = [0.0f64; 5];
+    let mut lo = [f64::INFINITY; 5];
+    let mut hi = [f64::NEG_INFINITY; 5];
+    let mut good = 0u64;
+    for k in 0..len {
+        let eta = w.eta[k];
+        let energy = eta * w.energy[k];
+        let q = [
+            eta,
+            w.kappa[k],
+            w.lambda[k],
+            energy,
+            rop_from_energy(energy, w.threshold[k], w.factor[k]),
+        ];
+        if !q.iter().all(|x| x.is_finite()) {
+            s.nonfinite += 1;
+            continue;
+        }
+        good += 1;
+        for j in 0..5 {
+            let d = q[j] - sh[j];
+            s1[j] += d;
+            s2[j] += d * d;
+            lo[j] = lo[j].min(q[j]);
+            hi[j] = hi[j].max(q[j]);
+            s.quantities[j].sketch.counts[sketch_bucket(q[j])] += 1;
+        }
+        let bin = s.eta_hist.bin(eta);
+        s.eta_hist.counts[bin] += 1;
+    }
+    s.n += good;
+    for j in 0..5 {
+        let a = &mut s.quantities[j];
+        a.s1.add(s1[j]);
+        a.s2.add(s2[j]);
+        a.min = a.min.min(lo[j]);
+        a.max = a.max.max(hi[j]);
     }
 }

@@ -6,10 +6,12 @@
 
 pub mod batch;
 pub mod cpu;
+pub mod mc;
 pub mod select;
 
 pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};
 pub use cpu::CpuEngine;
+pub use mc::{McJob, McSummary};
 pub use select::{select, Backend};
 
 use thiserror::Error;
@@ -65,6 +67,13 @@ pub trait Engine: Send + Sync {
     fn describe(&self) -> String;
     /// The batch's quantity for every case, in batch order (grid: kappa fastest).
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError>;
+    /// Monte Carlo: the summary of blocks `blocks` of `job`, generated and reduced where they
+    /// are evaluated (engine::mc: block layout, exact merges).
+    fn monte_carlo(
+        &self,
+        job: &McJob,
+        blocks: std::ops::Range<u64>,
+    ) -> Result<McSummary, EngineError>;
 }
 
 /// Memory this machine can still give, from /proc/meminfo (MemAvailable); None where unknown.

@@ -81,10 +81,27 @@ impl Rig {
     /// continuous in eta so that the sweet spot is a smooth maximum).
     #[inline(always)]
     pub fn rop(&self, eta: f64) -> f64 {
-        let useful = (eta * self.impact_energy() - self.threshold).max(0.0);
-        3600.0 * self.frequency * useful / (self.specific_energy * self.hole_area)
+        rop_from_energy(
+            eta * self.impact_energy(),
+            self.threshold,
+            self.rop_factor(),
+        )
+    }
+
+    /// `3600 f_imp/(SE A_hole)`: metres per hour per joule of useful energy per blow.
+    #[inline(always)]
+    pub fn rop_factor(&self) -> f64 {
+        3600.0 * self.frequency / (self.specific_energy * self.hole_area)
     }
 }
+
+/// ROP (m/h) from the energy transmitted per blow, the threshold and `Rig::rop_factor`.
+#[inline(always)]
+pub fn rop_from_energy(energy: f64, threshold: f64, factor: f64) -> f64 {
+    factor * (energy - threshold).max(0.0)
+}
+
+impl Rig {}
 
 /// K(WOB): increasing in WOB (MODEL.md §6).
 #[derive(Debug, Clone, PartialEq)]

@@ -3,6 +3,7 @@
 pub mod colormap;
 pub mod heatmap;
 pub mod output;
+pub mod plot;
 
 pub use colormap::Colormap;
 pub use heatmap::{heatmap, ColorScale};

@@ -56,6 +56,28 @@ pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
     c
 }
 
+/// The same function as `philox4x32_10` with the 32x32 -> 64 bit product taken natively (one
+/// multiply instead of four half-products): bit-identical (tested), used on the CPU hot path.
+#[inline(always)]
+pub fn philox4x32_10_native(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
+    #[inline(always)]
+    fn mul(a: u32, b: u32) -> (u32, u32) {
+        let p = a as u64 * b as u64;
+        ((p >> 32) as u32, p as u32)
+    }
+    let mut c = ctr;
+    let mut k = key;
+    for r in 0..10 {
+        if r > 0 {
+            k = [k[0].wrapping_add(PHILOX_W0), k[1].wrapping_add(PHILOX_W1)];
+        }
+        let (hi0, lo0) = mul(PHILOX_M0, c[0]);
+        let (hi1, lo1) = mul(PHILOX_M1, c[2]);
+        c = [hi1 ^ c[1] ^ k[0], lo1, hi0 ^ c[3] ^ k[1], lo0];
+    }
+    c
+}
+
 /// The key of a 64-bit seed.
 pub fn seed_key(seed: u64) -> [u32; 2] {
     [seed as u32, (seed >> 32) as u32]
@@ -64,7 +86,7 @@ pub fn seed_key(seed: u64) -> [u32; 2] {
 /// The four words for sample `i`, word `word` of stream `stream` (layout in the module docs).
 #[inline(always)]
 pub fn sample_words(key: [u32; 2], i: u64, word: u32, stream: u32) -> [u32; 4] {
-    philox4x32_10([i as u32, (i >> 32) as u32, word, stream], key)
+    philox4x32_10_native([i as u32, (i >> 32) as u32, word, stream], key)
 }
 
 /// A u32 as a uniform number strictly inside (0, 1): `(x + 1/2) 2^-32`.
@@ -135,6 +157,16 @@ mod tests {
                     "{a:#x} * {b:#x}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn native_product_variant_is_bit_identical() {
+        let mut c = [1u32, 2, 3, 4];
+        for i in 0..20000u32 {
+            let key = [i.wrapping_mul(PHILOX_W1), !i];
+            assert_eq!(philox4x32_10_native(c, key), philox4x32_10(c, key));
+            c = philox4x32_10(c, key);
         }
     }
 

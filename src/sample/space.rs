@@ -129,3 +129,27 @@ impl Space {
         self.uncertain.iter().map(|u| u.key.clone()).collect()
     }
 }
+
+impl Space {
+    /// Everything the `wob` command reports at `wob` for a slot vector (closed form).
+    pub fn point(&self, v: &[f64], wob: f64) -> crate::model::WobPoint {
+        let rig = self.rig(v);
+        let stiffness = self.stiffness(v, wob);
+        let g = rig.groups(stiffness);
+        let eta = crate::model::closed_form(g.kappa, g.lambda).eta;
+        crate::model::WobPoint {
+            wob,
+            stiffness,
+            kappa: g.kappa,
+            lambda: g.lambda,
+            eta,
+            energy: eta * rig.impact_energy(),
+            rop: rig.rop(eta),
+        }
+    }
+
+    /// Whether K depends on an uncertain input.
+    pub fn law_uncertain(&self) -> bool {
+        self.uncertain.iter().any(|u| u.slot >= STIFFNESS_REF)
+    }
+}

@@ -1,0 +1,285 @@
+//! `sweetspot mc`: Monte Carlo over the uncertain inputs of a configuration at one WOB, or
+//! (`--sobol`) the Sobol sensitivity indices of eta.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use serde_json::{json, Value as Json};
+
+use super::args::{count, positive, shard, Shard};
+use crate::analysis::stats::{sketch_value, Histogram};
+use crate::config::Config;
+use crate::engine::mc::{McJob, McSummary, MC_QUANTITIES};
+use crate::engine::{self, Backend};
+use crate::render::{output, plot};
+use crate::InputError;
+
+#[derive(Debug, Args)]
+pub struct McArgs {
+    /// Drilling configuration (TOML, docs/config.md); numeric inputs may be distributions.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: PathBuf,
+    /// Number of samples (`1e9` accepted); with --sobol, the base sample count.
+    #[arg(short = 'n', long = "samples", value_parser = count, default_value = "1000000")]
+    pub n: u64,
+    /// Seed of the counter-based generator: sample i depends only on (seed, i).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Weight on bit, N (default: interface.wob_ref).
+    #[arg(long, value_parser = positive)]
+    pub wob: Option<f64>,
+    /// Engine: auto takes a GPU when there is one, else the CPU.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// FILE.png: histograms of eta and ROP (with --sobol: the indices as bars);
+    /// FILE.json: the mergeable summary (for `sweetspot merge`).
+    #[arg(short = 'o', long = "output", value_name = "FILE.png|FILE.json")]
+    pub output: Option<PathBuf>,
+    /// Run only shard I of N (1-based) of the samples; -o FILE.json keeps its summary.
+    #[arg(long, value_parser = shard, value_name = "I/N")]
+    pub shard: Option<Shard>,
+    /// First-order and total Sobol indices of eta (Saltelli sampling, Jansen estimators).
+    #[arg(long, conflicts_with = "shard")]
+    pub sobol: bool,
+    /// Bootstrap resamples for the Sobol confidence intervals (95%).
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(10..=10000))]
+    pub bootstrap: u32,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The kind tag of a shard summary file.
+pub const SHARD_KIND: &str = "sweetspot-mc-shard";
+
+pub fn run(args: McArgs) -> crate::Result<()> {
+    let config = Config::load("--config", &args.config)?;
+    config.closed_form_only()?;
+    let wob = match args.wob {
+        Some(w) => config.check_wob("--wob", w)?,
+        None => config.wob_ref().ok_or_else(|| {
+            InputError::new(
+                "--wob",
+                "(missing)",
+                "law = \"table\" without interface.wob_ref: give --wob",
+            )
+        })?,
+    };
+    if let Some(o) = &args.output {
+        let exts: &[&str] = if args.sobol {
+            &["png"]
+        } else {
+            &["png", "json"]
+        };
+        output::check_output("--output", o, exts)?;
+        if args.shard.is_some()
+            && !o
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            return Err(InputError::new(
+                "--output",
+                o.display(),
+                "a shard writes its mergeable summary: give FILE.json",
+            )
+            .into());
+        }
+    }
+    let space = config.space();
+    if args.sobol {
+        return super::sobol::run(&args, &config, space, wob);
+    }
+    let engine = engine::select(args.backend, !args.json)?;
+    let job = McJob::new(space, wob, args.seed, args.n);
+    let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });
+    let blocks = job.shard_blocks(shard.index - 1, shard.count);
+    let t0 = std::time::Instant::now();
+    let summary = engine.monte_carlo(&job, blocks.clone())?;
+    let secs = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "mc: {} samples in {secs:.3} s ({:.1} M samples/s) on {}",
+        summary.n + summary.nonfinite,
+        (summary.n + summary.nonfinite) as f64 / secs / 1e6,
+        engine.describe()
+    );
+    let meta = Meta {
+        file: config.file.clone(),
+        keys: job.space.uncertain_keys(),
+        seed: args.seed,
+        n: args.n,
+        wob,
+    };
+    if let Some(o) = &args.output {
+        if o.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            output::write_json(o, &shard_file(&job, &meta, shard, blocks, &summary))?;
+        } else {
+            write_histograms(o, &summary)?;
+        }
+    }
+    if args.shard.is_some() && shard.count > 1 {
+        // A part's statistics are not the run's: say so, and report the part.
+        if args.json {
+            println!(
+                "{}",
+                json!({"shard": [shard.index, shard.count], "samples": summary.n + summary.nonfinite, "output": args.output})
+            );
+        } else {
+            println!(
+                "shard {}/{}: {} samples; merge the parts with `sweetspot merge`",
+                shard.index,
+                shard.count,
+                summary.n + summary.nonfinite
+            );
+        }
+        return Ok(());
+    }
+    report(&meta, &summary, args.json, args.output.as_ref());
+    Ok(())
+}
+
+/// What a report names besides the statistics.
+pub struct Meta {
+    pub file: String,
+    pub keys: Vec<String>,
+    pub seed: u64,
+    pub n: u64,
+    pub wob: f64,
+}
+
+/// The run's JSON object (the same from `mc` and from `merge` of its shards).
+pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
+    let mut out = serde_json::Map::new();
+    out.insert("n".into(), json!(meta.n));
+    out.insert("seed".into(), json!(meta.seed));
+    out.insert("wob".into(), json!(meta.wob));
+    out.insert("nonfinite".into(), json!(s.nonfinite));
+    out.insert("uncertain".into(), json!(meta.keys));
+    for (q, name) in MC_QUANTITIES.iter().enumerate() {
+        let st = s.stats(q);
+        out.insert((*name).into(), json!({"mean": st.mean, "std": st.std, "p5": st.p5, "p10": st.p10, "p50": st.p50, "p90": st.p90, "p95": st.p95}));
+    }
+    Json::Object(out)
+}
+
+pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBuf>) {
+    if as_json {
+        println!("{}", result_json(meta, s));
+        return;
+    }
+    println!(
+        "{} samples at WOB = {} N, seed {} ({} uncertain: {})",
+        meta.n,
+        meta.wob,
+        meta.seed,
+        meta.keys.len(),
+        meta.keys.join(", ")
+    );
+    if s.nonfinite > 0 {
+        println!(
+            "{} samples gave non-finite outputs and are left out",
+            s.nonfinite
+        );
+    }
+    println!(
+        "{:<8}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}",
+        "", "mean", "std", "p5", "p10", "p50", "p90", "p95"
+    );
+    let units = ["", "", "", " J", " m/h"];
+    for (q, name) in MC_QUANTITIES.iter().enumerate() {
+        let st = s.stats(q);
+        println!(
+            "{:<8}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{}",
+            name, st.mean, st.std, st.p5, st.p10, st.p50, st.p90, st.p95, units[q]
+        );
+    }
+    if let Some(p) = written {
+        println!("wrote {}", p.display());
+    }
+}
+
+/// A configuration fingerprint: FNV-1a of everything that defines the samples.
+pub fn fingerprint(job: &McJob) -> String {
+    let text = format!(
+        "{:?}|{:?}|{}|{}",
+        job.space,
+        job.wob.to_bits(),
+        job.seed,
+        job.n
+    );
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+fn shard_file(
+    job: &McJob,
+    meta: &Meta,
+    shard: Shard,
+    blocks: std::ops::Range<u64>,
+    s: &McSummary,
+) -> Json {
+    json!({
+        "kind": SHARD_KIND,
+        "version": 1,
+        "fingerprint": fingerprint(job),
+        "config": meta.file,
+        "uncertain": meta.keys,
+        "seed": meta.seed,
+        "n": meta.n,
+        "wob": meta.wob,
+        "shard": [shard.index, shard.count],
+        "blocks": [blocks.start, blocks.end],
+        "summary": s.to_parts(),
+    })
+}
+
+/// Linear bins over [lo, hi] filled from the sketch's buckets (by their representative value).
+fn rebin(s: &crate::analysis::stats::Sketch, lo: f64, hi: f64, bins: usize) -> Histogram {
+    let mut h = Histogram::new(lo, if hi > lo { hi } else { lo + 1.0 }, bins);
+    for (b, &c) in s.counts.iter().enumerate() {
+        if c > 0 {
+            let i = h.bin(sketch_value(b).clamp(lo, hi));
+            h.counts[i] += c;
+        }
+    }
+    h
+}
+
+fn hist_panel(h: &Histogram, color: plot::Rgba) -> plot::Panel {
+    let e = h.edges();
+    let top = h.counts.iter().copied().max().unwrap_or(1).max(1) as f64;
+    plot::Panel::new((h.lo, h.hi), (0.0, top * 1.05), false).with(plot::Item::Bars {
+        left: e[..e.len() - 1].to_vec(),
+        right: e[1..].to_vec(),
+        height: h.counts.iter().map(|&c| c as f64).collect(),
+        color,
+    })
+}
+
+/// Top: eta over its fixed bins (trimmed to the occupied range); bottom: ROP (m/h).
+pub fn write_histograms(path: &std::path::Path, s: &McSummary) -> Result<(), output::OutputError> {
+    let eta = &s.quantities[0];
+    let mut h = s.eta_hist.clone();
+    let (first, last) = (h.bin(eta.min), h.bin(eta.max));
+    let e = h.edges();
+    if s.n > 0 {
+        h = Histogram {
+            lo: e[first],
+            hi: e[last + 1],
+            counts: h.counts[first..=last].to_vec(),
+        };
+    }
+    let rop = &s.quantities[4];
+    let hr = rebin(&rop.sketch, rop.min.min(rop.max), rop.max, 60);
+    let px = plot::render(
+        &[hist_panel(&h, plot::BLUE), hist_panel(&hr, plot::ORANGE)],
+        900,
+        700,
+    );
+    output::write_png(path, &px, 900, 700)
+}
