@@ -35,6 +35,10 @@ pub struct MapArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Compute only shard I of N (1-based) of the lambda rows into --data FILE.npy (a tile, with
+    /// FILE.json beside it); `sweetspot merge` joins the tiles.
+    #[arg(long, value_parser = super::args::shard, value_name = "I/N")]
+    pub shard: Option<super::args::Shard>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -44,6 +48,9 @@ pub struct MapArgs {
 const BYTES_PER_CASE: u64 = 4 + 4;
 
 pub fn run(args: MapArgs) -> crate::Result<()> {
+    if let Some(shard) = args.shard {
+        return run_shard(args, shard);
+    }
     let (nk, nl) = (args.kappa.n as u64, args.lambda.n as u64);
     warn_range("--kappa", args.kappa.lo, args.kappa.hi, KAPPA_RANGE);
     warn_range(
@@ -140,14 +147,14 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
 }
 
 /// Min, max and where the max is (NaNs ignored).
-struct Stats {
-    min: f32,
-    max: f32,
-    argmax: usize,
+pub(crate) struct Stats {
+    pub(crate) min: f32,
+    pub(crate) max: f32,
+    pub(crate) argmax: usize,
 }
 
 impl Stats {
-    fn of(values: &[f32]) -> Stats {
+    pub(crate) fn of(values: &[f32]) -> Stats {
         let mut s = Stats {
             min: f32::INFINITY,
             max: f32::NEG_INFINITY,
@@ -197,4 +204,76 @@ fn write_csv(
         }
         Ok(())
     })
+}
+
+/// The kind tag of a map tile's metadata.
+pub const TILE_KIND: &str = "sweetspot-map-tile";
+
+/// Rows of shard `i` (1-based) of `count` over `rows` lambda rows.
+pub fn shard_rows(rows: u64, i: u64, count: u64) -> std::ops::Range<u64> {
+    rows * (i - 1) / count..rows * i / count
+}
+
+/// One shard of a map: the lambda rows of the shard, evaluated at the full axes' points (so every
+/// value is bit-identical to the unsharded map's), written as an npy tile with its metadata.
+fn run_shard(args: MapArgs, shard: super::args::Shard) -> crate::Result<()> {
+    use crate::engine::CasePoint;
+    let data = args.data.clone().ok_or_else(|| {
+        crate::InputError::new(
+            "--shard",
+            format!("{}/{}", shard.index, shard.count),
+            "a shard writes its tile to --data FILE.npy",
+        )
+    })?;
+    output::check_output("--data", &data, &["npy"])?;
+    if let Some(o) = &args.output {
+        return Err(crate::InputError::new(
+            "--output",
+            o.display(),
+            "a shard writes no image: merge the tiles first (sweetspot merge ... -o FILE.png)",
+        )
+        .into());
+    }
+    let (nk, nl) = (args.kappa.n as u64, args.lambda.n as u64);
+    let rows = shard_rows(nl, shard.index, shard.count);
+    let cases = (rows.end - rows.start).saturating_mul(nk);
+    check_host_memory(
+        &format!("shard {}/{} of {nl} x {nk} cases", shard.index, shard.count),
+        cases.saturating_mul(16 + 4),
+    )?;
+    let kappas = args.kappa.values();
+    let list: Vec<CasePoint> = rows
+        .clone()
+        .flat_map(|r| {
+            let lambda = args.lambda.value(r as usize);
+            kappas.iter().map(move |&kappa| CasePoint { kappa, lambda })
+        })
+        .collect();
+    let engine = engine::select(args.backend, !args.json)?;
+    let values = engine.evaluate(&Batch::list(list, args.quantity))?;
+    output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
+    let stats = Stats::of(&values);
+    let mut meta = metadata(&args, &engine.describe(), &stats);
+    meta["kind"] = json!(TILE_KIND);
+    meta["shard"] = json!([shard.index, shard.count]);
+    meta["rows"] = json!([rows.start, rows.end]);
+    let meta_path = output::sibling(&data, "json");
+    output::write_json(&meta_path, &meta)?;
+    if args.json {
+        println!(
+            "{}",
+            json!({"shard": [shard.index, shard.count], "rows": [rows.start, rows.end], "data": data, "metadata": meta_path})
+        );
+    } else {
+        println!(
+            "shard {}/{}: lambda rows {}..{} of {nl}; wrote {} and {}",
+            shard.index,
+            shard.count,
+            rows.start,
+            rows.end,
+            data.display(),
+            meta_path.display()
+        );
+    }
+    Ok(())
 }

@@ -4,9 +4,11 @@ mod args;
 mod bench;
 mod map;
 mod mc;
+mod merge;
 mod point;
 mod ridge;
 mod sobol;
+mod wob;
 
 use clap::{Parser, Subcommand};
 
@@ -35,8 +37,12 @@ pub enum Command {
     /// The kappa that maximises eta for each lambda, and the critical impedance ratio.
     #[command(allow_negative_numbers = true)]
     Ridge(ridge::RidgeArgs),
+    /// ROP against weight on bit for a drilling configuration, and the sweet spot.
+    Wob(wob::WobArgs),
     /// Monte Carlo over a drilling configuration's uncertain inputs at one WOB (or --sobol).
     Mc(mc::McArgs),
+    /// Join the parts of sharded runs (mc summaries or map tiles) into the unsharded result.
+    Merge(merge::MergeArgs),
     /// Time each engine kernel on fixed sizes.
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
@@ -47,7 +53,9 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Point(a) => point::run(a),
         Command::Map(a) => map::run(a),
         Command::Ridge(a) => ridge::run(a),
+        Command::Wob(a) => wob::run(a),
         Command::Mc(a) => mc::run(a),
+        Command::Merge(a) => merge::run(a),
         Command::Bench(a) => bench::run(a),
     }
 }

@@ -1,0 +1,181 @@
+//! Monte Carlo against independent results: zero spread, a quadrature of the closed form,
+//! reproducibility over thread counts and chunkings.
+
+use sweetspot::config::Config;
+use sweetspot::engine::cpu::monte_carlo;
+use sweetspot::engine::mc::{McJob, McSummary};
+use sweetspot::model::{closed_form, Physical};
+
+const BASE: &str = r#"
+[hammer]
+mass = 12.0
+impact_velocity = 9.0
+frequency = 25.0
+[bit]
+modulus = 210e9
+density = 7850.0
+area = 4.5e-3
+[rock]
+modulus = 60e9
+density = 2650.0
+area = 7.5e-2
+specific_energy = 2.5e8
+[interface]
+law = "power"
+stiffness_ref = 4e9
+wob_ref = 8e3
+exponent = 0.7
+"#;
+
+fn job(text: &str, n: u64, seed: u64) -> McJob {
+    let c = Config::parse("t.toml", text).unwrap();
+    McJob::new(c.space(), c.wob_ref().unwrap(), seed, n)
+}
+
+fn same(a: &McSummary, b: &McSummary) {
+    assert_eq!(a.n, b.n);
+    assert_eq!(a.eta_hist, b.eta_hist);
+    for q in 0..5 {
+        assert_eq!(a.stats(q), b.stats(q), "quantity {q}");
+        assert_eq!(a.quantities[q].sketch, b.quantities[q].sketch);
+    }
+}
+
+#[test]
+fn without_distributions_every_statistic_is_the_point_value() {
+    let j = job(BASE, 10_000, 1);
+    let s = monte_carlo(&j, 0..j.blocks());
+    // The point value, computed on the literal definitions (P 7, P 11) rather than the fast path.
+    let p = Physical {
+        hammer_mass: 12.0,
+        impact_velocity: 9.0,
+        bit_modulus: 210e9,
+        bit_density: 7850.0,
+        bit_area: 4.5e-3,
+        rock_modulus: 60e9,
+        rock_density: 2650.0,
+        rock_area: 7.5e-2,
+        stiffness: 4e9,
+    }
+    .scaled();
+    let eta = closed_form(p.kappa, p.lambda).eta;
+    let st = s.stats(0);
+    assert_eq!(st.std, 0.0);
+    assert!((st.mean - eta).abs() < 1e-13, "{} vs {eta}", st.mean);
+    for v in [st.p5, st.p10, st.p50, st.p90, st.p95, st.min, st.max] {
+        assert_eq!(v, st.mean);
+    }
+    assert_eq!(s.n, 10_000);
+    for q in 1..5 {
+        assert_eq!(s.stats(q).std, 0.0);
+    }
+}
+
+/// The mean of eta over E_r ~ U(40, 80) GPa is (1/40 GPa) * integral of eta(kappa, lambda(E_r)),
+/// computed here by composite Simpson on 2000 panels from the closed form through the literal
+/// definitions (its error, O(h^4), is far below the Monte Carlo's). The Monte Carlo mean must lie
+/// within 5 standard errors (std/sqrt n, with the sample std) of it.
+#[test]
+fn mean_over_a_uniform_input_converges_to_the_integral() {
+    let text = BASE.replace(
+        "modulus = 60e9",
+        "modulus = { dist = \"uniform\", lo = 40e9, hi = 80e9 }",
+    );
+    let n = 400_000;
+    let j = job(&text, n, 42);
+    let s = monte_carlo(&j, 0..j.blocks());
+    let eta_at = |e_r: f64| {
+        let p = Physical {
+            hammer_mass: 12.0,
+            impact_velocity: 9.0,
+            bit_modulus: 210e9,
+            bit_density: 7850.0,
+            bit_area: 4.5e-3,
+            rock_modulus: e_r,
+            rock_density: 2650.0,
+            rock_area: 7.5e-2,
+            stiffness: 4e9,
+        }
+        .scaled();
+        closed_form(p.kappa, p.lambda).eta
+    };
+    let (lo, hi, m) = (40e9, 80e9, 2000);
+    let h = (hi - lo) / m as f64;
+    let mut sum = eta_at(lo) + eta_at(hi);
+    for k in 1..m {
+        sum += if k % 2 == 1 { 4.0 } else { 2.0 } * eta_at(lo + k as f64 * h);
+    }
+    let integral_mean = sum * h / 3.0 / (hi - lo);
+    let st = s.stats(0);
+    let se = st.std / (n as f64).sqrt();
+    assert!(st.std > 0.0);
+    assert!(
+        (st.mean - integral_mean).abs() < 5.0 * se,
+        "{} vs {integral_mean} (se {se})",
+        st.mean
+    );
+    // And the energy is eta times the fixed impact energy m V0^2/2 = 486 J, exactly in the mean.
+    assert!((s.stats(3).mean / (486.0 * st.mean) - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn results_do_not_depend_on_threads_or_chunking() {
+    let text = BASE
+        .replace(
+            "modulus = 60e9",
+            "modulus = { dist = \"normal\", mean = 60e9, std = 8e9 }",
+        )
+        .replace(
+            "exponent = 0.7",
+            "exponent = { dist = \"triangular\", lo = 0.5, mode = 0.7, hi = 0.9 }",
+        )
+        .replace(
+            "specific_energy = 2.5e8",
+            "specific_energy = { dist = \"lognormal\", median = 2.5e8, sigma = 0.3 }",
+        );
+    // A count that is not a multiple of the block size.
+    let j = job(&text, 23 * 4096 + 1234, 7);
+    let nb = j.blocks();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| monte_carlo(&j, 0..nb))
+    };
+    let one = run(1);
+    for t in [2, 3, 5] {
+        same(&one, &run(t));
+    }
+    for chunk in [1u64, 3, 7, 16] {
+        let mut acc = j.empty_summary();
+        let mut b = 0;
+        while b < nb {
+            acc.merge(&monte_carlo(&j, b..(b + chunk).min(nb)));
+            b += chunk;
+        }
+        same(&one, &acc);
+    }
+    // Shards merged in any order.
+    let mut parts: Vec<McSummary> = (0..4)
+        .map(|i| monte_carlo(&j, j.shard_blocks(i, 4)))
+        .collect();
+    parts.reverse();
+    let mut acc = j.empty_summary();
+    parts.iter().for_each(|p| acc.merge(p));
+    same(&one, &acc);
+    assert_eq!(one.n + one.nonfinite, 23 * 4096 + 1234);
+}
+
+#[test]
+fn another_seed_gives_other_samples() {
+    let text = BASE.replace(
+        "modulus = 60e9",
+        "modulus = { dist = \"uniform\", lo = 40e9, hi = 80e9 }",
+    );
+    let (a, b) = (job(&text, 50_000, 1), job(&text, 50_000, 2));
+    assert_ne!(
+        monte_carlo(&a, 0..a.blocks()).stats(0).mean,
+        monte_carlo(&b, 0..b.blocks()).stats(0).mean
+    );
+}
