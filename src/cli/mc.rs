@@ -261,7 +261,8 @@ fn hist_panel(h: &Histogram, color: plot::Rgba) -> plot::Panel {
     })
 }
 
-/// Top: eta over its fixed bins (trimmed to the occupied range); bottom: ROP (m/h).
+/// Top: eta over its fixed bins (trimmed to the occupied range); bottom: ROP (m/h), values
+/// outside the plotted range counted in the end bins.
 pub fn write_histograms(path: &std::path::Path, s: &McSummary) -> Result<(), output::OutputError> {
     let eta = &s.quantities[0];
     let mut h = s.eta_hist.clone();
@@ -275,7 +276,12 @@ pub fn write_histograms(path: &std::path::Path, s: &McSummary) -> Result<(), out
         };
     }
     let rop = &s.quantities[4];
-    let hr = rebin(&rop.sketch, rop.min.min(rop.max), rop.max, 60);
+    // ROP from its sketch, over the central 99.8% (long tails would squeeze the bulk).
+    let (lo, hi) = (
+        rop.sketch.quantile(0.001, rop.min, rop.max),
+        rop.sketch.quantile(0.999, rop.min, rop.max),
+    );
+    let hr = rebin(&rop.sketch, lo.min(hi), hi, 60);
     let px = plot::render(
         &[hist_panel(&h, plot::BLUE), hist_panel(&hr, plot::ORANGE)],
         900,

@@ -18,7 +18,7 @@ use crate::sample::space::Space;
 /// Samples per block (the unit of work, of shards and of the per-block f64 sums).
 pub const MC_BLOCK: u64 = 4096;
 /// Bins of the fixed eta histogram over [0, 1] (eta is a fraction of the incident energy).
-pub const ETA_BINS: usize = 200;
+pub const ETA_BINS: usize = 1000;
 
 /// The reduced quantities, in this order.
 pub const MC_QUANTITIES: [&str; 5] = ["eta", "kappa", "lambda", "energy", "rop"];
