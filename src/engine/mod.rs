@@ -8,11 +8,13 @@ pub mod batch;
 pub mod cpu;
 pub mod gpu;
 pub mod lanes;
+pub mod mc;
 pub mod select;
 
 pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};
 pub use cpu::CpuEngine;
 pub use gpu::GpuEngine;
+pub use mc::{McJob, McSummary};
 pub use select::{select, select_with, Backend};
 
 use thiserror::Error;
@@ -29,6 +31,9 @@ pub enum EngineError {
     /// `--backend gpu` (or `--adapter`) and no usable adapter.
     #[error("{0}")]
     NoAdapter(String),
+    /// The engine has no kernel for this work.
+    #[error("{0}")]
+    Unsupported(String),
     /// The device failed: validation, out of memory, loss, a map that never completed.
     #[error("GPU: {0}")]
     Device(String),
@@ -80,6 +85,13 @@ pub trait Engine: Send + Sync {
     ) -> Result<Vec<u8>, EngineError> {
         Ok(crate::render::heatmap(values, cols, rows, lut, scale))
     }
+    /// Monte Carlo: the summary of blocks `blocks` of `job`, generated and reduced where they
+    /// are evaluated (engine::mc: block layout, exact merges).
+    fn monte_carlo(
+        &self,
+        job: &McJob,
+        blocks: std::ops::Range<u64>,
+    ) -> Result<McSummary, EngineError>;
 }
 
 /// Memory this machine can still give, from /proc/meminfo (MemAvailable); None where unknown.

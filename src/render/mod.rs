@@ -2,6 +2,7 @@
 //! NPY, CSV and JSON.
 
 pub mod axes;
+pub mod chart;
 pub mod colormap;
 pub mod contour;
 pub mod export;

@@ -140,6 +140,16 @@ impl Engine for GpuEngine {
         Backend::Gpu
     }
 
+    fn monte_carlo(
+        &self,
+        _job: &crate::engine::McJob,
+        _blocks: std::ops::Range<u64>,
+    ) -> Result<crate::engine::McSummary, EngineError> {
+        Err(EngineError::Unsupported(
+            "Monte Carlo has no GPU kernel yet: run it with --backend cpu".into(),
+        ))
+    }
+
     fn describe(&self) -> String {
         format!(
             "gpu: {} ({:?}, {:?}, driver {} {})",
