@@ -2,10 +2,13 @@
 // invocation. CPU twin: engine::cpu::closed_form (model::closed_form, f64), same algorithm:
 // peak time, peak force, and the factored loading-phase integral without 1/(a-1).
 //
-// Why f32 and not SHADER_F64: measured (tests/gpu.rs, closed_form_random_cases), the
-// largest relative error on eta and ft_max against the f64 twin over kappa 1e-6..1e6,
-// lambda 0..100 and a dense band around a = 1 stays near 1e-6, well inside the 1e-4
-// target; f64 would run at 1/32..1/64 of the rate on most GPUs and is absent on GL.
+// Why f32 and not SHADER_F64 (decided by measurement, BENCHMARKS.md "GPU engine"): on
+// lavapipe, over 300 000 fresh random cases per run (kappa 1e-6..1e6, lambda 0..100, a
+// third of them within 1e-9..0.5 of a = 1), the largest relative error against the f64
+// twin was about 5e-6 on eta and 3e-6 on ft_max (worst at kappa ~ 1e-6, where
+// x = exp(-tau_p) with tau_p ~ 14 multiplies tau_p's rounding by 14): 20x inside the 1e-4
+// target (tests/gpu.rs). f32 meets it, so f64, which most GPUs run at 1/16..1/64 of the
+// f32 rate and GL lacks, is not used.
 
 @group(0) @binding(0) var<uniform> params: Params;
 // (kappa, lambda) pairs of a list chunk; a 1-element placeholder for grids.
@@ -19,7 +22,9 @@
 // ln(a) = 2 atanh(s), so ln(a)/(a-1) = 2/(a+1) * atanh(s)/s and
 // atanh(s)/s = sum_k s^(2k)/(2k+1). For |s| < 1/4 the terms up to s^12 leave a truncation
 // below s^14/15 < 3e-10. Outside, |ln a| > ln(5/3) = 0.51, so log's error is < 1e-6 relative.
-// (The f64 twin switches at |a-1| < 1e-4; f32 needs the wider band.)
+// (The f64 twin switches at |a-1| < 1e-4; f32 needs the wider band. lavapipe's log happens
+// to be accurate near 1, so there only a = 1 itself (0/0) shows the difference; the band is
+// for GPUs whose log meets just the WGSL bound.)
 fn peak_time(a: f32) -> f32 {
     let s = (a - 1.0) / (a + 1.0);
     if (abs(s) < 0.25) {

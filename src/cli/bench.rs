@@ -1,11 +1,13 @@
-//! `sweetspot bench`: each engine kernel on fixed sizes, after a warm-up.
+//! `sweetspot bench`: each engine kernel on fixed sizes, after a warm-up, and `map` end to
+//! end (compute, render, PNG) on every engine in the same run.
 
 use std::time::Instant;
 
 use clap::Args;
-use serde_json::json;
+use serde_json::{json, Value};
 
-use crate::engine::{Batch, CpuEngine, Engine, Quantity};
+use crate::engine::{self, Batch, CpuEngine, Engine, GpuEngine, Quantity};
+use crate::render::{output, ColorScale, Colormap};
 use crate::sample::Axis;
 
 #[derive(Debug, Args)]
@@ -13,12 +15,29 @@ pub struct BenchArgs {
     /// Side of the square closed-form grid.
     #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(16..=65536))]
     pub side: u32,
+    /// Side of the square `map` timed end to end (0: skip).
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(0..=32768))]
+    pub map_side: u32,
     /// Timed repetitions (the best is reported).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeat: u32,
+    /// Engines to time: all (the CPU and, where there is one, any GPU adapter, software
+    /// ones included), cpu or gpu (an error without an adapter).
+    #[arg(long, value_enum, default_value = "all")]
+    pub engines: Engines,
+    /// GPU adapter whose name contains this (see `sweetspot adapters`).
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Engines {
+    All,
+    Cpu,
+    Gpu,
 }
 
 /// Best wall time of `repeat` runs of `f` after one warm-up run.
@@ -33,6 +52,33 @@ pub fn best_of(repeat: u32, mut f: impl FnMut() -> crate::Result<()>) -> crate::
     Ok(best)
 }
 
+fn row(kernel: &str, what: &str, e: &dyn Engine, n: usize, s: f64) -> Value {
+    json!({
+        "kernel": kernel,
+        "measure": what,
+        "backend": e.backend(),
+        "device": e.describe(),
+        "n": n,
+        "seconds": s,
+        "cases_per_s": n as f64 / s,
+    })
+}
+
+/// `map` end to end as the command runs it: evaluate, fit the colour scale, render with the
+/// engine's renderer, write the PNG.
+fn map_once(
+    e: &dyn Engine,
+    batch: &Batch,
+    side: usize,
+    png: &std::path::Path,
+) -> crate::Result<()> {
+    let values = e.evaluate(batch)?;
+    let lut = Colormap::Viridis.lut();
+    let px = e.render_heatmap(&values, side, side, &lut, ColorScale::fit(&values, false))?;
+    output::write_png(png, &px, side as u32, side as u32)?;
+    Ok(())
+}
+
 pub fn run(args: BenchArgs) -> crate::Result<()> {
     let n = args.side as usize;
     let batch = Batch::grid(
@@ -40,29 +86,78 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         Axis::new(0.0, 1.0, n, false),
         Quantity::Eta,
     );
-    let engines: Vec<Box<dyn Engine>> = vec![Box::new(CpuEngine)];
+    let mut engines: Vec<Box<dyn Engine>> = Vec::new();
+    let mut gpu: Option<GpuEngine> = None;
+    if args.engines != Engines::Gpu {
+        engines.push(Box::new(CpuEngine));
+    }
+    if args.engines != Engines::Cpu {
+        match engine::select::open_gpu(args.adapter.as_deref()) {
+            Ok((g, _)) => gpu = Some(g),
+            Err(e) if args.engines == Engines::Gpu => return Err(e.into()),
+            Err(e) => eprintln!("bench: no GPU rows ({e})"),
+        }
+    }
+    let all: Vec<&dyn Engine> = engines
+        .iter()
+        .map(|e| e.as_ref())
+        .chain(gpu.as_ref().map(|g| g as &dyn Engine))
+        .collect();
     let mut results = Vec::new();
-    for e in &engines {
+    for &e in &all {
         let s = best_of(args.repeat, || {
             std::hint::black_box(e.evaluate(&batch)?);
             Ok(())
         })?;
-        results.push(json!({
-            "kernel": "closed_form",
-            "backend": e.backend(),
-            "device": e.describe(),
-            "n": batch.len(),
-            "seconds": s,
-            "cases_per_s": batch.len() as f64 / s,
-        }));
+        results.push(row("closed_form", "end_to_end", e, batch.len(), s));
+    }
+    if let Some(g) = &gpu {
+        // The device work alone: kernels and chunk submits, no copy back to the host.
+        let s = best_of(args.repeat, || Ok(g.run_only(&batch)?))?;
+        results.push(row("closed_form", "device_no_readback", g, batch.len(), s));
+        let mut best = f64::INFINITY;
+        for _ in 0..args.repeat {
+            match g.kernel_seconds(&batch)? {
+                Some(k) => best = best.min(k),
+                None => break,
+            }
+        }
+        if best.is_finite() {
+            results.push(row(
+                "closed_form",
+                "kernel_timestamps",
+                g,
+                batch.len(),
+                best,
+            ));
+        }
+    }
+    if args.map_side > 0 {
+        let side = args.map_side as usize;
+        let map = Batch::grid(
+            Axis::new(1e-2, 1e2, side, true),
+            Axis::new(0.0, 1.0, side, false),
+            Quantity::Eta,
+        );
+        let dir = tempfile::tempdir().map_err(|e| output::OutputError::Io {
+            path: "a temporary folder".into(),
+            source: e,
+        })?;
+        let png = dir.path().join("map.png");
+        for &e in &all {
+            // Fewer repetitions: each one is a whole command's work.
+            let s = best_of(args.repeat.min(3), || map_once(e, &map, side, &png))?;
+            results.push(row("map_png", "end_to_end", e, map.len(), s));
+        }
     }
     if args.json {
         println!("{}", json!({ "results": results }));
     } else {
         for r in &results {
             println!(
-                "{:<14} {:<5} n = {:>10}  {:>9.4} s  {:>8.1} M cases/s   ({})",
+                "{:<12} {:<19} {:<4} n = {:>10}  {:>9.4} s  {:>8.1} M cases/s   ({})",
                 r["kernel"].as_str().unwrap_or(""),
+                r["measure"].as_str().unwrap_or(""),
                 r["backend"].as_str().unwrap_or(""),
                 r["n"],
                 r["seconds"].as_f64().unwrap_or(0.0),

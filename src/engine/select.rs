@@ -23,6 +23,16 @@ pub enum Backend {
     Cpu,
 }
 
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Gpu => "gpu",
+            Backend::Cpu => "cpu",
+        }
+    }
+}
+
 /// The engine for `backend`; says on stderr which one it took and why when `verbose`.
 pub fn select(backend: Backend, verbose: bool) -> Result<Box<dyn Engine>, EngineError> {
     select_with(backend, None, verbose)
@@ -36,6 +46,49 @@ fn name_filter(adapter: Option<&str>) -> Option<(&'static str, String)> {
             .ok()
             .filter(|s| !s.is_empty())
             .map(|s| ("WGPU_ADAPTER_NAME", s)),
+    }
+}
+
+/// The best adapter of any type whose name contains `adapter` (or WGPU_ADAPTER_NAME), as a
+/// GPU engine, and why it was taken; an error that says how to get one when there is none.
+pub fn open_gpu(adapter: Option<&str>) -> Result<(GpuEngine, String), EngineError> {
+    let mut found = context::adapters(false);
+    context::sort(&mut found);
+    let listed: Vec<String> = found
+        .iter()
+        .map(|a| context::label(&a.get_info()))
+        .collect();
+    match name_filter(adapter) {
+        Some((source, name)) => {
+            let candidates = context::matching(found, &name);
+            let Some(a) = candidates.first() else {
+                return Err(EngineError::NoAdapter(format!(
+                    "{source} {name}: no adapter's name contains it (found: {}); \
+                     `sweetspot adapters` lists them",
+                    if listed.is_empty() {
+                        format!("none; {}", context::DRIVER_HINT)
+                    } else {
+                        listed.join("; ")
+                    }
+                )));
+            };
+            Ok((
+                GpuEngine::new(a, GpuOptions::default())?,
+                format!("{source} {name}"),
+            ))
+        }
+        None => {
+            let Some(a) = found.first() else {
+                return Err(EngineError::NoAdapter(format!(
+                    "--backend gpu: wgpu found no adapter; {}",
+                    context::DRIVER_HINT
+                )));
+            };
+            Ok((
+                GpuEngine::new(a, GpuOptions::default())?,
+                "the best adapter found".into(),
+            ))
+        }
     }
 }
 
@@ -58,67 +111,40 @@ pub fn select_with(
         say(&e, "--backend cpu");
         return Ok(Box::new(e));
     }
+    if name_filter(adapter).is_some() || backend == Backend::Gpu {
+        let (e, why) = open_gpu(adapter)?;
+        say(&e, &format!("--backend {}: {why}", backend.name()));
+        return Ok(Box::new(e));
+    }
+    // auto, no name given: a real GPU or the CPU engine.
     let mut found = context::adapters(false);
     context::sort(&mut found);
     let listed: Vec<String> = found
         .iter()
         .map(|a| context::label(&a.get_info()))
         .collect();
-    let filter = name_filter(adapter);
-    if let Some((source, name)) = &filter {
-        let candidates = context::matching(found, name);
-        let Some(a) = candidates.first() else {
-            return Err(EngineError::NoAdapter(format!(
-                "{source} {name}: no adapter's name contains it (found: {}); \
-                 `sweetspot adapters` lists them",
-                if listed.is_empty() {
-                    format!("none; {}", context::DRIVER_HINT)
-                } else {
-                    listed.join("; ")
-                }
-            )));
-        };
-        let e = GpuEngine::new(a, GpuOptions::default())?;
-        say(&e, &format!("{source} {name}"));
-        return Ok(Box::new(e));
-    }
-    match backend {
-        Backend::Gpu => {
-            let Some(a) = found.first() else {
-                return Err(EngineError::NoAdapter(format!(
-                    "--backend gpu: wgpu found no adapter; {}",
-                    context::DRIVER_HINT
-                )));
-            };
-            let e = GpuEngine::new(a, GpuOptions::default())?;
-            say(&e, "--backend gpu: the best adapter found");
-            Ok(Box::new(e))
-        }
-        _ => {
-            let real = found
-                .iter()
-                .find(|a| context::is_real_gpu(a.get_info().device_type));
-            let why = match real {
-                Some(a) => match GpuEngine::new(a, GpuOptions::default()) {
-                    Ok(e) => {
-                        say(&e, "--backend auto: a discrete or integrated GPU");
-                        return Ok(Box::new(e));
-                    }
-                    Err(err) => format!(
-                        "--backend auto: {} could not be opened ({err})",
-                        context::label(&a.get_info())
-                    ),
-                },
-                None if listed.is_empty() => "--backend auto: no GPU adapter".to_string(),
-                None => format!(
-                    "--backend auto: no discrete or integrated GPU; {} is slower than the CPU \
-                     engine (--backend gpu takes it)",
-                    listed.join(", ")
-                ),
-            };
-            let e = CpuEngine;
-            say(&e, &why);
-            Ok(Box::new(e))
-        }
-    }
+    let real = found
+        .iter()
+        .find(|a| context::is_real_gpu(a.get_info().device_type));
+    let why = match real {
+        Some(a) => match GpuEngine::new(a, GpuOptions::default()) {
+            Ok(e) => {
+                say(&e, "--backend auto: a discrete or integrated GPU");
+                return Ok(Box::new(e));
+            }
+            Err(err) => format!(
+                "--backend auto: {} could not be opened ({err})",
+                context::label(&a.get_info())
+            ),
+        },
+        None if listed.is_empty() => "--backend auto: no GPU adapter".to_string(),
+        None => format!(
+            "--backend auto: no discrete or integrated GPU; {} is slower than the CPU \
+             engine (--backend gpu takes it)",
+            listed.join(", ")
+        ),
+    };
+    let e = CpuEngine;
+    say(&e, &why);
+    Ok(Box::new(e))
 }

@@ -23,10 +23,11 @@ pub use context::Context;
 use super::{check_host_memory, Backend, Batch, Engine, EngineError};
 use crate::render::ColorScale;
 
-/// Cases per chunk unless the limits demand fewer: 16 Mi cases (64 MiB of f32) keeps the
-/// per-chunk cost (a submit and a map, tens of microseconds) negligible while leaving
-/// several chunks to overlap on large maps.
-pub const TARGET_CHUNK_CASES: u64 = 1 << 24;
+/// Cases per chunk unless the limits demand fewer: 4 Mi cases (16 MiB of f32) keeps the
+/// per-chunk cost (a submit and a map, tens of microseconds) small against the chunk's
+/// work even at 1e10 cases/s, while a 4096 x 4096 map is cut in 4 chunks whose readbacks
+/// overlap the next chunk's kernel.
+pub const TARGET_CHUNK_CASES: u64 = 1 << 22;
 
 /// Knobs of the GPU engine; the defaults are for real use, the rest is a test hook.
 #[derive(Debug, Clone)]
