@@ -478,3 +478,77 @@ fn kernel_time_from_timestamps() {
         None => assert!(!gpu.context().timestamps),
     }
 }
+
+/// A lost device (here destroyed on purpose) makes evaluate and render return
+/// EngineError::Device promptly: no panic, no hang.
+#[test]
+fn device_loss_is_an_error() {
+    let Some(e) = open(GpuOptions {
+        timeout: std::time::Duration::from_secs(20),
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    e.context().device.destroy();
+    let b = Batch::grid(
+        Axis::new(1e-2, 1e2, 64, true),
+        Axis::new(0.0, 1.0, 8, false),
+        Quantity::Eta,
+    );
+    let t = std::time::Instant::now();
+    let r = e.evaluate(&b);
+    assert!(
+        matches!(&r, Err(EngineError::Device(m)) if m.contains("lost")),
+        "{r:?}"
+    );
+    let lut = Colormap::Viridis.lut();
+    let r = e.render_heatmap(
+        &[0.5; 64],
+        8,
+        8,
+        &lut,
+        ColorScale {
+            lo: 0.0,
+            hi: 1.0,
+            log: false,
+        },
+    );
+    assert!(matches!(r, Err(EngineError::Device(_))), "{r:?}");
+    assert!(t.elapsed().as_secs() < 20, "took {:?}", t.elapsed());
+}
+
+/// The size: a 16384 x 16384 map (268 million cases, 1 GiB of f32, eight times
+/// lavapipe's 128 MiB binding limit) through the chunked dispatch and the tiled render.
+/// Rows spread over the grid are checked against the CPU twin. About a minute on lavapipe
+/// with two cores, so run on demand: `cargo test --release --test gpu -- --ignored`.
+#[test]
+#[ignore = "a minute or more on a software adapter"]
+fn map_16384_square() {
+    let Some(gpu) = gpu() else { return };
+    let n = 16384;
+    let (k, l) = (
+        Axis::new(1e-6, 1e6, n, true),
+        Axis::new(0.0, 100.0, n, false),
+    );
+    let values = gpu.evaluate(&Batch::grid(k, l, Quantity::Eta)).unwrap();
+    assert_eq!(values.len(), n * n);
+    for row in [0, 1, 4097, 8191, 12288, n - 1] {
+        let lambda = l.value(row);
+        for col in (0..n).step_by(97).chain([n - 1]) {
+            let want = model::closed_form(k.value(col), lambda).eta;
+            let got = values[row * n + col] as f64;
+            assert!(
+                ((got - want) / want).abs() <= RTOL,
+                "row {row} col {col}: {got} vs {want}"
+            );
+        }
+    }
+    let lut = Colormap::Viridis.lut();
+    let scale = ColorScale::fit(&values, false);
+    let px = gpu.render_heatmap(&values, n, n, &lut, scale).unwrap();
+    // Spot rows of the image against the CPU renderer's rule.
+    for y in [0, 5000, n - 1] {
+        let cpu = render::heatmap(&values[(n - 1 - y) * n..][..n], n, 1, &lut, scale);
+        assert!(px[y * n * 4..(y + 1) * n * 4] == cpu[..], "image row {y}");
+    }
+}

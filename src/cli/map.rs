@@ -84,7 +84,9 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
+    let mut render_s = None;
     if let Some(o) = &args.output {
+        let t = Instant::now();
         let lut = args.colormap.lut();
         let px = engine.render_heatmap(
             &values,
@@ -94,6 +96,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             ColorScale::fit(&values, false),
         )?;
         output::write_png(o, &px, nk as u32, nl as u32)?;
+        render_s = Some(t.elapsed().as_secs_f64());
     }
     let mut metadata_path = None;
     if let Some(d) = &args.data {
@@ -124,6 +127,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
                 "argmax": {"kappa": k_at, "lambda": l_at},
                 "engine": engine.describe(),
                 "compute_seconds": compute_s,
+                "image_seconds": render_s,
             })
         );
     } else {

@@ -186,6 +186,11 @@ impl Context {
         let r = f();
         let v = pollster::block_on(validation.pop());
         let o = pollster::block_on(oom.pop());
+        if v.is_some() || o.is_some() || r.is_err() {
+            // A lost device shows first as invalid objects; let its callback run so that
+            // the loss is what gets reported.
+            let _ = self.device.poll(wgpu::PollType::Poll);
+        }
         self.check()?;
         if let Some(e) = v.or(o) {
             return Err(EngineError::Device(format!("{what}: {e}")));

@@ -85,9 +85,13 @@ impl GpuEngine {
         })
     }
 
-    /// The best adapter of any type (software ones included), or None when there is none.
+    /// The best adapter of any type (software ones included) whose name contains
+    /// WGPU_ADAPTER_NAME when that is set, or None when there is none.
     pub fn first_available(opts: GpuOptions) -> Result<Option<Self>, EngineError> {
         let mut found = context::adapters(false);
+        if let Ok(name) = std::env::var("WGPU_ADAPTER_NAME") {
+            found = context::matching(found, &name);
+        }
         context::sort(&mut found);
         match found.first() {
             Some(a) => Self::new(a, opts).map(Some),

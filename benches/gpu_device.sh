@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Prepared check of the GPU engine on a real GPU (written for one NVIDIA GPU; under 3 minutes).
+#
+#   benches/gpu_device.sh [OUT_DIR]
+#
+# 1. build (or use prebuilt binaries: SWEETSPOT_BIN, and GPU_TEST_BIN for the tests/gpu.rs
+#    binary, e.g. carried from a machine with the registry: `cargo test --release --no-run`
+#    prints its path);
+# 2. list the adapters;
+# 3. cross-check: tests/gpu.rs on the device (kernel vs f64 twin on fresh random cases and
+#    grids, chunked == unchunked, GPU heatmap == CPU heatmap pixel for pixel), with
+#    SWEETSPOT_REQUIRE_GPU=1 and WGPU_ADAPTER_NAME so they run on the real GPU, not lavapipe;
+# 4. time: `bench` (kernel time by timestamp queries, end to end) and `map` 4096 x 4096 to
+#    PNG end to end as a user runs it.
+# Targets (issue 3): kernel >= 1e10 cases/s; map 4096 x 4096 to PNG < 0.5 s.
+# Everything goes to OUT_DIR (default $OUT, else ./gpu-device-out); exit 1 if a target fails.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+OUT_DIR=${1:-${OUT:-gpu-device-out}}
+mkdir -p "$OUT_DIR"
+ADAPTER=${ADAPTER:-NVIDIA}
+SIDE=${SIDE:-16384} MAP_SIDE=${MAP_SIDE:-4096}
+export SWEETSPOT_REQUIRE_GPU=1 WGPU_ADAPTER_NAME="$ADAPTER"
+log() { echo "== $*" | tee -a "$OUT_DIR/summary.txt"; }
+
+BIN=${SWEETSPOT_BIN:-}
+if [ -z "$BIN" ]; then
+    log "build"
+    cargo build --release --offline 2>&1 | tail -3 || cargo build --release 2>&1 | tail -3
+    BIN=target/release/sweetspot
+fi
+[ -x "$BIN" ] || { log "no binary at $BIN"; exit 1; }
+
+log "adapters"
+"$BIN" adapters | tee -a "$OUT_DIR/summary.txt"
+"$BIN" adapters --json > "$OUT_DIR/adapters.json"
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv 2>/dev/null | tee -a "$OUT_DIR/summary.txt"
+
+log "cross-check (tests/gpu.rs on $ADAPTER)"
+status=0
+if [ -n "${GPU_TEST_BIN:-}" ]; then
+    (cd "$(dirname "$0")/.." && "$GPU_TEST_BIN" --test-threads=2 --nocapture) > "$OUT_DIR/tests.txt" 2>&1 || status=1
+else
+    timeout 150 cargo test --release --offline --test gpu -- --test-threads=2 --nocapture \
+        > "$OUT_DIR/tests.txt" 2>&1 || status=1
+fi
+grep -E "test result|max relative error|panicked" "$OUT_DIR/tests.txt" | tee -a "$OUT_DIR/summary.txt"
+
+log "bench ($SIDE x $SIDE closed form; map $MAP_SIDE x $MAP_SIDE in process)"
+"$BIN" bench --engines all --adapter "$ADAPTER" --side "$SIDE" --map-side "$MAP_SIDE" --repeat 5 --json \
+    > "$OUT_DIR/bench.json" 2> "$OUT_DIR/bench.err" || status=1
+"$BIN" bench --engines gpu --adapter "$ADAPTER" --side "$SIDE" --map-side 0 --repeat 5 \
+    | tee -a "$OUT_DIR/summary.txt"
+
+log "map 4096 x 4096 to PNG, end to end (process start to file written), best of 3"
+best=999
+for i in 1 2 3; do
+    t0=$(date +%s.%N)
+    "$BIN" map --backend gpu --adapter "$ADAPTER" --kappa 1e-2:1e2:4096:log --lambda 0:1:4096 \
+        -o "$OUT_DIR/map4096.png" > /dev/null 2>> "$OUT_DIR/map.err" || status=1
+    t1=$(date +%s.%N)
+    best=$(echo "$t0 $t1 $best" | awk '{d = $2 - $1; print (d < $3) ? d : $3}')
+done
+echo "map 4096 x 4096 gpu: best $best s" | tee -a "$OUT_DIR/summary.txt"
+
+log "targets"
+python3 - "$OUT_DIR/bench.json" "$best" <<'PY' | tee -a "$OUT_DIR/summary.txt" || status=1
+import json, sys
+rows = json.load(open(sys.argv[1]))["results"]
+ok = True
+k = [r for r in rows if r["backend"] == "gpu" and r["measure"] == "kernel_timestamps"]
+if not k:
+    print("FAIL: no kernel_timestamps row (no TIMESTAMP_QUERY?)"); ok = False
+else:
+    rate = k[0]["cases_per_s"]
+    print(f"kernel {rate:.3e} cases/s (target 1e10): {'ok' if rate >= 1e10 else 'FAIL'}")
+    ok &= rate >= 1e10
+for r in rows:
+    if r["kernel"] == "map_png":
+        print(f"map_png in process, {r['backend']}: {r['seconds']:.3f} s")
+m = float(sys.argv[2])
+print(f"map 4096 x 4096 to PNG end to end {m:.3f} s (target 0.5 s): {'ok' if m < 0.5 else 'FAIL'}")
+ok &= m < 0.5
+sys.exit(0 if ok else 1)
+PY
+[ "$status" = 0 ] && log "all targets met" || log "some check failed (status $status)"
+exit "$status"
