@@ -289,6 +289,36 @@ fn closed_form_grid_matches_cpu_twin() {
     }
 }
 
+/// Degenerate and small grids: single-point axes (the device returns lo), fewer cases than
+/// a workgroup, and an axis's exact endpoints.
+#[test]
+fn small_and_single_point_grids_match_cpu_twin() {
+    let Some(gpu) = gpu() else { return };
+    for (k, l) in [
+        (Axis::new(0.7, 0.7, 1, false), Axis::new(0.3, 0.3, 1, false)),
+        (Axis::new(1e-6, 1e6, 5, true), Axis::new(0.0, 0.0, 1, false)),
+        (
+            Axis::new(2.0, 2.0, 1, false),
+            Axis::new(0.0, 100.0, 7, false),
+        ),
+        (
+            Axis::new(0.5, 2.0, 63, false),
+            Axis::new(0.0, 1.0, 3, false),
+        ),
+    ] {
+        let b = Batch::grid(k, l, Quantity::Eta);
+        let got = gpu.evaluate(&b).unwrap();
+        let want = CpuEngine.evaluate(&b).unwrap();
+        assert_eq!(got.len(), want.len());
+        for (i, (g, c)) in got.iter().zip(&want).enumerate() {
+            assert!(
+                ((g - c) / c).abs() <= RTOL as f32,
+                "{k:?} {l:?} case {i}: {g} vs {c}"
+            );
+        }
+    }
+}
+
 /// Chunked to tiny limits, the results are bit for bit those of the unchunked engine.
 #[test]
 fn chunked_equals_unchunked() {

@@ -32,7 +32,8 @@ pub struct MapArgs {
     /// Colormap of the image.
     #[arg(long, value_enum, default_value = "viridis")]
     pub colormap: Colormap,
-    /// Engine: auto takes a GPU when there is one, else the CPU.
+    /// Engine: auto takes a discrete or integrated GPU when there is one, else the CPU; gpu takes
+    /// any adapter, software ones included.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
     /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).

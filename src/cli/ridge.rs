@@ -20,7 +20,8 @@ pub struct RidgeArgs {
     /// Lower end of the kappa search.
     #[arg(long, value_parser = positive, default_value = "1e-6")]
     pub kappa_min: f64,
-    /// Engine for the coarse scan.
+    /// Engine for the coarse scan: auto takes a discrete or integrated GPU when there is one,
+    /// else the CPU; gpu takes any adapter, software ones included.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
     /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
