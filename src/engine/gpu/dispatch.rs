@@ -139,64 +139,67 @@ pub fn closed_form(
             });
         }
     }
-    let device = &ctx.device;
-    let list = matches!(batch.cases, Cases::List(_));
-    let readback = out.is_some();
-    let slots: Vec<Slot> = (0..2)
-        .map(|_| Slot::new(device, pipe, per_chunk, list, readback))
-        .collect();
-    let timer = (timed && ctx.timestamps).then(|| Timer::new(device));
-    let period_ns = ctx.queue.get_timestamp_period() as f64;
-    let plan: Vec<(u64, u64)> = chunks(total, per_chunk).collect();
-    let q = batch.quantity.id();
-
-    // Records and submits chunk k into its slot; returns the submission.
-    let submit = |k: usize| -> Result<wgpu::SubmissionIndex, EngineError> {
-        let (first, count) = plan[k];
-        let slot = &slots[k % 2];
-        let (gx, gy, stride) = dispatch_size(count as u32, limits.max_workgroups_per_dimension)
-            .ok_or_else(|| EngineError::Device("chunk larger than the dispatch limit".into()))?;
-        let params = match &batch.cases {
-            Cases::Grid(g) => Params::grid(g, first, count as u32, stride, q),
-            Cases::List(l) => {
-                let cases: Vec<[f32; 2]> = l[first as usize..(first + count) as usize]
-                    .iter()
-                    .map(|c| [c.kappa as f32, c.lambda as f32])
-                    .collect();
-                ctx.queue
-                    .write_buffer(&slot.cases, 0, bytemuck::cast_slice(&cases));
-                Params::list(count as u32, stride, q)
-            }
-        };
-        ctx.queue
-            .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
-        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("closed_form"),
-        });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("closed_form"),
-                timestamp_writes: timer.as_ref().map(|t| wgpu::ComputePassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: Some(1),
-                }),
-            });
-            pass.set_pipeline(&pipe.pipeline);
-            pass.set_bind_group(0, &slot.bind, &[]);
-            pass.dispatch_workgroups(gx, gy, 1);
-        }
-        if let Some(staging) = &slot.staging {
-            enc.copy_buffer_to_buffer(&slot.out, 0, staging, 0, count * 4);
-        }
-        if let Some(t) = &timer {
-            enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
-            enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
-        }
-        Ok(ctx.queue.submit([enc.finish()]))
-    };
-
+    // Buffer creation, too, inside the error scopes: an allocation the device refuses
+    // comes back as an error.
     ctx.scoped("closed_form", || {
+        let device = &ctx.device;
+        let list = matches!(batch.cases, Cases::List(_));
+        let readback = out.is_some();
+        let slots: Vec<Slot> = (0..2)
+            .map(|_| Slot::new(device, pipe, per_chunk, list, readback))
+            .collect();
+        let timer = (timed && ctx.timestamps).then(|| Timer::new(device));
+        let period_ns = ctx.queue.get_timestamp_period() as f64;
+        let plan: Vec<(u64, u64)> = chunks(total, per_chunk).collect();
+        let q = batch.quantity.id();
+
+        // Records and submits chunk k into its slot; returns the submission.
+        let submit = |k: usize| -> Result<wgpu::SubmissionIndex, EngineError> {
+            let (first, count) = plan[k];
+            let slot = &slots[k % 2];
+            let (gx, gy, stride) = dispatch_size(count as u32, limits.max_workgroups_per_dimension)
+                .ok_or_else(|| {
+                    EngineError::Device("chunk larger than the dispatch limit".into())
+                })?;
+            let params = match &batch.cases {
+                Cases::Grid(g) => Params::grid(g, first, count as u32, stride, q),
+                Cases::List(l) => {
+                    let cases: Vec<[f32; 2]> = l[first as usize..(first + count) as usize]
+                        .iter()
+                        .map(|c| [c.kappa as f32, c.lambda as f32])
+                        .collect();
+                    ctx.queue
+                        .write_buffer(&slot.cases, 0, bytemuck::cast_slice(&cases));
+                    Params::list(count as u32, stride, q)
+                }
+            };
+            ctx.queue
+                .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+            let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("closed_form"),
+            });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("closed_form"),
+                    timestamp_writes: timer.as_ref().map(|t| wgpu::ComputePassTimestampWrites {
+                        query_set: &t.set,
+                        beginning_of_pass_write_index: Some(0),
+                        end_of_pass_write_index: Some(1),
+                    }),
+                });
+                pass.set_pipeline(&pipe.pipeline);
+                pass.set_bind_group(0, &slot.bind, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            if let Some(staging) = &slot.staging {
+                enc.copy_buffer_to_buffer(&slot.out, 0, staging, 0, count * 4);
+            }
+            if let Some(t) = &timer {
+                enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+                enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
+            }
+            Ok(ctx.queue.submit([enc.finish()]))
+        };
         let mut kernel_s = 0.0;
         let mut pending = Some(submit(0)?);
         for k in 0..plan.len() {
