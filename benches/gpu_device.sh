@@ -3,9 +3,11 @@
 #
 #   benches/gpu_device.sh [OUT_DIR]
 #
-# 1. build (or use prebuilt binaries: SWEETSPOT_BIN, and GPU_TEST_BIN for the tests/gpu.rs
-#    binary, e.g. carried from a machine with the registry: `cargo test --release --no-run`
-#    prints its path);
+# 1. build (or use prebuilt binaries where the machine has no crate registry: SWEETSPOT_BIN,
+#    and GPU_TEST_BIN for the tests/gpu.rs binary, built on a machine with the registry and
+#    carried over: `cargo test --release --test gpu --no-run` prints the test binary's path;
+#    the prebuilt test binary skips the two naga tests, which read shaders/ through the
+#    build machine's path and need no GPU anyway);
 # 2. list the adapters;
 # 3. cross-check: tests/gpu.rs on the device (kernel vs f64 twin on fresh random cases and
 #    grids, chunked == unchunked, GPU heatmap == CPU heatmap pixel for pixel), with
@@ -39,7 +41,9 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv 2>/dev/null
 log "cross-check (tests/gpu.rs on $ADAPTER)"
 status=0
 if [ -n "${GPU_TEST_BIN:-}" ]; then
-    (cd "$(dirname "$0")/.." && "$GPU_TEST_BIN" --test-threads=2 --nocapture) > "$OUT_DIR/tests.txt" 2>&1 || status=1
+    timeout 150 "$GPU_TEST_BIN" --test-threads=2 --nocapture \
+        --skip every_wgsl_file_validates_with_naga --skip rust_and_wgsl_struct_layouts_agree \
+        > "$OUT_DIR/tests.txt" 2>&1 || status=1
 else
     timeout 150 cargo test --release --offline --test gpu -- --test-threads=2 --nocapture \
         > "$OUT_DIR/tests.txt" 2>&1 || status=1
