@@ -37,7 +37,8 @@ pub struct MapArgs {
     pub colormap: Colormap,
     #[command(flatten)]
     pub style: MapStyle,
-    /// Engine: auto takes a GPU when there is one, else the CPU.
+    /// Engine: auto takes a discrete or integrated GPU when there is one, else the CPU; gpu takes
+    /// any adapter, software ones included.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
     /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
@@ -108,8 +109,11 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     let stats = Stats::of(&values);
 
     // The image and the data are written side by side.
-    let write_image = || -> crate::Result<()> {
-        let Some(o) = &args.output else { return Ok(()) };
+    let write_image = || -> crate::Result<Option<f64>> {
+        let Some(o) = &args.output else {
+            return Ok(None);
+        };
+        let t = Instant::now();
         spin.message("drawing the map");
         let scale = args.style.scale(&values)?;
         let lut = args.colormap.lut();
@@ -127,7 +131,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             let scene = mapfig::map_scene(engine.as_ref(), &grid, image, &args.style, lut, scale)?;
             render::export::write_scene(o, &scene)?;
         }
-        Ok(())
+        Ok(Some(t.elapsed().as_secs_f64()))
     };
     let write_data = || -> crate::Result<Option<PathBuf>> {
         let Some(d) = &args.data else { return Ok(None) };
@@ -141,7 +145,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         Ok(Some(meta))
     };
     let (image, data) = rayon::join(write_image, write_data);
-    image?;
+    let render_s = image?;
     let metadata_path = data?;
     spin.finish();
     let (k_at, l_at) = (
@@ -162,6 +166,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
                 "argmax": {"kappa": k_at, "lambda": l_at},
                 "engine": engine.describe(),
                 "compute_seconds": compute_s,
+                "image_seconds": render_s,
             })
         );
     } else {
