@@ -62,7 +62,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         }
         None => false,
     };
-    let cases = nk.checked_mul(nl).unwrap_or(u64::MAX);
+    let cases = nk.saturating_mul(nl);
     let per_case = BYTES_PER_CASE + if data_csv { 48 } else { 0 };
     check_host_memory(
         &format!("--kappa x --lambda grid of {nk} x {nl} cases"),

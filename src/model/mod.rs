@@ -3,6 +3,12 @@
 
 pub mod closed_form;
 pub mod groups;
+pub mod interface;
+pub mod pulse;
+pub mod transient;
 
 pub use closed_form::{closed_form, ClosedForm};
 pub use groups::{Physical, Scaled};
+pub use interface::{Contact, Law, Regime};
+pub use pulse::{Incident, Pulse, PulseSpec, Steps};
+pub use transient::{reflected_wave, transient, Transient};

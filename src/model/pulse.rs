@@ -1,0 +1,751 @@
+//! Impact profiles: the incident wave `f_i(tau)` at the bit-rock interface (MODEL.md §2).
+//!
+//! Every profile becomes an [`Incident`]: a table of nodes `(tau_k, f_k)`, the incident force
+//! being linear between nodes (equal times mark a jump) and zero after the last node. The
+//! time-stepped solver is exact for such a wave, so the only discretisation error is the
+//! linear interpolation of a smooth profile between its nodes; the automatic node placement
+//! controls exactly that defect.
+//!
+//! Normalisation (MODEL.md §2): `exp` (the rigid hammer) and `stepped:r` (an elastic hammer of
+//! the bit's material) come from hammer models, whose impact energy is 1/2 in units of
+//! `m_h V0^2`: `exp` carries all of it, `stepped:r` with `r < 1` only `2r/(1+r)^2` (the rest
+//! stays with the hammer). Every other shape is scaled to incident energy 1/2. The scaling is
+//! applied to the node table itself, so the piecewise-linear wave the solver sees carries
+//! exactly the target energy; the model is linear in amplitude, so efficiencies do not depend
+//! on it.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::InputError;
+use crate::sample::axis::{parse_value, Axis, Domain};
+
+/// The flag every pulse error names.
+pub const FLAG: &str = "--pulse";
+
+/// Where an exponential profile is cut: `exp(-40)` ~ 4e-18 of the amplitude.
+const EXP_END: f64 = 40.0;
+/// Where `tau exp(-tau)` is cut: ~ 1e-18 of its peak.
+const TEXP_END: f64 = 46.0;
+/// Most steps of a `stepped:r` profile (its tail is cut where the energy left is < 1e-30).
+const MAX_STEPS_OF_STEPPED: usize = 100_000;
+/// Fewest samples a measured wave must have.
+pub const MIN_SAMPLES: usize = 3;
+
+/// The shape of an impact profile (MODEL.md §2).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Pulse {
+    /// `-exp(-tau)`: the rigid hammer (the paper's case, P 6, P 8).
+    Exp,
+    /// A rectangle of duration `D`.
+    Rect { duration: f64 },
+    /// `-tau exp(-tau)`: the paper's finite-element load.
+    Texp,
+    /// `-sin(pi tau/D)` on `0 < tau < D`.
+    HalfSine { duration: f64 },
+    /// Elastic hammer of the bit's material, area ratio `r = A_h/A`.
+    Stepped { ratio: f64 },
+    /// A measured wave: times (from 0, in T*) and forces, linear between samples.
+    Sampled {
+        source: PathBuf,
+        t: Vec<f64>,
+        f: Vec<f64>,
+    },
+}
+
+/// The numbers the GPU twin switches on (shaders/transient.wgsl `P_*`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum PulseKind {
+    Exp = 0,
+    Rect = 1,
+    Texp = 2,
+    HalfSine = 3,
+    Stepped = 4,
+    Sampled = 5,
+}
+
+/// A `--pulse` value: the profile, and the axis of its parameter when it is swept
+/// (`rect:0.5:8:64`: the profile holds the first value).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PulseSpec {
+    pub pulse: Pulse,
+    pub sweep: Option<Axis>,
+}
+
+/// Units of the time column of a measured wave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum TimeUnit {
+    /// Units of T* (dimensionless).
+    #[value(name = "t*", alias = "tstar")]
+    TStar,
+    /// Seconds: divided by T* (from the SI inputs or --time-scale).
+    #[value(name = "s")]
+    Seconds,
+}
+
+/// How the nodes of a smooth profile are placed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Steps {
+    /// `n` equal steps over the profile's support.
+    Fixed(usize),
+    /// Steps chosen so that the linear interpolation defect at each step's midpoint,
+    /// `|f(mid) - (f(a) + f(b))/2|`, stays below `tol` (relative to the profile's peak).
+    Auto { tol: f64 },
+}
+
+/// Default interpolation tolerance of automatic steps.
+pub const DEFAULT_TOL: f64 = 1e-9;
+
+impl Default for Steps {
+    fn default() -> Self {
+        Steps::Auto { tol: DEFAULT_TOL }
+    }
+}
+
+/// A piecewise-linear incident wave: `f_i` linear between nodes, zero after the last one.
+/// `t` is non-decreasing; two nodes at the same time are a jump.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Incident {
+    pub t: Vec<f64>,
+    pub f: Vec<f64>,
+}
+
+impl Incident {
+    /// `int f_i^2 dtau`, exact for the piecewise-linear wave:
+    /// over a step, `h (a^2 + a b + b^2)/3`.
+    pub fn energy(&self) -> f64 {
+        let mut e = 0.0;
+        for k in 1..self.t.len() {
+            let (a, b) = (self.f[k - 1], self.f[k]);
+            e += (self.t[k] - self.t[k - 1]) * (a * a + a * b + b * b) / 3.0;
+        }
+        e
+    }
+
+    /// Number of steps (intervals between nodes, jumps included).
+    pub fn steps(&self) -> usize {
+        self.t.len().saturating_sub(1)
+    }
+
+    /// The last node's time.
+    pub fn end(&self) -> f64 {
+        self.t.last().copied().unwrap_or(0.0)
+    }
+
+    /// Scales the forces so that the wave carries `target` energy.
+    pub fn normalise(&mut self, target: f64) {
+        let e = self.energy();
+        if e > 0.0 {
+            let s = (target / e).sqrt();
+            for v in &mut self.f {
+                *v *= s;
+            }
+        }
+    }
+
+    /// Value at `tau` (right limit at a jump), zero outside the table.
+    pub fn at(&self, tau: f64) -> f64 {
+        let n = self.t.len();
+        if n == 0 || tau < self.t[0] || tau > self.t[n - 1] {
+            return 0.0;
+        }
+        // The last node with t <= tau.
+        let k = self.t.partition_point(|&x| x <= tau);
+        if k >= n {
+            return self.f[n - 1];
+        }
+        let (ta, tb) = (self.t[k - 1], self.t[k]);
+        let w = if tb > ta { (tau - ta) / (tb - ta) } else { 1.0 };
+        self.f[k - 1] + w * (self.f[k] - self.f[k - 1])
+    }
+}
+
+impl Pulse {
+    pub fn kind(&self) -> PulseKind {
+        match self {
+            Pulse::Exp => PulseKind::Exp,
+            Pulse::Rect { .. } => PulseKind::Rect,
+            Pulse::Texp => PulseKind::Texp,
+            Pulse::HalfSine { .. } => PulseKind::HalfSine,
+            Pulse::Stepped { .. } => PulseKind::Stepped,
+            Pulse::Sampled { .. } => PulseKind::Sampled,
+        }
+    }
+
+    /// The profile's parameter (D or r), if it has one.
+    pub fn parameter(&self) -> Option<f64> {
+        match self {
+            Pulse::Rect { duration } | Pulse::HalfSine { duration } => Some(*duration),
+            Pulse::Stepped { ratio } => Some(*ratio),
+            _ => None,
+        }
+    }
+
+    /// The same profile with its parameter replaced (unchanged when it has none).
+    pub fn with_parameter(&self, v: f64) -> Pulse {
+        match self {
+            Pulse::Rect { .. } => Pulse::Rect { duration: v },
+            Pulse::HalfSine { .. } => Pulse::HalfSine { duration: v },
+            Pulse::Stepped { .. } => Pulse::Stepped { ratio: v },
+            p => p.clone(),
+        }
+    }
+
+    /// The name of the parameter, for axis labels.
+    pub fn parameter_name(&self) -> Option<&'static str> {
+        match self {
+            Pulse::Rect { .. } | Pulse::HalfSine { .. } => Some("D"),
+            Pulse::Stepped { .. } => Some("r"),
+            _ => None,
+        }
+    }
+
+    /// The spec it was given as.
+    pub fn spec(&self) -> String {
+        match self {
+            Pulse::Exp => "exp".into(),
+            Pulse::Rect { duration } => format!("rect:{duration}"),
+            Pulse::Texp => "texp".into(),
+            Pulse::HalfSine { duration } => format!("halfsine:{duration}"),
+            Pulse::Stepped { ratio } => format!("stepped:{ratio}"),
+            Pulse::Sampled { source, .. } => format!("csv:{}", source.display()),
+        }
+    }
+
+    /// Whether this is the paper's rigid hammer, for which the closed form holds.
+    pub fn is_rigid_hammer(&self) -> bool {
+        matches!(self, Pulse::Exp)
+    }
+
+    /// The incident energy after normalisation, in units of `m_h V0^2` (impact energy 1/2).
+    pub fn target_energy(&self) -> f64 {
+        match *self {
+            // First step only: duration 2/r, amplitude r/(1+r): 2r/(1+r)^2 (MODEL.md §2).
+            Pulse::Stepped { ratio } if ratio < 1.0 => 2.0 * ratio / ((1.0 + ratio).powi(2)),
+            _ => 0.5,
+        }
+    }
+
+    /// The piecewise-constant levels of `stepped:r` (MODEL.md §2): duration `2/r` each, the
+    /// first of amplitude `r/(1+r)`, each later one times `R = (r-1)/(r+1)` while `R > 0`.
+    /// Cut where the energy left is below 1e-30 of the total.
+    fn stepped_levels(ratio: f64) -> Vec<f64> {
+        let first = ratio / (1.0 + ratio);
+        let big_r = (ratio - 1.0) / (ratio + 1.0);
+        let mut levels = vec![-first];
+        if big_r > 0.0 {
+            // Energy left after k steps, relative: R^(2k).
+            let mut a = first;
+            while levels.len() < MAX_STEPS_OF_STEPPED {
+                a *= big_r;
+                if (a / first).powi(2) < 1e-30 {
+                    break;
+                }
+                levels.push(-a);
+            }
+        }
+        levels
+    }
+
+    /// The times where the profile has a jump or a kink, from 0 to its end (inclusive).
+    fn breakpoints(&self) -> Vec<f64> {
+        match *self {
+            Pulse::Exp => vec![0.0, EXP_END],
+            Pulse::Texp => vec![0.0, TEXP_END],
+            Pulse::Rect { duration } | Pulse::HalfSine { duration } => vec![0.0, duration],
+            Pulse::Stepped { ratio } => {
+                let n = Self::stepped_levels(ratio).len();
+                (0..=n).map(|k| k as f64 * 2.0 / ratio).collect()
+            }
+            Pulse::Sampled { ref t, .. } => t.clone(),
+        }
+    }
+
+    /// The raw shape on the open interval after `tau` (right limit), zero past the end.
+    fn shape_right(&self, tau: f64, levels: &[f64]) -> f64 {
+        match *self {
+            Pulse::Exp if tau < EXP_END => -(-tau).exp(),
+            Pulse::Texp if tau < TEXP_END => -tau * (-tau).exp(),
+            Pulse::Rect { duration } if tau < duration => -1.0,
+            Pulse::HalfSine { duration } if tau < duration => {
+                -(std::f64::consts::PI * tau / duration).sin()
+            }
+            Pulse::Stepped { ratio } => {
+                // Step index; the knots are k (2/r) up to rounding, hence the 1e-9.
+                let k = (tau * ratio / 2.0 + 1e-9).floor();
+                if k >= 0.0 && (k as usize) < levels.len() {
+                    levels[k as usize]
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The raw shape just before `tau` (left limit).
+    fn shape_left(&self, tau: f64, levels: &[f64]) -> f64 {
+        match *self {
+            Pulse::Exp if tau <= EXP_END => -(-tau).exp(),
+            Pulse::Texp if tau <= TEXP_END => -tau * (-tau).exp(),
+            Pulse::Rect { duration } if tau <= duration => -1.0,
+            Pulse::HalfSine { duration } if tau <= duration => {
+                -(std::f64::consts::PI * tau / duration).sin()
+            }
+            Pulse::Stepped { ratio } => {
+                // The level of the step that ends at or after tau.
+                let k = (tau * ratio / 2.0 - 1e-9).ceil() - 1.0;
+                if k >= 0.0 && (k as usize) < levels.len() {
+                    levels[k as usize]
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The node table of this profile, normalised (module doc).
+    pub fn incident(&self, steps: Steps) -> Incident {
+        if let Pulse::Sampled { t, f, .. } = self {
+            // Zero before the first sample (the table starts there: the solver begins at
+            // the first node) and after the last one (a jump to zero where it is nonzero).
+            let mut inc = Incident {
+                t: t.clone(),
+                f: f.clone(),
+            };
+            if let (Some(&tl), Some(&fl)) = (inc.t.last(), inc.f.last()) {
+                if fl != 0.0 {
+                    inc.t.push(tl);
+                    inc.f.push(0.0);
+                }
+            }
+            inc.normalise(self.target_energy());
+            return inc;
+        }
+        let levels = match *self {
+            Pulse::Stepped { ratio } => Self::stepped_levels(ratio),
+            _ => Vec::new(),
+        };
+        let bps = self.breakpoints();
+        let end = *bps.last().unwrap_or(&0.0);
+        let smooth = matches!(self, Pulse::Exp | Pulse::Texp | Pulse::HalfSine { .. });
+        // Knots: breakpoints, plus the fixed grid or the adaptive nodes of smooth segments.
+        let mut knots: Vec<f64> = Vec::new();
+        match steps {
+            Steps::Fixed(n) => {
+                let n = n.max(1);
+                let mut j = 0;
+                for i in 0..=n {
+                    let x = end * i as f64 / n as f64;
+                    while j < bps.len() && bps[j] < x {
+                        knots.push(bps[j]);
+                        j += 1;
+                    }
+                    if j < bps.len() && bps[j] == x {
+                        j += 1;
+                    }
+                    knots.push(x);
+                }
+            }
+            Steps::Auto { tol } if smooth => {
+                let peak = match self {
+                    Pulse::Texp => (-1f64).exp(),
+                    _ => 1.0,
+                };
+                let tol = tol * peak;
+                for w in bps.windows(2) {
+                    adaptive_nodes(
+                        |x| self.shape_right(x, &levels),
+                        w[0],
+                        w[1],
+                        tol,
+                        &mut knots,
+                    );
+                }
+                knots.push(end);
+            }
+            Steps::Auto { .. } => knots.extend_from_slice(&bps),
+        }
+        knots.dedup();
+        // Nodes: at each knot the left limit, then the right limit when they differ.
+        let mut inc = Incident {
+            t: Vec::with_capacity(knots.len() + 2),
+            f: Vec::with_capacity(knots.len() + 2),
+        };
+        for (i, &x) in knots.iter().enumerate() {
+            let right = self.shape_right(x, &levels);
+            if i == 0 {
+                inc.t.push(x);
+                inc.f.push(right);
+                continue;
+            }
+            let left = self.shape_left(x, &levels);
+            inc.t.push(x);
+            inc.f.push(left);
+            if right != left {
+                inc.t.push(x);
+                inc.f.push(right);
+            }
+        }
+        match self {
+            Pulse::Stepped { .. } => {} // hammer model: native amplitude, energy exact already
+            Pulse::Exp => {
+                // The hammer model's energy is 1/2; the table is rescaled by the tiny factor
+                // that makes its piecewise-linear energy exactly 1/2 as well.
+                inc.normalise(0.5);
+            }
+            _ => inc.normalise(self.target_energy()),
+        }
+        inc
+    }
+}
+
+/// Appends nodes on `[a, b)` so that `|f(mid) - (f(x) + f(x+h))/2| <= tol` on every step;
+/// the step grows by at most 2x and shrinks to meet the tolerance (the defect is O(h^2)).
+fn adaptive_nodes(f: impl Fn(f64) -> f64, a: f64, b: f64, tol: f64, out: &mut Vec<f64>) {
+    let mut x = a;
+    let mut h = ((b - a) / 16.0).min((8.0 * tol).sqrt() * 4.0).max(1e-12);
+    out.push(a);
+    let mut fx = f(x);
+    let mut guard = 0usize;
+    while x < b && guard < 50_000_000 {
+        guard += 1;
+        let hh = h.min(b - x);
+        let fb = f(x + hh);
+        let d = (f(x + 0.5 * hh) - 0.5 * (fx + fb)).abs();
+        if d > tol && hh > 1e-12 {
+            h = hh * 0.5_f64.max(0.9 * (tol / d).sqrt());
+            continue;
+        }
+        x += hh;
+        fx = fb;
+        if x < b {
+            out.push(x);
+        }
+        let grow = if d > 0.0 { 0.9 * (tol / d).sqrt() } else { 2.0 };
+        h = hh * grow.clamp(0.5, 2.0);
+    }
+}
+
+impl PulseSpec {
+    /// Parses `exp`, `rect:D`, `texp`, `halfsine:D`, `stepped:R`, `csv:FILE`, or a sweep of
+    /// the parameter `rect:LO:HI:N[:log]`. A `csv:` file's time column is in T*, or in seconds
+    /// with `time_unit = Seconds` and `time_scale = Some(T*)`.
+    pub fn parse(
+        text: &str,
+        time_unit: TimeUnit,
+        time_scale: Option<f64>,
+    ) -> Result<PulseSpec, InputError> {
+        let err = |reason: String| InputError::new(FLAG, text, reason);
+        let (name, rest) = match text.split_once(':') {
+            Some((n, r)) => (n.trim(), Some(r)),
+            None => (text.trim(), None),
+        };
+        let one = |p: Pulse| PulseSpec {
+            pulse: p,
+            sweep: None,
+        };
+        match name {
+            "exp" | "texp" => {
+                if rest.is_some() {
+                    return Err(err(format!("'{name}' takes no parameter")));
+                }
+                Ok(one(if name == "exp" { Pulse::Exp } else { Pulse::Texp }))
+            }
+            "rect" | "halfsine" | "stepped" => {
+                let what = if name == "stepped" {
+                    "the area ratio R"
+                } else {
+                    "the duration D"
+                };
+                let Some(rest) = rest else {
+                    return Err(err(format!("'{name}' needs {what}, e.g. {name}:2")));
+                };
+                let build = |v: f64| match name {
+                    "rect" => Pulse::Rect { duration: v },
+                    "halfsine" => Pulse::HalfSine { duration: v },
+                    _ => Pulse::Stepped { ratio: v },
+                };
+                if rest.contains(':') {
+                    let axis = Axis::parse(FLAG, rest, Domain::Positive)
+                        .map_err(|e| err(format!("{what}: {}", e.reason)))?;
+                    check_parameter(name, axis.lo).map_err(&err)?;
+                    check_parameter(name, axis.hi).map_err(&err)?;
+                    Ok(PulseSpec {
+                        pulse: build(axis.lo),
+                        sweep: Some(axis),
+                    })
+                } else {
+                    let v = parse_value(FLAG, rest, Domain::Positive)
+                        .map_err(|e| err(format!("{what} {}", e.reason)))?;
+                    check_parameter(name, v).map_err(&err)?;
+                    Ok(one(build(v)))
+                }
+            }
+            "csv" => {
+                let Some(path) = rest.filter(|p| !p.trim().is_empty()) else {
+                    return Err(err("'csv' needs a file, e.g. csv:incident.csv".into()));
+                };
+                let scale = match time_unit {
+                    TimeUnit::TStar => 1.0,
+                    TimeUnit::Seconds => match time_scale {
+                        Some(s) => s,
+                        None => {
+                            return Err(err("--time-unit s needs the time scale T*: give --time-scale SECONDS or the SI inputs".into()))
+                        }
+                    },
+                };
+                let (t, f) = read_wave(Path::new(path), scale).map_err(err)?;
+                Ok(one(Pulse::Sampled {
+                    source: PathBuf::from(path),
+                    t,
+                    f,
+                }))
+            }
+            "" => Err(err("empty pulse (one of exp, rect:D, texp, halfsine:D, stepped:R, csv:FILE)".into())),
+            other => Err(err(format!(
+                "unknown profile '{other}' (one of exp, rect:D, texp, halfsine:D, stepped:R, csv:FILE)"
+            ))),
+        }
+    }
+
+    /// The profiles of the sweep (one when not swept).
+    pub fn pulses(&self) -> Vec<Pulse> {
+        match &self.sweep {
+            Some(a) => a
+                .values()
+                .iter()
+                .map(|&v| self.pulse.with_parameter(v))
+                .collect(),
+            None => vec![self.pulse.clone()],
+        }
+    }
+}
+
+/// Bounds that keep a profile's table finite: durations in [1e-3, 1e3] T*, area ratios in
+/// [1e-3, 1e3] (a stepped ratio r has 2/r-long steps, R^2k of the energy after k steps).
+fn check_parameter(name: &str, v: f64) -> Result<(), String> {
+    if !(1e-3..=1e3).contains(&v) {
+        let what = if name == "stepped" { "R" } else { "D" };
+        return Err(format!("{what} = {v} is outside 1e-3..1e3"));
+    }
+    Ok(())
+}
+
+/// Reads a `t,f` CSV (header required, columns in any order, extra columns ignored),
+/// time divided by `time_scale` and shifted to start at 0. Errors name the line.
+pub fn read_wave(path: &Path, time_scale: f64) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let Some((_, header)) = lines.next() else {
+        return Err("empty file (expected a header t,f)".into());
+    };
+    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_lowercase()).collect();
+    let find = |name: &str| cols.iter().position(|c| c == name);
+    let (Some(it), Some(jf)) = (find("t"), find("f")) else {
+        return Err(format!(
+            "header '{}' must name the columns t and f",
+            header.trim()
+        ));
+    };
+    let (mut t, mut f) = (Vec::new(), Vec::new());
+    for (no, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let get = |j: usize, what: &str| -> Result<f64, String> {
+            let s = fields
+                .get(j)
+                .ok_or_else(|| format!("line {}: missing column {what}", no + 1))?;
+            let v: f64 = s
+                .parse()
+                .map_err(|_| format!("line {}: {what} = '{s}' is not a number", no + 1))?;
+            if !v.is_finite() {
+                return Err(format!("line {}: {what} = {s} is not finite", no + 1));
+            }
+            Ok(v)
+        };
+        let tv = get(it, "t")? / time_scale;
+        let fv = get(jf, "f")?;
+        if let Some(&prev) = t.last() {
+            if tv <= prev {
+                return Err(format!(
+                    "line {}: time {} does not increase (previous {})",
+                    no + 1,
+                    fields[it],
+                    prev * time_scale
+                ));
+            }
+        }
+        t.push(tv);
+        f.push(fv);
+    }
+    if t.len() < MIN_SAMPLES {
+        return Err(format!(
+            "{} samples: at least {MIN_SAMPLES} are needed",
+            t.len()
+        ));
+    }
+    if f.iter().all(|&v| v == 0.0) {
+        return Err("the force is zero everywhere".into());
+    }
+    let t0 = t[0];
+    for v in &mut t {
+        *v -= t0;
+    }
+    Ok((t, f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Result<PulseSpec, InputError> {
+        PulseSpec::parse(s, TimeUnit::TStar, None)
+    }
+
+    #[test]
+    fn every_profile_carries_its_target_energy() {
+        for spec in [
+            "exp",
+            "rect:0.7",
+            "texp",
+            "halfsine:3",
+            "stepped:3",
+            "stepped:0.5",
+        ] {
+            let p = parse(spec).unwrap().pulse;
+            for steps in [Steps::Fixed(400), Steps::default()] {
+                let inc = p.incident(steps);
+                assert!(
+                    (inc.energy() - p.target_energy()).abs() < 1e-12,
+                    "{spec}: {}",
+                    inc.energy()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn stepped_energy_is_the_hammer_model_sum() {
+        // Sum over the steps of (2/r) (r/(1+r))^2 R^2k = (2r/(1+r)^2)/(1 - R^2) = 1/2 for r > 1
+        // (1 - R^2 = 4r/(1+r)^2): no normalisation is applied to stepped, so the table's
+        // energy is the sum itself.
+        for r in [1.0, 2.0, 7.5] {
+            let inc = Pulse::Stepped { ratio: r }.incident(Steps::default());
+            assert!((inc.energy() - 0.5).abs() < 1e-12, "r = {r}");
+            // First level r/(1+r), lasting 2/r.
+            assert!((inc.at(0.5 / r) + r / (1.0 + r)).abs() < 1e-15);
+        }
+        let inc = Pulse::Stepped { ratio: 0.25 }.incident(Steps::default());
+        assert!((inc.energy() - 2.0 * 0.25 / 1.5625).abs() < 1e-15);
+        assert_eq!(inc.end(), 8.0);
+    }
+
+    #[test]
+    fn automatic_nodes_meet_the_interpolation_tolerance() {
+        for p in [Pulse::Exp, Pulse::Texp, Pulse::HalfSine { duration: 2.0 }] {
+            let tol = 1e-8;
+            let inc = p.incident(Steps::Auto { tol });
+            // Midpoint defect of every step against the (normalised) shape.
+            let s = inc.f[1] / p.shape_right(inc.t[1], &[]);
+            let peak = inc.f.iter().fold(0f64, |m, v| m.max(v.abs()));
+            let mut worst: f64 = 0.0;
+            for k in 1..inc.t.len() {
+                let (a, b) = (inc.t[k - 1], inc.t[k]);
+                if b > a {
+                    let mid = s * p.shape_right(0.5 * (a + b), &[]);
+                    worst = worst.max((mid - 0.5 * (inc.f[k - 1] + inc.f[k])).abs());
+                }
+            }
+            let _ = peak;
+            assert!(worst <= 1.01 * tol * s.abs(), "{p:?}: {worst}");
+        }
+    }
+
+    #[test]
+    fn sweep_spec_becomes_an_axis() {
+        let s = parse("rect:0.5:8:64").unwrap();
+        let a = s.sweep.unwrap();
+        assert_eq!((a.lo, a.hi, a.n, a.log), (0.5, 8.0, 64, false));
+        assert_eq!(s.pulse, Pulse::Rect { duration: 0.5 });
+        let s = parse("stepped:0.5:4:9:log").unwrap();
+        assert!(s.sweep.unwrap().log);
+        assert_eq!(parse("halfsine:2").unwrap().pulse.parameter(), Some(2.0));
+    }
+
+    #[test]
+    fn bad_specs_name_the_flag_and_the_value() {
+        for bad in [
+            "",
+            "gauss",
+            "rect",
+            "rect:",
+            "rect:-1",
+            "rect:0",
+            "rect:abc",
+            "rect:inf",
+            "rect:1e9",
+            "exp:2",
+            "halfsine:3:1:5",
+            "stepped:1:2:0",
+            "csv:",
+            "csv:/nonexistent/wave.csv",
+        ] {
+            let e = parse(bad).unwrap_err();
+            assert_eq!(e.flag, "--pulse", "{bad}");
+            assert_eq!(e.value, bad);
+            assert!(!e.reason.is_empty());
+        }
+    }
+
+    fn csv(body: &str) -> tempfile::NamedTempFile {
+        use std::io::Write;
+        let mut f = tempfile::Builder::new().suffix(".csv").tempfile().unwrap();
+        f.write_all(body.as_bytes()).unwrap();
+        f
+    }
+
+    #[test]
+    fn bad_csv_files_say_what_is_wrong() {
+        let cases = [
+            ("x,y\n0,1\n1,2\n2,3\n", "must name the columns"),
+            ("t,f\n0,-1\n1,-2\n1,-3\n", "does not increase"),
+            ("t,f\n0,-1\n1,NaN\n2,-3\n", "not finite"),
+            ("t,f\n0,-1\n1,x\n2,-3\n", "not a number"),
+            ("t,f\n0,-1\n1,-2\n", "at least 3"),
+            ("t,f\n0,-1\n1\n2,-3\n", "missing column"),
+            ("t,f\n0,0\n1,0\n2,0\n", "zero everywhere"),
+            ("", "empty file"),
+        ];
+        for (body, want) in cases {
+            let file = csv(body);
+            let spec = format!("csv:{}", file.path().display());
+            let e = parse(&spec).unwrap_err();
+            assert_eq!(e.flag, "--pulse");
+            assert!(e.reason.contains(want), "{body:?}: {}", e.reason);
+        }
+        let file = csv("t,f\n0,-1\n1,-2\n2,0\n");
+        let spec = format!("csv:{}", file.path().display());
+        let e = PulseSpec::parse(&spec, TimeUnit::Seconds, None).unwrap_err();
+        assert!(e.reason.contains("--time-scale"));
+    }
+
+    #[test]
+    fn csv_in_seconds_is_scaled_by_t_star() {
+        // f = -1 on the first half, linear back to 0: times in s with T* = 2e-5 s.
+        let file = csv("f,t\n-1,1e-5\n-1,3e-5\n0,5e-5\n");
+        let spec = format!("csv:{}", file.path().display());
+        let p = PulseSpec::parse(&spec, TimeUnit::Seconds, Some(2e-5))
+            .unwrap()
+            .pulse;
+        let inc = p.incident(Steps::default());
+        assert_eq!(inc.t.len(), 3);
+        assert!((inc.t[1] - 1.0).abs() < 1e-12 && (inc.t[2] - 2.0).abs() < 1e-12);
+        // Energy of the raw wave: 1 (plateau) + 1/3 (ramp); normalised to 1/2.
+        assert!((inc.energy() - 0.5).abs() < 1e-14);
+        assert!((inc.f[0] + (0.5f64 / (4.0 / 3.0)).sqrt()).abs() < 1e-14);
+    }
+}
