@@ -5,10 +5,12 @@ pub mod closed_form;
 pub mod groups;
 pub mod interface;
 pub mod pulse;
+pub mod reflections;
 pub mod transient;
 
 pub use closed_form::{closed_form, ClosedForm};
 pub use groups::{Physical, Scaled};
 pub use interface::{Contact, Law, Regime};
 pub use pulse::{Incident, Pulse, PulseSpec, Steps};
+pub use reflections::{reflections, Reflections, Stop};
 pub use transient::{reflected_wave, transient, Transient};

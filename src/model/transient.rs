@@ -403,7 +403,7 @@ impl Solver {
 
 /// Smallest root in `(0, h]` of `q0 + b x + qa x^2` at which it crosses upwards, given
 /// `q0 <= 0`; stable quadratic formula.
-fn first_rise_root(q0: f64, b: f64, qa: f64, h: f64) -> Option<f64> {
+pub(crate) fn first_rise_root(q0: f64, b: f64, qa: f64, h: f64) -> Option<f64> {
     let q = |x: f64| q0 + b * x + qa * x * x;
     if qa == 0.0 {
         if b > 0.0 {
