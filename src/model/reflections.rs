@@ -136,7 +136,7 @@ pub fn reflections(
     };
     let mut k = 0usize;
     let e_phi = phis(h); // the hammer's rate is 1: full steps share these
-    for pass in 0..max_passes {
+    for _ in 0..max_passes {
         for _ in 0..d {
             // The up-going wave at the top over [k, k+1]: interval k - d of f_r (nothing
             // before the front, which arrives at node d).
