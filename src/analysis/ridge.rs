@@ -4,8 +4,8 @@
 //! A coarse log scan in kappa runs on the engine; each row is then refined in f64 on the model
 //! by golden-section search in ln(kappa) on the bracket around the scan's maximum.
 
-use crate::engine::{Batch, Engine, EngineError, Quantity};
-use crate::model::closed_form;
+use crate::engine::{Batch, Engine, EngineError, Model, Quantity};
+use crate::model::{closed_form, Law};
 use crate::sample::Axis;
 
 /// Points of the coarse scan in kappa.
@@ -27,6 +27,25 @@ fn eta(kappa: f64, lambda: f64) -> f64 {
     closed_form(kappa, lambda).eta
 }
 
+/// eta of one case under `model`, in f64 (the refinement's objective).
+pub fn model_eta(model: &Model, incident: &crate::model::Incident, kappa: f64, lambda: f64) -> f64 {
+    if model.uses_closed_form() {
+        return eta(kappa, lambda);
+    }
+    let law = Law {
+        kappa,
+        lambda,
+        gamma: model.gamma,
+    };
+    match model.bit {
+        None => crate::model::transient(&law, incident, None).eta,
+        Some(b) => {
+            let d = crate::model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
+            crate::model::reflections(&law, b.tau_b, d, b.stop, &mut Vec::new()).eta_total
+        }
+    }
+}
+
 /// Slope of eta in ln(kappa) at `kappa` (central difference, f64).
 fn slope(kappa: f64, lambda: f64) -> f64 {
     let h: f64 = 1e-3;
@@ -34,7 +53,7 @@ fn slope(kappa: f64, lambda: f64) -> f64 {
 }
 
 /// Golden-section search for the maximum of eta(lambda) on [lo, hi] in ln(kappa).
-fn golden_max(lambda: f64, lo: f64, hi: f64) -> f64 {
+fn golden_max(eta: &dyn Fn(f64, f64) -> f64, lambda: f64, lo: f64, hi: f64) -> f64 {
     let g = (5f64.sqrt() - 1.0) / 2.0;
     let (mut a, mut b) = (lo.ln(), hi.ln());
     let mut c = b - g * (b - a);
@@ -60,7 +79,7 @@ fn golden_max(lambda: f64, lo: f64, hi: f64) -> f64 {
 }
 
 /// Refines one row from its coarse scan `scan` over `kappas`.
-fn refine(lambda: f64, kappas: &[f64], scan: &[f32]) -> RidgeRow {
+fn refine(eta: &dyn Fn(f64, f64) -> f64, lambda: f64, kappas: &[f64], scan: &[f32]) -> RidgeRow {
     let n = kappas.len();
     let kappa_max = kappas[n - 1];
     let edge = RidgeRow {
@@ -69,7 +88,8 @@ fn refine(lambda: f64, kappas: &[f64], scan: &[f32]) -> RidgeRow {
         eta_max: eta(kappa_max, lambda),
         interior: false,
     };
-    if slope(kappa_max, lambda) >= 0.0 {
+    let h: f64 = 1e-3;
+    if eta(kappa_max * h.exp(), lambda) - eta(kappa_max * (-h).exp(), lambda) >= 0.0 {
         return edge;
     }
     // The f32 scan can misplace a very flat peak; an f64 rescan of the row is cheap.
@@ -84,7 +104,7 @@ fn refine(lambda: f64, kappas: &[f64], scan: &[f32]) -> RidgeRow {
         j = argmax(kappas.iter().map(|&k| eta(k, lambda)));
     }
     let j = j.clamp(1, n - 2);
-    let kappa_opt = golden_max(lambda, kappas[j - 1], kappas[j + 1]);
+    let kappa_opt = golden_max(eta, lambda, kappas[j - 1], kappas[j + 1]);
     let eta_max = eta(kappa_opt, lambda);
     if eta_max < edge.eta_max {
         return edge;
@@ -114,13 +134,28 @@ pub fn ridge(
     kappa_min: f64,
     kappa_max: f64,
 ) -> Result<Vec<RidgeRow>, EngineError> {
+    ridge_with(engine, lambdas, kappa_min, kappa_max, &Model::default())
+}
+
+/// The ridge under any model: the coarse scan runs on the engine with `model`, the
+/// refinement in f64 on the same model (closed form or time-stepped solver).
+pub fn ridge_with(
+    engine: &dyn Engine,
+    lambdas: Axis,
+    kappa_min: f64,
+    kappa_max: f64,
+    model: &Model,
+) -> Result<Vec<RidgeRow>, EngineError> {
     let kappa_axis = Axis::new(kappa_min, kappa_max, COARSE_POINTS, true);
-    let scan = engine.evaluate(&Batch::grid(kappa_axis, lambdas, Quantity::Eta))?;
+    let batch = Batch::grid(kappa_axis, lambdas, Quantity::Eta).with_model(model.clone());
+    let scan = engine.evaluate(&batch)?;
     let kappas = kappa_axis.values();
+    let incident = model.pulse.incident(model.steps);
+    let objective = |k: f64, l: f64| model_eta(model, &incident, k, l);
     Ok(scan
         .chunks(COARSE_POINTS)
         .enumerate()
-        .map(|(i, row)| refine(lambdas.value(i), &kappas, row))
+        .map(|(i, row)| refine(&objective, lambdas.value(i), &kappas, row))
         .collect())
 }
 

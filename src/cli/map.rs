@@ -7,6 +7,7 @@ use clap::Args;
 use serde_json::json;
 
 use super::args::{non_negative_axis, positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
+use super::model_args::ModelArgs;
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
 use crate::render::{self, output, ColorScale, Colormap};
 use crate::sample::Axis;
@@ -16,7 +17,8 @@ pub struct MapArgs {
     /// Kappa axis LO:HI:N[:log] (columns, left to right).
     #[arg(long, value_parser = positive_axis, default_value = "1e-2:1e2:1024:log")]
     pub kappa: Axis,
-    /// Lambda axis LO:HI:N[:log] (rows, bottom to top).
+    /// Lambda axis LO:HI:N[:log] (rows, bottom to top); a single value when --pulse sweeps
+    /// its parameter (the rows are then the pulse parameter).
     #[arg(long, value_parser = non_negative_axis, default_value = "0:1:512")]
     pub lambda: Axis,
     /// Quantity to map.
@@ -35,6 +37,8 @@ pub struct MapArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -44,7 +48,24 @@ pub struct MapArgs {
 const BYTES_PER_CASE: u64 = 4 + 4;
 
 pub fn run(args: MapArgs) -> crate::Result<()> {
-    let (nk, nl) = (args.kappa.n as u64, args.lambda.n as u64);
+    let (mut model, spec) = args.model.model(None, None)?;
+    // Rows: lambda, or the swept pulse parameter at one lambda.
+    let rows = match spec.sweep {
+        Some(axis) => {
+            if args.lambda.n != 1 {
+                return Err(crate::InputError::new(
+                    "--lambda",
+                    args.lambda.spec(),
+                    "a swept --pulse maps over (kappa, pulse parameter): give one --lambda value",
+                )
+                .into());
+            }
+            model.lambda = args.lambda.lo;
+            axis
+        }
+        None => args.lambda,
+    };
+    let (nk, nl) = (args.kappa.n as u64, rows.n as u64);
     warn_range("--kappa", args.kappa.lo, args.kappa.hi, KAPPA_RANGE);
     warn_range(
         "--lambda",
@@ -74,7 +95,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     }
 
     let engine = engine::select(args.backend, true)?;
-    let batch = Batch::grid(args.kappa, args.lambda, args.quantity);
+    let batch = Batch::grid(args.kappa, rows, args.quantity).with_model(model);
     let t0 = Instant::now();
     let values = engine.evaluate(&batch)?;
     let compute_s = t0.elapsed().as_secs_f64();
@@ -98,14 +119,18 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         } else {
             output::write_npy(d, &values, &[nl, nk])?;
             let meta = output::sibling(d, "json");
-            output::write_json(&meta, &metadata(&args, &engine.describe(), &stats))?;
+            output::write_json(&meta, &metadata(&args, &batch, &engine.describe(), &stats))?;
             metadata_path = Some(meta);
         }
     }
     let (k_at, l_at) = (
         args.kappa.value(stats.argmax % nk as usize),
-        args.lambda.value(stats.argmax / nk as usize),
+        rows.value(stats.argmax / nk as usize),
     );
+    let row_name = match &batch.model.pulse_axis {
+        Some(_) => batch.model.pulse.parameter_name().unwrap_or("parameter"),
+        None => "lambda",
+    };
     if args.json {
         println!(
             "{}",
@@ -117,14 +142,16 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
                 "quantity": args.quantity.name(),
                 "min": stats.min,
                 "max": stats.max,
-                "argmax": {"kappa": k_at, "lambda": l_at},
+                "argmax": {"kappa": k_at, row_name: l_at},
+                "rows": row_name,
+                "model": batch.model.describe(),
                 "engine": engine.describe(),
                 "compute_seconds": compute_s,
             })
         );
     } else {
         println!(
-            "{} over {nl} x {nk} (lambda x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}",
+            "{} over {nl} x {nk} ({row_name} x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, {row_name} = {l_at:.6}",
             args.quantity.name(),
             stats.min,
             stats.max
@@ -166,17 +193,26 @@ impl Stats {
     }
 }
 
-fn metadata(args: &MapArgs, engine: &str, stats: &Stats) -> serde_json::Value {
+fn metadata(args: &MapArgs, batch: &Batch, engine: &str, stats: &Stats) -> serde_json::Value {
+    let (rows, row_axis) = match &batch.model.pulse_axis {
+        Some(a) => (
+            batch.model.pulse.parameter_name().unwrap_or("parameter"),
+            *a,
+        ),
+        None => ("lambda", args.lambda),
+    };
     json!({
         "program": concat!("sweetspot ", env!("CARGO_PKG_VERSION")),
         "quantity": args.quantity.name(),
         "dtype": "float32",
-        "shape": [args.lambda.n, args.kappa.n],
-        "layout": "row-major: row i is lambda[i], column j is kappa[j]",
+        "shape": [row_axis.n, args.kappa.n],
+        "layout": format!("row-major: row i is {rows}[i], column j is kappa[j]"),
         "kappa": args.kappa,
-        "lambda": args.lambda,
+        "rows": rows,
+        rows: row_axis,
+        "lambda": if batch.model.pulse_axis.is_some() { json!(batch.model.lambda) } else { json!(args.lambda) },
         "axis_rule": "linear: lo + (hi - lo) i/(n - 1); log: exp(ln lo + (ln hi - ln lo) i/(n - 1))",
-        "model": "rigid hammer, gamma = inf, closed form (MODEL.md §3-4)",
+        "model": batch.model.describe(),
         "engine": engine,
         "min": stats.min,
         "max": stats.max,
@@ -190,10 +226,21 @@ fn write_csv(
 ) -> Result<(), output::OutputError> {
     use std::io::Write;
     output::write_atomic(path, |w| {
-        writeln!(w, "kappa,lambda,{}", batch.quantity.name())?;
+        let swept = batch.model.pulse_axis.is_some();
+        let row = batch.model.pulse.parameter_name().unwrap_or("parameter");
+        if swept {
+            writeln!(w, "kappa,lambda,{row},{}", batch.quantity.name())?;
+        } else {
+            writeln!(w, "kappa,lambda,{}", batch.quantity.name())?;
+        }
         for (i, v) in values.iter().enumerate() {
+            // In a sweep the grid's row value is the pulse parameter.
             let c = batch.cases.case(i);
-            writeln!(w, "{},{},{}", c.kappa, c.lambda, v)?;
+            if swept {
+                writeln!(w, "{},{},{},{}", c.kappa, batch.model.lambda, c.lambda, v)?;
+            } else {
+                writeln!(w, "{},{},{}", c.kappa, c.lambda, v)?;
+            }
         }
         Ok(())
     })

@@ -3,6 +3,7 @@
 mod args;
 mod bench;
 mod map;
+mod model_args;
 mod point;
 mod ridge;
 

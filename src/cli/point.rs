@@ -4,7 +4,8 @@ use clap::Args;
 use serde_json::json;
 
 use super::args::{non_negative, positive};
-use crate::model::{closed_form, Physical};
+use super::model_args::ModelArgs;
+use crate::model::{closed_form, reflections, transient, Law, Physical, Steps};
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -42,6 +43,12 @@ pub struct PointArgs {
     /// Interface loading pseudo-stiffness K, N/m.
     #[arg(long, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub stiffness: Option<f64>,
+    /// Bit length L_b, m (with the SI inputs): the round trip tau_b = 2 L_b/(c T*) for
+    /// multiple reflections.
+    #[arg(long, value_parser = positive, conflicts_with = "bit_length", help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub bit_length_m: Option<f64>,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -119,28 +126,121 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             .into())
         }
     };
-    let c = closed_form(kappa, lambda);
-    let mut out = json!({
-        "kappa": kappa,
-        "lambda": lambda,
-        "eta": c.eta,
-        "eta_frag": c.eta_frag,
-        "eta_rad": c.eta_rad,
-        "eta_refl": c.eta_refl,
-        "ft_max": c.ft_max,
-        "tau_p": c.tau_p,
-    });
+    let scaled = physical.map(|p| p.scaled());
+    if args.bit_length_m.is_some() && scaled.is_none() {
+        return Err(InputError::new(
+            "--bit-length-m",
+            args.bit_length_m.unwrap_or(0.0),
+            "needs the SI inputs (for c and T*); give --bit-length in T* otherwise",
+        )
+        .into());
+    }
+    // tau_b = 2 L_b/(c T*) (MODEL.md §5).
+    let tau_b = match (args.bit_length_m, scaled) {
+        (Some(l), Some(s)) => Some(2.0 * l / (s.bar_speed * s.time_scale)),
+        _ => None,
+    };
+    let (model, spec) = args.model.model(scaled.map(|s| s.time_scale), tau_b)?;
+    if spec.sweep.is_some() {
+        return Err(InputError::new(
+            "--pulse",
+            &args.model.pulse,
+            "point evaluates one case: give one parameter value (sweeps are for map)",
+        )
+        .into());
+    }
+    let law = Law {
+        kappa,
+        lambda,
+        gamma: model.gamma,
+    };
+    let mut out;
+    let (ft_max, eta) = if model.uses_closed_form() {
+        let c = closed_form(kappa, lambda);
+        out = json!({
+            "kappa": kappa,
+            "lambda": lambda,
+            "eta": c.eta,
+            "eta_frag": c.eta_frag,
+            "eta_rad": c.eta_rad,
+            "eta_refl": c.eta_refl,
+            "ft_max": c.ft_max,
+            "tau_p": c.tau_p,
+            "solver": "closed",
+        });
+        (c.ft_max, c.eta)
+    } else if let Some(bit) = model.bit {
+        let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
+        let mut ring = Vec::new();
+        let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
+        out = json!({
+            "kappa": kappa,
+            "lambda": lambda,
+            "gamma": model.gamma,
+            "pulse": model.pulse.spec(),
+            "bit_round_trip": bit.tau_b,
+            "eta": r.eta_total,
+            "eta_frag": r.eta_frag,
+            "eta_rad": r.eta_rad,
+            "ft_max": r.ft_max,
+            "tau_p": r.tau_p,
+            "passes": r.passes,
+            "eta_total": r.eta_total,
+            "rebound": r.rebound,
+            "residual": r.residual,
+            "sampling_defect": r.defect,
+            "hammer_velocity": r.hammer_velocity,
+            "separations": r.separations,
+            "recontacts": r.recontacts,
+            "steps_per_trip": r.steps_per_trip,
+            "steps": r.steps,
+            "solver": "transient",
+        });
+        (r.ft_max, r.eta_total)
+    } else {
+        let t = transient(&law, &model.pulse.incident(model.steps), None);
+        // Error estimate for automatic steps: the same run with 4x the tolerance (2x the
+        // steps' size; the error is O(h^2) or smaller, so the difference bounds it).
+        let estimate = match model.steps {
+            Steps::Auto { tol } => {
+                let coarse = transient(
+                    &law,
+                    &model.pulse.incident(Steps::Auto { tol: 4.0 * tol }),
+                    None,
+                );
+                Some((coarse.eta - t.eta).abs())
+            }
+            Steps::Fixed(_) => None,
+        };
+        out = json!({
+            "kappa": kappa,
+            "lambda": lambda,
+            "gamma": model.gamma,
+            "pulse": model.pulse.spec(),
+            "eta": t.eta,
+            "eta_frag": t.eta_frag,
+            "eta_rad": t.eta_rad,
+            "eta_refl": t.eta_refl,
+            "ft_max": t.ft_max,
+            "tau_p": t.tau_p,
+            "incident": t.incident,
+            "steps": t.steps,
+            "error_estimate": estimate,
+            "solver": "transient",
+        });
+        (t.ft_max, t.eta)
+    };
     if let Some(p) = physical {
         let s = p.scaled();
-        let peak_force = c.ft_max * s.force_scale;
+        let peak_force = ft_max * s.force_scale;
         let si = json!({
             "time_scale_s": s.time_scale,
             "force_scale_n": s.force_scale,
             "bar_speed_m_per_s": s.bar_speed,
             "impact_energy_j": s.impact_energy,
-            "transmitted_energy_j": c.eta * s.impact_energy,
+            "transmitted_energy_j": eta * s.impact_energy,
             "peak_force_n": peak_force,
-            "peak_time_s": c.tau_p * s.time_scale,
+            "peak_time_s": out["tau_p"].as_f64().unwrap_or(f64::NAN) * s.time_scale,
             // Spring law on loading: the penetration at the peak force.
             "penetration_m": peak_force / p.stiffness,
         });
@@ -166,6 +266,12 @@ fn print_table(out: &serde_json::Value) {
         ("eta_refl", "reflected up the bit"),
         ("ft_max", "peak force |f_tmax| / F*"),
         ("tau_p", "peak time / T*"),
+        ("eta_total", "delivered to the rock, all passes"),
+        ("rebound", "hammer kinetic energy at the end"),
+        ("residual", "still in the bit and the interface"),
+        ("sampling_defect", "sampling defect of the waves in the bit"),
+        ("bit_round_trip", "bit round trip tau_b / T*"),
+        ("error_estimate", "estimated error of eta (steps)"),
         ("time_scale_s", "T*, s"),
         ("force_scale_n", "F*, N"),
         ("bar_speed_m_per_s", "bar speed c, m/s"),
@@ -175,6 +281,19 @@ fn print_table(out: &serde_json::Value) {
         ("peak_time_s", "peak time, s"),
         ("penetration_m", "penetration per blow, m"),
     ];
+    if let Some(passes) = out.get("passes").and_then(|v| v.as_array()) {
+        let list: Vec<String> = passes
+            .iter()
+            .filter_map(|v| v.as_f64())
+            .map(|v| format!("{v:.6}"))
+            .collect();
+        println!(
+            "{:<22}{:>22}   eta of each round trip:",
+            "passes",
+            list.len()
+        );
+        println!("    {}", list.join(" "));
+    }
     for &(key, label) in rows {
         if let Some(v) = out.get(key).and_then(|v| v.as_f64()) {
             println!("{key:<22}{:>22}   {label}", format_number(v));

@@ -4,7 +4,9 @@ use clap::Args;
 use serde_json::json;
 
 use super::args::{non_negative_axis, positive};
-use crate::analysis::{lambda_critical, ridge};
+use super::model_args::ModelArgs;
+use crate::analysis::lambda_critical;
+use crate::analysis::ridge::ridge_with;
 use crate::engine::{self, Backend};
 use crate::sample::Axis;
 use crate::InputError;
@@ -23,6 +25,8 @@ pub struct RidgeArgs {
     /// Engine for the coarse scan.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -45,13 +49,32 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         )
         .into());
     }
+    let (model, spec) = args.model.model(None, None)?;
+    if spec.sweep.is_some() {
+        return Err(InputError::new(
+            "--pulse",
+            &args.model.pulse,
+            "ridge runs over lambda: give one value of the pulse parameter",
+        )
+        .into());
+    }
     let engine = engine::select(args.backend, true)?;
-    let rows = ridge(engine.as_ref(), args.lambda, args.kappa_min, args.kappa_max)?;
-    let lc = lambda_critical(args.kappa_max, LAMBDA_TOL);
+    let rows = ridge_with(
+        engine.as_ref(),
+        args.lambda,
+        args.kappa_min,
+        args.kappa_max,
+        &model,
+    )?;
+    // The critical ratio is computed from the closed form's slope at kappa_max; the
+    // time-stepped solver's step error is larger than that slope there, so it is left out.
+    let lc = model
+        .uses_closed_form()
+        .then(|| lambda_critical(args.kappa_max, LAMBDA_TOL));
     if args.json {
         println!(
             "{}",
-            json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max })
+            json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe() })
         );
     } else {
         println!(
@@ -71,10 +94,13 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
                 }
             );
         }
-        println!(
-            "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
-            args.kappa_max
-        );
+        match lc {
+            Some(lc) => println!(
+                "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
+                args.kappa_max
+            ),
+            None => println!("model: {}", model.describe()),
+        }
     }
     Ok(())
 }

@@ -75,6 +75,31 @@ impl Quantity {
             })
     }
 
+    /// Picks this quantity out of a one-pass time-stepped result.
+    pub fn of_transient(self, t: &crate::model::Transient) -> f64 {
+        match self {
+            Quantity::Eta => t.eta,
+            Quantity::EtaFrag => t.eta_frag,
+            Quantity::EtaRad => t.eta_rad,
+            Quantity::EtaRefl => t.eta_refl,
+            Quantity::FtMax => t.ft_max,
+            Quantity::TauP => t.tau_p,
+        }
+    }
+
+    /// Picks this quantity out of a multi-pass result: eta is eta_total, eta_refl what did
+    /// not reach the rock (`1 - eta_total`: rebound, residual and sampling defect).
+    pub fn of_reflections(self, r: &crate::model::Reflections) -> f64 {
+        match self {
+            Quantity::Eta => r.eta_total,
+            Quantity::EtaFrag => r.eta_frag,
+            Quantity::EtaRad => r.eta_rad,
+            Quantity::EtaRefl => 1.0 - r.eta_total,
+            Quantity::FtMax => r.ft_max,
+            Quantity::TauP => r.tau_p,
+        }
+    }
+
     /// Picks this quantity out of a closed-form result.
     pub fn of(self, c: &ClosedForm) -> f64 {
         match self {
@@ -143,11 +168,13 @@ impl Cases {
     }
 }
 
-/// A batch: the cases and the quantity to evaluate for each.
+/// A batch: the cases, the quantity to evaluate for each, and the model they use.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Batch {
     pub cases: Cases,
     pub quantity: Quantity,
+    /// Profile, interface law, solver (default: the paper's closed form).
+    pub model: Model,
 }
 
 impl Batch {
@@ -155,6 +182,7 @@ impl Batch {
         Batch {
             cases: Cases::Grid(Grid { kappa, lambda }),
             quantity,
+            model: Model::default(),
         }
     }
 
@@ -162,7 +190,14 @@ impl Batch {
         Batch {
             cases: Cases::List(cases),
             quantity,
+            model: Model::default(),
         }
+    }
+
+    /// The same cases with another model.
+    pub fn with_model(mut self, model: Model) -> Self {
+        self.model = model;
+        self
     }
 
     pub fn len(&self) -> usize {
@@ -171,5 +206,119 @@ impl Batch {
 
     pub fn is_empty(&self) -> bool {
         self.cases.is_empty()
+    }
+}
+
+/// Which solver evaluates the cases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverChoice {
+    /// The closed form (rigid hammer, gamma = inf, one pass only).
+    Closed,
+    /// The time-stepped solver (any profile, interface law, passes).
+    Transient,
+    /// The closed form where it applies, else the time-stepped solver.
+    Auto,
+}
+
+/// The bit, for multiple reflections (MODEL.md §5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bit {
+    /// Round trip `tau_b = 2 L_b/(c T*)`.
+    pub tau_b: f64,
+    /// Steps per round trip (None: the default step).
+    pub steps_per_trip: Option<usize>,
+    pub stop: crate::model::Stop,
+}
+
+/// What the cases are evaluated with: the impact profile, the interface law, the solver.
+/// The default is the paper's model (rigid hammer, gamma = inf, one pass, closed form).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub pulse: crate::model::Pulse,
+    /// When set, the grid's rows are this sweep of the pulse parameter (its `lambda` axis
+    /// holds the parameter values) and every case has impedance ratio `lambda`.
+    pub pulse_axis: Option<Axis>,
+    pub lambda: f64,
+    /// Unloading slope over loading slope (`inf`: rigid unloading).
+    pub gamma: f64,
+    pub solver: SolverChoice,
+    pub steps: crate::model::Steps,
+    /// Multiple reflections; None: one pass (the paper's model).
+    pub bit: Option<Bit>,
+}
+
+impl Default for Model {
+    fn default() -> Self {
+        Model {
+            pulse: crate::model::Pulse::Exp,
+            pulse_axis: None,
+            lambda: 0.0,
+            gamma: f64::INFINITY,
+            solver: SolverChoice::Auto,
+            steps: crate::model::Steps::default(),
+            bit: None,
+        }
+    }
+}
+
+impl Model {
+    /// Whether the closed form describes this model exactly.
+    pub fn closed_form_applies(&self) -> bool {
+        self.pulse.is_rigid_hammer()
+            && self.pulse_axis.is_none()
+            && self.gamma.is_infinite()
+            && self.bit.is_none()
+    }
+
+    /// Whether the closed form is used (after `check`).
+    pub fn uses_closed_form(&self) -> bool {
+        match self.solver {
+            SolverChoice::Closed => true,
+            SolverChoice::Transient => false,
+            SolverChoice::Auto => self.closed_form_applies(),
+        }
+    }
+
+    /// `--solver closed` where it does not apply is an input error.
+    pub fn check(&self) -> Result<(), InputError> {
+        if self.solver == SolverChoice::Closed && !self.closed_form_applies() {
+            return Err(InputError::new(
+                "--solver",
+                "closed",
+                "the closed form holds only for --pulse exp, --gamma inf and one pass; use --solver transient or auto",
+            ));
+        }
+        if self.bit.is_some() && !self.pulse.is_rigid_hammer() {
+            return Err(InputError::new(
+                "--pulse",
+                self.pulse.spec(),
+                "multiple reflections model the rigid hammer at the top of the bit (MODEL.md §5): use --pulse exp with --bit-length/--passes",
+            ));
+        }
+        Ok(())
+    }
+
+    /// One line for metadata and logs.
+    pub fn describe(&self) -> String {
+        let solver = if self.uses_closed_form() {
+            "closed form (MODEL.md §3-4)"
+        } else {
+            "time-stepped solver (MODEL.md §2-5)"
+        };
+        let pulse = match &self.pulse_axis {
+            Some(a) => format!(
+                "{} with {} swept over {}",
+                self.pulse.spec(),
+                self.pulse.parameter_name().unwrap_or("parameter"),
+                a.spec()
+            ),
+            None => self.pulse.spec(),
+        };
+        let passes = match self.bit {
+            None => "one pass".to_string(),
+            Some(b) => format!("bit round trip {} T*, {:?}", b.tau_b, b.stop),
+        };
+        format!("pulse {pulse}, gamma = {}, {passes}, {solver}", self.gamma)
     }
 }

@@ -8,7 +8,7 @@ pub mod batch;
 pub mod cpu;
 pub mod select;
 
-pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};
+pub use batch::{Batch, Bit, CasePoint, Cases, Grid, Model, Quantity, SolverChoice};
 pub use cpu::CpuEngine;
 pub use select::{select, Backend};
 

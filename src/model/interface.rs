@@ -170,7 +170,7 @@ impl Law {
 /// Equal up to rounding: a switch located inside a step lands on the boundary to a few ulp,
 /// and the regime that follows is then decided by the slope, not by the rounding.
 #[inline]
-fn near(a: f64, b: f64) -> bool {
+pub(crate) fn near(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * (a.abs() + b.abs())
 }
 

@@ -87,8 +87,9 @@ pub struct Reflections {
     /// Radiated and dissipated parts of `eta_total`.
     pub eta_rad: f64,
     pub eta_frag: f64,
-    /// Peak `|f_t|` over all passes.
+    /// Peak `|f_t|` over all passes, and when.
     pub ft_max: f64,
+    pub tau_p: f64,
     /// Steps per round trip and in all.
     pub steps_per_trip: usize,
     pub steps: usize,
@@ -187,6 +188,7 @@ pub fn reflections(
         eta_rad: 2.0 * rad,
         eta_frag: 2.0 * frag,
         ft_max: bri.tally.ft_max,
+        tau_p: bri.tally.tau_max,
         steps_per_trip: d,
         steps: k,
     }

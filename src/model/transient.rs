@@ -34,7 +34,7 @@
 //! state per case ([`Contact`], [`Tally`], two cached phi sets), plain bounded loops, no
 //! recursion, no allocation.
 
-use super::interface::{Contact, Law, Regime};
+use super::interface::{near, Contact, Law, Regime};
 use super::pulse::Incident;
 
 /// Most sub-steps inside one step: every switch opens a new sub-step; a linear `g` allows
@@ -263,11 +263,13 @@ impl Solver {
                             let fm = g0 + g1 * sm;
                             let (target, hi) = if fend > 0.0 {
                                 (Some(0.0), rem)
-                            } else if fend < virgin {
+                            } else if fend < virgin && !near(fend, virgin) {
+                                // (Not at a force that sits on the virgin curve to rounding:
+                                // reloading must cross it, not graze it.)
                                 (Some(virgin), rem)
                             } else if sm < rem && fm > 0.0 {
                                 (Some(0.0), sm)
-                            } else if sm < rem && fm < virgin {
+                            } else if sm < rem && fm < virgin && !near(fm, virgin) {
                                 (Some(virgin), sm)
                             } else {
                                 (None, rem)
