@@ -1,0 +1,313 @@
+//! The model options on the command line: --pulse, --gamma, --solver, --steps, --bit-length,
+//! --passes (point, map, ridge).
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn sweetspot() -> Command {
+    Command::cargo_bin("sweetspot").expect("binary")
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = sweetspot().args(args).arg("--json").output().expect("run");
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
+}
+
+fn f(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or_else(|| panic!("{key} in {v}"))
+}
+
+/// Exit code 2 and one line on stderr that names the flag and the value.
+fn rejects(args: &[&str], flag: &str, value: &str) {
+    let out = sweetspot().args(args).output().expect("run");
+    assert_eq!(out.status.code(), Some(2), "{args:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    assert!(err.contains(flag) && err.contains(value), "{args:?}: {err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn transient_point_equals_the_closed_form_for_the_rigid_hammer() {
+    for (k, l) in [("0.5", "0"), ("1", "0.3"), ("40", "1.5")] {
+        let c = json(&["point", "--kappa", k, "--lambda", l]);
+        let t = json(&[
+            "point",
+            "--kappa",
+            k,
+            "--lambda",
+            l,
+            "--solver",
+            "transient",
+        ]);
+        assert_eq!(c["solver"], "closed");
+        assert_eq!(t["solver"], "transient");
+        for key in ["eta", "eta_frag", "eta_rad", "ft_max"] {
+            assert!((f(&c, key) - f(&t, key)).abs() < 1e-7, "{key} at kappa {k}");
+        }
+        assert!(f(&t, "error_estimate") < 1e-7);
+    }
+}
+
+#[test]
+fn multiple_passes_report_the_energy_ledger() {
+    let v = json(&[
+        "point",
+        "--kappa",
+        "2",
+        "--lambda",
+        "0.2",
+        "--gamma",
+        "3",
+        "--bit-length",
+        "4",
+        "--passes",
+        "5",
+    ]);
+    let passes = v["passes"].as_array().expect("passes");
+    assert_eq!(passes.len(), 5);
+    let sum: f64 = passes.iter().map(|p| p.as_f64().unwrap()).sum();
+    assert!((sum - f(&v, "eta_total")).abs() < 1e-12);
+    let total =
+        f(&v, "eta_total") + f(&v, "rebound") + f(&v, "residual") + f(&v, "sampling_defect");
+    assert!((total - 1.0).abs() < 1e-9, "{v}");
+    // Until the bit is empty (the default stop).
+    let v = json(&[
+        "point",
+        "--kappa",
+        "0.5",
+        "--lambda",
+        "1",
+        "--bit-length",
+        "2",
+    ]);
+    assert!(f(&v, "residual") < 1e-6);
+}
+
+#[test]
+fn bit_length_in_metres_is_converted_with_the_si_scales() {
+    // tau_b = 2 L_b/(c T*) from the reported c and T*.
+    let v = json(&[
+        "point",
+        "--hammer-mass",
+        "10",
+        "--impact-velocity",
+        "8",
+        "--bit-modulus",
+        "210e9",
+        "--bit-density",
+        "7850",
+        "--bit-area",
+        "3e-3",
+        "--rock-modulus",
+        "60e9",
+        "--rock-density",
+        "2700",
+        "--rock-area",
+        "6e-3",
+        "--stiffness",
+        "2e9",
+        "--bit-length-m",
+        "1.2",
+        "--passes",
+        "2",
+    ]);
+    let tau_b = 2.0 * 1.2 / (f(&v, "bar_speed_m_per_s") * f(&v, "time_scale_s"));
+    assert!((f(&v, "bit_round_trip") - tau_b).abs() < 1e-12 * tau_b);
+}
+
+#[test]
+fn every_profile_runs_and_keeps_the_balance() {
+    for p in [
+        "exp",
+        "rect:2",
+        "texp",
+        "halfsine:1.5",
+        "stepped:3",
+        "stepped:0.5",
+    ] {
+        for g in ["inf", "2"] {
+            let v = json(&[
+                "point",
+                "--kappa",
+                "1.5",
+                "--lambda",
+                "0.25",
+                "--pulse",
+                p,
+                "--gamma",
+                g,
+                "--solver",
+                "transient",
+            ]);
+            let lhs = f(&v, "eta") + f(&v, "eta_refl");
+            assert!((lhs - f(&v, "incident")).abs() < 1e-9, "{p} {g}: {v}");
+        }
+    }
+}
+
+#[test]
+fn a_measured_wave_from_csv_is_solved_exactly() {
+    // A triangle sampled at its three corners is the piecewise-linear wave itself: the same
+    // answer as the same triangle with extra samples on its edges.
+    let dir = tempfile::tempdir().unwrap();
+    let coarse = dir.path().join("coarse.csv");
+    let fine = dir.path().join("fine.csv");
+    std::fs::write(&coarse, "t,f\n0,0\n1,-2\n3,0\n").unwrap();
+    std::fs::write(&fine, "t,f\n0,0\n0.5,-1\n1,-2\n2,-1\n3,0\n").unwrap();
+    let run = |p: &std::path::Path, extra: &[&str]| {
+        let spec = format!("csv:{}", p.display());
+        let mut a = vec![
+            "point", "--kappa", "3", "--lambda", "0.4", "--gamma", "5", "--pulse", &spec,
+        ];
+        a.extend_from_slice(extra);
+        json(&a)
+    };
+    let (a, b) = (run(&coarse, &[]), run(&fine, &[]));
+    assert!((f(&a, "eta") - f(&b, "eta")).abs() < 1e-13);
+    // In seconds with T* = 1 s: the same wave.
+    let v = run(&coarse, &["--time-unit", "s", "--time-scale", "1"]);
+    assert!((f(&v, "eta") - f(&a, "eta")).abs() < 1e-13);
+}
+
+#[test]
+fn bad_model_options_are_refused_naming_the_flag() {
+    let base = ["point", "--kappa", "1", "--lambda", "0.3"];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> {
+        let mut v = base.to_vec();
+        v.extend_from_slice(extra);
+        v
+    };
+    for bad in [
+        "gauss",
+        "rect",
+        "rect:-1",
+        "rect:0",
+        "rect:x",
+        "exp:3",
+        "halfsine:2:1:4",
+        "csv:",
+        "csv:/no/such/file.csv",
+        "stepped:1e9",
+        "rect:1:2:3",
+    ] {
+        rejects(&with(&["--pulse", bad]), "--pulse", bad);
+    }
+    rejects(&with(&["--gamma", "0.5"]), "--gamma", "0.5");
+    rejects(&with(&["--gamma", "x"]), "--gamma", "x");
+    rejects(
+        &with(&["--pulse", "rect:2", "--solver", "closed"]),
+        "--solver",
+        "closed",
+    );
+    rejects(&with(&["--passes", "3"]), "--passes", "3");
+    rejects(
+        &with(&["--pulse", "rect:2", "--bit-length", "3"]),
+        "--pulse",
+        "rect:2",
+    );
+    rejects(&with(&["--bit-length", "-1"]), "--bit-length", "-1");
+    // A bad csv names the line.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "t,f\n0,-1\n1,-2\n0.5,-1\n").unwrap();
+    let spec = format!("csv:{}", bad.display());
+    let out = sweetspot()
+        .args(base)
+        .args(["--pulse", &spec])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("line 4"));
+}
+
+#[test]
+fn map_sweeps_the_pulse_parameter_along_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let npy = dir.path().join("d.npy");
+    let v = json(&[
+        "map",
+        "--kappa",
+        "0.1:10:8:log",
+        "--lambda",
+        "0.2",
+        "--pulse",
+        "rect:0.5:4:5",
+        "--gamma",
+        "3",
+        "--backend",
+        "cpu",
+        "--data",
+        npy.to_str().unwrap(),
+    ]);
+    assert_eq!(v["shape"], serde_json::json!([5, 8]));
+    assert_eq!(v["rows"], "D");
+    let meta: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("d.json")).unwrap()).unwrap();
+    assert_eq!(meta["rows"], "D");
+    // Row 2 is D = 0.5 + 2 (4 - 0.5)/4 = 2.25; its last column kappa = 10 equals a point run.
+    let bytes = std::fs::read(&npy).unwrap();
+    let data: Vec<f32> = bytes[bytes.len() - 40 * 4..]
+        .chunks(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let p = json(&[
+        "point",
+        "--kappa",
+        "10",
+        "--lambda",
+        "0.2",
+        "--pulse",
+        "rect:2.25",
+        "--gamma",
+        "3",
+    ]);
+    assert!((data[2 * 8 + 7] as f64 - f(&p, "eta")).abs() < 1e-6);
+    // A sweep with a lambda range is refused before anything is written.
+    let png = dir.path().join("x.png");
+    rejects(
+        &[
+            "map",
+            "--kappa",
+            "0.1:10:8:log",
+            "--lambda",
+            "0:1:3",
+            "--pulse",
+            "rect:0.5:4:5",
+            "-o",
+            png.to_str().unwrap(),
+        ],
+        "--lambda",
+        "0:1:3",
+    );
+    assert!(!png.exists());
+}
+
+#[test]
+fn ridge_runs_on_the_transient_model() {
+    // For the rigid hammer with gamma = inf the transient ridge is the closed form's.
+    let args = [
+        "ridge",
+        "--lambda",
+        "0:0.3:2",
+        "--kappa-max",
+        "1e3",
+        "--backend",
+        "cpu",
+    ];
+    let c = json(&args);
+    let mut a = args.to_vec();
+    a.extend(["--solver", "transient"]);
+    let t = json(&a);
+    assert!(t["lambda_critical"].is_null());
+    for i in 0..2 {
+        let (a, b) = (&c["rows"][i], &t["rows"][i]);
+        assert!((f(a, "eta_max") - f(b, "eta_max")).abs() < 1e-7);
+        assert!((f(a, "kappa_opt") / f(b, "kappa_opt") - 1.0).abs() < 1e-3);
+    }
+}
