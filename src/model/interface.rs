@@ -96,6 +96,7 @@ impl Law {
     /// it also handles the jumps of a discontinuous incident wave. A tie (the force on a
     /// boundary to rounding) is decided by the slope, so that the regime chosen is the one that
     /// holds just after the instant.
+    #[inline(always)]
     pub fn resolve(&self, s: &mut Contact, fi: f64, di: f64) {
         let c = self.c();
         let (g, g1) = (c * fi, c * di);

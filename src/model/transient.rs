@@ -44,6 +44,9 @@ pub const MAX_SUBSTEPS: usize = 8;
 /// Iterations of the safeguarded Newton search (bisection alone needs ~60 for f64).
 const ROOT_ITERS: usize = 64;
 
+/// 1/3 (a product is cheaper than a division in the per-step integrals).
+const THIRD: f64 = 1.0 / 3.0;
+
 /// Terms of the phi_4 series.
 const SERIES_TERMS: usize = 22;
 
@@ -105,9 +108,13 @@ impl Default for PhiCache {
 }
 
 impl PhiCache {
+    /// Node times of an equal-step table differ from step to step by rounding: a `z` within
+    /// 1e-13 relative of the cached one reuses it (a change of the phis below 1e-13 relative).
     #[inline]
     fn get(&mut self, z: f64) -> [f64; 5] {
-        if z != self.z {
+        // (NaN, the empty cache, compares false: recomputed.)
+        let hit = (z - self.z).abs() <= 1e-13 * z;
+        if !hit {
             self.z = z;
             self.phi = phis(z);
         }
@@ -202,6 +209,16 @@ fn smooth_root(a: f64, f0: f64, d0: f64, g0: f64, g1: f64, target: f64, hi: f64)
     hi
 }
 
+/// The phi cache of the loading or the elastic regime.
+#[inline]
+fn cache_of<'a>(loading: bool, l: &'a mut PhiCache, e: &'a mut PhiCache) -> &'a mut PhiCache {
+    if loading {
+        l
+    } else {
+        e
+    }
+}
+
 impl Solver {
     pub fn new() -> Self {
         Solver::default()
@@ -209,12 +226,25 @@ impl Solver {
 
     /// Advances over one step `[tau0, tau0 + h]` on which `f_i` goes linearly from `i0` to
     /// `i1` (`h > 0`). Returns `f_t` at the step's end.
+    #[inline(always)]
     pub fn step(&mut self, law: &Law, tau0: f64, h: f64, i0: f64, i1: f64) -> f64 {
         let di = (i1 - i0) / h;
         let c = law.c();
         let one_l = 1.0 + law.lambda;
         // I_ii for the whole step: h (a^2 + ab + b^2)/3.
-        self.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) / 3.0;
+        self.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+        // Fast path, same arithmetic as the Locked arm below: a locked interface whose g stays
+        // strictly inside [virgin, 0] over the whole step has no switch in it.
+        if self.contact.regime == Regime::Locked {
+            let (g0, g1) = (c * i0, c * i1);
+            let virgin = -law.kappa * self.contact.p_max;
+            if g0 < 0.0 && g1 < 0.0 && g0 > virgin && g1 > virgin && !near(g0, virgin) {
+                self.tally.i_tt += h * (g0 * g0 + g0 * g1 + g1 * g1) * THIRD;
+                self.tally.i_ti += c * h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+                self.contact.f = g1;
+                return g1;
+            }
+        }
         let mut s = 0.0;
         for sub in 0..MAX_SUBSTEPS {
             let rem = h - s;
@@ -252,7 +282,14 @@ impl Solver {
                                 }
                             }
                         } else {
-                            let fend = smooth_value(a, f0, d0, g1, rem);
+                            let zr = a * rem;
+                            let pr = if s == 0.0 {
+                                cache_of(loading, &mut self.cache_load, &mut self.cache_elastic)
+                                    .get(zr)
+                            } else {
+                                phis(zr)
+                            };
+                            let fend = f0 + d0 * zr * pr[1] + g1 * rem * zr * pr[2];
                             // Interior extremum (f = g), where D0 and g1 differ in sign.
                             let r = -a * d0 / g1;
                             let sm = if g1 != 0.0 && r > 0.0 {
@@ -280,14 +317,13 @@ impl Solver {
                             }
                         }
                     }
-                    let cache = if loading {
-                        &mut self.cache_load
-                    } else {
-                        &mut self.cache_elastic
-                    };
                     let z = a * len;
-                    // Full steps share z on a uniform grid: cached; partial ones are computed.
-                    let p = if len == h { cache.get(z) } else { phis(z) };
+                    // Whole steps share z on an equal-step table: cached; partial ones not.
+                    let p = if len == rem && s == 0.0 {
+                        cache_of(loading, &mut self.cache_load, &mut self.cache_elastic).get(z)
+                    } else {
+                        phis(z)
+                    };
                     let mut f1 = f0 + d0 * z * p[1] + g1 * len * z * p[2];
                     let int_f = f0 * len + d0 * len * z * p[2] + g1 * len * len * z * p[3];
                     let int_sf = f0 * len * len * 0.5
@@ -354,8 +390,8 @@ impl Solver {
                     };
                     let fe = i0 + di * (s + len);
                     // int g^2 and int g f_i, exact for linear g and f_i.
-                    self.tally.i_tt += len * (g0 * g0 + g0 * ge + ge * ge) / 3.0;
-                    self.tally.i_ti += c * len * (fi * fi + fi * fe + fe * fe) / 3.0;
+                    self.tally.i_tt += len * (g0 * g0 + g0 * ge + ge * ge) * THIRD;
+                    self.tally.i_ti += c * len * (fi * fi + fi * fe + fe * fe) * THIRD;
                     st.f = ge.min(0.0);
                     self.tally.peak(st.f, tau0 + s + len);
                     if let Some(r) = next {
