@@ -8,6 +8,7 @@ use serde_json::json;
 
 use super::args::{non_negative_axis, positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
 use super::mapfig::{self, MapStyle};
+use super::model_args::ModelArgs;
 use super::progress::{allowed, Progress};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
 use crate::render::{self, output, Colormap};
@@ -18,7 +19,8 @@ pub struct MapArgs {
     /// Kappa axis LO:HI:N[:log] (columns, left to right).
     #[arg(long, allow_hyphen_values = true, value_parser = positive_axis, default_value = "1e-2:1e2:1024:log")]
     pub kappa: Axis,
-    /// Lambda axis LO:HI:N[:log] (rows, bottom to top).
+    /// Lambda axis LO:HI:N[:log] (rows, bottom to top); a single value when --pulse sweeps
+    /// its parameter (the rows are then the pulse parameter).
     #[arg(long, allow_hyphen_values = true, value_parser = non_negative_axis, default_value = "0:1:512")]
     pub lambda: Axis,
     /// Quantity to map.
@@ -49,6 +51,8 @@ pub struct MapArgs {
     /// FILE.json beside it); `sweetspot merge` joins the tiles.
     #[arg(long, value_parser = super::args::shard, value_name = "I/N")]
     pub shard: Option<super::args::Shard>,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -58,10 +62,35 @@ pub struct MapArgs {
 const BYTES_PER_CASE: u64 = 4 + 4;
 
 pub fn run(args: MapArgs) -> crate::Result<()> {
+    let (mut model, spec) = args.model.model(None, None)?;
+    // Rows: lambda, or the swept pulse parameter at one lambda.
+    let rows = match spec.sweep {
+        Some(axis) => {
+            if args.lambda.n != 1 {
+                return Err(crate::InputError::new(
+                    "--lambda",
+                    args.lambda.spec(),
+                    "a swept --pulse maps over (kappa, pulse parameter): give one --lambda value",
+                )
+                .into());
+            }
+            model.lambda = args.lambda.lo;
+            axis
+        }
+        None => args.lambda,
+    };
+    let (nk, nl) = (args.kappa.n as u64, rows.n as u64);
     if let Some(shard) = args.shard {
-        return run_shard(args, shard);
+        if spec.sweep.is_some() {
+            return Err(crate::InputError::new(
+                "--shard",
+                format!("{}/{}", shard.index, shard.count),
+                "shards split lambda rows: a swept --pulse cannot be sharded",
+            )
+            .into());
+        }
+        return run_shard(args, shard, model);
     }
-    let (nk, nl) = (args.kappa.n as u64, args.lambda.n as u64);
     warn_range("--kappa", args.kappa.lo, args.kappa.hi, KAPPA_RANGE);
     warn_range(
         "--lambda",
@@ -95,8 +124,12 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         return Err(crate::InputError::new("--kappa", args.kappa.spec(), "too many points").into());
     }
 
-    let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
-    let batch = Batch::grid(args.kappa, args.lambda, args.quantity);
+    let backend = match model.uses_closed_form() {
+        true => args.backend,
+        false => engine::select::cpu_only_work(args.backend, "the time-stepped solver", true),
+    };
+    let engine = engine::select_with(backend, args.adapter.as_deref(), true)?;
+    let batch = Batch::grid(args.kappa, rows, args.quantity).with_model(model);
     args.style.check()?;
     let t0 = Instant::now();
     let spin = Progress::new(
@@ -141,7 +174,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         }
         output::write_npy(d, &values, &[nl, nk])?;
         let meta = output::sibling(d, "json");
-        output::write_json(&meta, &metadata(&args, &engine.describe(), &stats))?;
+        output::write_json(&meta, &metadata(&args, &batch, &engine.describe(), &stats))?;
         Ok(Some(meta))
     };
     let (image, data) = rayon::join(write_image, write_data);
@@ -150,8 +183,12 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     spin.finish();
     let (k_at, l_at) = (
         args.kappa.value(stats.argmax % nk as usize),
-        args.lambda.value(stats.argmax / nk as usize),
+        rows.value(stats.argmax / nk as usize),
     );
+    let row_name = match &batch.model.pulse_axis {
+        Some(_) => batch.model.pulse.parameter_name().unwrap_or("parameter"),
+        None => "lambda",
+    };
     if args.json {
         println!(
             "{}",
@@ -163,7 +200,9 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
                 "quantity": args.quantity.name(),
                 "min": stats.min,
                 "max": stats.max,
-                "argmax": {"kappa": k_at, "lambda": l_at},
+                "argmax": {"kappa": k_at, row_name: l_at},
+                "rows": row_name,
+                "model": batch.model.describe(),
                 "engine": engine.describe(),
                 "compute_seconds": compute_s,
                 "image_seconds": render_s,
@@ -171,7 +210,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         );
     } else {
         println!(
-            "{} over {nl} x {nk} (lambda x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}",
+            "{} over {nl} x {nk} ({row_name} x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, {row_name} = {l_at:.6}",
             args.quantity.name(),
             stats.min,
             stats.max
@@ -230,17 +269,26 @@ impl Stats {
     }
 }
 
-fn metadata(args: &MapArgs, engine: &str, stats: &Stats) -> serde_json::Value {
+fn metadata(args: &MapArgs, batch: &Batch, engine: &str, stats: &Stats) -> serde_json::Value {
+    let (rows, row_axis) = match &batch.model.pulse_axis {
+        Some(a) => (
+            batch.model.pulse.parameter_name().unwrap_or("parameter"),
+            *a,
+        ),
+        None => ("lambda", args.lambda),
+    };
     json!({
         "program": concat!("sweetspot ", env!("CARGO_PKG_VERSION")),
         "quantity": args.quantity.name(),
         "dtype": "float32",
-        "shape": [args.lambda.n, args.kappa.n],
-        "layout": "row-major: row i is lambda[i], column j is kappa[j]",
+        "shape": [row_axis.n, args.kappa.n],
+        "layout": format!("row-major: row i is {rows}[i], column j is kappa[j]"),
         "kappa": args.kappa,
-        "lambda": args.lambda,
+        "rows": rows,
+        rows: row_axis,
+        "lambda": if batch.model.pulse_axis.is_some() { json!(batch.model.lambda) } else { json!(args.lambda) },
         "axis_rule": "linear: lo + (hi - lo) i/(n - 1); log: exp(ln lo + (ln hi - ln lo) i/(n - 1))",
-        "model": "rigid hammer, gamma = inf, closed form (MODEL.md §3-4)",
+        "model": batch.model.describe(),
         "engine": engine,
         "min": stats.min,
         "max": stats.max,
@@ -254,10 +302,21 @@ fn write_csv(
 ) -> Result<(), output::OutputError> {
     use std::io::Write;
     output::write_atomic(path, |w| {
-        writeln!(w, "kappa,lambda,{}", batch.quantity.name())?;
+        let swept = batch.model.pulse_axis.is_some();
+        let row = batch.model.pulse.parameter_name().unwrap_or("parameter");
+        if swept {
+            writeln!(w, "kappa,lambda,{row},{}", batch.quantity.name())?;
+        } else {
+            writeln!(w, "kappa,lambda,{}", batch.quantity.name())?;
+        }
         for (i, v) in values.iter().enumerate() {
+            // In a sweep the grid's row value is the pulse parameter.
             let c = batch.cases.case(i);
-            writeln!(w, "{},{},{}", c.kappa, c.lambda, v)?;
+            if swept {
+                writeln!(w, "{},{},{},{}", c.kappa, batch.model.lambda, c.lambda, v)?;
+            } else {
+                writeln!(w, "{},{},{}", c.kappa, c.lambda, v)?;
+            }
         }
         Ok(())
     })
@@ -273,7 +332,11 @@ pub fn shard_rows(rows: u64, i: u64, count: u64) -> std::ops::Range<u64> {
 
 /// One shard of a map: the lambda rows of the shard, evaluated at the full axes' points (so every
 /// value is bit-identical to the unsharded map's), written as an npy tile with its metadata.
-fn run_shard(args: MapArgs, shard: super::args::Shard) -> crate::Result<()> {
+fn run_shard(
+    args: MapArgs,
+    shard: super::args::Shard,
+    model: crate::engine::Model,
+) -> crate::Result<()> {
     use crate::engine::CasePoint;
     let data = args.data.clone().ok_or_else(|| {
         crate::InputError::new(
@@ -306,20 +369,25 @@ fn run_shard(args: MapArgs, shard: super::args::Shard) -> crate::Result<()> {
             kappas.iter().map(move |&kappa| CasePoint { kappa, lambda })
         })
         .collect();
-    let engine = engine::select(args.backend, !args.json)?;
-    let values = engine.evaluate(&Batch::list(list, args.quantity))?;
+    let backend = match model.uses_closed_form() {
+        true => args.backend,
+        false => engine::select::cpu_only_work(args.backend, "the time-stepped solver", !args.json),
+    };
+    let engine = engine::select_with(backend, args.adapter.as_deref(), !args.json)?;
+    let batch = Batch::list(list, args.quantity).with_model(model);
+    let values = engine.evaluate(&batch)?;
     output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
     let stats = Stats::of(&values);
-    let mut meta = metadata(&args, &engine.describe(), &stats);
+    let mut meta = metadata(&args, &batch, &engine.describe(), &stats);
     meta["kind"] = json!(TILE_KIND);
     meta["shard"] = json!([shard.index, shard.count]);
-    meta["rows"] = json!([rows.start, rows.end]);
+    meta["row_range"] = json!([rows.start, rows.end]);
     let meta_path = output::sibling(&data, "json");
     output::write_json(&meta_path, &meta)?;
     if args.json {
         println!(
             "{}",
-            json!({"shard": [shard.index, shard.count], "rows": [rows.start, rows.end], "data": data, "metadata": meta_path})
+            json!({"shard": [shard.index, shard.count], "row_range": [rows.start, rows.end], "data": data, "metadata": meta_path})
         );
     } else {
         println!(

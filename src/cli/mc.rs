@@ -89,19 +89,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     if args.sobol {
         return super::sobol::run(&args, &config, space, wob);
     }
-    // Monte Carlo runs on the CPU engine until it has a GPU kernel: auto says so and takes
-    // the CPU; an explicit --backend gpu gets the engine's error.
-    let backend = match args.backend {
-        Backend::Auto => {
-            if !args.json {
-                eprintln!(
-                    "mc: Monte Carlo has no GPU kernel yet; --backend auto takes the CPU engine"
-                );
-            }
-            Backend::Cpu
-        }
-        b => b,
-    };
+    let backend = engine::select::cpu_only_work(args.backend, "Monte Carlo", !args.json);
     let engine = engine::select(backend, !args.json)?;
     let job = McJob::new(space, wob, args.seed, args.n);
     let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });

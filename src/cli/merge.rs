@@ -170,8 +170,8 @@ fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Resu
             }
         }
         let rows = (
-            j["rows"][0].as_u64().unwrap_or(0),
-            j["rows"][1].as_u64().unwrap_or(0),
+            j["row_range"][0].as_u64().unwrap_or(0),
+            j["row_range"][1].as_u64().unwrap_or(0),
         );
         if rows.0 != values.len() as u64 / nk.max(1) {
             return Err(bad(p, "its rows do not follow the previous tile's").into());
@@ -206,7 +206,7 @@ fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Resu
     let stats = Stats::of(&values);
     let mut meta = head.clone();
     if let Some(m) = meta.as_object_mut() {
-        for k in ["kind", "shard", "rows"] {
+        for k in ["kind", "shard", "row_range"] {
             m.remove(k);
         }
     }

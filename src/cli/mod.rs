@@ -8,6 +8,7 @@ mod map;
 pub mod mapfig;
 mod mc;
 mod merge;
+mod model_args;
 mod paper;
 mod point;
 pub mod progress;

@@ -11,7 +11,7 @@ pub mod lanes;
 pub mod mc;
 pub mod select;
 
-pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};
+pub use batch::{Batch, Bit, CasePoint, Cases, Grid, Model, Quantity, SolverChoice};
 pub use cpu::CpuEngine;
 pub use gpu::GpuEngine;
 pub use mc::{McJob, McSummary};

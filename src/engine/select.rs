@@ -148,3 +148,16 @@ pub fn select_with(
     say(&e, &why);
     Ok(Box::new(e))
 }
+
+/// The backend for work that only the CPU engine has a kernel for (the time-stepped solver,
+/// Monte Carlo): `auto` takes the CPU and says so on stderr when `verbose`; an explicit
+/// choice is kept, so `--backend gpu` gets the GPU engine's error.
+pub fn cpu_only_work(backend: Backend, what: &str, verbose: bool) -> Backend {
+    if backend == Backend::Auto {
+        if verbose {
+            eprintln!("{what} has no GPU kernel yet; --backend auto takes the CPU engine");
+        }
+        return Backend::Cpu;
+    }
+    backend
+}

@@ -167,6 +167,11 @@ impl Engine for GpuEngine {
     }
 
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
+        if !batch.model.uses_closed_form() {
+            return Err(EngineError::Unsupported(
+                "the time-stepped solver has no GPU kernel yet: run it with --backend cpu".into(),
+            ));
+        }
         check_host_memory(
             &format!("reading back {} cases", batch.len()),
             batch.len() as u64 * 4,
