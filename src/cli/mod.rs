@@ -2,9 +2,11 @@
 
 mod args;
 mod bench;
+mod identify;
 mod map;
 mod point;
 mod ridge;
+mod synth;
 
 use clap::{Parser, Subcommand};
 
@@ -33,6 +35,12 @@ pub enum Command {
     /// The kappa that maximises eta for each lambda, and the critical impedance ratio.
     #[command(allow_negative_numbers = true)]
     Ridge(ridge::RidgeArgs),
+    /// Fit kappa and lambda (and gamma) of the interface to measured incident and reflected waves.
+    #[command(allow_negative_numbers = true)]
+    Identify(identify::IdentifyArgs),
+    /// Write synthetic measured waves (t,f_i,f_r) for a known interface, with seeded noise.
+    #[command(allow_negative_numbers = true)]
+    Synth(synth::SynthArgs),
     /// Time each engine kernel on fixed sizes.
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
@@ -44,5 +52,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Map(a) => map::run(a),
         Command::Ridge(a) => ridge::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Identify(a) => identify::run(a),
+        Command::Synth(a) => synth::run(a),
     }
 }

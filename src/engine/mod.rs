@@ -6,10 +6,12 @@
 
 pub mod batch;
 pub mod cpu;
+pub mod misfit;
 pub mod select;
 
 pub use batch::{Batch, CasePoint, Cases, Grid, Quantity};
 pub use cpu::CpuEngine;
+pub use misfit::{MisfitJob, MisfitMap};
 pub use select::{select, Backend};
 
 use thiserror::Error;
@@ -65,6 +67,11 @@ pub trait Engine: Send + Sync {
     fn describe(&self) -> String;
     /// The batch's quantity for every case, in batch order (grid: kappa fastest).
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError>;
+    /// The `misfit` kernel (engine/misfit.rs) over a grid; the CPU twin unless an engine has
+    /// its own.
+    fn misfit(&self, job: &MisfitJob) -> Result<MisfitMap, EngineError> {
+        Ok(misfit::misfit(job))
+    }
 }
 
 /// Memory this machine can still give, from /proc/meminfo (MemAvailable); None where unknown.

@@ -1,6 +1,7 @@
 //! Colormaps, heatmap rasterising, and the writers for PNG, NPY, CSV and JSON.
 
 pub mod colormap;
+pub mod fit_plot;
 pub mod heatmap;
 pub mod output;
 

@@ -1,0 +1,574 @@
+//! Model-based identification of the interface (MODEL.md §7, issue 7): the kappa and lambda
+//! (and gamma) whose model reflected wave, driven by the measured incident wave through the
+//! time-stepped solver, best matches the measured reflected wave in the least-squares sense,
+//!
+//! `S(theta) = sum_k (f_r,model(tau_k; theta) - f_r,meas(tau_k + shift))^2`.
+//!
+//! 1. Brute force on the engine (the `misfit` kernel): every (kappa, lambda) of a grid (1024 x
+//!    1024 by default) at the given gamma, on a coarse copy of the record (box-averaged to
+//!    about [`COARSE_SAMPLES`] nodes, cut where both waves have died down) and every candidate
+//!    shift of the reflected wave when alignment is searched. This finds the basin.
+//! 2. Refinement on the full record: Levenberg-Marquardt in (ln kappa, lambda[, 1/gamma]
+//!    [, shift]) with a finite-difference Jacobian, within bounds.
+//! 3. Uncertainty: the Gauss-Newton covariance `s^2 (J^T J)^-1` at the optimum, with the
+//!    residual variance `s^2 = S/(N - p)` (N compared samples, p parameters); 95% intervals
+//!    `theta +- 1.96 sd`, mapped through exp for kappa and through 1/theta for gamma.
+
+// Index loops over nodes, cases and shifts, as the WGSL twin writes them.
+#![allow(clippy::needless_range_loop)]
+
+use std::time::Instant;
+
+use super::record::{interp_uniform, Record};
+use crate::engine::misfit::{reflected_uniform, MisfitJob, MisfitMap, MAX_SHIFTS};
+use crate::engine::{Engine, EngineError, Grid};
+use crate::model::Law;
+use crate::sample::Axis;
+
+/// Default node count of the brute force's coarse record.
+pub const COARSE_SAMPLES: usize = 96;
+/// Default number of candidate shifts when alignment is searched.
+pub const ALIGN_STEPS: usize = 17;
+/// Default level of [`signal_range`].
+pub const TRIM_LEVEL: f64 = 0.05;
+/// Two-sided 95% normal quantile.
+const Z95: f64 = 1.959_963_984_540_054;
+/// Bounds of the refinement (the model's tested range, engine args KAPPA_RANGE/LAMBDA_MAX).
+const LN_KAPPA_BOUNDS: (f64, f64) = (-13.815_510_557_964_274, 13.815_510_557_964_274);
+const LAMBDA_BOUNDS: (f64, f64) = (0.0, 100.0);
+/// Levenberg-Marquardt limits.
+const MAX_ITERATIONS: usize = 100;
+const SSR_RTOL: f64 = 1e-12;
+
+/// What to fit and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitOptions {
+    /// The brute-force grid.
+    pub kappa: Axis,
+    pub lambda: Axis,
+    /// gamma of the brute force, and of the fit unless `fit_gamma`.
+    pub gamma: f64,
+    pub fit_gamma: bool,
+    /// Largest |shift| of the reflected wave searched (T*); 0: no alignment.
+    pub align: f64,
+    pub align_steps: usize,
+    /// Node count of the coarse record.
+    pub coarse: usize,
+    /// Level of [`signal_range`] (0: fit the whole record).
+    pub trim: f64,
+}
+
+/// The brute force's answer and its landscape.
+#[derive(Debug, Clone)]
+pub struct Brute {
+    pub grid: Grid,
+    pub map: MisfitMap,
+    pub kappa: f64,
+    pub lambda: f64,
+    pub shift: f64,
+    /// Nodes and span (T*) of the coarse record, and its step.
+    pub samples: usize,
+    pub span: f64,
+    pub h: f64,
+    pub seconds: f64,
+}
+
+/// A parameter's estimate, standard deviation (of the fitted coordinate) and 95% interval.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Estimate {
+    pub value: f64,
+    pub ci: [f64; 2],
+}
+
+#[derive(Debug, Clone)]
+pub struct Fit {
+    pub kappa: Estimate,
+    pub lambda: Estimate,
+    /// gamma (ci only when fitted).
+    pub gamma: Estimate,
+    pub gamma_fitted: bool,
+    /// Shift of the reflected wave (T*), with ci when alignment was searched.
+    pub shift: Estimate,
+    pub shift_fitted: bool,
+    /// Sum of squared residuals, their RMS (units of F*) and the samples compared.
+    pub ssr: f64,
+    pub residual: f64,
+    pub samples: usize,
+    /// Levenberg-Marquardt iterations and model evaluations.
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub brute: Brute,
+    pub refine_seconds: f64,
+    /// Model and measured (shifted) reflected waves at every node of the record (the measured
+    /// one NaN where a shift reads outside the record), and the compared nodes.
+    pub model: Vec<f64>,
+    pub measured: Vec<f64>,
+    pub compare: (usize, usize),
+}
+
+/// Errors of the fit that come from the options meeting the record.
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    #[error("{0}")]
+    Options(crate::InputError),
+    #[error(transparent)]
+    Engine(#[from] EngineError),
+}
+
+/// Centred moving average over `2 half + 1` samples (fewer at the ends).
+fn box_filter(f: &[f64], half: usize) -> Vec<f64> {
+    let n = f.len();
+    let mut pre = vec![0.0; n + 1];
+    for k in 0..n {
+        pre[k + 1] = pre[k] + f[k];
+    }
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(half), (k + half + 1).min(n));
+            (pre[b] - pre[a]) / (b - a) as f64
+        })
+        .collect()
+}
+
+/// The parameter vector of the refinement.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    theta: Option<usize>,
+    shift: Option<usize>,
+}
+
+impl Layout {
+    fn law(&self, p: &[f64], gamma: f64) -> Law {
+        Law {
+            kappa: p[0].exp(),
+            lambda: p[1],
+            gamma: match self.theta {
+                Some(i) if p[i] > 0.0 => 1.0 / p[i],
+                Some(_) => f64::INFINITY,
+                None => gamma,
+            },
+        }
+    }
+
+    fn bounds(&self, align: f64) -> Vec<(f64, f64)> {
+        let mut b = vec![LN_KAPPA_BOUNDS, LAMBDA_BOUNDS];
+        if self.theta.is_some() {
+            b.push((0.0, 1.0));
+        }
+        if self.shift.is_some() {
+            b.push((-align, align));
+        }
+        b
+    }
+}
+
+/// The least-squares problem on the full record.
+struct Problem<'a> {
+    rec: &'a Record,
+    h: f64,
+    gamma: f64,
+    layout: Layout,
+    lo: usize,
+    hi: usize,
+    evaluations: usize,
+    model: Vec<f64>,
+}
+
+impl Problem<'_> {
+    fn residuals(&mut self, p: &[f64]) -> Vec<f64> {
+        self.evaluations += 1;
+        let law = self.layout.law(p, self.gamma);
+        reflected_uniform(law, self.h, &self.rec.fi, &mut self.model);
+        let s = self.layout.shift.map_or(0.0, |i| p[i]);
+        (self.lo..self.hi)
+            .map(|k| {
+                let y = if s == 0.0 {
+                    self.rec.fr[k]
+                } else {
+                    interp_uniform(&self.rec.fr, self.h, k as f64 * self.h + s)
+                };
+                self.model[k] - y
+            })
+            .collect()
+    }
+
+    /// Jacobian by central differences (one-sided at a bound), column-major.
+    fn jacobian(&mut self, p: &[f64], bounds: &[(f64, f64)]) -> Vec<Vec<f64>> {
+        let steps = [1e-5, 1e-5, 1e-5, 0.05 * self.h];
+        let mut cols = Vec::with_capacity(p.len());
+        for i in 0..p.len() {
+            let d = if Some(i) == self.layout.shift {
+                steps[3]
+            } else {
+                steps[i.min(2)]
+            };
+            let (mut a, mut b) = (p.to_vec(), p.to_vec());
+            a[i] = (p[i] - d).max(bounds[i].0);
+            b[i] = (p[i] + d).min(bounds[i].1);
+            let span = b[i] - a[i];
+            if span <= 0.0 {
+                cols.push(vec![0.0; self.hi - self.lo]);
+                continue;
+            }
+            let (ra, rb) = (self.residuals(&a), self.residuals(&b));
+            cols.push(rb.iter().zip(&ra).map(|(x, y)| (x - y) / span).collect());
+        }
+        cols
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Solves `a x = b` (small, symmetric positive semi-definite) by Gaussian elimination with
+/// partial pivoting; None when singular.
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    let scale = (0..n).map(|i| a[i][i].abs()).fold(0.0, f64::max);
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() <= 1e-14 * scale || !a[p][c].is_finite() {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in 0..n {
+            if r != c {
+                let f = a[r][c] / a[c][c];
+                for k in c..n {
+                    a[r][k] -= f * a[c][k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    Some((0..n).map(|i| b[i] / a[i][i]).collect())
+}
+
+/// The inverse of a small matrix, column by column.
+fn inverse(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = a.len();
+    let mut inv = vec![vec![0.0; n]; n];
+    for c in 0..n {
+        let mut e = vec![0.0; n];
+        e[c] = 1.0;
+        let x = solve(a.to_vec(), e)?;
+        for r in 0..n {
+            inv[r][c] = x[r];
+        }
+    }
+    Some(inv)
+}
+
+fn normal_matrix(cols: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = cols.len();
+    let mut a = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..n {
+            a[i][j] = dot(&cols[i], &cols[j]);
+        }
+    }
+    a
+}
+
+/// The part of the record that holds the waves: from a little before the incident wave first
+/// exceeds `level` of its peak to a margin after the last sample where either wave does (on
+/// box-averaged copies, so that noise alone does not count). Before it the interface is
+/// untouched, after it the waves are noise: neither tells anything about the interface, both
+/// bias the fit through the noise on the incident wave that drives the model, and both cost
+/// the solver a regime switch at almost every step.
+pub fn signal_range(rec: &Record, level: f64, half: usize) -> (usize, usize) {
+    let n = rec.len();
+    if level <= 0.0 {
+        return (0, n);
+    }
+    let (fi, fr) = (box_filter(&rec.fi, half), box_filter(&rec.fr, half));
+    let peak = fi.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
+    let thr = level * peak;
+    let first = (0..n).find(|&k| fi[k].abs() >= thr).unwrap_or(0);
+    let last = (0..n)
+        .rev()
+        .find(|&k| fi[k].abs() >= thr || fr[k].abs() >= thr)
+        .unwrap_or(n - 1);
+    let lead = 2 * half + 2;
+    let tail = 16usize.max((last - first.min(last)) / 10);
+    (first.saturating_sub(lead), (last + 1 + tail).min(n))
+}
+
+/// Brute force then refinement (module doc). `rec` must be uniform with step `h`; its times
+/// are read as `k h` from its first sample.
+pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Result<Fit, FitError> {
+    let bad = |flag: &str, value: String, reason: String| {
+        FitError::Options(crate::InputError::new(flag, value, reason))
+    };
+    let decimation = |n: usize| (n - 1).div_ceil(opts.coarse.max(2) - 1).max(1);
+    let (start, end) = signal_range(full, opts.trim, decimation(full.len()) / 2);
+    let rec = Record {
+        t: full.t[start..end].to_vec(),
+        fi: full.fi[start..end].to_vec(),
+        fr: full.fr[start..end].to_vec(),
+    };
+    let rec = &rec;
+    let n = rec.len();
+    // Nodes whose shifted reading stays inside the record.
+    let margin = (opts.align / h).ceil() as usize;
+    let (lo, hi) = (margin, n.saturating_sub(margin));
+    if hi <= lo + super::record::MIN_SAMPLES {
+        return Err(bad(
+            "--align",
+            opts.align.to_string(),
+            format!(
+                "leaves fewer than {} samples to compare in the {n} samples that hold the waves",
+                super::record::MIN_SAMPLES
+            ),
+        ));
+    }
+    let shifts = if opts.align > 0.0 {
+        opts.align_steps.clamp(2, MAX_SHIFTS)
+    } else {
+        1
+    };
+    let shift_of = |j: usize| {
+        if shifts == 1 {
+            0.0
+        } else {
+            -opts.align + 2.0 * opts.align * j as f64 / (shifts - 1) as f64
+        }
+    };
+
+    // 1. Brute force on a coarse, box-averaged copy.
+    let t0 = Instant::now();
+    let m = decimation(n);
+    let half = m / 2;
+    let (fi_s, fr_s) = (box_filter(&rec.fi, half), box_filter(&rec.fr, half));
+    let nc = (n - 1) / m + 1;
+    let hc = m as f64 * h;
+    let fi_c: Vec<f64> = (0..nc).map(|j| fi_s[j * m]).collect();
+    let mut targets = vec![0.0; shifts * nc];
+    for j in 0..shifts {
+        for k in 0..nc {
+            targets[j * nc + k] = interp_uniform(&fr_s, h, k as f64 * hc + shift_of(j));
+        }
+    }
+    let margin_c = (opts.align / hc).ceil() as usize;
+    let compare_c = (margin_c.min(nc), nc.saturating_sub(margin_c));
+    let grid = Grid {
+        kappa: opts.kappa,
+        lambda: opts.lambda,
+    };
+    let job = MisfitJob {
+        grid,
+        gamma: opts.gamma,
+        h: hc,
+        incident: &fi_c,
+        targets: &targets,
+        shifts,
+        compare: compare_c,
+    };
+    let map = engine.misfit(&job)?;
+    let best = (0..map.misfit.len())
+        .filter(|&i| map.misfit[i].is_finite())
+        .min_by(|&a, &b| map.misfit[a].total_cmp(&map.misfit[b]))
+        .unwrap_or(0);
+    let case = crate::engine::Cases::Grid(grid).case(best);
+    let brute = Brute {
+        grid,
+        kappa: case.kappa,
+        lambda: case.lambda,
+        shift: shift_of(map.shift[best] as usize),
+        map,
+        samples: nc,
+        span: (nc - 1) as f64 * hc,
+        h: hc,
+        seconds: t0.elapsed().as_secs_f64(),
+    };
+
+    // 2. Refinement on the full record.
+    let t1 = Instant::now();
+    let mut len = 2;
+    let theta = opts.fit_gamma.then(|| {
+        len += 1;
+        len - 1
+    });
+    let shift = (opts.align > 0.0).then(|| {
+        len += 1;
+        len - 1
+    });
+    let layout = Layout { theta, shift };
+    let bounds = layout.bounds(opts.align);
+    let mut prob = Problem {
+        rec,
+        h,
+        gamma: opts.gamma,
+        layout,
+        lo,
+        hi,
+        evaluations: 0,
+        model: vec![0.0; n],
+    };
+    let mut p = vec![brute.kappa.ln(), brute.lambda];
+    if theta.is_some() {
+        p.push(if opts.gamma.is_finite() {
+            1.0 / opts.gamma
+        } else {
+            0.0
+        });
+    }
+    if shift.is_some() {
+        p.push(brute.shift);
+    }
+    let clamp = |p: &mut Vec<f64>| {
+        for (v, b) in p.iter_mut().zip(&bounds) {
+            *v = v.clamp(b.0, b.1);
+        }
+    };
+    clamp(&mut p);
+    let mut r = prob.residuals(&p);
+    let mut ssr = dot(&r, &r);
+    if let Some(i) = theta {
+        // The brute force held gamma fixed: start from the best of a scan over 1/gamma.
+        for th in [0.0, 0.01, 0.03, 0.1, 0.2, 0.35, 0.5, 0.7, 0.85, 1.0] {
+            let mut q = p.clone();
+            q[i] = th;
+            let rq = prob.residuals(&q);
+            let sq = dot(&rq, &rq);
+            if sq < ssr {
+                (p, r, ssr) = (q, rq, sq);
+            }
+        }
+    }
+    let mut mu = 1e-3;
+    let mut iterations = 0;
+    while iterations < MAX_ITERATIONS {
+        iterations += 1;
+        let cols = prob.jacobian(&p, &bounds);
+        let mut a = normal_matrix(&cols);
+        let mut g: Vec<f64> = cols.iter().map(|c| -dot(c, &r)).collect();
+        // Active bounds: a parameter on its bound whose descent direction points outward is
+        // held there (its row and column decoupled), so the others can still move.
+        for i in 0..len {
+            let out = (p[i] <= bounds[i].0 && g[i] < 0.0) || (p[i] >= bounds[i].1 && g[i] > 0.0);
+            if out {
+                for j in 0..len {
+                    a[i][j] = 0.0;
+                    a[j][i] = 0.0;
+                }
+                a[i][i] = 1.0;
+                g[i] = 0.0;
+            }
+        }
+        let dmax = (0..len).map(|i| a[i][i]).fold(0.0, f64::max);
+        let mut improved = None;
+        while mu < 1e12 {
+            let mut damped = a.clone();
+            for (i, row) in damped.iter_mut().enumerate() {
+                row[i] += mu * (a[i][i] + 1e-12 * dmax);
+            }
+            let Some(step) = solve(damped, g.clone()) else {
+                mu *= 10.0;
+                continue;
+            };
+            let mut q: Vec<f64> = p.iter().zip(&step).map(|(x, d)| x + d).collect();
+            clamp(&mut q);
+            let rq = prob.residuals(&q);
+            let sq = dot(&rq, &rq);
+            if sq < ssr {
+                improved = Some((q, rq, sq));
+                mu = (mu * 0.3).max(1e-12);
+                break;
+            }
+            mu *= 10.0;
+        }
+        match improved {
+            Some((q, rq, sq)) => {
+                let gain = ssr - sq;
+                (p, r, ssr) = (q, rq, sq);
+                if gain <= SSR_RTOL * ssr {
+                    break;
+                }
+            }
+            None => break,
+        }
+    }
+
+    // 3. Covariance at the optimum.
+    let cols = prob.jacobian(&p, &bounds);
+    let a = normal_matrix(&cols);
+    let samples = hi - lo;
+    let dof = samples.saturating_sub(len).max(1);
+    let s2 = ssr / dof as f64;
+    let sd: Vec<f64> = match inverse(&a) {
+        Some(inv) => (0..len).map(|i| (s2 * inv[i][i]).max(0.0).sqrt()).collect(),
+        None => vec![f64::INFINITY; len],
+    };
+    let kappa = Estimate {
+        value: p[0].exp(),
+        ci: [(p[0] - Z95 * sd[0]).exp(), (p[0] + Z95 * sd[0]).exp()],
+    };
+    let lambda = Estimate {
+        value: p[1],
+        ci: [(p[1] - Z95 * sd[1]).max(0.0), p[1] + Z95 * sd[1]],
+    };
+    let law = layout.law(&p, opts.gamma);
+    let gamma = match theta {
+        Some(i) => {
+            let (a, b) = (p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]);
+            // gamma = 1/theta, decreasing: the interval's ends swap; theta <= 0 is gamma = inf.
+            let inv = |x: f64| if x > 0.0 { 1.0 / x } else { f64::INFINITY };
+            Estimate {
+                value: law.gamma,
+                ci: [inv(b.min(1.0)), inv(a)],
+            }
+        }
+        None => Estimate {
+            value: law.gamma,
+            ci: [law.gamma, law.gamma],
+        },
+    };
+    let shift_est = match shift {
+        Some(i) => Estimate {
+            value: p[i],
+            ci: [p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]],
+        },
+        None => Estimate {
+            value: 0.0,
+            ci: [0.0, 0.0],
+        },
+    };
+    let s = shift_est.value;
+    // Both waves on the whole record: the model where it was fitted, NaN elsewhere.
+    let mut sub = vec![0.0; n];
+    reflected_uniform(law, h, &rec.fi, &mut sub);
+    let nf = full.len();
+    let mut model = vec![f64::NAN; nf];
+    model[start..end].copy_from_slice(&sub);
+    let measured: Vec<f64> = (0..nf)
+        .map(|k| {
+            let x = k as f64 * h + s;
+            if x < -1e-9 * h || x > (nf - 1) as f64 * h * (1.0 + 1e-12) {
+                f64::NAN
+            } else {
+                interp_uniform(&full.fr, h, x)
+            }
+        })
+        .collect();
+    Ok(Fit {
+        kappa,
+        lambda,
+        gamma,
+        gamma_fitted: theta.is_some(),
+        shift: shift_est,
+        shift_fitted: shift.is_some(),
+        ssr,
+        residual: (ssr / samples as f64).sqrt(),
+        samples,
+        iterations,
+        evaluations: prob.evaluations,
+        brute,
+        refine_seconds: t1.elapsed().as_secs_f64(),
+        model,
+        measured,
+        compare: (start + lo, start + hi),
+    })
+}

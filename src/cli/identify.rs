@@ -1,0 +1,457 @@
+//! `sweetspot identify`: kappa, lambda (and gamma) of the interface from measured incident and
+//! reflected waves (MODEL.md §7, issue 7).
+
+// Index loops over nodes, cases and shifts, as the WGSL twin writes them.
+#![allow(clippy::needless_range_loop)]
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+use serde_json::{json, Value};
+
+use super::args::{non_negative, non_negative_axis, positive, positive_axis};
+use crate::analysis::eq16::{eq16, THRESHOLD};
+use crate::analysis::identify::{
+    fit, Fit, FitError, FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
+};
+use crate::analysis::record::Record;
+use crate::engine::{self, Backend};
+use crate::model::pulse::TimeUnit;
+use crate::render::{fit_plot, output};
+use crate::sample::Axis;
+use crate::InputError;
+
+/// Units of the force columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ForceUnit {
+    /// Units of F* (dimensionless).
+    #[value(name = "f*", alias = "fstar")]
+    FStar,
+    /// Newtons: divided by F* (from --force-scale or the SI inputs).
+    #[value(name = "N", alias = "n")]
+    Newton,
+}
+
+const SI: &str = "SI bit and hammer (for the scales T* and F*)";
+
+#[derive(Debug, Args)]
+pub struct IdentifyArgs {
+    /// CSV with the header t,f_i,f_r: incident and reflected force at one section, the
+    /// reflected one already shifted to the interface.
+    #[arg(value_name = "FILE.csv")]
+    pub input: PathBuf,
+    /// Unit of the time column (and of --baseline, --window, --align).
+    #[arg(long, value_enum, default_value = "t*")]
+    pub time_unit: TimeUnit,
+    /// Unit of the force columns.
+    #[arg(long, value_enum, default_value = "f*")]
+    pub force_unit: ForceUnit,
+    /// T* in seconds (with --time-unit s), instead of the SI inputs.
+    #[arg(long, value_parser = positive)]
+    pub time_scale: Option<f64>,
+    /// F* in newtons (with --force-unit N), instead of the SI inputs.
+    #[arg(long, value_parser = positive)]
+    pub force_scale: Option<f64>,
+    /// Hammer (piston) mass, kg.
+    #[arg(long, value_parser = positive, help_heading = SI)]
+    pub hammer_mass: Option<f64>,
+    /// Impact velocity, m/s.
+    #[arg(long, value_parser = positive, help_heading = SI)]
+    pub impact_velocity: Option<f64>,
+    /// Bit Young's modulus, Pa.
+    #[arg(long, value_parser = positive, help_heading = SI)]
+    pub bit_modulus: Option<f64>,
+    /// Bit density, kg/m^3.
+    #[arg(long, value_parser = positive, help_heading = SI)]
+    pub bit_density: Option<f64>,
+    /// Bit cross-section, m^2.
+    #[arg(long, value_parser = positive, help_heading = SI)]
+    pub bit_area: Option<f64>,
+    /// Subtract from each wave its mean over the first T of the record (pre-trigger).
+    #[arg(long, value_name = "T", value_parser = positive)]
+    pub baseline: Option<f64>,
+    /// Use only the samples with T0 <= t <= T1.
+    #[arg(long, value_name = "T0:T1")]
+    pub window: Option<String>,
+    /// Search the shift of the reflected wave within +-MAX (fitted with kappa and lambda).
+    #[arg(long, value_name = "MAX", value_parser = non_negative, default_value_t = 0.0)]
+    pub align: f64,
+    /// Candidate shifts of the brute force when aligning.
+    #[arg(long, default_value_t = ALIGN_STEPS as u32, value_parser = clap::value_parser!(u32).range(2..=64))]
+    pub align_steps: u32,
+    /// Unloading slope ratio gamma (>= 1, or inf): held fixed unless --fit-gamma.
+    #[arg(long, value_parser = gamma, default_value = "inf")]
+    pub gamma: f64,
+    /// Fit gamma as well (starting from --gamma).
+    #[arg(long)]
+    pub fit_gamma: bool,
+    /// Brute-force kappa axis LO:HI:N[:log].
+    #[arg(long, value_parser = positive_axis, default_value = "1e-2:1e2:1024:log")]
+    pub kappa: Axis,
+    /// Brute-force lambda axis LO:HI:N[:log].
+    #[arg(long, value_parser = non_negative_axis, default_value = "0:1.5:1024")]
+    pub lambda: Axis,
+    /// Samples of the brute force's box-averaged copy of the record.
+    #[arg(long, default_value_t = COARSE_SAMPLES as u32, value_parser = clap::value_parser!(u32).range(8..=100000))]
+    pub coarse: u32,
+    /// Fit only where the waves exceed this fraction of the incident peak (with margins);
+    /// 0 fits the whole record.
+    #[arg(long, value_parser = non_negative, default_value_t = TRIM_LEVEL)]
+    pub trim: f64,
+    /// Loading-phase threshold of the paper's estimate, relative to the peaks.
+    #[arg(long, value_parser = non_negative, default_value_t = THRESHOLD)]
+    pub eq16_threshold: f64,
+    /// Write t, f_i, f_r, f_r_model, residual, lambda_eq16 (units of T*, F*) as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub waves: Option<PathBuf>,
+    /// Plot of the waves (PNG): incident grey, measured reflected blue dots, model red, the
+    /// fitted window shaded.
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+    /// Misfit landscape of the brute force over (kappa, lambda) (PNG, log colour scale, dark
+    /// is small) with the fit marked by a white cross.
+    #[arg(long, value_name = "FILE.png")]
+    pub landscape: Option<PathBuf>,
+    /// Engine of the brute force.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// gamma: a number >= 1 or inf.
+fn gamma(s: &str) -> Result<f64, String> {
+    if matches!(s.trim(), "inf" | "infinity" | "Inf") {
+        return Ok(f64::INFINITY);
+    }
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| "is not a number (or inf)".to_string())?;
+    if v.is_nan() || v < 1.0 {
+        return Err("must be at least 1 (or inf)".into());
+    }
+    Ok(v)
+}
+
+/// The bar's numbers from the SI inputs, when given: (T*, F*, EA, c, m_h).
+struct Bar {
+    time_scale: Option<f64>,
+    force_scale: Option<f64>,
+    /// (E A, c, m_h) when the stiffness can be given in N/m.
+    stiffness: Option<(f64, f64, f64)>,
+}
+
+impl IdentifyArgs {
+    fn bar(&self) -> Bar {
+        let (e, rho, a) = (self.bit_modulus, self.bit_density, self.bit_area);
+        let c = match (e, rho) {
+            (Some(e), Some(r)) => Some((e / r).sqrt()),
+            _ => None,
+        };
+        let ea = e.zip(a).map(|(e, a)| e * a);
+        let time_scale = match (self.hammer_mass, c, ea) {
+            (Some(m), Some(c), Some(ea)) => Some(m * c / ea), // T* = m_h c/(E A) (P 7)
+            _ => None,
+        };
+        let force_scale = match (self.impact_velocity, c, ea) {
+            (Some(v), Some(c), Some(ea)) => Some(ea * v / c), // F* = E A V0/c (P 7)
+            _ => None,
+        };
+        let stiffness = match (ea, c, self.hammer_mass) {
+            (Some(ea), Some(c), Some(m)) => Some((ea, c, m)),
+            _ => None,
+        };
+        Bar {
+            time_scale,
+            force_scale,
+            stiffness,
+        }
+    }
+
+    fn scales(&self, bar: &Bar) -> Result<(f64, f64), InputError> {
+        let t = match self.time_unit {
+            TimeUnit::TStar => 1.0,
+            TimeUnit::Seconds => self.time_scale.or(bar.time_scale).ok_or_else(|| {
+                InputError::new(
+                    "--time-scale",
+                    "(missing)",
+                    "--time-unit s needs T*: give --time-scale SECONDS, or --hammer-mass --bit-modulus --bit-density --bit-area",
+                )
+            })?,
+        };
+        let f = match self.force_unit {
+            ForceUnit::FStar => 1.0,
+            ForceUnit::Newton => self.force_scale.or(bar.force_scale).ok_or_else(|| {
+                InputError::new(
+                    "--force-scale",
+                    "(missing)",
+                    "--force-unit N needs F*: give --force-scale NEWTONS, or --impact-velocity --bit-modulus --bit-density --bit-area",
+                )
+            })?,
+        };
+        Ok((t, f))
+    }
+}
+
+fn parse_window(s: &str) -> Result<(f64, f64), InputError> {
+    let err = |r: &str| InputError::new("--window", s, r);
+    let (a, b) = s.split_once(':').ok_or_else(|| err("expected T0:T1"))?;
+    let a: f64 = a.trim().parse().map_err(|_| err("T0 is not a number"))?;
+    let b: f64 = b.trim().parse().map_err(|_| err("T1 is not a number"))?;
+    if !a.is_finite() || !b.is_finite() {
+        return Err(err("T0 and T1 must be finite"));
+    }
+    if b <= a {
+        return Err(err("T1 must be above T0"));
+    }
+    Ok((a, b))
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else if v > 0.0 {
+        json!("inf")
+    } else {
+        Value::Null
+    }
+}
+
+fn pair(v: [f64; 2]) -> Value {
+    json!([num(v[0]), num(v[1])])
+}
+
+pub fn run(args: IdentifyArgs) -> crate::Result<()> {
+    for (flag, p, ext) in [
+        ("--waves", &args.waves, "csv"),
+        ("--plot", &args.plot, "png"),
+        ("--landscape", &args.landscape, "png"),
+    ] {
+        if let Some(p) = p {
+            output::check_output(flag, p, &[ext])?;
+        }
+    }
+    let window = args.window.as_deref().map(parse_window).transpose()?;
+    let bar = args.bar();
+    let (ts, fs) = args.scales(&bar)?;
+    let file = args.input.display().to_string();
+    let in_err = |reason: String| InputError::new("input", &file, reason);
+    let mut rec = Record::read(&args.input, ts, fs).map_err(in_err)?;
+    if let Some(b) = args.baseline {
+        rec.remove_baseline(b / ts)
+            .map_err(|r| InputError::new("--baseline", b, r))?;
+    }
+    if let Some((a, b)) = window {
+        rec.window(a / ts, b / ts)
+            .map_err(|r| InputError::new("--window", args.window.as_deref().unwrap_or(""), r))?;
+    }
+    let (mut rec, h, resampled) = rec.uniform();
+    if resampled {
+        eprintln!(
+            "note: {file}: the time step is not uniform; resampled to {} samples at step {h:.6e} T*",
+            rec.len()
+        );
+    }
+    let t_start = rec.t[0];
+    rec.t.iter_mut().for_each(|t| *t -= t_start);
+    let opts = FitOptions {
+        kappa: args.kappa,
+        lambda: args.lambda,
+        gamma: args.gamma,
+        fit_gamma: args.fit_gamma,
+        align: args.align / ts,
+        align_steps: args.align_steps as usize,
+        coarse: args.coarse as usize,
+        trim: args.trim,
+    };
+    let engine = engine::select(args.backend, true)?;
+    let f = fit(engine.as_ref(), &rec, h, &opts).map_err(|e| match e {
+        FitError::Options(i) => crate::Error::Input(i),
+        FitError::Engine(e) => crate::Error::Engine(e),
+    })?;
+
+    // The paper's estimate on the aligned waves (the measured reflected wave at the fitted
+    // shift), where both are defined.
+    let ok: Vec<usize> = (0..rec.len())
+        .filter(|&k| f.measured[k].is_finite())
+        .collect();
+    let aligned = Record {
+        t: ok.iter().map(|&k| rec.t[k]).collect(),
+        fi: ok.iter().map(|&k| rec.fi[k]).collect(),
+        fr: ok.iter().map(|&k| f.measured[k]).collect(),
+    };
+    let e16 = eq16(&aligned, args.eq16_threshold);
+    let mut l16 = vec![f64::NAN; rec.len()];
+    for (j, &k) in ok.iter().enumerate() {
+        l16[k] = e16.pointwise[j];
+    }
+
+    let window_t = (rec.t[f.compare.0], rec.t[f.compare.1 - 1]);
+    if let Some(p) = &args.waves {
+        output::write_atomic(p, |w| {
+            writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
+            for k in 0..rec.len() {
+                writeln!(
+                    w,
+                    "{:e},{:e},{:e},{:e},{:e},{:e}",
+                    rec.t[k],
+                    rec.fi[k],
+                    f.measured[k],
+                    f.model[k],
+                    f.model[k] - f.measured[k],
+                    l16[k]
+                )?;
+            }
+            Ok(())
+        })?;
+    }
+    if let Some(p) = &args.plot {
+        fit_plot::waves_png(p, &rec.t, &rec.fi, &f.measured, &f.model, window_t)?;
+    }
+    if let Some(p) = &args.landscape {
+        fit_plot::landscape_png(
+            p,
+            &f.brute.grid,
+            &f.brute.map.misfit,
+            (f.kappa.value, f.lambda.value),
+        )?;
+    }
+    let out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
+    if args.json {
+        println!("{out}");
+    } else {
+        print_table(&out);
+    }
+    Ok(())
+}
+
+fn report(
+    args: &IdentifyArgs,
+    f: &Fit,
+    e16: &crate::analysis::eq16::Eq16,
+    bar: &Bar,
+    rec: &Record,
+    window: (f64, f64),
+    engine: &str,
+) -> Value {
+    let peak = rec.incident_peak();
+    let mut out = json!({
+        "kappa": f.kappa.value,
+        "kappa_ci": pair(f.kappa.ci),
+        "lambda": f.lambda.value,
+        "lambda_ci": pair(f.lambda.ci),
+        "gamma": num(f.gamma.value),
+        "gamma_fitted": f.gamma_fitted,
+        "residual": f.residual,
+        "residual_relative": f.residual / peak,
+        "samples": f.samples,
+        "fit_window": [window.0, window.1],
+        "lambda_eq16": e16.lambda,
+        "lambda_eq16_phase": e16.phase,
+        "lambda_eq16_samples": e16.samples,
+        "brute_force": {
+            "kappa": f.brute.kappa,
+            "lambda": f.brute.lambda,
+            "shift": f.brute.shift,
+            "cases": f.brute.grid.len(),
+            "coarse_samples": f.brute.samples,
+            "seconds": f.brute.seconds,
+            "engine": engine,
+        },
+        "refinement": {
+            "iterations": f.iterations,
+            "evaluations": f.evaluations,
+            "seconds": f.refine_seconds,
+        },
+        "input": args.input,
+        "waves": args.waves,
+        "plot": args.plot,
+        "landscape": args.landscape,
+    });
+    let o = out.as_object_mut().expect("object");
+    if f.gamma_fitted {
+        o.insert("gamma_ci".into(), pair(f.gamma.ci));
+    }
+    if f.shift_fitted {
+        o.insert("shift".into(), json!(f.shift.value));
+        o.insert("shift_ci".into(), pair(f.shift.ci));
+    }
+    if let Some((ea, c, m)) = bar.stiffness {
+        // K = kappa (E A)^2/(m_h c^2) (P 11).
+        let k = |kappa: f64| kappa * ea * ea / (m * c * c);
+        o.insert("stiffness_n_per_m".into(), json!(k(f.kappa.value)));
+        o.insert(
+            "stiffness_ci_n_per_m".into(),
+            pair([k(f.kappa.ci[0]), k(f.kappa.ci[1])]),
+        );
+        // Z_r = Z/lambda, Z = E A/c.
+        if f.lambda.value > 0.0 {
+            o.insert(
+                "rock_impedance_kg_per_s".into(),
+                json!(ea / c / f.lambda.value),
+            );
+        }
+    }
+    if let Some(t) = bar.time_scale.or(args.time_scale) {
+        o.insert("time_scale_s".into(), json!(t));
+    }
+    if let Some(fs) = bar.force_scale.or(args.force_scale) {
+        o.insert("force_scale_n".into(), json!(fs));
+    }
+    out
+}
+
+fn print_table(out: &Value) {
+    let fmt = |v: &Value| match v {
+        Value::Number(n) => format!("{:.6}", n.as_f64().unwrap_or(f64::NAN)),
+        Value::Array(a) => format!(
+            "[{}]",
+            a.iter()
+                .map(|x| match x.as_f64() {
+                    Some(v) => format!("{v:.6}"),
+                    None => x.to_string(),
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Value::Null => "-".into(),
+        other => other.to_string(),
+    };
+    let rows: &[(&str, &str)] = &[
+        ("kappa", "scaled interface stiffness (fit)"),
+        ("kappa_ci", "  95% interval"),
+        ("lambda", "bit/rock impedance ratio (fit)"),
+        ("lambda_ci", "  95% interval"),
+        ("gamma", "unloading slope ratio"),
+        ("gamma_ci", "  95% interval"),
+        ("shift", "shift of the reflected wave, T*"),
+        ("shift_ci", "  95% interval"),
+        ("residual", "RMS residual, F*"),
+        ("residual_relative", "  over the incident peak"),
+        ("samples", "samples compared"),
+        ("fit_window", "fitted window, T*"),
+        ("lambda_eq16", "paper's estimate (P 16), loading phase RMS"),
+        ("lambda_eq16_phase", "  loading phase, T*"),
+        ("stiffness_n_per_m", "interface stiffness K, N/m"),
+        ("stiffness_ci_n_per_m", "  95% interval"),
+        ("rock_impedance_kg_per_s", "rock impedance Z_r, kg/s"),
+    ];
+    for &(key, label) in rows {
+        if let Some(v) = out.get(key) {
+            println!("{key:<24}{:>34}   {label}", fmt(v));
+        }
+    }
+    let b = &out["brute_force"];
+    println!(
+        "brute force: {} cases on {} samples in {:.2} s ({}); refinement {} iterations, {:.3} s",
+        b["cases"],
+        b["coarse_samples"],
+        b["seconds"].as_f64().unwrap_or(0.0),
+        b["engine"].as_str().unwrap_or(""),
+        out["refinement"]["iterations"],
+        out["refinement"]["seconds"].as_f64().unwrap_or(0.0)
+    );
+}

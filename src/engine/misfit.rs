@@ -1,0 +1,410 @@
+//! The `misfit` kernel: for every (kappa, lambda) case of a grid, the squared misfit between
+//! the model's reflected wave, driven by a measured incident wave, and the measured reflected
+//! wave (issue 7, MODEL.md §7), minimised over a set of candidate time shifts of the latter.
+//!
+//! The record is uniform: node `k` sits at `tau_k = k h`, the incident force is linear between
+//! nodes (the time-stepped solver of model::transient is exact for such a wave). Per case the
+//! kernel runs the solver over the nodes and, at every node `k` of the compared range, adds
+//! `(f_r,model(tau_k) - y_s[k])^2` to the accumulator of each shift `s` (`y_s` is the measured
+//! reflected wave read at `tau_k + shift_s`, prepared by the caller). The case's result is the
+//! smallest accumulator and its shift index.
+//!
+//! Structure for the WGSL twin (shaders/misfit.wgsl, when the GPU engine takes it): one
+//! invocation per case, fixed-size state (the solver's [`Contact`], at most [`MAX_SHIFTS`]
+//! accumulators, the per-case phi constants), one bounded loop over the nodes, the incident
+//! wave and the targets in read-only storage, two outputs per case (misfit f32, shift u32).
+//!
+//! Speed: the solver's general step (`Solver::step`) locates regime switches inside the step;
+//! most steps of a measured record have none. [`Stepper`] takes the three switch-free cases
+//! itself (loading that stays loading, locked that stays locked, separated that stays apart:
+//! the same exact formulas as the solver, with the phi functions of the case's fixed `a h`
+//! computed once) and hands every other step to `Solver::step`. A test checks it against
+//! `model::reflected_wave` in every regime.
+
+// Index loops over nodes, cases and shifts, as the WGSL twin writes them.
+#![allow(clippy::needless_range_loop)]
+
+use rayon::prelude::*;
+
+use super::Grid;
+use crate::model::interface::{Law, Regime};
+use crate::model::transient::{phis, Solver};
+
+/// Most candidate shifts of the reflected wave one kernel call compares.
+pub const MAX_SHIFTS: usize = 64;
+
+/// One brute-force evaluation: a grid of cases against one uniform record.
+#[derive(Debug, Clone, Copy)]
+pub struct MisfitJob<'a> {
+    pub grid: Grid,
+    /// Unloading slope ratio gamma of every case (`f64::INFINITY`: rigid unloading).
+    pub gamma: f64,
+    /// Node spacing (T*).
+    pub h: f64,
+    /// Incident force at the nodes `tau_k = k h`.
+    pub incident: &'a [f64],
+    /// `shifts x incident.len()`: the measured reflected wave for each candidate shift.
+    pub targets: &'a [f64],
+    pub shifts: usize,
+    /// Nodes `compare.0 .. compare.1` enter the misfit (the others only drive the solver).
+    pub compare: (usize, usize),
+}
+
+/// The kernel's result: the least misfit of each case and the shift that gave it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MisfitMap {
+    pub misfit: Vec<f32>,
+    pub shift: Vec<u32>,
+}
+
+/// Equal up to rounding: the same test as the interface law's (model::interface), so that the
+/// steps the fast path declines are exactly the ones where the solver's tie-breaks matter.
+#[inline]
+fn near(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * (a.abs() + b.abs())
+}
+
+/// The solver on a uniform grid, with the switch-free steps taken directly (module doc).
+#[derive(Debug, Clone, Copy)]
+pub struct Stepper {
+    pub solver: Solver,
+    law: Law,
+    h: f64,
+    /// `2/(1+lambda)`: `g = c f_i` (MODEL.md §3).
+    c: f64,
+    /// Loading, `z = kappa (1+lambda) h`: `z phi_1`, `h z phi_2`, `phi_0`, `h phi_1`.
+    zp1: f64,
+    hzp2: f64,
+    p0: f64,
+    hp1: f64,
+}
+
+impl Stepper {
+    pub fn new(law: Law, h: f64) -> Self {
+        let a = law.kappa * (1.0 + law.lambda);
+        let z = a * h;
+        let p = phis(z);
+        Stepper {
+            solver: Solver::new(),
+            law,
+            h,
+            c: law.c(),
+            zp1: z * p[1],
+            hzp2: h * z * p[2],
+            p0: p[0],
+            hp1: h * p[1],
+        }
+    }
+
+    /// Advances one step on which `f_i` goes linearly from `i0` to `i1`; returns `f_t` at
+    /// its end. `tau0` (the step's start) only labels the solver's peak time.
+    #[inline(always)]
+    pub fn step(&mut self, tau0: f64, i0: f64, i1: f64) -> f64 {
+        let h = self.h;
+        let di = (i1 - i0) / h;
+        let (g0, g1) = (self.c * i0, self.c * di);
+        let law = &self.law;
+        let st = &mut self.solver.contact;
+        match st.regime {
+            Regime::Loading => {
+                // df/ds = a (g - f) (P 9, P 27); exact: f(h) = f0 + D0 z phi_1 + g1 h z phi_2
+                // with D0 = g0 - f0 (model::transient). Loading holds while g - f < 0, and
+                // g - f = D0 phi_0 + g1 s phi_1 is monotone in s: negative at both ends means
+                // no switch inside.
+                let f0 = st.f;
+                let d0 = g0 - f0;
+                if d0 < 0.0 && !near(f0, g0) {
+                    let f1 = f0 + d0 * self.zp1 + g1 * self.hzp2;
+                    let gap = d0 * self.p0 + g1 * self.hp1;
+                    if gap < 0.0 && !near(f1, g0 + g1 * h) {
+                        st.f = f1.min(0.0);
+                        st.p_max = st.p_max.max(-st.f / law.kappa);
+                        return st.f;
+                    }
+                }
+            }
+            Regime::Locked => {
+                // gamma = inf below the maximum penetration: f_t = g (MODEL.md §3) while g is
+                // compressive and above the virgin curve; g is linear, so both ends inside
+                // means the whole step is.
+                let virgin = -law.kappa * st.p_max;
+                let ge = g0 + g1 * h;
+                if g0 < 0.0
+                    && ge < 0.0
+                    && g0 > virgin
+                    && ge > virgin
+                    && !near(g0, virgin)
+                    && !near(ge, virgin)
+                {
+                    st.f = ge;
+                    return ge;
+                }
+            }
+            Regime::Separated => {
+                // Free end: dp/ds = -2 f_i, so q = p - p_res = q0 + b s + qa s^2; contact
+                // again only where q rises to 0. An upper bound below 0 on [0, h] means none.
+                let p_res = law.p_res(st.p_max);
+                let q0 = st.p - p_res;
+                let (b, qa) = (-2.0 * i0, -di);
+                if q0 < 0.0 && q0 + b.max(0.0) * h + qa.max(0.0) * h * h < 0.0 {
+                    st.p = q0 + b * h + qa * h * h + p_res;
+                    st.f = 0.0;
+                    return 0.0;
+                }
+            }
+            Regime::Elastic => {}
+        }
+        self.general(tau0, i0, i1)
+    }
+
+    /// A step with a switch (or in the elastic regime): the solver's general step.
+    #[cold]
+    #[inline(never)]
+    fn general(&mut self, tau0: f64, i0: f64, i1: f64) -> f64 {
+        self.solver.step(&self.law, tau0, self.h, i0, i1)
+    }
+}
+
+/// The model's reflected wave `f_r = f_t - f_i` at the nodes `k h` of a uniform incident wave
+/// (the interface untouched at node 0, so `f_r(0) = -f_i(0)`), into `out`.
+pub fn reflected_uniform(law: Law, h: f64, incident: &[f64], out: &mut [f64]) {
+    let mut sv = Stepper::new(law, h);
+    if let Some(o) = out.first_mut() {
+        *o = -incident[0];
+    }
+    for k in 1..incident.len() {
+        let ft = sv.step((k - 1) as f64 * h, incident[k - 1], incident[k]);
+        out[k] = ft - incident[k];
+    }
+}
+
+/// The misfit of one case: the smallest accumulator over the shifts and its index.
+#[inline]
+pub fn misfit_case(law: Law, job: &MisfitJob) -> (f64, u32) {
+    let n = job.incident.len();
+    let ns = job.shifts.clamp(1, MAX_SHIFTS);
+    let mut acc = [0f64; MAX_SHIFTS];
+    let inc = job.incident;
+    let mut sv = Stepper::new(law, job.h);
+    let (lo, hi) = job.compare;
+    let mut add = |k: usize, fr: f64| {
+        if k >= lo && k < hi {
+            for (s, a) in acc[..ns].iter_mut().enumerate() {
+                let r = fr - job.targets[s * n + k];
+                *a += r * r;
+            }
+        }
+    };
+    add(0, -inc[0]);
+    for k in 1..n {
+        let ft = sv.step((k - 1) as f64 * job.h, inc[k - 1], inc[k]);
+        add(k, ft - inc[k]);
+    }
+    let mut best = (f64::INFINITY, 0u32);
+    for (s, &a) in acc[..ns].iter().enumerate() {
+        if a < best.0 {
+            best = (a, s as u32);
+        }
+    }
+    best
+}
+
+/// Cases advanced together by one CPU thread: their steps are independent, so the processor
+/// overlaps them (each case alone is a chain of dependent operations). The result of every
+/// case is the same as [`misfit_case`]'s.
+const BLOCK: usize = 8;
+
+/// [`misfit_case`] for up to [`BLOCK`] cases at once, node by node.
+fn misfit_block(laws: &[Law], job: &MisfitJob, out: &mut [(f64, u32)]) {
+    let n = job.incident.len();
+    let ns = job.shifts.clamp(1, MAX_SHIFTS);
+    let m = laws.len().min(BLOCK);
+    let inc = job.incident;
+    let (lo, hi) = job.compare;
+    let mut acc = [[0f64; MAX_SHIFTS]; BLOCK];
+    let mut sv: [Stepper; BLOCK] = [Stepper::new(laws[0], job.h); BLOCK];
+    for j in 1..m {
+        sv[j] = Stepper::new(laws[j], job.h);
+    }
+    let mut fr = [0f64; BLOCK];
+    for k in 0..n {
+        if k == 0 {
+            fr[..m].fill(-inc[0]);
+        } else {
+            let tau0 = (k - 1) as f64 * job.h;
+            for j in 0..m {
+                fr[j] = sv[j].step(tau0, inc[k - 1], inc[k]) - inc[k];
+            }
+        }
+        if k >= lo && k < hi {
+            for s in 0..ns {
+                let y = job.targets[s * n + k];
+                for j in 0..m {
+                    let r = fr[j] - y;
+                    acc[j][s] += r * r;
+                }
+            }
+        }
+    }
+    for j in 0..m {
+        let mut best = (f64::INFINITY, 0u32);
+        for (s, &a) in acc[j][..ns].iter().enumerate() {
+            if a < best.0 {
+                best = (a, s as u32);
+            }
+        }
+        out[j] = best;
+    }
+}
+
+/// CPU twin of shaders/misfit.wgsl: every case of `job.grid`, in batch order (kappa fastest).
+pub fn misfit(job: &MisfitJob) -> MisfitMap {
+    let g = job.grid;
+    let kappas = g.kappa.values();
+    let mut misfit = vec![0f32; g.len()];
+    let mut shift = vec![0u32; g.len()];
+    misfit
+        .par_chunks_mut(g.kappa.n.max(1))
+        .zip(shift.par_chunks_mut(g.kappa.n.max(1)))
+        .enumerate()
+        .for_each(|(row, (m, s))| {
+            let lambda = g.lambda.value(row);
+            let mut best = [(0f64, 0u32); BLOCK];
+            for (j0, ks) in kappas.chunks(BLOCK).enumerate() {
+                let laws: Vec<Law> = ks
+                    .iter()
+                    .map(|&kappa| Law {
+                        kappa,
+                        lambda,
+                        gamma: job.gamma,
+                    })
+                    .collect();
+                misfit_block(&laws, job, &mut best);
+                for (j, b) in best[..ks.len()].iter().enumerate() {
+                    m[j0 * BLOCK + j] = b.0 as f32;
+                    s[j0 * BLOCK + j] = b.1;
+                }
+            }
+        });
+    MisfitMap { misfit, shift }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{reflected_wave, Incident};
+    use crate::sample::Axis;
+
+    /// A noisy wave: compression, tension (separation), recompression, noise everywhere
+    /// (every regime and many switches), on a uniform grid.
+    fn wave(n: usize, h: f64) -> Vec<f64> {
+        let mut x: u64 = 12345;
+        (0..n)
+            .map(|k| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                let t = k as f64 * h;
+                let s = if t < 2.0 {
+                    -(-t).exp() * t.min(0.2) * 5.0
+                } else if t < 3.0 {
+                    0.3
+                } else if t < 5.0 {
+                    -0.5
+                } else {
+                    0.0
+                };
+                s + 0.04 * u
+            })
+            .collect()
+    }
+
+    #[test]
+    fn stepper_is_the_solver() {
+        // The fast path only takes steps without a switch, with the solver's own formulas:
+        // the reflected wave must equal model::reflected_wave to rounding, in every regime.
+        let h = 0.01;
+        let f = wave(800, h);
+        let inc = Incident {
+            t: (0..f.len()).map(|k| k as f64 * h).collect(),
+            f: f.clone(),
+        };
+        for (kappa, lambda, gamma) in [
+            (0.1, 0.0, f64::INFINITY),
+            (1.0, 0.3, f64::INFINITY),
+            (10.0, 0.5, f64::INFINITY),
+            (1e3, 0.2, f64::INFINITY),
+            (2.0, 0.4, 3.0),
+            (0.5, 0.1, 1.0),
+        ] {
+            let law = Law {
+                kappa,
+                lambda,
+                gamma,
+            };
+            let want = reflected_wave(&law, &inc);
+            let mut got = vec![0.0; f.len()];
+            reflected_uniform(law, h, &f, &mut got);
+            let worst = want
+                .iter()
+                .zip(&got)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-12, "{law:?}: {worst}");
+        }
+    }
+
+    #[test]
+    fn kernel_is_zero_at_the_generating_case_and_picks_the_shift() {
+        // Targets made by the model itself at (kappa, lambda) = grid point (3, 2): the misfit
+        // there is exactly zero for the matching shift (index 1) and positive elsewhere.
+        let h = 0.02;
+        let f = wave(300, h);
+        let n = f.len();
+        let grid = Grid {
+            kappa: Axis::new(0.5, 2.0, 5, true),
+            lambda: Axis::new(0.0, 0.6, 4, false),
+        };
+        let law = Law {
+            kappa: grid.kappa.value(3),
+            lambda: grid.lambda.value(2),
+            gamma: f64::INFINITY,
+        };
+        let mut fr = vec![0.0; n];
+        reflected_uniform(law, h, &f, &mut fr);
+        let mut targets = vec![0.0; 3 * n];
+        for k in 0..n {
+            targets[k] = fr[k] + 0.1;
+            targets[n + k] = fr[k];
+            targets[2 * n + k] = -fr[k];
+        }
+        let job = MisfitJob {
+            grid,
+            gamma: f64::INFINITY,
+            h,
+            incident: &f,
+            targets: &targets,
+            shifts: 3,
+            compare: (0, n),
+        };
+        let m = misfit(&job);
+        let i = 2 * grid.kappa.n + 3;
+        assert_eq!(m.misfit[i], 0.0);
+        assert_eq!(m.shift[i], 1);
+        for (j, &v) in m.misfit.iter().enumerate() {
+            if j != i {
+                assert!(v > 0.0, "case {j}");
+            }
+        }
+        // Misfit of the offset target alone: n * 0.1^2 over the compared range.
+        let only = MisfitJob {
+            targets: &targets[..n],
+            shifts: 1,
+            compare: (10, 110),
+            ..job
+        };
+        let (v, _) = misfit_case(law, &only);
+        assert!((v - 100.0 * 0.01).abs() < 1e-12);
+    }
+}
