@@ -272,6 +272,78 @@ fn normal_matrix(cols: &[Vec<f64>]) -> Vec<Vec<f64>> {
     a
 }
 
+/// Levenberg-Marquardt from `p` (residuals `r`, sum of squares `ssr`) within `bounds`;
+/// parameters marked in `fixed` stay where they are. Returns the iterations taken.
+fn levenberg_marquardt(
+    prob: &mut Problem,
+    p: &mut Vec<f64>,
+    r: &mut Vec<f64>,
+    ssr: &mut f64,
+    bounds: &[(f64, f64)],
+    fixed: &[bool],
+) -> usize {
+    let len = p.len();
+    let mut mu = 1e-3;
+    let mut iterations = 0;
+    while iterations < MAX_ITERATIONS {
+        iterations += 1;
+        let cols = prob.jacobian(p, bounds);
+        let mut a = normal_matrix(&cols);
+        let mut g: Vec<f64> = cols.iter().map(|c| -dot(c, r)).collect();
+        // Active bounds: a parameter on its bound whose descent direction points outward is
+        // held there (its row and column decoupled), so the others can still move.
+        for i in 0..len {
+            let out = fixed[i]
+                || (p[i] <= bounds[i].0 && g[i] < 0.0)
+                || (p[i] >= bounds[i].1 && g[i] > 0.0);
+            if out {
+                for j in 0..len {
+                    a[i][j] = 0.0;
+                    a[j][i] = 0.0;
+                }
+                a[i][i] = 1.0;
+                g[i] = 0.0;
+            }
+        }
+        let dmax = (0..len).map(|i| a[i][i]).fold(0.0, f64::max);
+        let mut improved = None;
+        while mu < 1e12 {
+            let mut damped = a.clone();
+            for (i, row) in damped.iter_mut().enumerate() {
+                row[i] += mu * (a[i][i] + 1e-12 * dmax);
+            }
+            let Some(step) = solve(damped, g.clone()) else {
+                mu *= 10.0;
+                continue;
+            };
+            let mut q: Vec<f64> = p.iter().zip(&step).map(|(x, d)| x + d).collect();
+            for (v, b) in q.iter_mut().zip(bounds) {
+                *v = v.clamp(b.0, b.1);
+            }
+            let rq = prob.residuals(&q);
+            let sq = dot(&rq, &rq);
+            if sq < *ssr {
+                improved = Some((q, rq, sq));
+                mu = (mu * 0.3).max(1e-12);
+                break;
+            }
+            mu *= 10.0;
+        }
+        match improved {
+            Some((q, rq, sq)) => {
+                let gain = *ssr - sq;
+                (*p, *r, *ssr) = (q, rq, sq);
+                if gain <= SSR_RTOL * *ssr {
+                    break;
+                }
+            }
+            None => break,
+        }
+    }
+
+    iterations
+}
+
 /// The part of the record that holds the waves: from a little before the incident wave first
 /// exceeds `level` of its peak to a margin after the last sample where either wave does (on
 /// box-averaged copies, so that noise alone does not count). Before it the interface is
@@ -418,7 +490,7 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
     if shift.is_some() {
         p.push(brute.shift);
     }
-    let clamp = |p: &mut Vec<f64>| {
+    let clamp = |p: &mut [f64]| {
         for (v, b) in p.iter_mut().zip(&bounds) {
             *v = v.clamp(b.0, b.1);
         }
@@ -438,59 +510,35 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
             }
         }
     }
-    let mut mu = 1e-3;
+    let free = vec![false; len];
     let mut iterations = 0;
-    while iterations < MAX_ITERATIONS {
-        iterations += 1;
-        let cols = prob.jacobian(&p, &bounds);
-        let mut a = normal_matrix(&cols);
-        let mut g: Vec<f64> = cols.iter().map(|c| -dot(c, &r)).collect();
-        // Active bounds: a parameter on its bound whose descent direction points outward is
-        // held there (its row and column decoupled), so the others can still move.
-        for i in 0..len {
-            let out = (p[i] <= bounds[i].0 && g[i] < 0.0) || (p[i] >= bounds[i].1 && g[i] > 0.0);
-            if out {
-                for j in 0..len {
-                    a[i][j] = 0.0;
-                    a[j][i] = 0.0;
-                }
-                a[i][i] = 1.0;
-                g[i] = 0.0;
+    if let Some(i) = shift {
+        // The misfit is only piecewise smooth in the shift (the measured wave is linear
+        // between samples), so the shift is first scanned in quarter steps around the brute
+        // force's choice, (kappa, lambda[, gamma]) fitted at each, before the joint fit.
+        let spacing = if shifts > 1 {
+            2.0 * opts.align / (shifts - 1) as f64
+        } else {
+            0.0
+        };
+        let mut hold = free.clone();
+        hold[i] = true;
+        let start = p.clone();
+        let mut best = (p.clone(), r.clone(), ssr);
+        let n_scan = ((3.0 * spacing) / (0.25 * h)).ceil() as i64;
+        for j in -n_scan / 2..=n_scan / 2 {
+            let mut q = start.clone();
+            q[i] = (start[i] + j as f64 * 0.25 * h).clamp(bounds[i].0, bounds[i].1);
+            let mut rq = prob.residuals(&q);
+            let mut sq = dot(&rq, &rq);
+            iterations += levenberg_marquardt(&mut prob, &mut q, &mut rq, &mut sq, &bounds, &hold);
+            if sq < best.2 {
+                best = (q, rq, sq);
             }
         }
-        let dmax = (0..len).map(|i| a[i][i]).fold(0.0, f64::max);
-        let mut improved = None;
-        while mu < 1e12 {
-            let mut damped = a.clone();
-            for (i, row) in damped.iter_mut().enumerate() {
-                row[i] += mu * (a[i][i] + 1e-12 * dmax);
-            }
-            let Some(step) = solve(damped, g.clone()) else {
-                mu *= 10.0;
-                continue;
-            };
-            let mut q: Vec<f64> = p.iter().zip(&step).map(|(x, d)| x + d).collect();
-            clamp(&mut q);
-            let rq = prob.residuals(&q);
-            let sq = dot(&rq, &rq);
-            if sq < ssr {
-                improved = Some((q, rq, sq));
-                mu = (mu * 0.3).max(1e-12);
-                break;
-            }
-            mu *= 10.0;
-        }
-        match improved {
-            Some((q, rq, sq)) => {
-                let gain = ssr - sq;
-                (p, r, ssr) = (q, rq, sq);
-                if gain <= SSR_RTOL * ssr {
-                    break;
-                }
-            }
-            None => break,
-        }
+        (p, r, ssr) = best;
     }
+    iterations += levenberg_marquardt(&mut prob, &mut p, &mut r, &mut ssr, &bounds, &free);
 
     // 3. Covariance at the optimum.
     let cols = prob.jacobian(&p, &bounds);
