@@ -4,6 +4,7 @@ mod adapters;
 mod args;
 mod bench;
 mod curve;
+mod identify;
 mod map;
 pub mod mapfig;
 mod mc;
@@ -14,6 +15,7 @@ mod point;
 pub mod progress;
 mod ridge;
 mod sobol;
+mod synth;
 mod wob;
 
 use clap::{Parser, Subcommand};
@@ -55,6 +57,12 @@ pub enum Command {
     Mc(mc::McArgs),
     /// Join the parts of sharded runs (mc summaries or map tiles) into the unsharded result.
     Merge(merge::MergeArgs),
+    /// Fit kappa and lambda (and gamma) of the interface to measured incident and reflected waves.
+    #[command(allow_negative_numbers = true)]
+    Identify(identify::IdentifyArgs),
+    /// Write synthetic measured waves (t,f_i,f_r) for a known interface, with seeded noise.
+    #[command(allow_negative_numbers = true)]
+    Synth(synth::SynthArgs),
     /// Time each engine kernel on fixed sizes.
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
@@ -74,5 +82,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Merge(a) => merge::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Adapters(a) => adapters::run(a),
+        Command::Identify(a) => identify::run(a),
+        Command::Synth(a) => synth::run(a),
     }
 }

@@ -9,12 +9,14 @@ pub mod cpu;
 pub mod gpu;
 pub mod lanes;
 pub mod mc;
+pub mod misfit;
 pub mod select;
 
 pub use batch::{Batch, Bit, CasePoint, Cases, Grid, Model, Quantity, SolverChoice};
 pub use cpu::CpuEngine;
 pub use gpu::GpuEngine;
 pub use mc::{McJob, McSummary};
+pub use misfit::{MisfitJob, MisfitMap};
 pub use select::{select, select_with, Backend};
 
 use thiserror::Error;
@@ -92,6 +94,11 @@ pub trait Engine: Send + Sync {
         job: &McJob,
         blocks: std::ops::Range<u64>,
     ) -> Result<McSummary, EngineError>;
+    /// The `misfit` kernel (engine/misfit.rs) over a grid; the CPU twin unless an engine has
+    /// its own.
+    fn misfit(&self, job: &MisfitJob) -> Result<MisfitMap, EngineError> {
+        Ok(misfit::misfit(job))
+    }
 }
 
 /// Memory this machine can still give, from /proc/meminfo (MemAvailable); None where unknown.

@@ -145,6 +145,15 @@ impl Engine for GpuEngine {
         Backend::Gpu
     }
 
+    fn misfit(
+        &self,
+        _job: &crate::engine::MisfitJob,
+    ) -> Result<crate::engine::MisfitMap, EngineError> {
+        Err(EngineError::Unsupported(
+            "the misfit search has no GPU kernel yet: run it with --backend cpu".into(),
+        ))
+    }
+
     fn monte_carlo(
         &self,
         _job: &crate::engine::McJob,
