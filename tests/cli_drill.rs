@@ -56,7 +56,8 @@ fn wob_json_has_the_rows_and_the_sweet_spot() {
     for k in ["wob", "rop", "eta", "kappa"] {
         assert!(s[k].is_f64(), "{k}");
     }
-    assert!(png.exists());
+    let img = image::open(&png).expect("a PNG");
+    assert!(img.width() > 700 && img.height() > 400);
 }
 
 #[test]
@@ -292,4 +293,92 @@ fn bad_configurations_fail_with_one_line_naming_key_and_line() {
         ])
         .assert()
         .code(2);
+}
+
+/// The texts of an SVG figure (each text group's aria-label).
+fn svg_labels(path: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text).expect("well-formed SVG");
+    doc.descendants()
+        .filter_map(|n| n.attribute("aria-label").map(str::to_string))
+        .collect()
+}
+
+#[test]
+fn drilling_figures_are_labelled_in_png_and_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example("dth_granite.toml");
+    let svg = dir.path().join("rop.svg");
+    bin()
+        .args(["wob", "--config", &cfg, "--mc", "200", "-o"])
+        .arg(&svg)
+        .assert()
+        .success();
+    let labels = svg_labels(&svg);
+    for want in [
+        "Rate of penetration against weight on bit (dth_granite)",
+        "weight on bit WOB (kN)",
+        "rate of penetration ROP (m/h)",
+        "P10 to P90 of ROP",
+        "P50 of ROP",
+        "Sweet-spot WOB over 200 samples",
+        "samples per bin",
+    ] {
+        assert!(labels.iter().any(|l| l == want), "{want} in {labels:?}");
+    }
+    assert!(labels.iter().any(|l| l.starts_with("sweet spot ")));
+
+    let png = dir.path().join("hist.png");
+    bin()
+        .args(["mc", "--config", &cfg, "-n", "2e4", "-o"])
+        .arg(&png)
+        .assert()
+        .success();
+    let img = image::open(&png).expect("a PNG");
+    assert!(img.width() > 700 && img.height() > 600);
+    let hsvg = dir.path().join("hist.svg");
+    bin()
+        .args(["mc", "--config", &cfg, "-n", "2e4", "-o"])
+        .arg(&hsvg)
+        .assert()
+        .success();
+    let labels = svg_labels(&hsvg);
+    for want in ["transmission efficiency η", "rate of penetration ROP (m/h)"] {
+        assert!(labels.iter().any(|l| l == want), "{want} in {labels:?}");
+    }
+    for stat in ["mean ", "P10 ", "P50 ", "P90 "] {
+        assert_eq!(
+            labels.iter().filter(|l| l.starts_with(stat)).count(),
+            2,
+            "{stat} on both histograms: {labels:?}"
+        );
+    }
+
+    let ssvg = dir.path().join("sobol.svg");
+    bin()
+        .args([
+            "mc",
+            "--config",
+            &cfg,
+            "-n",
+            "2000",
+            "--sobol",
+            "--bootstrap",
+            "20",
+            "-o",
+        ])
+        .arg(&ssvg)
+        .assert()
+        .success();
+    let labels = svg_labels(&ssvg);
+    for want in [
+        "hammer.impact_velocity",
+        "rock.modulus",
+        "rock.density",
+        "rock.specific_energy",
+        "95 % bootstrap interval",
+        "uncertain input",
+    ] {
+        assert!(labels.iter().any(|l| l == want), "{want} in {labels:?}");
+    }
 }

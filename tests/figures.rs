@@ -501,3 +501,225 @@ fn panels_side_by_side_share_one_colorbar_and_keep_text_clear() {
     }
     assert!(s.texts().any(|t| t.text == "rect:2") && s.texts().any(|t| t.text == "by profile"));
 }
+
+/// The frame of the (first) plot area of a line plot: its first outline-only rectangle.
+fn frame_rects(s: &Scene) -> Vec<Rect> {
+    s.items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Rect {
+                rect,
+                fill: None,
+                stroke: Some(_),
+            } => Some(*rect),
+            _ => None,
+        })
+        .collect()
+}
+
+fn unit_plot(title: &str) -> LinePlot {
+    LinePlot {
+        title: title.into(),
+        x: PlotAxis {
+            label: "x".into(),
+            lo: 0.0,
+            hi: 1.0,
+            log: false,
+        },
+        y: PlotAxis {
+            label: "y".into(),
+            lo: 0.0,
+            hi: 1.0,
+            log: false,
+        },
+        series: Vec::new(),
+        refs: Vec::new(),
+        marker_label: None,
+        width: 400,
+        height: 200,
+    }
+}
+
+#[test]
+fn a_band_fills_between_its_curves_and_bars_up_to_their_heights() {
+    use sweetspot::render::plot::{line_plot_with, Band, Bars, Layers};
+    use sweetspot::render::scene::Rgba;
+    // A band from y = 0.25 to 0.75 over the whole x range, half transparent green: inside, the
+    // green channel of white stays 255 and red goes to 255 (1 - a) by source-over blending
+    // (d + (c - d) a with c = 0, a = 128/255): 127.
+    let layers = Layers {
+        bands: vec![Band {
+            label: "band".into(),
+            xs: vec![0.0, 1.0],
+            lo: vec![0.25, 0.25],
+            hi: vec![0.75, 0.75],
+            color: Rgba([0, 255, 0, 128]),
+        }],
+        ..Layers::default()
+    };
+    let s = line_plot_with(&unit_plot("band"), &layers);
+    let f = frame_rects(&s)[0];
+    let c = rasterise(&s);
+    let at = |x: f64, y: f64| {
+        let px = f.x + (x as f32) * f.w;
+        let py = f.bottom() - (y as f32) * f.h;
+        c.get(px as usize, py as usize)
+    };
+    // (Probes off the round values of the grid lines.)
+    for y in [0.33, 0.47, 0.63] {
+        let p = at(0.37, y);
+        assert!(
+            p[0].abs_diff(127) <= 1 && p[1] == 255,
+            "inside at {y}: {p:?}"
+        );
+    }
+    for y in [0.13, 0.23, 0.77, 0.87] {
+        assert_eq!(at(0.37, y)[0], 255, "outside at {y}");
+    }
+    // Bars over [0,1], [1,2], [2,3] of heights 1, 3, 2 on a y axis 0..4.
+    let mut p = unit_plot("bars");
+    p.x.hi = 3.0;
+    p.y.hi = 4.0;
+    let layers = Layers {
+        bars: vec![Bars {
+            label: None,
+            edges: vec![0.0, 1.0, 2.0, 3.0],
+            heights: vec![1.0, 3.0, 2.0],
+            color: Rgba::rgb(0, 0, 255),
+        }],
+        ..Layers::default()
+    };
+    let s = line_plot_with(&p, &layers);
+    let f = frame_rects(&s)[0];
+    let c = rasterise(&s);
+    let at = |x: f64, y: f64| {
+        let px = f.x + (x / 3.0) as f32 * f.w;
+        let py = f.bottom() - (y / 4.0) as f32 * f.h;
+        c.get(px as usize, py as usize)[0]
+    };
+    for (x, y, filled) in [
+        (0.5, 0.5, true),
+        (0.5, 1.5, false),
+        (1.5, 2.5, true),
+        (1.5, 3.5, false),
+        (2.5, 1.5, true),
+        (2.5, 2.5, false),
+    ] {
+        assert_eq!(at(x, y) == 0, filled, "({x}, {y})");
+    }
+}
+
+#[test]
+fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
+    use sweetspot::cli::{mc, sobol, wob};
+    use sweetspot::model::WobPoint;
+    use sweetspot::render::scene::Rgba;
+    // A ROP hump with its maximum inside the range, on a linear and a log WOB axis.
+    for (lo, hi, n, log) in [(2e3, 40e3, 60, false), (2e3, 100e3, 50, true)] {
+        let axis = Axis::new(lo, hi, n, log);
+        let rows: Vec<WobPoint> = axis
+            .values()
+            .into_iter()
+            .map(|w| WobPoint {
+                wob: w,
+                stiffness: 0.0,
+                kappa: 0.0,
+                lambda: 0.0,
+                eta: 0.0,
+                energy: 0.0,
+                rop: 11.0 * (w / 16e3) / (1.0 + (w / 16e3).powi(2)) * 2.0,
+            })
+            .collect();
+        let spot = rows[rows.len() / 3];
+        let bands: Vec<[f64; 3]> = rows
+            .iter()
+            .map(|r| [0.7 * r.rop, r.rop, 1.4 * r.rop])
+            .collect();
+        let spots: Vec<f64> = (0..500).map(|i| 12e3 + 20.0 * i as f64).collect();
+        for mcs in [None, Some((&bands, &spots))] {
+            let s = wob::wob_scene("x/dth_granite.toml", &axis, &rows, (&spot, true), mcs);
+            let mut s2 = s.clone();
+            s2.items
+                .retain(|i| !matches!(i, Item::Text(t) if t.text.starts_with("sweet spot ")));
+            assert!(
+                s2.texts().count() < s.texts().count(),
+                "the sweet spot is labelled"
+            );
+            assert_clean(&s2, None);
+            if mcs.is_some() {
+                // Two plots stacked, their plot areas aligned.
+                let f = frame_rects(&s);
+                assert_eq!(f.len(), 2 + 1, "two frames and the band's legend swatch");
+                let plots: Vec<&Rect> = f.iter().filter(|r| r.w > 100.0).collect();
+                assert_eq!(plots[0].x, plots[1].x);
+                assert_eq!(plots[0].w, plots[1].w);
+                assert!(plots[1].y > plots[0].bottom());
+            }
+        }
+    }
+    // The histograms of a run: bars and four marks.
+    let h = sweetspot::analysis::stats::Histogram {
+        lo: 0.645,
+        hi: 0.688,
+        counts: (0..43)
+            .map(|i| (1000.0 * (-((i as f64 - 15.0) / 6.0).powi(2)).exp()) as u64)
+            .collect(),
+    };
+    let s = mc::stacked(vec![
+        mc::histogram_plot(
+            "Transmission efficiency η over 200000 samples at WOB = 8 kN".into(),
+            "transmission efficiency η",
+            &h,
+            Rgba::rgb(174, 199, 232),
+            mc::stat_marks(0.6613, [0.6553, 0.6611, 0.667], ""),
+        ),
+        mc::histogram_plot(
+            "Rate of penetration (central 99.8 %)".into(),
+            "rate of penetration ROP (m/h)",
+            &h,
+            Rgba::rgb(255, 187, 120),
+            mc::stat_marks(11.49, [7.977, 11.11, 15.48], " m/h"),
+        ),
+    ]);
+    assert_clean(&s, None);
+    for want in [
+        "mean 0.6613",
+        "P10 0.6553",
+        "P50 0.6611",
+        "P90 0.667",
+        "P90 15.48 m/h",
+    ] {
+        assert!(s.texts().any(|t| t.text == want), "{want}");
+    }
+    // Sobol bars: short names side by side, long ones turned a quarter; both clear.
+    let idx = |k: usize| {
+        (0..k)
+            .map(|j| sweetspot::analysis::sobol::SobolIndex {
+                first: 0.1 * j as f64,
+                first_ci: [0.1 * j as f64 - 0.03, 0.1 * j as f64 + 0.03],
+                total: 0.12 * j as f64,
+                total_ci: [0.12 * j as f64 - 0.02, 0.12 * j as f64 + 0.04],
+            })
+            .collect::<Vec<_>>()
+    };
+    let short: Vec<String> = [
+        "hammer.impact_velocity",
+        "rock.modulus",
+        "rock.density",
+        "rock.specific_energy",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let long: Vec<String> = (0..8)
+        .map(|j| format!("interface.some_rather_long_input_name_{j}"))
+        .collect();
+    for (keys, turned) in [(short, false), (long, true)] {
+        let s = sobol::sobol_scene(&keys, &idx(keys.len()), 8e3, 4000, 200);
+        assert_clean(&s, None);
+        for k in &keys {
+            let t = find_text(&s, k, |_| true);
+            assert_eq!(t.vertical, turned, "{k}");
+        }
+    }
+}

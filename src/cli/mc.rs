@@ -11,7 +11,11 @@ use crate::analysis::stats::{sketch_value, Histogram};
 use crate::config::Config;
 use crate::engine::mc::{McJob, McSummary, MC_QUANTITIES};
 use crate::engine::{self, Backend};
-use crate::render::{chart as plot, output};
+use crate::render::plot::{auto_range, line_plot_with, plot_left, Bars, Layers, LinePlot};
+use crate::render::plot::{Mark, PlotAxis};
+use crate::render::scene::{Rgba, Scene};
+use crate::render::text::format_number;
+use crate::render::{export, output};
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -31,9 +35,13 @@ pub struct McArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
-    /// FILE.png: histograms of eta and ROP (with --sobol: the indices as bars);
+    /// FILE.png or FILE.svg: histograms of eta and ROP (with --sobol: the indices as bars);
     /// FILE.json: the mergeable summary (for `sweetspot merge`).
-    #[arg(short = 'o', long = "output", value_name = "FILE.png|FILE.json")]
+    #[arg(
+        short = 'o',
+        long = "output",
+        value_name = "FILE.png|FILE.svg|FILE.json"
+    )]
     pub output: Option<PathBuf>,
     /// Run only shard I of N (1-based) of the samples; -o FILE.json keeps its summary.
     #[arg(long, value_parser = shard, value_name = "I/N")]
@@ -67,9 +75,9 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     };
     if let Some(o) = &args.output {
         let exts: &[&str] = if args.sobol {
-            &["png"]
+            &["png", "svg"]
         } else {
-            &["png", "json"]
+            &["png", "svg", "json"]
         };
         output::check_output("--output", o, exts)?;
         if args.shard.is_some()
@@ -128,7 +136,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
         {
             output::write_json(o, &shard_file(&job, &meta, shard, blocks, &summary))?;
         } else {
-            write_histograms(o, &summary)?;
+            write_histograms(o, &summary, &meta)?;
         }
     }
     if args.shard.is_some() && shard.count > 1 {
@@ -251,32 +259,109 @@ fn shard_file(
     })
 }
 
-/// Linear bins over [lo, hi] filled from the sketch's buckets (by their representative value).
-fn rebin(s: &crate::analysis::stats::Sketch, lo: f64, hi: f64, bins: usize) -> Histogram {
+/// Linear bins over [lo, hi] filled from the sketch's buckets (by their representative value,
+/// kept inside the samples' [min, max]: no sample lies outside it).
+fn rebin(
+    s: &crate::analysis::stats::Sketch,
+    (min, max): (f64, f64),
+    lo: f64,
+    hi: f64,
+    bins: usize,
+) -> Histogram {
     let mut h = Histogram::new(lo, if hi > lo { hi } else { lo + 1.0 }, bins);
     for (b, &c) in s.counts.iter().enumerate() {
         if c > 0 {
-            let i = h.bin(sketch_value(b).clamp(lo, hi));
+            let i = h.bin(sketch_value(b).max(min).min(max).max(lo).min(hi));
             h.counts[i] += c;
         }
     }
     h
 }
 
-fn hist_panel(h: &Histogram, color: plot::Rgba) -> plot::Panel {
-    let e = h.edges();
-    let top = h.counts.iter().copied().max().unwrap_or(1).max(1) as f64;
-    plot::Panel::new((h.lo, h.hi), (0.0, top * 1.05), false).with(plot::Item::Bars {
-        left: e[..e.len() - 1].to_vec(),
-        right: e[1..].to_vec(),
-        height: h.counts.iter().map(|&c| c as f64).collect(),
+/// Mean, P10, P50 and P90 of a quantity as legend-named vertical lines (`unit` after the
+/// numbers), the non-finite ones left out.
+pub fn stat_marks(mean: f64, p: [f64; 3], unit: &str) -> Vec<Mark> {
+    let grey = Rgba::rgb(110, 110, 110);
+    [
+        ("mean", mean, Rgba::rgb(214, 39, 40), false),
+        ("P10", p[0], grey, true),
+        ("P50", p[1], Rgba::BLACK, true),
+        ("P90", p[2], grey, true),
+    ]
+    .into_iter()
+    .filter(|m| m.1.is_finite())
+    .map(|(name, v, color, dashed)| Mark {
+        label: format!("{name} {}{unit}", format_number(v, 4)),
+        value: v,
         color,
+        dashed,
     })
+    .collect()
 }
 
-/// Top: eta over its fixed bins (trimmed to the occupied range); bottom: ROP (m/h), values
-/// outside the plotted range counted in the end bins.
-pub fn write_histograms(path: &std::path::Path, s: &McSummary) -> Result<(), output::OutputError> {
+/// A histogram as a plot: bars over the bins, the statistics marked.
+pub fn histogram_plot(
+    title: String,
+    x_label: &str,
+    h: &Histogram,
+    color: Rgba,
+    marks: Vec<Mark>,
+) -> (LinePlot, Layers) {
+    let (ylo, yhi) = auto_range(
+        h.counts.iter().map(|&c| c as f64).chain([0.0]),
+        false,
+        Some(0.0),
+    );
+    let plot = LinePlot {
+        title,
+        x: PlotAxis {
+            label: x_label.into(),
+            lo: h.lo,
+            hi: h.hi,
+            log: false,
+        },
+        y: PlotAxis {
+            label: "samples per bin".into(),
+            lo: ylo,
+            hi: yhi,
+            log: false,
+        },
+        series: Vec::new(),
+        refs: Vec::new(),
+        marker_label: None,
+        width: 720,
+        height: 300,
+    };
+    let layers = Layers {
+        bars: vec![Bars {
+            label: None,
+            edges: h.edges(),
+            heights: h.counts.iter().map(|&c| c as f64).collect(),
+            color,
+        }],
+        marks,
+        ..Layers::default()
+    };
+    (plot, layers)
+}
+
+/// Plots one above the other with their plot areas' left edges aligned.
+pub fn stacked(mut plots: Vec<(LinePlot, Layers)>) -> Scene {
+    let left = plots
+        .iter()
+        .map(|(p, l)| plot_left(p, l))
+        .fold(0.0, f32::max);
+    for (_, l) in plots.iter_mut() {
+        l.min_left = left;
+    }
+    let scenes: Vec<Scene> = plots.iter().map(|(p, l)| line_plot_with(p, l)).collect();
+    Scene::stack(&scenes)
+}
+
+/// The figure of a run: above, eta over its fixed bins (trimmed to the occupied range);
+/// below, ROP (m/h) over its central 99.8 % (values outside counted in the end bins); mean,
+/// P10, P50 and P90 marked on each.
+pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
     let eta = &s.quantities[0];
     let mut h = s.eta_hist.clone();
     let (first, last) = (h.bin(eta.min), h.bin(eta.max));
@@ -294,11 +379,47 @@ pub fn write_histograms(path: &std::path::Path, s: &McSummary) -> Result<(), out
         rop.sketch.quantile(0.001, rop.min, rop.max),
         rop.sketch.quantile(0.999, rop.min, rop.max),
     );
-    let hr = rebin(&rop.sketch, lo.min(hi), hi, 60);
-    let px = plot::render(
-        &[hist_panel(&h, plot::BLUE), hist_panel(&hr, plot::ORANGE)],
-        900,
-        700,
-    );
-    output::write_png(path, &px, 900, 700)
+    // Every sample alike (nothing uncertain): a range centred on the value.
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else if !lo.is_finite() {
+        (0.0, 1.0)
+    } else {
+        let d = (lo.abs() * 0.01).max(1e-9);
+        (lo - d, lo + d)
+    };
+    let hr = rebin(&rop.sketch, (rop.min, rop.max), lo, hi, 60);
+    let marks = |q: usize, unit: &str| {
+        let st = s.stats(q);
+        stat_marks(st.mean, [st.p10, st.p50, st.p90], unit)
+    };
+    stacked(vec![
+        histogram_plot(
+            format!(
+                "Transmission efficiency η over {} samples at WOB = {} kN",
+                s.n,
+                format_number(meta.wob / 1e3, 4)
+            ),
+            "transmission efficiency η",
+            &h,
+            Rgba::rgb(174, 199, 232),
+            marks(0, ""),
+        ),
+        histogram_plot(
+            "Rate of penetration (central 99.8 %)".into(),
+            "rate of penetration ROP (m/h)",
+            &hr,
+            Rgba::rgb(255, 187, 120),
+            marks(4, " m/h"),
+        ),
+    ])
+}
+
+/// Writes `histogram_scene` as PNG or SVG.
+pub fn write_histograms(
+    path: &std::path::Path,
+    s: &McSummary,
+    meta: &Meta,
+) -> Result<(), output::OutputError> {
+    export::write_scene(path, &histogram_scene(s, meta))
 }

@@ -18,7 +18,8 @@ pub struct MergeArgs {
     /// The parts: mc summaries (FILE.json) or map tiles (FILE.npy, with FILE.json beside each).
     #[arg(required = true, value_name = "FILES")]
     pub files: Vec<PathBuf>,
-    /// mc: FILE.png (histograms) or FILE.json (the merged summary); map: FILE.png (the image).
+    /// mc: FILE.png or FILE.svg (histograms) or FILE.json (the merged summary); map: FILE.png
+    /// (the image).
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// map: the merged array (FILE.npy, metadata in FILE.json).
@@ -104,7 +105,7 @@ pub fn run(args: MergeArgs) -> crate::Result<()> {
 
 fn merge_mc(args: &MergeArgs, parts: Vec<(PathBuf, Json)>) -> crate::Result<()> {
     if let Some(o) = &args.output {
-        output::check_output("--output", o, &["png", "json"])?;
+        output::check_output("--output", o, &["png", "svg", "json"])?;
     }
     let head = &parts[0].1;
     let mut total: Option<McSummary> = None;
@@ -142,7 +143,7 @@ fn merge_mc(args: &MergeArgs, parts: Vec<(PathBuf, Json)>) -> crate::Result<()> 
             whole["summary"] = serde_json::to_value(total.to_parts()).expect("serialisable");
             output::write_json(o, &whole)?;
         } else {
-            mc::write_histograms(o, &total)?;
+            mc::write_histograms(o, &total, &meta)?;
         }
     }
     mc::report(&meta, &total, args.json, args.output.as_ref());

@@ -6,14 +6,14 @@ mod bench;
 mod curve;
 mod map;
 pub mod mapfig;
-mod mc;
+pub mod mc;
 mod merge;
 mod paper;
 mod point;
 pub mod progress;
 mod ridge;
-mod sobol;
-mod wob;
+pub mod sobol;
+pub mod wob;
 
 use clap::{Parser, Subcommand};
 

@@ -5,9 +5,14 @@ use serde_json::json;
 
 use super::mc::McArgs;
 use crate::analysis::sobol::sobol_indices;
+use crate::analysis::sobol::SobolIndex;
 use crate::config::Config;
 use crate::engine::check_host_memory;
-use crate::render::{chart as plot, output};
+use crate::render::bars::{bar_chart, BarChart, BarGroup};
+use crate::render::export;
+use crate::render::plot::{auto_range, PlotAxis};
+use crate::render::scene::{Rgba, Scene};
+use crate::render::text::format_number;
 use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 use crate::InputError;
@@ -70,34 +75,7 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
     }
     let keys = space.uncertain_keys();
     if let Some(o) = &args.output {
-        let x: Vec<f64> = (1..=d).map(|j| j as f64).collect();
-        let off = |s: f64| x.iter().map(|v| v + s).collect::<Vec<f64>>();
-        let p = plot::Panel::new((0.4, d as f64 + 0.6), (0.0, 1.05), false)
-            .with(plot::Item::Bars {
-                left: off(-0.35),
-                right: off(-0.02),
-                height: idx.iter().map(|i| i.first).collect(),
-                color: plot::BLUE,
-            })
-            .with(plot::Item::Bars {
-                left: off(0.02),
-                right: off(0.35),
-                height: idx.iter().map(|i| i.total).collect(),
-                color: plot::ORANGE,
-            })
-            .with(plot::Item::Whiskers {
-                x: off(-0.185),
-                lo: idx.iter().map(|i| i.first_ci[0]).collect(),
-                hi: idx.iter().map(|i| i.first_ci[1]).collect(),
-                color: plot::GREY,
-            })
-            .with(plot::Item::Whiskers {
-                x: off(0.185),
-                lo: idx.iter().map(|i| i.total_ci[0]).collect(),
-                hi: idx.iter().map(|i| i.total_ci[1]).collect(),
-                color: plot::GREY,
-            });
-        output::write_png(o, &plot::render(&[p], 900, 450), 900, 450)?;
+        export::write_scene(o, &sobol_scene(&keys, &idx, wob, args.n, args.bootstrap))?;
     }
     if args.json {
         let inputs: Vec<_> = keys
@@ -130,10 +108,56 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
         }
         if let Some(o) = &args.output {
             println!(
-                "wrote {} (bars: first order blue, total orange, in the order above)",
+                "wrote {} (bars: first order and total per input, 95% intervals as whiskers)",
                 o.display()
             );
         }
     }
     Ok(())
+}
+
+/// The figure: first-order and total indices per input as bars, their bootstrap intervals as
+/// whiskers, the inputs named under the axis.
+pub fn sobol_scene(keys: &[String], idx: &[SobolIndex], wob: f64, n: u64, bootstrap: u32) -> Scene {
+    let (lo, hi) = auto_range(
+        idx.iter().flat_map(|i| {
+            [i.first, i.total]
+                .into_iter()
+                .chain(i.first_ci)
+                .chain(i.total_ci)
+        }),
+        false,
+        Some(0.0),
+    );
+    bar_chart(&BarChart {
+        title: format!(
+            "Sobol indices of η at WOB = {} kN (n = {n}, {bootstrap} bootstrap resamples)",
+            format_number(wob / 1e3, 4)
+        ),
+        x_label: "uncertain input".into(),
+        categories: keys.to_vec(),
+        groups: vec![
+            BarGroup {
+                label: "first order S_{i}".into(),
+                values: idx.iter().map(|i| i.first).collect(),
+                intervals: Some(idx.iter().map(|i| i.first_ci).collect()),
+                color: Rgba::rgb(31, 119, 180),
+            },
+            BarGroup {
+                label: "total S_{T,i}".into(),
+                values: idx.iter().map(|i| i.total).collect(),
+                intervals: Some(idx.iter().map(|i| i.total_ci).collect()),
+                color: Rgba::rgb(255, 127, 14),
+            },
+        ],
+        y: PlotAxis {
+            label: "Sobol index of η".into(),
+            lo,
+            hi,
+            log: false,
+        },
+        interval_label: Some("95 % bootstrap interval".into()),
+        width: 160 * keys.len().clamp(3, 8) as u32,
+        height: 360,
+    })
 }

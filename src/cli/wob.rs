@@ -13,7 +13,10 @@ use crate::analysis::sweetspot::maximise;
 use crate::config::Config;
 use crate::engine::check_host_memory;
 use crate::model::WobPoint;
-use crate::render::{chart as plot, output};
+use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, RefLine, Series};
+use crate::render::scene::{Rgba, Scene};
+use crate::render::text::format_number;
+use crate::render::{export, output};
 use crate::sample::rng::seed_key;
 use crate::InputError;
 
@@ -22,8 +25,8 @@ pub struct WobArgs {
     /// Drilling configuration (TOML, docs/config.md) with a [wob] range.
     #[arg(long, value_name = "FILE.toml")]
     pub config: PathBuf,
-    /// Plot of ROP against WOB with the sweet spot marked (PNG).
-    #[arg(short = 'o', long = "output", value_name = "FILE.png")]
+    /// Plot of ROP against WOB with the sweet spot marked (PNG or SVG).
+    #[arg(short = 'o', long = "output", value_name = "FILE.png|FILE.svg")]
     pub output: Option<PathBuf>,
     /// Monte Carlo over the uncertain inputs: P10/P50/P90 bands and the sweet-spot distribution.
     #[arg(long, value_parser = count, value_name = "N")]
@@ -60,7 +63,7 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         )
     })?;
     if let Some(o) = &args.output {
-        output::check_output("--output", o, &["png"])?;
+        output::check_output("--output", o, &export::FIGURE_EXTS)?;
     }
     let space = config.space();
     let wobs = axis.values();
@@ -113,13 +116,14 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     };
 
     if let Some(o) = &args.output {
-        plot_wob(
-            o,
+        let scene = wob_scene(
+            &config.file,
             &axis,
             &rows,
-            &spot.point,
+            (&spot.point, spot.interior),
             mc.as_ref().map(|m| (&m.1, &m.2)),
-        )?;
+        );
+        export::write_scene(o, &scene)?;
     }
     let sweet = json!({"wob": spot.point.wob, "rop": spot.point.rop, "eta": spot.point.eta, "kappa": spot.point.kappa});
     if args.json {
@@ -169,10 +173,10 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     }
     if let Some(o) = &args.output {
         println!(
-            "wrote {} (ROP against WOB{}; sweet spot in red)",
+            "wrote {} (ROP against WOB, sweet spot marked{})",
             o.display(),
             if mc.is_some() {
-                ", P10-P90 band, P50 orange; below: sweet-spot WOB histogram"
+                ", P10-P90 band and P50; below: the sweet-spot WOB histogram"
             } else {
                 ""
             }
@@ -181,71 +185,125 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     Ok(())
 }
 
-/// The plot: ROP against WOB (log axis when the range is), the band, the sweet spot; with a
-/// Monte Carlo, a second panel with the histogram of the sweet-spot WOB.
-fn plot_wob(
-    path: &std::path::Path,
+/// WOB in kN on the figures.
+const KN: f64 = 1e3;
+
+/// The figure: ROP against WOB in kN (log axis when the range is, or spans more than a factor
+/// 20), the sweet spot marked and labelled; with a Monte Carlo, the P10-P90 band and the P50
+/// curve, and below, the histogram of the sweet-spot WOB with its statistics.
+pub fn wob_scene(
+    file: &str,
     axis: &crate::sample::Axis,
     rows: &[WobPoint],
-    spot: &WobPoint,
+    (spot, interior): (&WobPoint, bool),
     mc: Option<(&Vec<[f64; 3]>, &Vec<f64>)>,
-) -> Result<(), output::OutputError> {
-    let xs: Vec<f64> = rows.iter().map(|r| r.wob).collect();
-    let ys: Vec<f64> = rows.iter().map(|r| r.rop).collect();
-    let mut top = ys.iter().cloned().fold(0.0, f64::max);
-    if let Some((b, _)) = mc {
-        top = b.iter().map(|q| q[2]).fold(top, f64::max);
-    }
+) -> Scene {
+    let name = std::path::Path::new(file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let log = axis.log || axis.hi / axis.lo > 20.0;
-    let mut p = plot::Panel::new((axis.lo, axis.hi), (0.0, top * 1.08), log);
-    let mut panels = Vec::new();
-    if let Some((b, spots)) = mc {
-        p = p
-            .with(plot::Item::Band {
-                xs: xs.clone(),
-                lo: b.iter().map(|q| q[0]).collect(),
-                hi: b.iter().map(|q| q[2]).collect(),
-                color: plot::LIGHT_BLUE,
-            })
-            .with(plot::Item::Line {
-                xs: xs.clone(),
-                ys: b.iter().map(|q| q[1]).collect(),
-                color: plot::ORANGE,
-                width: 2,
-            });
-        let mut h = Histogram::new(axis.lo, axis.hi, 40);
-        for &s in spots {
-            let i = h.bin(s);
-            h.counts[i] += 1;
-        }
-        let e = h.edges();
-        let hi = h.counts.iter().copied().max().unwrap_or(1).max(1) as f64;
-        panels.push(
-            plot::Panel::new((axis.lo, axis.hi), (0.0, hi * 1.05), false).with(plot::Item::Bars {
-                left: e[..40].to_vec(),
-                right: e[1..].to_vec(),
-                height: h.counts.iter().map(|&c| c as f64).collect(),
-                color: plot::GREY,
-            }),
-        );
+    let x = PlotAxis {
+        label: "weight on bit WOB (kN)".into(),
+        lo: axis.lo / KN,
+        hi: axis.hi / KN,
+        log,
+    };
+    let xs: Vec<f64> = rows.iter().map(|r| r.wob / KN).collect();
+    let nominal: Vec<(f64, f64)> = rows.iter().map(|r| (r.wob / KN, r.rop)).collect();
+    let mut all: Vec<f64> = rows.iter().map(|r| r.rop).collect();
+    all.push(spot.rop);
+    if let Some((b, _)) = mc {
+        all.extend(b.iter().flat_map(|q| q.iter().copied()));
     }
-    p = p
-        .with(plot::Item::Line {
-            xs,
-            ys,
-            color: plot::BLUE,
-            width: 3,
-        })
-        .with(plot::Item::VLine {
-            x: spot.wob,
-            color: plot::RED,
-        })
-        .with(plot::Item::Dot {
-            x: spot.wob,
-            y: spot.rop,
-            color: plot::RED,
+    let (ylo, yhi) = auto_range(all.into_iter(), false, Some(0.0));
+    let spot_label = format!(
+        "sweet spot {} kN{}",
+        format_number(spot.wob / KN, 3),
+        if interior { "" } else { " (end of range)" }
+    );
+    let mut series = vec![Series {
+        label: if mc.is_some() {
+            "ROP, inputs at their means".into()
+        } else {
+            "ROP".into()
+        },
+        points: nominal,
+        marker: Some((spot.wob / KN, spot.rop)),
+    }];
+    let mut layers = Layers::default();
+    let p50 = Rgba::rgb(255, 127, 14);
+    if let Some((b, _)) = mc {
+        series.push(Series {
+            label: "P50 of ROP".into(),
+            points: xs.iter().zip(b).map(|(&x, q)| (x, q[1])).collect(),
+            marker: None,
         });
-    panels.insert(0, p);
-    let h = 450 * panels.len() as u32;
-    output::write_png(path, &plot::render(&panels, 900, h), 900, h)
+        layers.bands.push(Band {
+            label: "P10 to P90 of ROP".into(),
+            xs: xs.clone(),
+            lo: b.iter().map(|q| q[0]).collect(),
+            hi: b.iter().map(|q| q[2]).collect(),
+            color: p50.with_alpha(64),
+        });
+        layers.colors = vec![Rgba::rgb(31, 119, 180), p50];
+    }
+    let top = LinePlot {
+        title: format!("Rate of penetration against weight on bit ({name})"),
+        x: x.clone(),
+        y: PlotAxis {
+            label: "rate of penetration ROP (m/h)".into(),
+            lo: ylo,
+            hi: yhi,
+            log: false,
+        },
+        series,
+        refs: vec![RefLine {
+            vertical: true,
+            value: spot.wob / KN,
+            label: spot_label,
+        }],
+        marker_label: Some(format!("sweet spot: {} m/h", format_number(spot.rop, 4))),
+        width: 720,
+        height: 400,
+    };
+    let Some((_, spots)) = mc else {
+        return super::mc::stacked(vec![(top, layers)]);
+    };
+    // The sweet-spot WOB in 40 bins over the range, even in log WOB on a log axis.
+    let bins = 40;
+    let to = |w: f64| if log { w.ln() } else { w };
+    let mut h = Histogram::new(to(axis.lo), to(axis.hi), bins);
+    for &s in spots.iter() {
+        let i = h.bin(to(s));
+        h.counts[i] += 1;
+    }
+    let edges: Vec<f64> = h
+        .edges()
+        .into_iter()
+        .map(|e| if log { e.exp() } else { e } / KN)
+        .collect();
+    let mean = spots.iter().sum::<f64>() / spots.len().max(1) as f64;
+    let q = bands(spots);
+    let (hist, mut hl) = super::mc::histogram_plot(
+        format!("Sweet-spot WOB over {} samples", spots.len()),
+        "sweet-spot weight on bit (kN)",
+        &Histogram {
+            lo: x.lo,
+            hi: x.hi,
+            counts: h.counts.clone(),
+        },
+        Rgba::rgb(174, 199, 232),
+        super::mc::stat_marks(mean / KN, [q[0] / KN, q[1] / KN, q[2] / KN], " kN"),
+    );
+    hl.bars[0].edges = edges;
+    let hist = LinePlot {
+        x: PlotAxis {
+            label: hist.x.label.clone(),
+            ..x
+        },
+        height: 260,
+        ..hist
+    };
+    super::mc::stacked(vec![(top, layers), (hist, hl)])
 }

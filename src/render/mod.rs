@@ -2,7 +2,7 @@
 //! NPY, CSV and JSON.
 
 pub mod axes;
-pub mod chart;
+pub mod bars;
 pub mod colormap;
 pub mod contour;
 pub mod export;

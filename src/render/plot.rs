@@ -1,5 +1,6 @@
 //! Line plots: one or more series against a linear or log x axis, a legend on the right,
-//! markers (optima) and labelled reference lines.
+//! markers (optima) and labelled reference lines; with `Layers`, shaded bands, histogram bars
+//! and vertical marks named in the legend.
 
 use super::axes::{
     self, Scale, Side, GAP, LABEL_GAP, LABEL_SIZE, PAD, TICK_LEN, TICK_SIZE, TITLE_SIZE,
@@ -78,10 +79,83 @@ pub fn auto_range(values: impl Iterator<Item = f64>, log: bool, floor: Option<f6
     }
 }
 
+/// A shaded band between two curves over `xs` (P10 to P90).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    pub label: String,
+    pub xs: Vec<f64>,
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+    pub color: Rgba,
+}
+
+/// Histogram bars from 0: `edges` has one more entry than `heights`. Drawn as one filled
+/// outline (no seams between neighbouring bars).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bars {
+    /// Legend entry; None: none.
+    pub label: Option<String>,
+    pub edges: Vec<f64>,
+    pub heights: Vec<f64>,
+    pub color: Rgba,
+}
+
+/// A vertical line at `value` across the plot, named in the legend (a statistic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mark {
+    pub label: String,
+    pub value: f64,
+    pub color: Rgba,
+    pub dashed: bool,
+}
+
+/// What a plot draws besides its series and reference lines.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Layers {
+    pub bands: Vec<Band>,
+    pub bars: Vec<Bars>,
+    pub marks: Vec<Mark>,
+    /// Colours of the series in order (empty: `series_color`).
+    pub colors: Vec<Rgba>,
+    /// The plot area starts at least this far from the left edge (to align stacked plots).
+    pub min_left: f32,
+}
+
+/// What a legend entry shows.
+#[derive(Debug, Clone, Copy)]
+enum Swatch {
+    Line(Rgba, bool),
+    Marker(Rgba),
+    Fill(Rgba),
+}
+
 const SWATCH: f32 = 28.0;
 
 /// The scene of a line plot.
 pub fn line_plot(p: &LinePlot) -> Scene {
+    line_plot_with(p, &Layers::default())
+}
+
+/// Where `line_plot_with` puts the plot area's left edge.
+pub fn plot_left(p: &LinePlot, layers: &Layers) -> f32 {
+    let sy = Scale {
+        lo: p.y.lo,
+        hi: p.y.hi,
+        log: p.y.log,
+        p0: p.height as f32,
+        p1: 0.0,
+    };
+    let yt = axes::choose(&sy, Side::Left);
+    let ytick_w = axes::label_extent(&sy, &yt, Side::Left);
+    let label_h = Text::new(0.0, 0.0, "κλη", LABEL_SIZE).bounds().h;
+    (PAD + label_h + LABEL_GAP + ytick_w + TICK_LEN + GAP)
+        .round()
+        .max(layers.min_left.round())
+}
+
+/// The scene of a line plot with extra layers.
+pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
+    let color = |i: usize| layers.colors.get(i).copied().unwrap_or(series_color(i));
     let (pw, ph) = (p.width as f32, p.height as f32);
     let sx = Scale {
         lo: p.x.lo,
@@ -104,16 +178,27 @@ pub fn line_plot(p: &LinePlot) -> Scene {
     let label_h = Text::new(0.0, 0.0, "κλη", LABEL_SIZE).bounds().h;
     let title_h = Text::new(0.0, 0.0, p.title.clone(), TITLE_SIZE).bounds().h;
 
-    let mut legend: Vec<(Option<usize>, String)> = p
+    let mut legend: Vec<(Swatch, String)> = p
         .series
         .iter()
         .enumerate()
-        .map(|(i, s)| (Some(i), s.label.clone()))
+        .map(|(i, s)| (Swatch::Line(color(i), false), s.label.clone()))
         .collect();
+    for b in &layers.bands {
+        legend.push((Swatch::Fill(b.color), b.label.clone()));
+    }
+    for b in layers.bars.iter() {
+        if let Some(l) = &b.label {
+            legend.push((Swatch::Fill(b.color), l.clone()));
+        }
+    }
     if let Some(m) = &p.marker_label {
         if p.series.iter().any(|s| s.marker.is_some()) {
-            legend.push((None, m.clone()));
+            legend.push((Swatch::Marker(Rgba::rgb(80, 80, 80)), m.clone()));
         }
+    }
+    for m in &layers.marks {
+        legend.push((Swatch::Line(m.color, m.dashed), m.label.clone()));
     }
     let legend_w = legend
         .iter()
@@ -123,7 +208,9 @@ pub fn line_plot(p: &LinePlot) -> Scene {
         + GAP;
     let row_h = Text::new(0.0, 0.0, "Tη", TICK_SIZE).bounds().h + GAP + 2.0;
 
-    let left = (PAD + label_h + LABEL_GAP + ytick_w + TICK_LEN + GAP).round();
+    let left = (PAD + label_h + LABEL_GAP + ytick_w + TICK_LEN + GAP)
+        .round()
+        .max(layers.min_left.round());
     let top = (PAD + title_h + LABEL_GAP).round();
     let right = if legend.is_empty() {
         PAD
@@ -152,6 +239,64 @@ pub fn line_plot(p: &LinePlot) -> Scene {
     for t in yt.iter().filter(|t| t.label.is_some()) {
         let y = sy.px(t.value);
         scene.line(vec![(plot.x, y), (plot.right(), y)], grid, 1.0);
+    }
+    for b in &layers.bars {
+        // The outline of the bars: up and across each bin, back along the base.
+        let base = sy.px(if p.y.log { p.y.lo } else { 0.0 });
+        let mut pts = Vec::with_capacity(2 * b.heights.len() + 2);
+        for (i, &h) in b.heights.iter().enumerate() {
+            let (x0, x1) = (sx.px(b.edges[i]), sx.px(b.edges[i + 1]));
+            let y = if h.is_finite() { sy.px(h) } else { base };
+            if i == 0 {
+                pts.push((x0, base));
+            }
+            pts.push((x0, y));
+            pts.push((x1, y));
+        }
+        if let Some(&(x, _)) = pts.last() {
+            pts.push((x, base));
+        }
+        scene.push(Item::Polygon {
+            points: pts.clone(),
+            fill: b.color,
+            clip: Some(plot),
+        });
+        scene.push(Item::Line {
+            points: pts,
+            color: darker(b.color),
+            width: 1.0,
+            dash: None,
+            clip: Some(plot),
+        });
+    }
+    for b in &layers.bands {
+        let mut pts: Vec<(f32, f32)> = Vec::new();
+        let ok = |x: f64, y: f64| x.is_finite() && y.is_finite() && (!p.y.log || y > 0.0);
+        for (i, &x) in b.xs.iter().enumerate() {
+            if ok(x, b.hi[i]) && ok(x, b.lo[i]) {
+                pts.push((sx.px(x), sy.px(b.hi[i])));
+            }
+        }
+        for (i, &x) in b.xs.iter().enumerate().rev() {
+            if ok(x, b.hi[i]) && ok(x, b.lo[i]) {
+                pts.push((sx.px(x), sy.px(b.lo[i])));
+            }
+        }
+        scene.push(Item::Polygon {
+            points: pts,
+            fill: b.color,
+            clip: Some(plot),
+        });
+    }
+    for m in &layers.marks {
+        let x = sx.px(m.value);
+        scene.push(Item::Line {
+            points: vec![(x, plot.y), (x, plot.bottom())],
+            color: m.color,
+            width: 1.6,
+            dash: m.dashed.then_some((6.0, 4.0)),
+            clip: Some(plot),
+        });
     }
     for r in &p.refs {
         // Vertical lines are labelled at the foot, horizontal ones above the line (below it
@@ -204,7 +349,7 @@ pub fn line_plot(p: &LinePlot) -> Scene {
             .collect();
         scene.push(Item::Line {
             points: pts,
-            color: series_color(i),
+            color: color(i),
             width: 2.0,
             dash: None,
             clip: Some(plot),
@@ -212,7 +357,7 @@ pub fn line_plot(p: &LinePlot) -> Scene {
     }
     for (i, s) in p.series.iter().enumerate() {
         if let Some((x, y)) = s.marker {
-            marker(&mut scene, sx.px(x), sy.px(y), series_color(i));
+            marker(&mut scene, sx.px(x), sy.px(y), color(i));
         }
     }
     axes::frame(&mut scene, plot);
@@ -233,11 +378,26 @@ pub fn line_plot(p: &LinePlot) -> Scene {
             .vertical(),
     );
     let lx = plot.right() + 2.0 * PAD;
-    for (row, (series, text)) in legend.iter().enumerate() {
+    for (row, (swatch, text)) in legend.iter().enumerate() {
         let cy = plot.y + row_h * (row as f32 + 0.5);
-        match series {
-            Some(i) => scene.line(vec![(lx, cy), (lx + SWATCH, cy)], series_color(*i), 2.0),
-            None => marker(&mut scene, lx + SWATCH / 2.0, cy, Rgba::rgb(80, 80, 80)),
+        match *swatch {
+            Swatch::Line(c, dashed) => scene.push(Item::Line {
+                points: vec![(lx, cy), (lx + SWATCH, cy)],
+                color: c,
+                width: 2.0,
+                dash: dashed.then_some((6.0, 4.0)),
+                clip: None,
+            }),
+            Swatch::Marker(c) => marker(&mut scene, lx + SWATCH / 2.0, cy, c),
+            Swatch::Fill(c) => {
+                let r = Rect::new(lx, cy - 6.0, SWATCH, 12.0);
+                scene.fill(r, c);
+                scene.push(Item::Rect {
+                    rect: r,
+                    fill: None,
+                    stroke: Some((darker(c), 1.0)),
+                });
+            }
         }
         scene.text(
             Text::new(lx + SWATCH + GAP, cy, text.clone(), TICK_SIZE)
@@ -245,6 +405,12 @@ pub fn line_plot(p: &LinePlot) -> Scene {
         );
     }
     scene
+}
+
+/// An opaque, darker shade of `c` (outlines of fills).
+pub fn darker(c: Rgba) -> Rgba {
+    let d = |v: u8| (v as f32 * 0.6) as u8;
+    Rgba::rgb(d(c.0[0]), d(c.0[1]), d(c.0[2]))
 }
 
 /// A filled circle in the series colour with a white rim.

@@ -121,6 +121,75 @@ impl Canvas {
         }
     }
 
+    /// A polygon filled by the even-odd rule: each pixel row is cut by 4 scanlines through
+    /// the centres of its sub-rows, and each scanline adds the exact horizontal overlap of its
+    /// inside spans with the pixel, a quarter each (so coverage is exact for vertical edges
+    /// and within 1/8 of a pixel row elsewhere).
+    pub fn polygon(&mut self, pts: &[(f32, f32)], c: Rgba, clip: Option<Rect>) {
+        const S: usize = 4;
+        if pts.len() < 3 {
+            return;
+        }
+        let mut lim = Rect::new(0.0, 0.0, self.width as f32, self.height as f32);
+        if let Some(cr) = clip {
+            let (x0, y0) = (lim.x.max(cr.x), lim.y.max(cr.y));
+            lim = Rect::new(
+                x0,
+                y0,
+                lim.right().min(cr.right()) - x0,
+                lim.bottom().min(cr.bottom()) - y0,
+            );
+        }
+        let (mut bx0, mut by0, mut bx1, mut by1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+        for &(x, y) in pts {
+            bx0 = bx0.min(x);
+            by0 = by0.min(y);
+            bx1 = bx1.max(x);
+            by1 = by1.max(y);
+        }
+        let (lx0, lx1) = (bx0.max(lim.x), bx1.min(lim.right()));
+        let (ly0, ly1) = (by0.max(lim.y), by1.min(lim.bottom()));
+        if lx1 <= lx0 || ly1 <= ly0 {
+            return;
+        }
+        let x0 = lx0.floor() as i64;
+        let w = (lx1.ceil() as i64 - x0) as usize;
+        let mut cov = vec![0f32; w];
+        let mut xs: Vec<f32> = Vec::new();
+        for y in ly0.floor() as i64..ly1.ceil() as i64 {
+            cov.fill(0.0);
+            for s in 0..S {
+                let sy = y as f32 + (s as f32 + 0.5) / S as f32;
+                if sy < ly0 || sy > ly1 {
+                    continue;
+                }
+                xs.clear();
+                for k in 0..pts.len() {
+                    let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
+                    if (a.1 <= sy) != (b.1 <= sy) {
+                        xs.push(a.0 + (sy - a.1) / (b.1 - a.1) * (b.0 - a.0));
+                    }
+                }
+                xs.sort_by(f32::total_cmp);
+                for span in xs.chunks_exact(2) {
+                    let (sa, sb) = (span[0].max(lx0), span[1].min(lx1));
+                    if sb <= sa {
+                        continue;
+                    }
+                    for px in sa.floor() as i64..sb.ceil() as i64 {
+                        let o = (sb.min(px as f32 + 1.0) - sa.max(px as f32)).max(0.0);
+                        cov[(px - x0) as usize] += o / S as f32;
+                    }
+                }
+            }
+            for (i, &cv) in cov.iter().enumerate() {
+                if cv > 0.0 {
+                    self.blend(x0 + i as i64, y, c, cv);
+                }
+            }
+        }
+    }
+
     /// A disc (fill) or ring (stroke) by distance to the centre.
     pub fn circle(
         &mut self,
@@ -279,6 +348,7 @@ pub fn rasterise(scene: &Scene) -> Canvas {
             } => c.circle(*cx, *cy, *r, *fill, *stroke),
             Item::Text(t) => c.text(t),
             Item::Image { rect, raster } => c.image(*rect, raster),
+            Item::Polygon { points, fill, clip } => c.polygon(points, *fill, *clip),
         }
     }
     c
@@ -318,6 +388,27 @@ mod tests {
         let ink: f64 = c.px.chunks(4).map(|p| (255 - p[0]) as f64 / 255.0).sum();
         let area = std::f64::consts::PI * 100.0;
         assert!((ink / area - 1.0).abs() < 0.01, "{ink} vs {area}");
+    }
+
+    #[test]
+    fn polygon_ink_is_its_area() {
+        // A triangle (2.3, 3.1), (17.6, 5.4), (8.2, 16.7): area |cross|/2 by the shoelace
+        // formula; a sheared quadrilateral clipped to a rectangle keeps only the clip's area
+        // where it covers the clip entirely.
+        let tri: [(f32, f32); 3] = [(2.3, 3.1), (17.6, 5.4), (8.2, 16.7)];
+        let area = 0.5
+            * ((tri[1].0 - tri[0].0) * (tri[2].1 - tri[0].1)
+                - (tri[2].0 - tri[0].0) * (tri[1].1 - tri[0].1))
+                .abs();
+        let mut c = Canvas::new(20, 20);
+        c.polygon(&tri, Rgba::BLACK, None);
+        let ink: f32 = c.px.chunks(4).map(|p| (255 - p[0]) as f32 / 255.0).sum();
+        assert!((ink / area - 1.0).abs() < 0.01, "{ink} vs {area}");
+        let mut c = Canvas::new(20, 20);
+        let quad = [(-5.0, -5.0), (25.0, -3.0), (26.0, 25.0), (-4.0, 24.0)];
+        c.polygon(&quad, Rgba::BLACK, Some(Rect::new(3.5, 4.0, 10.25, 6.0)));
+        let ink: f32 = c.px.chunks(4).map(|p| (255 - p[0]) as f32 / 255.0).sum();
+        assert!((ink - 10.25 * 6.0).abs() < 0.05, "{ink}");
     }
 
     #[test]

@@ -187,6 +187,67 @@ pub enum Item {
         rect: Rect,
         raster: Raster,
     },
+    /// A closed polygon filled by the even-odd rule, optionally clipped to a rectangle.
+    Polygon {
+        points: Vec<(f32, f32)>,
+        fill: Rgba,
+        clip: Option<Rect>,
+    },
+}
+
+impl Item {
+    /// The item moved by (dx, dy).
+    pub fn translated(&self, dx: f32, dy: f32) -> Item {
+        let mv = |r: &Rect| Rect::new(r.x + dx, r.y + dy, r.w, r.h);
+        let pts = |p: &[(f32, f32)]| p.iter().map(|&(x, y)| (x + dx, y + dy)).collect();
+        match self {
+            Item::Rect { rect, fill, stroke } => Item::Rect {
+                rect: mv(rect),
+                fill: *fill,
+                stroke: *stroke,
+            },
+            Item::Line {
+                points,
+                color,
+                width,
+                dash,
+                clip,
+            } => Item::Line {
+                points: pts(points),
+                color: *color,
+                width: *width,
+                dash: *dash,
+                clip: clip.as_ref().map(mv),
+            },
+            Item::Circle {
+                cx,
+                cy,
+                r,
+                fill,
+                stroke,
+            } => Item::Circle {
+                cx: cx + dx,
+                cy: cy + dy,
+                r: *r,
+                fill: *fill,
+                stroke: *stroke,
+            },
+            Item::Text(t) => Item::Text(Text {
+                x: t.x + dx,
+                y: t.y + dy,
+                ..t.clone()
+            }),
+            Item::Image { rect, raster } => Item::Image {
+                rect: mv(rect),
+                raster: raster.clone(),
+            },
+            Item::Polygon { points, fill, clip } => Item::Polygon {
+                points: pts(points),
+                fill: *fill,
+                clip: clip.as_ref().map(mv),
+            },
+        }
+    }
 }
 
 /// A figure: size in pixels, white background, items drawn in order.
@@ -226,6 +287,18 @@ impl Scene {
             fill: Some(color),
             stroke: None,
         });
+    }
+    /// Figures one above the other, left edges aligned, as wide as the widest.
+    pub fn stack(scenes: &[Scene]) -> Scene {
+        let width = scenes.iter().map(|s| s.width).max().unwrap_or(0);
+        let mut out = Scene::new(width, scenes.iter().map(|s| s.height).sum());
+        let mut y = 0.0;
+        for s in scenes {
+            out.items
+                .extend(s.items.iter().map(|i| i.translated(0.0, y)));
+            y += s.height as f32;
+        }
+        out
     }
     /// The texts of the figure (for layout checks and tests).
     pub fn texts(&self) -> impl Iterator<Item = &Text> {

@@ -166,6 +166,33 @@ pub fn to_svg(scene: &Scene) -> String {
                     opacity("fill-opacity", t.color)
                 );
             }
+            Item::Polygon { points, fill, clip } => {
+                if points.len() < 3 {
+                    continue;
+                }
+                let mut clip_attr = String::new();
+                if let Some(r) = clip {
+                    clips += 1;
+                    let _ = writeln!(
+                        s,
+                        "<clipPath id=\"c{clips}\"><rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{:.2}\"/></clipPath>",
+                        r.x, r.y, r.w, r.h
+                    );
+                    clip_attr = format!(" clip-path=\"url(#c{clips})\"");
+                }
+                let pts: Vec<String> = points
+                    .iter()
+                    .map(|(x, y)| format!("{x:.2},{y:.2}"))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "<polygon points=\"{}\" fill=\"{}\"{} fill-rule=\"evenodd\"{}/>",
+                    pts.join(" "),
+                    color(*fill),
+                    opacity("fill-opacity", *fill),
+                    clip_attr
+                );
+            }
             Item::Image { rect, raster } => {
                 let _ = writeln!(
                     s,
