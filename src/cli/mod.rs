@@ -7,16 +7,16 @@ mod curve;
 mod identify;
 mod map;
 pub mod mapfig;
-mod mc;
+pub mod mc;
 mod merge;
 mod model_args;
 mod paper;
 mod point;
 pub mod progress;
 mod ridge;
-mod sobol;
+pub mod sobol;
 mod synth;
-mod wob;
+pub mod wob;
 
 use clap::{Parser, Subcommand};
 
