@@ -12,6 +12,8 @@ use super::progress::{allowed, Progress};
 use crate::analysis::claims::{self, Claim};
 use crate::analysis::lambda_critical;
 use crate::engine::{self, Backend, Batch, Engine, Quantity};
+use crate::engine::{CpuEngine, Model};
+use crate::model::{Pulse, Steps};
 use crate::render::figure::{self, KAPPA_LABEL};
 use crate::render::plot::{auto_range, line_plot, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::{self, export, output, Colormap};
@@ -37,27 +39,59 @@ pub struct PaperArgs {
     pub json: bool,
 }
 
-/// An impact profile of the side-by-side comparison.
+/// An impact profile of the side-by-side comparison (MODEL.md §2).
 ///
-/// The list is `profiles()`: the rigid hammer is the closed form every engine evaluates
-/// today. Issue 4 (other profiles, `--pulse`) adds entries here with a batch that carries the
-/// profile; the comparison figure is drawn as soon as there is more than one.
+/// The rigid hammer is the closed form; the others run the time-stepped solver with
+/// automatic steps to an interpolation tolerance of 1e-6 of the peak (second order: the
+/// efficiency is then good to about 1e-6 as well, far below what a colour map shows).
 pub struct Profile {
     pub name: &'static str,
     pub label: &'static str,
+    pub pulse: Pulse,
 }
+
+/// Interpolation tolerance of the profile panels' automatic steps.
+const PROFILE_TOL: f64 = 1e-6;
 
 impl Profile {
     fn batch(&self, kappa: Axis, lambda: Axis, q: Quantity) -> Batch {
-        Batch::grid(kappa, lambda, q)
+        let model = Model {
+            pulse: self.pulse.clone(),
+            steps: Steps::Auto { tol: PROFILE_TOL },
+            ..Model::default()
+        };
+        Batch::grid(kappa, lambda, q).with_model(model)
     }
 }
 
 pub fn profiles() -> Vec<Profile> {
-    vec![Profile {
-        name: "exp",
-        label: "rigid hammer, f_{i} = −e^{−τ}",
-    }]
+    vec![
+        Profile {
+            name: "exp",
+            label: "rigid hammer, f_{i} = −e^{−τ}",
+            pulse: Pulse::Exp,
+        },
+        Profile {
+            name: "rect:2",
+            label: "elastic hammer, rect:2",
+            pulse: Pulse::Rect { duration: 2.0 },
+        },
+        Profile {
+            name: "texp",
+            label: "FE load, −τ e^{−τ}",
+            pulse: Pulse::Texp,
+        },
+        Profile {
+            name: "halfsine:2",
+            label: "half sine, D = 2",
+            pulse: Pulse::HalfSine { duration: 2.0 },
+        },
+        Profile {
+            name: "stepped:2",
+            label: "stepped hammer, A_{h}/A = 2",
+            pulse: Pulse::Stepped { ratio: 2.0 },
+        },
+    ]
 }
 
 /// A figure of the report: file name and caption.
@@ -476,12 +510,27 @@ fn profile_panels(
         Axis::new(1e-2, 1e3, nk / 2, true),
         Axis::new(0.0, 1.0, nl / 2, false),
     );
+    // The time-stepped solver runs on the CPU engine where the selected engine has no kernel
+    // for it (said on stderr).
     let maps: Vec<Vec<f32>> = profiles
         .iter()
-        .map(|p| e.evaluate(&p.batch(kappa, lambda, Quantity::Eta)))
+        .map(|p| {
+            let batch = p.batch(kappa, lambda, Quantity::Eta);
+            match e.evaluate(&batch) {
+                Err(crate::engine::EngineError::Unsupported(why)) => {
+                    eprintln!("paper: {why}; profile {} on the CPU engine", p.name);
+                    CpuEngine.evaluate(&batch)
+                }
+                r => r,
+            }
+        })
         .collect::<Result<_, _>>()?;
     let all: Vec<f32> = maps.iter().flatten().copied().collect();
-    let style = MapStyle::default();
+    // The ridge overlay is the closed form's (rigid hammer): left off the profile panels.
+    let style = MapStyle {
+        no_ridge: true,
+        ..MapStyle::default()
+    };
     let scale = style.scale(&all)?;
     let lut = colormap.lut();
     let mut panels = Vec::new();
