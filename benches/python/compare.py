@@ -55,7 +55,9 @@ def main():
         diff = np.max(np.abs(eta_numba(kq, lq).astype(np.float64) - eta_numpy(kq, lq)))
         assert diff < 1e-6, f"numba and numpy disagree by {diff}"
     out = subprocess.run(
-        [args.bin, "bench", "--json", "--side", str(args.side), "--repeat", str(args.repeat)],
+        # Only the closed-form rows matter here: the other rows are kept small.
+        [args.bin, "bench", "--json", "--side", str(args.side), "--repeat", str(args.repeat),
+         "--engines", "cpu", "--map-side", "0", "--mc-samples", "100000", "--transient-side", "8"],
         check=True, capture_output=True, text=True,
     ).stdout
     for r in json.loads(out)["results"]:
@@ -65,7 +67,8 @@ def main():
     # End to end at 2048 x 2048.
     e2e = {}
     with tempfile.TemporaryDirectory() as d:
-        cmd = [args.bin, "map", "--backend", "cpu", "--kappa", "1e-2:1e2:2048:log", "--lambda", "0:1:2048",
+        # --bare: the plain grid image, as imsave writes it.
+        cmd = [args.bin, "map", "--bare", "--backend", "cpu", "--kappa", "1e-2:1e2:2048:log", "--lambda", "0:1:2048",
                "--data", os.path.join(d, "m.npy"), "-o", os.path.join(d, "m.png")]
         e2e["sweetspot"] = best(lambda: subprocess.run(cmd, check=True, capture_output=True), 3)
         try:
