@@ -88,11 +88,21 @@ fn synth_then_identify_recovers_the_interface_with_plots() {
     assert!(v["lambda_eq16"].as_f64().unwrap() > 0.0);
     // The default brute force: at least 1e6 candidates.
     assert!(v["brute_force"]["cases"].as_u64().unwrap() >= 1_000_000);
-    // The landscape is one pixel per candidate; the wave plot is a fixed raster.
+    // Both figures decode and are larger than their plot areas (axes, labels, legend and,
+    // for the landscape, the colorbar around them: 1024 x 800 plot area for 1024^2 cases;
+    // two stacked 760 px wide plots for the waves).
     let img = image::open(&land).unwrap();
-    assert_eq!((img.width(), img.height()), (1024, 1024));
+    assert!(
+        img.width() > 1024 && img.height() > 800,
+        "{:?}",
+        (img.width(), img.height())
+    );
     let img = image::open(&plot).unwrap();
-    assert_eq!((img.width(), img.height()), (1000, 500));
+    assert!(
+        img.width() > 760 && img.height() > 360 + 180,
+        "{:?}",
+        (img.width(), img.height())
+    );
     let text = std::fs::read_to_string(&waves).unwrap();
     assert!(text.starts_with("t,f_i,f_r,f_r_model,residual,lambda_eq16\n"));
     assert_eq!(text.lines().count(), 2001);

@@ -55,6 +55,7 @@ fn build(kappa: Axis, lambda: Axis, scale: Option<ColorScale>, pw: u32, ph: u32)
     let legend = MapLegend {
         ridge: "optimum".into(),
         quantity_symbol: "η".into(),
+        marker: None,
     };
     Built {
         scene: map_figure(&[panel], &bar, &legend, None, pw, ph),
@@ -413,6 +414,7 @@ fn small_annotated_map_matches_its_golden_image() {
     let legend = MapLegend {
         ridge: "optimum κ^{*}(λ) of η".into(),
         quantity_symbol: "η".into(),
+        marker: None,
     };
     let s = map_figure(&[panel], &bar, &legend, None, 480, 300);
     let c = rasterise(&s);
@@ -477,6 +479,7 @@ fn panels_side_by_side_share_one_colorbar_and_keep_text_clear() {
     let legend = MapLegend {
         ridge: "optimum".into(),
         quantity_symbol: "η".into(),
+        marker: None,
     };
     let s = map_figure(&panels, &bar, &legend, Some("by profile"), 360, 260);
     let plots: Vec<Rect> = s
@@ -721,5 +724,71 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
             let t = find_text(&s, k, |_| true);
             assert_eq!(t.vertical, turned, "{k}");
         }
+    }
+}
+
+#[test]
+fn identify_figures_keep_their_text_clear_and_inside() {
+    use sweetspot::cli::identify::{landscape_scene, waves_scene, Units, Waves};
+    // Waves of a rect pulse and an exponential reflection with NaN ends (the shifted record).
+    let n = 400;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.025).collect();
+    let fi: Vec<f64> = t
+        .iter()
+        .map(|&t| if t > 0.5 { -0.18 } else { 0.0 })
+        .collect();
+    let model: Vec<f64> = t
+        .iter()
+        .map(|&t| 0.18 * (-(t - 0.5).max(0.0)).exp() - 0.1)
+        .collect();
+    let mut measured: Vec<f64> = model
+        .iter()
+        .enumerate()
+        .map(|(k, m)| m + 0.003 * ((k * 7 % 11) as f64 - 5.0) / 5.0)
+        .collect();
+    measured[n - 3..].iter_mut().for_each(|v| *v = f64::NAN);
+    let w = Waves {
+        t: &t,
+        incident: &fi,
+        measured: &measured,
+        model: &model,
+        window: (0.3, 9.0),
+    };
+    for units in [
+        Units::default(),
+        Units {
+            time_s: Some(2.4e-4),
+            force_n: Some(3.1e5),
+        },
+    ] {
+        let s = waves_scene(&w, units, (1.986, 0.2974));
+        assert_clean(&s, None);
+        let f = frame_rects(&s);
+        let plots: Vec<&Rect> = f.iter().filter(|r| r.w > 100.0).collect();
+        assert_eq!(plots.len(), 2, "waves above, residual below");
+        assert_eq!((plots[0].x, plots[0].w), (plots[1].x, plots[1].w));
+        let label = if units.time_s.is_some() {
+            "time t (ms)"
+        } else {
+            "time τ (T^{*})"
+        };
+        assert!(s.texts().any(|t| t.text == label), "{label}");
+    }
+    // The landscape: a log misfit bowl around (2, 0.3), its colorbar named "misfit".
+    for (nk, nl) in [(64, 48), (1024, 1024)] {
+        let kappa = Axis::new(1e-2, 1e2, nk, true);
+        let lambda = Axis::new(0.0, 1.5, nl, false);
+        let mut misfit = Vec::with_capacity(nk * nl);
+        for j in 0..nl {
+            for i in 0..nk {
+                let (k, l) = (kappa.value(i), lambda.value(j));
+                misfit.push(((k / 2.0).ln().powi(2) + (l - 0.3).powi(2) + 1e-4) as f32);
+            }
+        }
+        let s = landscape_scene(&kappa, &lambda, &misfit, (2.0, 0.3), 0.0044);
+        let plot = plot_rect(&s);
+        assert_clean(&s, Some(plot));
+        assert!(s.texts().any(|t| t.text == "misfit"));
+        assert!(s.texts().any(|t| t.text.starts_with("fit κ = 2, λ = 0.3")));
     }
 }

@@ -251,6 +251,7 @@ pub fn bar_and_legend(q: Quantity, lut: Vec<[u8; 4]>, scale: ColorScale) -> (Col
         MapLegend {
             ridge: "optimum κ^{*}(λ) of η".into(),
             quantity_symbol: short.to_string(),
+            marker: None,
         },
     )
 }

@@ -4,7 +4,7 @@ mod adapters;
 mod args;
 mod bench;
 mod curve;
-mod identify;
+pub mod identify;
 mod map;
 pub mod mapfig;
 pub mod mc;

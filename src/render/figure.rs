@@ -100,6 +100,8 @@ pub struct ColorBar {
 pub struct MapLegend {
     pub ridge: String,
     pub quantity_symbol: String,
+    /// Legend text of the marker of a single panel (None: "maximum η = v at κ = .., λ = ..").
+    pub marker: Option<String>,
 }
 
 const RIDGE: Rgba = Rgba::rgb(255, 255, 255);
@@ -232,13 +234,15 @@ pub fn map_figure(
         if let Some((k, l, v)) = panels[0].maximum {
             entries.push((
                 LegendMark::Max,
-                format!(
-                    "maximum {} = {} at κ = {}, λ = {}",
-                    legend.quantity_symbol,
-                    format_number(v, 4),
-                    format_number(k, 3),
-                    format_number(l, 3)
-                ),
+                legend.marker.clone().unwrap_or_else(|| {
+                    format!(
+                        "maximum {} = {} at κ = {}, λ = {}",
+                        legend.quantity_symbol,
+                        format_number(v, 4),
+                        format_number(k, 3),
+                        format_number(l, 3)
+                    )
+                }),
             ));
         }
     } else if panels.iter().any(|p| p.maximum.is_some()) {

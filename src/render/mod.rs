@@ -7,7 +7,6 @@ pub mod colormap;
 pub mod contour;
 pub mod export;
 pub mod figure;
-pub mod fit_plot;
 pub mod heatmap;
 pub mod output;
 pub mod plot;

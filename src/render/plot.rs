@@ -117,6 +117,8 @@ pub struct Layers {
     pub marks: Vec<Mark>,
     /// Colours of the series in order (empty: `series_color`).
     pub colors: Vec<Rgba>,
+    /// Line widths of the series in order (missing: 2 px); a thin line for dense measured data.
+    pub widths: Vec<f32>,
     /// The plot area starts at least this far from the left edge (to align stacked plots).
     pub min_left: f32,
 }
@@ -124,7 +126,7 @@ pub struct Layers {
 /// What a legend entry shows.
 #[derive(Debug, Clone, Copy)]
 enum Swatch {
-    Line(Rgba, bool),
+    Line(Rgba, bool, f32),
     Marker(Rgba),
     Fill(Rgba),
 }
@@ -156,6 +158,7 @@ pub fn plot_left(p: &LinePlot, layers: &Layers) -> f32 {
 /// The scene of a line plot with extra layers.
 pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
     let color = |i: usize| layers.colors.get(i).copied().unwrap_or(series_color(i));
+    let width_of = |i: usize| layers.widths.get(i).copied().unwrap_or(2.0);
     let (pw, ph) = (p.width as f32, p.height as f32);
     let sx = Scale {
         lo: p.x.lo,
@@ -182,7 +185,7 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
         .series
         .iter()
         .enumerate()
-        .map(|(i, s)| (Swatch::Line(color(i), false), s.label.clone()))
+        .map(|(i, s)| (Swatch::Line(color(i), false, width_of(i)), s.label.clone()))
         .collect();
     for b in &layers.bands {
         legend.push((Swatch::Fill(b.color), b.label.clone()));
@@ -198,7 +201,7 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
         }
     }
     for m in &layers.marks {
-        legend.push((Swatch::Line(m.color, m.dashed), m.label.clone()));
+        legend.push((Swatch::Line(m.color, m.dashed, 2.0), m.label.clone()));
     }
     let legend_w = legend
         .iter()
@@ -350,7 +353,7 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
         scene.push(Item::Line {
             points: pts,
             color: color(i),
-            width: 2.0,
+            width: width_of(i),
             dash: None,
             clip: Some(plot),
         });
@@ -381,10 +384,10 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
     for (row, (swatch, text)) in legend.iter().enumerate() {
         let cy = plot.y + row_h * (row as f32 + 0.5);
         match *swatch {
-            Swatch::Line(c, dashed) => scene.push(Item::Line {
+            Swatch::Line(c, dashed, w) => scene.push(Item::Line {
                 points: vec![(lx, cy), (lx + SWATCH, cy)],
                 color: c,
-                width: 2.0,
+                width: w.max(1.5),
                 dash: dashed.then_some((6.0, 4.0)),
                 clip: None,
             }),
