@@ -124,9 +124,9 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         return Err(crate::InputError::new("--kappa", args.kappa.spec(), "too many points").into());
     }
 
-    let backend = match model.uses_closed_form() {
-        true => args.backend,
-        false => engine::select::cpu_only_work(args.backend, "the time-stepped solver", true),
+    let backend = match engine::gpu::cpu_only_model(&model) {
+        None => args.backend,
+        Some(what) => engine::select::cpu_only_work(args.backend, what, true),
     };
     let engine = engine::select_with(backend, args.adapter.as_deref(), true)?;
     let batch = Batch::grid(args.kappa, rows, args.quantity).with_model(model);
@@ -369,9 +369,9 @@ fn run_shard(
             kappas.iter().map(move |&kappa| CasePoint { kappa, lambda })
         })
         .collect();
-    let backend = match model.uses_closed_form() {
-        true => args.backend,
-        false => engine::select::cpu_only_work(args.backend, "the time-stepped solver", !args.json),
+    let backend = match engine::gpu::cpu_only_model(&model) {
+        None => args.backend,
+        Some(what) => engine::select::cpu_only_work(args.backend, what, !args.json),
     };
     let engine = engine::select_with(backend, args.adapter.as_deref(), !args.json)?;
     let batch = Batch::list(list, args.quantity).with_model(model);

@@ -63,9 +63,9 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         )
         .into());
     }
-    let backend = match model.uses_closed_form() {
-        true => args.backend,
-        false => engine::select::cpu_only_work(args.backend, "the time-stepped solver", true),
+    let backend = match engine::gpu::cpu_only_model(&model) {
+        None => args.backend,
+        Some(what) => engine::select::cpu_only_work(args.backend, what, true),
     };
     let engine = engine::select_with(backend, args.adapter.as_deref(), true)?;
     let rows = ridge_with(

@@ -15,6 +15,12 @@ fn bytes_per_case(batch: &Batch) -> u64 {
     }
 }
 
+/// What the transient kernel shares across a batch: its parameters and the node table.
+pub struct TransientInputs {
+    pub params: wgpu::Buffer,
+    pub nodes: wgpu::Buffer,
+}
+
 /// The buffers of one in-flight chunk.
 struct Slot {
     params: wgpu::Buffer,
@@ -31,6 +37,7 @@ impl Slot {
         per_chunk: u64,
         list: bool,
         readback: bool,
+        extra: Option<&TransientInputs>,
     ) -> Slot {
         let buf = |label, size: u64, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -53,23 +60,34 @@ impl Slot {
         );
         let out = buf("out", per_chunk * 4, U::STORAGE | U::COPY_SRC);
         let staging = readback.then(|| buf("staging", per_chunk * 4, U::MAP_READ | U::COPY_DST));
+        let mut entries = vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: params.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: cases.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: out.as_entire_binding(),
+            },
+        ];
+        if let Some(x) = extra {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 3,
+                resource: x.params.as_entire_binding(),
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 4,
+                resource: x.nodes.as_entire_binding(),
+            });
+        }
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("closed_form"),
+            label: Some("kernel"),
             layout: &pipe.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: params.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: cases.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: out.as_entire_binding(),
-                },
-            ],
+            entries: &entries,
         });
         Slot {
             params,
@@ -121,8 +139,89 @@ pub fn closed_form(
     limits: &DispatchLimits,
     target_chunk: u64,
     batch: &Batch,
+    out: Option<&mut [f32]>,
+    timed: bool,
+) -> Result<Option<f64>, EngineError> {
+    run(ctx, pipe, limits, target_chunk, batch, out, timed, None)
+}
+
+/// Runs the transient kernel (shaders/transient.wgsl) of `batch` (one pass, one incident
+/// wave for the whole batch): the node table is uploaded once, then the chunks run as the
+/// closed form's do.
+#[allow(clippy::too_many_arguments)]
+pub fn transient(
+    ctx: &Context,
+    pipe: &super::pipelines::TransientPipeline,
+    limits: &DispatchLimits,
+    target_chunk: u64,
+    batch: &Batch,
+    inc: &crate::model::Incident,
+    out: Option<&mut [f32]>,
+    timed: bool,
+) -> Result<Option<f64>, EngineError> {
+    let nodes: Vec<[f32; 2]> = inc
+        .t
+        .iter()
+        .zip(&inc.f)
+        .map(|(&t, &f)| [t as f32, f as f32])
+        .collect();
+    let bytes = (nodes.len().max(1) * 8) as u64;
+    if bytes
+        > limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+    {
+        return Err(EngineError::Unsupported(format!(
+            "an incident wave of {} nodes does not fit one GPU storage binding: run it with --backend cpu",
+            nodes.len()
+        )));
+    }
+    let inputs = ctx.scoped("transient inputs", || {
+        use wgpu::util::DeviceExt;
+        let tp = super::layout::TransientParams::new(batch.model.gamma, nodes.len());
+        let params = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("transient params"),
+                contents: bytemuck::bytes_of(&tp),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let data: Vec<[f32; 2]> = if nodes.is_empty() {
+            vec![[0.0; 2]]
+        } else {
+            nodes.clone()
+        };
+        let nodes = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("incident nodes"),
+                contents: bytemuck::cast_slice(&data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        Ok(TransientInputs { params, nodes })
+    })?;
+    run(
+        ctx,
+        pipe,
+        limits,
+        target_chunk,
+        batch,
+        out,
+        timed,
+        Some(&inputs),
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run(
+    ctx: &Context,
+    pipe: &ClosedFormPipeline,
+    limits: &DispatchLimits,
+    target_chunk: u64,
+    batch: &Batch,
     mut out: Option<&mut [f32]>,
     timed: bool,
+    extra: Option<&TransientInputs>,
 ) -> Result<Option<f64>, EngineError> {
     let total = batch.len() as u64;
     if total == 0 {
@@ -146,7 +245,7 @@ pub fn closed_form(
         let list = matches!(batch.cases, Cases::List(_));
         let readback = out.is_some();
         let slots: Vec<Slot> = (0..2)
-            .map(|_| Slot::new(device, pipe, per_chunk, list, readback))
+            .map(|_| Slot::new(device, pipe, per_chunk, list, readback, extra))
             .collect();
         let timer = (timed && ctx.timestamps).then(|| Timer::new(device));
         let period_ns = ctx.queue.get_timestamp_period() as f64;

@@ -99,6 +99,30 @@ impl Params {
     }
 }
 
+/// WGSL `TransientParams` (shaders/transient.wgsl): what a transient batch shares.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
+pub struct TransientParams {
+    /// gamma (unused when rigid) and 1/gamma (0 for gamma = inf).
+    pub gamma: f32,
+    pub inv_gamma: f32,
+    pub rigid: u32,
+    /// Nodes in the table.
+    pub n_nodes: u32,
+}
+
+impl TransientParams {
+    pub fn new(gamma: f64, n_nodes: usize) -> Self {
+        let rigid = gamma.is_infinite();
+        TransientParams {
+            gamma: if rigid { 0.0 } else { gamma as f32 },
+            inv_gamma: if rigid { 0.0 } else { (1.0 / gamma) as f32 },
+            rigid: rigid as u32,
+            n_nodes: n_nodes as u32,
+        }
+    }
+}
+
 /// WGSL `HeatParams` (shaders/heatmap.wgsl).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
@@ -164,6 +188,16 @@ pub fn layouts() -> Vec<StructLayout> {
                 ("mode", offset_of!(Params, mode)),
                 ("_pad0", offset_of!(Params, _pad0)),
                 ("_pad1", offset_of!(Params, _pad1)),
+            ],
+        ),
+        (
+            "TransientParams",
+            size_of::<TransientParams>(),
+            vec![
+                ("gamma", offset_of!(TransientParams, gamma)),
+                ("inv_gamma", offset_of!(TransientParams, inv_gamma)),
+                ("rigid", offset_of!(TransientParams, rigid)),
+                ("n_nodes", offset_of!(TransientParams, n_nodes)),
             ],
         ),
         (

@@ -53,10 +53,34 @@ impl Default for GpuOptions {
     }
 }
 
+/// Whether the engine runs one-pass transient batches on shaders/transient.wgsl. Off: on
+/// lavapipe the kernel's results stop following the incident wave after about 2100 nodes
+/// (tests/gpu.rs `transient_matches_cpu_twin_*`, ignored until that is found), so the
+/// kernel is built and validated but not used.
+pub const TRANSIENT_KERNEL_ENABLED: bool = false;
+
+/// What of `model` the GPU engine cannot run, if anything: the closed form and the one-pass
+/// time-stepped solver with one incident wave per batch have kernels; multiple reflections
+/// (`--bit-length`) and a swept pulse parameter (one wave per row) do not.
+pub fn cpu_only_model(model: &crate::engine::Model) -> Option<&'static str> {
+    if model.uses_closed_form() {
+        None
+    } else if !TRANSIENT_KERNEL_ENABLED {
+        Some("the time-stepped solver")
+    } else if model.bit.is_some() {
+        Some("the multiple-reflection solver (--bit-length)")
+    } else if model.pulse_axis.is_some() {
+        Some("the time-stepped solver with a swept pulse parameter")
+    } else {
+        None
+    }
+}
+
 /// Batches on a wgpu device.
 pub struct GpuEngine {
     ctx: Context,
     closed_form: pipelines::ClosedFormPipeline,
+    transient: pipelines::TransientPipeline,
     heatmap: pipelines::HeatmapPipeline,
     limits: DispatchLimits,
     opts: GpuOptions,
@@ -66,9 +90,10 @@ impl GpuEngine {
     /// Opens `adapter` and builds the pipelines (validation errors come back as errors).
     pub fn new(adapter: &wgpu::Adapter, opts: GpuOptions) -> Result<Self, EngineError> {
         let ctx = Context::new(adapter, opts.timeout)?;
-        let (closed_form, heatmap) = ctx.scoped("building the pipelines", || {
+        let (closed_form, transient, heatmap) = ctx.scoped("building the pipelines", || {
             Ok((
                 pipelines::ClosedFormPipeline::new(&ctx.device),
+                pipelines::ClosedFormPipeline::transient(&ctx.device),
                 pipelines::HeatmapPipeline::new(&ctx.device),
             ))
         })?;
@@ -79,6 +104,7 @@ impl GpuEngine {
         Ok(GpuEngine {
             ctx,
             closed_form,
+            transient,
             heatmap,
             limits,
             opts,
@@ -114,29 +140,70 @@ impl GpuEngine {
         if !self.ctx.timestamps {
             return Ok(None);
         }
-        dispatch::closed_form(
+        self.dispatch(batch, None, true)
+    }
+
+    /// The transient kernel on `batch` regardless of TRANSIENT_KERNEL_ENABLED (for its
+    /// cross-check against the CPU twin while it is disabled).
+    pub fn evaluate_transient_kernel(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
+        let m = &batch.model;
+        let inc = m.pulse.incident(m.steps);
+        let mut out = vec![0f32; batch.len()];
+        dispatch::transient(
             &self.ctx,
-            &self.closed_form,
+            &self.transient,
             &self.limits,
             self.opts.chunk_cases,
             batch,
-            None,
-            true,
-        )
+            &inc,
+            Some(&mut out),
+            false,
+        )?;
+        Ok(out)
     }
 
     /// Runs `batch` without reading it back (end-to-end minus the copy-out, for bench).
     pub fn run_only(&self, batch: &Batch) -> Result<(), EngineError> {
-        dispatch::closed_form(
+        self.dispatch(batch, None, false).map(|_| ())
+    }
+
+    /// The kernel of `batch`'s model: the closed form, or the one-pass time-stepped solver
+    /// (shaders/transient.wgsl) with the batch's incident wave. Multiple reflections and
+    /// swept pulse parameters have no GPU kernel: explicit errors.
+    fn dispatch(
+        &self,
+        batch: &Batch,
+        out: Option<&mut [f32]>,
+        timed: bool,
+    ) -> Result<Option<f64>, EngineError> {
+        let m = &batch.model;
+        if m.uses_closed_form() {
+            return dispatch::closed_form(
+                &self.ctx,
+                &self.closed_form,
+                &self.limits,
+                self.opts.chunk_cases,
+                batch,
+                out,
+                timed,
+            );
+        }
+        if let Some(why) = cpu_only_model(m) {
+            return Err(EngineError::Unsupported(format!(
+                "{why} has no GPU kernel yet: run it with --backend cpu"
+            )));
+        }
+        let inc = m.pulse.incident(m.steps);
+        dispatch::transient(
             &self.ctx,
-            &self.closed_form,
+            &self.transient,
             &self.limits,
             self.opts.chunk_cases,
             batch,
-            None,
-            false,
+            &inc,
+            out,
+            timed,
         )
-        .map(|_| ())
     }
 }
 
@@ -176,25 +243,17 @@ impl Engine for GpuEngine {
     }
 
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
-        if !batch.model.uses_closed_form() {
-            return Err(EngineError::Unsupported(
-                "the time-stepped solver has no GPU kernel yet: run it with --backend cpu".into(),
-            ));
+        if let Some(why) = cpu_only_model(&batch.model) {
+            return Err(EngineError::Unsupported(format!(
+                "{why} has no GPU kernel yet: run it with --backend cpu"
+            )));
         }
         check_host_memory(
             &format!("reading back {} cases", batch.len()),
             batch.len() as u64 * 4,
         )?;
         let mut out = vec![0f32; batch.len()];
-        dispatch::closed_form(
-            &self.ctx,
-            &self.closed_form,
-            &self.limits,
-            self.opts.chunk_cases,
-            batch,
-            Some(&mut out),
-            false,
-        )?;
+        self.dispatch(batch, Some(&mut out), false)?;
         Ok(out)
     }
 

@@ -5,7 +5,7 @@
 use std::borrow::Cow;
 use std::num::NonZeroU64;
 
-use super::layout::{HeatParams, Params};
+use super::layout::{HeatParams, Params, TransientParams};
 
 /// The WGSL of a kernel: common.wgsl then shaders/NAME.wgsl.
 macro_rules! kernel_source {
@@ -22,6 +22,7 @@ macro_rules! kernel_source {
 pub const KERNELS: &[(&str, &str)] = &[
     ("closed_form", kernel_source!("closed_form")),
     ("heatmap", kernel_source!("heatmap")),
+    ("transient", kernel_source!("transient")),
 ];
 
 fn module(device: &wgpu::Device, name: &'static str) -> wgpu::ShaderModule {
@@ -75,34 +76,57 @@ fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::Bi
     }
 }
 
-/// The closed-form kernel: params (uniform), cases (list chunk), out.
+/// A per-case compute kernel: params (uniform), cases (list chunk), out; the transient
+/// kernel adds its batch parameters (uniform, binding 3) and the incident node table
+/// (storage, binding 4).
 pub struct ClosedFormPipeline {
     pub layout: wgpu::BindGroupLayout,
     pub pipeline: wgpu::ComputePipeline,
 }
 
+/// The time-stepped kernel (shaders/transient.wgsl): the same struct, two more bindings.
+pub type TransientPipeline = ClosedFormPipeline;
+
 impl ClosedFormPipeline {
     pub fn new(device: &wgpu::Device) -> Self {
+        Self::build(device, "closed_form")
+    }
+
+    /// shaders/transient.wgsl.
+    pub fn transient(device: &wgpu::Device) -> Self {
+        Self::build(device, "transient")
+    }
+
+    fn build(device: &wgpu::Device, name: &'static str) -> Self {
+        let mut entries = vec![
+            uniform_entry(
+                0,
+                wgpu::ShaderStages::COMPUTE,
+                std::mem::size_of::<Params>(),
+            ),
+            storage_entry(1, true, 8),
+            storage_entry(2, false, 4),
+        ];
+        if name == "transient" {
+            entries.push(uniform_entry(
+                3,
+                wgpu::ShaderStages::COMPUTE,
+                std::mem::size_of::<TransientParams>(),
+            ));
+            entries.push(storage_entry(4, true, 8));
+        }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("closed_form"),
-            entries: &[
-                uniform_entry(
-                    0,
-                    wgpu::ShaderStages::COMPUTE,
-                    std::mem::size_of::<Params>(),
-                ),
-                storage_entry(1, true, 8),
-                storage_entry(2, false, 4),
-            ],
+            label: Some(name),
+            entries: &entries,
         });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("closed_form"),
+            label: Some(name),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let module = module(device, "closed_form");
+        let module = module(device, name);
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("closed_form"),
+            label: Some(name),
             layout: Some(&pl),
             module: &module,
             entry_point: Some("main"),

@@ -1,0 +1,519 @@
+// The time-stepped solver of MODEL.md §2-4 (one pass, any piecewise-linear incident wave,
+// the full interface law) in f32, one case per invocation. CPU twin: engine::cpu::transient
+// (model::transient::Solver, f64), same algorithm line for line: the exponential integrator
+// with phi functions on each smooth sub-step, the regime switches located inside the step
+// (closed-form peak, safeguarded Newton on the elastic branch, exact locked and separated
+// ends), the analytic tail after the last node. The incident node table (t, f_i) is uploaded
+// once per batch and shared by every case; the state (Contact, Tally) lives in registers.
+//
+// f32 vs SHADER_F64: NOT YET DECIDED BY MEASUREMENT. The kernel is built and validated but
+// disabled (engine::gpu::TRANSIENT_KERNEL_ENABLED): on lavapipe its results stop following the
+// incident wave after about 2100 nodes (every case's peak lands at node 2114 of the exp table),
+// so the f32 error could not be measured yet. The intended argument: the solver's only error is
+// the interpolation of the wave (exact sub-steps), so f32 rounding enters through the O(steps)
+// accumulated integrals, compensated (Kahan) here; f64 runs at 1/16..1/64 of the f32 rate on
+// most GPUs and is missing on GL.
+//
+// Tolerances scaled from f64 to f32: `near` 1e-12 -> 4e-6 relative (the same ~30 ulp of
+// slack relative to the format's epsilon, times the smaller exponent range of roundings a
+// located switch accumulates), the root bracket 1e-15 -> 2e-7 relative.
+
+@group(0) @binding(0) var<uniform> params: Params;
+// (kappa, lambda) pairs of a list chunk; a 1-element placeholder for grids.
+@group(0) @binding(1) var<storage, read> cases: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read_write> out: array<f32>;
+@group(0) @binding(3) var<uniform> tp: TransientParams;
+// The incident wave's nodes (t, f_i), linear in between, zero after the last one.
+@group(0) @binding(4) var<storage, read> nodes: array<vec2<f32>>;
+
+// What the whole batch shares (layout.rs TransientParams).
+struct TransientParams {
+    // gamma (unused when rigid) and 1/gamma (0 for gamma = inf).
+    gamma: f32,
+    inv_gamma: f32,
+    rigid: u32,
+    n_nodes: u32,
+}
+
+// model::interface::Regime.
+const R_LOADING: u32 = 0u;
+const R_ELASTIC: u32 = 1u;
+const R_LOCKED: u32 = 2u;
+const R_SEPARATED: u32 = 3u;
+
+const MAX_SUBSTEPS: u32 = 8u;
+const ROOT_ITERS: u32 = 64u;
+const THIRD: f32 = 0.33333334;
+const BIG: f32 = 3.0e38;
+
+// The case's law (kappa, lambda) and the solver state (interface::Contact, transient::Tally).
+var<private> kappa: f32;
+var<private> lambda: f32;
+var<private> st_f: f32;
+var<private> st_p: f32;
+var<private> st_pmax: f32;
+var<private> st_regime: u32;
+// Kahan-compensated sums: (sum, compensation).
+var<private> i_ii: vec2<f32>;
+var<private> i_ti: vec2<f32>;
+var<private> i_tt: vec2<f32>;
+var<private> ft_max: f32;
+var<private> tau_max: f32;
+
+fn kahan(acc: vec2<f32>, x: f32) -> vec2<f32> {
+    let y = x - acc.y;
+    let t = acc.x + y;
+    return vec2<f32>(t, (t - acc.x) - y);
+}
+
+fn near(a: f32, b: f32) -> bool {
+    return abs(a - b) <= 4e-6 * (abs(a) + abs(b));
+}
+
+fn c_of() -> f32 {
+    return 2.0 / (1.0 + lambda);
+}
+
+fn p_res(pm: f32) -> f32 {
+    return pm * (1.0 - tp.inv_gamma);
+}
+
+// [phi_0..phi_4](z), z >= 0 (transient::phis). For z < 2 the series
+// phi_4 = (1/4!) sum_j (-z)^j 4!/(j+4)!, nested as 1 - z/5 (1 - z/6 (1 - ...)) (15 terms: the
+// first omitted one is below 2^15/19! ~ 3e-13), then the backward recurrence
+// phi_k = 1/k! - z phi_(k+1); above, e^-z and the forward recurrence.
+struct Phi {
+    p0: f32,
+    p1: f32,
+    p2: f32,
+    p3: f32,
+    p4: f32,
+}
+
+fn phis(z: f32) -> Phi {
+    var p: Phi;
+    if (z < 2.0) {
+        var r = 1.0;
+        for (var m = 19u; m >= 5u; m = m - 1u) {
+            r = 1.0 - z * r / f32(m);
+        }
+        p.p4 = r / 24.0;
+        p.p3 = 1.0 / 6.0 - z * p.p4;
+        p.p2 = 0.5 - z * p.p3;
+        p.p1 = 1.0 - z * p.p2;
+        p.p0 = 1.0 - z * p.p1;
+    } else {
+        p.p0 = exp(-z);
+        p.p1 = (1.0 - p.p0) / z;
+        p.p2 = (1.0 - p.p1) / z;
+        p.p3 = (0.5 - p.p2) / z;
+        p.p4 = (1.0 / 6.0 - p.p3) / z;
+    }
+    return p;
+}
+
+fn peak(f: f32, tau: f32) {
+    if (-f > ft_max) {
+        ft_max = -f;
+        tau_max = tau;
+    }
+}
+
+fn smooth_value(a: f32, f0: f32, d0: f32, g1: f32, s: f32) -> f32 {
+    let z = a * s;
+    let p = phis(z);
+    return f0 + d0 * z * p.p1 + g1 * s * z * p.p2;
+}
+
+// First s in (0, hi] with f(s) = tgt (transient::smooth_root).
+fn smooth_root(a: f32, f0: f32, d0: f32, g0: f32, g1: f32, tgt: f32, hi_in: f32) -> f32 {
+    var lo = 0.0;
+    var hi = hi_in;
+    let below_at_lo = smooth_value(a, f0, d0, g1, lo) < tgt;
+    var s = 0.5 * (lo + hi);
+    for (var it = 0u; it < ROOT_ITERS; it = it + 1u) {
+        let v = smooth_value(a, f0, d0, g1, s) - tgt;
+        if (v == 0.0) {
+            return s;
+        }
+        if ((v < 0.0) == below_at_lo) {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        // f' = a (g - f)
+        let slope = a * (g0 + g1 * s - v - tgt);
+        let newton = s - v / slope;
+        if (slope != 0.0 && newton > lo && newton < hi) {
+            s = newton;
+        } else {
+            s = 0.5 * (lo + hi);
+        }
+        if (hi - lo <= 2e-7 * max(hi, 1e-30)) {
+            break;
+        }
+    }
+    return hi;
+}
+
+// Smallest root in (0, h] of q0 + b x + qa x^2 crossing upwards (transient::first_rise_root);
+// returns -1 for none.
+fn first_rise_root(q0: f32, b: f32, qa: f32, h: f32) -> f32 {
+    if (qa == 0.0) {
+        if (b > 0.0) {
+            let r = -q0 / b;
+            if (r <= h) {
+                return max(r, 0.0);
+            }
+        }
+        return -1.0;
+    }
+    let disc = b * b - 4.0 * qa * q0;
+    if (disc < 0.0) {
+        return -1.0;
+    }
+    let sq = sqrt(disc);
+    let sgn = select(-1.0, 1.0, b >= 0.0);
+    let t = -0.5 * (b + sgn * sq);
+    var r1 = t / qa;
+    var r2 = BIG;
+    if (t != 0.0) {
+        r2 = q0 / t;
+    }
+    if (r1 > r2) {
+        let x = r1;
+        r1 = r2;
+        r2 = x;
+    }
+    for (var i = 0u; i < 2u; i = i + 1u) {
+        let r = select(r2, r1, i == 0u);
+        if (r >= 0.0 && r <= h) {
+            let x = min(r + 1e-5 * h, h);
+            if (b + 2.0 * qa * r > 0.0 || q0 + b * x + qa * x * x > 0.0) {
+                return r;
+            }
+        }
+    }
+    return -1.0;
+}
+
+// interface::Law::resolve: the regime that holds at this instant for f_i = fi, slope di.
+fn resolve(fi: f32, di: f32) {
+    let c = c_of();
+    let g = c * fi;
+    let g1 = c * di;
+    let rigid = tp.rigid != 0u;
+    for (var it = 0u; it < 4u; it = it + 1u) {
+        let virgin = -kappa * st_pmax;
+        // (An if chain, not a switch: `continue` inside a switch is not portable.)
+        if (st_regime == R_LOADING) {
+            // Loading needs dp/dtau >= 0, i.e. f_t >= g (and moving apart on a tie).
+            if ((st_f < g && !near(st_f, g)) || (near(st_f, g) && g1 >= 0.0)) {
+                st_pmax = max(st_pmax, -st_f / kappa);
+                st_p = st_pmax;
+                st_regime = select(R_ELASTIC, R_LOCKED, rigid);
+                continue;
+            }
+            return;
+        } else if (st_regime == R_ELASTIC) {
+            // At f_t = 0 (p = p_res) with g >= 0 the bit leaves the rock.
+            if (st_f >= 0.0 && (g > 0.0 || (g == 0.0 && g1 > 0.0))) {
+                st_f = 0.0;
+                st_p = p_res(st_pmax);
+                st_regime = R_SEPARATED;
+                continue;
+            }
+            if (st_f <= virgin && ((st_f > g && !near(st_f, g)) || (near(st_f, g) && g1 < 0.0))) {
+                st_f = virgin;
+                st_regime = R_LOADING;
+                continue;
+            }
+            return;
+        } else if (st_regime == R_LOCKED) {
+            if (g > 0.0 || (g == 0.0 && g1 > 0.0)) {
+                st_f = 0.0;
+                st_p = st_pmax;
+                st_regime = R_SEPARATED;
+                continue;
+            }
+            if ((g < virgin && !near(g, virgin)) || (near(g, virgin) && g1 < 0.0)) {
+                st_f = virgin;
+                st_regime = R_LOADING;
+                continue;
+            }
+            st_f = g;
+            return;
+        } else {
+            // Separated: closing (dp/dtau = -2 f_i > 0) at the contact penetration.
+            if (st_p >= p_res(st_pmax) && (fi < 0.0 || (fi == 0.0 && di < 0.0))) {
+                st_p = p_res(st_pmax);
+                st_f = 0.0;
+                st_regime = select(R_ELASTIC, R_LOCKED, rigid);
+                continue;
+            }
+            st_f = 0.0;
+            return;
+        }
+    }
+}
+
+// transient::Solver::step over [tau0, tau0 + h], f_i linear from i0 to i1 (h > 0).
+fn step(tau0: f32, h: f32, i0: f32, i1: f32) {
+    let di = (i1 - i0) / h;
+    let c = c_of();
+    let one_l = 1.0 + lambda;
+    let rigid = tp.rigid != 0u;
+    // I_ii for the whole step: h (a^2 + ab + b^2)/3.
+    let sq = (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+    i_ii = kahan(i_ii, h * sq);
+    // Fast path: locked with g strictly inside [virgin, 0] over the whole step.
+    if (st_regime == R_LOCKED) {
+        let g0 = c * i0;
+        let g1 = c * i1;
+        let virgin = -kappa * st_pmax;
+        if (g0 < 0.0 && g1 < 0.0 && g0 > virgin && g1 > virgin && !near(g0, virgin)) {
+            i_tt = kahan(i_tt, h * (g0 * g0 + g0 * g1 + g1 * g1) * THIRD);
+            i_ti = kahan(i_ti, c * h * sq);
+            st_f = g1;
+            return;
+        }
+    }
+    var s = 0.0;
+    for (var sub = 0u; sub < MAX_SUBSTEPS; sub = sub + 1u) {
+        let rem = h - s;
+        if (rem <= 0.0) {
+            break;
+        }
+        let last = sub + 1u == MAX_SUBSTEPS;
+        let fi = i0 + di * s;
+        resolve(fi, di);
+        let g0 = c * fi;
+        let g1 = c * di;
+        let virgin = -kappa * st_pmax;
+        if (st_regime == R_LOADING || st_regime == R_ELASTIC) {
+            let loading = st_regime == R_LOADING;
+            let k = select(tp.gamma * kappa, kappa, loading);
+            let a = k * one_l;
+            let f0 = st_f;
+            let d0 = g0 - f0;
+            var len = rem;
+            var sw = false;
+            if (!last) {
+                if (loading) {
+                    // Peak: g - f = 0 at s* = log1p(-a D0/g1)/a (D0 <= 0 < g1).
+                    if (g1 > 0.0) {
+                        let sp = log1p_(-a * d0 / g1) / a;
+                        if (sp < rem) {
+                            len = max(sp, 0.0);
+                            sw = true;
+                        }
+                    }
+                } else {
+                    let zr = a * rem;
+                    let pr = phis(zr);
+                    let fend = f0 + d0 * zr * pr.p1 + g1 * rem * zr * pr.p2;
+                    // Interior extremum (f = g), where D0 and g1 differ in sign.
+                    let r = -a * d0 / g1;
+                    var sm = BIG;
+                    if (g1 != 0.0 && r > 0.0) {
+                        sm = log1p_(r) / a;
+                    }
+                    let fm = g0 + g1 * sm;
+                    var has = true;
+                    var tgt = 0.0;
+                    var hi = rem;
+                    if (fend > 0.0) {
+                        tgt = 0.0;
+                    } else if (fend < virgin && !near(fend, virgin)) {
+                        tgt = virgin;
+                    } else if (sm < rem && fm > 0.0) {
+                        hi = sm;
+                    } else if (sm < rem && fm < virgin && !near(fm, virgin)) {
+                        tgt = virgin;
+                        hi = sm;
+                    } else {
+                        has = false;
+                    }
+                    if (has) {
+                        len = smooth_root(a, f0, d0, g0, g1, tgt, hi);
+                        sw = true;
+                    }
+                }
+            }
+            let z = a * len;
+            let p = phis(z);
+            var f1 = f0 + d0 * z * p.p1 + g1 * len * z * p.p2;
+            let int_f = f0 * len + d0 * len * z * p.p2 + g1 * len * len * z * p.p3;
+            let int_sf = f0 * len * len * 0.5
+                + d0 * len * len * z * (p.p2 - p.p3)
+                + g1 * len * len * len * z * (p.p3 - p.p4);
+            let iti = fi * int_f + di * int_sf;
+            let df_over_a = d0 * len * p.p1 + g1 * len * len * p.p2;
+            i_ti = kahan(i_ti, iti);
+            i_tt = kahan(i_tt, c * iti - 0.5 * (f0 + f1) * df_over_a);
+            if (sw) {
+                if (loading) {
+                    f1 = g0 + g1 * len;
+                } else if (f1 > 0.5 * virgin) {
+                    f1 = 0.0;
+                } else {
+                    f1 = virgin;
+                }
+            }
+            st_f = min(f1, 0.0);
+            if (loading) {
+                st_pmax = max(st_pmax, -st_f / kappa);
+            }
+            peak(st_f, tau0 + s + len);
+            s = s + len;
+            if (sw) {
+                if (loading) {
+                    st_pmax = -st_f / kappa;
+                    st_p = st_pmax;
+                    st_regime = select(R_ELASTIC, R_LOCKED, rigid);
+                } else if (st_f == 0.0) {
+                    st_p = p_res(st_pmax);
+                    st_regime = R_SEPARATED;
+                } else {
+                    st_regime = R_LOADING;
+                }
+            }
+        } else if (st_regime == R_LOCKED) {
+            // f = g; ends where g reaches 0 (rising) or the virgin curve (falling).
+            var len = rem;
+            var next = R_LOCKED;
+            if (!last) {
+                if (g1 > 0.0 && g0 + g1 * rem > 0.0) {
+                    len = clamp(-g0 / g1, 0.0, rem);
+                    next = R_SEPARATED;
+                } else if (g1 < 0.0 && g0 + g1 * rem < virgin) {
+                    len = clamp((virgin - g0) / g1, 0.0, rem);
+                    next = R_LOADING;
+                }
+            }
+            var ge = g0 + g1 * len;
+            if (next == R_SEPARATED) {
+                ge = 0.0;
+            } else if (next == R_LOADING) {
+                ge = virgin;
+            }
+            let fe = i0 + di * (s + len);
+            // int g^2 and int g f_i, exact for linear g and f_i.
+            i_tt = kahan(i_tt, len * (g0 * g0 + g0 * ge + ge * ge) * THIRD);
+            i_ti = kahan(i_ti, c * len * (fi * fi + fi * fe + fe * fe) * THIRD);
+            st_f = min(ge, 0.0);
+            peak(st_f, tau0 + s + len);
+            if (next != R_LOCKED) {
+                st_regime = next;
+                if (next == R_SEPARATED) {
+                    st_f = 0.0;
+                    st_p = st_pmax;
+                }
+            }
+            s = s + len;
+        } else {
+            // Separated: p(s) = p0 - 2 (fi s + di s^2/2); contact again where q = p - p_res
+            // returns to 0 while rising.
+            let pr = p_res(st_pmax);
+            let q0 = st_p - pr;
+            let b = -2.0 * fi;
+            let qa = -di;
+            var len = rem;
+            if (!last) {
+                let r = first_rise_root(q0, b, qa, rem);
+                if (r >= 0.0) {
+                    len = r;
+                }
+            }
+            if (len < rem) {
+                st_p = pr;
+            } else {
+                st_p = q0 + b * len + qa * len * len + pr;
+            }
+            st_f = 0.0;
+            s = s + len;
+        }
+    }
+}
+
+// log(1 + x) accurate for small x (WGSL has no log1p): log(u) (x/(u - 1)) with u = 1 + x
+// rounded, the classic correction; exact 0 at x = 0.
+fn log1p_(x: f32) -> f32 {
+    let u = 1.0 + x;
+    if (u == 1.0) {
+        return x;
+    }
+    if (u > 2.0 || u < 0.5) {
+        return log(u);
+    }
+    // For u near 1 WGSL's log has only absolute accuracy: the atanh series of
+    // closed_form.wgsl's peak_time, ln(u) = 2 atanh(s), s = x/(2 + x).
+    let sv = x / (2.0 + x);
+    let s2 = sv * sv;
+    return 2.0 * sv * (1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0
+        + s2 * (1.0 / 9.0 + s2 * (1.0 / 11.0 + s2 * (1.0 / 13.0 + s2 * (1.0 / 15.0
+        + s2 * (1.0 / 17.0 + s2 * (1.0 / 19.0 + s2 / 21.0))))))))));
+}
+
+// transient::Solver::tail: after the last node an elastic force relaxes as f0 e^(-a s).
+fn tail() {
+    resolve(0.0, 0.0);
+    if (st_regime == R_ELASTIC) {
+        let a = tp.gamma * kappa * (1.0 + lambda);
+        i_tt = kahan(i_tt, st_f * st_f / (2.0 * a));
+        st_f = 0.0;
+        st_p = p_res(st_pmax);
+    }
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let local = gid.y * params.stride + gid.x;
+    if (local >= params.count) {
+        return;
+    }
+    if (params.mode == MODE_GRID) {
+        let t = params.first_col + local;
+        kappa = axis_value(params.kappa, t % params.kappa.n);
+        lambda = axis_value(params.lambda, params.first_row + t / params.kappa.n);
+    } else {
+        let cs = cases[local];
+        kappa = cs.x;
+        lambda = cs.y;
+    }
+    st_f = 0.0;
+    st_p = 0.0;
+    st_pmax = 0.0;
+    st_regime = R_LOADING;
+    i_ii = vec2<f32>(0.0);
+    i_ti = vec2<f32>(0.0);
+    i_tt = vec2<f32>(0.0);
+    ft_max = 0.0;
+    tau_max = 0.0;
+    var prev = nodes[0];
+    for (var k = 1u; k < tp.n_nodes; k = k + 1u) {
+        let nd = nodes[k];
+        let h = nd.x - prev.x;
+        if (h > 0.0) {
+            step(prev.x, h, prev.y, nd.y);
+        } else {
+            // A jump: the new regime at the new value.
+            resolve(nd.y, 0.0);
+        }
+        prev = nd;
+    }
+    tail();
+    // transient::transient: energies over the impact energy 1/2.
+    let frag = 0.5 * kappa * st_pmax * st_pmax * (1.0 - tp.inv_gamma);
+    let rad = lambda * i_tt.x;
+    var v: f32;
+    switch params.quantity {
+        case Q_ETA_FRAG: { v = 2.0 * frag; }
+        case Q_ETA_RAD: { v = 2.0 * rad; }
+        case Q_ETA_REFL: { v = 2.0 * (i_ii.x - 2.0 * i_ti.x + i_tt.x); }
+        case Q_FT_MAX: { v = ft_max; }
+        case Q_TAU_P: { v = tau_max; }
+        default: { v = 2.0 * (frag + rad); }
+    }
+    out[local] = v;
+}
