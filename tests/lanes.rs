@@ -1,7 +1,10 @@
 //! The vector-lane closed form (the CPU engine's kernel) against the f64 model, which is
 //! itself checked against derived results in tests/closed_form.rs.
 
-use sweetspot::engine::lanes::{closed_form_lanes_f64, closed_form_row_on, Isa, Lambdas};
+use sweetspot::engine::lanes::{
+    closed_form_eta_f64, closed_form_eta_f64_on, closed_form_lanes_f64, closed_form_row_on, Isa,
+    Lambdas,
+};
 use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, Quantity};
 use sweetspot::model::closed_form;
 use sweetspot::sample::Axis;
@@ -88,5 +91,43 @@ fn every_instruction_set_gives_the_model_values() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn eta_f64_entry_point_matches_the_model_on_every_instruction_set() {
+    // Per-case lambda (the Monte Carlo layout): kappa over 1e-6..1e6 and lambda over 0..100,
+    // interleaved so that neighbouring lanes differ, plus cases within 1e-9..1e-2 of a = 1.
+    let mut kappas = Vec::new();
+    let mut lambdas = Vec::new();
+    for i in 0..2003 {
+        let l = [0.0, 1e-3, 0.4, 2.0, 30.0, 100.0][i % 6];
+        kappas.push(10f64.powf(-6.0 + 12.0 * i as f64 / 2002.0));
+        lambdas.push(l);
+    }
+    for e in 2..=9 {
+        for s in [-1.0, 1.0] {
+            let l = 0.25 * e as f64;
+            kappas.push((1.0 + s * 10f64.powi(-e)) / (1.0 + l));
+            lambdas.push(l);
+        }
+    }
+    for isa in Isa::available() {
+        let mut out = vec![f64::NAN; kappas.len()];
+        closed_form_eta_f64_on(isa, &kappas, &lambdas, &mut out);
+        for ((&k, &l), &v) in kappas.iter().zip(&lambdas).zip(&out) {
+            let want = closed_form(k, l).eta;
+            assert!(
+                (v - want).abs() <= 1e-13 * want.abs() + 1e-14,
+                "{isa:?} k={k} l={l}: {v} vs {want}"
+            );
+        }
+    }
+    // The default entry point picks one of them.
+    let mut out = vec![f64::NAN; kappas.len()];
+    closed_form_eta_f64(&kappas, &lambdas, &mut out);
+    for ((&k, &l), &v) in kappas.iter().zip(&lambdas).zip(&out) {
+        let want = closed_form(k, l).eta;
+        assert!((v - want).abs() <= 1e-13 * want.abs() + 1e-14);
     }
 }

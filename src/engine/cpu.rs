@@ -69,12 +69,10 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
 /// Cases per task for lists.
 const LIST_CHUNK: usize = 4096;
 /// eta for each (kappa, lambda) pair: the batch closed-form kernel of the Monte Carlo path.
-/// A faster (SIMD) kernel with the same contract drops in here.
+/// The vector-lane closed form (engine::lanes), in f64, on the best instruction set here.
 #[inline]
 pub fn closed_form_eta_batch(kappa: &[f64], lambda: &[f64], eta: &mut [f64]) {
-    for ((e, &k), &l) in eta.iter_mut().zip(kappa).zip(lambda) {
-        *e = model::closed_form(k, l).eta;
-    }
+    super::lanes::closed_form_eta_f64(kappa, lambda, eta);
 }
 
 /// Per-worker state of `monte_carlo`: the running summary and the block's scratch arrays.

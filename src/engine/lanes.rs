@@ -126,6 +126,23 @@ macro_rules! row_kernel {
     };
 }
 
+/// eta in f64 for cases (kappas[i], lambdas[i]): the Monte Carlo path's kernel.
+macro_rules! eta_kernel {
+    ($name:ident, $($feature:literal),*) => {
+        #[allow(clippy::missing_safety_doc)]
+        $(#[target_feature(enable = $feature)])*
+        unsafe fn $name(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
+            for ((o, &k), &l) in out.iter_mut().zip(kappas).zip(lambdas) {
+                *o = closed_form_lane(k, l)[0];
+            }
+        }
+    };
+}
+
+eta_kernel!(eta_avx512, "avx512f", "avx512dq", "fma");
+eta_kernel!(eta_avx2, "avx2", "fma");
+eta_kernel!(eta_plain,);
+
 row_kernel!(row_avx512, "avx512f", "avx512dq", "fma");
 row_kernel!(row_avx2, "avx2", "fma");
 row_kernel!(row_plain,);
@@ -213,6 +230,29 @@ pub fn closed_form_row_on(
         Quantity::EtaRefl => run::<3>(isa, kappas, lambdas, out),
         Quantity::FtMax => run::<4>(isa, kappas, lambdas, out),
         Quantity::TauP => run::<5>(isa, kappas, lambdas, out),
+    }
+}
+
+/// eta of the closed form, in f64, for the cases (kappas[i], lambdas[i]) into `out` (all three
+/// of the same length): the batch kernel of the Monte Carlo path.
+pub fn closed_form_eta_f64(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
+    closed_form_eta_f64_on(isa(), kappas, lambdas, out)
+}
+
+/// As `closed_form_eta_f64` on a given instruction set (one of `Isa::available()`).
+pub fn closed_form_eta_f64_on(isa: Isa, kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
+    assert!(
+        Isa::available().contains(&isa),
+        "{isa:?} is not available on this CPU"
+    );
+    assert!(kappas.len() == out.len() && lambdas.len() == out.len());
+    // SAFETY: the target features were detected on this CPU by `isa()`.
+    unsafe {
+        match isa {
+            Isa::Avx512 => eta_avx512(kappas, lambdas, out),
+            Isa::Avx2 => eta_avx2(kappas, lambdas, out),
+            Isa::Plain => eta_plain(kappas, lambdas, out),
+        }
     }
 }
 
