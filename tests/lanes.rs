@@ -131,3 +131,32 @@ fn eta_f64_entry_point_matches_the_model_on_every_instruction_set() {
         assert!((v - want).abs() <= 1e-13 * want.abs() + 1e-14);
     }
 }
+
+#[test]
+fn branch_free_ln_and_exp_match_the_library_to_a_few_ulps() {
+    use sweetspot::engine::lanes::{exp_lane, ln_lane};
+    // ln over 1e-300..1e300 and exp over the clamp range -700..700: relative error within 4 ulps (4.4e-16) of
+    // the library's (itself within 1 ulp), absolute 1e-300 for ln near x = 1 where ln x -> 0
+    // is compared relative to 1 ulp of x - 1.
+    let mut x = 1e-300f64;
+    while x < 1e300 {
+        for y in [x, 1.0 + (x - 1.0) * 1e-12] {
+            let (got, want) = (ln_lane(y), y.ln());
+            assert!(
+                (got - want).abs() <= 4.5e-16 * want.abs().max((y - 1.0).abs()),
+                "ln {y}: {got} vs {want}"
+            );
+        }
+        x *= 1.37;
+    }
+    for i in -6999..=6999 {
+        let x = i as f64 * 0.1 + 0.013;
+        let (got, want) = (exp_lane(x), x.exp());
+        assert!(
+            (got / want - 1.0).abs() <= 4.5e-16,
+            "exp {x}: {got} vs {want}"
+        );
+    }
+    assert_eq!(exp_lane(0.0), 1.0);
+    assert_eq!(ln_lane(1.0), 0.0);
+}

@@ -60,6 +60,51 @@ fn exp_neg(t: f64) -> f64 {
     p * scale
 }
 
+/// ln(x) for positive normal x, branch-free (vectorises): x = 2^e m with m in
+/// [sqrt(1/2), sqrt(2)), ln x = e ln2 + 2 atanh((m-1)/(m+1)) (`ln_mantissa`). Within a few ulps
+/// of the correctly rounded value (tests/lanes.rs).
+#[inline(always)]
+pub fn ln_lane(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let mut e =
+        f64::from_bits((bits >> 52) | 0x4330_0000_0000_0000) - 4_503_599_627_370_496.0 - 1023.0;
+    let big = m > std::f64::consts::SQRT_2;
+    m = if big { 0.5 * m } else { m };
+    e = if big { e + 1.0 } else { e };
+    e * LN2_HI + (ln_mantissa((m - 1.0) / (m + 1.0)) + e * LN2_LO)
+}
+
+/// exp(x) for x in [-700, 700] (clamped), branch-free (vectorises): exp(x) = exp_neg(-x)
+/// written for either sign, 2^n built in the exponent bits. Within a few ulps (tests/lanes.rs).
+#[inline(always)]
+pub fn exp_lane(x: f64) -> f64 {
+    let x = x.clamp(-700.0, 700.0);
+    let n = (x * std::f64::consts::LOG2_E).round();
+    let r = n.mul_add(-LN2_HI, x) - n * LN2_LO;
+    let r2 = r * r;
+    let even = (1.0 / 479_001_600.0f64)
+        .mul_add(r2, 1.0 / 3_628_800.0)
+        .mul_add(r2, 1.0 / 40_320.0)
+        .mul_add(r2, 1.0 / 720.0)
+        .mul_add(r2, 1.0 / 24.0)
+        .mul_add(r2, 0.5)
+        .mul_add(r2, 1.0);
+    let odd = (1.0 / 6_227_020_800.0f64)
+        .mul_add(r2, 1.0 / 39_916_800.0)
+        .mul_add(r2, 1.0 / 362_880.0)
+        .mul_add(r2, 1.0 / 5_040.0)
+        .mul_add(r2, 1.0 / 120.0)
+        .mul_add(r2, 1.0 / 6.0)
+        .mul_add(r2, 1.0);
+    let p = odd.mul_add(r, even);
+    // 2^n, n in [-1010, 1010]: split in two factors so each exponent stays normal.
+    let h = (0.5 * n).trunc();
+    let s1 = f64::from_bits(((1023.0 + h) as u64) << 52);
+    let s2 = f64::from_bits(((1023.0 + (n - h)) as u64) << 52);
+    p * s1 * s2
+}
+
 /// Every output of the closed form, in the order of `Quantity::ALL`.
 #[inline(always)]
 fn closed_form_lane(kappa: f64, lambda: f64) -> [f64; 6] {
@@ -176,6 +221,11 @@ impl Isa {
             })
             .collect()
     }
+}
+
+/// The best instruction set of this CPU (what the kernels here dispatch to).
+pub fn best_isa() -> Isa {
+    isa()
 }
 
 fn isa() -> Isa {

@@ -490,6 +490,38 @@ pub struct Transient {
     pub steps: usize,
 }
 
+/// Steps `k, k+1, ...` of a locked interface while each is a fast-path step of
+/// `Solver::step` (h > 0, g0 and g1 strictly inside (virgin, 0), not near virgin): the same
+/// updates of I_ii, I_tt, I_ti and f, with the running totals in registers. Returns the first
+/// step that is not one (to be taken by `Solver::step`).
+#[inline(always)]
+fn locked_run(sv: &mut Solver, law: &Law, t: &[f64], f: &[f64], mut k: usize) -> usize {
+    let n = t.len().min(f.len());
+    let c = law.c();
+    let virgin = -law.kappa * sv.contact.p_max;
+    let (mut i_ii, mut i_tt, mut i_ti) = (sv.tally.i_ii, sv.tally.i_tt, sv.tally.i_ti);
+    let mut last = sv.contact.f;
+    while k < n {
+        let h = t[k] - t[k - 1];
+        let (i0, i1) = (f[k - 1], f[k]);
+        let (g0, g1) = (c * i0, c * i1);
+        if !(h > 0.0 && g0 < 0.0 && g1 < 0.0 && g0 > virgin && g1 > virgin && !near(g0, virgin)) {
+            break;
+        }
+        // I_ii, I_tt, I_ti over the step: h (a^2 + ab + b^2)/3 of the linear pieces.
+        i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+        i_tt += h * (g0 * g0 + g0 * g1 + g1 * g1) * THIRD;
+        i_ti += c * h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+        last = g1;
+        k += 1;
+    }
+    sv.tally.i_ii = i_ii;
+    sv.tally.i_tt = i_tt;
+    sv.tally.i_ti = i_ti;
+    sv.contact.f = last;
+    k
+}
+
 /// One pass of the time-stepped solver over `inc` (the interface starts untouched), run to
 /// completion (the analytic tail after the last node). When `fr` is given (length
 /// `inc.t.len()`), it receives the reflected wave `f_r = f_t - f_i` at every node.
@@ -501,7 +533,17 @@ pub fn transient(law: &Law, inc: &Incident, mut fr: Option<&mut [f64]>) -> Trans
             out[0] = -inc.f[0];
         }
     }
-    for k in 1..n {
+    let mut k = 1;
+    while k < n {
+        if fr.is_none() && sv.contact.regime == Regime::Locked {
+            // The locked fast path of `Solver::step` as a tight loop with the tallies in
+            // locals (the same arithmetic in the same order, so the same numbers): steps whose
+            // g stays strictly inside [virgin, 0] leave the regime and the peak unchanged.
+            k = locked_run(&mut sv, law, &inc.t, &inc.f, k);
+            if k >= n {
+                break;
+            }
+        }
         let h = inc.t[k] - inc.t[k - 1];
         let ft = if h > 0.0 {
             sv.step(law, inc.t[k - 1], h, inc.f[k - 1], inc.f[k])
@@ -513,6 +555,7 @@ pub fn transient(law: &Law, inc: &Incident, mut fr: Option<&mut [f64]>) -> Trans
         if let Some(out) = fr.as_deref_mut() {
             out[k] = ft - inc.f[k];
         }
+        k += 1;
     }
     sv.tail(law);
     let t = &sv.tally;

@@ -197,7 +197,9 @@ impl Dist {
                 fa,
                 floor,
             } => (mean + std * normal_quantile(fa + u * (1.0 - fa))).max(floor),
-            Dist::Lognormal { median, sigma } => median * (sigma * normal_quantile(u)).exp(),
+            Dist::Lognormal { median, sigma } => {
+                median * crate::engine::lanes::exp_lane(sigma * normal_quantile(u))
+            }
             Dist::Triangular { lo, mode, hi } => {
                 // CDF: (x-lo)^2/((hi-lo)(mode-lo)) below the mode, 1 - (hi-x)^2/((hi-lo)(hi-mode)) above.
                 let fc = (mode - lo) / (hi - lo);
@@ -207,6 +209,26 @@ impl Dist {
                     hi - ((1.0 - u) * (hi - lo) * (hi - mode)).sqrt()
                 }
             }
+        }
+    }
+
+    /// `quantile` of `unit_open(w)` for each word of `words` into `out` (same lengths): the
+    /// distribution is matched once, so each arm is a tight loop over the block.
+    #[inline(always)]
+    pub fn quantiles_into(&self, words: &[u32], out: &mut [f64]) {
+        macro_rules! each {
+            ($d:expr) => {{
+                let d = $d;
+                for (o, &w) in out.iter_mut().zip(words) {
+                    *o = d.quantile(super::rng::unit_open(w));
+                }
+            }};
+        }
+        match *self {
+            Dist::Uniform { .. } => each!(*self),
+            Dist::Normal { .. } => each!(*self),
+            Dist::Lognormal { .. } => each!(*self),
+            Dist::Triangular { .. } => each!(*self),
         }
     }
 
@@ -337,7 +359,8 @@ pub fn normal_quantile(p: f64) -> f64 {
     } else {
         // Tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)).
         let (pt, sign) = if p < 0.5 { (p, 1.0) } else { (1.0 - p, -1.0) };
-        let q = (-2.0 * pt.ln()).sqrt();
+        // ln by the branch-free polynomial (engine::lanes, a few ulps), so a block vectorises.
+        let q = (-2.0 * crate::engine::lanes::ln_lane(pt)).sqrt();
         sign * (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
             / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
     }
