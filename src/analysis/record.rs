@@ -65,18 +65,7 @@ impl Record {
         };
         for (no, line) in lines {
             let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            let get = |j: usize, what: &str| -> Result<f64, String> {
-                let s = fields
-                    .get(j)
-                    .ok_or_else(|| format!("line {}: missing column {what}", no + 1))?;
-                let v: f64 = s
-                    .parse()
-                    .map_err(|_| format!("line {}: {what} = '{s}' is not a number", no + 1))?;
-                if !v.is_finite() {
-                    return Err(format!("line {}: {what} = {s} is not finite", no + 1));
-                }
-                Ok(v)
-            };
+            let get = |j: usize, what: &str| crate::model::pulse::csv_number(&fields, j, what, no);
             let t = get(idx[0], "t")? / time_scale;
             let fi = get(idx[1], "f_i")? / force_scale;
             let fr = get(idx[2], "f_r")? / force_scale;

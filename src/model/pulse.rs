@@ -555,18 +555,7 @@ pub fn read_wave(path: &Path, time_scale: f64) -> Result<(Vec<f64>, Vec<f64>), S
     let (mut t, mut f) = (Vec::new(), Vec::new());
     for (no, line) in lines {
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let get = |j: usize, what: &str| -> Result<f64, String> {
-            let s = fields
-                .get(j)
-                .ok_or_else(|| format!("line {}: missing column {what}", no + 1))?;
-            let v: f64 = s
-                .parse()
-                .map_err(|_| format!("line {}: {what} = '{s}' is not a number", no + 1))?;
-            if !v.is_finite() {
-                return Err(format!("line {}: {what} = {s} is not finite", no + 1));
-            }
-            Ok(v)
-        };
+        let get = |j: usize, what: &str| csv_number(&fields, j, what, no);
         let tv = get(it, "t")? / time_scale;
         let fv = get(jf, "f")?;
         if let Some(&prev) = t.last() {
@@ -596,6 +585,21 @@ pub fn read_wave(path: &Path, time_scale: f64) -> Result<(Vec<f64>, Vec<f64>), S
         *v -= t0;
     }
     Ok((t, f))
+}
+
+/// Field `j` of a CSV line (0-based line number `no`) as a finite number; the error names the
+/// line, the column `what` and the text. Shared by the readers of measured waves.
+pub fn csv_number(fields: &[&str], j: usize, what: &str, no: usize) -> Result<f64, String> {
+    let s = fields
+        .get(j)
+        .ok_or_else(|| format!("line {}: missing column {what}", no + 1))?;
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("line {}: {what} = '{s}' is not a number", no + 1))?;
+    if !v.is_finite() {
+        return Err(format!("line {}: {what} = {s} is not finite", no + 1));
+    }
+    Ok(v)
 }
 
 #[cfg(test)]
