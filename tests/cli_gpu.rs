@@ -34,13 +34,35 @@ fn gpu_without_adapter_is_an_error_that_says_how_to_get_one() {
 
 #[test]
 fn auto_without_gpu_falls_back_to_cpu_and_says_why() {
+    // One thread: 2048 x 2048 cases is above the small-job limit of 2.5 million per thread,
+    // so auto looks for a GPU (and finds none on the Metal backend here).
     sweetspot()
         .env("WGPU_BACKEND", "metal")
+        .env("RAYON_NUM_THREADS", "1")
+        .arg("map")
+        .args(["--kappa", "1e-2:1e2:2048:log", "--lambda", "0:1:2048"])
+        .assert()
+        .success()
+        .stderr(contains("engine: cpu").and(contains("no GPU adapter")));
+}
+
+#[test]
+fn auto_takes_the_cpu_for_a_small_job_without_looking_for_a_gpu() {
+    sweetspot()
+        .env("RAYON_NUM_THREADS", "1")
         .arg("map")
         .args(SMALL)
         .assert()
         .success()
-        .stderr(contains("engine: cpu").and(contains("no GPU adapter")));
+        .stderr(contains("engine: cpu").and(contains("small job")));
+    // An explicit backend is kept whatever the size.
+    sweetspot()
+        .env("WGPU_BACKEND", "metal")
+        .arg("map")
+        .args(SMALL)
+        .args(["--backend", "gpu"])
+        .assert()
+        .code(1);
 }
 
 #[test]

@@ -128,8 +128,10 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         None => args.backend,
         Some(what) => engine::select::cpu_only_work(args.backend, what, true),
     };
-    let engine = engine::select_with(backend, args.adapter.as_deref(), true)?;
     let batch = Batch::grid(args.kappa, rows, args.quantity).with_model(model);
+    let closed_form_cases = batch.model.uses_closed_form().then_some(cases);
+    let engine =
+        engine::select::select_for(backend, args.adapter.as_deref(), closed_form_cases, true)?;
     args.style.check()?;
     let t0 = Instant::now();
     let spin = Progress::new(

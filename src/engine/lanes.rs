@@ -157,8 +157,19 @@ macro_rules! row_kernel {
         unsafe fn $name<const Q: usize>(kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
             match lambdas {
                 Lambdas::Row(l) => {
-                    for (o, &k) in out.iter_mut().zip(kappas) {
-                        *o = closed_form_lane(k, l)[Q] as f32;
+                    // Two independent halves of the row per iteration, so that their
+                    // vectorised chains ln -> tau_p -> exp overlap (one alone is latency-bound;
+                    // four spill registers).
+                    let n = out.len().min(kappas.len());
+                    let h = n / 2;
+                    let (o1, o2) = out[..n].split_at_mut(h);
+                    let (k1, k2) = kappas[..n].split_at(h);
+                    for i in 0..h {
+                        o1[i] = closed_form_lane(k1[i], l)[Q] as f32;
+                        o2[i] = closed_form_lane(k2[i], l)[Q] as f32;
+                    }
+                    if n % 2 == 1 {
+                        o2[h] = closed_form_lane(k2[h], l)[Q] as f32;
                     }
                 }
                 Lambdas::Each(ls) => {

@@ -98,6 +98,18 @@ pub fn select_with(
     adapter: Option<&str>,
     verbose: bool,
 ) -> Result<Box<dyn Engine>, EngineError> {
+    select_for(backend, adapter, None, verbose)
+}
+
+/// As `select_with`, for a job of `closed_form_cases` closed-form cases when known: `auto`
+/// takes the CPU engine without looking for a GPU when the job is so small that the CPU
+/// finishes it before a GPU would be ready (`SMALL_JOB_CASES_PER_THREAD`).
+pub fn select_for(
+    backend: Backend,
+    adapter: Option<&str>,
+    closed_form_cases: Option<u64>,
+    verbose: bool,
+) -> Result<Box<dyn Engine>, EngineError> {
     let say = |engine: &dyn Engine, why: &str| {
         if verbose {
             eprintln!("engine: {} ({why})", engine.describe());
@@ -116,7 +128,21 @@ pub fn select_with(
         say(&e, &format!("--backend {}: {why}", backend.name()));
         return Ok(Box::new(e));
     }
-    // auto, no name given: a real GPU or the CPU engine.
+    // auto, no name given: the CPU for a small job, else a real GPU or the CPU engine.
+    let threads = rayon::current_num_threads() as u64;
+    if let Some(cases) = closed_form_cases {
+        if cases <= SMALL_JOB_CASES_PER_THREAD.saturating_mul(threads) {
+            let e = CpuEngine;
+            say(
+                &e,
+                &format!(
+                    "--backend auto: {cases} cases is a small job, done on the CPU before a \
+                     GPU could start; --backend gpu takes one"
+                ),
+            );
+            return Ok(Box::new(e));
+        }
+    }
     let mut found = context::adapters(false);
     context::sort(&mut found);
     let listed: Vec<String> = found
@@ -148,6 +174,11 @@ pub fn select_with(
     say(&e, &why);
     Ok(Box::new(e))
 }
+
+/// Closed-form cases per CPU thread that `auto` runs on the CPU without looking for a GPU:
+/// at a conservative 50 million cases/s per thread that is 50 ms, less than opening a GPU
+/// device (instance, adapter, device, pipelines: 0.1 s or more) and reading back the result.
+pub const SMALL_JOB_CASES_PER_THREAD: u64 = 2_500_000;
 
 /// The backend for work that only the CPU engine has a kernel for (the time-stepped solver,
 /// Monte Carlo): `auto` takes the CPU and says so on stderr when `verbose`; an explicit

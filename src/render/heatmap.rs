@@ -52,17 +52,27 @@ impl ColorScale {
         }
     }
 
-    /// The finite min and max of `values` (0..1 when there is none).
+    /// The finite min and max of `values` (0..1 when there is none); in parallel.
     pub fn fit(values: &[f32], log: bool) -> ColorScale {
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        for &v in values {
-            if v.is_finite() && (!log || v > 0.0) {
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-        }
+        let (lo, hi) = values
+            .par_chunks(1 << 16)
+            .map(|chunk| {
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for &v in chunk {
+                    if v.is_finite() && (!log || v > 0.0) {
+                        lo = lo.min(v);
+                        hi = hi.max(v);
+                    }
+                }
+                (lo, hi)
+            })
+            .reduce(
+                || (f32::INFINITY, f32::NEG_INFINITY),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
         if lo > hi {
-            (lo, hi) = (if log { 1e-3 } else { 0.0 }, 1.0);
+            let lo = if log { 1e-3 } else { 0.0 };
+            return ColorScale { lo, hi: 1.0, log };
         }
         ColorScale { lo, hi, log }
     }
@@ -78,19 +88,32 @@ pub fn heatmap(
     scale: ColorScale,
 ) -> Vec<u8> {
     let coef = scale.coefficients();
+    let (offset, inv) = coef;
     let mut px = vec![0u8; cols * rows * 4];
-    px.par_chunks_exact_mut(cols * 4)
+    px.par_chunks_exact_mut(4 * cols.max(1))
         .enumerate()
         .for_each(|(y, line)| {
             let src = &values[(rows - 1 - y) * cols..][..cols];
-            for (p, &v) in line.chunks_exact_mut(4).zip(src) {
-                let t = scale.normalise_with(coef, v);
-                let c = if t.is_nan() {
-                    NAN_COLOR
-                } else {
-                    lut[lut_index(t)]
-                };
-                p.copy_from_slice(&c);
+            // The common linear scale without the per-value branches of `normalise_with`
+            // (the same arithmetic: t = (v - offset) inv).
+            if !scale.log && inv != 0.0 {
+                for (p, &v) in line.chunks_exact_mut(4).zip(src) {
+                    let t = (v - offset) * inv;
+                    p.copy_from_slice(if t.is_nan() {
+                        &NAN_COLOR
+                    } else {
+                        &lut[lut_index(t)]
+                    });
+                }
+            } else {
+                for (p, &v) in line.chunks_exact_mut(4).zip(src) {
+                    let t = scale.normalise_with(coef, v);
+                    p.copy_from_slice(if t.is_nan() {
+                        &NAN_COLOR
+                    } else {
+                        &lut[lut_index(t)]
+                    });
+                }
             }
         });
     px

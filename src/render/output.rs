@@ -101,12 +101,21 @@ pub fn write_atomic(
 pub fn write_png(path: &Path, rgba: &[u8], width: u32, height: u32) -> Result<(), OutputError> {
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::ImageEncoder;
-    let opaque = rgba.chunks_exact(4).all(|p| p[3] == 255);
+    use rayon::prelude::*;
+    const ROWS: usize = 64;
+    let px = 4 * (width as usize).max(1);
+    let opaque = rgba
+        .par_chunks(px * ROWS)
+        .all(|c| c.chunks_exact(4).all(|p| p[3] == 255));
     let (data, color) = if opaque {
-        let rgb: Vec<u8> = rgba
-            .chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect();
+        let mut rgb = vec![0u8; rgba.len() / 4 * 3];
+        rgb.par_chunks_mut(px / 4 * 3 * ROWS)
+            .zip(rgba.par_chunks(px * ROWS))
+            .for_each(|(o, i)| {
+                for (o, p) in o.chunks_exact_mut(3).zip(i.chunks_exact(4)) {
+                    o.copy_from_slice(&p[..3]);
+                }
+            });
         (std::borrow::Cow::Owned(rgb), image::ExtendedColorType::Rgb8)
     } else {
         (

@@ -25,17 +25,8 @@ impl Canvas {
         if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
             return;
         }
-        let a = (cov.clamp(0.0, 1.0) * c.0[3] as f32 / 255.0).clamp(0.0, 1.0);
-        if a <= 0.0 {
-            return;
-        }
         let i = (y as usize * self.width + x as usize) * 4;
-        for k in 0..3 {
-            let d = self.px[i + k] as f32;
-            self.px[i + k] = (d + (c.0[k] as f32 - d) * a).round() as u8;
-        }
-        let d = self.px[i + 3] as f32;
-        self.px[i + 3] = (d + (255.0 - d) * a).round() as u8;
+        blend_px(&mut self.px[i..i + 4], c, cov);
     }
 
     pub fn get(&self, x: usize, y: usize) -> [u8; 4] {
@@ -215,22 +206,48 @@ impl Canvas {
 
     /// A raster stretched over `rect` by nearest neighbour: destination pixel x takes source
     /// column `floor((x - rect.x + 1/2) * src_w / rect.w)`.
+    /// Draws `src` into `rect`, nearest-neighbour resampled; opaque source pixels are copied
+    /// (what blending them at full coverage gives), others blended. Rows in parallel.
     pub fn image(&mut self, rect: Rect, src: &Raster) {
+        use rayon::prelude::*;
         let (rx, ry) = (rect.x.round() as i64, rect.y.round() as i64);
         let (rw, rh) = (rect.w.round() as i64, rect.h.round() as i64);
         let (sw, sh) = (src.width as i64, src.height as i64);
         if rw <= 0 || rh <= 0 || sw == 0 || sh == 0 {
             return;
         }
-        for dy in 0..rh {
-            let sy = ((2 * dy + 1) * sh / (2 * rh)).min(sh - 1);
-            for dx in 0..rw {
+        let (w, h) = (self.width as i64, self.height as i64);
+        // The destination columns inside the canvas and the source column of each.
+        let cols: Vec<(usize, usize)> = (0..rw)
+            .filter(|dx| (0..w).contains(&(rx + dx)))
+            .map(|dx| {
                 let sx = ((2 * dx + 1) * sw / (2 * rw)).min(sw - 1);
-                let i = ((sy * sw + sx) * 4) as usize;
-                let p = &src.rgba[i..i + 4];
-                self.blend(rx + dx, ry + dy, Rgba([p[0], p[1], p[2], p[3]]), 1.0);
-            }
+                ((rx + dx) as usize, sx as usize)
+            })
+            .collect();
+        let (y0, y1) = (ry.max(0), (ry + rh).min(h));
+        if y0 >= y1 || cols.is_empty() {
+            return;
         }
+        let stride = self.width * 4;
+        let rgba = &src.rgba;
+        self.px[y0 as usize * stride..y1 as usize * stride]
+            .par_chunks_exact_mut(stride)
+            .enumerate()
+            .for_each(|(j, line)| {
+                let dy = y0 + j as i64 - ry;
+                let sy = ((2 * dy + 1) * sh / (2 * rh)).min(sh - 1);
+                let row = &rgba[(sy * sw * 4) as usize..][..(sw * 4) as usize];
+                for &(x, sx) in &cols {
+                    let p = &row[sx * 4..sx * 4 + 4];
+                    let d = &mut line[x * 4..x * 4 + 4];
+                    if p[3] == 255 {
+                        d.copy_from_slice(p);
+                    } else {
+                        blend_px(d, Rgba([p[0], p[1], p[2], p[3]]), 1.0);
+                    }
+                }
+            });
     }
 
     pub fn text(&mut self, t: &Text) {
@@ -256,6 +273,21 @@ impl Canvas {
             }
         }
     }
+}
+
+/// Source-over of `c` at coverage `cov` onto one RGBA8 pixel `d`.
+#[inline]
+fn blend_px(d: &mut [u8], c: Rgba, cov: f32) {
+    let a = (cov.clamp(0.0, 1.0) * c.0[3] as f32 / 255.0).clamp(0.0, 1.0);
+    if a <= 0.0 {
+        return;
+    }
+    // Values stay in [0, 255], so adding 0.5 and truncating rounds (half up).
+    let mix = |d: u8, c: u8| (d as f32 + (c as f32 - d as f32) * a + 0.5) as u8;
+    for k in 0..3 {
+        d[k] = mix(d[k], c.0[k]);
+    }
+    d[3] = mix(d[3], 255);
 }
 
 /// Distance from `p` to the segment a-b.
