@@ -284,8 +284,8 @@ fn blend_px(d: &mut [u8], c: Rgba, cov: f32) {
     }
     // Values stay in [0, 255], so adding 0.5 and truncating rounds (half up).
     let mix = |d: u8, c: u8| (d as f32 + (c as f32 - d as f32) * a + 0.5) as u8;
-    for k in 0..3 {
-        d[k] = mix(d[k], c.0[k]);
+    for (d, &c) in d.iter_mut().zip(&c.0[..3]) {
+        *d = mix(*d, c);
     }
     d[3] = mix(d[3], 255);
 }
