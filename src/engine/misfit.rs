@@ -26,6 +26,7 @@
 
 use rayon::prelude::*;
 
+use super::lanes::{best_isa, Isa};
 use super::Grid;
 use crate::model::interface::{Law, Regime};
 use crate::model::transient::{phis, Solver};
@@ -209,37 +210,159 @@ pub fn misfit_case(law: Law, job: &MisfitJob) -> (f64, u32) {
     best
 }
 
-/// Cases advanced together by one CPU thread: their steps are independent, so the processor
-/// overlaps them (each case alone is a chain of dependent operations). The result of every
-/// case is the same as [`misfit_case`]'s.
-const BLOCK: usize = 8;
+/// Cases advanced together by one CPU thread, in lock-step: the switch-free steps of all of
+/// them are one branch-free pass over arrays, which the compiler turns into vector code
+/// (two AVX-512 registers of f64), and the dependency chains of the cases overlap. The
+/// result of every case is the same as [`misfit_case`]'s, bit for bit (a test checks it).
+const BLOCK: usize = 16;
+
+/// Regime codes of the lanes (`Regime as u8`, as f64 so that the masks stay in vector lanes).
+const LOADING: f64 = Regime::Loading as u8 as f64;
+const LOCKED: f64 = Regime::Locked as u8 as f64;
+const SEPARATED: f64 = Regime::Separated as u8 as f64;
+
+/// The solver state of [`BLOCK`] cases as arrays, and each case's constants (as in
+/// [`Stepper`]). Lanes past the block's cases repeat its first case.
+struct Lanes {
+    f: [f64; BLOCK],
+    p: [f64; BLOCK],
+    p_max: [f64; BLOCK],
+    regime: [f64; BLOCK],
+    kappa: [f64; BLOCK],
+    c: [f64; BLOCK],
+    /// `1 - 1/gamma` (`Law::p_res` is `p_max` times this).
+    keep: [f64; BLOCK],
+    zp1: [f64; BLOCK],
+    hzp2: [f64; BLOCK],
+    p0: [f64; BLOCK],
+    hp1: [f64; BLOCK],
+}
+
+impl Lanes {
+    fn new(sv: &[Stepper; BLOCK]) -> Lanes {
+        let each = |f: &dyn Fn(&Stepper) -> f64| std::array::from_fn(|j| f(&sv[j]));
+        Lanes {
+            f: each(&|s| s.solver.contact.f),
+            p: each(&|s| s.solver.contact.p),
+            p_max: each(&|s| s.solver.contact.p_max),
+            regime: each(&|s| s.solver.contact.regime as u8 as f64),
+            kappa: each(&|s| s.law.kappa),
+            c: each(&|s| s.c),
+            keep: each(&|s| 1.0 - 1.0 / s.law.gamma),
+            zp1: each(&|s| s.zp1),
+            hzp2: each(&|s| s.hzp2),
+            p0: each(&|s| s.p0),
+            hp1: each(&|s| s.hp1),
+        }
+    }
+
+    /// [`Stepper::step`]'s three switch-free cases for every lane at once (the same
+    /// expressions in the same order, so the same numbers); `need[j]` is set where lane `j`
+    /// has a switch (or is elastic) and must take the solver's general step instead.
+    #[inline(always)]
+    fn step(&mut self, h: f64, i0: f64, i1: f64, need: &mut [bool; BLOCK]) {
+        let di = (i1 - i0) / h;
+        for j in 0..BLOCK {
+            let (g0, g1) = (self.c[j] * i0, self.c[j] * di);
+            let ge = g0 + g1 * h;
+            let (f0, reg, pm) = (self.f[j], self.regime[j], self.p_max[j]);
+            // Loading (P 9, P 27): exact exponential step, no switch when g - f < 0 at both
+            // ends (it is monotone on the step).
+            let d0 = g0 - f0;
+            let f1 = f0 + d0 * self.zp1[j] + g1 * self.hzp2[j];
+            let gap = d0 * self.p0[j] + g1 * self.hp1[j];
+            let ok_load = (reg == LOADING)
+                & (d0 < 0.0)
+                & !near(f0, g0)
+                & (gap < 0.0)
+                & !near(f1, g0 + g1 * h);
+            let f_load = f1.min(0.0);
+            let pm_load = pm.max(-f_load / self.kappa[j]);
+            // Locked, gamma = inf (MODEL.md §3): f_t = g while g stays in (virgin, 0).
+            let virgin = -self.kappa[j] * pm;
+            let ok_lock = (reg == LOCKED)
+                & (g0 < 0.0)
+                & (ge < 0.0)
+                & (g0 > virgin)
+                & (ge > virgin)
+                & !near(g0, virgin)
+                & !near(ge, virgin);
+            // Separated: q = p - p_res = q0 + b s + qa s^2 stays below 0 on [0, h].
+            let p_res = pm * self.keep[j];
+            let q0 = self.p[j] - p_res;
+            let (b, qa) = (-2.0 * i0, -di);
+            let ok_sep =
+                (reg == SEPARATED) & (q0 < 0.0) & (q0 + b.max(0.0) * h + qa.max(0.0) * h * h < 0.0);
+            let p_sep = q0 + b * h + qa * h * h + p_res;
+            self.f[j] = if ok_load {
+                f_load
+            } else if ok_lock {
+                ge
+            } else if ok_sep {
+                0.0
+            } else {
+                f0
+            };
+            self.p_max[j] = if ok_load { pm_load } else { pm };
+            self.p[j] = if ok_sep { p_sep } else { self.p[j] };
+            need[j] = !(ok_load | ok_lock | ok_sep);
+        }
+    }
+
+    fn store(&self, j: usize, sv: &mut Stepper) {
+        let c = &mut sv.solver.contact;
+        c.f = self.f[j];
+        c.p = self.p[j];
+        c.p_max = self.p_max[j];
+    }
+
+    fn load(&mut self, j: usize, sv: &Stepper) {
+        let c = &sv.solver.contact;
+        self.f[j] = c.f;
+        self.p[j] = c.p;
+        self.p_max[j] = c.p_max;
+        self.regime[j] = c.regime as u8 as f64;
+    }
+}
 
 /// [`misfit_case`] for up to [`BLOCK`] cases at once, node by node.
+#[inline(always)]
 fn misfit_block(laws: &[Law], job: &MisfitJob, out: &mut [(f64, u32)]) {
     let n = job.incident.len();
     let ns = job.shifts.clamp(1, MAX_SHIFTS);
     let m = laws.len().min(BLOCK);
     let inc = job.incident;
     let (lo, hi) = job.compare;
+    let h = job.h;
     let mut acc = [[0f64; MAX_SHIFTS]; BLOCK];
-    let mut sv: [Stepper; BLOCK] = [Stepper::new(laws[0], job.h); BLOCK];
-    for j in 1..m {
-        sv[j] = Stepper::new(laws[j], job.h);
-    }
+    let mut sv: [Stepper; BLOCK] = std::array::from_fn(|j| Stepper::new(laws[j.min(m - 1)], h));
+    let mut lanes = Lanes::new(&sv);
+    let mut need = [false; BLOCK];
     let mut fr = [0f64; BLOCK];
     for k in 0..n {
         if k == 0 {
-            fr[..m].fill(-inc[0]);
+            fr.fill(-inc[0]);
         } else {
-            let tau0 = (k - 1) as f64 * job.h;
-            for j in 0..m {
-                fr[j] = sv[j].step(tau0, inc[k - 1], inc[k]) - inc[k];
+            let (i0, i1) = (inc[k - 1], inc[k]);
+            lanes.step(h, i0, i1, &mut need);
+            if need.iter().any(|&x| x) {
+                let tau0 = (k - 1) as f64 * h;
+                for j in 0..m {
+                    if need[j] {
+                        lanes.store(j, &mut sv[j]);
+                        sv[j].general(tau0, i0, i1);
+                        lanes.load(j, &sv[j]);
+                    }
+                }
+            }
+            for j in 0..BLOCK {
+                fr[j] = lanes.f[j] - i1;
             }
         }
         if k >= lo && k < hi {
             for s in 0..ns {
                 let y = job.targets[s * n + k];
-                for j in 0..m {
+                for j in 0..BLOCK {
                     let r = fr[j] - y;
                     acc[j][s] += r * r;
                 }
@@ -257,8 +380,38 @@ fn misfit_block(laws: &[Law], job: &MisfitJob, out: &mut [(f64, u32)]) {
     }
 }
 
+/// `misfit_block` compiled for each instruction set (run-time choice, engine::lanes); no
+/// fused multiply-add is introduced, so every path gives the same numbers.
+macro_rules! block_for {
+    ($name:ident, $($feature:literal),*) => {
+        $(#[target_feature(enable = $feature)])*
+        unsafe fn $name(laws: &[Law], job: &MisfitJob, out: &mut [(f64, u32)]) {
+            misfit_block(laws, job, out)
+        }
+    };
+}
+block_for!(block_avx512, "avx512f", "avx512dq");
+block_for!(block_avx2, "avx2");
+
+fn misfit_block_on(isa: Isa, laws: &[Law], job: &MisfitJob, out: &mut [(f64, u32)]) {
+    // SAFETY: `isa` was detected on this CPU (lanes::best_isa).
+    unsafe {
+        match isa {
+            Isa::Avx512 => block_avx512(laws, job, out),
+            Isa::Avx2 => block_avx2(laws, job, out),
+            Isa::Plain => misfit_block(laws, job, out),
+        }
+    }
+}
+
 /// CPU twin of shaders/misfit.wgsl: every case of `job.grid`, in batch order (kappa fastest).
 pub fn misfit(job: &MisfitJob) -> MisfitMap {
+    misfit_on(best_isa(), job)
+}
+
+/// As [`misfit`], on a given instruction set (one of `Isa::available()`), for tests.
+pub fn misfit_on(isa: Isa, job: &MisfitJob) -> MisfitMap {
+    assert!(Isa::available().contains(&isa), "{isa:?} is not available");
     let g = job.grid;
     let kappas = g.kappa.values();
     let mut misfit = vec![0f32; g.len()];
@@ -279,7 +432,7 @@ pub fn misfit(job: &MisfitJob) -> MisfitMap {
                         gamma: job.gamma,
                     })
                     .collect();
-                misfit_block(&laws, job, &mut best);
+                misfit_block_on(isa, &laws, job, &mut best);
                 for (j, b) in best[..ks.len()].iter().enumerate() {
                     m[j0 * BLOCK + j] = b.0 as f32;
                     s[j0 * BLOCK + j] = b.1;
@@ -352,6 +505,48 @@ mod tests {
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             assert!(worst < 1e-12, "{law:?}: {worst}");
+        }
+    }
+
+    #[test]
+    fn lanes_are_the_single_case_kernel_bit_for_bit() {
+        // Every instruction set's block kernel against misfit_case, one case at a time, on a
+        // noisy wave that switches regime often, with gamma = inf and finite (elastic lanes),
+        // a grid whose rows are not a multiple of the block and several shifts.
+        let h = 0.02;
+        let f = wave(400, h);
+        let n = f.len();
+        let mut targets = vec![0.0; 3 * n];
+        for (k, t) in targets.iter_mut().enumerate() {
+            *t = 0.3 * ((k % n) as f64 * h * (1 + k / n) as f64).sin() - 0.2;
+        }
+        for gamma in [f64::INFINITY, 2.5] {
+            let job = MisfitJob {
+                grid: Grid {
+                    kappa: Axis::new(0.05, 500.0, 37, true),
+                    lambda: Axis::new(0.0, 1.2, 5, false),
+                },
+                gamma,
+                h,
+                incident: &f,
+                targets: &targets,
+                shifts: 3,
+                compare: (5, n - 5),
+            };
+            for isa in Isa::available() {
+                let m = misfit_on(isa, &job);
+                for i in 0..job.grid.len() {
+                    let c = crate::engine::Cases::Grid(job.grid).case(i);
+                    let law = Law {
+                        kappa: c.kappa,
+                        lambda: c.lambda,
+                        gamma,
+                    };
+                    let (v, s) = misfit_case(law, &job);
+                    assert_eq!(m.misfit[i], v as f32, "{isa:?} {law:?}");
+                    assert_eq!(m.shift[i], s, "{isa:?} {law:?}");
+                }
+            }
         }
     }
 
