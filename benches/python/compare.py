@@ -7,7 +7,8 @@
    several runs after a warm-up, in cases/s; sweetspot's figure is `sweetspot bench --json`
    (closed_form, cpu). The results of NumPy and Numba are checked against each other.
 2. End to end: `sweetspot map --kappa 1e-2:1e2:2048:log --lambda 0:1:2048 --data m.npy -o m.png`
-   against NumPy + matplotlib doing the same (compute, np.save, imsave), wall time.
+   (the annotated figure, and with --bare the plain grid image) against NumPy + matplotlib
+   doing the same (compute, np.save, imsave), wall time, best of 5 (3 for NumPy).
 """
 import argparse
 import json
@@ -67,10 +68,13 @@ def main():
     # End to end at 2048 x 2048.
     e2e = {}
     with tempfile.TemporaryDirectory() as d:
+        # The issue's command as a user types it (annotated figure, --backend auto), and
         # --bare: the plain grid image, as imsave writes it.
-        cmd = [args.bin, "map", "--bare", "--backend", "cpu", "--kappa", "1e-2:1e2:2048:log", "--lambda", "0:1:2048",
+        cmd = [args.bin, "map", "--kappa", "1e-2:1e2:2048:log", "--lambda", "0:1:2048",
                "--data", os.path.join(d, "m.npy"), "-o", os.path.join(d, "m.png")]
-        e2e["sweetspot"] = best(lambda: subprocess.run(cmd, check=True, capture_output=True), 3)
+        e2e["sweetspot"] = best(lambda: subprocess.run(cmd, check=True, capture_output=True), 5)
+        bare = cmd[:2] + ["--bare"] + cmd[2:]
+        e2e["sweetspot --bare"] = best(lambda: subprocess.run(bare, check=True, capture_output=True), 5)
         try:
             import matplotlib
             matplotlib.use("Agg")
@@ -100,8 +104,9 @@ def main():
     print("map 2048 x 2048 end to end (compute, .npy, .png), seconds:")
     for k, v in e2e.items():
         print(f"  {k:<18} {v:8.3f} s")
-    if len(e2e) == 2:
-        print(f"  numpy+matplotlib / sweetspot {e2e['numpy+matplotlib'] / e2e['sweetspot']:8.2f}x")
+    if "numpy+matplotlib" in e2e:
+        for k in ("sweetspot", "sweetspot --bare"):
+            print(f"  numpy+matplotlib / {k:<16} {e2e['numpy+matplotlib'] / e2e[k]:8.2f}x")
 
 
 if __name__ == "__main__":
