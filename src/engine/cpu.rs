@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::lanes::{closed_form_row, Lambdas};
 use super::mc::{McJob, McSummary};
+use super::transient_lanes::transient_cases;
 use super::{Backend, Batch, Cases, Engine, EngineError};
 use crate::analysis::stats::sketch_bucket;
 use crate::model::drilling::rop_from_energy;
@@ -327,27 +328,41 @@ fn mc_block(job: &McJob, b: u64, w: &mut Worker) {
     }
 }
 
-/// Twin of shaders/transient.wgsl (to come): the time-stepped solver of `batch.model` for
-/// every case. The incident wave's node table is built once per batch (once per row when the
-/// rows sweep the pulse parameter) and shared by all cases; each case keeps only its fixed-size
-/// solver state (plus, with multiple reflections, a per-thread ring buffer reused across cases).
+/// Twin of shaders/transient.wgsl: the time-stepped solver of `batch.model` for every case.
+/// The incident wave's node table is built once per batch (once per row when the rows sweep
+/// the pulse parameter) and shared by all cases. One pass: cases run `LANES` at a time in
+/// lock-step (engine::transient_lanes, the same numbers as `model::transient` per case); with
+/// multiple reflections one by one, with a per-thread ring buffer reused across cases.
 pub fn transient(batch: &Batch, out: &mut [f32]) {
     let m = &batch.model;
     let q = batch.quantity;
-    let eval = |kappa: f64, lambda: f64, inc: &model::Incident, ring: &mut Vec<f64>| -> f32 {
-        let law = Law {
-            kappa,
-            lambda,
-            gamma: m.gamma,
-        };
-        let v = match m.bit {
-            None => q.of_transient(&model::transient(&law, inc, None)),
-            Some(b) => {
-                let d = model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
-                q.of_reflections(&model::reflections(&law, b.tau_b, d, b.stop, ring))
+    let law = |kappa: f64, lambda: f64| Law {
+        kappa,
+        lambda,
+        gamma: m.gamma,
+    };
+    // Cases `kappa_lambda(j)` for j in 0..out.len(), all on `inc`.
+    let run = |out: &mut [f32],
+               kappa_lambda: &dyn Fn(usize) -> (f64, f64),
+               inc: &model::Incident,
+               ring: &mut Vec<f64>| match m.bit {
+        None => transient_cases(
+            out.len(),
+            |j| {
+                let (k, l) = kappa_lambda(j);
+                law(k, l)
+            },
+            inc,
+            |j, t| out[j] = q.of_transient(t) as f32,
+        ),
+        Some(b) => {
+            let d = model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
+            for (j, o) in out.iter_mut().enumerate() {
+                let (k, l) = kappa_lambda(j);
+                let r = model::reflections(&law(k, l), b.tau_b, d, b.stop, ring);
+                *o = q.of_reflections(&r) as f32;
             }
-        };
-        v as f32
+        }
     };
     match &batch.cases {
         Cases::Grid(g) => {
@@ -367,19 +382,20 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
                         Some(_) => (m.lambda, &incidents[row]),
                         None => (g.lambda.value(row), &incidents[0]),
                     };
-                    for (o, &kappa) in line.iter_mut().zip(&kappas) {
-                        *o = eval(kappa, lambda, inc, ring);
-                    }
+                    run(line, &|j| (kappas[j], lambda), inc, ring);
                 },
             );
         }
         Cases::List(list) => {
             let inc = m.pulse.incident(m.steps);
-            out.par_iter_mut()
-                .zip(list.par_iter())
-                .for_each_init(Vec::new, |ring, (o, c)| {
-                    *o = eval(c.kappa, c.lambda, &inc, ring);
+            out.par_chunks_mut(LIST_CHUNK_TRANSIENT)
+                .zip(list.par_chunks(LIST_CHUNK_TRANSIENT))
+                .for_each_init(Vec::new, |ring, (o, cases)| {
+                    run(o, &|j| (cases[j].kappa, cases[j].lambda), &inc, ring);
                 });
         }
     }
 }
+
+/// Cases per task for lists in the time-stepped solver (a few lane groups).
+const LIST_CHUNK_TRANSIENT: usize = 4 * super::transient_lanes::LANES;

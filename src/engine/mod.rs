@@ -11,6 +11,7 @@ pub mod lanes;
 pub mod mc;
 pub mod misfit;
 pub mod select;
+pub mod transient_lanes;
 
 pub use batch::{Batch, Bit, CasePoint, Cases, Grid, Model, Quantity, SolverChoice};
 pub use cpu::CpuEngine;

@@ -45,13 +45,13 @@ pub const MAX_SUBSTEPS: usize = 8;
 const ROOT_ITERS: usize = 64;
 
 /// 1/3 (a product is cheaper than a division in the per-step integrals).
-const THIRD: f64 = 1.0 / 3.0;
+pub(crate) const THIRD: f64 = 1.0 / 3.0;
 
 /// Terms of the phi_4 series.
-const SERIES_TERMS: usize = 22;
+pub(crate) const SERIES_TERMS: usize = 22;
 
 /// `1/n!` for n = 0..25.
-const INV_FACT: [f64; 26] = {
+pub(crate) const INV_FACT: [f64; 26] = {
     let mut t = [1.0; 26];
     let mut n = 1;
     while n < 26 {
@@ -94,8 +94,8 @@ pub fn phis(z: f64) -> [f64; 5] {
 /// the same `z`, so a case computes them once per regime.
 #[derive(Debug, Clone, Copy)]
 pub struct PhiCache {
-    z: f64,
-    phi: [f64; 5],
+    pub(crate) z: f64,
+    pub(crate) phi: [f64; 5],
 }
 
 impl Default for PhiCache {
@@ -166,8 +166,8 @@ impl Tally {
 pub struct Solver {
     pub contact: Contact,
     pub tally: Tally,
-    cache_load: PhiCache,
-    cache_elastic: PhiCache,
+    pub(crate) cache_load: PhiCache,
+    pub(crate) cache_elastic: PhiCache,
 }
 
 /// `f(s)` on a smooth regime with rate `a` (module doc), and its slope.
@@ -557,6 +557,11 @@ pub fn transient(law: &Law, inc: &Incident, mut fr: Option<&mut [f64]>) -> Trans
         }
         k += 1;
     }
+    finish(sv, law, inc)
+}
+
+/// The analytic tail after the last node of `inc`, and the energies of the pass.
+pub(crate) fn finish(mut sv: Solver, law: &Law, inc: &Incident) -> Transient {
     sv.tail(law);
     let t = &sv.tally;
     let frag = law.dissipated(sv.contact.p_max);
