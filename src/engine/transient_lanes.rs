@@ -171,7 +171,7 @@ impl<const L: usize> Lanes<L> {
             for l in 0..L {
                 let (g0, g1) = (c[l] * i0, c[l] * i1);
                 let v = virgin[l];
-                ok &= g0 < 0.0 && g1 < 0.0 && g0 > v && g1 > v && !near(g0, v);
+                ok &= (g0 < 0.0) & (g1 < 0.0) & (g0 > v) & (g1 > v) & !near(g0, v);
             }
             if !ok {
                 break;
@@ -205,12 +205,12 @@ impl<const L: usize> Lanes<L> {
         for l in 0..L {
             let (g0, g1) = (self.c[l] * i0, self.c[l] * i1);
             let v = -self.kappa[l] * self.p_max[l];
-            let ok = self.regime[l] == LOCKED
-                && g0 < 0.0
-                && g1 < 0.0
-                && g0 > v
-                && g1 > v
-                && !near(g0, v);
+            let ok = (self.regime[l] == LOCKED)
+                & (g0 < 0.0)
+                & (g1 < 0.0)
+                & (g0 > v)
+                & (g1 > v)
+                & !near(g0, v);
             let tt = self.i_tt[l] + h * (g0 * g0 + g0 * g1 + g1 * g1) * THIRD;
             let ti = self.i_ti[l] + self.c[l] * h * s_ii * THIRD;
             self.i_tt[l] = if ok { tt } else { self.i_tt[l] };
@@ -265,7 +265,7 @@ impl<const L: usize> Lanes<L> {
         let mut need = [false; L];
         for l in 0..L {
             let r = self.regime[l];
-            need[l] = !hit[l] && !done[l] && (r == LOADING || r == ELASTIC);
+            need[l] = !hit[l] & !done[l] & ((r == LOADING) | (r == ELASTIC));
         }
         if need.iter().any(|&x| x) {
             let fresh = phis_lanes(&z, &need);
@@ -275,6 +275,7 @@ impl<const L: usize> Lanes<L> {
                 }
             }
         }
+        let (mut ok, mut fnew, mut d_ti, mut d_tt) = ([false; L], [0.0; L], [0.0; L], [0.0; L]);
         for l in 0..L {
             let loading = self.regime[l] == LOADING;
             let elastic = self.regime[l] == ELASTIC;
@@ -301,46 +302,51 @@ impl<const L: usize> Lanes<L> {
             // Loading stays (Law::resolve) and has no peak inside: g - f < 0 at the end,
             // beyond rounding (module doc).
             let tol = 1e-12 * (f0.abs() + g0.abs() + (g1 * len).abs());
-            let load_ok = loading
-                && f0 > g0
-                && !near(f0, g0)
-                && (g1 <= 0.0 || (g0 + g1 * len) - f1 < -tol);
+            let load_ok =
+                loading & (f0 > g0) & !near(f0, g0) & ((g1 <= 0.0) | ((g0 + g1 * len) - f1 < -tol));
             // Elastic stays (Law::resolve: no separation, no return to the virgin curve), its
             // end force is inside [virgin, 0] and it has no interior extremum (-a D0/g1 <= 0).
             let na = -a * d0;
-            let no_extremum = g1 == 0.0 || na == 0.0 || (na < 0.0 && g1 > 0.0) || (na > 0.0 && g1 < 0.0);
-            let separates = f0 >= 0.0 && (g0 > 0.0 || (g0 == 0.0 && g1 > 0.0));
-            let reloads =
-                f0 <= virgin && ((f0 > g0 && !near(f0, g0)) || (near(f0, g0) && g1 < 0.0));
+            let no_extremum =
+                (g1 == 0.0) | (na == 0.0) | ((na < 0.0) & (g1 > 0.0)) | ((na > 0.0) & (g1 < 0.0));
+            let separates = (f0 >= 0.0) & ((g0 > 0.0) | ((g0 == 0.0) & (g1 > 0.0)));
+            let tie = near(f0, g0);
+            let reloads = (f0 <= virgin) & (((f0 > g0) & !tie) | (tie & (g1 < 0.0)));
             let el_ok = elastic
-                && !separates
-                && !reloads
-                && !(f1 > 0.0)
-                && !(f1 < virgin && !near(f1, virgin))
-                && no_extremum;
-            let ok = !done[l] && (load_ok || el_ok);
-            let fnew = f1.min(0.0);
-            let peak = -fnew > self.ft_max[l];
-            let ti = self.i_ti[l] + i_ti;
-            let tt = self.i_tt[l] + (c * i_ti - 0.5 * (f0 + f1) * df_over_a);
+                & !separates
+                & !reloads
+                & !(f1 > 0.0)
+                & !((f1 < virgin) & !near(f1, virgin))
+                & no_extremum;
+            ok[l] = !done[l] & (load_ok | el_ok);
+            fnew[l] = f1.min(0.0);
+            d_ti[l] = i_ti;
+            d_tt[l] = c * i_ti - 0.5 * (f0 + f1) * df_over_a;
+        }
+        // Commit where a fast path was taken (separate loop: plain selects, which vectorise).
+        for l in 0..L {
+            let ok = ok[l];
+            let loading = self.regime[l] == LOADING;
+            let elastic = self.regime[l] == ELASTIC;
+            let fnew = fnew[l];
+            let peak = ok & (-fnew > self.ft_max[l]);
+            let ti = self.i_ti[l] + d_ti[l];
+            let tt = self.i_tt[l] + d_tt[l];
             self.i_ti[l] = if ok { ti } else { self.i_ti[l] };
             self.i_tt[l] = if ok { tt } else { self.i_tt[l] };
             self.f[l] = if ok { fnew } else { self.f[l] };
             let lo = self.f_lo[l].min(fnew);
-            self.f_lo[l] = if ok && loading { lo } else { self.f_lo[l] };
-            self.ft_max[l] = if ok && peak { -fnew } else { self.ft_max[l] };
-            self.tau_max[l] = if ok && peak {
-                tau_end
-            } else {
-                self.tau_max[l]
-            };
+            self.f_lo[l] = if ok & loading { lo } else { self.f_lo[l] };
+            self.ft_max[l] = if peak { -fnew } else { self.ft_max[l] };
+            self.tau_max[l] = if peak { tau_end } else { self.tau_max[l] };
             // The cache Solver::step would have filled.
-            let store = ok && !hit[l];
-            self.zl[l] = if store && loading { z } else { self.zl[l] };
-            self.ze[l] = if store && elastic { z } else { self.ze[l] };
+            let store = ok & !hit[l];
+            let (sl, se) = (store & loading, store & elastic);
+            self.zl[l] = if sl { z[l] } else { self.zl[l] };
+            self.ze[l] = if se { z[l] } else { self.ze[l] };
             for j in 0..5 {
-                self.pl[j][l] = if store && loading { p[j] } else { self.pl[j][l] };
-                self.pe[j][l] = if store && elastic { p[j] } else { self.pe[j][l] };
+                self.pl[j][l] = if sl { ph[j][l] } else { self.pl[j][l] };
+                self.pe[j][l] = if se { ph[j][l] } else { self.pe[j][l] };
             }
             done[l] |= ok;
         }
@@ -555,7 +561,10 @@ mod tests {
         ] {
             let inc = p.incident(Steps::Fixed(2000));
             let (_, slow) = run_counted(&laws(gamma, 0.3), &inc);
-            assert!(slow <= 4 * LANES, "{p:?} gamma {gamma}: {slow} slow case-steps");
+            assert!(
+                slow <= 4 * LANES,
+                "{p:?} gamma {gamma}: {slow} slow case-steps"
+            );
         }
     }
 
