@@ -41,7 +41,8 @@ pub fn model_eta(model: &Model, incident: &crate::model::Incident, kappa: f64, l
         None => crate::model::transient(&law, incident, None).eta,
         Some(b) => {
             let d = crate::model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
-            crate::model::reflections(&law, b.tau_b, d, b.stop, &mut Vec::new()).eta_total
+            crate::model::reflections(&law, b.tau_b, d, b.stop, &mut crate::model::BitRing::new())
+                .eta_total
         }
     }
 }

@@ -5,7 +5,7 @@ use serde_json::json;
 
 use super::args::{non_negative, positive};
 use super::model_args::ModelArgs;
-use crate::model::{closed_form, reflections, transient, Law, Physical, Steps};
+use crate::model::{closed_form, reflections, transient, BitRing, Law, Physical, Steps};
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -171,7 +171,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         (c.ft_max, c.eta)
     } else if let Some(bit) = model.bit {
         let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
-        let mut ring = Vec::new();
+        let mut ring = BitRing::new();
         let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
         out = json!({
             "kappa": kappa,

@@ -345,7 +345,7 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
     let run = |out: &mut [f32],
                kappa_lambda: &dyn Fn(usize) -> (f64, f64),
                inc: &model::Incident,
-               ring: &mut Vec<f64>| match m.bit {
+               ring: &mut model::BitRing| match m.bit {
         None => transient_cases(
             out.len(),
             |j| {
@@ -376,7 +376,7 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
                 None => vec![m.pulse.incident(m.steps)],
             };
             out.par_chunks_mut(g.kappa.n).enumerate().for_each_init(
-                Vec::new,
+                model::BitRing::new,
                 |ring, (row, line)| {
                     let (lambda, inc) = match &m.pulse_axis {
                         Some(_) => (m.lambda, &incidents[row]),
@@ -390,7 +390,7 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             let inc = m.pulse.incident(m.steps);
             out.par_chunks_mut(LIST_CHUNK_TRANSIENT)
                 .zip(list.par_chunks(LIST_CHUNK_TRANSIENT))
-                .for_each_init(Vec::new, |ring, (o, cases)| {
+                .for_each_init(model::BitRing::new, |ring, (o, cases)| {
                     run(o, &|j| (cases[j].kappa, cases[j].lambda), &inc, ring);
                 });
         }

@@ -14,5 +14,5 @@ pub use drilling::{Rig, StiffnessLaw, WobPoint};
 pub use groups::{Physical, Scaled};
 pub use interface::{Contact, Law, Regime};
 pub use pulse::{Incident, Pulse, PulseSpec, Steps};
-pub use reflections::{reflections, Reflections, Stop};
+pub use reflections::{reflections, BitRing, Reflections, Stop};
 pub use transient::{reflected_wave, transient, Transient};

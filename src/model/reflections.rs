@@ -17,19 +17,26 @@
 //! the force jumping to `2 f_u - v_h < 0`.
 //! The first pass, before anything has come back, is `f_i = -e^-tau`: the paper's model.
 //!
+//! The waves in the bit are kept step by step: linear between the nodes, plus the jumps
+//! inside a step at their exact times. Jumps arise where the hammer comes back onto the bit
+//! (the down-going force jumps from `-f_u` to `f_u - v_h`) and travel on: the interface passes
+//! a jump of `f_i` on to `f_r`, the hammer one of `f_u` to `f_d`. Each is a node of the wave
+//! (its time, the value on either side), so a wave is piecewise linear with nodes where
+//! it jumps and second-order accurate in the step between them (kinks, such as separation,
+//! cost only O(h^2)). Rigid unloading (gamma = inf) re-contacting inside an interface step
+//! also makes f_t jump there; that jump is not located (the interface's sub-steps are not
+//! reported) and stays first order.
+//!
 //! Energy (units of the impact energy `m_h V0^2/2`): the interface is exact for the linear
-//! incident wave it is given ([`super::transient`]) and the hammer is exact for the linear
-//! up-going wave, but the waves in the bit are kept as node samples, linear in between, so the
-//! energy of the wave a boundary emits and that of its samples differ: by O(h^2) for smooth
-//! waves, by O(h) where the hammer comes back onto the bit inside a step (the force jumps
-//! there and node samples smear the jump over one step; so do jumps of a rigid-unloading
-//! interface, gamma = inf, at re-contact).
+//! incident pieces it is given ([`super::transient`]) and the hammer is exact for the linear
+//! up-going pieces, but the waves they emit are stored as node values, linear in between, so
+//! the energy of the wave a boundary emits and that of its stored pieces differ, by O(h^2).
 //! That difference is summed exactly, step by step (`defect`), so that
 //! `eta_total + rebound + residual + defect = 1` holds to rounding with every term computed
 //! on its own: the interface's work from its time integrals and memory, the hammer's kinetic
-//! energy from its velocity, the bit's energy from the samples still in the ring. The defect
-//! vanishes as the steps shrink (first order where there are such jumps). Keeping the jump
-//! position in the ring (one more breakpoint per step) would make it second order throughout.
+//! energy from its velocity, the bit's energy from the pieces still in flight.
+
+use std::collections::VecDeque;
 
 use super::interface::Law;
 use super::transient::{phis, Solver};
@@ -107,19 +114,90 @@ fn lin2(h: f64, a: f64, b: f64) -> f64 {
     h * (a * a + a * b + b * b) / 3.0
 }
 
+/// A jump of a wave in the bit inside step `step`, at `s` into the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Jump {
+    step: usize,
+    s: f64,
+    left: f64,
+    right: f64,
+}
+
+/// The bit: the up-going wave `f_r` of the last round trip, step by step (module doc).
+/// Reuse one across cases to avoid allocation.
+#[derive(Debug, Clone, Default)]
+pub struct BitRing {
+    /// Slot `j % d`: step `j`'s value just after its start and just before its end.
+    ends: Vec<f64>,
+    /// The jumps inside steps, oldest first (emitted and absorbed in time order).
+    jumps: VecDeque<Jump>,
+}
+
+impl BitRing {
+    pub fn new() -> Self {
+        BitRing::default()
+    }
+}
+
+/// Most pieces of one step of a wave; a jump beyond them is smeared over its piece (the
+/// energy defect accounts for it), which never happens with a handful of jumps per trip.
+const MAX_PIECES: usize = 8;
+
+/// One step of a wave: linear pieces between jumps. Piece `i` runs over `[s[i], s[i+1]]`
+/// (`s[0] = 0`, `s[n] = h`) from `a[i]` (right limit) to `b[i]` (left limit).
+#[derive(Debug, Clone, Copy)]
+struct Pieces {
+    n: usize,
+    s: [f64; MAX_PIECES + 1],
+    a: [f64; MAX_PIECES],
+    b: [f64; MAX_PIECES],
+}
+
+impl Pieces {
+    /// A wave starting at `a` (its end still to be set with `end`).
+    fn start(a: f64) -> Self {
+        let mut p = Pieces {
+            n: 1,
+            s: [0.0; MAX_PIECES + 1],
+            a: [0.0; MAX_PIECES],
+            b: [0.0; MAX_PIECES],
+        };
+        p.a[0] = a;
+        p
+    }
+
+    /// A jump from `left` to `right` at `s` (inside the step).
+    fn jump(&mut self, s: f64, left: f64, right: f64) {
+        if self.n == MAX_PIECES || s <= self.s[self.n - 1] {
+            return;
+        }
+        self.b[self.n - 1] = left;
+        self.s[self.n] = s;
+        self.a[self.n] = right;
+        self.n += 1;
+    }
+
+    /// Ends the step at `h` with the left limit `b`.
+    fn end(&mut self, h: f64, b: f64) {
+        self.s[self.n] = h;
+        self.b[self.n - 1] = b;
+    }
+
+    /// `int f^2` over the step, exact for the pieces.
+    fn energy(&self) -> f64 {
+        (0..self.n)
+            .map(|i| lin2(self.s[i + 1] - self.s[i], self.a[i], self.b[i]))
+            .sum()
+    }
+}
+
 /// Runs the hammer, bit and interface for `tau_b` with `d` steps per round trip. `ring` is
-/// the caller's scratch (resized to `2 d`; reuse it across cases to avoid allocation).
-pub fn reflections(
-    law: &Law,
-    tau_b: f64,
-    d: usize,
-    stop: Stop,
-    ring: &mut Vec<f64>,
-) -> Reflections {
+/// the caller's scratch (reuse it across cases to avoid allocation).
+pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRing) -> Reflections {
     let h = tau_b / d as f64;
-    // Slot j % d holds interval j of f_r: (right limit at node j, left limit at node j+1).
-    ring.clear();
-    ring.resize(2 * d, 0.0);
+    ring.ends.clear();
+    ring.ends.resize(2 * d, 0.0);
+    ring.jumps.clear();
     let mut bri = Solver::new();
     let mut hammer = Hammer {
         v: 1.0,
@@ -139,27 +217,61 @@ pub fn reflections(
     let e_phi = phis(h); // the hammer's rate is 1: full steps share these
     for _ in 0..max_passes {
         for _ in 0..d {
-            // The up-going wave at the top over [k, k+1]: interval k - d of f_r (nothing
-            // before the front, which arrives at node d).
+            // The up-going wave at the top over [k, k+1]: step k - d of f_r (nothing before
+            // the front, which arrives at node d), with its jumps.
             let slot = k % d;
-            let (u0, u1) = if k >= d {
-                (ring[2 * slot], ring[2 * slot + 1])
+            let mut up = if k >= d {
+                Pieces::start(ring.ends[2 * slot])
             } else {
-                (0.0, 0.0)
+                Pieces::start(0.0)
             };
-            // Right limits at node k: the waves may jump at a node (the front's arrival).
-            let fd0 = if hammer.contact { u0 - hammer.v } else { -u0 };
-            let (fd1, emitted) = hammer_step(&mut hammer, h, u0, u1, &e_phi);
-            defect += emitted - lin2(h, fd0, fd1);
-            // The interface over [k, k+1] with f_i linear from fd0 to fd1.
-            law.resolve(&mut bri.contact, fd0, (fd1 - fd0) / h);
-            let fr0 = bri.contact.f - fd0;
+            while let Some(j) = ring.jumps.front().copied() {
+                if k < d || j.step != k - d {
+                    break;
+                }
+                ring.jumps.pop_front();
+                up.jump(j.s, j.left, j.right);
+            }
+            up.end(h, if k >= d { ring.ends[2 * slot + 1] } else { 0.0 });
+            // The hammer: the down-going wave with its jumps (module doc).
+            let (down, emitted) = hammer_wave(&mut hammer, h, &up, &e_phi);
+            defect += emitted - down.energy();
+            // The interface, piece by piece of f_i = f_d: f_r with the same jumps.
             let refl0 = bri.tally.reflected();
-            let ft1 = bri.step(law, k as f64 * h, h, fd0, fd1);
-            let fr1 = ft1 - fd1;
-            defect += (bri.tally.reflected() - refl0) - lin2(h, fr0, fr1);
-            ring[2 * slot] = fr0;
-            ring[2 * slot + 1] = fr1;
+            let mut fr = Pieces::start(0.0);
+            let mut first = true;
+            for i in 0..down.n {
+                let (s0, s1) = (down.s[i], down.s[i + 1]);
+                let (a, b) = (down.a[i], down.b[i]);
+                let len = s1 - s0;
+                if !(len > 0.0) {
+                    continue;
+                }
+                law.resolve(&mut bri.contact, a, (b - a) / len);
+                let r0 = bri.contact.f - a;
+                let ft1 = bri.step(law, k as f64 * h + s0, len, a, b);
+                if first {
+                    fr.a[0] = r0;
+                    first = false;
+                } else {
+                    let left = fr.b[fr.n - 1];
+                    fr.jump(s0, left, r0);
+                }
+                fr.b[fr.n - 1] = ft1 - b;
+            }
+            let last = fr.b[fr.n - 1];
+            fr.end(h, last);
+            defect += (bri.tally.reflected() - refl0) - fr.energy();
+            ring.ends[2 * slot] = fr.a[0];
+            ring.ends[2 * slot + 1] = fr.b[fr.n - 1];
+            for i in 1..fr.n {
+                ring.jumps.push_back(Jump {
+                    step: k,
+                    s: fr.s[i],
+                    left: fr.b[i - 1],
+                    right: fr.a[i],
+                });
+            }
             k += 1;
         }
         let rad = bri.tally.radiated(law);
@@ -194,20 +306,69 @@ pub fn reflections(
     }
 }
 
-/// Energy of the up-going intervals not yet absorbed at the top: `k - d .. k`.
-fn bit_energy(ring: &[f64], k: usize, d: usize, h: f64) -> f64 {
+/// Energy of the up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps.
+fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
     let mut e = 0.0;
+    let mut jumps = ring.jumps.iter().peekable();
     for j in k.saturating_sub(d)..k {
         let slot = j % d;
-        e += lin2(h, ring[2 * slot], ring[2 * slot + 1]);
+        let mut p = Pieces::start(ring.ends[2 * slot]);
+        while let Some(x) = jumps.next_if(|x| x.step <= j) {
+            if x.step == j {
+                p.jump(x.s, x.left, x.right);
+            }
+        }
+        p.end(h, ring.ends[2 * slot + 1]);
+        e += p.energy();
     }
     e
 }
 
-/// Advances the hammer over one step with the up-going wave linear from `u0` to `u1`.
-/// Returns the down-going wave at the step's end and the exact energy it carried into the
-/// bit over the step, `int f_d^2` (module doc). `full` holds the phi functions of `z = h`.
-fn hammer_step(hm: &mut Hammer, h: f64, u0: f64, u1: f64, full: &[f64; 5]) -> (f64, f64) {
+/// The down-going wave the hammer emits over a step, given the up-going pieces `up`: right
+/// limit `u - v_h` in contact, `-u` separated (or separating at once, `2u - v_h > 0`).
+fn down_of(hm: &Hammer, u: f64) -> f64 {
+    if hm.contact && 2.0 * u - hm.v <= 0.0 {
+        u - hm.v
+    } else {
+        -u
+    }
+}
+
+/// The hammer over one step of the up-going wave `up`: the down-going wave, with a jump where
+/// `up` jumps and where the hammer comes back onto the bit, and the exact energy it carried
+/// into the bit, `int f_d^2`. `full` holds the phi functions of `z = h`.
+fn hammer_wave(hm: &mut Hammer, h: f64, up: &Pieces, full: &[f64; 5]) -> (Pieces, f64) {
+    let mut down = Pieces::start(down_of(hm, up.a[0]));
+    let mut emitted = 0.0;
+    let mut left = down.a[0];
+    for i in 0..up.n {
+        let (s0, s1) = (up.s[i], up.s[i + 1]);
+        if i > 0 {
+            down.jump(s0, left, down_of(hm, up.a[i]));
+        }
+        if s1 > s0 {
+            emitted += hammer_step(hm, s0, s1 - s0, h, up.a[i], up.b[i], full, &mut down);
+        }
+        left = if hm.contact { up.b[i] - hm.v } else { -up.b[i] };
+    }
+    down.end(h, left);
+    (down, emitted)
+}
+
+/// Advances the hammer over `[off, off + h]` of a step of length `step` with the up-going
+/// wave linear from `u0` to `u1`; re-contacts go into `down` as jumps. Returns the exact
+/// energy the down-going wave carried into the bit over it, `int f_d^2` (module doc).
+#[allow(clippy::too_many_arguments)]
+fn hammer_step(
+    hm: &mut Hammer,
+    off: f64,
+    h: f64,
+    step: f64,
+    u0: f64,
+    u1: f64,
+    full: &[f64; 5],
+    down: &mut Pieces,
+) -> f64 {
     let du = (u1 - u0) / h;
     let mut s = 0.0;
     let mut emitted = 0.0;
@@ -236,7 +397,7 @@ fn hammer_step(hm: &mut Hammer, h: f64, u0: f64, u1: f64, full: &[f64; 5]) -> (f
                     sep = true;
                 }
             }
-            let p = if len == h { *full } else { phis(len) };
+            let p = if len == step { *full } else { phis(len) };
             let f1 = if sep { 0.0 } else { f0 + drive * len * p[1] };
             let u_end = u0 + du * (s + len);
             let v1 = 2.0 * u_end - f1;
@@ -270,13 +431,15 @@ fn hammer_step(hm: &mut Hammer, h: f64, u0: f64, u1: f64, full: &[f64; 5]) -> (f
             if touch && 2.0 * u_end - hm.v <= 0.0 {
                 hm.contact = true;
                 hm.recontacts += 1;
+                // The down-going force jumps from -f_u to f_u - v_h: a node of the wave.
+                if off + s + len < step {
+                    down.jump(off + s + len, -u_end, u_end - hm.v);
+                }
             }
             s += len;
         }
     }
-    let u1 = u0 + du * h;
-    let fd1 = if hm.contact { u1 - hm.v } else { -u1 };
-    (fd1, emitted)
+    emitted
 }
 
 #[cfg(test)]
@@ -299,7 +462,7 @@ mod tests {
     fn energy_balances_across_passes() {
         // eta_total (interface: time integrals + memory) + rebound (hammer velocity) +
         // residual (ring samples + stored) + defect (summed sampling difference) = 1.
-        let mut ring = Vec::new();
+        let mut ring = BitRing::new();
         for (kappa, lambda, gamma) in [
             (1.0, 0.0, INF),
             (0.2, 0.3, INF),
@@ -327,30 +490,64 @@ mod tests {
     }
 
     #[test]
-    fn the_sampling_defect_and_the_efficiency_converge_with_the_step() {
-        // Smooth waves are sampled at second order; a re-contact of the hammer inside a
-        // step puts a jump into the down-going wave that node samples smear over one step,
-        // which is first order: halving the step must shrink the defect and
-        // the change in eta_total 2.5x over two halvings (first order: 2x and 4x, less a
-        // pre-asymptotic spread).
-        let mut ring = Vec::new();
+    fn the_efficiency_converges_at_second_order_across_passes() {
+        // Every piece of the stepping is exact or second order in h (module doc: the jumps
+        // of the waves are nodes, kinks cost h^2), so eta_total(h) = E + C h^2 + O(h^3).
+        // The reference removes the h^2 term from two fine runs (Richardson):
+        // E ~ (4 eta(h_f) - eta(2 h_f))/3 with h_f 32x finer than the finest run tested, whose
+        // own error, O(h_f^3), is negligible beside C h^2. Halving h must then shrink the
+        // error at least 3.5x (4x asymptotically). In each case the hammer separates and
+        // comes back onto the bit, and the jump at re-contact reaches the rock within the
+        // passes: smeared over a step (no node), these errors shrink only 0.2x to 2.5x per
+        // halving, at 10 to 100 times the size.
+        let mut ring = BitRing::new();
+        for (l, tau_b) in [
+            (law(2.0, 0.2, 3.0), 2.5),
+            (law(5.0, 0.5, 1.5), 4.0),
+            (law(20.0, 0.05, 1.2), 2.5),
+            (law(0.5, 0.3, 1.0), 1.0),
+            (law(1.0, 0.1, 2.0), 2.5),
+        ] {
+            let run =
+                |d: usize, ring: &mut BitRing| reflections(&l, tau_b, d, Stop::Passes(10), ring);
+            let reference =
+                (4.0 * run(12_800, &mut ring).eta_total - run(6_400, &mut ring).eta_total) / 3.0;
+            let runs: Vec<Reflections> =
+                [100, 200, 400].iter().map(|&d| run(d, &mut ring)).collect();
+            assert!(
+                runs.iter().all(|r| r.recontacts >= 1 && r.separations >= 1),
+                "{l:?}: separation and re-contact exercised"
+            );
+            let errs: Vec<f64> = runs
+                .iter()
+                .map(|r| (r.eta_total - reference).abs())
+                .collect();
+            for w in errs.windows(2) {
+                assert!(w[0] / w[1] >= 3.5, "{l:?} tau_b {tau_b}: errors {errs:?}");
+            }
+            for r in &runs {
+                let sum = r.eta_total + r.rebound + r.residual + r.defect;
+                assert!((sum - 1.0).abs() < 1e-9, "{l:?}: {r:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_sampling_defect_is_second_order() {
+        // The defect (energy emitted less energy of the stored pieces) of each step is
+        // O(h^3) for piecewise-linear storage with the jumps as nodes, O(h^2) per jump
+        // without: summed over the steps, second order.
+        let mut ring = BitRing::new();
         for l in [law(2.0, 0.2, 3.0), law(5.0, 0.5, 1.5), law(0.5, 0.3, 1.0)] {
             let runs: Vec<Reflections> = [100, 200, 400, 800]
                 .iter()
                 .map(|&d| reflections(&l, 4.0, d, Stop::Passes(4), &mut ring))
                 .collect();
-            assert!(
-                runs.iter().all(|r| r.recontacts >= 1),
-                "{l:?}: re-contact exercised"
-            );
+            assert!(runs.iter().all(|r| r.recontacts >= 1), "{l:?}");
             for w in runs.windows(2) {
-                assert!(w[0].defect.abs() / w[1].defect.abs() >= 1.5, "{l:?}");
+                let q = w[0].defect.abs() / w[1].defect.abs();
+                assert!(q >= 3.5, "{l:?}: defect ratio {q}");
             }
-            let d: Vec<f64> = runs
-                .windows(2)
-                .map(|w| (w[1].eta_total - w[0].eta_total).abs())
-                .collect();
-            assert!(d[0] / d[2] >= 2.5, "{l:?}: {d:?}");
         }
     }
 
@@ -359,7 +556,7 @@ mod tests {
         // Until the reflected wave returns (tau < tau_b) the hammer sees nothing and emits
         // -e^-tau: pass 1 is the paper's model truncated at tau_b, whose remainder for a long
         // bit is below e^-tau_b of the energy. Same steps on both sides: h = tau_b/D.
-        let mut ring = Vec::new();
+        let mut ring = BitRing::new();
         let tau_b = 30.0;
         let d = 15_000;
         for (kappa, lambda) in [(1.0, 0.0), (0.3, 0.5), (10.0, 0.2)] {
@@ -384,7 +581,7 @@ mod tests {
         // pushes the hammer away: the top force 2 f_u - v_h turns tensile and the hammer
         // separates with an upward velocity: a rebound. With lambda = 0 and gamma = 1 nothing is
         // lost at the interface, so all energy ends as rebound and bit residual.
-        let mut ring = Vec::new();
+        let mut ring = BitRing::new();
         let l = law(1e3, 0.0, 1.0);
         let r = reflections(&l, 2.0, 1000, Stop::Passes(3), &mut ring);
         assert!(r.eta_total.abs() < 1e-12, "{r:?}");
