@@ -19,6 +19,10 @@
 //! and Rust contracts nothing into fused multiply-adds, so each case's numbers are those of
 //! `model::transient` to the bit, on every instruction set (tested).
 
+// Loops over lane indices are the form that vectorises across the arrays of the state; the
+// negated comparisons keep `Solver::step`'s own tests, NaN included.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::model::interface::{near, Contact, Law, Regime};
 use crate::model::pulse::Incident;
 use crate::model::transient::{

@@ -244,7 +244,7 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                 let (s0, s1) = (down.s[i], down.s[i + 1]);
                 let (a, b) = (down.a[i], down.b[i]);
                 let len = s1 - s0;
-                if !(len > 0.0) {
+                if len <= 0.0 || len.is_nan() {
                     continue;
                 }
                 law.resolve(&mut bri.contact, a, (b - a) / len);
