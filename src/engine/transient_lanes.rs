@@ -31,8 +31,11 @@ use crate::model::transient::{
 
 use super::lanes::Isa;
 
-/// Cases advanced together (two AVX-512 vectors of f64).
-pub const LANES: usize = 16;
+/// Cases advanced together (four AVX-512 vectors of f64: enough independent chains to hide
+/// the latency of the per-step sums and of the phi series).
+pub const LANES: usize = 32;
+/// The group size for the last few cases of a row (less padding).
+pub const TAIL_LANES: usize = 8;
 
 const LOADING: u64 = Regime::Loading as u64;
 const ELASTIC: u64 = Regime::Elastic as u64;
@@ -441,8 +444,8 @@ macro_rules! lanes_kernel {
     ($name:ident, $($feature:literal),*) => {
         #[allow(clippy::missing_safety_doc)]
         $(#[target_feature(enable = $feature)])*
-        unsafe fn $name(laws: &[Law; LANES], inc: &Incident) -> [Transient; LANES] {
-            run::<LANES>(laws, inc)
+        unsafe fn $name<const L: usize>(laws: &[Law; L], inc: &Incident) -> [Transient; L] {
+            run::<L>(laws, inc)
         }
     };
 }
@@ -452,12 +455,16 @@ lanes_kernel!(lanes_avx2, "avx2", "fma");
 lanes_kernel!(lanes_plain,);
 
 /// `model::transient(&laws[j], inc, None)` for each `j`, on the best instruction set here.
-pub fn transient_lanes(laws: &[Law; LANES], inc: &Incident) -> [Transient; LANES] {
+pub fn transient_lanes<const L: usize>(laws: &[Law; L], inc: &Incident) -> [Transient; L] {
     transient_lanes_on(super::lanes::best_isa(), laws, inc)
 }
 
 /// As `transient_lanes`, on a given instruction set (one of `Isa::available()`).
-pub fn transient_lanes_on(isa: Isa, laws: &[Law; LANES], inc: &Incident) -> [Transient; LANES] {
+pub fn transient_lanes_on<const L: usize>(
+    isa: Isa,
+    laws: &[Law; L],
+    inc: &Incident,
+) -> [Transient; L] {
     assert!(
         Isa::available().contains(&isa),
         "{isa:?} is not available on this CPU"
@@ -472,8 +479,24 @@ pub fn transient_lanes_on(isa: Isa, laws: &[Law; LANES], inc: &Incident) -> [Tra
     }
 }
 
-/// Fills `out[j]` with `pick(model::transient(&law_of(j), inc, None))` for every `j`, `LANES`
-/// cases at a time (the last group padded with its last case).
+/// Cases `j0 .. j0 + m` (`m <= L`) in one group of `L` (padded with the last case).
+fn group<const L: usize>(
+    j0: usize,
+    m: usize,
+    law_of: &impl Fn(usize) -> Law,
+    inc: &Incident,
+    put: &mut impl FnMut(usize, &Transient),
+) {
+    let laws: [Law; L] = std::array::from_fn(|j| law_of(j0 + j.min(m - 1)));
+    let r = transient_lanes(&laws, inc);
+    for (j, t) in r.iter().enumerate().take(m) {
+        put(j0 + j, t);
+    }
+}
+
+/// Fills `out[j]` with `pick(model::transient(&law_of(j), inc, None))` for every `j`: groups
+/// of `LANES` cases, the rest in groups of `TAIL_LANES` (the last one padded with its last
+/// case).
 pub fn transient_cases(
     n: usize,
     law_of: impl Fn(usize) -> Law,
@@ -482,13 +505,15 @@ pub fn transient_cases(
 ) {
     let mut j0 = 0;
     while j0 < n {
-        let m = (n - j0).min(LANES);
-        let laws: [Law; LANES] = std::array::from_fn(|j| law_of(j0 + j.min(m - 1)));
-        let r = transient_lanes(&laws, inc);
-        for (j, t) in r.iter().enumerate().take(m) {
-            put(j0 + j, t);
+        let m = n - j0;
+        if m >= LANES {
+            group::<LANES>(j0, LANES, &law_of, inc, &mut put);
+            j0 += LANES;
+        } else {
+            let m = m.min(TAIL_LANES);
+            group::<TAIL_LANES>(j0, m, &law_of, inc, &mut put);
+            j0 += m;
         }
-        j0 += m;
     }
 }
 
@@ -542,6 +567,11 @@ mod tests {
                     for lambda in [0.0, 0.5] {
                         let ls = laws(gamma, lambda);
                         let got = transient_lanes_on(isa, &ls, inc);
+                        let tail: [Law; TAIL_LANES] = std::array::from_fn(|j| ls[3 * j]);
+                        let got_tail = transient_lanes_on(isa, &tail, inc);
+                        for (l, g) in tail.iter().zip(&got_tail) {
+                            assert_eq!(*g, transient(l, inc, None), "{isa:?} {l:?}");
+                        }
                         for (l, g) in ls.iter().zip(&got) {
                             let want = transient(l, inc, None);
                             assert_eq!(*g, want, "{isa:?} {l:?} {} nodes", inc.t.len());
@@ -580,7 +610,7 @@ mod tests {
             lambda: 0.3,
             gamma: f64::INFINITY,
         };
-        let n = 2 * LANES + 3;
+        let n = 2 * LANES + TAIL_LANES + 3;
         let mut out = vec![f64::NAN; n];
         transient_cases(n, law_of, &inc, |j, t| out[j] = t.eta);
         for (j, &e) in out.iter().enumerate() {
