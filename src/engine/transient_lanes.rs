@@ -25,9 +25,7 @@
 
 use crate::model::interface::{near, Contact, Law, Regime};
 use crate::model::pulse::Incident;
-use crate::model::transient::{
-    finish, PhiCache, Solver, Tally, Transient, INV_FACT, SERIES_TERMS, THIRD,
-};
+use crate::model::transient::{finish, phi4_series, PhiCache, Solver, Tally, Transient, THIRD};
 
 use super::lanes::Isa;
 
@@ -365,15 +363,8 @@ impl<const L: usize> Lanes<L> {
 /// `e^-z` (for `z >= 2`) is a call per lane.
 #[inline(always)]
 fn phis_lanes<const L: usize>(z: &[f64; L], need: &[bool; L]) -> [[f64; L]; 5] {
-    // z < 2: Horner on sum_j (-z)^j/(j+4)!, then the backward recurrence.
-    let mut p4 = [0.0; L];
-    let mut j = SERIES_TERMS;
-    while j > 0 {
-        j -= 1;
-        for l in 0..L {
-            p4[l] = INV_FACT[j + 4] - z[l] * p4[l];
-        }
-    }
+    // z < 2: the series (Estrin), then the backward recurrence.
+    let p4: [f64; L] = std::array::from_fn(|l| phi4_series(z[l]));
     // z >= 2: e^-z and the forward recurrence.
     let mut e = [0.0; L];
     for l in 0..L {

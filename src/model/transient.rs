@@ -61,6 +61,35 @@ pub(crate) const INV_FACT: [f64; 26] = {
     t
 };
 
+/// The series coefficients `1/(j+4)!`, j < SERIES_TERMS, padded with zeros to 32.
+const PHI4_COEF: [f64; 32] = {
+    let mut c = [0.0; 32];
+    let mut j = 0;
+    while j < SERIES_TERMS {
+        c[j] = INV_FACT[j + 4];
+        j += 1;
+    }
+    c
+};
+
+/// `phi_4(z) = sum_j (-z)^j/(j+4)!` for `z < 2` by Estrin's scheme: pairs `c_2i + w c_2i+1`,
+/// then pairs of those with `w^2`, and so on (five levels instead of Horner's chain of 22
+/// dependent steps; every term is below 2^j/(j+4)!, so no cancellation is added).
+#[inline(always)]
+pub(crate) fn phi4_series(z: f64) -> f64 {
+    let mut c = PHI4_COEF;
+    let mut w = -z;
+    let mut len = 32;
+    while len > 1 {
+        len /= 2;
+        for i in 0..len {
+            c[i] = c[2 * i] + w * c[2 * i + 1];
+        }
+        w *= w;
+    }
+    c[0]
+}
+
 /// `[phi_0, phi_1, phi_2, phi_3, phi_4](z)` for `z >= 0` (module doc).
 ///
 /// For `z < 2` the series `phi_4 = sum_j (-z)^j/(j+4)!` (22 terms: the first omitted one is
@@ -68,13 +97,7 @@ pub(crate) const INV_FACT: [f64; 26] = {
 /// above, `e^-z` and the forward recurrence, whose error growth is below 10 ulp for z >= 2.
 pub fn phis(z: f64) -> [f64; 5] {
     if z < 2.0 {
-        // Horner on sum_j (-z)^j/(j+4)!, from j = 21 down.
-        let mut p4 = 0.0;
-        let mut j = SERIES_TERMS;
-        while j > 0 {
-            j -= 1;
-            p4 = INV_FACT[j + 4] - z * p4;
-        }
+        let p4 = phi4_series(z);
         let p3 = 1.0 / 6.0 - z * p4;
         let p2 = 0.5 - z * p3;
         let p1 = 1.0 - z * p2;
