@@ -4,15 +4,24 @@
 // with phi functions on each smooth sub-step, the regime switches located inside the step
 // (closed-form peak, safeguarded Newton on the elastic branch, exact locked and separated
 // ends), the analytic tail after the last node. The incident node table (t, f_i) is uploaded
-// once per batch and shared by every case; the state (Contact, Tally) lives in registers.
+// once per batch and shared by every case.
 //
-// f32 vs SHADER_F64: NOT YET DECIDED BY MEASUREMENT. The kernel is built and validated but
-// disabled (engine::gpu::TRANSIENT_KERNEL_ENABLED): on lavapipe its results stop following the
-// incident wave after about 2100 nodes (every case's peak lands at node 2114 of the exp table),
-// so the f32 error could not be measured yet. The intended argument: the solver's only error is
-// the interpolation of the wave (exact sub-steps), so f32 rounding enters through the O(steps)
-// accumulated integrals, compensated (Kahan) here; f64 runs at 1/16..1/64 of the f32 rate on
-// most GPUs and is missing on GL.
+// Segments: one dispatch advances every case of a chunk over the nodes [k_begin, k_end) of
+// the table (TransientParams, one per segment at a dynamic offset); the state (Contact,
+// Tally) is kept in registers inside a segment and in the `state` buffer between segments.
+// Why: Mesa's llvmpipe (lavapipe) ends every loop of an invocation once 65535 loop
+// iterations in total have run (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, one budget shared by
+// all loops, inlined functions included), silently. A segment stays within that budget
+// whatever the wave does: per step at most 1 (nodes) + 7 (sub-steps) + 8 x (3 (resolve) +
+// 16 (root, unrolled 4x)) = 160 iterations, and the phi series is unrolled (no loop), so a
+// segment of 256 nodes needs at most 40960 + 3 (tail). A plain step takes 1.
+//
+// Precision (f32 against the f64 twin): every sub-step is exact, so f32 rounding enters
+// through the state carried from step to step (f, rounded each step, then damped by e^-z) and
+// the running integrals (Kahan-compensated here). Measured in tests/gpu.rs: eta within 1e-4
+// absolute of the f64 solver for every profile and regime; the worst figures are stated in
+// BENCHMARKS.md. f64 (SHADER_F64) would run at 1/16..1/64 of the f32 rate on most GPUs and is
+// missing on GL.
 //
 // Tolerances scaled from f64 to f32: `near` 1e-12 -> 4e-6 relative (the same ~30 ulp of
 // slack relative to the format's epsilon, times the smaller exponent range of roundings a
@@ -25,15 +34,26 @@
 @group(0) @binding(3) var<uniform> tp: TransientParams;
 // The incident wave's nodes (t, f_i), linear in between, zero after the last one.
 @group(0) @binding(4) var<storage, read> nodes: array<vec2<f32>>;
+// Each case's state between segments: 3 vec4 (STATE_VEC4).
+@group(0) @binding(5) var<storage, read_write> state: array<vec4<f32>>;
 
-// What the whole batch shares (layout.rs TransientParams).
+// What one segment of the batch shares (layout.rs TransientParams).
 struct TransientParams {
     // gamma (unused when rigid) and 1/gamma (0 for gamma = inf).
     gamma: f32,
     inv_gamma: f32,
     rigid: u32,
     n_nodes: u32,
+    // The steps k_begin..k_end (node k-1 to node k) of this segment.
+    k_begin: u32,
+    k_end: u32,
+    // The first segment starts the interface untouched; the last runs the tail and writes
+    // the quantity.
+    first: u32,
+    last: u32,
 }
+
+const STATE_VEC4: u32 = 3u;
 
 // model::interface::Regime.
 const R_LOADING: u32 = 0u;
@@ -80,7 +100,7 @@ fn p_res(pm: f32) -> f32 {
 
 // [phi_0..phi_4](z), z >= 0 (transient::phis). For z < 2 the series
 // phi_4 = (1/4!) sum_j (-z)^j 4!/(j+4)!, nested as 1 - z/5 (1 - z/6 (1 - ...)) (15 terms: the
-// first omitted one is below 2^15/19! ~ 3e-13), then the backward recurrence
+// first omitted one is below 2^15/19! ~ 3e-13, unrolled), then the backward recurrence
 // phi_k = 1/k! - z phi_(k+1); above, e^-z and the forward recurrence.
 struct Phi {
     p0: f32,
@@ -93,10 +113,22 @@ struct Phi {
 fn phis(z: f32) -> Phi {
     var p: Phi;
     if (z < 2.0) {
-        var r = 1.0;
-        for (var m = 19u; m >= 5u; m = m - 1u) {
-            r = 1.0 - z * r / f32(m);
-        }
+        // (Unrolled: no loop, see the segment note at the top.)
+        var r = 1.0 - z / 19.0;
+        r = 1.0 - z * r / 18.0;
+        r = 1.0 - z * r / 17.0;
+        r = 1.0 - z * r / 16.0;
+        r = 1.0 - z * r / 15.0;
+        r = 1.0 - z * r / 14.0;
+        r = 1.0 - z * r / 13.0;
+        r = 1.0 - z * r / 12.0;
+        r = 1.0 - z * r / 11.0;
+        r = 1.0 - z * r / 10.0;
+        r = 1.0 - z * r / 9.0;
+        r = 1.0 - z * r / 8.0;
+        r = 1.0 - z * r / 7.0;
+        r = 1.0 - z * r / 6.0;
+        r = 1.0 - z * r / 5.0;
         p.p4 = r / 24.0;
         p.p3 = 1.0 / 6.0 - z * p.p4;
         p.p2 = 0.5 - z * p.p3;
@@ -125,35 +157,52 @@ fn smooth_value(a: f32, f0: f32, d0: f32, g1: f32, s: f32) -> f32 {
     return f0 + d0 * z * p.p1 + g1 * s * z * p.p2;
 }
 
-// First s in (0, hi] with f(s) = tgt (transient::smooth_root).
+// One safeguarded Newton iteration of smooth_root on the bracket rt (lo, hi, s, done).
+fn root_iter(a: f32, f0: f32, d0: f32, g0: f32, g1: f32, tgt: f32, below_at_lo: bool,
+             rt: vec4<f32>) -> vec4<f32> {
+    if (rt.w != 0.0) {
+        return rt;
+    }
+    var lo = rt.x;
+    var hi = rt.y;
+    var s = rt.z;
+    let v = smooth_value(a, f0, d0, g1, s) - tgt;
+    if (v == 0.0) {
+        // Exact: the root is s (returned through hi).
+        return vec4<f32>(s, s, s, 1.0);
+    }
+    if ((v < 0.0) == below_at_lo) {
+        lo = s;
+    } else {
+        hi = s;
+    }
+    // f' = a (g - f)
+    let slope = a * (g0 + g1 * s - v - tgt);
+    let newton = s - v / slope;
+    if (slope != 0.0 && newton > lo && newton < hi) {
+        s = newton;
+    } else {
+        s = 0.5 * (lo + hi);
+    }
+    let done = select(0.0, 1.0, hi - lo <= 2e-7 * max(hi, 1e-30));
+    return vec4<f32>(lo, hi, s, done);
+}
+
+// First s in (0, hi] with f(s) = tgt (transient::smooth_root): ROOT_ITERS iterations at
+// most, 4 per loop iteration (the loop budget, see the top).
 fn smooth_root(a: f32, f0: f32, d0: f32, g0: f32, g1: f32, tgt: f32, hi_in: f32) -> f32 {
-    var lo = 0.0;
-    var hi = hi_in;
-    let below_at_lo = smooth_value(a, f0, d0, g1, lo) < tgt;
-    var s = 0.5 * (lo + hi);
-    for (var it = 0u; it < ROOT_ITERS; it = it + 1u) {
-        let v = smooth_value(a, f0, d0, g1, s) - tgt;
-        if (v == 0.0) {
-            return s;
-        }
-        if ((v < 0.0) == below_at_lo) {
-            lo = s;
-        } else {
-            hi = s;
-        }
-        // f' = a (g - f)
-        let slope = a * (g0 + g1 * s - v - tgt);
-        let newton = s - v / slope;
-        if (slope != 0.0 && newton > lo && newton < hi) {
-            s = newton;
-        } else {
-            s = 0.5 * (lo + hi);
-        }
-        if (hi - lo <= 2e-7 * max(hi, 1e-30)) {
+    let below_at_lo = smooth_value(a, f0, d0, g1, 0.0) < tgt;
+    var rt = vec4<f32>(0.0, hi_in, 0.5 * hi_in, 0.0);
+    for (var it = 0u; it < ROOT_ITERS; it = it + 4u) {
+        rt = root_iter(a, f0, d0, g0, g1, tgt, below_at_lo, rt);
+        rt = root_iter(a, f0, d0, g0, g1, tgt, below_at_lo, rt);
+        rt = root_iter(a, f0, d0, g0, g1, tgt, below_at_lo, rt);
+        rt = root_iter(a, f0, d0, g0, g1, tgt, below_at_lo, rt);
+        if (rt.w != 0.0) {
             break;
         }
     }
-    return hi;
+    return rt.y;
 }
 
 // Smallest root in (0, h] of q0 + b x + qa x^2 crossing upwards (transient::first_rise_root);
@@ -279,11 +328,10 @@ fn step(tau0: f32, h: f32, i0: f32, i1: f32) {
         }
     }
     var s = 0.0;
+    // (rem = h - s > 0 holds on entry, h > 0; the test `rem <= 0: done` of the twin sits at
+    // the end of the body, so that a step without a switch takes no loop iteration.)
     for (var sub = 0u; sub < MAX_SUBSTEPS; sub = sub + 1u) {
         let rem = h - s;
-        if (rem <= 0.0) {
-            break;
-        }
         let last = sub + 1u == MAX_SUBSTEPS;
         let fi = i0 + di * s;
         resolve(fi, di);
@@ -433,6 +481,9 @@ fn step(tau0: f32, h: f32, i0: f32, i1: f32) {
             st_f = 0.0;
             s = s + len;
         }
+        if (h - s <= 0.0) {
+            break;
+        }
     }
 }
 
@@ -481,17 +532,34 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         kappa = cs.x;
         lambda = cs.y;
     }
-    st_f = 0.0;
-    st_p = 0.0;
-    st_pmax = 0.0;
-    st_regime = R_LOADING;
-    i_ii = vec2<f32>(0.0);
-    i_ti = vec2<f32>(0.0);
-    i_tt = vec2<f32>(0.0);
-    ft_max = 0.0;
-    tau_max = 0.0;
-    var prev = nodes[0];
-    for (var k = 1u; k < tp.n_nodes; k = k + 1u) {
+    let at = local * STATE_VEC4;
+    if (tp.first != 0u) {
+        st_f = 0.0;
+        st_p = 0.0;
+        st_pmax = 0.0;
+        st_regime = R_LOADING;
+        i_ii = vec2<f32>(0.0);
+        i_ti = vec2<f32>(0.0);
+        i_tt = vec2<f32>(0.0);
+        ft_max = 0.0;
+        tau_max = 0.0;
+    } else {
+        let v0 = state[at];
+        let v1 = state[at + 1u];
+        let v2 = state[at + 2u];
+        st_f = v0.x;
+        st_p = v0.y;
+        st_pmax = v0.z;
+        st_regime = u32(v0.w);
+        i_ii = v1.xy;
+        i_ti = v1.zw;
+        i_tt = v2.xy;
+        ft_max = v2.z;
+        tau_max = v2.w;
+    }
+    let k_end = min(tp.k_end, tp.n_nodes);
+    var prev = nodes[max(tp.k_begin, 1u) - 1u];
+    for (var k = max(tp.k_begin, 1u); k < k_end; k = k + 1u) {
         let nd = nodes[k];
         let h = nd.x - prev.x;
         if (h > 0.0) {
@@ -501,6 +569,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             resolve(nd.y, 0.0);
         }
         prev = nd;
+    }
+    if (tp.last == 0u) {
+        state[at] = vec4<f32>(st_f, st_p, st_pmax, f32(st_regime));
+        state[at + 1u] = vec4<f32>(i_ii, i_ti);
+        state[at + 2u] = vec4<f32>(i_tt, ft_max, tau_max);
+        return;
     }
     tail();
     // transient::transient: energies over the impact energy 1/2.

@@ -626,14 +626,9 @@ fn transient_model(pulse: model::Pulse, gamma: f64) -> sweetspot::engine::Model 
 
 /// The largest |GPU - CPU| of `q` over `batch` (the CPU engine is the f64 twin).
 fn transient_error(gpu: &GpuEngine, batch: &Batch) -> (f64, usize) {
-    let got = gpu.evaluate_transient_kernel(batch).unwrap();
+    let got = gpu.evaluate(batch).unwrap();
     let want = CpuEngine.evaluate(batch).unwrap();
     assert_eq!(got.len(), want.len());
-    if std::env::var("TDEBUG").is_ok() {
-        for (g, w) in got.iter().zip(&want) {
-            eprintln!("dbg {g} {w}");
-        }
-    }
     got.iter()
         .zip(&want)
         .enumerate()
@@ -648,7 +643,6 @@ fn transient_error(gpu: &GpuEngine, batch: &Batch) -> (f64, usize) {
 /// unloading (gamma = inf), a linear law (gamma = 1: nothing dissipated), hysteresis
 /// (3, 30); kappa 0.01..1e4 (loading stiffer than the wave, and the stiff limit), lambda 0..2.
 #[test]
-#[ignore = "the transient kernel diverges from its twin after ~2100 nodes on lavapipe (under investigation)"]
 fn transient_matches_cpu_twin_for_every_profile_and_regime() {
     let Some(gpu) = gpu() else { return };
     let mut cases = Vec::new();
@@ -678,17 +672,12 @@ fn transient_matches_cpu_twin_for_every_profile_and_regime() {
                     c.kappa,
                     c.lambda
                 );
-                if std::env::var("TDEBUG").is_ok() && q == Quantity::TauP {
-                    panic!();
-                }
-                if std::env::var("TDEBUG").is_err() {
-                    assert!(
-                        q == Quantity::TauP || err < 1e-4,
-                        "{} gamma {gamma} {}: {err} at {c:?}",
-                        pulse.spec(),
-                        q.name()
-                    );
-                }
+                assert!(
+                    q == Quantity::TauP || err < 1e-4,
+                    "{} gamma {gamma} {}: {err} at {c:?}",
+                    pulse.spec(),
+                    q.name()
+                );
                 if q == Quantity::Eta {
                     worst_all = worst_all.max(err);
                 }
@@ -701,7 +690,6 @@ fn transient_matches_cpu_twin_for_every_profile_and_regime() {
 /// Grids are generated on the device from the axes (chunked, with rows split across
 /// chunks), and give the CPU's values.
 #[test]
-#[ignore = "the transient kernel diverges from its twin after ~2100 nodes on lavapipe (under investigation)"]
 fn transient_grid_matches_cpu_twin() {
     let Some(gpu) = gpu() else { return };
     let kappa = Axis::new(0.05, 500.0, 37, true);

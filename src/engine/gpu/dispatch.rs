@@ -1,23 +1,34 @@
-//! The closed-form kernel over any number of cases: chunks sized to the limits, two slots
+//! The per-case kernels over any number of cases: chunks sized to the limits, two slots
 //! that ping-pong so that the readback of chunk k overlaps the computation of chunk k+1.
+//! The transient kernel runs each chunk as a sequence of segments of the node table (one
+//! dispatch each, its state kept on the device in between; shaders/transient.wgsl says why).
 
 use super::chunk::{chunks, dispatch_size, DispatchLimits};
 use super::context::Context;
-use super::layout::Params;
+use super::layout::{Params, TransientParams, TRANSIENT_STATE_WORDS};
 use super::pipelines::ClosedFormPipeline;
 use crate::engine::{Batch, Cases, EngineError};
 
-/// Bytes a chunk's largest per-case buffer takes: the f32 output, or a list's (kappa, lambda).
-fn bytes_per_case(batch: &Batch) -> u64 {
-    match batch.cases {
+/// Bytes a chunk's largest per-case buffer takes: the f32 output, a list's (kappa, lambda),
+/// or the transient kernel's state.
+fn bytes_per_case(batch: &Batch, transient: bool) -> u64 {
+    let input = match batch.cases {
         Cases::Grid(_) => 4,
         Cases::List(_) => 8,
+    };
+    if transient {
+        input.max(TRANSIENT_STATE_WORDS * 4)
+    } else {
+        input
     }
 }
 
-/// What the transient kernel shares across a batch: its parameters and the node table.
+/// What the transient kernel shares across a batch: the segments' parameters (one per
+/// `stride` bytes, bound at a dynamic offset) and the node table.
 pub struct TransientInputs {
     pub params: wgpu::Buffer,
+    pub segments: u32,
+    pub stride: u64,
     pub nodes: wgpu::Buffer,
 }
 
@@ -26,6 +37,8 @@ struct Slot {
     params: wgpu::Buffer,
     cases: wgpu::Buffer,
     out: wgpu::Buffer,
+    /// The transient kernel's per-case state (held by the bind group; kept for clarity).
+    _state: Option<wgpu::Buffer>,
     staging: Option<wgpu::Buffer>,
     bind: wgpu::BindGroup,
 }
@@ -74,14 +87,31 @@ impl Slot {
                 resource: out.as_entire_binding(),
             },
         ];
-        if let Some(x) = extra {
+        let state = extra.map(|_| {
+            buf(
+                "transient state",
+                per_chunk * TRANSIENT_STATE_WORDS * 4,
+                U::STORAGE,
+            )
+        });
+        if let (Some(x), Some(state)) = (extra, &state) {
             entries.push(wgpu::BindGroupEntry {
                 binding: 3,
-                resource: x.params.as_entire_binding(),
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &x.params,
+                    offset: 0,
+                    size: std::num::NonZeroU64::new(
+                        std::mem::size_of::<TransientParams>() as u64
+                    ),
+                }),
             });
             entries.push(wgpu::BindGroupEntry {
                 binding: 4,
                 resource: x.nodes.as_entire_binding(),
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 5,
+                resource: state.as_entire_binding(),
             });
         }
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -93,6 +123,7 @@ impl Slot {
             params,
             cases,
             out,
+            _state: state,
             staging,
             bind,
         }
@@ -146,14 +177,15 @@ pub fn closed_form(
 }
 
 /// Runs the transient kernel (shaders/transient.wgsl) of `batch` (one pass, one incident
-/// wave for the whole batch): the node table is uploaded once, then the chunks run as the
-/// closed form's do.
+/// wave for the whole batch): the node table is uploaded once, then each chunk runs as
+/// segments of at most `per_segment` steps, one dispatch each.
 #[allow(clippy::too_many_arguments)]
 pub fn transient(
     ctx: &Context,
     pipe: &super::pipelines::TransientPipeline,
     limits: &DispatchLimits,
     target_chunk: u64,
+    per_segment: usize,
     batch: &Batch,
     inc: &crate::model::Incident,
     out: Option<&mut [f32]>,
@@ -170,20 +202,29 @@ pub fn transient(
         > limits
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size)
+        || nodes.len() > u32::MAX as usize / 2
     {
         return Err(EngineError::Unsupported(format!(
             "an incident wave of {} nodes does not fit one GPU storage binding: run it with --backend cpu",
             nodes.len()
         )));
     }
+    let segments = TransientParams::segments(batch.model.gamma, nodes.len(), per_segment);
+    let align = ctx.limits.min_uniform_buffer_offset_alignment.max(1) as u64;
+    let stride = (std::mem::size_of::<TransientParams>() as u64).div_ceil(align) * align;
     let inputs = ctx.scoped("transient inputs", || {
         use wgpu::util::DeviceExt;
-        let tp = super::layout::TransientParams::new(batch.model.gamma, nodes.len());
+        let mut table = vec![0u8; segments.len() * stride as usize];
+        for (i, sp) in segments.iter().enumerate() {
+            let at = i * stride as usize;
+            table[at..at + std::mem::size_of::<TransientParams>()]
+                .copy_from_slice(bytemuck::bytes_of(sp));
+        }
         let params = ctx
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("transient params"),
-                contents: bytemuck::bytes_of(&tp),
+                label: Some("transient segments"),
+                contents: &table,
                 usage: wgpu::BufferUsages::UNIFORM,
             });
         let data: Vec<[f32; 2]> = if nodes.is_empty() {
@@ -198,7 +239,12 @@ pub fn transient(
                 contents: bytemuck::cast_slice(&data),
                 usage: wgpu::BufferUsages::STORAGE,
             });
-        Ok(TransientInputs { params, nodes })
+        Ok(TransientInputs {
+            params,
+            segments: segments.len() as u32,
+            stride,
+            nodes,
+        })
     })?;
     run(
         ctx,
@@ -227,7 +273,7 @@ fn run(
     if total == 0 {
         return Ok(None);
     }
-    let per_chunk = limits.chunk_cases(bytes_per_case(batch), target_chunk);
+    let per_chunk = limits.chunk_cases(bytes_per_case(batch, extra.is_some()), target_chunk);
     if let Cases::Grid(g) = &batch.cases {
         // first_col + local and the axis counts are u32 on the device.
         if g.kappa.n as u64 + per_chunk > u32::MAX as u64 || g.lambda.n as u64 > u32::MAX as u64 {
@@ -287,8 +333,20 @@ fn run(
                     }),
                 });
                 pass.set_pipeline(&pipe.pipeline);
-                pass.set_bind_group(0, &slot.bind, &[]);
-                pass.dispatch_workgroups(gx, gy, 1);
+                match extra {
+                    None => {
+                        pass.set_bind_group(0, &slot.bind, &[]);
+                        pass.dispatch_workgroups(gx, gy, 1);
+                    }
+                    // The segments in order; each dispatch sees the state the previous wrote.
+                    Some(x) => {
+                        for seg in 0..x.segments {
+                            let offset = seg as u64 * x.stride;
+                            pass.set_bind_group(0, &slot.bind, &[offset as u32]);
+                            pass.dispatch_workgroups(gx, gy, 1);
+                        }
+                    }
+                }
             }
             if let Some(staging) = &slot.staging {
                 enc.copy_buffer_to_buffer(&slot.out, 0, staging, 0, count * 4);

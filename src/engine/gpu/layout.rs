@@ -99,7 +99,8 @@ impl Params {
     }
 }
 
-/// WGSL `TransientParams` (shaders/transient.wgsl): what a transient batch shares.
+/// WGSL `TransientParams` (shaders/transient.wgsl): what one segment of a transient batch
+/// shares.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
 pub struct TransientParams {
@@ -109,7 +110,16 @@ pub struct TransientParams {
     pub rigid: u32,
     /// Nodes in the table.
     pub n_nodes: u32,
+    /// The steps `k_begin..k_end` (node k-1 to node k) this segment takes.
+    pub k_begin: u32,
+    pub k_end: u32,
+    /// First segment (start untouched) and last one (tail, write the quantity).
+    pub first: u32,
+    pub last: u32,
 }
+
+/// f32 words of per-case state the transient kernel keeps between segments (3 vec4).
+pub const TRANSIENT_STATE_WORDS: u64 = 12;
 
 impl TransientParams {
     pub fn new(gamma: f64, n_nodes: usize) -> Self {
@@ -119,7 +129,29 @@ impl TransientParams {
             inv_gamma: if rigid { 0.0 } else { (1.0 / gamma) as f32 },
             rigid: rigid as u32,
             n_nodes: n_nodes as u32,
+            k_begin: 1,
+            k_end: n_nodes as u32,
+            first: 1,
+            last: 1,
         }
+    }
+
+    /// The segments of at most `per_segment` steps that cover steps `1..n_nodes` (one,
+    /// first and last, when there are none).
+    pub fn segments(gamma: f64, n_nodes: usize, per_segment: usize) -> Vec<Self> {
+        let base = Self::new(gamma, n_nodes);
+        let steps = n_nodes.saturating_sub(1);
+        let per = per_segment.max(1);
+        let count = steps.div_ceil(per).max(1);
+        (0..count)
+            .map(|i| TransientParams {
+                k_begin: (1 + i * per) as u32,
+                k_end: (1 + ((i + 1) * per).min(steps)) as u32,
+                first: (i == 0) as u32,
+                last: (i + 1 == count) as u32,
+                ..base
+            })
+            .collect()
     }
 }
 
@@ -198,6 +230,10 @@ pub fn layouts() -> Vec<StructLayout> {
                 ("inv_gamma", offset_of!(TransientParams, inv_gamma)),
                 ("rigid", offset_of!(TransientParams, rigid)),
                 ("n_nodes", offset_of!(TransientParams, n_nodes)),
+                ("k_begin", offset_of!(TransientParams, k_begin)),
+                ("k_end", offset_of!(TransientParams, k_end)),
+                ("first", offset_of!(TransientParams, first)),
+                ("last", offset_of!(TransientParams, last)),
             ],
         ),
         (

@@ -40,6 +40,9 @@ pub struct GpuOptions {
     pub tile_pixels: u64,
     /// Longest wait for one submission.
     pub timeout: Duration,
+    /// Steps of the node table per transient dispatch; None: by adapter type
+    /// (`transient_segment`).
+    pub transient_segment: Option<usize>,
 }
 
 impl Default for GpuOptions {
@@ -49,15 +52,19 @@ impl Default for GpuOptions {
             chunk_cases: TARGET_CHUNK_CASES,
             tile_pixels: render::TILE_PIXELS,
             timeout: Duration::from_secs(120),
+            transient_segment: None,
         }
     }
 }
 
-/// Whether the engine runs one-pass transient batches on shaders/transient.wgsl. Off: on
-/// lavapipe the kernel's results stop following the incident wave after about 2100 nodes
-/// (tests/gpu.rs `transient_matches_cpu_twin_*`, ignored until that is found), so the
-/// kernel is built and validated but not used.
-pub const TRANSIENT_KERNEL_ENABLED: bool = false;
+/// Steps per transient dispatch on a software (CPU) adapter: Mesa's llvmpipe ends all loops
+/// of an invocation after 65535 iterations in total, and a segment of 256 steps needs at most
+/// 40963 of them (shaders/transient.wgsl).
+pub const SOFTWARE_TRANSIENT_SEGMENT: usize = 256;
+/// Steps per transient dispatch elsewhere: long enough that the state traffic between
+/// segments (48 bytes per case each way) is small against the steps' arithmetic, short
+/// enough that one dispatch of a large chunk stays far from a driver's watchdog.
+pub const TRANSIENT_SEGMENT: usize = 4096;
 
 /// What of `model` the GPU engine cannot run, if anything: the closed form and the one-pass
 /// time-stepped solver with one incident wave per batch have kernels; multiple reflections
@@ -65,8 +72,6 @@ pub const TRANSIENT_KERNEL_ENABLED: bool = false;
 pub fn cpu_only_model(model: &crate::engine::Model) -> Option<&'static str> {
     if model.uses_closed_form() {
         None
-    } else if !TRANSIENT_KERNEL_ENABLED {
-        Some("the time-stepped solver")
     } else if model.bit.is_some() {
         Some("the multiple-reflection solver (--bit-length)")
     } else if model.pulse_axis.is_some() {
@@ -143,23 +148,15 @@ impl GpuEngine {
         self.dispatch(batch, None, true)
     }
 
-    /// The transient kernel on `batch` regardless of TRANSIENT_KERNEL_ENABLED (for its
-    /// cross-check against the CPU twin while it is disabled).
-    pub fn evaluate_transient_kernel(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
-        let m = &batch.model;
-        let inc = m.pulse.incident(m.steps);
-        let mut out = vec![0f32; batch.len()];
-        dispatch::transient(
-            &self.ctx,
-            &self.transient,
-            &self.limits,
-            self.opts.chunk_cases,
-            batch,
-            &inc,
-            Some(&mut out),
-            false,
-        )?;
-        Ok(out)
+    /// Steps of the node table per transient dispatch on this adapter.
+    pub fn transient_segment(&self) -> usize {
+        self.opts.transient_segment.unwrap_or(
+            if self.ctx.info.device_type == wgpu::DeviceType::Cpu {
+                SOFTWARE_TRANSIENT_SEGMENT
+            } else {
+                TRANSIENT_SEGMENT
+            },
+        )
     }
 
     /// Runs `batch` without reading it back (end-to-end minus the copy-out, for bench).
@@ -199,6 +196,7 @@ impl GpuEngine {
             &self.transient,
             &self.limits,
             self.opts.chunk_cases,
+            self.transient_segment(),
             batch,
             &inc,
             out,

@@ -77,8 +77,8 @@ fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::Bi
 }
 
 /// A per-case compute kernel: params (uniform), cases (list chunk), out; the transient
-/// kernel adds its batch parameters (uniform, binding 3) and the incident node table
-/// (storage, binding 4).
+/// kernel adds its segment parameters (uniform at a dynamic offset, binding 3), the incident
+/// node table (storage, binding 4) and the per-case state between segments (binding 5).
 pub struct ClosedFormPipeline {
     pub layout: wgpu::BindGroupLayout,
     pub pipeline: wgpu::ComputePipeline,
@@ -108,12 +108,21 @@ impl ClosedFormPipeline {
             storage_entry(2, false, 4),
         ];
         if name == "transient" {
-            entries.push(uniform_entry(
+            // One TransientParams per segment, at a dynamic offset.
+            let mut seg = uniform_entry(
                 3,
                 wgpu::ShaderStages::COMPUTE,
                 std::mem::size_of::<TransientParams>(),
-            ));
+            );
+            if let wgpu::BindingType::Buffer {
+                has_dynamic_offset, ..
+            } = &mut seg.ty
+            {
+                *has_dynamic_offset = true;
+            }
+            entries.push(seg);
             entries.push(storage_entry(4, true, 8));
+            entries.push(storage_entry(5, false, 16));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some(name),
