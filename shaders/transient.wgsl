@@ -70,6 +70,10 @@ const BIG: f32 = 3.0e38;
 var<private> kappa: f32;
 var<private> lambda: f32;
 var<private> st_f: f32;
+// The Kahan compensation of f while it evolves smoothly, (the f it belongs to, compensation):
+// f rounded every step would drift by up to ~eps/z over a relaxation time (measured: 5e-5 on
+// the exp table's 24860 steps); the true force is f - compensation.
+var<private> st_fc: vec2<f32>;
 var<private> st_p: f32;
 var<private> st_pmax: f32;
 var<private> st_regime: u32;
@@ -343,7 +347,8 @@ fn step(tau0: f32, h: f32, i0: f32, i1: f32) {
             let k = select(tp.gamma * kappa, kappa, loading);
             let a = k * one_l;
             let f0 = st_f;
-            let d0 = g0 - f0;
+            let fc0 = select(0.0, st_fc.y, st_fc.x == f0);
+            let d0 = (g0 - f0) + fc0;
             var len = rem;
             var sw = false;
             if (!last) {
@@ -390,7 +395,8 @@ fn step(tau0: f32, h: f32, i0: f32, i1: f32) {
             }
             let z = a * len;
             let p = phis(z);
-            var f1 = f0 + d0 * z * p.p1 + g1 * len * z * p.p2;
+            let fk = kahan(vec2<f32>(f0, fc0), d0 * z * p.p1 + g1 * len * z * p.p2);
+            var f1 = fk.x;
             let int_f = f0 * len + d0 * len * z * p.p2 + g1 * len * len * z * p.p3;
             let int_sf = f0 * len * len * 0.5
                 + d0 * len * len * z * (p.p2 - p.p3)
@@ -409,6 +415,7 @@ fn step(tau0: f32, h: f32, i0: f32, i1: f32) {
                 }
             }
             st_f = min(f1, 0.0);
+            st_fc = vec2<f32>(st_f, select(0.0, fk.y, !sw && st_f == f1));
             if (loading) {
                 st_pmax = max(st_pmax, -st_f / kappa);
             }
@@ -538,6 +545,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         st_p = 0.0;
         st_pmax = 0.0;
         st_regime = R_LOADING;
+        st_fc = vec2<f32>(0.0);
         i_ii = vec2<f32>(0.0);
         i_ti = vec2<f32>(0.0);
         i_tt = vec2<f32>(0.0);
@@ -551,6 +559,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         st_p = v0.y;
         st_pmax = v0.z;
         st_regime = u32(v0.w);
+        st_fc = vec2<f32>(0.0);
         i_ii = v1.xy;
         i_ti = v1.zw;
         i_tt = v2.xy;
