@@ -34,7 +34,7 @@
 @group(0) @binding(3) var<uniform> tp: TransientParams;
 // The incident wave's nodes (t, f_i), linear in between, zero after the last one.
 @group(0) @binding(4) var<storage, read> nodes: array<vec2<f32>>;
-// Each case's state between segments: 3 vec4 (STATE_VEC4).
+// Each case's state between segments: STATE_VEC4 vec4.
 @group(0) @binding(5) var<storage, read_write> state: array<vec4<f32>>;
 
 // What one segment of the batch shares (layout.rs TransientParams).
@@ -53,7 +53,9 @@ struct TransientParams {
     last: u32,
 }
 
-const STATE_VEC4: u32 = 3u;
+// (f, p, p_max, regime), (I_ii, I_ti) and (I_tt, ft_max, tau_max) with their Kahan
+// compensations, (the compensation of f, unused x3).
+const STATE_VEC4: u32 = 4u;
 
 // model::interface::Regime.
 const R_LOADING: u32 = 0u;
@@ -559,7 +561,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         st_p = v0.y;
         st_pmax = v0.z;
         st_regime = u32(v0.w);
-        st_fc = vec2<f32>(0.0);
+        st_fc = vec2<f32>(st_f, state[at + 3u].x);
         i_ii = v1.xy;
         i_ti = v1.zw;
         i_tt = v2.xy;
@@ -583,6 +585,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         state[at] = vec4<f32>(st_f, st_p, st_pmax, f32(st_regime));
         state[at + 1u] = vec4<f32>(i_ii, i_ti);
         state[at + 2u] = vec4<f32>(i_tt, ft_max, tau_max);
+        state[at + 3u] = vec4<f32>(select(0.0, st_fc.y, st_fc.x == st_f), 0.0, 0.0, 0.0);
         return;
     }
     tail();

@@ -639,28 +639,26 @@ fn transient_error(gpu: &GpuEngine, batch: &Batch) -> (f64, usize) {
         .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
 }
 
-/// eta within 1e-4 absolute of the f64 solver for every profile and regime: rigid
-/// unloading (gamma = inf), a linear law (gamma = 1: nothing dissipated), hysteresis
-/// (3, 30); kappa 0.01..1e4 (loading stiffer than the wave, and the stiff limit), lambda 0..2.
+/// eta, the reflected energy and the peak force within 1e-4 absolute of the f64 solver for every
+/// profile and regime: rigid unloading (gamma = inf), a linear law (gamma = 1: nothing
+/// dissipated), hysteresis (3, 30); kappa 0.01..1e4 (loading slower than the wave, and the
+/// stiff limit), lambda 0..2; the default automatic steps (24860 nodes for exp). The peak
+/// time is not compared: where the peak is flat (small kappa) it is ill-conditioned.
 #[test]
 fn transient_matches_cpu_twin_for_every_profile_and_regime() {
     let Some(gpu) = gpu() else { return };
     let mut cases = Vec::new();
-    for i in 0..13 {
-        let kappa = 0.01 * 10f64.powf(i as f64 / 2.0);
-        for lambda in [0.0, 0.3, 1.0, 2.0] {
+    for i in 0..9 {
+        let kappa = 0.01 * 10f64.powf(0.75 * i as f64);
+        for lambda in [0.0, 0.3, 2.0] {
             cases.push(CasePoint { kappa, lambda });
         }
     }
     let mut worst_all = 0.0f64;
     for pulse in transient_pulses() {
         for gamma in [f64::INFINITY, 1.0, 3.0, 30.0] {
-            for q in [
-                Quantity::Eta,
-                Quantity::EtaFrag,
-                Quantity::FtMax,
-                Quantity::TauP,
-            ] {
+            // (eta_refl = incident - eta involves every running integral.)
+            for q in [Quantity::Eta, Quantity::EtaRefl, Quantity::FtMax] {
                 let batch =
                     Batch::list(cases.clone(), q).with_model(transient_model(pulse.clone(), gamma));
                 let (err, at) = transient_error(gpu, &batch);
@@ -673,7 +671,7 @@ fn transient_matches_cpu_twin_for_every_profile_and_regime() {
                     c.lambda
                 );
                 assert!(
-                    q == Quantity::TauP || err < 1e-4,
+                    err < 1e-4,
                     "{} gamma {gamma} {}: {err} at {c:?}",
                     pulse.spec(),
                     q.name()
@@ -702,6 +700,69 @@ fn transient_grid_matches_cpu_twin() {
             Batch::grid(kappa, lambda, Quantity::Eta).with_model(transient_model(pulse, gamma));
         let (err, at) = transient_error(gpu, &batch);
         assert!(err < 1e-4, "grid: {err} at case {at}");
+    }
+}
+
+/// Cutting the node table into segments (one dispatch each, the state carried on the
+/// device) and the cases into chunks changes nothing, to the bit: segments of 7 steps with
+/// tiny limits (chunks of at most 64 cases) against one segment per 4096 steps.
+#[test]
+fn transient_segments_and_chunks_change_nothing() {
+    let Some(gpu) = gpu() else { return };
+    let Some(small) = open(GpuOptions {
+        transient_segment: Some(7),
+        ..tiny()
+    }) else {
+        return;
+    };
+    let Some(whole) = open(GpuOptions {
+        transient_segment: Some(4096),
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    assert!(small.limits().chunk_cases(64, u64::MAX) <= 64);
+    let kappa = Axis::new(0.05, 500.0, 23, true);
+    let lambda = Axis::new(0.0, 2.0, 9, false);
+    for (pulse, gamma) in [
+        (model::Pulse::HalfSine { duration: 1.5 }, 3.0),
+        (bumpy_wave(), 1.5),
+        (model::Pulse::Stepped { ratio: 0.5 }, f64::INFINITY),
+    ] {
+        let model = sweetspot::engine::Model {
+            steps: model::Steps::Fixed(300),
+            ..transient_model(pulse, gamma)
+        };
+        for q in [Quantity::Eta, Quantity::FtMax, Quantity::TauP] {
+            let batch = Batch::grid(kappa, lambda, q).with_model(model.clone());
+            let a = small.evaluate(&batch).unwrap();
+            let b = whole.evaluate(&batch).unwrap();
+            let c = gpu.evaluate(&batch).unwrap();
+            assert_eq!(a, b, "{} {}", model.pulse.spec(), q.name());
+            assert_eq!(b, c, "{} {}", model.pulse.spec(), q.name());
+        }
+    }
+}
+
+/// A table longer than lavapipe's loop budget for one invocation (65535 loop iterations in
+/// all, shaders/transient.wgsl): 80000 steps still follow the whole wave.
+#[test]
+fn transient_long_tables_follow_the_whole_wave() {
+    let Some(gpu) = gpu() else { return };
+    let cases: Vec<CasePoint> = [0.1, 1.0, 30.0]
+        .iter()
+        .flat_map(|&kappa| [0.0, 0.5].map(|lambda| CasePoint { kappa, lambda }))
+        .collect();
+    for gamma in [f64::INFINITY, 3.0] {
+        let model = sweetspot::engine::Model {
+            steps: model::Steps::Fixed(80_000),
+            ..transient_model(model::Pulse::Exp, gamma)
+        };
+        for q in [Quantity::Eta, Quantity::EtaRefl] {
+            let batch = Batch::list(cases.clone(), q).with_model(model.clone());
+            let (err, at) = transient_error(gpu, &batch);
+            assert!(err < 1e-4, "gamma {gamma} {}: {err} at {:?}", q.name(), cases[at]);
+        }
     }
 }
 

@@ -118,8 +118,8 @@ pub struct TransientParams {
     pub last: u32,
 }
 
-/// f32 words of per-case state the transient kernel keeps between segments (3 vec4).
-pub const TRANSIENT_STATE_WORDS: u64 = 12;
+/// f32 words of per-case state the transient kernel keeps between segments (4 vec4).
+pub const TRANSIENT_STATE_WORDS: u64 = 16;
 
 impl TransientParams {
     pub fn new(gamma: f64, n_nodes: usize) -> Self {

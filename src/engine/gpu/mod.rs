@@ -62,7 +62,7 @@ impl Default for GpuOptions {
 /// 40963 of them (shaders/transient.wgsl).
 pub const SOFTWARE_TRANSIENT_SEGMENT: usize = 256;
 /// Steps per transient dispatch elsewhere: long enough that the state traffic between
-/// segments (48 bytes per case each way) is small against the steps' arithmetic, short
+/// segments (64 bytes per case each way) is small against the steps' arithmetic, short
 /// enough that one dispatch of a large chunk stays far from a driver's watchdog.
 pub const TRANSIENT_SEGMENT: usize = 4096;
 
