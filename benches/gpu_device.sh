@@ -10,11 +10,14 @@
 #    build machine's path and need no GPU anyway);
 # 2. list the adapters;
 # 3. cross-check: tests/gpu.rs on the device (kernel vs f64 twin on fresh random cases and
-#    grids, chunked == unchunked, GPU heatmap == CPU heatmap pixel for pixel), with
+#    grids, chunked == unchunked, GPU heatmap == CPU heatmap pixel for pixel; the transient
+#    kernel against the f64 solver, eta within 1e-4, for every profile and regime), with
 #    SWEETSPOT_REQUIRE_GPU=1 and WGPU_ADAPTER_NAME so they run on the real GPU, not lavapipe;
-# 4. time: `bench` (kernel time by timestamp queries, end to end) and `map` 4096 x 4096 to
-#    PNG end to end as a user runs it.
-# Targets (issue 3): kernel >= 1e10 cases/s; map 4096 x 4096 to PNG < 0.5 s.
+# 4. time: `bench` (kernel time by timestamp queries, end to end; the time-stepped rows on
+#    a TR_SIDE x TR_SIDE grid of TR_STEPS steps) and `map` 4096 x 4096 to PNG end to end as a
+#    user runs it.
+# Targets: closed-form kernel >= 1e10 cases/s and map 4096 x 4096 to PNG < 0.5 s (issue 3);
+# transient kernel (rigid hammer, gamma = inf) >= 1e12 case-steps/s (issue 4).
 # Everything goes to OUT_DIR (default $OUT, else ./gpu-device-out); exit 1 if a target fails.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +25,7 @@ OUT_DIR=${1:-${OUT:-gpu-device-out}}
 mkdir -p "$OUT_DIR"
 ADAPTER=${ADAPTER:-NVIDIA}
 SIDE=${SIDE:-16384} MAP_SIDE=${MAP_SIDE:-4096}
+TR_SIDE=${TR_SIDE:-2048} TR_STEPS=${TR_STEPS:-2000}
 export SWEETSPOT_REQUIRE_GPU=1 WGPU_ADAPTER_NAME="$ADAPTER"
 log() { echo "== $*" | tee -a "$OUT_DIR/summary.txt"; }
 
@@ -48,13 +52,15 @@ else
     timeout 150 cargo test --release --offline --test gpu -- --test-threads=2 --nocapture \
         > "$OUT_DIR/tests.txt" 2>&1 || status=1
 fi
-grep -E "test result|max relative error|panicked" "$OUT_DIR/tests.txt" | tee -a "$OUT_DIR/summary.txt"
+grep -E "test result|max relative error|worst eta error|panicked" "$OUT_DIR/tests.txt" | tee -a "$OUT_DIR/summary.txt"
 
 log "bench ($SIDE x $SIDE closed form; map $MAP_SIDE x $MAP_SIDE in process)"
 "$BIN" bench --engines all --adapter "$ADAPTER" --side "$SIDE" --map-side "$MAP_SIDE" --repeat 5 --json \
     > "$OUT_DIR/bench.json" 2> "$OUT_DIR/bench.err" || status=1
+log "bench, GPU only (transient rows: $TR_SIDE x $TR_SIDE cases, $TR_STEPS steps)"
 "$BIN" bench --engines gpu --adapter "$ADAPTER" --side "$SIDE" --map-side 0 --repeat 5 \
-    | tee -a "$OUT_DIR/summary.txt"
+    --mc-samples 1000 --transient-side "$TR_SIDE" --transient-steps "$TR_STEPS" --json \
+    > "$OUT_DIR/bench_gpu.json" 2>> "$OUT_DIR/bench.err" || status=1
 
 log "map 4096 x 4096 to PNG, end to end (process start to file written), best of 3"
 best=999
@@ -68,11 +74,12 @@ done
 echo "map 4096 x 4096 gpu: best $best s" | tee -a "$OUT_DIR/summary.txt"
 
 log "targets"
-python3 - "$OUT_DIR/bench.json" "$best" <<'PY' | tee -a "$OUT_DIR/summary.txt" || status=1
+python3 - "$OUT_DIR/bench.json" "$best" "$OUT_DIR/bench_gpu.json" <<'PY' | tee -a "$OUT_DIR/summary.txt" || status=1
 import json, sys
 rows = json.load(open(sys.argv[1]))["results"]
 ok = True
-k = [r for r in rows if r["backend"] == "gpu" and r["measure"] == "kernel_timestamps"]
+k = [r for r in rows if r["backend"] == "gpu" and r["kernel"] == "closed_form"
+     and r.get("measure") == "kernel_timestamps"]
 if not k:
     print("FAIL: no kernel_timestamps row (no TIMESTAMP_QUERY?)"); ok = False
 else:
@@ -82,6 +89,21 @@ else:
 for r in rows:
     if r["kernel"] == "map_png":
         print(f"map_png in process, {r['backend']}: {r['seconds']:.3f} s")
+try:
+    grows = json.load(open(sys.argv[3]))["results"]
+except (OSError, ValueError) as e:
+    print(f"FAIL: no GPU bench rows ({e})"); grows = []; ok = False
+for r in grows:
+    if r["kernel"].startswith("transient"):
+        print(f"{r['kernel']:<19} {r['measure']:<18} {r['case_steps_per_s']:.3e} case-steps/s "
+              f"({r['n']} cases x {r['steps']} steps, {r['seconds']:.4f} s)")
+t = [r for r in grows if r["kernel"] == "transient" and r["measure"] == "kernel_timestamps"]
+if not t:
+    print("FAIL: no transient kernel_timestamps row"); ok = False
+else:
+    rate = t[0]["case_steps_per_s"]
+    print(f"transient kernel {rate:.3e} case-steps/s (target 1e12): {'ok' if rate >= 1e12 else 'FAIL'}")
+    ok &= rate >= 1e12
 m = float(sys.argv[2])
 print(f"map 4096 x 4096 to PNG end to end {m:.3f} s (target 0.5 s): {'ok' if m < 0.5 else 'FAIL'}")
 ok &= m < 0.5

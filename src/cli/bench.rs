@@ -184,6 +184,20 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
     // benches/python), then a finite gamma and a general pulse.
     let m = args.transient_side as usize;
     let steps = args.transient_steps as usize;
+    // On a software adapter (lavapipe: ~1e7 case-steps/s, a tenth of the CPU engine) the GPU
+    // rows of the time-stepped solver take minutes at the default sizes: only when asked for.
+    let gpu_transient = gpu.as_ref().filter(|g| {
+        args.engines == Engines::Gpu
+            || engine::gpu::context::is_real_gpu(g.context().info.device_type)
+    });
+    if gpu.is_some() && gpu_transient.is_none() {
+        eprintln!("bench: no GPU rows of the time-stepped solver on a software adapter (--engines gpu times them)");
+    }
+    let all_transient: Vec<&dyn Engine> = engines
+        .iter()
+        .map(|e| e.as_ref())
+        .chain(gpu_transient.map(|g| g as &dyn Engine))
+        .collect();
     let rows: [(&str, Pulse, f64); 3] = [
         ("transient", Pulse::Exp, f64::INFINITY),
         ("transient_gamma3", Pulse::Exp, 3.0),
@@ -207,22 +221,40 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             Quantity::Eta,
         )
         .with_model(model);
-        let engine = CpuEngine;
-        let s = best_of(args.repeat, || {
-            std::hint::black_box(engine.evaluate(&batch)?);
-            Ok(())
-        })?;
         let case_steps = (batch.len() * steps) as f64;
-        results.push(json!({
-            "kernel": name,
-            "backend": engine.backend(),
-            "device": engine.describe(),
-            "n": batch.len(),
-            "steps": steps,
-            "seconds": s,
-            "cases_per_s": batch.len() as f64 / s,
-            "case_steps_per_s": case_steps / s,
-        }));
+        let mut timed = |e: &dyn Engine, measure: &str, s: f64| {
+            results.push(json!({
+                "kernel": name,
+                "measure": measure,
+                "backend": e.backend(),
+                "device": e.describe(),
+                "n": batch.len(),
+                "steps": steps,
+                "seconds": s,
+                "cases_per_s": batch.len() as f64 / s,
+                "case_steps_per_s": case_steps / s,
+            }));
+        };
+        // The CPU engine and the GPU one (shaders/transient.wgsl) on the same batch.
+        for &e in &all_transient {
+            let s = best_of(args.repeat, || {
+                std::hint::black_box(e.evaluate(&batch)?);
+                Ok(())
+            })?;
+            timed(e, "end_to_end", s);
+        }
+        if let Some(g) = gpu_transient {
+            let mut best = f64::INFINITY;
+            for _ in 0..args.repeat {
+                match g.kernel_seconds(&batch)? {
+                    Some(k) => best = best.min(k),
+                    None => break,
+                }
+            }
+            if best.is_finite() {
+                timed(g, "kernel_timestamps", best);
+            }
+        }
     }
     if args.json {
         println!("{}", json!({ "results": results }));
@@ -230,8 +262,9 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         for r in &results {
             if let Some(cs) = r["case_steps_per_s"].as_f64() {
                 println!(
-                    "{:<18} {:<5} n = {:>10}  {:>9.4} s  {:>8.3e} case-steps/s   ({})",
+                    "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} case-steps/s   ({})",
                     r["kernel"].as_str().unwrap_or(""),
+                    r["measure"].as_str().unwrap_or(""),
                     r["backend"].as_str().unwrap_or(""),
                     r["n"],
                     r["seconds"].as_f64().unwrap_or(0.0),
