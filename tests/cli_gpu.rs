@@ -183,3 +183,59 @@ fn map_on_gpu_writes_png_and_npy() {
     assert_eq!((img.width(), img.height()), (300, 70));
     assert!(npy.exists());
 }
+
+/// The f32 values of a map's .npy file.
+fn npy_values(path: &std::path::Path) -> Vec<f32> {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..6], b"\x93NUMPY");
+    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    bytes[10 + hlen..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+#[test]
+fn transient_map_on_gpu_matches_the_cpu_engine() {
+    let Some(_) = first_adapter() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let run = |backend: &str| {
+        let (png, npy) = (
+            dir.path().join(format!("{backend}.png")),
+            dir.path().join(format!("{backend}.npy")),
+        );
+        sweetspot()
+            .args(["map", "--bare", "--kappa", "1e-1:1e2:24:log", "--lambda", "0:1:5"])
+            .args(["--solver", "transient", "--pulse", "halfsine:2", "--gamma", "3"])
+            .args(["--backend", backend, "-o"])
+            .arg(&png)
+            .arg("--data")
+            .arg(&npy)
+            .assert()
+            .success()
+            .stderr(contains(format!("engine: {backend}")));
+        npy_values(&npy)
+    };
+    let (g, c) = (run("gpu"), run("cpu"));
+    assert_eq!(g.len(), 24 * 5);
+    for (i, (a, b)) in g.iter().zip(&c).enumerate() {
+        assert!((a - b).abs() < 1e-4, "case {i}: gpu {a} cpu {b}");
+    }
+}
+
+#[test]
+fn multiple_reflections_on_gpu_are_an_error_naming_the_cpu_backend() {
+    let Some(_) = first_adapter() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("m.png");
+    let out = sweetspot()
+        .args(["map", "--kappa", "1e-1:1e1:4:log", "--lambda", "0:1:3"])
+        .args(["--bit-length", "3", "--backend", "gpu", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("--backend cpu") && err.contains("--bit-length"), "{err}");
+    assert!(!png.exists());
+}
