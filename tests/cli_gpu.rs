@@ -205,8 +205,22 @@ fn transient_map_on_gpu_matches_the_cpu_engine() {
             dir.path().join(format!("{backend}.npy")),
         );
         sweetspot()
-            .args(["map", "--bare", "--kappa", "1e-1:1e2:24:log", "--lambda", "0:1:5"])
-            .args(["--solver", "transient", "--pulse", "halfsine:2", "--gamma", "3"])
+            .args([
+                "map",
+                "--bare",
+                "--kappa",
+                "1e-1:1e2:24:log",
+                "--lambda",
+                "0:1:5",
+            ])
+            .args([
+                "--solver",
+                "transient",
+                "--pulse",
+                "halfsine:2",
+                "--gamma",
+                "3",
+            ])
             .args(["--backend", backend, "-o"])
             .arg(&png)
             .arg("--data")
@@ -236,6 +250,9 @@ fn multiple_reflections_on_gpu_are_an_error_naming_the_cpu_backend() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{err}");
-    assert!(err.contains("--backend cpu") && err.contains("--bit-length"), "{err}");
+    assert!(
+        err.contains("--backend cpu") && err.contains("--bit-length"),
+        "{err}"
+    );
     assert!(!png.exists());
 }

@@ -761,7 +761,12 @@ fn transient_long_tables_follow_the_whole_wave() {
         for q in [Quantity::Eta, Quantity::EtaRefl] {
             let batch = Batch::list(cases.clone(), q).with_model(model.clone());
             let (err, at) = transient_error(gpu, &batch);
-            assert!(err < 1e-4, "gamma {gamma} {}: {err} at {:?}", q.name(), cases[at]);
+            assert!(
+                err < 1e-4,
+                "gamma {gamma} {}: {err} at {:?}",
+                q.name(),
+                cases[at]
+            );
         }
     }
 }

@@ -100,9 +100,7 @@ impl Slot {
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer: &x.params,
                     offset: 0,
-                    size: std::num::NonZeroU64::new(
-                        std::mem::size_of::<TransientParams>() as u64
-                    ),
+                    size: std::num::NonZeroU64::new(std::mem::size_of::<TransientParams>() as u64),
                 }),
             });
             entries.push(wgpu::BindGroupEntry {
