@@ -761,6 +761,10 @@ fn transient_long_tables_follow_the_whole_wave() {
         for q in [Quantity::Eta, Quantity::EtaRefl] {
             let batch = Batch::list(cases.clone(), q).with_model(model.clone());
             let (err, at) = transient_error(gpu, &batch);
+            eprintln!(
+                "exp, 80000 steps, gamma {gamma} {}: max |gpu - cpu| {err:.2e}",
+                q.name()
+            );
             assert!(
                 err < 1e-4,
                 "gamma {gamma} {}: {err} at {:?}",

@@ -327,8 +327,8 @@ fn mc_block(job: &McJob, b: u64, w: &mut Worker) {
     }
 }
 
-/// Twin of shaders/transient.wgsl (to come): the time-stepped solver of `batch.model` for
-/// every case. The incident wave's node table is built once per batch (once per row when the
+/// Twin of shaders/transient.wgsl (one pass; multiple reflections and swept pulse parameters
+/// have no GPU kernel): the time-stepped solver of `batch.model` for every case. The incident wave's node table is built once per batch (once per row when the
 /// rows sweep the pulse parameter) and shared by all cases; each case keeps only its fixed-size
 /// solver state (plus, with multiple reflections, a per-thread ring buffer reused across cases).
 pub fn transient(batch: &Batch, out: &mut [f32]) {
