@@ -73,8 +73,8 @@ var<private> kappa: f32;
 var<private> lambda: f32;
 var<private> st_f: f32;
 // The Kahan compensation of f while it evolves smoothly, (the f it belongs to, compensation):
-// f rounded every step would drift by up to ~eps/z over a relaxation time (measured: 5e-5 on
-// the exp table's 24860 steps); the true force is f - compensation.
+// f rounded every step would drift by up to ~eps/z over a relaxation time (measured: 6.8e-5
+// of eta on the exp table's 24860 steps without it); the true force is f - compensation.
 var<private> st_fc: vec2<f32>;
 var<private> st_p: f32;
 var<private> st_pmax: f32;
