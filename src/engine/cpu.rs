@@ -355,11 +355,12 @@ fn mc_block(job: &McJob, b: u64, w: &mut Worker) {
     }
 }
 
-/// Twin of shaders/transient.wgsl: the time-stepped solver of `batch.model` for every case.
-/// The incident wave's node table is built once per batch (once per row when the rows sweep
-/// the pulse parameter) and shared by all cases. One pass: cases run `LANES` at a time in
-/// lock-step (engine::transient_lanes, the same numbers as `model::transient` per case); with
-/// multiple reflections one by one, with a per-thread ring buffer reused across cases.
+/// Twin of shaders/transient.wgsl (one pass; multiple reflections and swept pulse parameters
+/// have no GPU kernel): the time-stepped solver of `batch.model` for every case. The incident
+/// wave's node table is built once per batch (once per row when the rows sweep the pulse
+/// parameter) and shared by all cases. One pass: cases run `LANES` at a time in lock-step
+/// (engine::transient_lanes, the same numbers as `model::transient` per case); with multiple
+/// reflections one by one, with a per-thread ring buffer reused across cases.
 pub fn transient(batch: &Batch, out: &mut [f32]) {
     let m = &batch.model;
     let q = batch.quantity;
