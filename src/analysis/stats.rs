@@ -86,21 +86,20 @@ pub const SKETCH_BUCKETS: usize =
 
 /// The bucket of `x`: for positive doubles the bit pattern is monotone in the value, and its
 /// top `11 + SUB_BITS` bits (exponent and leading mantissa bits) index buckets of relative
-/// width at most 2^-SUB_BITS (HDR-histogram style, no logarithm needed).
+/// width at most 2^-SUB_BITS (HDR-histogram style, no logarithm needed). Branch-free (a clamp
+/// and a select), so a column of values vectorises: below 2^MIN_EXP, zero, negatives and NaN
+/// go to bucket 0, 2^MAX_EXP and above (infinity included) to the last.
 #[inline(always)]
 pub fn sketch_bucket(x: f64) -> usize {
     const LO: u64 = ((1023 + SKETCH_MIN_EXP) as u64) << SKETCH_SUB_BITS;
     const HI: u64 = ((1023 + SKETCH_MAX_EXP) as u64) << SKETCH_SUB_BITS;
-    if x.is_nan() || x <= 0.0 {
-        return 0;
-    }
+    // top in [LO, HI) -> top - LO + 1; below -> 0; at or above HI -> HI - LO + 1, the last.
     let top = x.to_bits() >> (52 - SKETCH_SUB_BITS);
-    if top < LO {
-        0
-    } else if top >= HI {
-        SKETCH_BUCKETS - 1
+    let b = top.clamp(LO - 1, HI) - (LO - 1);
+    if x > 0.0 {
+        b as usize
     } else {
-        (top - LO) as usize + 1
+        0
     }
 }
 

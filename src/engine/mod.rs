@@ -9,6 +9,7 @@ pub mod cpu;
 pub mod gpu;
 pub mod lanes;
 pub mod mc;
+pub mod mc_block;
 pub mod misfit;
 pub mod select;
 

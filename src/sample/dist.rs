@@ -202,33 +202,96 @@ impl Dist {
             }
             Dist::Triangular { lo, mode, hi } => {
                 // CDF: (x-lo)^2/((hi-lo)(mode-lo)) below the mode, 1 - (hi-x)^2/((hi-lo)(hi-mode)) above.
+                // One square root of the selected side's argument (a select, so lanes vectorise).
                 let fc = (mode - lo) / (hi - lo);
-                if u < fc {
-                    lo + (u * (hi - lo) * (mode - lo)).sqrt()
+                let below = u < fc;
+                let arg = if below {
+                    u * (hi - lo) * (mode - lo)
                 } else {
-                    hi - ((1.0 - u) * (hi - lo) * (hi - mode)).sqrt()
+                    (1.0 - u) * (hi - lo) * (hi - mode)
+                };
+                let s = arg.sqrt();
+                if below {
+                    lo + s
+                } else {
+                    hi - s
                 }
             }
         }
     }
 
-    /// `quantile` of `unit_open(w)` for each word of `words` into `out` (same lengths): the
-    /// distribution is matched once, so each arm is a tight loop over the block.
+    /// `quantile` of `unit_open(w)` for each word of `words` into `out` (same lengths), bit for
+    /// bit: the distribution is matched once, then the block is run eight lanes at a time
+    /// (`normal_quantile_lanes`), so each arm is a tight vector loop.
     #[inline(always)]
     pub fn quantiles_into(&self, words: &[u32], out: &mut [f64]) {
-        macro_rules! each {
-            ($d:expr) => {{
-                let d = $d;
-                for (o, &w) in out.iter_mut().zip(words) {
-                    *o = d.quantile(super::rng::unit_open(w));
-                }
-            }};
-        }
+        use super::rng::unit_open;
+        const L: usize = QUANTILE_LANES;
+        let n = out.len().min(words.len());
+        let (out, words) = (&mut out[..n], &words[..n]);
+        let split = n - n % L;
+        let (out_main, out_rest) = out.split_at_mut(split);
+        let (w_main, w_rest) = words.split_at(split);
+        // The laws in lanes of eight; the leftover (< 8 values) one by one.
         match *self {
-            Dist::Uniform { .. } => each!(*self),
-            Dist::Normal { .. } => each!(*self),
-            Dist::Lognormal { .. } => each!(*self),
-            Dist::Triangular { .. } => each!(*self),
+            Dist::Normal {
+                mean,
+                std,
+                fa,
+                floor,
+            } => {
+                for (o, w) in out_main.chunks_exact_mut(L).zip(w_main.chunks_exact(L)) {
+                    let mut p = [0.0; L];
+                    for l in 0..L {
+                        p[l] = fa + unit_open(w[l]) * (1.0 - fa);
+                    }
+                    let x = normal_quantile_lanes(&p);
+                    for l in 0..L {
+                        o[l] = (mean + std * x[l]).max(floor);
+                    }
+                }
+            }
+            Dist::Lognormal { median, sigma } => {
+                for (o, w) in out_main.chunks_exact_mut(L).zip(w_main.chunks_exact(L)) {
+                    let mut p = [0.0; L];
+                    for l in 0..L {
+                        p[l] = unit_open(w[l]);
+                    }
+                    let x = normal_quantile_lanes(&p);
+                    for l in 0..L {
+                        o[l] = median * crate::engine::lanes::exp_lane(sigma * x[l]);
+                    }
+                }
+            }
+            Dist::Uniform { lo, hi } => {
+                for (o, &w) in out_main.iter_mut().zip(w_main) {
+                    *o = Dist::Uniform { lo, hi }.quantile(unit_open(w));
+                }
+            }
+            Dist::Triangular { lo, mode, hi } => {
+                // As `quantile` (the same operations in the same order), in lanes.
+                let fc = (mode - lo) / (hi - lo);
+                for (o, w) in out_main.chunks_exact_mut(L).zip(w_main.chunks_exact(L)) {
+                    let mut arg = [0.0; L];
+                    let mut low = [false; L];
+                    for l in 0..L {
+                        let u = unit_open(w[l]);
+                        low[l] = u < fc;
+                        arg[l] = if low[l] {
+                            u * (hi - lo) * (mode - lo)
+                        } else {
+                            (1.0 - u) * (hi - lo) * (hi - mode)
+                        };
+                    }
+                    for l in 0..L {
+                        let s = arg[l].sqrt();
+                        o[l] = if low[l] { lo + s } else { hi - s };
+                    }
+                }
+            }
+        }
+        for (o, &w) in out_rest.iter_mut().zip(w_rest) {
+            *o = self.quantile(unit_open(w));
         }
     }
 
@@ -317,53 +380,100 @@ pub fn erfc(z: f64) -> f64 {
     (-z * z).exp() / std::f64::consts::PI.sqrt() / f
 }
 
+/// Acklam's coefficients: central rational (A/B), tail rational (C/D), and the hand-over.
+const ACKLAM_A: [f64; 6] = [
+    -3.969683028665376e+01,
+    2.209460984245205e+02,
+    -2.759285104469687e+02,
+    1.38357751867269e+02,
+    -3.066479806614716e+01,
+    2.506628277459239e+00,
+];
+const ACKLAM_B: [f64; 5] = [
+    -5.447609879822406e+01,
+    1.615858368580409e+02,
+    -1.556989798598866e+02,
+    6.680131188771972e+01,
+    -1.328068155288572e+01,
+];
+const ACKLAM_C: [f64; 6] = [
+    -7.784894002430293e-03,
+    -3.223964580411365e-01,
+    -2.400758277161838e+00,
+    -2.549732539343734e+00,
+    4.374664141464968e+00,
+    2.938163982698783e+00,
+];
+const ACKLAM_D: [f64; 4] = [
+    7.784695709041462e-03,
+    3.224671290700398e-01,
+    2.445134137142996e+00,
+    3.754408661907416e+00,
+];
+const ACKLAM_P_LOW: f64 = 0.02425;
+
+/// Whether `p` is in Acklam's central region [P_LOW, 1 - P_LOW].
+#[inline(always)]
+fn acklam_is_central(p: f64) -> bool {
+    (ACKLAM_P_LOW..=1.0 - ACKLAM_P_LOW).contains(&p)
+}
+
+/// Acklam's central rational: x = q A(r)/B(r), q = p - 1/2, r = q^2.
+#[inline(always)]
+fn acklam_central(p: f64) -> f64 {
+    let (a, b) = (ACKLAM_A, ACKLAM_B);
+    let q = p - 0.5;
+    let r = q * q;
+    (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
+        / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
+}
+
+/// Acklam's tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)). Branch-free (the side
+/// is a select, ln the polynomial of engine::lanes), so a block of lanes vectorises.
+#[inline(always)]
+fn acklam_tail(p: f64) -> f64 {
+    let (c, d) = (ACKLAM_C, ACKLAM_D);
+    let lower = p < 0.5;
+    let pt = if lower { p } else { 1.0 - p };
+    let sign = if lower { 1.0 } else { -1.0 };
+    let q = (-2.0 * crate::engine::lanes::ln_lane(pt)).sqrt();
+    sign * (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
+        / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
+}
+
 /// Inverse standard normal CDF by Acklam's rational approximations (relative error below
 /// 1.15e-9 over (0, 1)): branch-free apart from the tail test, so the f32 GPU twin is a port.
 #[inline(always)]
 pub fn normal_quantile(p: f64) -> f64 {
-    const A: [f64; 6] = [
-        -3.969683028665376e+01,
-        2.209460984245205e+02,
-        -2.759285104469687e+02,
-        1.38357751867269e+02,
-        -3.066479806614716e+01,
-        2.506628277459239e+00,
-    ];
-    const B: [f64; 5] = [
-        -5.447609879822406e+01,
-        1.615858368580409e+02,
-        -1.556989798598866e+02,
-        6.680131188771972e+01,
-        -1.328068155288572e+01,
-    ];
-    const C: [f64; 6] = [
-        -7.784894002430293e-03,
-        -3.223964580411365e-01,
-        -2.400758277161838e+00,
-        -2.549732539343734e+00,
-        4.374664141464968e+00,
-        2.938163982698783e+00,
-    ];
-    const D: [f64; 4] = [
-        7.784695709041462e-03,
-        3.224671290700398e-01,
-        2.445134137142996e+00,
-        3.754408661907416e+00,
-    ];
-    const P_LOW: f64 = 0.02425;
-    if (P_LOW..=1.0 - P_LOW).contains(&p) {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    if acklam_is_central(p) {
+        acklam_central(p)
     } else {
-        // Tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)).
-        let (pt, sign) = if p < 0.5 { (p, 1.0) } else { (1.0 - p, -1.0) };
-        // ln by the branch-free polynomial (engine::lanes, a few ulps), so a block vectorises.
-        let q = (-2.0 * crate::engine::lanes::ln_lane(pt)).sqrt();
-        sign * (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+        acklam_tail(p)
     }
+}
+
+/// Lanes of the batched inverse CDFs (one AVX-512 register of f64).
+pub const QUANTILE_LANES: usize = 8;
+
+/// `normal_quantile` of eight probabilities, bit for bit: the central rational for every lane,
+/// and only when some lane lies in a tail (about a third of the groups of eight, since each
+/// tail holds 2.4% of the mass) the tail rational for all lanes, blended in. Written as loops
+/// over the lanes so that each is one vector operation.
+#[inline(always)]
+pub fn normal_quantile_lanes(p: &[f64; QUANTILE_LANES]) -> [f64; QUANTILE_LANES] {
+    let mut x = [0.0; QUANTILE_LANES];
+    let mut any_tail = false;
+    for l in 0..QUANTILE_LANES {
+        x[l] = acklam_central(p[l]);
+        any_tail |= !acklam_is_central(p[l]);
+    }
+    if any_tail {
+        for l in 0..QUANTILE_LANES {
+            let t = acklam_tail(p[l]);
+            x[l] = if acklam_is_central(p[l]) { x[l] } else { t };
+        }
+    }
+    x
 }
 
 /// `normal_quantile` polished by Newton steps on `normal_cdf` (set-up code and tests).

@@ -1,0 +1,356 @@
+//! The CPU Monte Carlo block kernel behind `engine::cpu::monte_carlo`: one block of
+//! `MC_BLOCK` samples (engine::mc) generated, evaluated and reduced in passes over tiles of
+//! `TILE` samples, structure-of-arrays (one column per input slot, one per quantity), so that
+//! each pass is a loop the compiler turns into vector code and the columns stay in L1.
+//!
+//! The order of the block's sums is fixed by the block alone: sample `k` of the block (0-based)
+//! goes to lane `k % LANES`, each lane sums in index order, and each lane's sums go into the
+//! exact accumulators. Tiles are whole multiples of `LANES`, so how a block is tiled does not
+//! change a bit; non-finite samples (and the padding of a last, short tile) are NaN in the
+//! quantity columns and add nothing, count in no bucket (they go to a spare one, dropped).
+
+use super::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
+use crate::analysis::stats::{sketch_bucket, SKETCH_BUCKETS};
+use crate::model::drilling::rop_from_energy;
+use crate::sample::rng::sample_words;
+
+/// Lanes of the sums (one AVX-512 register of f64).
+pub const LANES: usize = 8;
+/// Samples per tile of a block (a multiple of `LANES` dividing `MC_BLOCK`).
+pub const TILE: usize = 512;
+const _: () = assert!(TILE % LANES == 0 && MC_BLOCK as usize % TILE == 0);
+
+/// The spare bucket of the worker's sketch counts (and bin of its histogram) for the samples
+/// left out.
+const SPARE_BUCKET: u32 = SKETCH_BUCKETS as u32;
+const SPARE_BIN: u32 = ETA_BINS as u32;
+
+/// Per-worker state: the running summary (sums, extremes, counts), dense counts with a spare
+/// slot, and one tile of scratch columns.
+pub struct Worker {
+    summary: McSummary,
+    /// Sketch counts of each quantity, `SKETCH_BUCKETS + 1` (the last is the spare one).
+    counts: [Vec<u64>; 5],
+    /// eta histogram counts, `ETA_BINS + 1` (the last is the spare one).
+    hist: Vec<u64>,
+    /// Per-sample slot vector, for the stiffness law when it is uncertain.
+    slots: Vec<f64>,
+    /// Column `s` holds slot `s` for every sample of the tile (fixed slots filled once).
+    cols: Vec<Vec<f64>>,
+    /// The four Philox output words of each sample.
+    words: [Vec<u32>; 4],
+    kappa: Vec<f64>,
+    lambda: Vec<f64>,
+    energy: Vec<f64>,
+    threshold: Vec<f64>,
+    factor: Vec<f64>,
+    eta: Vec<f64>,
+    /// The five reduced quantities per sample (NaN: left out), their sketch buckets and the
+    /// eta histogram bin.
+    q: [Vec<f64>; 5],
+    bucket: [Vec<u32>; 6],
+}
+
+/// The sums of one block, lane by lane.
+struct BlockSums {
+    s1: [[f64; LANES]; 5],
+    s2: [[f64; LANES]; 5],
+    lo: [[f64; LANES]; 5],
+    hi: [[f64; LANES]; 5],
+    good: u64,
+}
+
+impl Worker {
+    pub fn new(job: &McJob) -> Worker {
+        let f = || vec![0.0; TILE];
+        let u = || vec![0u32; TILE];
+        let c = || vec![0u64; SKETCH_BUCKETS + 1];
+        Worker {
+            summary: job.empty_summary(),
+            counts: [c(), c(), c(), c(), c()],
+            hist: vec![0; ETA_BINS + 1],
+            slots: job.space.base.clone(),
+            cols: job.space.base.iter().map(|&v| vec![v; TILE]).collect(),
+            words: [u(), u(), u(), u()],
+            kappa: f(),
+            lambda: f(),
+            energy: f(),
+            threshold: f(),
+            factor: f(),
+            eta: f(),
+            q: [f(), f(), f(), f(), f()],
+            bucket: [u(), u(), u(), u(), u(), u()],
+        }
+    }
+
+    /// The summary of the blocks run, with the counts folded in (the spare slots dropped).
+    pub fn finish(mut self) -> McSummary {
+        for (q, c) in self.summary.quantities.iter_mut().zip(&self.counts) {
+            for (a, b) in q.sketch.counts.iter_mut().zip(&c[..SKETCH_BUCKETS]) {
+                *a += b;
+            }
+        }
+        for (a, b) in self.summary.eta_hist.counts.iter_mut().zip(&self.hist) {
+            *a += b;
+        }
+        self.summary
+    }
+}
+
+/// `mc_block` compiled for each instruction set (so that its passes vectorise with the CPU's
+/// widest lanes; no fused multiply-add is introduced, so the numbers are the same on every
+/// path), chosen at run time.
+macro_rules! mc_block_for {
+    ($name:ident, $($feature:literal),*) => {
+        $(#[target_feature(enable = $feature)])*
+        unsafe fn $name(job: &McJob, b: u64, w: &mut Worker) {
+            mc_block(job, b, w)
+        }
+    };
+}
+mc_block_for!(mc_block_avx512, "avx512f", "avx512dq", "fma");
+mc_block_for!(mc_block_avx2, "avx2", "fma");
+
+/// Block `b` of `job` into the worker, on instruction set `isa` (detected on this CPU).
+pub fn mc_block_dispatch(isa: super::lanes::Isa, job: &McJob, b: u64, w: &mut Worker) {
+    use super::lanes::Isa;
+    debug_assert!(Isa::available().contains(&isa));
+    // SAFETY: `isa` was detected on this CPU (lanes::best_isa).
+    unsafe {
+        match isa {
+            Isa::Avx512 => mc_block_avx512(job, b, w),
+            Isa::Avx2 => mc_block_avx2(job, b, w),
+            Isa::Plain => mc_block(job, b, w),
+        }
+    }
+}
+
+#[inline(always)]
+fn mc_block(job: &McJob, b: u64, w: &mut Worker) {
+    let samples = job.block_samples(b);
+    let len = (samples.end - samples.start) as usize;
+    let mut sums = BlockSums {
+        s1: [[0.0; LANES]; 5],
+        s2: [[0.0; LANES]; 5],
+        lo: [[f64::INFINITY; LANES]; 5],
+        hi: [[f64::NEG_INFINITY; LANES]; 5],
+        good: 0,
+    };
+    let mut t0 = 0;
+    while t0 < len {
+        let valid = (len - t0).min(TILE);
+        // A short last tile is padded to whole lanes; the padding is left out in `quantities`.
+        let padded = valid.div_ceil(LANES) * LANES;
+        tile(job, samples.start + t0 as u64, valid, padded, w, &mut sums);
+        t0 += TILE;
+    }
+    let s = &mut w.summary;
+    s.n += sums.good;
+    s.nonfinite += len as u64 - sums.good;
+    for (j, a) in s.quantities.iter_mut().enumerate() {
+        for l in 0..LANES {
+            a.s1.add(sums.s1[j][l]);
+            a.s2.add(sums.s2[j][l]);
+            a.min = a.min.min(sums.lo[j][l]);
+            a.max = a.max.max(sums.hi[j][l]);
+        }
+    }
+}
+
+/// Samples `i0 .. i0 + padded` (the first `valid` of them counted): draw, evaluate, reduce.
+#[inline(always)]
+fn tile(job: &McJob, i0: u64, valid: usize, padded: usize, w: &mut Worker, sums: &mut BlockSums) {
+    let n = padded;
+    draw(job, i0, n, w);
+    groups(job, n, w);
+    // The closed form, batched (engine::lanes).
+    super::cpu::closed_form_eta_batch(&w.kappa[..n], &w.lambda[..n], &mut w.eta[..n]);
+    quantities(job, valid, n, w, sums);
+}
+
+/// The inputs (sample i depends only on (seed, i); space.rs describes the words): Philox words
+/// for the tile, then each input's inverse CDF over its column.
+#[inline(always)]
+fn draw(job: &McJob, i0: u64, n: usize, w: &mut Worker) {
+    let key = job.key();
+    for (g, group) in job.space.uncertain.chunks(4).enumerate() {
+        let [w0, w1, w2, w3] = &mut w.words;
+        let (w0, w1, w2, w3) = (&mut w0[..n], &mut w1[..n], &mut w2[..n], &mut w3[..n]);
+        for k in 0..n {
+            let x = sample_words(key, i0 + k as u64, g as u32, 0);
+            w0[k] = x[0];
+            w1[k] = x[1];
+            w2[k] = x[2];
+            w3[k] = x[3];
+        }
+        for (lane, u) in group.iter().enumerate() {
+            u.dist
+                .quantiles_into(&w.words[lane][..n], &mut w.cols[u.slot][..n]);
+        }
+    }
+}
+
+/// The groups (P 11), impact energy and ROP factor per sample from the columns (Rig's
+/// formulas, MODEL.md §6).
+#[inline(always)]
+fn groups(job: &McJob, n: usize, w: &mut Worker) {
+    use crate::sample::space::{
+        BIT_AREA, BIT_DENSITY, BIT_MODULUS, FREQUENCY, HAMMER_MASS, HOLE_AREA, IMPACT_VELOCITY,
+        ROCK_AREA, ROCK_DENSITY, ROCK_MODULUS, SPECIFIC_ENERGY, THRESHOLD,
+    };
+    let space = &job.space;
+    let c = &w.cols;
+    let hole = if space.hole_from_bit {
+        BIT_AREA
+    } else {
+        HOLE_AREA
+    };
+    let col = |s: usize| &c[s][..n];
+    let (hm, v0, fr) = (col(HAMMER_MASS), col(IMPACT_VELOCITY), col(FREQUENCY));
+    let (eb, rb, ab) = (col(BIT_MODULUS), col(BIT_DENSITY), col(BIT_AREA));
+    let (er, rr, ar) = (col(ROCK_MODULUS), col(ROCK_DENSITY), col(ROCK_AREA));
+    let (se, th, ah) = (col(SPECIFIC_ENERGY), col(THRESHOLD), col(hole));
+    let kappa = &mut w.kappa[..n];
+    let lambda = &mut w.lambda[..n];
+    let energy = &mut w.energy[..n];
+    let threshold = &mut w.threshold[..n];
+    let factor = &mut w.factor[..n];
+    let stiffness = &mut w.eta[..n]; // scratch until the closed form overwrites it
+    if space.law_uncertain() {
+        for (k, st) in stiffness.iter_mut().enumerate() {
+            for u in &space.uncertain {
+                w.slots[u.slot] = c[u.slot][k];
+            }
+            *st = space.stiffness(&w.slots, job.wob);
+        }
+    } else {
+        stiffness.fill(space.stiffness(&space.base, job.wob));
+    }
+    for k in 0..n {
+        let rig = crate::model::Rig {
+            hammer_mass: hm[k],
+            impact_velocity: v0[k],
+            frequency: fr[k],
+            bit_modulus: eb[k],
+            bit_density: rb[k],
+            bit_area: ab[k],
+            rock_modulus: er[k],
+            rock_density: rr[k],
+            rock_area: ar[k],
+            specific_energy: se[k],
+            threshold: th[k],
+            hole_area: ah[k],
+        };
+        let g = rig.groups(stiffness[k]);
+        kappa[k] = g.kappa;
+        lambda[k] = g.lambda;
+        energy[k] = rig.impact_energy();
+        threshold[k] = rig.threshold;
+        factor[k] = rig.rop_factor();
+    }
+}
+
+/// The five quantities as columns (NaN where a sample is left out: a non-finite output or the
+/// padding past `valid`), then per quantity the lane sums, extremes and sketch counts, and the
+/// eta histogram.
+#[inline(always)]
+fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut BlockSums) {
+    {
+        let [qe, qk, ql, qn, qr] = &mut w.q;
+        let (qe, qk, ql, qn, qr) = (
+            &mut qe[..n],
+            &mut qk[..n],
+            &mut ql[..n],
+            &mut qn[..n],
+            &mut qr[..n],
+        );
+        let (eta, kappa, lambda) = (&w.eta[..n], &w.kappa[..n], &w.lambda[..n]);
+        let (e0, th, fa) = (&w.energy[..n], &w.threshold[..n], &w.factor[..n]);
+        let mut good = 0u64;
+        for k in 0..n {
+            let energy = eta[k] * e0[k];
+            let rop = rop_from_energy(energy, th[k], fa[k]);
+            let v = [eta[k], kappa[k], lambda[k], energy, rop];
+            let ok = k < valid && v.iter().all(|x| x.is_finite());
+            good += ok as u64;
+            let keep = |x: f64| if ok { x } else { f64::NAN };
+            qe[k] = keep(v[0]);
+            qk[k] = keep(v[1]);
+            ql[k] = keep(v[2]);
+            qn[k] = keep(v[3]);
+            qr[k] = keep(v[4]);
+        }
+        sums.good += good;
+    }
+    let sh = job.shift;
+    for j in 0..5 {
+        let q = &w.q[j][..n];
+        let bucket = &mut w.bucket[j][..n];
+        let (mut s1, mut s2) = (sums.s1[j], sums.s2[j]);
+        let (mut lo, mut hi) = (sums.lo[j], sums.hi[j]);
+        for x in q.chunks_exact(LANES) {
+            let x: &[f64; LANES] = x.try_into().expect("whole lanes");
+            for l in 0..LANES {
+                // Shifted sums (engine::mc); a left-out sample (NaN) adds an exact zero.
+                let d = x[l] - sh[j];
+                let d = if d.is_nan() { 0.0 } else { d };
+                s1[l] += d;
+                s2[l] += d * d;
+            }
+            for l in 0..LANES {
+                // NaN compares false, so a left-out sample moves no extreme.
+                lo[l] = if x[l] < lo[l] { x[l] } else { lo[l] };
+                hi[l] = if x[l] > hi[l] { x[l] } else { hi[l] };
+            }
+        }
+        for (b, &x) in bucket.iter_mut().zip(q) {
+            let v = sketch_bucket(x) as u32;
+            *b = if x.is_nan() { SPARE_BUCKET } else { v };
+        }
+        (sums.s1[j], sums.s2[j]) = (s1, s2);
+        (sums.lo[j], sums.hi[j]) = (lo, hi);
+    }
+    // The eta histogram (analysis::stats::Histogram::bin, bit for bit).
+    let h = &w.summary.eta_hist;
+    let bins = h.counts.len();
+    let (hlo, width, nb) = (h.lo, h.hi - h.lo, bins as f64);
+    let last = (bins - 1) as f64;
+    for (b, &x) in w.bucket[5][..n].iter_mut().zip(&w.q[0][..n]) {
+        let t = (x - hlo) / width * nb;
+        // As `(t as usize).min(bins - 1)` with NaN and negatives to 0, as a clamp.
+        let c = if t > 0.0 { t.min(last) } else { 0.0 };
+        *b = if x.is_nan() { SPARE_BIN } else { c as u32 };
+    }
+    count(&mut w.counts, &mut w.hist, &w.bucket, n);
+}
+
+/// `counts[b] += 1` for the six bucket columns, interleaved: a quantity that does not vary
+/// (every sample in one bucket) makes a chain of increments of one counter, and the six
+/// independent chains then overlap instead of running one after the other.
+#[inline(always)]
+fn count(counts: &mut [Vec<u64>; 5], hist: &mut [u64], buckets: &[Vec<u32>; 6], n: usize) {
+    let [c0, c1, c2, c3, c4] = counts;
+    let (c0, c1, c2, c3, c4) = (
+        &mut c0[..],
+        &mut c1[..],
+        &mut c2[..],
+        &mut c3[..],
+        &mut c4[..],
+    );
+    let [b0, b1, b2, b3, b4, b5] = buckets;
+    let (b0, b1, b2, b3, b4, b5) = (&b0[..n], &b1[..n], &b2[..n], &b3[..n], &b4[..n], &b5[..n]);
+    // Every bucket is at most the spare one, the last index of its array.
+    let inc = |c: &mut [u64], b: u32| {
+        if let Some(x) = c.get_mut(b as usize) {
+            *x += 1;
+        }
+    };
+    for k in 0..n {
+        inc(c0, b0[k]);
+        inc(c1, b1[k]);
+        inc(c2, b2[k]);
+        inc(c3, b3[k]);
+        inc(c4, b4[k]);
+        inc(hist, b5[k]);
+    }
+}
