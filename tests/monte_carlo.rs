@@ -179,3 +179,74 @@ fn another_seed_gives_other_samples() {
         monte_carlo(&b, 0..b.blocks()).stats(0).mean
     );
 }
+
+/// The block kernel (tiles, eight-lane sums, vector buckets) against the plainest path: each
+/// sample drawn alone (`Space::draw`), its groups from `Rig::groups` and eta from the model's
+/// closed form, reduced one by one in index order. Counts, extremes and the kappa and lambda
+/// sketches (the same formulas) must match exactly; the moments to rounding (the sums run in
+/// another order), the eta sketch and histogram but for the rare sample whose eta the two
+/// closed forms round to either side of a bucket edge.
+#[test]
+fn block_kernel_agrees_with_sample_by_sample_reduction() {
+    use sweetspot::analysis::stats::{sketch_bucket, Sketch};
+    let text = BASE
+        .replace(
+            "modulus = 60e9",
+            "modulus = { dist = \"normal\", mean = 60e9, std = 8e9 }",
+        )
+        .replace(
+            "density = 2650.0",
+            "density = { dist = \"triangular\", lo = 2600.0, mode = 2650.0, hi = 2700.0 }",
+        )
+        .replace(
+            "impact_velocity = 9.0",
+            "impact_velocity = { dist = \"normal\", mean = 9.0, std = 0.3 }",
+        )
+        .replace(
+            "specific_energy = 2.5e8",
+            "specific_energy = { dist = \"lognormal\", median = 2.5e8, sigma = 0.3 }",
+        );
+    let n = 3 * 4096 + 77;
+    let j = job(&text, n, 11);
+    let s = monte_carlo(&j, 0..j.blocks());
+    let space = &j.space;
+    let mut v = space.base.clone();
+    let (mut kappa_sk, mut lambda_sk, mut eta_sk) =
+        (Sketch::default(), Sketch::default(), Sketch::default());
+    let (mut sum_eta, mut lo, mut hi) = (0.0, [f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for i in 0..n {
+        space.draw(j.key(), i, 0, &mut v);
+        let g = space.rig(&v).groups(space.stiffness(&v, j.wob));
+        let eta = closed_form(g.kappa, g.lambda).eta;
+        kappa_sk.counts[sketch_bucket(g.kappa)] += 1;
+        lambda_sk.counts[sketch_bucket(g.lambda)] += 1;
+        eta_sk.counts[sketch_bucket(eta)] += 1;
+        sum_eta += eta;
+        for (q, x) in [g.kappa, g.lambda].into_iter().enumerate() {
+            lo[q] = lo[q].min(x);
+            hi[q] = hi[q].max(x);
+        }
+    }
+    assert_eq!((s.n, s.nonfinite), (n, 0));
+    assert_eq!(s.quantities[1].sketch, kappa_sk);
+    assert_eq!(s.quantities[2].sketch, lambda_sk);
+    for q in 0..2 {
+        assert_eq!(s.quantities[q + 1].min, lo[q]);
+        assert_eq!(s.quantities[q + 1].max, hi[q]);
+    }
+    let mean = sum_eta / n as f64;
+    assert!(
+        (s.stats(0).mean / mean - 1.0).abs() < 1e-12,
+        "{} vs {mean}",
+        s.stats(0).mean
+    );
+    let moved: u64 = s.quantities[0]
+        .sketch
+        .counts
+        .iter()
+        .zip(&eta_sk.counts)
+        .map(|(a, b)| a.abs_diff(*b))
+        .sum();
+    assert!(moved <= 4, "{moved} eta samples in other buckets");
+    assert_eq!(s.eta_hist.counts.iter().sum::<u64>(), n);
+}

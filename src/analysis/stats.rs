@@ -302,6 +302,51 @@ mod tests {
     }
 
     #[test]
+    fn branch_free_bucket_is_the_bucket_of_its_definition() {
+        // The definition with branches (bucket 0 for NaN, zero, negatives and values below
+        // 2^MIN_EXP; the last for 2^MAX_EXP and above; else the top bits less the offset).
+        let reference = |x: f64| -> usize {
+            let lo = ((1023 + SKETCH_MIN_EXP) as u64) << SKETCH_SUB_BITS;
+            let hi = ((1023 + SKETCH_MAX_EXP) as u64) << SKETCH_SUB_BITS;
+            if x.is_nan() || x <= 0.0 {
+                return 0;
+            }
+            let top = x.to_bits() >> (52 - SKETCH_SUB_BITS);
+            if top < lo {
+                0
+            } else if top >= hi {
+                SKETCH_BUCKETS - 1
+            } else {
+                (top - lo) as usize + 1
+            }
+        };
+        let edge = |e: i32| 2f64.powi(e);
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+        ];
+        for e in [SKETCH_MIN_EXP, SKETCH_MAX_EXP] {
+            let v = edge(e);
+            xs.extend([v, v.next_up(), v.next_down()]);
+        }
+        let mut x = 1e-20;
+        while x < 1e20 {
+            xs.extend([x, -x]);
+            x *= 1.001;
+        }
+        for x in xs {
+            assert_eq!(sketch_bucket(x), reference(x), "x = {x:e}");
+        }
+    }
+
+    #[test]
     fn sketch_quantiles_of_a_uniform_grid() {
         // Values k/1000, k = 1..1000: the p-quantile of rank ceil(1000 p) is ceil(1000 p)/1000.
         let mut s = Sketch::default();

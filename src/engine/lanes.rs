@@ -30,6 +30,14 @@ fn ln_mantissa(s: f64) -> f64 {
     2.0 * s * p
 }
 
+/// 2^(e - 1023) for an integer-valued biased exponent `e` in [1, 2046], built in the exponent
+/// bits without a float-to-int conversion (those do not vectorise): `e + 2^52` holds `e` in its
+/// low mantissa bits, which the shift moves into the exponent field (the rest shifts out).
+#[inline(always)]
+fn pow2_biased(e: f64) -> f64 {
+    f64::from_bits((e + 4_503_599_627_370_496.0).to_bits() << 52)
+}
+
 /// exp(-t) for t in [0, 700]: -t = -n ln2 + r with |r| <= ln2/2, exp(r) by its Taylor series
 /// to r^13 (remainder below 1e-17), times 2^-n built in the exponent bits.
 #[inline(always)]
@@ -56,7 +64,7 @@ fn exp_neg(t: f64) -> f64 {
         .mul_add(r2, 1.0);
     let p = odd.mul_add(r, even);
     // 2^-n: n in [0, 1010], so 1023 - n is a normal exponent.
-    let scale = f64::from_bits(((1023.0 - n) as u64) << 52);
+    let scale = pow2_biased(1023.0 - n);
     p * scale
 }
 
@@ -100,8 +108,8 @@ pub fn exp_lane(x: f64) -> f64 {
     let p = odd.mul_add(r, even);
     // 2^n, n in [-1010, 1010]: split in two factors so each exponent stays normal.
     let h = (0.5 * n).trunc();
-    let s1 = f64::from_bits(((1023.0 + h) as u64) << 52);
-    let s2 = f64::from_bits(((1023.0 + (n - h)) as u64) << 52);
+    let s1 = pow2_biased(1023.0 + h);
+    let s2 = pow2_biased(1023.0 + (n - h));
     p * s1 * s2
 }
 

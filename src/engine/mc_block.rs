@@ -17,7 +17,7 @@ use crate::sample::rng::sample_words;
 /// Lanes of the sums (one AVX-512 register of f64).
 pub const LANES: usize = 8;
 /// Samples per tile of a block (a multiple of `LANES` dividing `MC_BLOCK`).
-pub const TILE: usize = 512;
+pub const TILE: usize = 256;
 const _: () = assert!(TILE % LANES == 0 && MC_BLOCK as usize % TILE == 0);
 
 /// The spare bucket of the worker's sketch counts (and bin of its histogram) for the samples
@@ -315,42 +315,54 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
     let bins = h.counts.len();
     let (hlo, width, nb) = (h.lo, h.hi - h.lo, bins as f64);
     let last = (bins - 1) as f64;
-    for (b, &x) in w.bucket[5][..n].iter_mut().zip(&w.q[0][..n]) {
-        let t = (x - hlo) / width * nb;
+    // `(x - lo)/width` is `(x - lo) * (1/width)` exactly when the width is a power of two
+    // (eta's [0, 1] is), and a multiply is much cheaper than a divide.
+    let pow2 = width.is_normal() && width.to_bits() & ((1u64 << 52) - 1) == 0;
+    let inv_width = 1.0 / width;
+    let bin = |t: f64| {
         // As `(t as usize).min(bins - 1)` with NaN and negatives to 0, as a clamp.
         let c = if t > 0.0 { t.min(last) } else { 0.0 };
-        *b = if x.is_nan() { SPARE_BIN } else { c as u32 };
+        c as u32
+    };
+    let out = w.bucket[5][..n].iter_mut().zip(&w.q[0][..n]);
+    if pow2 {
+        for (b, &x) in out {
+            let c = bin((x - hlo) * inv_width * nb);
+            *b = if x.is_nan() { SPARE_BIN } else { c };
+        }
+    } else {
+        for (b, &x) in out {
+            let c = bin((x - hlo) / width * nb);
+            *b = if x.is_nan() { SPARE_BIN } else { c };
+        }
     }
-    count(&mut w.counts, &mut w.hist, &w.bucket, n);
+    let [b0, b1, b2, b3, b4, b5] = &w.bucket;
+    let cols = [b0, b1, b2, b3, b4, b5].map(|b| &b[..n]);
+    let [c0, c1, c2, c3, c4] = &mut w.counts;
+    let counts: [&mut [u64]; 6] = [c0, c1, c2, c3, c4, &mut w.hist];
+    for (c, b) in counts.into_iter().zip(cols) {
+        count(c, b);
+    }
 }
 
-/// `counts[b] += 1` for the six bucket columns, interleaved: a quantity that does not vary
-/// (every sample in one bucket) makes a chain of increments of one counter, and the six
-/// independent chains then overlap instead of running one after the other.
+/// `counts[b] += 1` for each bucket of a column. A quantity that does not vary puts every
+/// sample in one bucket, and one-by-one increments of one counter wait on each other: such a
+/// column (checked with a vector compare) is added at once.
 #[inline(always)]
-fn count(counts: &mut [Vec<u64>; 5], hist: &mut [u64], buckets: &[Vec<u32>; 6], n: usize) {
-    let [c0, c1, c2, c3, c4] = counts;
-    let (c0, c1, c2, c3, c4) = (
-        &mut c0[..],
-        &mut c1[..],
-        &mut c2[..],
-        &mut c3[..],
-        &mut c4[..],
-    );
-    let [b0, b1, b2, b3, b4, b5] = buckets;
-    let (b0, b1, b2, b3, b4, b5) = (&b0[..n], &b1[..n], &b2[..n], &b3[..n], &b4[..n], &b5[..n]);
-    // Every bucket is at most the spare one, the last index of its array.
-    let inc = |c: &mut [u64], b: u32| {
-        if let Some(x) = c.get_mut(b as usize) {
-            *x += 1;
-        }
+fn count(counts: &mut [u64], buckets: &[u32]) {
+    let Some(&first) = buckets.first() else {
+        return;
     };
-    for k in 0..n {
-        inc(c0, b0[k]);
-        inc(c1, b1[k]);
-        inc(c2, b2[k]);
-        inc(c3, b3[k]);
-        inc(c4, b4[k]);
-        inc(hist, b5[k]);
+    if buckets.iter().fold(true, |all, &b| all & (b == first)) {
+        if let Some(c) = counts.get_mut(first as usize) {
+            *c += buckets.len() as u64;
+        }
+        return;
+    }
+    // Every bucket is at most the spare one, the last index of `counts`.
+    for &b in buckets {
+        if let Some(c) = counts.get_mut(b as usize) {
+            *c += 1;
+        }
     }
 }

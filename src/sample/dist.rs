@@ -507,6 +507,61 @@ mod tests {
     }
 
     #[test]
+    fn lane_quantiles_are_the_scalar_ones_bit_for_bit() {
+        // The batched inversions (eight lanes, tail blend, one-sqrt triangular) against
+        // `quantile` one value at a time, on words spanning both tails, the hand-over points
+        // of Acklam's regions and a Weyl sequence, with a length that leaves a remainder.
+        let p_low = (ACKLAM_P_LOW * 4_294_967_296.0) as u32;
+        let mut words = vec![
+            0u32,
+            1,
+            2,
+            u32::MAX,
+            u32::MAX - 1,
+            1 << 31,
+            p_low,
+            p_low + 1,
+        ];
+        words.extend([p_low.wrapping_neg(), p_low.wrapping_neg() - 1]);
+        let mut x = 0x2545_f491u32;
+        while words.len() < 4099 {
+            x = x.wrapping_add(0x9e37_79b9);
+            words.push(x);
+        }
+        let dists = [
+            Dist::normal(1.0, 2.0, Some(Bound::POSITIVE)).unwrap(),
+            Dist::normal(60e9, 6e9, None).unwrap(),
+            Dist::lognormal(2.5e8, 0.25, Bound::POSITIVE).unwrap(),
+            Dist::triangular(2600.0, 2650.0, 2700.0, Bound::POSITIVE).unwrap(),
+            Dist::triangular(1.0, 1.0, 2.0, Bound::POSITIVE).unwrap(),
+            Dist::uniform(40e9, 80e9, Bound::POSITIVE).unwrap(),
+        ];
+        for d in dists {
+            let mut out = vec![0.0; words.len()];
+            d.quantiles_into(&words, &mut out);
+            for (&w, &o) in words.iter().zip(&out) {
+                let want = d.quantile(super::super::rng::unit_open(w));
+                assert_eq!(
+                    o.to_bits(),
+                    want.to_bits(),
+                    "{d:?} word {w:#x}: {o} vs {want}"
+                );
+            }
+        }
+        // And the lanes of the standard normal itself, tails included.
+        let p: [f64; QUANTILE_LANES] = [1e-12, 0.01, 0.02425, 0.3, 0.5, 0.97575, 0.99, 1.0 - 1e-12];
+        let x = normal_quantile_lanes(&p);
+        for l in 0..QUANTILE_LANES {
+            assert_eq!(
+                x[l].to_bits(),
+                normal_quantile(p[l]).to_bits(),
+                "p = {}",
+                p[l]
+            );
+        }
+    }
+
+    #[test]
     fn acklam_quantile_inverts_the_cdf() {
         for i in 1..2000 {
             let p = i as f64 / 2000.0;
