@@ -18,7 +18,7 @@ use crate::sample::rng::sample_words;
 pub const LANES: usize = 8;
 /// Samples per tile of a block (a multiple of `LANES` dividing `MC_BLOCK`).
 pub const TILE: usize = 256;
-const _: () = assert!(TILE % LANES == 0 && MC_BLOCK as usize % TILE == 0);
+const _: () = assert!(TILE.is_multiple_of(LANES) && (MC_BLOCK as usize).is_multiple_of(TILE));
 
 /// The spare bucket of the worker's sketch counts (and bin of its histogram) for the samples
 /// left out.
@@ -283,7 +283,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
         sums.good += good;
     }
     let sh = job.shift;
-    for j in 0..5 {
+    for (j, &shift) in sh.iter().enumerate() {
         let q = &w.q[j][..n];
         let bucket = &mut w.bucket[j][..n];
         let (mut s1, mut s2) = (sums.s1[j], sums.s2[j]);
@@ -292,7 +292,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
             let x: &[f64; LANES] = x.try_into().expect("whole lanes");
             for l in 0..LANES {
                 // Shifted sums (engine::mc); a left-out sample (NaN) adds an exact zero.
-                let d = x[l] - sh[j];
+                let d = x[l] - shift;
                 let d = if d.is_nan() { 0.0 } else { d };
                 s1[l] += d;
                 s2[l] += d * d;
