@@ -250,3 +250,43 @@ fn block_kernel_agrees_with_sample_by_sample_reduction() {
     assert!(moved <= 4, "{moved} eta samples in other buckets");
     assert_eq!(s.eta_hist.counts.iter().sum::<u64>(), n);
 }
+
+/// Every instruction-set path of the block kernel (AVX-512, AVX2, plain, those this CPU has)
+/// gives the same bits: no fused multiply-add is introduced, so a run does not depend on the
+/// machine it ran on (shards may run on different CPUs).
+#[test]
+fn every_instruction_set_gives_the_same_summary() {
+    use sweetspot::engine::cpu::monte_carlo_on;
+    use sweetspot::engine::lanes::Isa;
+    let text = BASE
+        .replace(
+            "modulus = 60e9",
+            "modulus = { dist = \"normal\", mean = 60e9, std = 8e9 }",
+        )
+        .replace(
+            "exponent = 0.7",
+            "exponent = { dist = \"triangular\", lo = 0.5, mode = 0.7, hi = 0.9 }",
+        )
+        .replace(
+            "specific_energy = 2.5e8",
+            "specific_energy = { dist = \"lognormal\", median = 2.5e8, sigma = 0.3 }",
+        );
+    let j = job(&text, 5 * 4096 + 333, 3);
+    let isas = Isa::available();
+    assert!(isas.contains(&Isa::Plain));
+    let want = monte_carlo_on(Isa::Plain, &j, 0..j.blocks());
+    for isa in isas {
+        let got = monte_carlo_on(isa, &j, 0..j.blocks());
+        same(&want, &got);
+        for q in 0..5 {
+            assert_eq!(
+                want.quantities[q].s1, got.quantities[q].s1,
+                "{isa:?} quantity {q}"
+            );
+            assert_eq!(
+                want.quantities[q].s2, got.quantities[q].s2,
+                "{isa:?} quantity {q}"
+            );
+        }
+    }
+}

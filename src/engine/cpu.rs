@@ -78,12 +78,21 @@ pub fn closed_form_eta_batch(kappa: &[f64], lambda: &[f64], eta: &mut [f64]) {
 /// Blocks run in parallel; each is generated, evaluated and reduced in vector passes over tiles
 /// of its samples (engine::mc_block), so memory is flat in the sample count.
 pub fn monte_carlo(job: &McJob, blocks: Range<u64>) -> McSummary {
+    monte_carlo_on(super::lanes::best_isa(), job, blocks)
+}
+
+/// As `monte_carlo` on a given instruction set (one of `lanes::Isa::available()`), for the
+/// tests that every path gives the same bits.
+pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -> McSummary {
+    assert!(
+        super::lanes::Isa::available().contains(&isa),
+        "{isa:?} is not available on this CPU"
+    );
     let blocks = blocks.start..blocks.end.min(job.blocks());
     let nb = blocks.end.saturating_sub(blocks.start);
     // Contiguous runs of blocks, a few per thread, each with one set of accumulators. How the
     // blocks are split does not change the result: every merge is exact (engine::mc).
     let parts = nb.min(4 * rayon::current_num_threads() as u64).max(1);
-    let isa = super::lanes::best_isa();
     (0..parts)
         .into_par_iter()
         .map(|p| {
