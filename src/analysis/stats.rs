@@ -86,21 +86,20 @@ pub const SKETCH_BUCKETS: usize =
 
 /// The bucket of `x`: for positive doubles the bit pattern is monotone in the value, and its
 /// top `11 + SUB_BITS` bits (exponent and leading mantissa bits) index buckets of relative
-/// width at most 2^-SUB_BITS (HDR-histogram style, no logarithm needed).
+/// width at most 2^-SUB_BITS (HDR-histogram style, no logarithm needed). Branch-free (a clamp
+/// and a select), so a column of values vectorises: below 2^MIN_EXP, zero, negatives and NaN
+/// go to bucket 0, 2^MAX_EXP and above (infinity included) to the last.
 #[inline(always)]
 pub fn sketch_bucket(x: f64) -> usize {
     const LO: u64 = ((1023 + SKETCH_MIN_EXP) as u64) << SKETCH_SUB_BITS;
     const HI: u64 = ((1023 + SKETCH_MAX_EXP) as u64) << SKETCH_SUB_BITS;
-    if x.is_nan() || x <= 0.0 {
-        return 0;
-    }
+    // top in [LO, HI) -> top - LO + 1; below -> 0; at or above HI -> HI - LO + 1, the last.
     let top = x.to_bits() >> (52 - SKETCH_SUB_BITS);
-    if top < LO {
-        0
-    } else if top >= HI {
-        SKETCH_BUCKETS - 1
+    let b = top.clamp(LO - 1, HI) - (LO - 1);
+    if x > 0.0 {
+        b as usize
     } else {
-        (top - LO) as usize + 1
+        0
     }
 }
 
@@ -300,6 +299,51 @@ mod tests {
         assert_eq!(sketch_bucket(-1.0), 0);
         assert_eq!(sketch_bucket(f64::NAN), 0);
         assert_eq!(sketch_bucket(1e300), SKETCH_BUCKETS - 1);
+    }
+
+    #[test]
+    fn branch_free_bucket_is_the_bucket_of_its_definition() {
+        // The definition with branches (bucket 0 for NaN, zero, negatives and values below
+        // 2^MIN_EXP; the last for 2^MAX_EXP and above; else the top bits less the offset).
+        let reference = |x: f64| -> usize {
+            let lo = ((1023 + SKETCH_MIN_EXP) as u64) << SKETCH_SUB_BITS;
+            let hi = ((1023 + SKETCH_MAX_EXP) as u64) << SKETCH_SUB_BITS;
+            if x.is_nan() || x <= 0.0 {
+                return 0;
+            }
+            let top = x.to_bits() >> (52 - SKETCH_SUB_BITS);
+            if top < lo {
+                0
+            } else if top >= hi {
+                SKETCH_BUCKETS - 1
+            } else {
+                (top - lo) as usize + 1
+            }
+        };
+        let edge = |e: i32| 2f64.powi(e);
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+        ];
+        for e in [SKETCH_MIN_EXP, SKETCH_MAX_EXP] {
+            let v = edge(e);
+            xs.extend([v, v.next_up(), v.next_down()]);
+        }
+        let mut x = 1e-20;
+        while x < 1e20 {
+            xs.extend([x, -x]);
+            x *= 1.001;
+        }
+        for x in xs {
+            assert_eq!(sketch_bucket(x), reference(x), "x = {x:e}");
+        }
     }
 
     #[test]
