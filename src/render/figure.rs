@@ -120,6 +120,12 @@ pub fn plot_len(n: usize, min: usize, max: usize) -> u32 {
     }
 }
 
+/// The source index of output index `i` of `n_out` in a nearest-neighbour reduction of `n_in`
+/// (the centre of output cell `i` lands in source cell `(2i+1) n_in / (2 n_out)`).
+fn nearest(i: usize, n_out: usize, n_in: usize) -> usize {
+    ((2 * i + 1) * n_in / (2 * n_out)).min(n_in - 1)
+}
+
 /// The raster to embed for a plot side of `w x h`: the heatmap itself when it is not larger,
 /// else a nearest-neighbour reduction (a 16k x 16k map does not go into a figure as is).
 pub fn fit_raster(r: &Raster, w: u32, h: u32) -> Raster {
@@ -130,9 +136,9 @@ pub fn fit_raster(r: &Raster, w: u32, h: u32) -> Raster {
     let (sw, sh) = (r.width as usize, r.height as usize);
     let mut px = vec![0u8; nw * nh * 4];
     for y in 0..nh {
-        let sy = ((2 * y + 1) * sh / (2 * nh)).min(sh - 1);
+        let sy = nearest(y, nh, sh);
         for x in 0..nw {
-            let sx = ((2 * x + 1) * sw / (2 * nw)).min(sw - 1);
+            let sx = nearest(x, nw, sw);
             px[(y * nw + x) * 4..][..4].copy_from_slice(&r.rgba[(sy * sw + sx) * 4..][..4]);
         }
     }
@@ -141,6 +147,36 @@ pub fn fit_raster(r: &Raster, w: u32, h: u32) -> Raster {
         height: nh as u32,
         rgba: Arc::new(px),
     }
+}
+
+/// The grid values `fit_raster` would show for a `cols x rows` grid (row 0 at the bottom, as
+/// the heatmap reads it) on a plot side of `w x h`, before colouring: colouring is per value,
+/// so colouring these gives exactly `fit_raster` of the whole grid's heatmap, for a fraction
+/// of the work. `None` when the grid fits as it is.
+pub fn fit_values(
+    values: &[f32],
+    cols: usize,
+    rows: usize,
+    w: u32,
+    h: u32,
+) -> Option<(Vec<f32>, usize, usize)> {
+    use rayon::prelude::*;
+    if cols <= w as usize && rows <= h as usize || cols == 0 || rows == 0 {
+        return None;
+    }
+    let (nw, nh) = (cols.min(w as usize), rows.min(h as usize));
+    let xs: Vec<usize> = (0..nw).map(|x| nearest(x, nw, cols)).collect();
+    let mut out = vec![0f32; nw * nh];
+    // Output row r (from the bottom) is image row y = nh-1-r, which shows source image row
+    // nearest(y), i.e. grid row rows-1-nearest(y).
+    out.par_chunks_mut(nw).enumerate().for_each(|(r, line)| {
+        let src = rows - 1 - nearest(nh - 1 - r, nh, rows);
+        let row = &values[src * cols..][..cols];
+        for (o, &x) in line.iter_mut().zip(&xs) {
+            *o = row[x];
+        }
+    });
+    Some((out, nw, nh))
 }
 
 /// The figure of `panels` side by side, of plot size `pw x ph` each, sharing `bar`.
@@ -518,4 +554,33 @@ pub fn colorbar_ticks(scale: ColorScale, ph: f32) -> Vec<(f64, f32)> {
         .into_iter()
         .map(|t| (t.value, s.px(t.value)))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::colormap::Colormap;
+    use crate::render::heatmap::heatmap;
+
+    #[test]
+    fn colouring_the_fitted_values_is_fitting_the_coloured_raster() {
+        // A grid larger than the plot in both directions, with odd sizes and a NaN, distinct
+        // values everywhere: both routes must give the same pixels.
+        let (cols, rows, w, h) = (53usize, 37usize, 20u32, 11u32);
+        let mut values: Vec<f32> = (0..cols * rows).map(|i| i as f32 / 1000.0).collect();
+        values[7 * cols + 3] = f32::NAN;
+        let lut = Colormap::Viridis.lut();
+        let scale = ColorScale::fit(&values, false);
+        let whole = Raster {
+            width: cols as u32,
+            height: rows as u32,
+            rgba: Arc::new(heatmap(&values, cols, rows, &lut, scale)),
+        };
+        let want = fit_raster(&whole, w, h);
+        let (v, c, r) = fit_values(&values, cols, rows, w, h).expect("the grid is larger");
+        assert_eq!((c as u32, r as u32), (want.width, want.height));
+        assert_eq!(heatmap(&v, c, r, &lut, scale), *want.rgba);
+        // A grid that fits is left alone.
+        assert!(fit_values(&values, cols, rows, 60, 40).is_none());
+    }
 }
