@@ -24,8 +24,8 @@
 //! (its time, the value on either side), so a wave is piecewise linear with nodes where
 //! it jumps and second-order accurate in the step between them (kinks, such as separation,
 //! cost only O(h^2)). Rigid unloading (gamma = inf) re-contacting inside an interface step
-//! also makes f_t jump there; that jump is not located (the interface's sub-steps are not
-//! reported) and stays first order.
+//! also makes f_t jump there: the solver reports it (`Solver::step_noting`) and it becomes a
+//! node of f_r too.
 //!
 //! Energy (units of the impact energy `m_h V0^2/2`): the interface is exact for the linear
 //! incident pieces it is given ([`super::transient`]) and the hammer is exact for the linear
@@ -249,13 +249,26 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                 }
                 law.resolve(&mut bri.contact, a, (b - a) / len);
                 let r0 = bri.contact.f - a;
-                let ft1 = bri.step(law, k as f64 * h + s0, len, a, b);
+                // Jumps of f_t inside the piece (rigid unloading meeting the rock again).
+                let mut inner = [(0.0, 0.0, 0.0); MAX_PIECES];
+                let mut n_inner = 0;
+                let ft1 = bri.step_noting(law, k as f64 * h + s0, len, a, b, |s, l, r| {
+                    if n_inner < MAX_PIECES {
+                        inner[n_inner] = (s, l, r);
+                        n_inner += 1;
+                    }
+                });
                 if first {
                     fr.a[0] = r0;
                     first = false;
                 } else {
                     let left = fr.b[fr.n - 1];
                     fr.jump(s0, left, r0);
+                }
+                // f_r = f_t - f_i on either side of each inner jump: nodes of the wave.
+                for &(s, l, r) in &inner[..n_inner] {
+                    let fi = a + (b - a) * (s / len);
+                    fr.jump(s0 + s, l - fi, r - fi);
                 }
                 fr.b[fr.n - 1] = ft1 - b;
             }
@@ -499,9 +512,13 @@ mod tests {
         // error at least 3.5x (4x asymptotically). In each case the hammer separates and
         // comes back onto the bit, and the jump at re-contact reaches the rock within the
         // passes: smeared over a step (no node), these errors shrink only 0.2x to 2.5x per
-        // halving, at 10 to 100 times the size.
+        // halving, at 10 to 100 times the size. With rigid unloading (gamma = inf) on a short
+        // bit the interface meets the rock again inside a step and f_t jumps there too: without
+        // that node the second case shrinks only 2.6x per halving.
         let mut ring = BitRing::new();
         for (l, tau_b) in [
+            (law(2.0, 0.2, f64::INFINITY), 2.5),
+            (law(5.0, 0.3, f64::INFINITY), 1.0),
             (law(2.0, 0.2, 3.0), 2.5),
             (law(5.0, 0.5, 1.5), 4.0),
             (law(20.0, 0.05, 1.2), 2.5),

@@ -251,6 +251,23 @@ impl Solver {
     /// `i1` (`h > 0`). Returns `f_t` at the step's end.
     #[inline(always)]
     pub fn step(&mut self, law: &Law, tau0: f64, h: f64, i0: f64, i1: f64) -> f64 {
+        self.step_noting(law, tau0, h, i0, i1, |_, _, _| {})
+    }
+
+    /// As [`Solver::step`], calling `jump(s, before, after)` where `f_t` jumps inside the
+    /// step, `s` into it: only rigid unloading does that, when the separated interface meets
+    /// the rock again and the force takes the value `g` at once (MODEL.md §3). The caller
+    /// that stores `f_r` as nodes (model::reflections) makes the jump a node.
+    #[inline(always)]
+    pub fn step_noting(
+        &mut self,
+        law: &Law,
+        tau0: f64,
+        h: f64,
+        i0: f64,
+        i1: f64,
+        mut jump: impl FnMut(f64, f64, f64),
+    ) -> f64 {
         let di = (i1 - i0) / h;
         let c = law.c();
         let one_l = 1.0 + law.lambda;
@@ -276,7 +293,12 @@ impl Solver {
             }
             let last = sub + 1 == MAX_SUBSTEPS;
             let fi = i0 + di * s;
+            let before = self.contact.f;
             law.resolve(&mut self.contact, fi, di);
+            let after = self.contact.f;
+            if sub > 0 && (after - before).abs() > 1e-12 * (1.0 + before.abs() + after.abs()) {
+                jump(s, before, after);
+            }
             let st = &mut self.contact;
             let (g0, g1) = (c * fi, c * di);
             let virgin = -law.kappa * st.p_max;
