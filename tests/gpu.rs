@@ -38,10 +38,14 @@ fn every_wgsl_file_validates_with_naga() {
         }
         let name = path.file_stem().unwrap().to_str().unwrap().to_string();
         let own = std::fs::read_to_string(&path).unwrap();
-        let src = if name == "common" {
-            own
-        } else {
-            format!("{common}\n{own}")
+        let src = match name.as_str() {
+            "common" => own,
+            // Monte Carlo reuses the closed form's functions.
+            "monte_carlo" => {
+                let cf = std::fs::read_to_string(shader_dir().join("closed_form.wgsl")).unwrap();
+                format!("{common}\n{cf}\n{own}")
+            }
+            _ => format!("{common}\n{own}"),
         };
         let module = parse(&name, &src);
         naga::valid::Validator::new(

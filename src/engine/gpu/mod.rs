@@ -7,11 +7,13 @@
 //! - `chunk`: chunk and tile sizes from the limits; `dispatch`: the chunked closed form with
 //!   overlapped readback; `render`: the heatmap render pass.
 //! - `layout`: the Rust twins of the WGSL structs.
+//! - `monte_carlo`: the Monte Carlo kernel's host side (shaders/monte_carlo.wgsl).
 
 pub mod chunk;
 pub mod context;
 pub mod dispatch;
 pub mod layout;
+pub mod monte_carlo;
 pub mod pipelines;
 pub mod render;
 
@@ -40,6 +42,8 @@ pub struct GpuOptions {
     pub tile_pixels: u64,
     /// Longest wait for one submission.
     pub timeout: Duration,
+    /// Preferred Monte Carlo blocks (of MC_BLOCK samples) per chunk.
+    pub mc_chunk_blocks: u64,
 }
 
 impl Default for GpuOptions {
@@ -49,6 +53,7 @@ impl Default for GpuOptions {
             chunk_cases: TARGET_CHUNK_CASES,
             tile_pixels: render::TILE_PIXELS,
             timeout: Duration::from_secs(120),
+            mc_chunk_blocks: monte_carlo::TARGET_CHUNK_BLOCKS,
         }
     }
 }
@@ -82,6 +87,7 @@ pub struct GpuEngine {
     closed_form: pipelines::ClosedFormPipeline,
     transient: pipelines::TransientPipeline,
     heatmap: pipelines::HeatmapPipeline,
+    mc: monte_carlo::McKernel,
     limits: DispatchLimits,
     opts: GpuOptions,
 }
@@ -90,11 +96,12 @@ impl GpuEngine {
     /// Opens `adapter` and builds the pipelines (validation errors come back as errors).
     pub fn new(adapter: &wgpu::Adapter, opts: GpuOptions) -> Result<Self, EngineError> {
         let ctx = Context::new(adapter, opts.timeout)?;
-        let (closed_form, transient, heatmap) = ctx.scoped("building the pipelines", || {
+        let (closed_form, transient, heatmap, mc) = ctx.scoped("building the pipelines", || {
             Ok((
                 pipelines::ClosedFormPipeline::new(&ctx.device),
                 pipelines::ClosedFormPipeline::transient(&ctx.device),
                 pipelines::HeatmapPipeline::new(&ctx.device),
+                monte_carlo::McKernel::new(&ctx.device),
             ))
         })?;
         let mut limits = DispatchLimits::of(&ctx.limits);
@@ -106,6 +113,7 @@ impl GpuEngine {
             closed_form,
             transient,
             heatmap,
+            mc,
             limits,
             opts,
         })
@@ -223,12 +231,17 @@ impl Engine for GpuEngine {
 
     fn monte_carlo(
         &self,
-        _job: &crate::engine::McJob,
-        _blocks: std::ops::Range<u64>,
+        job: &crate::engine::McJob,
+        blocks: std::ops::Range<u64>,
     ) -> Result<crate::engine::McSummary, EngineError> {
-        Err(EngineError::Unsupported(
-            "Monte Carlo has no GPU kernel yet: run it with --backend cpu".into(),
-        ))
+        monte_carlo::run(
+            &self.ctx,
+            &self.mc,
+            &self.limits,
+            self.opts.mc_chunk_blocks,
+            job,
+            blocks,
+        )
     }
 
     fn describe(&self) -> String {

@@ -23,9 +23,18 @@ pub const KERNELS: &[(&str, &str)] = &[
     ("closed_form", kernel_source!("closed_form")),
     ("heatmap", kernel_source!("heatmap")),
     ("transient", kernel_source!("transient")),
+    // Monte Carlo reuses the closed form's functions (its bindings stay unused).
+    (
+        "monte_carlo",
+        concat!(
+            kernel_source!("closed_form"),
+            "\n",
+            include_str!("../../../shaders/monte_carlo.wgsl")
+        ),
+    ),
 ];
 
-fn module(device: &wgpu::Device, name: &'static str) -> wgpu::ShaderModule {
+pub(super) fn module(device: &wgpu::Device, name: &'static str) -> wgpu::ShaderModule {
     let src = KERNELS
         .iter()
         .find(|(n, _)| *n == name)
