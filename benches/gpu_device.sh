@@ -7,21 +7,25 @@
 #    and GPU_TEST_BIN for the tests/gpu.rs binary, built on a machine with the registry and
 #    carried over: `cargo test --release --test gpu --no-run` prints the test binary's path;
 #    the prebuilt test binary skips the two naga tests, which read shaders/ through the
-#    build machine's path and need no GPU anyway);
+#    build machine's path and need no GPU anyway; GPU_MC_TEST_BIN likewise for tests/gpu_mc.rs);
 # 2. list the adapters;
 # 3. cross-check: tests/gpu.rs on the device (kernel vs f64 twin on fresh random cases and
 #    grids, chunked == unchunked, GPU heatmap == CPU heatmap pixel for pixel), with
 #    SWEETSPOT_REQUIRE_GPU=1 and WGPU_ADAPTER_NAME so they run on the real GPU, not lavapipe;
 # 4. time: `bench` (kernel time by timestamp queries, end to end) and `map` 4096 x 4096 to
-#    PNG end to end as a user runs it.
-# Targets (issue 3): kernel >= 1e10 cases/s; map 4096 x 4096 to PNG < 0.5 s.
+#    PNG end to end as a user runs it;
+# 5. Monte Carlo: tests/gpu_mc.rs on the device (same draws as the CPU, statistics within f32
+#    rounding, chunking invariance), the `bench` mc row at MC_N samples and `mc` as a user
+#    runs it.
+# Targets (issue 3): kernel >= 1e10 cases/s; map 4096 x 4096 to PNG < 0.5 s;
+# (issue 6): Monte Carlo 1e9 samples < 0.5 s (bench mc row, generation and reduction included).
 # Everything goes to OUT_DIR (default $OUT, else ./gpu-device-out); exit 1 if a target fails.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 OUT_DIR=${1:-${OUT:-gpu-device-out}}
 mkdir -p "$OUT_DIR"
 ADAPTER=${ADAPTER:-NVIDIA}
-SIDE=${SIDE:-16384} MAP_SIDE=${MAP_SIDE:-4096}
+SIDE=${SIDE:-16384} MAP_SIDE=${MAP_SIDE:-4096} MC_N=${MC_N:-1e9}
 export SWEETSPOT_REQUIRE_GPU=1 WGPU_ADAPTER_NAME="$ADAPTER"
 log() { echo "== $*" | tee -a "$OUT_DIR/summary.txt"; }
 
@@ -67,8 +71,30 @@ for i in 1 2 3; do
 done
 echo "map 4096 x 4096 gpu: best $best s" | tee -a "$OUT_DIR/summary.txt"
 
+log "Monte Carlo cross-check (tests/gpu_mc.rs on $ADAPTER)"
+if [ -n "${GPU_MC_TEST_BIN:-}" ]; then
+    timeout 120 "$GPU_MC_TEST_BIN" --test-threads=1 --nocapture \
+        --skip rust_and_wgsl_monte_carlo_structs_agree > "$OUT_DIR/tests_mc.txt" 2>&1 || status=1
+else
+    timeout 120 cargo test --release --offline --test gpu_mc -- --test-threads=1 --nocapture \
+        > "$OUT_DIR/tests_mc.txt" 2>&1 || status=1
+fi
+grep -E "test result|worst|panicked" "$OUT_DIR/tests_mc.txt" | tee -a "$OUT_DIR/summary.txt"
+
+log "Monte Carlo $MC_N samples (bench mc row, best of 3; then mc end to end)"
+"$BIN" bench --engines gpu --adapter "$ADAPTER" --side 256 --map-side 0 --transient-side 2 \
+    --transient-steps 10 --repeat 3 --mc-samples "$MC_N" --json > "$OUT_DIR/bench_mc.json" \
+    2> "$OUT_DIR/bench_mc.err" || status=1
+t0=$(date +%s.%N)
+"$BIN" mc --config examples/dth_granite.toml -n "$MC_N" --backend gpu --json \
+    > "$OUT_DIR/mc.json" 2> "$OUT_DIR/mc.err" || status=1
+t1=$(date +%s.%N)
+grep "^mc:" "$OUT_DIR/mc.err" | tee -a "$OUT_DIR/summary.txt"
+echo "mc -n $MC_N end to end (process start to JSON): $(echo "$t0 $t1" | awk '{print $2 - $1}') s" \
+    | tee -a "$OUT_DIR/summary.txt"
+
 log "targets"
-python3 - "$OUT_DIR/bench.json" "$best" <<'PY' | tee -a "$OUT_DIR/summary.txt" || status=1
+python3 - "$OUT_DIR/bench.json" "$best" "$OUT_DIR/bench_mc.json" <<'PY' | tee -a "$OUT_DIR/summary.txt" || status=1
 import json, sys
 rows = json.load(open(sys.argv[1]))["results"]
 ok = True
@@ -85,6 +111,19 @@ for r in rows:
 m = float(sys.argv[2])
 print(f"map 4096 x 4096 to PNG end to end {m:.3f} s (target 0.5 s): {'ok' if m < 0.5 else 'FAIL'}")
 ok &= m < 0.5
+try:
+    mc = [r for r in json.load(open(sys.argv[3]))["results"]
+          if r["kernel"] == "mc" and r["backend"] == "gpu"]
+except (OSError, ValueError, KeyError):
+    mc = []
+if not mc:
+    print("FAIL: no gpu mc row"); ok = False
+else:
+    r = mc[0]
+    t1e9 = 1e9 / r["samples_per_s"]
+    print(f"mc {r['n']:.3g} samples in {r['seconds']:.3f} s: {r['samples_per_s']:.3e} samples/s, "
+          f"1e9 in {t1e9:.3f} s (target 0.5 s): {'ok' if t1e9 < 0.5 else 'FAIL'}")
+    ok &= t1e9 < 0.5
 sys.exit(0 if ok else 1)
 PY
 [ "$status" = 0 ] && log "all targets met" || log "some check failed (status $status)"

@@ -132,18 +132,23 @@ fn philox4x32_10(ctr: vec4<u32>, key: vec2<u32>) -> vec4<u32> {
 
 // ---- Inverse CDFs (sample/dist.rs), on u and its complement v = 1 - u.
 
-// Acklam's inverse normal CDF at p, with q = 1 - p for the upper tail.
+// Acklam's inverse normal CDF at p, with q = 1 - p for the upper tail (sample/dist.rs).
+// The central rational A(r) c / B(r), r = c^2, is evaluated in factored form,
+// (a0/b0) c prod (r - ra_k)/(r - rb_k), from the real roots of A and B (all above the
+// band's largest r = 0.2256, computed from the coefficients in f64): the same function,
+// but Horner's form in f32 loses up to 3e-4 of z to the cancelling coefficients, the
+// factored form about 8e-7 (measured against the f64 rational over the band).
 fn normal_quantile(p: f32, q: f32) -> f32 {
     let p_low = 0.02425;
     if (p >= p_low && q >= p_low) {
         let c = p - 0.5;
         let r = c * c;
-        return (((((-3.969683028665376e+01 * r + 2.209460984245205e+02) * r
-            - 2.759285104469687e+02) * r + 1.38357751867269e+02) * r
-            - 3.066479806614716e+01) * r + 2.506628277459239e+00) * c
-            / (((((-5.447609879822406e+01 * r + 1.615858368580409e+02) * r
-            - 1.556989798598866e+02) * r + 6.680131188771972e+01) * r
-            - 1.328068155288572e+01) * r + 1.0);
+        return 0.7287017822933365 * c
+            * ((r - 4.050984980934816) / (r - 1.6056499114419958))
+            * ((r - 0.6353590484602254) / (r - 0.5095656108263417))
+            * ((r - 0.3480025512811023) / (r - 0.3258703616431462))
+            * ((r - 0.276853979144488) / (r - 0.2715739763408408))
+            * ((r - 0.25463673320887575) / (r - 0.25351871021661615));
     }
     let lower = p < 0.5;
     let pt = select(q, p, lower);

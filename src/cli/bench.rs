@@ -162,10 +162,15 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             results.push(row("map_png", "end_to_end", e, map.len(), s));
         }
     }
-    // Monte Carlo: generation (Philox, inversion), closed form and reduction, all included.
-    // (The GPU engine has no Monte Carlo kernel yet.)
+    // Monte Carlo: generation (Philox, inversion), closed form and reduction, all included
+    // (on the GPU: the kernel, the per-block sums added on the host and the counters read).
     let job = mc_bench_job(args.mc_samples);
-    for e in engines.iter().filter(|e| e.backend() == Backend::Cpu) {
+    let mc_engines = engines
+        .iter()
+        .map(|e| e.as_ref())
+        .filter(|e| e.backend() == Backend::Cpu)
+        .chain(gpu.as_ref().map(|g| g as &dyn Engine));
+    for e in mc_engines {
         let s = best_of(args.repeat, || {
             std::hint::black_box(e.monte_carlo(&job, 0..job.blocks())?);
             Ok(())

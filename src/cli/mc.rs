@@ -97,11 +97,13 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     if args.sobol {
         return super::sobol::run(&args, &config, space, wob);
     }
-    let backend = engine::select::cpu_only_work(args.backend, "Monte Carlo", !args.json);
-    let engine = engine::select(backend, !args.json)?;
     let job = McJob::new(space, wob, args.seed, args.n);
     let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });
     let blocks = job.shard_blocks(shard.index - 1, shard.count);
+    // auto: a real GPU (shaders/monte_carlo.wgsl) unless the job is small enough for the CPU
+    // to finish before a device opens, or there is none; gpu: any adapter, lavapipe included.
+    let samples = (blocks.end - blocks.start) * engine::mc::MC_BLOCK;
+    let engine = engine::select::select_for(args.backend, None, Some(samples), !args.json)?;
     let t0 = std::time::Instant::now();
     let summary = engine.monte_carlo(&job, blocks.clone())?;
     let secs = t0.elapsed().as_secs_f64();

@@ -44,6 +44,9 @@ pub struct GpuOptions {
     pub timeout: Duration,
     /// Preferred Monte Carlo blocks (of MC_BLOCK samples) per chunk.
     pub mc_chunk_blocks: u64,
+    /// Monte Carlo blocks between readings of the bucket counters (at most
+    /// `monte_carlo::MAX_FLUSH_BLOCKS`; lower in tests, to run that path).
+    pub mc_flush_blocks: u64,
 }
 
 impl Default for GpuOptions {
@@ -54,6 +57,7 @@ impl Default for GpuOptions {
             tile_pixels: render::TILE_PIXELS,
             timeout: Duration::from_secs(120),
             mc_chunk_blocks: monte_carlo::TARGET_CHUNK_BLOCKS,
+            mc_flush_blocks: monte_carlo::MAX_FLUSH_BLOCKS,
         }
     }
 }
@@ -239,6 +243,7 @@ impl Engine for GpuEngine {
             &self.mc,
             &self.limits,
             self.opts.mc_chunk_blocks,
+            self.opts.mc_flush_blocks,
             job,
             blocks,
         )

@@ -33,6 +33,8 @@ pub const N_SLOTS: usize = 17;
 pub const BLOCK_WORDS: usize = 22;
 /// Blocks per chunk unless the limits demand fewer: 64 Mi samples, 1.4 MiB of block sums.
 pub const TARGET_CHUNK_BLOCKS: u64 = 16384;
+/// Most blocks between two readings of the u32 bucket counters: no count can reach 2^32.
+pub const MAX_FLUSH_BLOCKS: u64 = u32::MAX as u64 / MC_BLOCK;
 
 const LAW_FIXED: u32 = 0;
 const LAW_POWER: u32 = 1;
@@ -483,6 +485,7 @@ pub fn run(
     k: &McKernel,
     limits: &DispatchLimits,
     target_blocks: u64,
+    flush_blocks: u64,
     job: &McJob,
     blocks: Range<u64>,
 ) -> Result<McSummary, EngineError> {
@@ -504,7 +507,7 @@ pub fn run(
     }
     let per = chunk_blocks(limits, target_blocks);
     // Whole chunks between two readings of the u32 counters (each holds fewer than 2^32).
-    let chunks_per_flush = ((u32::MAX as u64 / MC_BLOCK) / per).max(1);
+    let chunks_per_flush = (flush_blocks.min(MAX_FLUSH_BLOCKS) / per).max(1);
     let shift32 = [
         setup.params.shift_a[0],
         setup.params.shift_a[1],
@@ -611,7 +614,7 @@ pub fn run(
                 .take()
                 .ok_or_else(|| EngineError::Device(format!("chunk {c} was never submitted")))?;
             // Chunk c+1 computes while chunk c is read, unless the counters are due first.
-            let due = (c + 1) as u64 % chunks_per_flush == 0;
+            let due = ((c + 1) as u64).is_multiple_of(chunks_per_flush);
             if c + 1 < plan.len() && !due {
                 pending = Some(submit(c + 1)?);
             }
