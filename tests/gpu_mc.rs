@@ -392,3 +392,38 @@ fn chunking_and_dispatch_shape_do_not_change_a_bit() {
         assert_eq!(merged.quantities[q].sketch, reference.quantities[q].sketch);
     }
 }
+
+#[test]
+fn mc_command_runs_on_the_gpu_backend() {
+    if gpu().is_none() {
+        return;
+    }
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/dth_granite.toml");
+    let run = |backend: &str| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_sweetspot"))
+            .args(["mc", "--config"])
+            .arg(&cfg)
+            .args(["-n", "50000", "--seed", "9", "--backend", backend, "--json"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (v, stderr)
+    };
+    let (g, stderr) = run("gpu");
+    assert!(stderr.contains("on gpu"), "{stderr}");
+    let (c, _) = run("cpu");
+    assert_eq!(g["n"], c["n"]);
+    for q in ["eta", "kappa", "lambda", "energy", "rop"] {
+        let (a, b) = (
+            g[q]["mean"].as_f64().unwrap(),
+            c[q]["mean"].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() <= SAMPLE_REL * b.abs(), "{q}: {a} vs {b}");
+    }
+}

@@ -4,7 +4,7 @@
 //! A draw is a pure function of (key, counter): sample `i` of a Monte Carlo run depends only on
 //! `(seed, i)`, never on the thread, chunk or device that computes it. The code uses u32
 //! arithmetic only (wrapping multiply, add, xor, shifts) so that the WGSL twin
-//! (shaders/rng.wgsl, `philox4x32_10`) is a line-by-line port: WGSL has no 64-bit integers, so
+//! (shaders/monte_carlo.wgsl, `philox4x32_10`) is a line-by-line port: WGSL has no 64-bit integers, so
 //! the 32x32 -> 64 bit product is assembled from 16-bit halves here as it must be there.
 //!
 //! Layout of the counter for Monte Carlo (shared with the GPU): `ctr = [i_lo, i_hi, word, stream]`
@@ -90,7 +90,8 @@ pub fn sample_words(key: [u32; 2], i: u64, word: u32, stream: u32) -> [u32; 4] {
 }
 
 /// A u32 as a uniform number strictly inside (0, 1): `(x + 1/2) 2^-32`.
-/// (The f32 twin uses the top 24 bits, `((x >> 8) + 1/2) 2^-24`, also strictly inside.)
+/// (The f32 twin, shaders/monte_carlo.wgsl `quantile`, takes `(f32(x) + 1/2) 2^-32` and the
+/// complement `(f32(!x) + 1/2) 2^-32` = 1 - u, each within 2^-24 relative, for both tails.)
 #[inline(always)]
 pub fn unit_open(x: u32) -> f64 {
     (x as f64 + 0.5) * (1.0 / 4_294_967_296.0)
