@@ -91,7 +91,8 @@ pub struct GpuEngine {
     closed_form: pipelines::ClosedFormPipeline,
     transient: pipelines::TransientPipeline,
     heatmap: pipelines::HeatmapPipeline,
-    mc: monte_carlo::McKernel,
+    /// Built on first use (most commands never run Monte Carlo).
+    mc: std::sync::OnceLock<monte_carlo::McKernel>,
     limits: DispatchLimits,
     opts: GpuOptions,
 }
@@ -100,12 +101,11 @@ impl GpuEngine {
     /// Opens `adapter` and builds the pipelines (validation errors come back as errors).
     pub fn new(adapter: &wgpu::Adapter, opts: GpuOptions) -> Result<Self, EngineError> {
         let ctx = Context::new(adapter, opts.timeout)?;
-        let (closed_form, transient, heatmap, mc) = ctx.scoped("building the pipelines", || {
+        let (closed_form, transient, heatmap) = ctx.scoped("building the pipelines", || {
             Ok((
                 pipelines::ClosedFormPipeline::new(&ctx.device),
                 pipelines::ClosedFormPipeline::transient(&ctx.device),
                 pipelines::HeatmapPipeline::new(&ctx.device),
-                monte_carlo::McKernel::new(&ctx.device),
             ))
         })?;
         let mut limits = DispatchLimits::of(&ctx.limits);
@@ -117,7 +117,7 @@ impl GpuEngine {
             closed_form,
             transient,
             heatmap,
-            mc,
+            mc: std::sync::OnceLock::new(),
             limits,
             opts,
         })
@@ -240,7 +240,7 @@ impl Engine for GpuEngine {
     ) -> Result<crate::engine::McSummary, EngineError> {
         monte_carlo::run(
             &self.ctx,
-            &self.mc,
+            self.mc_kernel()?,
             &self.limits,
             self.opts.mc_chunk_blocks,
             self.opts.mc_flush_blocks,

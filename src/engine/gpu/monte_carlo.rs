@@ -648,6 +648,17 @@ pub struct DeviceSample {
 }
 
 impl GpuEngine {
+    /// The Monte Carlo pipelines, built (inside the error scopes) on first use.
+    pub(super) fn mc_kernel(&self) -> Result<&McKernel, EngineError> {
+        if let Some(k) = self.mc.get() {
+            return Ok(k);
+        }
+        let k = self.ctx.scoped("building the Monte Carlo pipelines", || {
+            Ok(McKernel::new(&self.ctx.device))
+        })?;
+        Ok(self.mc.get_or_init(|| k))
+    }
+
     /// Samples `first_block * MC_BLOCK ..` (`count` of them) of `job` as the kernel draws
     /// and evaluates them (`mc_draws`), for the cross-checks against the CPU.
     pub fn mc_draws(
@@ -657,6 +668,7 @@ impl GpuEngine {
         count: u32,
     ) -> Result<Vec<DeviceSample>, EngineError> {
         let setup = McSetup::new(job)?;
+        let kernel = self.mc_kernel()?;
         let ctx = &self.ctx;
         let (gx, gy) = grid(
             count.div_ceil(MC_WG),
@@ -677,11 +689,11 @@ impl GpuEngine {
             let bytes = count.max(1) as u64 * BLOCK_WORDS as u64 * 4;
             let out = buffer(device, "mc draws", bytes, U::STORAGE | U::COPY_SRC);
             let staging = buffer(device, "mc staging", bytes, U::MAP_READ | U::COPY_DST);
-            let bind = jb.bind(device, &self.mc, &params, &out);
+            let bind = jb.bind(device, kernel, &params, &out);
             let mut enc = device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.mc.draws);
+                pass.set_pipeline(&kernel.draws);
                 pass.set_bind_group(0, &bind, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }
