@@ -192,8 +192,77 @@ struct Sample {
     q: array<f32, 5>,
 }
 
+// The effective slots as named values (sample/space.rs order; k_lo, k_hi: the table's points
+// around the WOB). Named fields, not an array, so that they stay in registers: an array
+// indexed by the input's slot would live in local memory on most GPUs.
+struct Slots {
+    hammer_mass: f32,
+    impact_velocity: f32,
+    frequency: f32,
+    bit_modulus: f32,
+    bit_density: f32,
+    bit_area: f32,
+    rock_modulus: f32,
+    rock_density: f32,
+    rock_area: f32,
+    specific_energy: f32,
+    threshold: f32,
+    hole_area: f32,
+    stiffness_ref: f32,
+    wob_ref: f32,
+    exponent: f32,
+    k_lo: f32,
+    k_hi: f32,
+}
+
+// Slot `s` of `v` (s >= N_SLOTS: none). The slot is the same for every invocation.
+fn set_slot(v: ptr<function, Slots>, s: u32, x: f32) {
+    switch s {
+        case 0u: { (*v).hammer_mass = x; }
+        case 1u: { (*v).impact_velocity = x; }
+        case 2u: { (*v).frequency = x; }
+        case 3u: { (*v).bit_modulus = x; }
+        case 4u: { (*v).bit_density = x; }
+        case 5u: { (*v).bit_area = x; }
+        case 6u: { (*v).rock_modulus = x; }
+        case 7u: { (*v).rock_density = x; }
+        case 8u: { (*v).rock_area = x; }
+        case 9u: { (*v).specific_energy = x; }
+        case 10u: { (*v).threshold = x; }
+        case 11u: { (*v).hole_area = x; }
+        case 12u: { (*v).stiffness_ref = x; }
+        case 13u: { (*v).wob_ref = x; }
+        case 14u: { (*v).exponent = x; }
+        case 15u: { (*v).k_lo = x; }
+        case 16u: { (*v).k_hi = x; }
+        default: {}
+    }
+}
+
+fn slot_value(v: Slots, s: u32) -> f32 {
+    switch s {
+        case 0u: { return v.hammer_mass; }
+        case 1u: { return v.impact_velocity; }
+        case 2u: { return v.frequency; }
+        case 3u: { return v.bit_modulus; }
+        case 4u: { return v.bit_density; }
+        case 5u: { return v.bit_area; }
+        case 6u: { return v.rock_modulus; }
+        case 7u: { return v.rock_density; }
+        case 8u: { return v.rock_area; }
+        case 9u: { return v.specific_energy; }
+        case 10u: { return v.threshold; }
+        case 11u: { return v.hole_area; }
+        case 12u: { return v.stiffness_ref; }
+        case 13u: { return v.wob_ref; }
+        case 14u: { return v.exponent; }
+        case 15u: { return v.k_lo; }
+        default: { return v.k_hi; }
+    }
+}
+
 // Draws sample (i_lo, i_hi) into the uncertain slots of `v`.
-fn draw(v: ptr<function, array<f32, N_SLOTS>>, i_lo: u32, i_hi: u32) {
+fn draw(v: ptr<function, Slots>, i_lo: u32, i_hi: u32) {
     var words = vec4<u32>(0u);
     let key = vec2<u32>(mp.key_lo, mp.key_hi);
     for (var j = 0u; j < mp.n_inputs; j++) {
@@ -201,31 +270,31 @@ fn draw(v: ptr<function, array<f32, N_SLOTS>>, i_lo: u32, i_hi: u32) {
             words = philox4x32_10(vec4<u32>(i_lo, i_hi, j >> 2u, 0u), key);
         }
         let d = inputs[j];
-        let x = quantile(d, words[j & 3u]);
-        if (d.slot < N_SLOTS) {
-            (*v)[d.slot] = x;
-        }
+        set_slot(v, d.slot, quantile(d, words[j & 3u]));
     }
 }
 
 // The five quantities of a slot vector (Rig::groups, impact_energy, rop_factor; P 11, 12).
-fn evaluate(v: array<f32, N_SLOTS>) -> Sample {
+fn evaluate(v: Slots) -> Sample {
     var k = mp.stiffness;
     if (mp.law == LAW_POWER) {
         // K = K_ref (wob/wob_ref)^p
-        k = v[12] * pow(mp.wob / v[13], v[14]);
+        k = v.stiffness_ref * pow(mp.wob / v.wob_ref, v.exponent);
     } else if (mp.law == LAW_TABLE) {
-        k = v[15] + mp.table_t * (v[16] - v[15]);
+        k = v.k_lo + mp.table_t * (v.k_hi - v.k_lo);
     }
-    let hole = select(v[11], v[5], mp.hole_from_bit != 0u);
-    let kappa = k * v[0] / (v[4] * v[3] * v[5] * v[5]);
-    let lambda = v[5] / v[8] * sqrt(v[3] * v[4] / (v[6] * v[7]));
-    let e0 = 0.5 * v[0] * v[1] * v[1];
-    let factor = 3600.0 * v[2] / (v[9] * hole);
+    let hole = select(v.hole_area, v.bit_area, mp.hole_from_bit != 0u);
+    // kappa = K m_h/(rho_b E_b A_b^2), lambda = A_b/A_r sqrt(E_b rho_b/(E_r rho_r)) (P 11)
+    let kappa = k * v.hammer_mass / (v.bit_density * v.bit_modulus * v.bit_area * v.bit_area);
+    let lambda = v.bit_area / v.rock_area
+        * sqrt(v.bit_modulus * v.bit_density / (v.rock_modulus * v.rock_density));
+    // The incident energy m_h V0^2/2 and the ROP factor 3600 f/(SE A_hole).
+    let e0 = 0.5 * v.hammer_mass * v.impact_velocity * v.impact_velocity;
+    let factor = 3600.0 * v.frequency / (v.specific_energy * hole);
     let eta = closed_form(kappa, lambda).eta;
     let energy = eta * e0;
     var s: Sample;
-    s.q = array<f32, 5>(eta, kappa, lambda, energy, factor * max(energy - v[10], 0.0));
+    s.q = array<f32, 5>(eta, kappa, lambda, energy, factor * max(energy - v.threshold, 0.0));
     return s;
 }
 
@@ -261,10 +330,10 @@ fn win_of(q: u32) -> u32 {
     return select(mp.win_a[min(q, 3u)], mp.win_e, q == 4u);
 }
 
-fn base_slots() -> array<f32, N_SLOTS> {
-    var v: array<f32, N_SLOTS>;
+fn base_slots() -> Slots {
+    var v: Slots;
     for (var s = 0u; s < N_SLOTS; s++) {
-        v[s] = base[s];
+        set_slot(&v, s, base[s]);
     }
     return v;
 }
@@ -415,7 +484,7 @@ fn mc_draws(@builtin(global_invocation_id) gid: vec3<u32>) {
     let s = evaluate(v);
     let o = t * BLOCK_WORDS;
     for (var k = 0u; k < N_SLOTS; k++) {
-        blocks_out[o + k] = bitcast<u32>(v[k]);
+        blocks_out[o + k] = bitcast<u32>(slot_value(v, k));
     }
     for (var q = 0u; q < 5u; q++) {
         blocks_out[o + N_SLOTS + q] = bitcast<u32>(s.q[q]);
