@@ -447,14 +447,20 @@ fn grid(groups: u32, max_per_dim: u32) -> Option<(u32, u32)> {
     (y <= max_per_dim).then_some((x, y))
 }
 
-/// Blocks per chunk: `target`, within one storage binding and one 2D dispatch.
+/// Blocks per chunk: `target`, within one storage binding, one 2D dispatch and one reading of
+/// the counters.
 fn chunk_blocks(limits: &DispatchLimits, target: u64) -> u64 {
     let by_memory = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size)
         / (BLOCK_WORDS as u64 * 4);
     let d = limits.max_workgroups_per_dimension.max(1) as u64;
-    target.min(by_memory).min(d * d).max(1)
+    // No chunk so large that one bucket could count 2^32 samples before it is read.
+    target
+        .min(by_memory)
+        .min(d * d)
+        .min(MAX_FLUSH_BLOCKS)
+        .max(1)
 }
 
 /// Adds the per-block words of `n` blocks into `s` (see the module notes).
@@ -755,6 +761,13 @@ mod tests {
             max_texture_dimension_2d: 16,
         };
         assert_eq!(chunk_blocks(&l, 1000), 5);
+        let big = DispatchLimits {
+            max_workgroups_per_dimension: 65535,
+            max_storage_buffer_binding_size: u64::MAX / 2,
+            max_buffer_size: u64::MAX / 2,
+            ..l
+        };
+        assert_eq!(chunk_blocks(&big, u64::MAX), MAX_FLUSH_BLOCKS);
         assert_eq!(grid(5, 3), Some((3, 2)));
         assert_eq!(grid(10, 3), None);
         assert_eq!(grid(1, 65535), Some((1, 1)));
