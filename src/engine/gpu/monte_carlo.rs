@@ -456,11 +456,7 @@ fn chunk_blocks(limits: &DispatchLimits, target: u64) -> u64 {
         / (BLOCK_WORDS as u64 * 4);
     let d = limits.max_workgroups_per_dimension.max(1) as u64;
     // No chunk so large that one bucket could count 2^32 samples before it is read.
-    target
-        .min(by_memory)
-        .min(d * d)
-        .min(MAX_FLUSH_BLOCKS)
-        .max(1)
+    target.min(by_memory).min(d * d).clamp(1, MAX_FLUSH_BLOCKS)
 }
 
 /// Adds the per-block words of `n` blocks into `s` (see the module notes).
