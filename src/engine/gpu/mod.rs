@@ -7,11 +7,13 @@
 //! - `chunk`: chunk and tile sizes from the limits; `dispatch`: the chunked closed form with
 //!   overlapped readback; `render`: the heatmap render pass.
 //! - `layout`: the Rust twins of the WGSL structs.
+//! - `monte_carlo`: the Monte Carlo kernel's host side (shaders/monte_carlo.wgsl).
 
 pub mod chunk;
 pub mod context;
 pub mod dispatch;
 pub mod layout;
+pub mod monte_carlo;
 pub mod pipelines;
 pub mod render;
 
@@ -43,6 +45,11 @@ pub struct GpuOptions {
     /// Steps of the node table per transient dispatch; None: by adapter type
     /// (`transient_segment`).
     pub transient_segment: Option<usize>,
+    /// Preferred Monte Carlo blocks (of MC_BLOCK samples) per chunk.
+    pub mc_chunk_blocks: u64,
+    /// Monte Carlo blocks between readings of the bucket counters (at most
+    /// `monte_carlo::MAX_FLUSH_BLOCKS`; lower in tests, to run that path).
+    pub mc_flush_blocks: u64,
 }
 
 impl Default for GpuOptions {
@@ -53,6 +60,8 @@ impl Default for GpuOptions {
             tile_pixels: render::TILE_PIXELS,
             timeout: Duration::from_secs(120),
             transient_segment: None,
+            mc_chunk_blocks: monte_carlo::TARGET_CHUNK_BLOCKS,
+            mc_flush_blocks: monte_carlo::MAX_FLUSH_BLOCKS,
         }
     }
 }
@@ -87,6 +96,8 @@ pub struct GpuEngine {
     closed_form: pipelines::ClosedFormPipeline,
     transient: pipelines::TransientPipeline,
     heatmap: pipelines::HeatmapPipeline,
+    /// Built on first use (most commands never run Monte Carlo).
+    mc: std::sync::OnceLock<monte_carlo::McKernel>,
     limits: DispatchLimits,
     opts: GpuOptions,
 }
@@ -111,6 +122,7 @@ impl GpuEngine {
             closed_form,
             transient,
             heatmap,
+            mc: std::sync::OnceLock::new(),
             limits,
             opts,
         })
@@ -221,12 +233,18 @@ impl Engine for GpuEngine {
 
     fn monte_carlo(
         &self,
-        _job: &crate::engine::McJob,
-        _blocks: std::ops::Range<u64>,
+        job: &crate::engine::McJob,
+        blocks: std::ops::Range<u64>,
     ) -> Result<crate::engine::McSummary, EngineError> {
-        Err(EngineError::Unsupported(
-            "Monte Carlo has no GPU kernel yet: run it with --backend cpu".into(),
-        ))
+        monte_carlo::run(
+            &self.ctx,
+            self.mc_kernel()?,
+            &self.limits,
+            self.opts.mc_chunk_blocks,
+            self.opts.mc_flush_blocks,
+            job,
+            blocks,
+        )
     }
 
     fn describe(&self) -> String {
