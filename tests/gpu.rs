@@ -25,11 +25,29 @@ fn parse(name: &str, src: &str) -> naga::Module {
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)))
 }
 
-/// Every .wgsl file in shaders/ parses and validates (kernels after common.wgsl, as the
-/// engine compiles them), and every kernel file is one the engine builds.
+/// Files a kernel module includes between common.wgsl and its own (pipelines.rs).
+const SOLVER_KERNELS: &[&str] = &["transient", "misfit"];
+
+/// The module source of kernel `name`, as the engine compiles it: common.wgsl, solver.wgsl
+/// for the kernels that step the solver, then the kernel's own file.
+fn kernel_src(name: &str) -> String {
+    let read = |f: &str| std::fs::read_to_string(shader_dir().join(format!("{f}.wgsl"))).unwrap();
+    let common = read("common");
+    if name == "common" {
+        return common;
+    }
+    if SOLVER_KERNELS.contains(&name) {
+        format!("{common}\n{}\n{}", read("solver"), read(name))
+    } else {
+        format!("{common}\n{}", read(name))
+    }
+}
+
+/// Every .wgsl file in shaders/ parses and validates (kernels after common.wgsl and, for the
+/// solver's users, solver.wgsl, as the engine compiles them), and every kernel file is one
+/// the engine builds.
 #[test]
 fn every_wgsl_file_validates_with_naga() {
-    let common = std::fs::read_to_string(shader_dir().join("common.wgsl")).unwrap();
     let mut seen = Vec::new();
     for entry in std::fs::read_dir(shader_dir()).unwrap() {
         let path = entry.unwrap().path();
@@ -37,12 +55,11 @@ fn every_wgsl_file_validates_with_naga() {
             continue;
         }
         let name = path.file_stem().unwrap().to_str().unwrap().to_string();
-        let own = std::fs::read_to_string(&path).unwrap();
-        let src = if name == "common" {
-            own
-        } else {
-            format!("{common}\n{own}")
-        };
+        if name == "solver" {
+            // A library: validated inside each of SOLVER_KERNELS.
+            continue;
+        }
+        let src = kernel_src(&name);
         let module = parse(&name, &src);
         naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
@@ -64,13 +81,9 @@ fn every_wgsl_file_validates_with_naga() {
 /// The Rust twins of the WGSL structs have the same size and field offsets as naga computes.
 #[test]
 fn rust_and_wgsl_struct_layouts_agree() {
-    let common = std::fs::read_to_string(shader_dir().join("common.wgsl")).unwrap();
-    let modules: Vec<naga::Module> = ["heatmap", "transient"]
+    let modules: Vec<naga::Module> = ["heatmap", "transient", "misfit"]
         .iter()
-        .map(|k| {
-            let own = std::fs::read_to_string(shader_dir().join(format!("{k}.wgsl"))).unwrap();
-            parse(k, &format!("{common}\n{own}"))
-        })
+        .map(|k| parse(k, &kernel_src(k)))
         .collect();
     for (name, size, fields) in layout::layouts() {
         let ty = modules
@@ -799,4 +812,217 @@ fn transient_multiple_reflections_are_unsupported_on_the_gpu() {
         gpu.evaluate(&batch),
         Err(EngineError::Unsupported(_))
     ));
+}
+
+// ---------------------------------------------------------------------------------------
+// The misfit kernel (shaders/misfit.wgsl) against its f64 twin (engine::misfit)
+
+use sweetspot::engine::misfit::{misfit_case, reflected_uniform, MisfitJob};
+use sweetspot::engine::Grid;
+use sweetspot::model::interface::Law;
+
+/// A noisy 96-node record on h = 0.06: compression, tension (separation), recompression
+/// (re-contact with the interface's memory), noise everywhere (many regime switches).
+fn misfit_record() -> (f64, Vec<f64>) {
+    let h = 0.06;
+    let mut rng = Rng(77);
+    let f = (0..96)
+        .map(|k| {
+            let t = k as f64 * h;
+            let u = (rng.next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let s = if t < 2.0 {
+                -(-t).exp() * t.min(0.2) * 5.0
+            } else if t < 3.0 {
+                0.3
+            } else if t < 4.5 {
+                -0.5
+            } else {
+                0.0
+            };
+            s + 0.04 * u
+        })
+        .collect();
+    (h, f)
+}
+
+/// Targets for `shifts` candidate shifts: the model's reflected wave at (kappa 1.3, lambda
+/// 0.35) moved by s - shifts/2 nodes, plus 2% noise.
+fn misfit_targets(h: f64, inc: &[f64], gamma: f64, shifts: usize) -> Vec<f64> {
+    let n = inc.len();
+    let law = Law {
+        kappa: 1.3,
+        lambda: 0.35,
+        gamma,
+    };
+    let mut fr = vec![0.0; n];
+    reflected_uniform(law, h, inc, &mut fr);
+    let mut rng = Rng(5);
+    let mut t = vec![0.0; shifts * n];
+    for s in 0..shifts {
+        for k in 0..n {
+            let j = (k as i64 + s as i64 - (shifts / 2) as i64).clamp(0, n as i64 - 1) as usize;
+            let u = (rng.next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            t[s * n + k] = fr[j] + 0.02 * u;
+        }
+    }
+    t
+}
+
+fn misfit_grid() -> Grid {
+    Grid {
+        kappa: Axis::new(0.05, 200.0, 64, true),
+        lambda: Axis::new(0.0, 0.9, 32, false),
+    }
+}
+
+/// Relative tolerance of a GPU misfit against the f64 one. Derivation: the f32 solver's f_r
+/// is within delta ~ 1e-5 of the f64 one at every node (transient.wgsl: the steps are exact,
+/// the error is the carried state's rounding), so over N compared nodes
+/// |dM| <= 2 delta sqrt(N M) + N delta^2, plus the Kahan sums' and the targets' f32 rounding
+/// (~1e-6 M). Bounding that by 1e-3 M holds for M >= 4 N delta^2 / (1e-3)^2 ~ 1e-2 at N = 90,
+/// which every case here exceeds (2% noise alone gives N 0.02^2/12 ~ 3e-3; the model mismatch
+/// far more); the measured worst is stated in BENCHMARKS.md.
+const MISFIT_RTOL: f64 = 1e-3;
+
+/// Worst relative difference of the GPU map to the CPU's over `job`, with checks of the
+/// argmin case and of every case's chosen shift.
+fn misfit_check(gpu: &GpuEngine, job: &MisfitJob) -> f64 {
+    let got = gpu.misfit(job).unwrap();
+    let want = CpuEngine.misfit(job).unwrap();
+    let n = job.incident.len();
+    let cases = sweetspot::engine::Cases::Grid(job.grid);
+    let mut worst: f64 = 0.0;
+    for i in 0..job.grid.len() {
+        let (g, w) = (got.misfit[i] as f64, want.misfit[i] as f64);
+        assert!(g.is_finite() && g >= 0.0, "case {i}: {g}");
+        let rel = (g - w).abs() / w;
+        assert!(rel <= MISFIT_RTOL, "case {i}: gpu {g} cpu {w}");
+        worst = worst.max(rel);
+        // The GPU's shift: its f64 misfit alone is within the tolerance of the least.
+        let s = got.shift[i] as usize;
+        assert!(s < job.shifts, "case {i}: shift {s}");
+        let c = cases.case(i);
+        let law = Law {
+            kappa: c.kappa,
+            lambda: c.lambda,
+            gamma: job.gamma,
+        };
+        let one = MisfitJob {
+            targets: &job.targets[s * n..(s + 1) * n],
+            shifts: 1,
+            ..*job
+        };
+        let (at, _) = misfit_case(law, &one);
+        assert!(
+            at <= w * (1.0 + 2.0 * MISFIT_RTOL),
+            "case {i}: shift {s}: {at} vs {w}"
+        );
+    }
+    // The argmin: the same case, or one whose f64 misfit is within the tolerance of the least.
+    let argmin = |m: &[f32]| (0..m.len()).min_by(|&a, &b| m[a].total_cmp(&m[b])).unwrap();
+    let (ig, iw) = (argmin(&got.misfit), argmin(&want.misfit));
+    let (mg, mw) = (want.misfit[ig] as f64, want.misfit[iw] as f64);
+    assert!(
+        ig == iw || mg <= mw * (1.0 + 2.0 * MISFIT_RTOL),
+        "argmin {ig} vs {iw}"
+    );
+    worst
+}
+
+/// 64 x 32 cases, kappa 0.05..200, lambda 0..0.9, gamma inf and finite, 1 and 5 shifts, on a
+/// record that visits every regime: within MISFIT_RTOL of the f64 twin, the same argmin.
+#[test]
+fn misfit_matches_cpu_twin() {
+    let Some(gpu) = gpu() else { return };
+    let (h, inc) = misfit_record();
+    let n = inc.len();
+    let mut worst: f64 = 0.0;
+    for gamma in [f64::INFINITY, 2.5] {
+        for shifts in [1, 5] {
+            let targets = misfit_targets(h, &inc, gamma, shifts);
+            let job = MisfitJob {
+                grid: misfit_grid(),
+                gamma,
+                h,
+                incident: &inc,
+                targets: &targets,
+                shifts,
+                compare: (3, n - 3),
+            };
+            let w = misfit_check(gpu, &job);
+            eprintln!("misfit gamma {gamma} shifts {shifts}: worst relative difference {w:.2e}");
+            worst = worst.max(w);
+        }
+    }
+    eprintln!("misfit: worst relative difference {worst:.2e}");
+}
+
+/// Segments of 7 steps and tiny chunks give the same map, bit for bit, as one segment per
+/// 256 steps in large chunks: the state between dispatches is kept exactly.
+#[test]
+fn misfit_segments_and_chunks_change_nothing() {
+    let Some(gpu) = gpu() else { return };
+    let (h, inc) = misfit_record();
+    let n = inc.len();
+    let targets = misfit_targets(h, &inc, 3.0, 4);
+    let job = MisfitJob {
+        grid: Grid {
+            kappa: Axis::new(0.1, 50.0, 23, true),
+            lambda: Axis::new(0.0, 0.8, 9, false),
+        },
+        gamma: 3.0,
+        h,
+        incident: &inc,
+        targets: &targets,
+        shifts: 4,
+        compare: (0, n),
+    };
+    let Some(small) = open(GpuOptions {
+        transient_segment: Some(7),
+        ..tiny()
+    }) else {
+        return;
+    };
+    assert_eq!(small.misfit(&job).unwrap(), gpu.misfit(&job).unwrap());
+}
+
+/// The generating case of noiseless targets: the GPU's misfit there is f32 rounding only,
+/// far below every other case's, and its shift is the matching one.
+#[test]
+fn misfit_is_least_at_the_generating_case() {
+    let Some(gpu) = gpu() else { return };
+    let (h, inc) = misfit_record();
+    let n = inc.len();
+    let grid = misfit_grid();
+    let (ik, il) = (40, 12);
+    let law = Law {
+        kappa: grid.kappa.value(ik),
+        lambda: grid.lambda.value(il),
+        gamma: f64::INFINITY,
+    };
+    let mut fr = vec![0.0; n];
+    reflected_uniform(law, h, &inc, &mut fr);
+    let mut targets = vec![0.0; 3 * n];
+    for k in 0..n {
+        targets[k] = fr[k] + 0.1;
+        targets[n + k] = fr[k];
+        targets[2 * n + k] = -fr[k];
+    }
+    let job = MisfitJob {
+        grid,
+        gamma: f64::INFINITY,
+        h,
+        incident: &inc,
+        targets: &targets,
+        shifts: 3,
+        compare: (0, n),
+    };
+    let m = gpu.misfit(&job).unwrap();
+    let i = il * grid.kappa.n + ik;
+    assert_eq!(m.shift[i], 1);
+    assert!(m.misfit[i] < 1e-6, "{}", m.misfit[i]);
+    let best = (0..m.misfit.len())
+        .min_by(|&a, &b| m.misfit[a].total_cmp(&m.misfit[b]))
+        .unwrap();
+    assert_eq!(best, i);
 }

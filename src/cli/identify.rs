@@ -271,8 +271,8 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         coarse: args.coarse as usize,
         trim: args.trim,
     };
-    let backend = engine::select::cpu_only_work(args.backend, "the misfit search", true);
-    let engine = engine::select(backend, true)?;
+    // auto: a real GPU when there is one, else the CPU (a software adapter is slower).
+    let engine = engine::select(args.backend, true)?;
     let f = fit(engine.as_ref(), &rec, h, &opts).map_err(|e| match e {
         FitError::Options(i) => crate::Error::Input(i),
         FitError::Engine(e) => crate::Error::Engine(e),

@@ -155,6 +155,57 @@ impl TransientParams {
     }
 }
 
+/// WGSL `MisfitParams` (shaders/misfit.wgsl): what one segment of a misfit job shares.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
+pub struct MisfitParams {
+    /// gamma (unused when rigid) and 1/gamma (0 for gamma = inf).
+    pub gamma: f32,
+    pub inv_gamma: f32,
+    pub rigid: u32,
+    pub n_nodes: u32,
+    /// The steps `k_begin..k_end` this segment takes; first and last segment.
+    pub k_begin: u32,
+    pub k_end: u32,
+    pub first: u32,
+    pub last: u32,
+    /// Node spacing, candidate shifts, compared nodes `lo..hi`.
+    pub h: f32,
+    pub shifts: u32,
+    pub lo: u32,
+    pub hi: u32,
+}
+
+impl MisfitParams {
+    /// The segments of at most `per_segment` steps over the job's record (the same cut as
+    /// the transient kernel's).
+    pub fn segments(job: &crate::engine::MisfitJob, per_segment: usize) -> Vec<Self> {
+        let n = job.incident.len();
+        TransientParams::segments(job.gamma, n, per_segment)
+            .into_iter()
+            .map(|t| MisfitParams {
+                gamma: t.gamma,
+                inv_gamma: t.inv_gamma,
+                rigid: t.rigid,
+                n_nodes: t.n_nodes,
+                k_begin: t.k_begin,
+                k_end: t.k_end,
+                first: t.first,
+                last: t.last,
+                h: job.h as f32,
+                shifts: job.shifts.clamp(1, crate::engine::misfit::MAX_SHIFTS) as u32,
+                lo: job.compare.0.min(n) as u32,
+                hi: job.compare.1.min(n) as u32,
+            })
+            .collect()
+    }
+
+    /// vec4 words of per-case state: the solver's two, then two accumulators per vec4.
+    pub fn state_vec4(&self) -> u64 {
+        2 + (self.shifts as u64).div_ceil(2)
+    }
+}
+
 /// WGSL `HeatParams` (shaders/heatmap.wgsl).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
@@ -234,6 +285,24 @@ pub fn layouts() -> Vec<StructLayout> {
                 ("k_end", offset_of!(TransientParams, k_end)),
                 ("first", offset_of!(TransientParams, first)),
                 ("last", offset_of!(TransientParams, last)),
+            ],
+        ),
+        (
+            "MisfitParams",
+            size_of::<MisfitParams>(),
+            vec![
+                ("gamma", offset_of!(MisfitParams, gamma)),
+                ("inv_gamma", offset_of!(MisfitParams, inv_gamma)),
+                ("rigid", offset_of!(MisfitParams, rigid)),
+                ("n_nodes", offset_of!(MisfitParams, n_nodes)),
+                ("k_begin", offset_of!(MisfitParams, k_begin)),
+                ("k_end", offset_of!(MisfitParams, k_end)),
+                ("first", offset_of!(MisfitParams, first)),
+                ("last", offset_of!(MisfitParams, last)),
+                ("h", offset_of!(MisfitParams, h)),
+                ("shifts", offset_of!(MisfitParams, shifts)),
+                ("lo", offset_of!(MisfitParams, lo)),
+                ("hi", offset_of!(MisfitParams, hi)),
             ],
         ),
         (

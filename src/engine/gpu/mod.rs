@@ -5,13 +5,15 @@
 //!   bounded waits, device loss.
 //! - `pipelines`: shader modules (common.wgsl + kernel), explicit bind-group layouts.
 //! - `chunk`: chunk and tile sizes from the limits; `dispatch`: the chunked closed form with
-//!   overlapped readback; `render`: the heatmap render pass.
+//!   overlapped readback; `misfit`: the identification's brute force (shaders/misfit.wgsl);
+//!   `render`: the heatmap render pass.
 //! - `layout`: the Rust twins of the WGSL structs.
 
 pub mod chunk;
 pub mod context;
 pub mod dispatch;
 pub mod layout;
+pub mod misfit;
 pub mod pipelines;
 pub mod render;
 
@@ -86,6 +88,7 @@ pub struct GpuEngine {
     ctx: Context,
     closed_form: pipelines::ClosedFormPipeline,
     transient: pipelines::TransientPipeline,
+    misfit: pipelines::MisfitPipeline,
     heatmap: pipelines::HeatmapPipeline,
     limits: DispatchLimits,
     opts: GpuOptions,
@@ -95,13 +98,15 @@ impl GpuEngine {
     /// Opens `adapter` and builds the pipelines (validation errors come back as errors).
     pub fn new(adapter: &wgpu::Adapter, opts: GpuOptions) -> Result<Self, EngineError> {
         let ctx = Context::new(adapter, opts.timeout)?;
-        let (closed_form, transient, heatmap) = ctx.scoped("building the pipelines", || {
-            Ok((
-                pipelines::ClosedFormPipeline::new(&ctx.device),
-                pipelines::ClosedFormPipeline::transient(&ctx.device),
-                pipelines::HeatmapPipeline::new(&ctx.device),
-            ))
-        })?;
+        let (closed_form, transient, misfit, heatmap) =
+            ctx.scoped("building the pipelines", || {
+                Ok((
+                    pipelines::ClosedFormPipeline::new(&ctx.device),
+                    pipelines::ClosedFormPipeline::transient(&ctx.device),
+                    pipelines::MisfitPipeline::new(&ctx.device),
+                    pipelines::HeatmapPipeline::new(&ctx.device),
+                ))
+            })?;
         let mut limits = DispatchLimits::of(&ctx.limits);
         if let Some(l) = opts.limits {
             limits = limits.min(l);
@@ -110,6 +115,7 @@ impl GpuEngine {
             ctx,
             closed_form,
             transient,
+            misfit,
             heatmap,
             limits,
             opts,
@@ -210,13 +216,19 @@ impl Engine for GpuEngine {
         Backend::Gpu
     }
 
+    /// shaders/misfit.wgsl, chunked and segmented as the transient kernel.
     fn misfit(
         &self,
-        _job: &crate::engine::MisfitJob,
+        job: &crate::engine::MisfitJob,
     ) -> Result<crate::engine::MisfitMap, EngineError> {
-        Err(EngineError::Unsupported(
-            "the misfit search has no GPU kernel yet: run it with --backend cpu".into(),
-        ))
+        misfit::misfit(
+            &self.ctx,
+            &self.misfit,
+            &self.limits,
+            self.opts.chunk_cases,
+            self.transient_segment(),
+            job,
+        )
     }
 
     fn monte_carlo(

@@ -1,17 +1,28 @@
 //! Shader modules, explicit bind-group layouts and the pipelines built from them.
-//! Each kernel is compiled from shaders/common.wgsl followed by its own file, both embedded
+//! Each kernel is compiled from shaders/common.wgsl (then shaders/solver.wgsl for the kernels
+//! that step the solver) followed by its own file, all embedded
 //! at build time (`include_wgsl!`-style, so a shader edit rebuilds the binary).
 
 use std::borrow::Cow;
 use std::num::NonZeroU64;
 
-use super::layout::{HeatParams, Params, TransientParams};
+use super::layout::{HeatParams, MisfitParams, Params, TransientParams};
 
-/// The WGSL of a kernel: common.wgsl then shaders/NAME.wgsl.
+/// The WGSL of a kernel: common.wgsl then shaders/NAME.wgsl; with `solver`, the
+/// time-stepped solver (shaders/solver.wgsl) in between.
 macro_rules! kernel_source {
     ($name:literal) => {
         concat!(
             include_str!("../../../shaders/common.wgsl"),
+            "\n",
+            include_str!(concat!("../../../shaders/", $name, ".wgsl"))
+        )
+    };
+    ($name:literal, solver) => {
+        concat!(
+            include_str!("../../../shaders/common.wgsl"),
+            "\n",
+            include_str!("../../../shaders/solver.wgsl"),
             "\n",
             include_str!(concat!("../../../shaders/", $name, ".wgsl"))
         )
@@ -22,7 +33,8 @@ macro_rules! kernel_source {
 pub const KERNELS: &[(&str, &str)] = &[
     ("closed_form", kernel_source!("closed_form")),
     ("heatmap", kernel_source!("heatmap")),
-    ("transient", kernel_source!("transient")),
+    ("transient", kernel_source!("transient", solver)),
+    ("misfit", kernel_source!("misfit", solver)),
 ];
 
 fn module(device: &wgpu::Device, name: &'static str) -> wgpu::ShaderModule {
@@ -143,6 +155,61 @@ impl ClosedFormPipeline {
             cache: None,
         });
         ClosedFormPipeline { layout, pipeline }
+    }
+}
+
+/// The misfit kernel (shaders/misfit.wgsl): chunk params (uniform), segment params (uniform
+/// at a dynamic offset), incident wave and targets (read-only storage), per-case state
+/// between segments, (misfit, shift) out.
+pub struct MisfitPipeline {
+    pub layout: wgpu::BindGroupLayout,
+    pub pipeline: wgpu::ComputePipeline,
+}
+
+impl MisfitPipeline {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let mut seg = uniform_entry(
+            1,
+            wgpu::ShaderStages::COMPUTE,
+            std::mem::size_of::<MisfitParams>(),
+        );
+        if let wgpu::BindingType::Buffer {
+            has_dynamic_offset, ..
+        } = &mut seg.ty
+        {
+            *has_dynamic_offset = true;
+        }
+        let entries = [
+            uniform_entry(
+                0,
+                wgpu::ShaderStages::COMPUTE,
+                std::mem::size_of::<Params>(),
+            ),
+            seg,
+            storage_entry(2, true, 4),
+            storage_entry(3, true, 4),
+            storage_entry(4, false, 16),
+            storage_entry(5, false, 8),
+        ];
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("misfit"),
+            entries: &entries,
+        });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("misfit"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = module(device, "misfit");
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("misfit"),
+            layout: Some(&pl),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        MisfitPipeline { layout, pipeline }
     }
 }
 
