@@ -875,14 +875,15 @@ fn misfit_grid() -> Grid {
     }
 }
 
-/// Relative tolerance of a GPU misfit against the f64 one. Derivation: the f32 solver's f_r
-/// is within delta ~ 1e-5 of the f64 one at every node (transient.wgsl: the steps are exact,
-/// the error is the carried state's rounding), so over N compared nodes
-/// |dM| <= 2 delta sqrt(N M) + N delta^2, plus the Kahan sums' and the targets' f32 rounding
-/// (~1e-6 M). Bounding that by 1e-3 M holds for M >= 4 N delta^2 / (1e-3)^2 ~ 1e-2 at N = 90,
-/// which every case here exceeds (2% noise alone gives N 0.02^2/12 ~ 3e-3; the model mismatch
-/// far more); the measured worst is stated in BENCHMARKS.md.
-const MISFIT_RTOL: f64 = 1e-3;
+/// Relative tolerance of a GPU misfit against the f64 one. Derivation: over n steps the f32
+/// solver's f_r carries at most delta ~ n eps_32 ~ 6e-6 of rounding (each sub-step is exact,
+/// the carried state is rounded once per step and damped; n = 96), the f32 targets and
+/// incident wave eps_32 |y|, the Kahan sums ~eps_32 M. Cauchy-Schwarz bounds the misfit's
+/// change by 2 delta sqrt(N M) + N delta^2: relative 2 delta sqrt(N / M) <= 2e-3 at the
+/// noise floor here (M >= N 0.02^2/12 ~ 3e-3, N = 90). That worst case needs the rounding
+/// aligned with the residual; uncorrelated, it averages down by ~sqrt(N): ~2e-4. Measured
+/// worst 7.1e-6 (lavapipe, BENCHMARKS.md); the test takes 1e-4.
+const MISFIT_RTOL: f64 = 1e-4;
 
 /// Worst relative difference of the GPU map to the CPU's over `job`, with checks of the
 /// argmin case and of every case's chosen shift.
@@ -1025,4 +1026,72 @@ fn misfit_is_least_at_the_generating_case() {
         .min_by(|&a, &b| m.misfit[a].total_cmp(&m.misfit[b]))
         .unwrap();
     assert_eq!(best, i);
+}
+
+/// `identify --backend gpu` on a synthetic record (kappa 2, lambda 0.3, 2% noise, 2000
+/// samples; a 128 x 128 brute force so that it takes a second on a software adapter)
+/// recovers kappa and lambda within 3%, with the brute force on the GPU; `--backend auto`
+/// takes the GPU only when it is a real one.
+#[test]
+fn identify_on_the_gpu_recovers_the_interface() {
+    let Some(gpu) = gpu() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let w = dir.path().join("w.csv");
+    let bin = || assert_cmd::Command::cargo_bin("sweetspot").unwrap();
+    bin()
+        .args([
+            "synth", "--kappa", "2", "--lambda", "0.3", "--pulse", "rect:15",
+        ])
+        .args([
+            "--duration",
+            "20",
+            "--pre",
+            "1",
+            "--noise",
+            "0.02",
+            "--seed",
+            "9",
+        ])
+        .arg("-o")
+        .arg(&w)
+        .assert()
+        .success();
+    let grid = [
+        "--kappa",
+        "1e-2:1e2:128:log",
+        "--lambda",
+        "0:1.5:128",
+        "--coarse",
+        "64",
+        "--json",
+    ];
+    let run = |backend: &str| {
+        let out = bin()
+            .arg("identify")
+            .arg(&w)
+            .args(grid)
+            .args(["--backend", backend])
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+        v
+    };
+    let v = run("gpu");
+    let engine = v["brute_force"]["engine"].as_str().unwrap().to_string();
+    assert!(engine.starts_with("gpu"), "{v}");
+    let (k, l) = (v["kappa"].as_f64().unwrap(), v["lambda"].as_f64().unwrap());
+    assert!(
+        (k / 2.0 - 1.0).abs() < 0.03 && (l / 0.3 - 1.0).abs() < 0.03,
+        "{v}"
+    );
+    let auto = run("auto");
+    let real = gpu.context().info.device_type != wgpu::DeviceType::Cpu;
+    let took_gpu = auto["brute_force"]["engine"]
+        .as_str()
+        .unwrap()
+        .starts_with("gpu");
+    assert_eq!(took_gpu, real, "{auto}");
 }
