@@ -11,11 +11,13 @@
 # 2. list the adapters;
 # 3. cross-check: tests/gpu.rs on the device (kernel vs f64 twin on fresh random cases and
 #    grids, chunked == unchunked, GPU heatmap == CPU heatmap pixel for pixel; the transient
-#    kernel against the f64 solver, eta within 1e-4, for every profile and regime), with
+#    kernel against the f64 solver, eta within 1e-4, for every profile and regime; the misfit
+#    kernel against its f64 twin, and `identify --backend gpu` recovering kappa, lambda), with
 #    SWEETSPOT_REQUIRE_GPU=1 and WGPU_ADAPTER_NAME so they run on the real GPU, not lavapipe;
 # 4. time: `bench` (kernel time by timestamp queries, end to end; the time-stepped rows on
 #    a TR_SIDE x TR_SIDE grid of TR_STEPS steps) and `map` 4096 x 4096 to PNG end to end as a
-#    user runs it.
+#    user runs it; `identify --backend gpu` with its default 1024 x 1024 brute force on a
+#    2000-sample synthetic record (no target: reported).
 # Targets: closed-form kernel >= 1e10 cases/s and map 4096 x 4096 to PNG < 0.5 s (issue 3);
 # transient kernel (rigid hammer, gamma = inf) >= 1e12 case-steps/s (issue 4).
 # Everything goes to OUT_DIR (default $OUT, else ./gpu-device-out); exit 1 if a target fails.
@@ -52,7 +54,7 @@ else
     timeout 150 cargo test --release --offline --test gpu -- --test-threads=2 --nocapture \
         > "$OUT_DIR/tests.txt" 2>&1 || status=1
 fi
-grep -E "test result|max relative error|worst eta error|panicked" "$OUT_DIR/tests.txt" | tee -a "$OUT_DIR/summary.txt"
+grep -E "test result|max relative error|worst eta error|worst relative difference|panicked" "$OUT_DIR/tests.txt" | tee -a "$OUT_DIR/summary.txt"
 
 log "bench ($SIDE x $SIDE closed form; map $MAP_SIDE x $MAP_SIDE in process)"
 "$BIN" bench --engines all --adapter "$ADAPTER" --side "$SIDE" --map-side "$MAP_SIDE" --repeat 5 --json \
@@ -72,6 +74,20 @@ for i in 1 2 3; do
     best=$(echo "$t0 $t1 $best" | awk '{d = $2 - $1; print (d < $3) ? d : $3}')
 done
 echo "map 4096 x 4096 gpu: best $best s" | tee -a "$OUT_DIR/summary.txt"
+
+log "identify --backend gpu, 1024 x 1024 brute force (2000-sample rect record), best of 3"
+"$BIN" synth --kappa 2 --lambda 0.3 --pulse rect:15 --duration 20 --pre 1 --noise 0.02 --seed 9 \
+    -o "$OUT_DIR/identify.csv" > /dev/null 2>> "$OUT_DIR/identify.err" || status=1
+for i in 1 2 3; do
+    t0=$(date +%s.%N)
+    "$BIN" identify "$OUT_DIR/identify.csv" --backend gpu --adapter "$ADAPTER" --json \
+        > "$OUT_DIR/identify.json" 2>> "$OUT_DIR/identify.err" || status=1
+    t1=$(date +%s.%N)
+    python3 -c "import json,sys; v=json.load(open(sys.argv[1])); b=v['brute_force']; \
+print(f\"identify gpu: wall {float(sys.argv[3])-float(sys.argv[2]):.3f} s, brute force {b['seconds']:.3f} s \
+({b['cases']} cases, {b['coarse_samples']} nodes), kappa {v['kappa']:.4f} lambda {v['lambda']:.4f}\")" \
+        "$OUT_DIR/identify.json" "$t0" "$t1" | tee -a "$OUT_DIR/summary.txt" || status=1
+done
 
 log "targets"
 python3 - "$OUT_DIR/bench.json" "$best" "$OUT_DIR/bench_gpu.json" <<'PY' | tee -a "$OUT_DIR/summary.txt" || status=1
