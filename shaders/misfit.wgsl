@@ -3,7 +3,8 @@
 // solver (solver.wgsl) over a uniform record of nodes k h driven by the measured incident
 // wave, and at every node k of the compared range [lo, hi) add (f_r,model - y_s[k])^2 to the
 // accumulator of each candidate shift s (f_r = f_t - f_i, node 0 untouched: f_r = -f_i);
-// the result is the least accumulator and its shift index.
+// the result is the least accumulator and its shift index. (The twin's switch-free fast paths,
+// engine::misfit::Stepper, are the solver's own formulas; here every step is solver.wgsl's.)
 //
 // Segments, as transient.wgsl: one dispatch advances every case of a chunk over the steps
 // [k_begin, k_end) (MisfitParams, one per segment at a dynamic offset), the solver state and

@@ -824,9 +824,13 @@ use sweetspot::model::interface::Law;
 /// A noisy 96-node record on h = 0.06: compression, tension (separation), recompression
 /// (re-contact with the interface's memory), noise everywhere (many regime switches).
 fn misfit_record() -> (f64, Vec<f64>) {
-    let h = 0.06;
+    misfit_record_of(96, 0.06)
+}
+
+/// The record of [`misfit_record`] on `n` nodes of spacing `h`.
+fn misfit_record_of(n: usize, h: f64) -> (f64, Vec<f64>) {
     let mut rng = Rng(77);
-    let f = (0..96)
+    let f = (0..n)
         .map(|k| {
             let t = k as f64 * h;
             let u = (rng.next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
@@ -956,6 +960,31 @@ fn misfit_matches_cpu_twin() {
         }
     }
     eprintln!("misfit: worst relative difference {worst:.2e}");
+}
+
+/// MAX_SHIFTS shifts on a 600-node record (three segments of 256 steps on a software
+/// adapter; the loop budget of misfit.wgsl's header at its largest): within MISFIT_RTOL.
+#[test]
+fn misfit_with_the_most_shifts_over_several_segments() {
+    let Some(gpu) = gpu() else { return };
+    let (h, inc) = misfit_record_of(600, 0.01);
+    let n = inc.len();
+    let shifts = sweetspot::engine::misfit::MAX_SHIFTS;
+    let targets = misfit_targets(h, &inc, 2.0, shifts);
+    let job = MisfitJob {
+        grid: Grid {
+            kappa: Axis::new(0.1, 100.0, 16, true),
+            lambda: Axis::new(0.0, 0.8, 8, false),
+        },
+        gamma: 2.0,
+        h,
+        incident: &inc,
+        targets: &targets,
+        shifts,
+        compare: (0, n),
+    };
+    let w = misfit_check(gpu, &job);
+    eprintln!("misfit {shifts} shifts, {n} nodes: worst relative difference {w:.2e}");
 }
 
 /// Segments of 7 steps and tiny chunks give the same map, bit for bit, as one segment per

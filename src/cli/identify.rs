@@ -117,9 +117,14 @@ pub struct IdentifyArgs {
     /// scale, dark is small) with the fit marked.
     #[arg(long, value_name = "FILE.png|FILE.svg")]
     pub landscape: Option<PathBuf>,
-    /// Engine of the brute force.
+    /// Engine of the brute force: auto takes a discrete or integrated GPU when there is one
+    /// (shaders/misfit.wgsl), else the CPU; gpu takes any adapter, software ones included.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    /// Overrides WGPU_ADAPTER_NAME.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -272,7 +277,7 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         trim: args.trim,
     };
     // auto: a real GPU when there is one, else the CPU (a software adapter is slower).
-    let engine = engine::select(args.backend, true)?;
+    let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
     let f = fit(engine.as_ref(), &rec, h, &opts).map_err(|e| match e {
         FitError::Options(i) => crate::Error::Input(i),
         FitError::Engine(e) => crate::Error::Engine(e),

@@ -9,7 +9,7 @@
 //! reflected wave read at `tau_k + shift_s`, prepared by the caller). The case's result is the
 //! smallest accumulator and its shift index.
 //!
-//! Structure for the WGSL twin (shaders/misfit.wgsl, when the GPU engine takes it): one
+//! Structure of the WGSL twin (shaders/misfit.wgsl, engine::gpu::misfit): one
 //! invocation per case, fixed-size state (the solver's [`Contact`], at most [`MAX_SHIFTS`]
 //! accumulators, the per-case phi constants), one bounded loop over the nodes, the incident
 //! wave and the targets in read-only storage, two outputs per case (misfit f32, shift u32).
