@@ -5,7 +5,8 @@
 //!   bounded waits, device loss.
 //! - `pipelines`: shader modules (common.wgsl + kernel), explicit bind-group layouts.
 //! - `chunk`: chunk and tile sizes from the limits; `dispatch`: the chunked closed form with
-//!   overlapped readback; `render`: the heatmap render pass.
+//!   overlapped readback; `misfit`: the identification's brute force (shaders/misfit.wgsl);
+//!   `render`: the heatmap render pass.
 //! - `layout`: the Rust twins of the WGSL structs.
 //! - `monte_carlo`: the Monte Carlo kernel's host side (shaders/monte_carlo.wgsl).
 
@@ -13,6 +14,7 @@ pub mod chunk;
 pub mod context;
 pub mod dispatch;
 pub mod layout;
+pub mod misfit;
 pub mod monte_carlo;
 pub mod pipelines;
 pub mod render;
@@ -95,6 +97,7 @@ pub struct GpuEngine {
     ctx: Context,
     closed_form: pipelines::ClosedFormPipeline,
     transient: pipelines::TransientPipeline,
+    misfit: pipelines::MisfitPipeline,
     heatmap: pipelines::HeatmapPipeline,
     /// Built on first use (most commands never run Monte Carlo).
     mc: std::sync::OnceLock<monte_carlo::McKernel>,
@@ -106,13 +109,15 @@ impl GpuEngine {
     /// Opens `adapter` and builds the pipelines (validation errors come back as errors).
     pub fn new(adapter: &wgpu::Adapter, opts: GpuOptions) -> Result<Self, EngineError> {
         let ctx = Context::new(adapter, opts.timeout)?;
-        let (closed_form, transient, heatmap) = ctx.scoped("building the pipelines", || {
-            Ok((
-                pipelines::ClosedFormPipeline::new(&ctx.device),
-                pipelines::ClosedFormPipeline::transient(&ctx.device),
-                pipelines::HeatmapPipeline::new(&ctx.device),
-            ))
-        })?;
+        let (closed_form, transient, misfit, heatmap) =
+            ctx.scoped("building the pipelines", || {
+                Ok((
+                    pipelines::ClosedFormPipeline::new(&ctx.device),
+                    pipelines::ClosedFormPipeline::transient(&ctx.device),
+                    pipelines::MisfitPipeline::new(&ctx.device),
+                    pipelines::HeatmapPipeline::new(&ctx.device),
+                ))
+            })?;
         let mut limits = DispatchLimits::of(&ctx.limits);
         if let Some(l) = opts.limits {
             limits = limits.min(l);
@@ -121,6 +126,7 @@ impl GpuEngine {
             ctx,
             closed_form,
             transient,
+            misfit,
             heatmap,
             mc: std::sync::OnceLock::new(),
             limits,
@@ -222,13 +228,19 @@ impl Engine for GpuEngine {
         Backend::Gpu
     }
 
+    /// shaders/misfit.wgsl, chunked and segmented as the transient kernel.
     fn misfit(
         &self,
-        _job: &crate::engine::MisfitJob,
+        job: &crate::engine::MisfitJob,
     ) -> Result<crate::engine::MisfitMap, EngineError> {
-        Err(EngineError::Unsupported(
-            "the misfit search has no GPU kernel yet: run it with --backend cpu".into(),
-        ))
+        misfit::misfit(
+            &self.ctx,
+            &self.misfit,
+            &self.limits,
+            self.opts.chunk_cases,
+            self.transient_segment(),
+            job,
+        )
     }
 
     fn monte_carlo(
