@@ -244,38 +244,15 @@ pub(crate) struct Stats {
 
 impl Stats {
     pub(crate) fn of(values: &[f32]) -> Stats {
-        use rayon::prelude::*;
-        values
-            .par_chunks(1 << 16)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let mut s = Stats {
-                    min: f32::INFINITY,
-                    max: f32::NEG_INFINITY,
-                    argmax: 0,
-                };
-                for (i, &v) in chunk.iter().enumerate() {
-                    s.min = s.min.min(v);
-                    if v > s.max {
-                        s.max = v;
-                        s.argmax = c * (1 << 16) + i;
-                    }
-                }
-                s
-            })
-            .reduce(
-                || Stats {
-                    min: f32::INFINITY,
-                    max: f32::NEG_INFINITY,
-                    argmax: 0,
-                },
-                |a, b| Stats {
-                    min: a.min.min(b.min),
-                    // The first maximum wins, as in a serial scan.
-                    argmax: if b.max > a.max { b.argmax } else { a.argmax },
-                    max: a.max.max(b.max),
-                },
-            )
+        use crate::render::extremes;
+        let (min, max) = extremes::range(values);
+        // The first maximum, as a serial scan finds it (0 when nothing is above -inf).
+        let argmax = if max > f32::NEG_INFINITY {
+            extremes::first_index_of(values, max).unwrap_or(0)
+        } else {
+            0
+        };
+        Stats { min, max, argmax }
     }
 }
 

@@ -139,30 +139,17 @@ pub struct Grid<'a> {
 
 /// The grid's maximum (NaNs ignored; the first one in row-major order): (kappa, lambda, value).
 pub fn maximum(g: &Grid) -> Option<(f64, f64, f64)> {
-    use rayon::prelude::*;
-    const CHUNK: usize = 1 << 16;
-    let best = g
-        .values
-        .par_chunks(CHUNK)
-        .enumerate()
-        .filter_map(|(c, chunk)| {
-            let mut best: Option<(usize, f32)> = None;
-            for (i, &v) in chunk.iter().enumerate() {
-                if v.is_finite() && best.is_none_or(|b| v > b.1) {
-                    best = Some((c * CHUNK + i, v));
-                }
-            }
-            best
-        })
-        // The earlier chunk wins ties, as in a serial scan.
-        .reduce_with(|a, b| if b.1 > a.1 { b } else { a });
-    best.map(|(i, v)| {
-        (
-            g.kappa.value(i % g.kappa.n),
-            g.lambda.value(i / g.kappa.n),
-            v as f64,
-        )
-    })
+    use crate::render::extremes;
+    let (_, hi) = extremes::finite_range(g.values, false);
+    if !hi.is_finite() {
+        return None;
+    }
+    let i = extremes::first_index_of(g.values, hi)?;
+    Some((
+        g.kappa.value(i % g.kappa.n),
+        g.lambda.value(i / g.kappa.n),
+        hi as f64,
+    ))
 }
 
 /// The optimum ridge of eta over the map's range, as polylines through the rows where the

@@ -52,24 +52,10 @@ impl ColorScale {
         }
     }
 
-    /// The finite min and max of `values` (0..1 when there is none); in parallel.
+    /// The finite min and max of `values` (positive ones for a log scale; 0..1 when there is
+    /// none).
     pub fn fit(values: &[f32], log: bool) -> ColorScale {
-        let (lo, hi) = values
-            .par_chunks(1 << 16)
-            .map(|chunk| {
-                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-                for &v in chunk {
-                    if v.is_finite() && (!log || v > 0.0) {
-                        lo = lo.min(v);
-                        hi = hi.max(v);
-                    }
-                }
-                (lo, hi)
-            })
-            .reduce(
-                || (f32::INFINITY, f32::NEG_INFINITY),
-                |a, b| (a.0.min(b.0), a.1.max(b.1)),
-            );
+        let (lo, hi) = super::extremes::finite_range(values, log);
         if lo > hi {
             let lo = if log { 1e-3 } else { 0.0 };
             return ColorScale { lo, hi: 1.0, log };

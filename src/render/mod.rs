@@ -6,6 +6,7 @@ pub mod bars;
 pub mod colormap;
 pub mod contour;
 pub mod export;
+pub mod extremes;
 pub mod figure;
 pub mod heatmap;
 pub mod output;
