@@ -249,8 +249,11 @@ fn shard_file(
     })
 }
 
-/// Linear bins over [lo, hi] filled from the sketch's buckets (by their representative value,
-/// kept inside the samples' [min, max]: no sample lies outside it).
+/// Linear bins over [lo, hi] filled from the sketch's buckets. Each bucket's count is spread
+/// over the bins its value interval overlaps (uniform inside the bucket, the interval clipped
+/// to the samples' [min, max], where all samples lie), with cumulative rounding so that every
+/// count is kept; what lies outside [lo, hi] goes to the end bins. Putting a whole bucket in
+/// the bin of its midpoint instead aliases: bins of unequal bucket counts, a comb-like histogram.
 fn rebin(
     s: &crate::analysis::stats::Sketch,
     (min, max): (f64, f64),
@@ -258,11 +261,48 @@ fn rebin(
     hi: f64,
     bins: usize,
 ) -> Histogram {
+    use crate::analysis::stats::{sketch_lower_edge, SKETCH_BUCKETS};
     let mut h = Histogram::new(lo, if hi > lo { hi } else { lo + 1.0 }, bins);
+    let (hlo, hhi) = (h.lo, h.hi);
+    let width = (hhi - hlo) / bins as f64;
     for (b, &c) in s.counts.iter().enumerate() {
-        if c > 0 {
-            let i = h.bin(sketch_value(b).max(min).min(max).max(lo).min(hi));
+        if c == 0 {
+            continue;
+        }
+        // The bucket's values, clipped to where the samples are.
+        let (a, z) = if b == 0 || b >= SKETCH_BUCKETS - 1 {
+            let v = sketch_value(b).max(min).min(max);
+            (v, v)
+        } else {
+            (
+                sketch_lower_edge(b).max(min).min(max),
+                sketch_lower_edge(b + 1).max(min).min(max),
+            )
+        };
+        // A point mass (or a degenerate histogram, or NaN edges): one bin.
+        let spread = z > a && width > 0.0;
+        if !spread {
+            let i = h.bin(a.max(hlo).min(hhi));
             h.counts[i] += c;
+            continue;
+        }
+        // Bins first..=last overlap [a, z] (clamped into the histogram: the ends take the rest).
+        let (first, last) = (h.bin(a.max(hlo).min(hhi)), h.bin(z.max(hlo).min(hhi)));
+        let mut given = 0u64;
+        for i in first..=last {
+            // The count up to the right edge of bin i: the share of [a, z] left of that edge
+            // (the last bin takes the rest, so the count is kept exactly).
+            let upto = if i == last {
+                c
+            } else {
+                let edge = hlo + (i + 1) as f64 * width;
+                let cum = ((edge.min(z) - a) / (z - a)).clamp(0.0, 1.0);
+                ((c as f64 * cum).round() as u64).min(c)
+            };
+            if upto > given {
+                h.counts[i] += upto - given;
+                given = upto;
+            }
         }
     }
     h
@@ -412,4 +452,33 @@ pub fn write_histograms(
     meta: &Meta,
 ) -> Result<(), output::OutputError> {
     export::write_scene(path, &histogram_scene(s, meta))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::stats::{sketch_bucket, Sketch};
+
+    #[test]
+    fn rebinned_uniform_sample_is_flat_and_keeps_every_count() {
+        // n values spread evenly over [5, 25]: every linear bin holds n/bins of them. The
+        // sketch's buckets (0.4% wide, about 8 per bin here) straddle the bin edges; spread
+        // in proportion they must give flat bins (the midpoint rule gave a comb of +-12%).
+        let n = 1_000_000u64;
+        let mut s = Sketch::default();
+        for i in 0..n {
+            let x = 5.0 + 20.0 * (i as f64 + 0.5) / n as f64;
+            s.counts[sketch_bucket(x)] += 1;
+        }
+        let bins = 50;
+        let h = rebin(&s, (5.0, 25.0), 5.0, 25.0, bins);
+        assert_eq!(h.counts.iter().sum::<u64>(), n);
+        let per = n as f64 / bins as f64;
+        for (i, &c) in h.counts.iter().enumerate() {
+            assert!(
+                (c as f64 - per).abs() < 0.01 * per,
+                "bin {i}: {c} against {per}"
+            );
+        }
+    }
 }
