@@ -153,8 +153,10 @@ pub fn ridge_with(
     let kappas = kappa_axis.values();
     let incident = model.pulse.incident(model.steps);
     let objective = |k: f64, l: f64| model_eta(model, &incident, k, l);
+    // Rows are independent: refined in parallel, collected in order.
+    use rayon::prelude::*;
     Ok(scan
-        .chunks(COARSE_POINTS)
+        .par_chunks(COARSE_POINTS)
         .enumerate()
         .map(|(i, row)| refine(&objective, lambdas.value(i), &kappas, row))
         .collect())
