@@ -124,3 +124,30 @@ pub fn check_host_memory(what: &str, needed: u64) -> Result<(), EngineError> {
     }
     Ok(())
 }
+
+/// A zeroed buffer of `n` values for a result. Large ones are backed by transparent huge pages
+/// where the kernel offers them on request (Linux `madvise`): a 64 MiB map then takes 32 page
+/// faults instead of 16384, which is about a tenth of the closed form's time at 4096 x 4096.
+pub fn output_buffer(n: usize) -> Vec<f32> {
+    let mut v: Vec<f32> = Vec::with_capacity(n);
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let bytes = n * std::mem::size_of::<f32>();
+        if bytes >= 2 * HUGE {
+            // The whole huge pages inside the allocation (madvise needs an aligned start).
+            let start = v.as_mut_ptr() as usize;
+            let first = start.next_multiple_of(HUGE);
+            let end = (start + bytes) / HUGE * HUGE;
+            if end > first {
+                // SAFETY: [first, end) lies inside the allocation just made and not yet
+                // touched; MADV_HUGEPAGE is only advice and leaves its contents as they are.
+                unsafe {
+                    libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
+                }
+            }
+        }
+    }
+    v.resize(n, 0.0);
+    v
+}

@@ -280,7 +280,7 @@ impl Engine for GpuEngine {
             &format!("reading back {} cases", batch.len()),
             batch.len() as u64 * 4,
         )?;
-        let mut out = vec![0f32; batch.len()];
+        let mut out = crate::engine::output_buffer(batch.len());
         self.dispatch(batch, Some(&mut out), false)?;
         Ok(out)
     }
