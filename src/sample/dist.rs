@@ -221,18 +221,15 @@ impl Dist {
     }
 
     /// `quantile` of `unit_open(w)` for each word of `words` into `out` (same lengths), bit for
-    /// bit: the distribution is matched once, then the block is run eight lanes at a time
-    /// (`normal_quantile_lanes`), so each arm is a tight vector loop.
+    /// bit, as passes over columns that the compiler turns into vector loops: the distribution
+    /// is matched once; for the normal laws Acklam's central rational runs over every sample,
+    /// and only the samples in a tail (4.85% of them) are gathered, given the tail rational in
+    /// a loop of their own and put back (`normal_quantiles_into`).
     #[inline(always)]
     pub fn quantiles_into(&self, words: &[u32], out: &mut [f64]) {
         use super::rng::unit_open;
-        const L: usize = QUANTILE_LANES;
         let n = out.len().min(words.len());
         let (out, words) = (&mut out[..n], &words[..n]);
-        let split = n - n % L;
-        let (out_main, out_rest) = out.split_at_mut(split);
-        let (w_main, w_rest) = words.split_at(split);
-        // The laws in lanes of eight; the leftover (< 8 values) one by one.
         match *self {
             Dist::Normal {
                 mean,
@@ -240,58 +237,37 @@ impl Dist {
                 fa,
                 floor,
             } => {
-                for (o, w) in out_main.chunks_exact_mut(L).zip(w_main.chunks_exact(L)) {
-                    let mut p = [0.0; L];
-                    for l in 0..L {
-                        p[l] = fa + unit_open(w[l]) * (1.0 - fa);
-                    }
-                    let x = normal_quantile_lanes(&p);
-                    for l in 0..L {
-                        o[l] = (mean + std * x[l]).max(floor);
-                    }
+                normal_quantiles_into(words, out, |u| fa + u * (1.0 - fa));
+                for o in out.iter_mut() {
+                    *o = (mean + std * *o).max(floor);
                 }
             }
             Dist::Lognormal { median, sigma } => {
-                for (o, w) in out_main.chunks_exact_mut(L).zip(w_main.chunks_exact(L)) {
-                    let mut p = [0.0; L];
-                    for l in 0..L {
-                        p[l] = unit_open(w[l]);
-                    }
-                    let x = normal_quantile_lanes(&p);
-                    for l in 0..L {
-                        o[l] = median * crate::engine::lanes::exp_lane(sigma * x[l]);
-                    }
+                normal_quantiles_into(words, out, |u| u);
+                for o in out.iter_mut() {
+                    *o = median * crate::engine::lanes::exp_lane(sigma * *o);
                 }
             }
             Dist::Uniform { lo, hi } => {
-                for (o, &w) in out_main.iter_mut().zip(w_main) {
-                    *o = Dist::Uniform { lo, hi }.quantile(unit_open(w));
+                for (o, &w) in out.iter_mut().zip(words) {
+                    *o = lo + unit_open(w) * (hi - lo);
                 }
             }
             Dist::Triangular { lo, mode, hi } => {
-                // As `quantile` (the same operations in the same order), in lanes.
+                // As `quantile` (the same operations in the same order), a select per sample.
                 let fc = (mode - lo) / (hi - lo);
-                for (o, w) in out_main.chunks_exact_mut(L).zip(w_main.chunks_exact(L)) {
-                    let mut arg = [0.0; L];
-                    let mut low = [false; L];
-                    for l in 0..L {
-                        let u = unit_open(w[l]);
-                        low[l] = u < fc;
-                        arg[l] = if low[l] {
-                            u * (hi - lo) * (mode - lo)
-                        } else {
-                            (1.0 - u) * (hi - lo) * (hi - mode)
-                        };
-                    }
-                    for l in 0..L {
-                        let s = arg[l].sqrt();
-                        o[l] = if low[l] { lo + s } else { hi - s };
-                    }
+                for (o, &w) in out.iter_mut().zip(words) {
+                    let u = unit_open(w);
+                    let below = u < fc;
+                    let arg = if below {
+                        u * (hi - lo) * (mode - lo)
+                    } else {
+                        (1.0 - u) * (hi - lo) * (hi - mode)
+                    };
+                    let s = arg.sqrt();
+                    *o = if below { lo + s } else { hi - s };
                 }
             }
-        }
-        for (o, &w) in out_rest.iter_mut().zip(w_rest) {
-            *o = self.quantile(unit_open(w));
         }
     }
 
@@ -452,28 +428,47 @@ pub fn normal_quantile(p: f64) -> f64 {
     }
 }
 
-/// Lanes of the batched inverse CDFs (one AVX-512 register of f64).
-pub const QUANTILE_LANES: usize = 8;
+/// Samples per pass of `normal_quantiles_into` (its scratch lives on the stack).
+const QUANTILE_CHUNK: usize = 256;
 
-/// `normal_quantile` of eight probabilities, bit for bit: the central rational for every lane,
-/// and only when some lane lies in a tail (about a third of the groups of eight, since each
-/// tail holds 2.4% of the mass) the tail rational for all lanes, blended in. Written as loops
-/// over the lanes so that each is one vector operation.
+/// `normal_quantile(prob(unit_open(w)))` for each word into `out`, bit for bit, in chunks of
+/// `QUANTILE_CHUNK`: the central rational over the whole chunk (a vector loop; the tail test
+/// kept as one byte per sample), then the samples in a tail, found eight flags at a time, are
+/// gathered, given the tail rational together and put back.
 #[inline(always)]
-pub fn normal_quantile_lanes(p: &[f64; QUANTILE_LANES]) -> [f64; QUANTILE_LANES] {
-    let mut x = [0.0; QUANTILE_LANES];
-    let mut any_tail = false;
-    for l in 0..QUANTILE_LANES {
-        x[l] = acklam_central(p[l]);
-        any_tail |= !acklam_is_central(p[l]);
-    }
-    if any_tail {
-        for l in 0..QUANTILE_LANES {
-            let t = acklam_tail(p[l]);
-            x[l] = if acklam_is_central(p[l]) { x[l] } else { t };
+fn normal_quantiles_into(words: &[u32], out: &mut [f64], prob: impl Fn(f64) -> f64) {
+    use super::rng::unit_open;
+    const C: usize = QUANTILE_CHUNK;
+    let mut tail = [0u8; C];
+    let mut at = [0u32; C];
+    let mut pt = [0.0f64; C];
+    for (o, w) in out.chunks_mut(C).zip(words.chunks(C)) {
+        let n = o.len();
+        for k in 0..n {
+            let p = prob(unit_open(w[k]));
+            o[k] = acklam_central(p);
+            tail[k] = !acklam_is_central(p) as u8;
+        }
+        let mut m = 0;
+        for (c, flags) in tail[..n].chunks(8).enumerate() {
+            let mut bits = flags.iter().rev().fold(0u64, |b, &f| b << 8 | f as u64);
+            while bits != 0 {
+                let l = bits.trailing_zeros() / 8;
+                at[m] = (c * 8) as u32 + l;
+                m += 1;
+                bits &= bits - 1;
+            }
+        }
+        for j in 0..m {
+            pt[j] = prob(unit_open(w[at[j] as usize]));
+        }
+        for p in &mut pt[..m] {
+            *p = acklam_tail(*p);
+        }
+        for j in 0..m {
+            o[at[j] as usize] = pt[j];
         }
     }
-    x
 }
 
 /// `normal_quantile` polished by Newton steps on `normal_cdf` (set-up code and tests).
@@ -548,16 +543,17 @@ mod tests {
                 );
             }
         }
-        // And the lanes of the standard normal itself, tails included.
-        let p: [f64; QUANTILE_LANES] = [1e-12, 0.01, 0.02425, 0.3, 0.5, 0.97575, 0.99, 1.0 - 1e-12];
-        let x = normal_quantile_lanes(&p);
-        for l in 0..QUANTILE_LANES {
-            assert_eq!(
-                x[l].to_bits(),
-                normal_quantile(p[l]).to_bits(),
-                "p = {}",
-                p[l]
-            );
+        // A chunk and more of samples all in the tails (every flag set, across chunk edges),
+        // and the standard normal's own hand-over points.
+        let mut tails: Vec<u32> = (0..300u32).map(|i| i * 1000).collect();
+        tails.extend((0..300u32).map(|i| u32::MAX - i * 997));
+        let d = Dist::normal(0.0, 1.0, None).unwrap();
+        let mut out = vec![0.0; tails.len()];
+        d.quantiles_into(&tails, &mut out);
+        for (&w, &o) in tails.iter().zip(&out) {
+            let u = super::super::rng::unit_open(w);
+            assert!(!acklam_is_central(u));
+            assert_eq!(o.to_bits(), normal_quantile(u).to_bits(), "word {w:#x}");
         }
     }
 
