@@ -290,3 +290,130 @@ fn every_instruction_set_gives_the_same_summary() {
         }
     }
 }
+
+/// Each input made uncertain on its own moves the quantities it enters, by exactly the amounts
+/// the scalar path gives (the kernel computes a part of the groups once per tile when none of
+/// its inputs is uncertain: this checks that no uncertain input is taken for a fixed one).
+#[test]
+fn each_uncertain_input_moves_what_it_enters() {
+    let with_threshold = BASE.replace(
+        "specific_energy = 2.5e8",
+        "specific_energy = 2.5e8\nthreshold = 20.0",
+    );
+    let with_hole = with_threshold.replace("area = 7.5e-2", "area = 7.5e-2\nhole_area = 1.04e-2");
+    let cases: [(&str, &str, &str); 14] = [
+        (
+            "mass = 12.0",
+            "mass = { dist = \"uniform\", lo = 10.0, hi = 14.0 }",
+            "",
+        ),
+        (
+            "impact_velocity = 9.0",
+            "impact_velocity = { dist = \"uniform\", lo = 8.0, hi = 10.0 }",
+            "",
+        ),
+        (
+            "frequency = 25.0",
+            "frequency = { dist = \"uniform\", lo = 20.0, hi = 30.0 }",
+            "",
+        ),
+        (
+            "modulus = 210e9",
+            "modulus = { dist = \"uniform\", lo = 190e9, hi = 230e9 }",
+            "",
+        ),
+        (
+            "density = 7850.0",
+            "density = { dist = \"uniform\", lo = 7700.0, hi = 8000.0 }",
+            "",
+        ),
+        (
+            "area = 4.5e-3",
+            "area = { dist = \"uniform\", lo = 4e-3, hi = 5e-3 }",
+            "",
+        ),
+        (
+            "area = 4.5e-3",
+            "area = { dist = \"uniform\", lo = 4e-3, hi = 5e-3 }",
+            "hole",
+        ),
+        (
+            "modulus = 60e9",
+            "modulus = { dist = \"uniform\", lo = 50e9, hi = 70e9 }",
+            "",
+        ),
+        (
+            "density = 2650.0",
+            "density = { dist = \"uniform\", lo = 2600.0, hi = 2700.0 }",
+            "",
+        ),
+        (
+            "area = 7.5e-2",
+            "area = { dist = \"uniform\", lo = 6e-2, hi = 9e-2 }",
+            "",
+        ),
+        (
+            "specific_energy = 2.5e8",
+            "specific_energy = { dist = \"uniform\", lo = 2e8, hi = 3e8 }",
+            "",
+        ),
+        (
+            "threshold = 20.0",
+            "threshold = { dist = \"uniform\", lo = 10.0, hi = 30.0 }",
+            "",
+        ),
+        (
+            "hole_area = 1.04e-2",
+            "hole_area = { dist = \"uniform\", lo = 1e-2, hi = 1.1e-2 }",
+            "hole",
+        ),
+        (
+            "stiffness_ref = 4e9",
+            "stiffness_ref = { dist = \"uniform\", lo = 3e9, hi = 5e9 }",
+            "",
+        ),
+    ];
+    for (from, to, variant) in cases {
+        let base = if variant == "hole" {
+            &with_hole
+        } else {
+            &with_threshold
+        };
+        assert!(base.contains(from), "{from}");
+        let text = base.replacen(from, to, 1);
+        let n = 3000;
+        let j = job(&text, n, 5);
+        let s = monte_carlo(&j, 0..j.blocks());
+        let space = &j.space;
+        let mut v = space.base.clone();
+        let (mut lo, mut hi) = ([f64::INFINITY; 5], [f64::NEG_INFINITY; 5]);
+        for i in 0..n {
+            space.draw(j.key(), i, 0, &mut v);
+            let p = space.point(&v, j.wob);
+            for (q, x) in [p.eta, p.kappa, p.lambda, p.energy, p.rop]
+                .into_iter()
+                .enumerate()
+            {
+                lo[q] = lo[q].min(x);
+                hi[q] = hi[q].max(x);
+            }
+        }
+        assert_eq!(s.n, n, "{to}");
+        for q in 0..5 {
+            let (a, b) = (&s.quantities[q], (lo[q], hi[q]));
+            if q == 1 || q == 2 {
+                // kappa and lambda: the same functions on the same draws, bit for bit.
+                assert_eq!((a.min, a.max), b, "{to}: quantity {q}");
+            } else {
+                // Through eta: the vector closed form is within a few ulps of the scalar one.
+                for (x, y) in [(a.min, b.0), (a.max, b.1)] {
+                    assert!(
+                        (x - y).abs() <= 1e-12 * y.abs(),
+                        "{to}: quantity {q}: {x} vs {y}"
+                    );
+                }
+            }
+            assert!(hi[q] >= lo[q]);
+        }
+    }
+}

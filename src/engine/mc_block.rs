@@ -39,10 +39,14 @@ pub struct Worker {
     cols: Vec<Vec<f64>>,
     /// The four Philox output words of each sample.
     words: [Vec<u32>; 4],
+    /// Which parts of the groups vary from sample to sample.
+    varying: Varying,
     kappa: Vec<f64>,
     lambda: Vec<f64>,
+    /// The two parts of lambda (Rig::area_ratio, Rig::impedance_ratio_squared).
+    area_ratio: Vec<f64>,
+    impedance_ratio: Vec<f64>,
     energy: Vec<f64>,
-    threshold: Vec<f64>,
     factor: Vec<f64>,
     eta: Vec<f64>,
     /// The five reduced quantities per sample (NaN: left out), their sketch buckets and the
@@ -72,10 +76,12 @@ impl Worker {
             slots: job.space.base.clone(),
             cols: job.space.base.iter().map(|&v| vec![v; TILE]).collect(),
             words: [u(), u(), u(), u()],
+            varying: Varying::of(&job.space),
             kappa: f(),
             lambda: f(),
+            area_ratio: f(),
+            impedance_ratio: f(),
             energy: f(),
-            threshold: f(),
             factor: f(),
             eta: f(),
             q: [f(), f(), f(), f(), f()],
@@ -190,15 +196,109 @@ fn draw(job: &McJob, i0: u64, n: usize, w: &mut Worker) {
     }
 }
 
+/// Which parts of the groups, energy and ROP factor depend on an uncertain input. A part that
+/// does not is computed once per tile, by the same function on the same fixed values, so the
+/// bits are those of computing it per sample (and a division or square root is saved).
+#[derive(Debug, Clone, Copy)]
+struct Varying {
+    stiffness: bool,
+    kappa: bool,
+    area_ratio: bool,
+    impedance_ratio: bool,
+    energy: bool,
+    factor: bool,
+}
+
+impl Varying {
+    fn of(space: &crate::sample::space::Space) -> Varying {
+        use crate::sample::space::{
+            BIT_AREA, BIT_DENSITY, BIT_MODULUS, FREQUENCY, HAMMER_MASS, HOLE_AREA, IMPACT_VELOCITY,
+            ROCK_AREA, ROCK_DENSITY, ROCK_MODULUS, SPECIFIC_ENERGY,
+        };
+        // The hole area is the bit's when the configuration gives none.
+        let hole = if space.hole_from_bit {
+            BIT_AREA
+        } else {
+            HOLE_AREA
+        };
+        let any = |slots: &[usize]| space.uncertain.iter().any(|u| slots.contains(&u.slot));
+        let stiffness = space.law_uncertain();
+        Varying {
+            stiffness,
+            kappa: stiffness || any(&[HAMMER_MASS, BIT_DENSITY, BIT_MODULUS, BIT_AREA]),
+            area_ratio: any(&[BIT_AREA, ROCK_AREA]),
+            impedance_ratio: any(&[BIT_MODULUS, BIT_DENSITY, ROCK_MODULUS, ROCK_DENSITY]),
+            energy: any(&[HAMMER_MASS, IMPACT_VELOCITY]),
+            factor: any(&[FREQUENCY, SPECIFIC_ENERGY, hole]),
+        }
+    }
+}
+
+/// `out[k] = f(k)` for every sample `k` of the tile, or `f(0)` for all when the part does not
+/// vary. (A macro, not a function taking a closure: the closure would not be inlined into the
+/// loop, which would then not vectorise.)
+macro_rules! column {
+    ($out:expr, $varies:expr; $k:ident => $f:expr) => {{
+        let out: &mut [f64] = $out;
+        if $varies {
+            for ($k, o) in out.iter_mut().enumerate() {
+                *o = $f;
+            }
+        } else if !out.is_empty() {
+            let $k = 0;
+            out.fill($f);
+        }
+    }};
+}
+
+/// The rig inputs of a tile, a column each.
+struct RigColumns<'a> {
+    hammer_mass: &'a [f64],
+    impact_velocity: &'a [f64],
+    frequency: &'a [f64],
+    bit_modulus: &'a [f64],
+    bit_density: &'a [f64],
+    bit_area: &'a [f64],
+    rock_modulus: &'a [f64],
+    rock_density: &'a [f64],
+    rock_area: &'a [f64],
+    specific_energy: &'a [f64],
+    threshold: &'a [f64],
+    hole_area: &'a [f64],
+}
+
+impl RigColumns<'_> {
+    /// The rig of sample `k` (only the fields a caller reads are loaded, once inlined).
+    #[inline(always)]
+    fn at(&self, k: usize) -> crate::model::Rig {
+        crate::model::Rig {
+            hammer_mass: self.hammer_mass[k],
+            impact_velocity: self.impact_velocity[k],
+            frequency: self.frequency[k],
+            bit_modulus: self.bit_modulus[k],
+            bit_density: self.bit_density[k],
+            bit_area: self.bit_area[k],
+            rock_modulus: self.rock_modulus[k],
+            rock_density: self.rock_density[k],
+            rock_area: self.rock_area[k],
+            specific_energy: self.specific_energy[k],
+            threshold: self.threshold[k],
+            hole_area: self.hole_area[k],
+        }
+    }
+}
+
 /// The groups (P 11), impact energy and ROP factor per sample from the columns (Rig's
-/// formulas, MODEL.md §6).
+/// formulas, MODEL.md §6), each part per sample only where it varies.
 #[inline(always)]
 fn groups(job: &McJob, n: usize, w: &mut Worker) {
+    use crate::model::Rig;
     use crate::sample::space::{
         BIT_AREA, BIT_DENSITY, BIT_MODULUS, FREQUENCY, HAMMER_MASS, HOLE_AREA, IMPACT_VELOCITY,
         ROCK_AREA, ROCK_DENSITY, ROCK_MODULUS, SPECIFIC_ENERGY, THRESHOLD,
     };
     let space = &job.space;
+    let vary = w.varying;
     let c = &w.cols;
     let hole = if space.hole_from_bit {
         BIT_AREA
@@ -206,17 +306,22 @@ fn groups(job: &McJob, n: usize, w: &mut Worker) {
         HOLE_AREA
     };
     let col = |s: usize| &c[s][..n];
-    let (hm, v0, fr) = (col(HAMMER_MASS), col(IMPACT_VELOCITY), col(FREQUENCY));
-    let (eb, rb, ab) = (col(BIT_MODULUS), col(BIT_DENSITY), col(BIT_AREA));
-    let (er, rr, ar) = (col(ROCK_MODULUS), col(ROCK_DENSITY), col(ROCK_AREA));
-    let (se, th, ah) = (col(SPECIFIC_ENERGY), col(THRESHOLD), col(hole));
-    let kappa = &mut w.kappa[..n];
-    let lambda = &mut w.lambda[..n];
-    let energy = &mut w.energy[..n];
-    let threshold = &mut w.threshold[..n];
-    let factor = &mut w.factor[..n];
+    let rigs = RigColumns {
+        hammer_mass: col(HAMMER_MASS),
+        impact_velocity: col(IMPACT_VELOCITY),
+        frequency: col(FREQUENCY),
+        bit_modulus: col(BIT_MODULUS),
+        bit_density: col(BIT_DENSITY),
+        bit_area: col(BIT_AREA),
+        rock_modulus: col(ROCK_MODULUS),
+        rock_density: col(ROCK_DENSITY),
+        rock_area: col(ROCK_AREA),
+        specific_energy: col(SPECIFIC_ENERGY),
+        threshold: col(THRESHOLD),
+        hole_area: col(hole),
+    };
     let stiffness = &mut w.eta[..n]; // scratch until the closed form overwrites it
-    if space.law_uncertain() {
+    if vary.stiffness {
         for (k, st) in stiffness.iter_mut().enumerate() {
             for u in &space.uncertain {
                 w.slots[u.slot] = c[u.slot][k];
@@ -226,28 +331,16 @@ fn groups(job: &McJob, n: usize, w: &mut Worker) {
     } else {
         stiffness.fill(space.stiffness(&space.base, job.wob));
     }
-    for k in 0..n {
-        let rig = crate::model::Rig {
-            hammer_mass: hm[k],
-            impact_velocity: v0[k],
-            frequency: fr[k],
-            bit_modulus: eb[k],
-            bit_density: rb[k],
-            bit_area: ab[k],
-            rock_modulus: er[k],
-            rock_density: rr[k],
-            rock_area: ar[k],
-            specific_energy: se[k],
-            threshold: th[k],
-            hole_area: ah[k],
-        };
-        let g = rig.groups(stiffness[k]);
-        kappa[k] = g.kappa;
-        lambda[k] = g.lambda;
-        energy[k] = rig.impact_energy();
-        threshold[k] = rig.threshold;
-        factor[k] = rig.rop_factor();
-    }
+    let stiffness = &w.eta[..n];
+    let (area, imp) = (&mut w.area_ratio[..n], &mut w.impedance_ratio[..n]);
+    column!(&mut w.kappa[..n], vary.kappa; k => rigs.at(k).kappa(stiffness[k]));
+    column!(area, vary.area_ratio; k => rigs.at(k).area_ratio());
+    column!(imp, vary.impedance_ratio; k => rigs.at(k).impedance_ratio_squared());
+    let (area, imp) = (&w.area_ratio[..n], &w.impedance_ratio[..n]);
+    let lambda_varies = vary.area_ratio || vary.impedance_ratio;
+    column!(&mut w.lambda[..n], lambda_varies; k => Rig::lambda_from(area[k], imp[k]));
+    column!(&mut w.energy[..n], vary.energy; k => rigs.at(k).impact_energy());
+    column!(&mut w.factor[..n], vary.factor; k => rigs.at(k).rop_factor());
 }
 
 /// The five quantities as columns (NaN where a sample is left out: a non-finite output or the
@@ -265,7 +358,8 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
             &mut qr[..n],
         );
         let (eta, kappa, lambda) = (&w.eta[..n], &w.kappa[..n], &w.lambda[..n]);
-        let (e0, th, fa) = (&w.energy[..n], &w.threshold[..n], &w.factor[..n]);
+        let th = &w.cols[crate::sample::space::THRESHOLD][..n];
+        let (e0, fa) = (&w.energy[..n], &w.factor[..n]);
         let mut good = 0u64;
         for k in 0..n {
             let energy = eta[k] * e0[k];

@@ -57,16 +57,40 @@ impl Rig {
 
     /// kappa and lambda (P 11) in the few operations the Monte Carlo hot path can afford:
     /// with `c^2 = E/rho`, `kappa = K m_h c^2/(E A)^2 = K m_h/(rho E A^2)`, and
-    /// `lambda = (E A/c)/(A_r sqrt(E_r rho_r)) = A sqrt(E rho)/(A_r sqrt(E_r rho_r))`.
+    /// `lambda = (E A/c)/(A_r sqrt(E_r rho_r)) = (A/A_r) sqrt(E rho/(E_r rho_r))`. The parts are
+    /// functions of their own, so that a Monte Carlo kernel can compute once a part whose inputs
+    /// are all fixed (engine::mc_block) and get the same bits.
     #[inline(always)]
     pub fn groups(&self, stiffness: f64) -> Groups {
         Groups {
-            kappa: stiffness * self.hammer_mass
-                / (self.bit_density * self.bit_modulus * self.bit_area * self.bit_area),
-            lambda: self.bit_area / self.rock_area
-                * (self.bit_modulus * self.bit_density / (self.rock_modulus * self.rock_density))
-                    .sqrt(),
+            kappa: self.kappa(stiffness),
+            lambda: Rig::lambda_from(self.area_ratio(), self.impedance_ratio_squared()),
         }
+    }
+
+    /// `kappa = K m_h/(rho E A^2)` (P 11).
+    #[inline(always)]
+    pub fn kappa(&self, stiffness: f64) -> f64 {
+        stiffness * self.hammer_mass
+            / (self.bit_density * self.bit_modulus * self.bit_area * self.bit_area)
+    }
+
+    /// `A/A_r`.
+    #[inline(always)]
+    pub fn area_ratio(&self) -> f64 {
+        self.bit_area / self.rock_area
+    }
+
+    /// `E rho/(E_r rho_r)`: the square of the ratio of the materials' impedances per area.
+    #[inline(always)]
+    pub fn impedance_ratio_squared(&self) -> f64 {
+        self.bit_modulus * self.bit_density / (self.rock_modulus * self.rock_density)
+    }
+
+    /// `lambda = (A/A_r) sqrt(E rho/(E_r rho_r))` from its two parts.
+    #[inline(always)]
+    pub fn lambda_from(area_ratio: f64, impedance_ratio_squared: f64) -> f64 {
+        area_ratio * impedance_ratio_squared.sqrt()
     }
 
     /// Kinetic energy of the hammer at impact, `m_h V0^2/2`, J (the incident energy).
