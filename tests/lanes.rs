@@ -2,8 +2,8 @@
 //! itself checked against derived results in tests/closed_form.rs.
 
 use sweetspot::engine::lanes::{
-    closed_form_eta_f64, closed_form_eta_f64_on, closed_form_lanes_f64, closed_form_row_on, Isa,
-    Lambdas,
+    closed_form_eta_f64, closed_form_eta_f64_on, closed_form_lanes_f64,
+    closed_form_lanes_folded_f64, closed_form_row_on, Isa, Lambdas,
 };
 use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, Quantity};
 use sweetspot::model::closed_form;
@@ -11,15 +11,19 @@ use sweetspot::sample::Axis;
 
 fn check(k: f64, l: f64) {
     let m = closed_form(k, l);
-    let v = closed_form_lanes_f64(k, l);
     let want = [m.eta, m.eta_frag, m.eta_rad, m.eta_refl, m.ft_max, m.tau_p];
-    for (q, (x, y)) in Quantity::ALL.iter().zip(v.iter().zip(want)) {
-        // A few ulps relative, or absolute 1e-14 for values that are sums near zero.
-        assert!(
-            (x - y).abs() <= 1e-13 * y.abs() + 1e-14,
-            "{} at k={k} l={l}: {x} vs {y}",
-            q.name()
-        );
+    for (form, v) in [
+        ("row", closed_form_lanes_f64(k, l)),
+        ("folded", closed_form_lanes_folded_f64(k, l)),
+    ] {
+        for (q, (x, y)) in Quantity::ALL.iter().zip(v.iter().zip(want)) {
+            // A few ulps relative, or absolute 1e-14 for values that are sums near zero.
+            assert!(
+                (x - y).abs() <= 1e-13 * y.abs() + 1e-14,
+                "{} ({form}) at k={k} l={l}: {x} vs {y}",
+                q.name()
+            );
+        }
     }
 }
 

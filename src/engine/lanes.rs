@@ -113,11 +113,12 @@ pub fn exp_lane(x: f64) -> f64 {
     p * s1 * s2
 }
 
-/// Every output of the closed form, in the order of `Quantity::ALL`.
+/// Every output of the closed form, in the order of `Quantity::ALL`. `FOLD`: 1/(1+lambda) is
+/// taken from the case's one division too (for cases that each have their own lambda; a grid
+/// row shares one, whose reciprocal the compiler hoists out of the row's loop).
 #[inline(always)]
-fn closed_form_lane(kappa: f64, lambda: f64) -> [f64; 6] {
+fn closed_form_lane<const FOLD: bool>(kappa: f64, lambda: f64) -> [f64; 6] {
     let one_l = 1.0 + lambda;
-    let inv_one_l = 1.0 / one_l; // per row: hoisted out of the loop by the compiler
     let a = kappa * one_l;
     let d = a - 1.0;
     let near_one = d.abs() < 1e-4;
@@ -131,9 +132,15 @@ fn closed_form_lane(kappa: f64, lambda: f64) -> [f64; 6] {
     let big = m > std::f64::consts::SQRT_2;
     m = if big { 0.5 * m } else { m };
     e = if big { e + 1.0 } else { e };
-    // One division gives 1/(m+1), 1/d, 1/a and 1/(a+1).
+    // One division gives 1/(m+1), 1/d, 1/a and 1/(a+1) (and with FOLD 1/(1+lambda)).
     let (m1, a1) = (m + 1.0, a + 1.0);
-    let r = 1.0 / (m1 * d_safe * a * a1);
+    let (r, inv_one_l) = if FOLD {
+        let p = m1 * d_safe * a * a1;
+        let r = 1.0 / (p * one_l);
+        (r * one_l, r * p)
+    } else {
+        (1.0 / (m1 * d_safe * a * a1), 1.0 / one_l)
+    };
     let inv_m1 = d_safe * a * a1 * r;
     let inv_d = m1 * a * a1 * r;
     let inv_a = m1 * d_safe * a1 * r;
@@ -173,16 +180,16 @@ macro_rules! row_kernel {
                     let (o1, o2) = out[..n].split_at_mut(h);
                     let (k1, k2) = kappas[..n].split_at(h);
                     for i in 0..h {
-                        o1[i] = closed_form_lane(k1[i], l)[Q] as f32;
-                        o2[i] = closed_form_lane(k2[i], l)[Q] as f32;
+                        o1[i] = closed_form_lane::<false>(k1[i], l)[Q] as f32;
+                        o2[i] = closed_form_lane::<false>(k2[i], l)[Q] as f32;
                     }
                     if n % 2 == 1 {
-                        o2[h] = closed_form_lane(k2[h], l)[Q] as f32;
+                        o2[h] = closed_form_lane::<false>(k2[h], l)[Q] as f32;
                     }
                 }
                 Lambdas::Each(ls) => {
                     for ((o, &k), &l) in out.iter_mut().zip(kappas).zip(ls) {
-                        *o = closed_form_lane(k, l)[Q] as f32;
+                        *o = closed_form_lane::<false>(k, l)[Q] as f32;
                     }
                 }
             }
@@ -197,7 +204,7 @@ macro_rules! eta_kernel {
         $(#[target_feature(enable = $feature)])*
         unsafe fn $name(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
             for ((o, &k), &l) in out.iter_mut().zip(kappas).zip(lambdas) {
-                *o = closed_form_lane(k, l)[0];
+                *o = closed_form_lane::<true>(k, l)[0];
             }
         }
     };
@@ -327,5 +334,11 @@ pub fn closed_form_eta_f64_on(isa: Isa, kappas: &[f64], lambdas: &[f64], out: &m
 
 /// The same lanes in f64, for tests: every quantity of one case.
 pub fn closed_form_lanes_f64(kappa: f64, lambda: f64) -> [f64; 6] {
-    closed_form_lane(kappa, lambda)
+    closed_form_lane::<false>(kappa, lambda)
+}
+
+/// The same with 1/(1+lambda) folded into the case's one division (the Monte Carlo kernel's
+/// form), for tests.
+pub fn closed_form_lanes_folded_f64(kappa: f64, lambda: f64) -> [f64; 6] {
+    closed_form_lane::<true>(kappa, lambda)
 }
