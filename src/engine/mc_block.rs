@@ -414,9 +414,14 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
     let pow2 = width.is_normal() && width.to_bits() & ((1u64 << 52) - 1) == 0;
     let inv_width = 1.0 / width;
     let bin = |t: f64| {
-        // As `(t as usize).min(bins - 1)` with NaN and negatives to 0, as a clamp.
+        // As `(t as usize).min(bins - 1)` with NaN and negatives to 0: a clamp, then the
+        // truncation (a floor, c >= 0) and conversion by adding 2^52, whose low bits are then
+        // the integer (`as` conversions do not vectorise).
+        const TWO52: f64 = 4_503_599_627_370_496.0;
         let c = if t > 0.0 { t.min(last) } else { 0.0 };
-        c as u32
+        let r = (c + TWO52) - TWO52; // c rounded to the nearest integer
+        let f = if r > c { r - 1.0 } else { r };
+        (f + TWO52).to_bits() as u32
     };
     let out = w.bucket[5][..n].iter_mut().zip(&w.q[0][..n]);
     if pow2 {
@@ -442,7 +447,8 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
 /// `counts[b] += 1` for each bucket of a column. A quantity that does not vary puts every
 /// sample in one bucket, and one-by-one increments of one counter wait on each other: such a
 /// column (checked with a vector compare) is added at once.
-#[inline(always)]
+/// (Not inlined: scalar code, which gets its registers to itself.)
+#[inline(never)]
 fn count(counts: &mut [u64], buckets: &[u32]) {
     let Some(&first) = buckets.first() else {
         return;
@@ -453,10 +459,12 @@ fn count(counts: &mut [u64], buckets: &[u32]) {
         }
         return;
     }
-    // Every bucket is at most the spare one, the last index of `counts`.
+    // Every bucket is at most the spare one, the last index of `counts` (the `min` changes
+    // nothing, and lets the compiler drop the bounds check).
+    let Some(last) = counts.len().checked_sub(1) else {
+        return;
+    };
     for &b in buckets {
-        if let Some(c) = counts.get_mut(b as usize) {
-            *c += 1;
-        }
+        counts[(b as usize).min(last)] += 1;
     }
 }

@@ -430,6 +430,7 @@ pub fn normal_quantile(p: f64) -> f64 {
 
 /// Samples per pass of `normal_quantiles_into` (its scratch lives on the stack).
 const QUANTILE_CHUNK: usize = 256;
+const _: () = assert!(QUANTILE_CHUNK.is_multiple_of(64));
 
 /// `normal_quantile(prob(unit_open(w)))` for each word into `out`, bit for bit, in chunks of
 /// `QUANTILE_CHUNK`: the central rational over the whole chunk (a vector loop; the tail test
@@ -449,12 +450,20 @@ fn normal_quantiles_into(words: &[u32], out: &mut [f64], prob: impl Fn(f64) -> f
             o[k] = acklam_central(p);
             tail[k] = !acklam_is_central(p) as u8;
         }
+        // The flags as masks of 64 samples (past the chunk's end: none), so that the loop over
+        // a mask's set bits ends (a mispredicted branch) once per 64 samples, not once per 8.
+        let n64 = n.div_ceil(64) * 64;
+        tail[n..n64].fill(0);
         let mut m = 0;
-        for (c, flags) in tail[..n].chunks(8).enumerate() {
-            let mut bits = flags.iter().rev().fold(0u64, |b, &f| b << 8 | f as u64);
+        for (c, flags) in tail[..n64].chunks_exact(64).enumerate() {
+            let mut bits = 0u64;
+            for (j, f8) in flags.chunks_exact(8).enumerate() {
+                // Byte i of x is flag i (0 or 1); the product gathers flag i into bit 56 + i.
+                let x = u64::from_le_bytes(f8.try_into().expect("eight flags"));
+                bits |= (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * j);
+            }
             while bits != 0 {
-                let l = bits.trailing_zeros() / 8;
-                at[m] = (c * 8) as u32 + l;
+                at[m] = (c * 64) as u32 + bits.trailing_zeros();
                 m += 1;
                 bits &= bits - 1;
             }
@@ -462,8 +471,14 @@ fn normal_quantiles_into(words: &[u32], out: &mut [f64], prob: impl Fn(f64) -> f
         for j in 0..m {
             pt[j] = prob(unit_open(w[at[j] as usize]));
         }
-        for p in &mut pt[..m] {
-            *p = acklam_tail(*p);
+        // Whole vectors of tails: the padding (any p; its results are not put back) spares a
+        // one-by-one remainder loop of long latency.
+        let m8 = m.div_ceil(8) * 8;
+        pt[m..m8].fill(0.5);
+        for p in pt[..m8].chunks_exact_mut(8) {
+            for p in p {
+                *p = acklam_tail(*p);
+            }
         }
         for j in 0..m {
             o[at[j] as usize] = pt[j];
