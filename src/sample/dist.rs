@@ -201,21 +201,8 @@ impl Dist {
                 median * crate::engine::lanes::exp_lane(sigma * normal_quantile(u))
             }
             Dist::Triangular { lo, mode, hi } => {
-                // CDF: (x-lo)^2/((hi-lo)(mode-lo)) below the mode, 1 - (hi-x)^2/((hi-lo)(hi-mode)) above.
-                // One square root of the selected side's argument (a select, so lanes vectorise).
-                let fc = (mode - lo) / (hi - lo);
-                let below = u < fc;
-                let arg = if below {
-                    u * (hi - lo) * (mode - lo)
-                } else {
-                    (1.0 - u) * (hi - lo) * (hi - mode)
-                };
-                let s = arg.sqrt();
-                if below {
-                    lo + s
-                } else {
-                    hi - s
-                }
+                let t = TriangularParts::of(lo, mode, hi);
+                t.at(u)
             }
         }
     }
@@ -254,18 +241,10 @@ impl Dist {
                 }
             }
             Dist::Triangular { lo, mode, hi } => {
-                // As `quantile` (the same operations in the same order), a select per sample.
-                let fc = (mode - lo) / (hi - lo);
+                // As `quantile` (the same function of the same parts), a select per sample.
+                let t = TriangularParts::of(lo, mode, hi);
                 for (o, &w) in out.iter_mut().zip(words) {
-                    let u = unit_open(w);
-                    let below = u < fc;
-                    let arg = if below {
-                        u * (hi - lo) * (mode - lo)
-                    } else {
-                        (1.0 - u) * (hi - lo) * (hi - mode)
-                    };
-                    let s = arg.sqrt();
-                    *o = if below { lo + s } else { hi - s };
+                    *o = t.at(unit_open(w));
                 }
             }
         }
@@ -394,6 +373,46 @@ fn acklam_is_central(p: f64) -> bool {
     (ACKLAM_P_LOW..=1.0 - ACKLAM_P_LOW).contains(&p)
 }
 
+/// The triangular law's inverse CDF. Its CDF is (x-lo)^2/((hi-lo)(mode-lo)) below the mode and
+/// 1 - (hi-x)^2/((hi-lo)(hi-mode)) above, so x = lo + sqrt(u) sqrt((hi-lo)(mode-lo)) below
+/// (u < fc, the CDF at the mode) and x = hi - sqrt(1-u) sqrt((hi-lo)(hi-mode)) above. The
+/// parameters' square roots are taken once in f64; the sample's, of u or 1-u in (2^-33, 1), in
+/// f32 (relative error 2^-24, about 6e-8 of the sample's distance to the end: far below what
+/// any Monte Carlo estimate can resolve, and a quarter of the cost of an f64 square root).
+struct TriangularParts {
+    lo: f64,
+    hi: f64,
+    fc: f64,
+    below: f64,
+    above: f64,
+}
+
+impl TriangularParts {
+    #[inline(always)]
+    fn of(lo: f64, mode: f64, hi: f64) -> TriangularParts {
+        TriangularParts {
+            lo,
+            hi,
+            fc: (mode - lo) / (hi - lo),
+            below: ((hi - lo) * (mode - lo)).sqrt(),
+            above: ((hi - lo) * (hi - mode)).sqrt(),
+        }
+    }
+
+    /// The quantile at `u` (a select between the sides, so that lanes vectorise).
+    #[inline(always)]
+    fn at(&self, u: f64) -> f64 {
+        let below = u < self.fc;
+        let v = if below { u } else { 1.0 - u };
+        let s = (v as f32).sqrt() as f64;
+        if below {
+            self.lo + s * self.below
+        } else {
+            self.hi - s * self.above
+        }
+    }
+}
+
 /// Acklam's central rational: x = q A(r)/B(r), q = p - 1/2, r = q^2.
 #[inline(always)]
 fn acklam_central(p: f64) -> f64 {
@@ -441,7 +460,7 @@ fn normal_quantiles_into(words: &[u32], out: &mut [f64], prob: impl Fn(f64) -> f
     use super::rng::unit_open;
     const C: usize = QUANTILE_CHUNK;
     let mut tail = [0u8; C];
-    let mut at = [0u32; C];
+    let mut at = [0u32; C + 8]; // room for the fixed steps past the last index
     let mut pt = [0.0f64; C];
     for (o, w) in out.chunks_mut(C).zip(words.chunks(C)) {
         let n = o.len();
@@ -462,8 +481,17 @@ fn normal_quantiles_into(words: &[u32], out: &mut [f64], prob: impl Fn(f64) -> f
                 let x = u64::from_le_bytes(f8.try_into().expect("eight flags"));
                 bits |= (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * j);
             }
+            // The set bits' indices: eight steps of fixed count (no mispredicted loop exit; a
+            // step past the last bit stores an index that the next overwrites or that lies past
+            // `m`), then one by one for the rare mask with more (P ~ 0.4% at 4.85% tails).
+            let base = (c * 64) as u32;
+            for _ in 0..8 {
+                at[m] = base + bits.trailing_zeros().min(63);
+                m += (bits != 0) as usize;
+                bits &= bits.wrapping_sub(1);
+            }
             while bits != 0 {
-                at[m] = (c * 64) as u32 + bits.trailing_zeros();
+                at[m] = base + bits.trailing_zeros();
                 m += 1;
                 bits &= bits - 1;
             }
@@ -601,7 +629,14 @@ mod tests {
             } else {
                 1.0 - (5.0 - x).powi(2) / (4.0 * 3.0)
             };
-            assert!((f - u).abs() < 1e-12);
+            // The sample's square root is f32's: u (or 1-u) rounded to f32 and its root, each
+            // within 2^-24 relative, give F = u (1 + e)^2 with |e| <= 1.5 2^-24, so
+            // |F - u| <= 3.1 2^-24 u on the lower side (1 - u on the upper).
+            let side = if x < 2.0 { u } else { 1.0 - u };
+            assert!(
+                (f - u).abs() <= 3.1 * f64::from(f32::EPSILON) / 2.0 * side + 1e-15,
+                "{u}: {f}"
+            );
             let y = l.quantile(u);
             assert!((normal_cdf((y / 3.0).ln() / 0.4) - u).abs() < 1e-8);
         }
