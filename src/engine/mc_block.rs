@@ -39,6 +39,8 @@ pub struct Worker {
     cols: Vec<Vec<f64>>,
     /// The four Philox output words of each sample.
     words: [Vec<u32>; 4],
+    /// The normal laws' inversion scratch.
+    scratch: Box<crate::sample::dist::QuantileScratch>,
     /// Which parts of the groups vary from sample to sample.
     varying: Varying,
     kappa: Vec<f64>,
@@ -76,6 +78,7 @@ impl Worker {
             slots: job.space.base.clone(),
             cols: job.space.base.iter().map(|&v| vec![v; TILE]).collect(),
             words: [u(), u(), u(), u()],
+            scratch: Box::default(),
             varying: Varying::of(&job.space),
             kappa: f(),
             lambda: f(),
@@ -190,8 +193,11 @@ fn draw(job: &McJob, i0: u64, n: usize, w: &mut Worker) {
             w3[k] = x[3];
         }
         for (lane, u) in group.iter().enumerate() {
-            u.dist
-                .quantiles_into(&w.words[lane][..n], &mut w.cols[u.slot][..n]);
+            u.dist.quantiles_into_with(
+                &w.words[lane][..n],
+                &mut w.cols[u.slot][..n],
+                &mut w.scratch,
+            );
         }
     }
 }
@@ -365,7 +371,9 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
             let energy = eta[k] * e0[k];
             let rop = rop_from_energy(energy, th[k], fa[k]);
             let v = [eta[k], kappa[k], lambda[k], energy, rop];
-            let ok = k < valid && v.iter().all(|x| x.is_finite());
+            // All five finite: x * 0 is 0 for a finite x and NaN otherwise.
+            let zero = v[0] * 0.0 + v[1] * 0.0 + v[2] * 0.0 + v[3] * 0.0 + v[4] * 0.0;
+            let ok = (k < valid) & (zero == 0.0);
             good += ok as u64;
             let keep = |x: f64| if ok { x } else { f64::NAN };
             qe[k] = keep(v[0]);

@@ -214,6 +214,13 @@ impl Dist {
     /// a loop of their own and put back (`normal_quantiles_into`).
     #[inline(always)]
     pub fn quantiles_into(&self, words: &[u32], out: &mut [f64]) {
+        self.quantiles_into_with(words, out, &mut QuantileScratch::new());
+    }
+
+    /// `quantiles_into` with the caller's scratch (kept across calls, so that a caller with
+    /// many short columns does not clear it each time).
+    #[inline(always)]
+    pub fn quantiles_into_with(&self, words: &[u32], out: &mut [f64], s: &mut QuantileScratch) {
         use super::rng::unit_open;
         let n = out.len().min(words.len());
         let (out, words) = (&mut out[..n], &words[..n]);
@@ -224,13 +231,13 @@ impl Dist {
                 fa,
                 floor,
             } => {
-                normal_quantiles_into(words, out, |u| fa + u * (1.0 - fa));
+                normal_quantiles_into(words, out, s, |u| fa + u * (1.0 - fa));
                 for o in out.iter_mut() {
                     *o = (mean + std * *o).max(floor);
                 }
             }
             Dist::Lognormal { median, sigma } => {
-                normal_quantiles_into(words, out, |u| u);
+                normal_quantiles_into(words, out, s, |u| u);
                 for o in out.iter_mut() {
                     *o = median * crate::engine::lanes::exp_lane(sigma * *o);
                 }
@@ -447,7 +454,32 @@ pub fn normal_quantile(p: f64) -> f64 {
     }
 }
 
-/// Samples per pass of `normal_quantiles_into` (its scratch lives on the stack).
+/// The scratch of `normal_quantiles_into` for one chunk: the tail flags, the tails' indices
+/// (with room for the fixed steps past the last) and their values. Every entry read is written
+/// first in the same chunk, so the contents between calls do not matter.
+pub struct QuantileScratch {
+    tail: [u8; QUANTILE_CHUNK],
+    at: [u32; QUANTILE_CHUNK + 8],
+    pt: [f64; QUANTILE_CHUNK],
+}
+
+impl QuantileScratch {
+    pub fn new() -> QuantileScratch {
+        QuantileScratch {
+            tail: [0; QUANTILE_CHUNK],
+            at: [0; QUANTILE_CHUNK + 8],
+            pt: [0.0; QUANTILE_CHUNK],
+        }
+    }
+}
+
+impl Default for QuantileScratch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Samples per pass of `normal_quantiles_into`.
 const QUANTILE_CHUNK: usize = 256;
 const _: () = assert!(QUANTILE_CHUNK.is_multiple_of(64));
 
@@ -456,12 +488,15 @@ const _: () = assert!(QUANTILE_CHUNK.is_multiple_of(64));
 /// kept as one byte per sample), then the samples in a tail, found eight flags at a time, are
 /// gathered, given the tail rational together and put back.
 #[inline(always)]
-fn normal_quantiles_into(words: &[u32], out: &mut [f64], prob: impl Fn(f64) -> f64) {
+fn normal_quantiles_into(
+    words: &[u32],
+    out: &mut [f64],
+    scratch: &mut QuantileScratch,
+    prob: impl Fn(f64) -> f64,
+) {
     use super::rng::unit_open;
     const C: usize = QUANTILE_CHUNK;
-    let mut tail = [0u8; C];
-    let mut at = [0u32; C + 8]; // room for the fixed steps past the last index
-    let mut pt = [0.0f64; C];
+    let QuantileScratch { tail, at, pt } = scratch;
     for (o, w) in out.chunks_mut(C).zip(words.chunks(C)) {
         let n = o.len();
         for k in 0..n {
@@ -597,6 +632,20 @@ mod tests {
             let u = super::super::rng::unit_open(w);
             assert!(!acklam_is_central(u));
             assert_eq!(o.to_bits(), normal_quantile(u).to_bits(), "word {w:#x}");
+        }
+        // One scratch kept across calls of other lengths and contents (as the Monte Carlo
+        // worker keeps it): all tails, then short and long columns of mixed words.
+        let mut scratch = QuantileScratch::new();
+        let mut out = vec![0.0; tails.len()];
+        d.quantiles_into_with(&tails, &mut out, &mut scratch);
+        for len in [7, 64, 65, 300, 1] {
+            let w = &words[..len];
+            let mut out = vec![0.0; len];
+            d.quantiles_into_with(w, &mut out, &mut scratch);
+            for (&w, &o) in w.iter().zip(&out) {
+                let want = d.quantile(super::super::rng::unit_open(w));
+                assert_eq!(o.to_bits(), want.to_bits(), "length {len}, word {w:#x}");
+            }
         }
     }
 
