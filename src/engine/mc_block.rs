@@ -51,10 +51,8 @@ pub struct Worker {
     energy: Vec<f64>,
     factor: Vec<f64>,
     eta: Vec<f64>,
-    /// The five reduced quantities per sample (NaN: left out), their sketch buckets and the
-    /// eta histogram bin.
-    q: [Vec<f64>; 5],
-    bucket: [Vec<u32>; 6],
+    /// The sketch bucket (or eta histogram bin) of each sample, one quantity at a time.
+    bucket: Vec<u32>,
 }
 
 /// The sums of one block, lane by lane.
@@ -87,8 +85,7 @@ impl Worker {
             energy: f(),
             factor: f(),
             eta: f(),
-            q: [f(), f(), f(), f(), f()],
-            bucket: [u(), u(), u(), u(), u(), u()],
+            bucket: u(),
         }
     }
 
@@ -349,45 +346,39 @@ fn groups(job: &McJob, n: usize, w: &mut Worker) {
     column!(&mut w.factor[..n], vary.factor; k => rigs.at(k).rop_factor());
 }
 
-/// The five quantities as columns (NaN where a sample is left out: a non-finite output or the
-/// padding past `valid`), then per quantity the lane sums, extremes and sketch counts, and the
-/// eta histogram.
+/// The five quantities as columns, in place of the columns they come from (eta, kappa, lambda;
+/// the energy per blow over the impact energy, the ROP over its factor: a tile's columns stay
+/// in L1), NaN where a sample is left out (a non-finite output or the padding past `valid`);
+/// then per quantity the lane sums, extremes and sketch counts, and the eta histogram.
 #[inline(always)]
 fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut BlockSums) {
     {
-        let [qe, qk, ql, qn, qr] = &mut w.q;
-        let (qe, qk, ql, qn, qr) = (
-            &mut qe[..n],
-            &mut qk[..n],
-            &mut ql[..n],
-            &mut qn[..n],
-            &mut qr[..n],
-        );
-        let (eta, kappa, lambda) = (&w.eta[..n], &w.kappa[..n], &w.lambda[..n]);
+        let (eta, kappa, lambda) = (&mut w.eta[..n], &mut w.kappa[..n], &mut w.lambda[..n]);
+        let (energy, factor) = (&mut w.energy[..n], &mut w.factor[..n]);
         let th = &w.cols[crate::sample::space::THRESHOLD][..n];
-        let (e0, fa) = (&w.energy[..n], &w.factor[..n]);
         let mut good = 0u64;
         for k in 0..n {
-            let energy = eta[k] * e0[k];
-            let rop = rop_from_energy(energy, th[k], fa[k]);
-            let v = [eta[k], kappa[k], lambda[k], energy, rop];
-            // All five finite: x * 0 is 0 for a finite x and NaN otherwise.
+            let e = eta[k] * energy[k];
+            let rop = rop_from_energy(e, th[k], factor[k]);
+            let v = [eta[k], kappa[k], lambda[k], e, rop];
+            // All five finite: x * 0 is 0 for a finite x and NaN otherwise (one compare, where
+            // a chain of `is_finite` tests would not vectorise).
             let zero = v[0] * 0.0 + v[1] * 0.0 + v[2] * 0.0 + v[3] * 0.0 + v[4] * 0.0;
             let ok = (k < valid) & (zero == 0.0);
             good += ok as u64;
             let keep = |x: f64| if ok { x } else { f64::NAN };
-            qe[k] = keep(v[0]);
-            qk[k] = keep(v[1]);
-            ql[k] = keep(v[2]);
-            qn[k] = keep(v[3]);
-            qr[k] = keep(v[4]);
+            eta[k] = keep(v[0]);
+            kappa[k] = keep(v[1]);
+            lambda[k] = keep(v[2]);
+            energy[k] = keep(v[3]);
+            factor[k] = keep(v[4]);
         }
         sums.good += good;
     }
-    let sh = job.shift;
-    for (j, &shift) in sh.iter().enumerate() {
-        let q = &w.q[j][..n];
-        let bucket = &mut w.bucket[j][..n];
+    let q: [&[f64]; 5] = [&w.eta, &w.kappa, &w.lambda, &w.energy, &w.factor].map(|c| &c[..n]);
+    let bucket = &mut w.bucket[..n];
+    for (j, (&shift, counts)) in job.shift.iter().zip(&mut w.counts).enumerate() {
+        let q = q[j];
         let (mut s1, mut s2) = (sums.s1[j], sums.s2[j]);
         let (mut lo, mut hi) = (sums.lo[j], sums.hi[j]);
         for x in q.chunks_exact(LANES) {
@@ -411,6 +402,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
         }
         (sums.s1[j], sums.s2[j]) = (s1, s2);
         (sums.lo[j], sums.hi[j]) = (lo, hi);
+        count(counts, bucket);
     }
     // The eta histogram (analysis::stats::Histogram::bin, bit for bit).
     let h = &w.summary.eta_hist;
@@ -431,7 +423,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
         let f = if r > c { r - 1.0 } else { r };
         (f + TWO52).to_bits() as u32
     };
-    let out = w.bucket[5][..n].iter_mut().zip(&w.q[0][..n]);
+    let out = bucket.iter_mut().zip(q[0]);
     if pow2 {
         for (b, &x) in out {
             let c = bin((x - hlo) * inv_width * nb);
@@ -443,13 +435,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
             *b = if x.is_nan() { SPARE_BIN } else { c };
         }
     }
-    let [b0, b1, b2, b3, b4, b5] = &w.bucket;
-    let cols = [b0, b1, b2, b3, b4, b5].map(|b| &b[..n]);
-    let [c0, c1, c2, c3, c4] = &mut w.counts;
-    let counts: [&mut [u64]; 6] = [c0, c1, c2, c3, c4, &mut w.hist];
-    for (c, b) in counts.into_iter().zip(cols) {
-        count(c, b);
-    }
+    count(&mut w.hist, bucket);
 }
 
 /// `counts[b] += 1` for each bucket of a column. A quantity that does not vary puts every
