@@ -25,14 +25,27 @@ const _: () = assert!(TILE.is_multiple_of(LANES) && (MC_BLOCK as usize).is_multi
 const SPARE_BUCKET: u32 = SKETCH_BUCKETS as u32;
 const SPARE_BIN: u32 = ETA_BINS as u32;
 
+/// The lengths of the count arrays: the powers of two above the buckets and the spare one.
+const SKETCH_SLOTS: usize = (SKETCH_BUCKETS + 1).next_power_of_two();
+const HIST_SLOTS: usize = (ETA_BINS + 1).next_power_of_two();
+
+/// A zeroed count array of `N` slots, on the heap.
+fn zeroed<const N: usize>() -> Box<[u64; N]> {
+    vec![0u64; N]
+        .into_boxed_slice()
+        .try_into()
+        .expect("a vector of N slots")
+}
+
 /// Per-worker state: the running summary (sums, extremes, counts), dense counts with a spare
 /// slot, and one tile of scratch columns.
 pub struct Worker {
     summary: McSummary,
-    /// Sketch counts of each quantity, `SKETCH_BUCKETS + 1` (the last is the spare one).
-    counts: [Vec<u64>; 5],
-    /// eta histogram counts, `ETA_BINS + 1` (the last is the spare one).
-    hist: Vec<u64>,
+    /// Sketch counts of each quantity: `SKETCH_BUCKETS + 1` (the last is the spare one), in an
+    /// array of a power-of-two length (`count`).
+    counts: [Box<[u64; SKETCH_SLOTS]>; 5],
+    /// eta histogram counts: `ETA_BINS + 1` (the last is the spare one), likewise.
+    hist: Box<[u64; HIST_SLOTS]>,
     /// Per-sample slot vector, for the stiffness law when it is uncertain.
     slots: Vec<f64>,
     /// Column `s` holds slot `s` for every sample of the tile (fixed slots filled once).
@@ -68,11 +81,11 @@ impl Worker {
     pub fn new(job: &McJob) -> Worker {
         let f = || vec![0.0; TILE];
         let u = || vec![0u32; TILE];
-        let c = || vec![0u64; SKETCH_BUCKETS + 1];
+        let c = zeroed::<SKETCH_SLOTS>;
         Worker {
             summary: job.empty_summary(),
             counts: [c(), c(), c(), c(), c()],
-            hist: vec![0; ETA_BINS + 1],
+            hist: zeroed(),
             slots: job.space.base.clone(),
             cols: job.space.base.iter().map(|&v| vec![v; TILE]).collect(),
             words: [u(), u(), u(), u()],
@@ -96,7 +109,13 @@ impl Worker {
                 *a += b;
             }
         }
-        for (a, b) in self.summary.eta_hist.counts.iter_mut().zip(&self.hist) {
+        for (a, b) in self
+            .summary
+            .eta_hist
+            .counts
+            .iter_mut()
+            .zip(&self.hist[..ETA_BINS])
+        {
             *a += b;
         }
         self.summary
@@ -396,13 +415,23 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
                 hi[l] = if x[l] > hi[l] { x[l] } else { hi[l] };
             }
         }
-        for (b, &x) in bucket.iter_mut().zip(q) {
+        let of = |x: f64| {
             let v = sketch_bucket(x) as u32;
-            *b = if x.is_nan() { SPARE_BUCKET } else { v };
+            if x.is_nan() {
+                SPARE_BUCKET
+            } else {
+                v
+            }
+        };
+        let first = q.first().map_or(SPARE_BUCKET, |&x| of(x));
+        let mut same = true;
+        for (b, &x) in bucket.iter_mut().zip(q) {
+            *b = of(x);
+            same &= *b == first;
         }
         (sums.s1[j], sums.s2[j]) = (s1, s2);
         (sums.lo[j], sums.hi[j]) = (lo, hi);
-        count(counts, bucket);
+        count(counts, bucket, same);
     }
     // The eta histogram (analysis::stats::Histogram::bin, bit for bit).
     let h = &w.summary.eta_hist;
@@ -435,30 +464,28 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
             *b = if x.is_nan() { SPARE_BIN } else { c };
         }
     }
-    count(&mut w.hist, bucket);
+    let first = bucket.first().copied().unwrap_or(SPARE_BIN);
+    let same = bucket.iter().fold(true, |all, &b| all & (b == first));
+    count(&mut w.hist, bucket, same);
 }
 
-/// `counts[b] += 1` for each bucket of a column. A quantity that does not vary puts every
-/// sample in one bucket, and one-by-one increments of one counter wait on each other: such a
-/// column (checked with a vector compare) is added at once.
+/// `counts[b] += 1` for each bucket of a column; `same`: every bucket is the first (checked by
+/// the caller as it fills the column, in vector code), as for a quantity that does not vary,
+/// whose one-by-one increments of one counter would wait on each other: added at once.
 /// (Not inlined: scalar code, which gets its registers to itself.)
 #[inline(never)]
-fn count(counts: &mut [u64], buckets: &[u32]) {
+fn count<const N: usize>(counts: &mut [u64; N], buckets: &[u32], same: bool) {
+    const { assert!(N.is_power_of_two()) };
     let Some(&first) = buckets.first() else {
         return;
     };
-    if buckets.iter().fold(true, |all, &b| all & (b == first)) {
-        if let Some(c) = counts.get_mut(first as usize) {
-            *c += buckets.len() as u64;
-        }
+    // Every bucket is at most the spare one, below N: the mask changes nothing, and indexing
+    // needs no bounds check.
+    if same {
+        counts[first as usize & (N - 1)] += buckets.len() as u64;
         return;
     }
-    // Every bucket is at most the spare one, the last index of `counts` (the `min` changes
-    // nothing, and lets the compiler drop the bounds check).
-    let Some(last) = counts.len().checked_sub(1) else {
-        return;
-    };
     for &b in buckets {
-        counts[(b as usize).min(last)] += 1;
+        counts[b as usize & (N - 1)] += 1;
     }
 }
