@@ -56,6 +56,8 @@ pub struct Worker {
     scratch: Box<crate::sample::dist::QuantileScratch>,
     /// Which parts of the groups vary from sample to sample.
     varying: Varying,
+    /// The stiffness at the job's WOB from the fixed inputs (used where the law is certain).
+    fixed_stiffness: f64,
     kappa: Vec<f64>,
     lambda: Vec<f64>,
     /// The two parts of lambda (Rig::area_ratio, Rig::impedance_ratio_squared).
@@ -91,6 +93,7 @@ impl Worker {
             words: [u(), u(), u(), u()],
             scratch: Box::default(),
             varying: Varying::of(&job.space),
+            fixed_stiffness: job.space.stiffness(&job.space.base, job.wob),
             kappa: f(),
             lambda: f(),
             area_ratio: f(),
@@ -351,7 +354,7 @@ fn groups(job: &McJob, n: usize, w: &mut Worker) {
             *st = space.stiffness(&w.slots, job.wob);
         }
     } else {
-        stiffness.fill(space.stiffness(&space.base, job.wob));
+        stiffness.fill(w.fixed_stiffness);
     }
     let stiffness = &w.eta[..n];
     let (area, imp) = (&mut w.area_ratio[..n], &mut w.impedance_ratio[..n]);

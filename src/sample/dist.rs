@@ -420,17 +420,31 @@ impl TriangularParts {
     }
 }
 
-/// Acklam's central rational: x = q A(r)/B(r), q = p - 1/2, r = q^2.
+/// Acklam's central rational: x = q A(r)/B(r), q = p - 1/2, r = q^2. Horner's steps as fused
+/// multiply-adds (half the vector instructions; `mul_add` rounds once on every instruction set,
+/// in software where the CPU has no FMA, so every path gives the same bits).
 #[inline(always)]
 fn acklam_central(p: f64) -> f64 {
     let (a, b) = (ACKLAM_A, ACKLAM_B);
     let q = p - 0.5;
     let r = q * q;
-    (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
-        / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
+    let num = a[0]
+        .mul_add(r, a[1])
+        .mul_add(r, a[2])
+        .mul_add(r, a[3])
+        .mul_add(r, a[4])
+        .mul_add(r, a[5]);
+    let den = b[0]
+        .mul_add(r, b[1])
+        .mul_add(r, b[2])
+        .mul_add(r, b[3])
+        .mul_add(r, b[4])
+        .mul_add(r, 1.0);
+    num * q / den
 }
 
-/// Acklam's tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)). Branch-free (the side
+/// Acklam's tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)), with fused multiply-adds
+/// as the central rational. Branch-free (the side
 /// is a select, ln the polynomial of engine::lanes), so a block of lanes vectorises.
 #[inline(always)]
 fn acklam_tail(p: f64) -> f64 {
@@ -439,8 +453,18 @@ fn acklam_tail(p: f64) -> f64 {
     let pt = if lower { p } else { 1.0 - p };
     let sign = if lower { 1.0 } else { -1.0 };
     let q = (-2.0 * crate::engine::lanes::ln_lane(pt)).sqrt();
-    sign * (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
-        / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
+    let num = c[0]
+        .mul_add(q, c[1])
+        .mul_add(q, c[2])
+        .mul_add(q, c[3])
+        .mul_add(q, c[4])
+        .mul_add(q, c[5]);
+    let den = d[0]
+        .mul_add(q, d[1])
+        .mul_add(q, d[2])
+        .mul_add(q, d[3])
+        .mul_add(q, 1.0);
+    sign * num / den
 }
 
 /// Inverse standard normal CDF by Acklam's rational approximations (relative error below
