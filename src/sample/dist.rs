@@ -444,8 +444,8 @@ fn acklam_central(p: f64) -> f64 {
 }
 
 /// Acklam's tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)), with fused multiply-adds
-/// as the central rational. Branch-free (the side
-/// is a select, ln the polynomial of engine::lanes), so a block of lanes vectorises.
+/// as the central rational. Branch-free (the side is a select, ln the polynomial of
+/// engine::lanes), so a block of lanes vectorises.
 #[inline(always)]
 fn acklam_tail(p: f64) -> f64 {
     let (c, d) = (ACKLAM_C, ACKLAM_D);
