@@ -374,7 +374,8 @@ fn groups(job: &McJob, n: usize, w: &mut Worker) {
 /// then per quantity the lane sums, extremes and sketch counts, and the eta histogram.
 #[inline(always)]
 fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut BlockSums) {
-    {
+    // The samples kept in this tile.
+    let good = {
         let (eta, kappa, lambda) = (&mut w.eta[..n], &mut w.kappa[..n], &mut w.lambda[..n]);
         let (energy, factor) = (&mut w.energy[..n], &mut w.factor[..n]);
         let th = &w.cols[crate::sample::space::THRESHOLD][..n];
@@ -396,11 +397,34 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
             factor[k] = keep(v[4]);
         }
         sums.good += good;
-    }
+        good
+    };
     let q: [&[f64]; 5] = [&w.eta, &w.kappa, &w.lambda, &w.energy, &w.factor].map(|c| &c[..n]);
     let bucket = &mut w.bucket[..n];
+    let vary = w.varying;
+    // kappa and lambda where none of their inputs is uncertain: one value in every sample.
+    let fixed = [
+        false,
+        !vary.kappa,
+        !(vary.area_ratio || vary.impedance_ratio),
+        false,
+        false,
+    ];
     for (j, (&shift, counts)) in job.shift.iter().zip(&mut w.counts).enumerate() {
         let q = q[j];
+        if fixed[j] && good > 0 {
+            // Every sample kept holds the value v; where v is the shift itself (the nominal
+            // value, by the same function of the same inputs), each adds an exact zero to its
+            // lane's sums, so they do not move, the extremes become v and its bucket counts
+            // every sample kept: the loops below, at once.
+            let v = q.iter().copied().find(|x| !x.is_nan()).unwrap_or(f64::NAN);
+            if v - shift == 0.0 {
+                sums.lo[j][0] = sums.lo[j][0].min(v);
+                sums.hi[j][0] = sums.hi[j][0].max(v);
+                counts[sketch_bucket(v) & (SKETCH_SLOTS - 1)] += good;
+                continue;
+            }
+        }
         let (mut s1, mut s2) = (sums.s1[j], sums.s2[j]);
         let (mut lo, mut hi) = (sums.lo[j], sums.hi[j]);
         for x in q.chunks_exact(LANES) {
