@@ -235,6 +235,11 @@ struct Varying {
 }
 
 impl Varying {
+    /// lambda, from its two parts.
+    fn lambda(&self) -> bool {
+        self.area_ratio || self.impedance_ratio
+    }
+
     fn of(space: &crate::sample::space::Space) -> Varying {
         use crate::sample::space::{
             BIT_AREA, BIT_DENSITY, BIT_MODULUS, FREQUENCY, HAMMER_MASS, HOLE_AREA, IMPACT_VELOCITY,
@@ -362,8 +367,7 @@ fn groups(job: &McJob, n: usize, w: &mut Worker) {
     column!(area, vary.area_ratio; k => rigs.at(k).area_ratio());
     column!(imp, vary.impedance_ratio; k => rigs.at(k).impedance_ratio_squared());
     let (area, imp) = (&w.area_ratio[..n], &w.impedance_ratio[..n]);
-    let lambda_varies = vary.area_ratio || vary.impedance_ratio;
-    column!(&mut w.lambda[..n], lambda_varies; k => Rig::lambda_from(area[k], imp[k]));
+    column!(&mut w.lambda[..n], vary.lambda(); k => Rig::lambda_from(area[k], imp[k]));
     column!(&mut w.energy[..n], vary.energy; k => rigs.at(k).impact_energy());
     column!(&mut w.factor[..n], vary.factor; k => rigs.at(k).rop_factor());
 }
@@ -403,13 +407,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
     let bucket = &mut w.bucket[..n];
     let vary = w.varying;
     // kappa and lambda where none of their inputs is uncertain: one value in every sample.
-    let fixed = [
-        false,
-        !vary.kappa,
-        !(vary.area_ratio || vary.impedance_ratio),
-        false,
-        false,
-    ];
+    let fixed = [false, !vary.kappa, !vary.lambda(), false, false];
     for (j, (&shift, counts)) in job.shift.iter().zip(&mut w.counts).enumerate() {
         let q = q[j];
         if fixed[j] && good > 0 {
