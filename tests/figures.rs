@@ -677,7 +677,7 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
             mc::stat_marks(0.6613, [0.6553, 0.6611, 0.667], ""),
         ),
         mc::histogram_plot(
-            "Rate of penetration (central 99.8 %)".into(),
+            "Rate of penetration (central 99.8 %; the end bins hold the rest)".into(),
             "rate of penetration ROP (m/h)",
             &h,
             Rgba::rgb(255, 187, 120),

@@ -436,7 +436,7 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
             marks(0, ""),
         ),
         histogram_plot(
-            "Rate of penetration (central 99.8 %)".into(),
+            "Rate of penetration (central 99.8 %; the end bins hold the rest)".into(),
             "rate of penetration ROP (m/h)",
             &hr,
             Rgba::rgb(255, 187, 120),
