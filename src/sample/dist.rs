@@ -420,6 +420,12 @@ impl TriangularParts {
     }
 }
 
+/// c[0] x^(N-1) + ... + c[N-1] by Horner's steps as fused multiply-adds.
+#[inline(always)]
+fn horner<const N: usize>(c: [f64; N], x: f64) -> f64 {
+    c[1..].iter().fold(c[0], |acc, &k| acc.mul_add(x, k))
+}
+
 /// Acklam's central rational: x = q A(r)/B(r), q = p - 1/2, r = q^2. Horner's steps as fused
 /// multiply-adds (half the vector instructions; `mul_add` rounds once on every instruction set,
 /// in software where the CPU has no FMA, so every path gives the same bits).
@@ -428,19 +434,7 @@ fn acklam_central(p: f64) -> f64 {
     let (a, b) = (ACKLAM_A, ACKLAM_B);
     let q = p - 0.5;
     let r = q * q;
-    let num = a[0]
-        .mul_add(r, a[1])
-        .mul_add(r, a[2])
-        .mul_add(r, a[3])
-        .mul_add(r, a[4])
-        .mul_add(r, a[5]);
-    let den = b[0]
-        .mul_add(r, b[1])
-        .mul_add(r, b[2])
-        .mul_add(r, b[3])
-        .mul_add(r, b[4])
-        .mul_add(r, 1.0);
-    num * q / den
+    horner(a, r) * q / horner(b, r).mul_add(r, 1.0)
 }
 
 /// Acklam's tails: x = +-(rational in q), q = sqrt(-2 ln min(p, 1-p)), with fused multiply-adds
@@ -453,18 +447,7 @@ fn acklam_tail(p: f64) -> f64 {
     let pt = if lower { p } else { 1.0 - p };
     let sign = if lower { 1.0 } else { -1.0 };
     let q = (-2.0 * crate::engine::lanes::ln_lane(pt)).sqrt();
-    let num = c[0]
-        .mul_add(q, c[1])
-        .mul_add(q, c[2])
-        .mul_add(q, c[3])
-        .mul_add(q, c[4])
-        .mul_add(q, c[5]);
-    let den = d[0]
-        .mul_add(q, d[1])
-        .mul_add(q, d[2])
-        .mul_add(q, d[3])
-        .mul_add(q, 1.0);
-    sign * num / den
+    sign * horner(c, q) / horner(d, q).mul_add(q, 1.0)
 }
 
 /// Inverse standard normal CDF by Acklam's rational approximations (relative error below
@@ -509,8 +492,8 @@ const _: () = assert!(QUANTILE_CHUNK.is_multiple_of(64));
 
 /// `normal_quantile(prob(unit_open(w)))` for each word into `out`, bit for bit, in chunks of
 /// `QUANTILE_CHUNK`: the central rational over the whole chunk (a vector loop; the tail test
-/// kept as one byte per sample), then the samples in a tail, found eight flags at a time, are
-/// gathered, given the tail rational together and put back.
+/// kept as one byte per sample), then the samples in a tail, found 64 flags at a time, are
+/// gathered, given the tail rational together in whole vectors and put back.
 #[inline(always)]
 fn normal_quantiles_into(
     words: &[u32],
