@@ -5,14 +5,18 @@ pub mod closed_form;
 pub mod drilling;
 pub mod groups;
 pub mod interface;
+pub mod objective;
 pub mod pulse;
 pub mod reflections;
+pub mod rock;
 pub mod transient;
 
 pub use closed_form::{closed_form, ClosedForm};
 pub use drilling::{Rig, StiffnessLaw, WobPoint};
 pub use groups::{Physical, Scaled};
 pub use interface::{Contact, Law, Regime};
+pub use objective::Objective;
 pub use pulse::{Incident, Pulse, PulseSpec, Steps};
 pub use reflections::{reflections, BitRing, Reflections, Stop};
+pub use rock::RockContact;
 pub use transient::{reflected_wave, transient, Transient};
