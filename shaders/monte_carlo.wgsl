@@ -8,7 +8,8 @@
 //    philox4x32_10([i_lo, i_hi, j / 4, 0], [seed_lo, seed_hi]) (sample/rng.rs, in u32 only),
 //    mapped to (0, 1) and through the input's inverse CDF (sample/dist.rs).
 // 2. The rig's groups kappa, lambda (P 11), the impact energy and the ROP factor, the
-//    closed-form eta (P 12), energy = eta m_h V0^2/2 and ROP = factor (energy - E_th)^+.
+//    closed-form objective eta or eta_frag (P 12), energy = eta m_h V0^2/2 and
+//    ROP = factor (energy - E_th)^+.
 // 3. Reduce: one workgroup per block of MC_BLOCK = 4096 consecutive samples (engine::mc).
 //    Each invocation sums (x - shift) and (x - shift)^2 of its 64 samples in f32, then a
 //    shared-memory tree gives the block's sums, extremes and counts, written out for the host
@@ -43,6 +44,9 @@ const LAW_FIXED: u32 = 0u;
 const LAW_POWER: u32 = 1u;
 const LAW_TABLE: u32 = 2u;
 
+const OBJECTIVE_ETA: u32 = 0u;
+const OBJECTIVE_ETA_FRAG: u32 = 1u;
+
 const D_UNIFORM: u32 = 0u;
 const D_NORMAL: u32 = 1u;
 const D_LOGNORMAL: u32 = 2u;
@@ -71,7 +75,8 @@ struct McParams {
     stiffness: f32,
     wob: f32,
     table_t: f32,
-    _pad0: u32,
+    // The efficiency reduced and from which energy and ROP come (model::Objective).
+    objective: u32,
 }
 
 // One uncertain input: its effective slot (N_SLOTS or more: not needed) and its law.
@@ -291,7 +296,9 @@ fn evaluate(v: Slots) -> Sample {
     // The incident energy m_h V0^2/2 and the ROP factor 3600 f/(SE A_hole).
     let e0 = 0.5 * v.hammer_mass * v.impact_velocity * v.impact_velocity;
     let factor = 3600.0 * v.frequency / (v.specific_energy * hole);
-    let eta = closed_form(kappa, lambda).eta;
+    // The objective: eta = eta_frag + eta_rad (the paper's), or eta_frag alone (docs/model.md §6).
+    let cf = closed_form(kappa, lambda);
+    let eta = select(cf.eta, cf.eta_frag, mp.objective == OBJECTIVE_ETA_FRAG);
     let energy = eta * e0;
     var s: Sample;
     s.q = array<f32, 5>(eta, kappa, lambda, energy, factor * max(energy - v.threshold, 0.0));

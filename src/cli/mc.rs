@@ -9,8 +9,9 @@ use serde_json::{json, Value as Json};
 use super::args::{count, positive, shard, Shard};
 use crate::analysis::stats::{sketch_value, Histogram};
 use crate::config::Config;
-use crate::engine::mc::{McJob, McSummary, MC_QUANTITIES};
+use crate::engine::mc::{mc_quantities, McJob, McSummary};
 use crate::engine::{self, Backend};
+use crate::model::Objective;
 use crate::render::plot::{auto_range, line_plot_with, plot_left, Bars, Layers, LinePlot};
 use crate::render::plot::{Mark, PlotAxis};
 use crate::render::scene::{Rgba, Scene};
@@ -49,6 +50,11 @@ pub struct McArgs {
     /// First-order and total Sobol indices of eta (Saltelli sampling, Jansen estimators).
     #[arg(long, conflicts_with = "shard")]
     pub sobol: bool,
+    /// What counts as useful energy (docs/model.md §6): eta (fragmentation + radiation, the
+    /// paper's) or eta_frag (the interface's loop alone); the statistics, energy and ROP are of
+    /// it. Default: the configuration's `objective`, else eta.
+    #[arg(long, value_enum, value_name = "OBJECTIVE")]
+    pub objective: Option<Objective>,
     /// Bootstrap resamples for the Sobol confidence intervals (95%).
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(10..=10000))]
     pub bootstrap: u32,
@@ -94,10 +100,11 @@ pub fn run(args: McArgs) -> crate::Result<()> {
         }
     }
     let space = config.space();
+    let objective = config.objective_or(args.objective);
     if args.sobol {
-        return super::sobol::run(&args, &config, space, wob);
+        return super::sobol::run(&args, &config, space, wob, objective);
     }
-    let job = McJob::new(space, wob, args.seed, args.n);
+    let job = McJob::with_objective(space, wob, args.seed, args.n, objective);
     let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });
     let blocks = job.shard_blocks(shard.index - 1, shard.count);
     // auto: a real GPU (shaders/monte_carlo.wgsl) unless the job is small enough for the CPU
@@ -119,6 +126,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
         seed: args.seed,
         n: args.n,
         wob,
+        objective,
     };
     if let Some(o) = &args.output {
         if o.extension()
@@ -157,6 +165,8 @@ pub struct Meta {
     pub seed: u64,
     pub n: u64,
     pub wob: f64,
+    /// The first quantity's efficiency (docs/model.md §6).
+    pub objective: Objective,
 }
 
 /// The run's JSON object (the same from `mc` and from `merge` of its shards).
@@ -167,7 +177,10 @@ pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
     out.insert("wob".into(), json!(meta.wob));
     out.insert("nonfinite".into(), json!(s.nonfinite));
     out.insert("uncertain".into(), json!(meta.keys));
-    for (q, name) in MC_QUANTITIES.iter().enumerate() {
+    if meta.objective != Objective::Eta {
+        out.insert("objective".into(), json!(meta.objective.name()));
+    }
+    for (q, name) in mc_quantities(meta.objective).iter().enumerate() {
         let st = s.stats(q);
         out.insert((*name).into(), json!({"mean": st.mean, "std": st.std, "p5": st.p5, "p10": st.p10, "p50": st.p50, "p90": st.p90, "p95": st.p95}));
     }
@@ -197,8 +210,14 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
         "{:<8}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}",
         "", "mean", "std", "p5", "p10", "p50", "p90", "p95"
     );
+    if meta.objective != Objective::Eta {
+        println!(
+            "objective: {} (energy and ROP from it; docs/model.md §6)",
+            meta.objective.name()
+        );
+    }
     let units = ["", "", "", " J", " m/h"];
-    for (q, name) in MC_QUANTITIES.iter().enumerate() {
+    for (q, name) in mc_quantities(meta.objective).iter().enumerate() {
         let st = s.stats(q);
         println!(
             "{:<8}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{}",
@@ -212,13 +231,17 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
 
 /// A configuration fingerprint: FNV-1a of everything that defines the samples.
 pub fn fingerprint(job: &McJob) -> String {
-    let text = format!(
+    let mut text = format!(
         "{:?}|{:?}|{}|{}",
         job.space,
         job.wob.to_bits(),
         job.seed,
         job.n
     );
+    // The paper's objective leaves the fingerprint as it was before the choice existed.
+    if job.objective != Objective::Eta {
+        text += &format!("|{}", job.objective.name());
+    }
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= b as u64;
@@ -243,6 +266,7 @@ fn shard_file(
         "seed": meta.seed,
         "n": meta.n,
         "wob": meta.wob,
+        "objective": meta.objective.name(),
         "shard": [shard.index, shard.count],
         "blocks": [blocks.start, blocks.end],
         "summary": s.to_parts(),
@@ -426,11 +450,12 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
     stacked(vec![
         histogram_plot(
             format!(
-                "Transmission efficiency η over {} samples at WOB = {} kN",
+                "{} over {} samples at WOB = {} kN",
+                super::mapfig::capitalise(objective_label(meta.objective)),
                 s.n,
                 format_number(meta.wob / 1e3, 4)
             ),
-            "transmission efficiency η",
+            objective_label(meta.objective),
             &h,
             Rgba::rgb(174, 199, 232),
             marks(0, ""),
@@ -443,6 +468,14 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
             marks(4, " m/h"),
         ),
     ])
+}
+
+/// The axis label of an objective's efficiency.
+pub fn objective_label(objective: Objective) -> &'static str {
+    match objective {
+        Objective::Eta => "transmission efficiency η",
+        Objective::EtaFrag => "fragmentation efficiency η_frag",
+    }
 }
 
 /// Writes `histogram_scene` as PNG or SVG.

@@ -132,6 +132,11 @@ fn merge_mc(args: &MergeArgs, parts: Vec<(PathBuf, Json)>) -> crate::Result<()> 
         seed: head["seed"].as_u64().unwrap_or(0),
         n: head["n"].as_u64().unwrap_or(0),
         wob: head["wob"].as_f64().unwrap_or(f64::NAN),
+        // Shards written before the objective was a choice ran the paper's eta.
+        objective: match head["objective"].as_str() {
+            Some("eta_frag") => crate::model::Objective::EtaFrag,
+            _ => crate::model::Objective::Eta,
+        },
     };
     if let Some(o) = &args.output {
         if o.extension()

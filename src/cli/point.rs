@@ -5,7 +5,9 @@ use serde_json::json;
 
 use super::args::{non_negative, positive};
 use super::model_args::ModelArgs;
-use crate::model::{closed_form, reflections, transient, BitRing, Law, Physical, Steps};
+use crate::model::{
+    closed_form, reflections, transient, BitRing, Law, Physical, RockContact, Steps,
+};
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -37,9 +39,28 @@ pub struct PointArgs {
     /// Rock density, kg/m^3.
     #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub rock_density: Option<f64>,
-    /// Effective radiating area of the rock, m^2.
+    /// How the rock radiates (docs/model.md §9.2): a column of --rock-area (the default), or
+    /// a half-space under --buttons rigid buttons of --button-radius, Poisson's ratio
+    /// --rock-poisson (Lysmer's dashpots).
+    #[arg(
+        long,
+        value_enum,
+        value_name = "CONTACT",
+        help_heading = "SI inputs (all nine, instead of --kappa/--lambda)"
+    )]
+    pub rock_contact: Option<ContactKind>,
+    /// Rock column's cross-section, m^2 (--rock-contact column).
     #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub rock_area: Option<f64>,
+    /// Number of buttons, a whole number >= 1 (--rock-contact half-space).
+    #[arg(long, allow_hyphen_values = true, value_parser = buttons, value_name = "N", help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub buttons: Option<f64>,
+    /// Radius of each button, m (--rock-contact half-space).
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, value_name = "M", help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub button_radius: Option<f64>,
+    /// Poisson's ratio of the rock, in (-1, 0.5) (--rock-contact half-space).
+    #[arg(long, allow_hyphen_values = true, value_parser = poisson, value_name = "NU", help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub rock_poisson: Option<f64>,
     /// Interface loading pseudo-stiffness K, N/m.
     #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub stiffness: Option<f64>,
@@ -54,7 +75,81 @@ pub struct PointArgs {
     pub json: bool,
 }
 
+/// `--rock-contact`: the two mappings of model::RockContact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ContactKind {
+    Column,
+    HalfSpace,
+}
+
+/// A whole number of buttons, at least 1.
+pub fn buttons(s: &str) -> Result<f64, String> {
+    let v = positive(s)?;
+    if v.fract() != 0.0 {
+        return Err("must be a whole number of buttons, at least 1".into());
+    }
+    Ok(v)
+}
+
+/// Poisson's ratio of an isotropic solid, in (-1, 0.5).
+pub fn poisson(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| "is not a number".to_string())?;
+    if !(v > -1.0 && v < 0.5) {
+        return Err("must lie in (-1, 0.5) (Poisson's ratio of an isotropic solid)".into());
+    }
+    Ok(v)
+}
+
+const SI_FLAGS: &str = "SI inputs need all nine of --hammer-mass --impact-velocity --bit-modulus --bit-density --bit-area --rock-modulus --rock-density --rock-area (or --rock-contact half-space --buttons --button-radius --rock-poisson) --stiffness";
+
 impl PointArgs {
+    /// The rock contact of the SI inputs (docs/model.md §9.2), `None` when no rock flag was
+    /// given; each flag belongs to one contact.
+    fn contact(&self) -> Result<Option<RockContact>, InputError> {
+        let half = [
+            ("--buttons", self.buttons),
+            ("--button-radius", self.button_radius),
+            ("--rock-poisson", self.rock_poisson),
+        ];
+        match self.rock_contact.unwrap_or(ContactKind::Column) {
+            ContactKind::Column => {
+                if let Some((flag, Some(v))) = half.iter().find(|(_, v)| v.is_some()) {
+                    return Err(InputError::new(
+                        *flag,
+                        v,
+                        "belongs to --rock-contact half-space (the column takes --rock-area)",
+                    ));
+                }
+                Ok(self.rock_area.map(|area| RockContact::Column { area }))
+            }
+            ContactKind::HalfSpace => {
+                if let Some(a) = self.rock_area {
+                    return Err(InputError::new(
+                        "--rock-area",
+                        a,
+                        "not used with --rock-contact half-space (--buttons, --button-radius and --rock-poisson set the effective area)",
+                    ));
+                }
+                if let Some((flag, _)) = half.iter().find(|(_, v)| v.is_none()) {
+                    return Err(InputError::new(
+                        *flag,
+                        "(missing)",
+                        "--rock-contact half-space needs --buttons, --button-radius and --rock-poisson",
+                    ));
+                }
+                let v = |i: usize| half[i].1.unwrap_or_default();
+                Ok(Some(RockContact::HalfSpace {
+                    buttons: v(0),
+                    button_radius: v(1),
+                    poisson: v(2),
+                }))
+            }
+        }
+    }
+
     /// The SI inputs, when any was given: all nine are then required.
     fn physical(&self) -> Result<Option<Physical>, InputError> {
         let fields = [
@@ -65,19 +160,27 @@ impl PointArgs {
             ("--bit-area", self.bit_area),
             ("--rock-modulus", self.rock_modulus),
             ("--rock-density", self.rock_density),
-            ("--rock-area", self.rock_area),
             ("--stiffness", self.stiffness),
         ];
-        if fields.iter().all(|(_, v)| v.is_none()) {
+        let rock_given = self.rock_contact.is_some()
+            || [
+                self.rock_area,
+                self.buttons,
+                self.button_radius,
+                self.rock_poisson,
+            ]
+            .iter()
+            .any(Option::is_some);
+        if fields.iter().all(|(_, v)| v.is_none()) && !rock_given {
             return Ok(None);
         }
+        let rock = self.contact()?;
         if let Some((flag, _)) = fields.iter().find(|(_, v)| v.is_none()) {
-            return Err(InputError::new(
-                *flag,
-                "(missing)",
-                "SI inputs need all nine of --hammer-mass --impact-velocity --bit-modulus --bit-density --bit-area --rock-modulus --rock-density --rock-area --stiffness",
-            ));
+            return Err(InputError::new(*flag, "(missing)", SI_FLAGS));
         }
+        let Some(rock) = rock else {
+            return Err(InputError::new("--rock-area", "(missing)", SI_FLAGS));
+        };
         let v = |i: usize| fields[i].1.unwrap_or_default();
         Ok(Some(Physical {
             hammer_mass: v(0),
@@ -87,8 +190,8 @@ impl PointArgs {
             bit_area: v(4),
             rock_modulus: v(5),
             rock_density: v(6),
-            rock_area: v(7),
-            stiffness: v(8),
+            rock,
+            stiffness: v(7),
         }))
     }
 }
@@ -244,6 +347,10 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             // Spring law on loading: the penetration at the peak force.
             "penetration_m": peak_force / p.stiffness,
         });
+        if let RockContact::HalfSpace { .. } = p.rock {
+            // The column area with the buttons' impedance (docs/model.md §9.2).
+            out["rock_effective_area_m2"] = json!(p.rock.effective_area());
+        }
         out.as_object_mut()
             .expect("object")
             .extend(si.as_object().expect("object").clone());
@@ -280,6 +387,7 @@ fn print_table(out: &serde_json::Value) {
         ("peak_force_n", "peak force, N"),
         ("peak_time_s", "peak time, s"),
         ("penetration_m", "penetration per blow, m"),
+        ("rock_effective_area_m2", "rock's effective area, m^2"),
     ];
     if let Some(passes) = out.get("passes").and_then(|v| v.as_array()) {
         let list: Vec<String> = passes

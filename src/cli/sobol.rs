@@ -8,6 +8,7 @@ use crate::analysis::sobol::sobol_indices;
 use crate::analysis::sobol::SobolIndex;
 use crate::config::Config;
 use crate::engine::check_host_memory;
+use crate::model::Objective;
 use crate::render::bars::{bar_chart, BarChart, BarGroup};
 use crate::render::export;
 use crate::render::plot::{auto_range, PlotAxis};
@@ -17,7 +18,13 @@ use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 use crate::InputError;
 
-pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Result<()> {
+pub fn run(
+    args: &McArgs,
+    config: &Config,
+    space: Space,
+    wob: f64,
+    objective: Objective,
+) -> crate::Result<()> {
     let d = space.uncertain.len();
     if d == 0 {
         return Err(InputError::new(
@@ -43,7 +50,10 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
             let (mut a, mut b) = (space.base.clone(), space.base.clone());
             space.draw(key, i, 0, &mut a);
             space.draw(key, i, 1, &mut b);
-            let eta = |v: &[f64]| space.point(v, wob).eta;
+            let eta = |v: &[f64]| {
+                let p = space.point(v, wob, objective);
+                objective.pick(p.eta, p.eta_frag)
+            };
             let fab = space
                 .uncertain
                 .iter()
@@ -70,7 +80,8 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
     );
     if var == 0.0 {
         eprintln!(
-            "warning: eta does not vary over the inputs at this WOB; the indices are undefined"
+            "warning: {} does not vary over the inputs at this WOB; the indices are undefined",
+            objective.name()
         );
     }
     let keys = space.uncertain_keys();
@@ -85,10 +96,10 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
             .collect();
         println!(
             "{}",
-            json!({"quantity": "eta", "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "inputs": inputs})
+            json!({"quantity": objective.name(), "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "inputs": inputs})
         );
     } else {
-        println!("Sobol indices of eta at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", args.n, d + 2, args.bootstrap);
+        println!("Sobol indices of {} at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", objective.name(), args.n, d + 2, args.bootstrap);
         println!(
             "{:<4}{:<36}{:>10}{:>22}{:>10}{:>22}",
             "bar", "input", "first", "", "total", ""

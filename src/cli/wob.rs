@@ -12,7 +12,7 @@ use crate::analysis::stats::{quantile_sorted, Histogram};
 use crate::analysis::sweetspot::maximise;
 use crate::config::Config;
 use crate::engine::check_host_memory;
-use crate::model::WobPoint;
+use crate::model::{Objective, WobPoint};
 use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
@@ -34,13 +34,22 @@ pub struct WobArgs {
     /// Seed of the counter-based generator (with --mc).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// What counts as useful energy (docs/model.md §6): eta (fragmentation + radiation, the
+    /// paper's) or eta_frag (the interface's loop alone); the ROP and its sweet spot come from
+    /// it. Default: the configuration's `objective`, else eta.
+    #[arg(long, value_enum, value_name = "OBJECTIVE")]
+    pub objective: Option<Objective>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
-fn row(p: &WobPoint) -> serde_json::Value {
-    json!({"wob": p.wob, "stiffness": p.stiffness, "kappa": p.kappa, "lambda": p.lambda, "eta": p.eta, "energy": p.energy, "rop": p.rop})
+fn row(p: &WobPoint, objective: Objective) -> serde_json::Value {
+    let mut r = json!({"wob": p.wob, "stiffness": p.stiffness, "kappa": p.kappa, "lambda": p.lambda, "eta": p.eta, "energy": p.energy, "rop": p.rop});
+    if objective != Objective::Eta {
+        r["eta_frag"] = json!(p.eta_frag);
+    }
+    r
 }
 
 /// P10, P50, P90 of sorted values.
@@ -66,10 +75,12 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         output::check_output("--output", o, &export::FIGURE_EXTS)?;
     }
     let space = config.space();
+    let objective = config.objective_or(args.objective);
     let wobs = axis.values();
     // The nominal case: every distribution at its mean.
-    let rows: Vec<WobPoint> = wobs.iter().map(|&w| space.point(&space.base, w)).collect();
-    let spot = maximise(|w| space.point(&space.base, w), axis.lo, axis.hi);
+    let point = |v: &[f64], w: f64| space.point(v, w, objective);
+    let rows: Vec<WobPoint> = wobs.iter().map(|&w| point(&space.base, w)).collect();
+    let spot = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
     if !spot.interior {
         eprintln!(
             "warning: ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
@@ -93,11 +104,8 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
                 .map(|i| {
                     let mut v = space.base.clone();
                     space.draw(key, i, 0, &mut v);
-                    let rops = wobs.iter().map(|&w| space.point(&v, w).rop).collect();
-                    (
-                        rops,
-                        maximise(|w| space.point(&v, w), axis.lo, axis.hi).point.wob,
-                    )
+                    let rops = wobs.iter().map(|&w| point(&v, w).rop).collect();
+                    (rops, maximise(|w| point(&v, w), axis.lo, axis.hi).point.wob)
                 })
                 .collect();
             let mut b = Vec::with_capacity(wobs.len());
@@ -125,10 +133,15 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         );
         export::write_scene(o, &scene)?;
     }
-    let sweet = json!({"wob": spot.point.wob, "rop": spot.point.rop, "eta": spot.point.eta, "kappa": spot.point.kappa});
+    let mut sweet = json!({"wob": spot.point.wob, "rop": spot.point.rop, "eta": spot.point.eta, "kappa": spot.point.kappa});
+    if objective != Objective::Eta {
+        sweet["eta_frag"] = json!(spot.point.eta_frag);
+    }
     if args.json {
-        let mut out =
-            json!({"rows": rows.iter().map(row).collect::<Vec<_>>(), "sweet_spot": sweet});
+        let mut out = json!({"rows": rows.iter().map(|p| row(p, objective)).collect::<Vec<_>>(), "sweet_spot": sweet});
+        if objective != Objective::Eta {
+            out["objective"] = json!(objective.name());
+        }
         if let Some((n, b, spots)) = &mc {
             let mean = spots.iter().sum::<f64>() / spots.len() as f64;
             let s = bands(spots);
@@ -141,22 +154,33 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         println!("{out}");
         return Ok(());
     }
+    let name = objective.name();
+    if objective != Objective::Eta {
+        println!("objective: {name} (energy and ROP from it; docs/model.md §6)");
+    }
     println!(
         "{:>12}{:>14}{:>12}{:>10}{:>10}{:>12}{:>11}",
-        "wob (N)", "K (N/m)", "kappa", "lambda", "eta", "energy (J)", "rop (m/h)"
+        "wob (N)", "K (N/m)", "kappa", "lambda", name, "energy (J)", "rop (m/h)"
     );
+    let useful = |p: &WobPoint| objective.pick(p.eta, p.eta_frag);
     for p in &rows {
         println!(
             "{:>12.1}{:>14.4e}{:>12.5}{:>10.5}{:>10.5}{:>12.3}{:>11.4}",
-            p.wob, p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop
+            p.wob,
+            p.stiffness,
+            p.kappa,
+            p.lambda,
+            useful(p),
+            p.energy,
+            p.rop
         );
     }
     let s = &spot.point;
     println!(
-        "sweet spot: wob = {:.1} N, rop = {:.4} m/h, eta = {:.6}, kappa = {:.6}{}",
+        "sweet spot: wob = {:.1} N, rop = {:.4} m/h, {name} = {:.6}, kappa = {:.6}{}",
         s.wob,
         s.rop,
-        s.eta,
+        useful(s),
         s.kappa,
         if spot.interior {
             ""

@@ -65,7 +65,18 @@ pub struct Config {
     pub bit_length: Option<Param>,
     pub gamma: Option<Param>,
     pub pulse: Option<Located<String>>,
+    /// How the rock radiates (`[rock] contact`, docs/model.md §9.2), at the nominal inputs;
+    /// its effective area is the `rock.area` slot.
+    pub rock_contact: crate::model::RockContact,
+    /// The top-level `objective` (absent: the command's default, eta).
+    pub objective: Option<Located<crate::model::Objective>>,
 }
+
+/// Keys allowed at the top level, outside any section.
+const TOP_KEYS: &[&str] = &["objective"];
+
+/// The half-space keys of `[rock]`.
+const HALF_SPACE_KEYS: [&str; 3] = ["buttons", "button_radius", "poisson"];
 
 /// Known keys of each section.
 const SECTIONS: &[(&str, &[&str])] = &[
@@ -76,7 +87,11 @@ const SECTIONS: &[(&str, &[&str])] = &[
         &[
             "modulus",
             "density",
+            "contact",
             "area",
+            "buttons",
+            "button_radius",
+            "poisson",
             "specific_energy",
             "threshold",
             "hole_area",
@@ -170,13 +185,20 @@ impl Config {
         };
         // Sections: known names, tables, known keys.
         for (k, node) in top.iter() {
+            if TOP_KEYS.contains(&k.get_ref().as_str()) {
+                continue;
+            }
             let Some((_, keys)) = SECTIONS.iter().find(|(s, _)| s == k.get_ref()) else {
                 let names: Vec<&str> = SECTIONS.iter().map(|s| s.0).collect();
                 return Err(ctx.err(
                     k.span().start,
                     k.get_ref(),
                     "",
-                    format!("unknown section (known: {})", names.join(", ")),
+                    format!(
+                        "unknown section (known: {}; top-level keys: {})",
+                        names.join(", "),
+                        TOP_KEYS.join(", ")
+                    ),
                 ));
             };
             let Kind::Table(entries) = &node.kind else {
@@ -242,6 +264,7 @@ impl Config {
             value: Value::Fixed(v),
         };
         let p = Bound::POSITIVE;
+        let (rock_area, rock_contact) = rock_area_param(&ctx, rock, rock_at)?;
         let mut params = vec![
             required(hammer, hammer_at, "hammer", "mass", p)?,
             required(hammer, hammer_at, "hammer", "impact_velocity", p)?,
@@ -251,11 +274,12 @@ impl Config {
             required(bit, bit_at, "bit", "area", p)?,
             required(rock, rock_at, "rock", "modulus", p)?,
             required(rock, rock_at, "rock", "density", p)?,
-            required(rock, rock_at, "rock", "area", p)?,
+            rock_area,
             required(rock, rock_at, "rock", "specific_energy", p)?,
             optional(rock, "rock", "threshold", Bound::NON_NEGATIVE)?
                 .unwrap_or_else(|| fixed("rock.threshold", 0.0)),
         ];
+        let objective = objective_key(&ctx, top)?;
         let hole = optional(rock, "rock", "hole_area", p)?;
         let hole_from_bit = hole.is_none();
         params.push(hole.unwrap_or_else(|| fixed("rock.hole_area", f64::NAN)));
@@ -434,6 +458,8 @@ impl Config {
             bit_length,
             gamma,
             pulse,
+            rock_contact,
+            objective,
         })
     }
 
@@ -499,6 +525,13 @@ impl Config {
         }
     }
 
+    /// The objective of a run: the command line's `--objective`, else the configuration's
+    /// `objective`, else eta (docs/model.md §6).
+    pub fn objective_or(&self, flag: Option<crate::model::Objective>) -> crate::model::Objective {
+        flag.or(self.objective.as_ref().map(|o| o.value))
+            .unwrap_or_default()
+    }
+
     /// The reference WOB at which `mc` evaluates without `--wob`.
     pub fn wob_ref(&self) -> Option<f64> {
         self.has_wob_ref
@@ -523,6 +556,155 @@ impl Config {
         }
         Ok(w)
     }
+}
+
+/// The top-level `objective = "eta" | "eta_frag"` (docs/model.md §6).
+fn objective_key(
+    ctx: &Ctx,
+    top: &Table,
+) -> Result<Option<Located<crate::model::Objective>>, InputError> {
+    use crate::model::Objective;
+    let Some((_, node)) = get(top, "objective") else {
+        return Ok(None);
+    };
+    let names = || {
+        Objective::ALL
+            .iter()
+            .map(|o| format!("\"{}\"", o.name()))
+            .collect::<Vec<_>>()
+            .join(" or ")
+    };
+    let Kind::Str(s) = &node.kind else {
+        return Err(ctx.bad(
+            "objective",
+            node,
+            format!("expected {}, found {}", names(), node.kind.describe()),
+        ));
+    };
+    let Some(o) = Objective::ALL.into_iter().find(|o| o.name() == s) else {
+        return Err(ctx.bad(
+            "objective",
+            node,
+            format!("unknown objective (one of {})", names()),
+        ));
+    };
+    Ok(Some(Located {
+        value: o,
+        key: "objective".into(),
+        line: ctx.line(node.span.start),
+    }))
+}
+
+/// The `rock.area` slot and the contact it comes from (docs/model.md §9.2): `contact =
+/// "column"` (the default) takes `area`, a number or a distribution; `contact = "half-space"`
+/// takes `buttons`, `button_radius` and `poisson`, fixed numbers, folded into the effective
+/// area `A_eff = 3.4 N a^2/((1 - nu) sqrt(2 (1 + nu)))`.
+fn rock_area_param(
+    ctx: &Ctx,
+    rock: &Table,
+    rock_at: usize,
+) -> Result<(Param, crate::model::RockContact), InputError> {
+    use crate::model::RockContact;
+    let contact = match get(rock, "contact") {
+        None => "column",
+        Some((_, node)) => match &node.kind {
+            Kind::Str(s) if s == "column" || s == "half-space" => s.as_str(),
+            Kind::Str(_) => {
+                return Err(ctx.bad(
+                    "rock.contact",
+                    node,
+                    "unknown contact (\"column\" or \"half-space\")",
+                ))
+            }
+            _ => {
+                return Err(ctx.bad(
+                    "rock.contact",
+                    node,
+                    format!(
+                        "expected \"column\" or \"half-space\", found {}",
+                        node.kind.describe()
+                    ),
+                ))
+            }
+        },
+    };
+    if contact == "column" {
+        for name in HALF_SPACE_KEYS {
+            if let Some((_, node)) = get(rock, name) {
+                return Err(ctx.bad(
+                    &format!("rock.{name}"),
+                    node,
+                    "belongs to contact = \"half-space\" (this [rock] is a column: give contact = \"half-space\", or area alone)",
+                ));
+            }
+        }
+        let Some((_, node)) = get(rock, "area") else {
+            return Err(ctx.err(
+                rock_at,
+                "rock.area",
+                "(missing)",
+                "required in [rock] (or contact = \"half-space\" with buttons, button_radius, poisson)",
+            ));
+        };
+        let param = number_leaf(ctx, "rock.area", node, Bound::POSITIVE)?;
+        let contact = RockContact::Column {
+            area: param.value.nominal(),
+        };
+        return Ok((param, contact));
+    }
+    if let Some((_, node)) = get(rock, "area") {
+        return Err(ctx.bad(
+            "rock.area",
+            node,
+            "not used with contact = \"half-space\" (buttons, button_radius and poisson set the effective area)",
+        ));
+    }
+    let mut values = [0.0; 3];
+    let mut line = 0;
+    for (v, name) in values.iter_mut().zip(HALF_SPACE_KEYS) {
+        let key = format!("rock.{name}");
+        let Some((_, node)) = get(rock, name) else {
+            return Err(ctx.err(
+                rock_at,
+                &key,
+                "(missing)",
+                "required with contact = \"half-space\" (buttons, button_radius, poisson)",
+            ));
+        };
+        if let Kind::Table(_) = node.kind {
+            return Err(ctx.bad(
+                &key,
+                node,
+                "must be a number with contact = \"half-space\" (uncertain button geometry is not supported: the Monte Carlo kernels take the effective area as one input)",
+            ));
+        }
+        *v = plain_number(ctx, &key, node, None, false)?;
+        let ok = match name {
+            "buttons" => *v >= 1.0 && v.fract() == 0.0,
+            "button_radius" => *v > 0.0,
+            _ => *v > -1.0 && *v < 0.5,
+        };
+        if !ok {
+            let need = match name {
+                "buttons" => "must be a whole number of buttons, at least 1",
+                "button_radius" => "must be > 0 (m)",
+                _ => "must lie in (-1, 0.5) (Poisson's ratio of an isotropic solid)",
+            };
+            return Err(ctx.bad(&key, node, need));
+        }
+        line = ctx.line(node.span.start);
+    }
+    let contact = RockContact::HalfSpace {
+        buttons: values[0],
+        button_radius: values[1],
+        poisson: values[2],
+    };
+    let param = Param {
+        key: "rock.area".into(),
+        line,
+        value: Value::Fixed(contact.effective_area()),
+    };
+    Ok((param, contact))
 }
 
 fn show_value(v: &Value) -> String {

@@ -75,6 +75,18 @@ pub fn closed_form_eta_batch(kappa: &[f64], lambda: &[f64], eta: &mut [f64]) {
     super::lanes::closed_form_eta_f64(kappa, lambda, eta);
 }
 
+/// The objective's efficiency (eta or eta_frag, docs/model.md §6) for each (kappa, lambda)
+/// pair, as `closed_form_eta_batch`.
+#[inline]
+pub fn closed_form_objective_batch(
+    objective: crate::model::Objective,
+    kappa: &[f64],
+    lambda: &[f64],
+    out: &mut [f64],
+) {
+    super::lanes::closed_form_objective_f64(objective, kappa, lambda, out);
+}
+
 /// Twin of shaders/monte_carlo.wgsl: the summary of blocks `blocks` of `job` (engine::mc).
 /// Blocks run in parallel; each is generated, evaluated and reduced in vector passes over tiles
 /// of its samples (engine::mc_block), so memory is flat in the sample count.

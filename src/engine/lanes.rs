@@ -5,6 +5,7 @@
 //! rounded to f32 (tests/lanes.rs compares it with model::closed_form over the whole range).
 
 use crate::engine::Quantity;
+use crate::model::Objective;
 
 // ln 2 split as in fdlibm: the high part has 32 trailing zero bits, so n * LN2_HI is exact.
 const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
@@ -197,14 +198,15 @@ macro_rules! row_kernel {
     };
 }
 
-/// eta in f64 for cases (kappas[i], lambdas[i]): the Monte Carlo path's kernel.
+/// Quantity `Q` (0: eta, 1: eta_frag) in f64 for cases (kappas[i], lambdas[i]): the Monte
+/// Carlo path's kernel.
 macro_rules! eta_kernel {
     ($name:ident, $($feature:literal),*) => {
         #[allow(clippy::missing_safety_doc)]
         $(#[target_feature(enable = $feature)])*
-        unsafe fn $name(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
+        unsafe fn $name<const Q: usize>(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
             for ((o, &k), &l) in out.iter_mut().zip(kappas).zip(lambdas) {
-                *o = closed_form_lane::<true>(k, l)[0];
+                *o = closed_form_lane::<true>(k, l)[Q];
             }
         }
     };
@@ -315,8 +317,30 @@ pub fn closed_form_eta_f64(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
     closed_form_eta_f64_on(isa(), kappas, lambdas, out)
 }
 
+/// The objective's efficiency for the cases, on the best instruction set here.
+pub fn closed_form_objective_f64(
+    objective: Objective,
+    kappas: &[f64],
+    lambdas: &[f64],
+    out: &mut [f64],
+) {
+    closed_form_objective_f64_on(isa(), objective, kappas, lambdas, out)
+}
+
 /// As `closed_form_eta_f64` on a given instruction set (one of `Isa::available()`).
 pub fn closed_form_eta_f64_on(isa: Isa, kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
+    closed_form_objective_f64_on(isa, Objective::Eta, kappas, lambdas, out)
+}
+
+/// The objective's efficiency (eta or eta_frag, docs/model.md §6) in f64 for the cases
+/// (kappas[i], lambdas[i]), on a given instruction set (one of `Isa::available()`).
+pub fn closed_form_objective_f64_on(
+    isa: Isa,
+    objective: Objective,
+    kappas: &[f64],
+    lambdas: &[f64],
+    out: &mut [f64],
+) {
     assert!(
         Isa::available().contains(&isa),
         "{isa:?} is not available on this CPU"
@@ -324,10 +348,13 @@ pub fn closed_form_eta_f64_on(isa: Isa, kappas: &[f64], lambdas: &[f64], out: &m
     assert!(kappas.len() == out.len() && lambdas.len() == out.len());
     // SAFETY: the target features were detected on this CPU by `isa()`.
     unsafe {
-        match isa {
-            Isa::Avx512 => eta_avx512(kappas, lambdas, out),
-            Isa::Avx2 => eta_avx2(kappas, lambdas, out),
-            Isa::Plain => eta_plain(kappas, lambdas, out),
+        match (isa, objective) {
+            (Isa::Avx512, Objective::Eta) => eta_avx512::<0>(kappas, lambdas, out),
+            (Isa::Avx2, Objective::Eta) => eta_avx2::<0>(kappas, lambdas, out),
+            (Isa::Plain, Objective::Eta) => eta_plain::<0>(kappas, lambdas, out),
+            (Isa::Avx512, Objective::EtaFrag) => eta_avx512::<1>(kappas, lambdas, out),
+            (Isa::Avx2, Objective::EtaFrag) => eta_avx2::<1>(kappas, lambdas, out),
+            (Isa::Plain, Objective::EtaFrag) => eta_plain::<1>(kappas, lambdas, out),
         }
     }
 }

@@ -13,6 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::stats::{ExactSum, Histogram, Sketch};
+use crate::model::Objective;
 use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 
@@ -21,8 +22,16 @@ pub const MC_BLOCK: u64 = 4096;
 /// Bins of the fixed eta histogram over [0, 1] (eta is a fraction of the incident energy).
 pub const ETA_BINS: usize = 1000;
 
-/// The reduced quantities, in this order.
+/// The reduced quantities, in this order (the first is the objective's efficiency: "eta" or
+/// "eta_frag", `mc_quantities`).
 pub const MC_QUANTITIES: [&str; 5] = ["eta", "kappa", "lambda", "energy", "rop"];
+
+/// The names of the reduced quantities of a run of `objective`.
+pub fn mc_quantities(objective: Objective) -> [&'static str; 5] {
+    let mut q = MC_QUANTITIES;
+    q[0] = objective.name();
+    q
+}
 
 /// A Monte Carlo run: the space of inputs, the WOB, the seed and the sample count.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,19 +40,41 @@ pub struct McJob {
     pub wob: f64,
     pub seed: u64,
     pub n: u64,
+    /// The efficiency reduced as the first quantity, and from which the energy and the ROP
+    /// come (docs/model.md §6).
+    pub objective: Objective,
     /// The quantities at the nominal inputs (the shifts of the sums).
     pub shift: [f64; 5],
 }
 
 impl McJob {
+    /// A run of the paper's objective, eta.
     pub fn new(space: Space, wob: f64, seed: u64, n: u64) -> McJob {
-        let p = space.point(&space.base, wob);
-        let shift = [p.eta, p.kappa, p.lambda, p.energy, p.rop];
+        McJob::with_objective(space, wob, seed, n, Objective::Eta)
+    }
+
+    /// A run whose first quantity, energy and ROP come from `objective`.
+    pub fn with_objective(
+        space: Space,
+        wob: f64,
+        seed: u64,
+        n: u64,
+        objective: Objective,
+    ) -> McJob {
+        let p = space.point(&space.base, wob, objective);
+        let shift = [
+            objective.pick(p.eta, p.eta_frag),
+            p.kappa,
+            p.lambda,
+            p.energy,
+            p.rop,
+        ];
         McJob {
             space,
             wob,
             seed,
             n,
+            objective,
             shift,
         }
     }

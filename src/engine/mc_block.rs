@@ -191,8 +191,13 @@ fn tile(job: &McJob, i0: u64, valid: usize, padded: usize, w: &mut Worker, sums:
     let n = padded;
     draw(job, i0, n, w);
     groups(job, n, w);
-    // The closed form, batched (engine::lanes).
-    super::cpu::closed_form_eta_batch(&w.kappa[..n], &w.lambda[..n], &mut w.eta[..n]);
+    // The closed form's objective (eta or eta_frag), batched (engine::lanes).
+    super::cpu::closed_form_objective_batch(
+        job.objective,
+        &w.kappa[..n],
+        &w.lambda[..n],
+        &mut w.eta[..n],
+    );
     quantities(job, valid, n, w, sums);
 }
 

@@ -1,7 +1,7 @@
 //! From a drilling rig to the model's numbers and back (MODEL.md §6): the stiffness law
 //! K(WOB), the groups kappa and lambda, the energy per blow and the ROP proxy.
 
-use super::Physical;
+use super::{Objective, Physical};
 
 /// The SI inputs of a rig that do not depend on the weight on bit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,7 +22,8 @@ pub struct Rig {
     pub rock_modulus: f64,
     /// Rock density `rho_r`, kg/m^3.
     pub rock_density: f64,
-    /// Effective radiating area of the rock `A_r`, m^2.
+    /// Effective radiating area of the rock `A_eff` with `Z_r = A_eff sqrt(E_r rho_r)`, m^2:
+    /// a column's area, or `model::rock::half_space_area` of the buttons (docs/model.md §9.2).
     pub rock_area: f64,
     /// Specific energy of the rock `SE`, J/m^3.
     pub specific_energy: f64,
@@ -50,7 +51,9 @@ impl Rig {
             bit_area: self.bit_area,
             rock_modulus: self.rock_modulus,
             rock_density: self.rock_density,
-            rock_area: self.rock_area,
+            rock: super::RockContact::Column {
+                area: self.rock_area,
+            },
             stiffness,
         }
     }
@@ -99,7 +102,7 @@ impl Rig {
         0.5 * self.hammer_mass * self.impact_velocity * self.impact_velocity
     }
 
-    /// The ROP proxy in m/h for transmission efficiency `eta` (MODEL.md §6):
+    /// The ROP proxy in m/h for the efficiency `eta` of the chosen objective (docs/model.md §10):
     /// `ROP = f_imp (eta E_impact - E_threshold)^+ / (SE A_hole)`, times 3600 s/h.
     /// The threshold is subtracted (a blow below it breaks nothing, and the proxy stays
     /// continuous in eta so that the sweet spot is a smooth maximum).
@@ -124,8 +127,6 @@ impl Rig {
 pub fn rop_from_energy(energy: f64, threshold: f64, factor: f64) -> f64 {
     factor * (energy - threshold).max(0.0)
 }
-
-impl Rig {}
 
 /// K(WOB): increasing in WOB (MODEL.md §6).
 #[derive(Debug, Clone, PartialEq)]
@@ -178,26 +179,41 @@ pub struct WobPoint {
     pub stiffness: f64,
     pub kappa: f64,
     pub lambda: f64,
+    /// The paper's transmission efficiency (fragmentation + radiation).
     pub eta: f64,
-    /// Energy transmitted per blow `eta m_h V0^2/2`, J.
+    /// The interface's loop area alone (docs/model.md §6).
+    pub eta_frag: f64,
+    /// Useful energy per blow `objective m_h V0^2/2`, J (the objective's efficiency).
     pub energy: f64,
-    /// ROP proxy, m/h.
+    /// ROP proxy from `energy`, m/h.
     pub rop: f64,
 }
 
-/// The closed form (rigid hammer, gamma = inf) at one WOB.
+/// The closed form (rigid hammer, gamma = inf) at one WOB, the paper's objective.
 pub fn wob_point(rig: &Rig, law: &StiffnessLaw, wob: f64) -> WobPoint {
+    wob_point_with(rig, law, wob, Objective::Eta)
+}
+
+/// The closed form at one WOB, energy and ROP from `objective` (docs/model.md §6).
+pub fn wob_point_with(rig: &Rig, law: &StiffnessLaw, wob: f64, objective: Objective) -> WobPoint {
     let stiffness = law.stiffness(wob);
+    rig_point(rig, stiffness, wob, objective)
+}
+
+/// A rig at interface stiffness `stiffness` (N/m) and weight on bit `wob` (N).
+pub fn rig_point(rig: &Rig, stiffness: f64, wob: f64, objective: Objective) -> WobPoint {
     let g = rig.groups(stiffness);
-    let eta = super::closed_form(g.kappa, g.lambda).eta;
+    let case = super::closed_form(g.kappa, g.lambda);
+    let useful = objective.of(&case);
     WobPoint {
         wob,
         stiffness,
         kappa: g.kappa,
         lambda: g.lambda,
-        eta,
-        energy: eta * rig.impact_energy(),
-        rop: rig.rop(eta),
+        eta: case.eta,
+        eta_frag: case.eta_frag,
+        energy: useful * rig.impact_energy(),
+        rop: rig.rop(useful),
     }
 }
 

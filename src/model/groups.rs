@@ -1,4 +1,6 @@
-//! From physical (SI) inputs to the dimensionless groups and scales (MODEL.md §1, §6).
+//! From physical (SI) inputs to the dimensionless groups and scales (docs/model.md §1, §9).
+
+use super::rock::RockContact;
 
 /// A drilling case in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,8 +19,8 @@ pub struct Physical {
     pub rock_modulus: f64,
     /// Rock density `rho_r`, kg/m^3.
     pub rock_density: f64,
-    /// Effective radiating area of the rock `A_r`, m^2.
-    pub rock_area: f64,
+    /// How the rock radiates: a column, or a half-space under buttons (docs/model.md §9.2).
+    pub rock: RockContact,
     /// Interface loading pseudo-stiffness `K`, N/m.
     pub stiffness: f64,
 }
@@ -49,8 +51,8 @@ impl Physical {
         let c = (self.bit_modulus / self.bit_density).sqrt();
         let ea = self.bit_modulus * self.bit_area;
         let z_bit = ea / c;
-        // Z_r = A_r E_r / c_r = A_r sqrt(E_r rho_r)
-        let z_rock = self.rock_area * (self.rock_modulus * self.rock_density).sqrt();
+        // Z_r = A_eff sqrt(E_r rho_r): a column's area, or N Lysmer dashpots (docs/model.md §9.2)
+        let z_rock = self.rock.impedance(self.rock_modulus, self.rock_density);
         let time_scale = self.hammer_mass * c / ea;
         Scaled {
             kappa: self.stiffness * self.hammer_mass * c * c / (ea * ea),
@@ -84,7 +86,7 @@ mod tests {
             bit_area: 3e-3,
             rock_modulus: 60e9,
             rock_density: 2700.0,
-            rock_area: 6e-3,
+            rock: RockContact::Column { area: 6e-3 },
             stiffness: 2e9,
         }
     }
@@ -109,7 +111,24 @@ mod tests {
         let mut p = steel_on_granite();
         p.rock_modulus = p.bit_modulus;
         p.rock_density = p.bit_density;
-        p.rock_area = p.bit_area;
+        p.rock = RockContact::Column { area: p.bit_area };
         assert!((p.scaled().lambda - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn half_space_lambda_is_bit_impedance_over_n_dashpots() {
+        // lambda = Z/(N C) with Z = E A/c and C = 3.4 a^2 sqrt(G rho_r)/(1 - nu) (§9.2).
+        let mut p = steel_on_granite();
+        let (n, a, nu) = (6.0, 5e-3, 0.25);
+        p.rock = RockContact::HalfSpace {
+            buttons: n,
+            button_radius: a,
+            poisson: nu,
+        };
+        let z = p.bit_modulus * p.bit_area / (p.bit_modulus / p.bit_density).sqrt();
+        let g = p.rock_modulus / (2.0 * (1.0 + nu));
+        let c = 3.4 * a * a * (g * p.rock_density).sqrt() / (1.0 - nu);
+        let want = z / (n * c);
+        assert!((p.scaled().lambda / want - 1.0).abs() < 1e-13);
     }
 }

@@ -5,7 +5,7 @@
 
 use super::dist::Dist;
 use super::rng::{sample_words, unit_open};
-use crate::model::{Rig, StiffnessLaw};
+use crate::model::{Objective, Rig, StiffnessLaw};
 
 /// Slot of each input (the order of `Rig`'s fields, then the stiffness law).
 pub const HAMMER_MASS: usize = 0;
@@ -131,21 +131,12 @@ impl Space {
 }
 
 impl Space {
-    /// Everything the `wob` command reports at `wob` for a slot vector (closed form).
-    pub fn point(&self, v: &[f64], wob: f64) -> crate::model::WobPoint {
+    /// Everything the `wob` command reports at `wob` for a slot vector (closed form), energy
+    /// and ROP from `objective`.
+    pub fn point(&self, v: &[f64], wob: f64, objective: Objective) -> crate::model::WobPoint {
         let rig = self.rig(v);
         let stiffness = self.stiffness(v, wob);
-        let g = rig.groups(stiffness);
-        let eta = crate::model::closed_form(g.kappa, g.lambda).eta;
-        crate::model::WobPoint {
-            wob,
-            stiffness,
-            kappa: g.kappa,
-            lambda: g.lambda,
-            eta,
-            energy: eta * rig.impact_energy(),
-            rop: rig.rop(eta),
-        }
+        crate::model::drilling::rig_point(&rig, stiffness, wob, objective)
     }
 
     /// Whether K depends on an uncertain input.

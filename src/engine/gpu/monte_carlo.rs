@@ -40,6 +40,9 @@ const LAW_FIXED: u32 = 0;
 const LAW_POWER: u32 = 1;
 const LAW_TABLE: u32 = 2;
 
+const OBJECTIVE_ETA: u32 = 0;
+const OBJECTIVE_ETA_FRAG: u32 = 1;
+
 /// WGSL `McParams`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
@@ -61,7 +64,8 @@ pub struct McParams {
     pub stiffness: f32,
     pub wob: f32,
     pub table_t: f32,
-    pub _pad0: u32,
+    /// 0: eta, 1: eta_frag (model::Objective).
+    pub objective: u32,
 }
 
 /// WGSL `McInput`: an uncertain input's effective slot and its law's parameters.
@@ -139,7 +143,7 @@ pub fn layouts() -> Vec<super::layout::StructLayout> {
                 ("stiffness", offset_of!(McParams, stiffness)),
                 ("wob", offset_of!(McParams, wob)),
                 ("table_t", offset_of!(McParams, table_t)),
-                ("_pad0", offset_of!(McParams, _pad0)),
+                ("objective", offset_of!(McParams, objective)),
             ],
         ),
         (
@@ -262,6 +266,10 @@ impl McSetup {
             stiffness: stiffness as f32,
             wob: job.wob as f32,
             table_t: table_t as f32,
+            objective: match job.objective {
+                crate::model::Objective::Eta => OBJECTIVE_ETA,
+                crate::model::Objective::EtaFrag => OBJECTIVE_ETA_FRAG,
+            },
             ..Default::default()
         };
         Ok(McSetup {
