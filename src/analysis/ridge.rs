@@ -1,11 +1,12 @@
-//! The optimum ridge kappa*(lambda) of eta, and the critical impedance ratio above which eta
-//! has no interior maximum in kappa (MODEL.md §4).
+//! The optimum ridge kappa*(lambda) of eta (or of eta_frag, docs/model.md §6), and the critical
+//! impedance ratio above which eta has no interior maximum in kappa (docs/model.md §4; eta_frag
+//! has none: its maximum is interior for every lambda).
 //!
 //! A coarse log scan in kappa runs on the engine; each row is then refined in f64 on the model
 //! by golden-section search in ln(kappa) on the bracket around the scan's maximum.
 
 use crate::engine::{Batch, Engine, EngineError, Model, Quantity};
-use crate::model::{closed_form, Law};
+use crate::model::{closed_form, Law, Objective};
 use crate::sample::Axis;
 
 /// Points of the coarse scan in kappa.
@@ -16,8 +17,10 @@ pub const KAPPA_RTOL: f64 = 1e-6;
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct RidgeRow {
     pub lambda: f64,
-    /// The maximiser of eta on [kappa_min, kappa_max] (kappa_max when not interior).
+    /// The maximiser of the objective (eta unless asked otherwise) on [kappa_min, kappa_max]
+    /// (kappa_max when not interior).
     pub kappa_opt: f64,
+    /// The objective's maximum.
     pub eta_max: f64,
     /// Whether the maximum lies strictly inside the range (false: eta still rises at kappa_max).
     pub interior: bool,
@@ -29,8 +32,19 @@ fn eta(kappa: f64, lambda: f64) -> f64 {
 
 /// eta of one case under `model`, in f64 (the refinement's objective).
 pub fn model_eta(model: &Model, incident: &crate::model::Incident, kappa: f64, lambda: f64) -> f64 {
+    model_objective(model, incident, Objective::Eta, kappa, lambda)
+}
+
+/// The objective's efficiency (eta or eta_frag) of one case under `model`, in f64.
+pub fn model_objective(
+    model: &Model,
+    incident: &crate::model::Incident,
+    objective: Objective,
+    kappa: f64,
+    lambda: f64,
+) -> f64 {
     if model.uses_closed_form() {
-        return eta(kappa, lambda);
+        return objective.of(&closed_form(kappa, lambda));
     }
     let law = Law {
         kappa,
@@ -38,11 +52,20 @@ pub fn model_eta(model: &Model, incident: &crate::model::Incident, kappa: f64, l
         gamma: model.gamma,
     };
     match model.bit {
-        None => crate::model::transient(&law, incident, None).eta,
+        None => {
+            let t = crate::model::transient(&law, incident, None);
+            objective.pick(t.eta, t.eta_frag)
+        }
         Some(b) => {
             let d = crate::model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
-            crate::model::reflections(&law, b.tau_b, d, b.stop, &mut crate::model::BitRing::new())
-                .eta_total
+            let r = crate::model::reflections(
+                &law,
+                b.tau_b,
+                d,
+                b.stop,
+                &mut crate::model::BitRing::new(),
+            );
+            objective.pick(r.eta_total, r.eta_frag)
         }
     }
 }
@@ -147,12 +170,29 @@ pub fn ridge_with(
     kappa_max: f64,
     model: &Model,
 ) -> Result<Vec<RidgeRow>, EngineError> {
+    ridge_of(engine, lambdas, kappa_min, kappa_max, model, Objective::Eta)
+}
+
+/// The ridge of `objective` (eta or eta_frag, docs/model.md §6) under any model: `eta_max` of
+/// each row is then the objective's maximum.
+pub fn ridge_of(
+    engine: &dyn Engine,
+    lambdas: Axis,
+    kappa_min: f64,
+    kappa_max: f64,
+    model: &Model,
+    objective: Objective,
+) -> Result<Vec<RidgeRow>, EngineError> {
     let kappa_axis = Axis::new(kappa_min, kappa_max, COARSE_POINTS, true);
-    let batch = Batch::grid(kappa_axis, lambdas, Quantity::Eta).with_model(model.clone());
+    let quantity = match objective {
+        Objective::Eta => Quantity::Eta,
+        Objective::EtaFrag => Quantity::EtaFrag,
+    };
+    let batch = Batch::grid(kappa_axis, lambdas, quantity).with_model(model.clone());
     let scan = engine.evaluate(&batch)?;
     let kappas = kappa_axis.values();
     let incident = model.pulse.incident(model.steps);
-    let objective = |k: f64, l: f64| model_eta(model, &incident, k, l);
+    let objective = |k: f64, l: f64| model_objective(model, &incident, objective, k, l);
     // Rows are independent: refined in parallel, collected in order.
     use rayon::prelude::*;
     Ok(scan

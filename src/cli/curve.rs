@@ -7,8 +7,9 @@ use serde_json::json;
 
 use super::args::{positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
 use super::progress::{allowed, Progress};
-use crate::analysis::ridge;
+use crate::analysis::ridge::ridge_of;
 use crate::engine::{self, Backend, Batch, CasePoint, Engine, Quantity};
+use crate::model::Objective;
 use crate::render::figure::{quantity_label, KAPPA_LABEL};
 use crate::render::plot::{auto_range, line_plot, LinePlot, PlotAxis, Series};
 use crate::render::text::format_number;
@@ -39,9 +40,15 @@ pub struct CurveArgs {
     /// Kappa axis LO:HI:N[:log].
     #[arg(long, value_parser = positive_axis, default_value = "1e-2:1e3:600:log")]
     pub kappa: Axis,
-    /// Quantity on the y axis.
-    #[arg(long, value_enum, default_value = "eta")]
-    pub quantity: Quantity,
+    /// Quantity on the y axis (default: the objective's efficiency, eta unless --objective
+    /// says otherwise).
+    #[arg(long, value_enum)]
+    pub quantity: Option<Quantity>,
+    /// The efficiency whose optimum is marked on each curve (docs/model.md §6): eta (the
+    /// paper's) or eta_frag (the interface's loop alone). Without it the marker is the plotted
+    /// quantity's own maximum.
+    #[arg(long, value_enum, value_name = "OBJECTIVE")]
+    pub objective: Option<Objective>,
     /// Figure, PNG or SVG.
     #[arg(short = 'o', long = "output", value_name = "FILE.png|FILE.svg")]
     pub output: Option<PathBuf>,
@@ -57,6 +64,22 @@ pub struct CurveArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+impl CurveArgs {
+    /// The quantity plotted: `--quantity`, else the objective's efficiency.
+    pub fn quantity(&self) -> Quantity {
+        self.quantity
+            .unwrap_or_else(|| objective_quantity(self.objective.unwrap_or_default()))
+    }
+}
+
+/// The engine's quantity of an objective's efficiency.
+pub fn objective_quantity(objective: Objective) -> Quantity {
+    match objective {
+        Objective::Eta => Quantity::Eta,
+        Objective::EtaFrag => Quantity::EtaFrag,
+    }
 }
 
 /// One curve to draw: its label and the cases along kappa.
@@ -77,7 +100,7 @@ pub fn curve_specs(args: &CurveArgs) -> Vec<CurveSpec> {
         .iter()
         .map(|&l| CurveSpec {
             label: format!("λ = {}", format_number(l, 4)),
-            column: format!("{}_lambda_{l}", args.quantity.name()),
+            column: format!("{}_lambda_{l}", args.quantity().name()),
             lambda: l,
         })
         .collect()
@@ -91,25 +114,44 @@ pub struct Optimum {
     pub interior: bool,
 }
 
-/// eta's optimum is refined in f64 (analysis::ridge); other quantities take the sampled
-/// maximum, interior when it is not at either end.
+/// The optimum marked on a curve of `q`. With an objective (or when `q` is eta or eta_frag,
+/// its own objective), the objective's maximiser refined in f64 (analysis::ridge), and the
+/// value of `q` there; other quantities take the sampled maximum, interior when it is not at
+/// either end.
 pub fn optimum(
     engine: &dyn Engine,
     q: Quantity,
+    objective: Option<Objective>,
     kappa: &Axis,
     lambda: f64,
     values: &[f32],
 ) -> Result<Optimum, crate::engine::EngineError> {
-    if q == Quantity::Eta && kappa.n >= 3 && kappa.hi > kappa.lo {
-        let r = ridge(
+    let objective = objective.or(match q {
+        Quantity::Eta => Some(Objective::Eta),
+        Quantity::EtaFrag => Some(Objective::EtaFrag),
+        _ => None,
+    });
+    if let Some(objective) = objective.filter(|_| kappa.n >= 3 && kappa.hi > kappa.lo) {
+        let r = ridge_of(
             engine,
             Axis::new(lambda, lambda, 1, false),
             kappa.lo,
             kappa.hi,
+            &Default::default(),
+            objective,
         )?[0];
+        let value = if objective_quantity(objective) == q {
+            r.eta_max
+        } else {
+            let case = CasePoint {
+                kappa: r.kappa_opt,
+                lambda,
+            };
+            engine.evaluate(&Batch::list(vec![case], q))?[0] as f64
+        };
         return Ok(Optimum {
             kappa: r.kappa_opt,
-            value: r.eta_max,
+            value,
             interior: r.interior && r.kappa_opt > kappa.lo,
         });
     }
@@ -148,6 +190,7 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
         );
     }
     let engine = engine::select(args.backend, true)?;
+    let quantity = args.quantity();
     let specs = curve_specs(&args);
     let kappas = args.kappa.values();
     let bar = Progress::new(Some(specs.len() as u64), "curves", allowed(args.json));
@@ -160,10 +203,11 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
                 lambda: s.lambda,
             })
             .collect();
-        let values = engine.evaluate(&Batch::list(cases, args.quantity))?;
+        let values = engine.evaluate(&Batch::list(cases, quantity))?;
         let opt = optimum(
             engine.as_ref(),
-            args.quantity,
+            quantity,
+            args.objective,
             &args.kappa,
             s.lambda,
             &values,
@@ -174,7 +218,7 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
     bar.finish();
 
     if let Some(o) = &args.output {
-        let (long, _) = quantity_label(args.quantity);
+        let (long, _) = quantity_label(quantity);
         let series: Vec<Series> = curves
             .iter()
             .map(|(s, v, opt)| Series {
@@ -209,7 +253,12 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
             },
             series,
             refs: Vec::new(),
-            marker_label: Some("optimum".into()),
+            marker_label: Some(match args.objective {
+                Some(o) if objective_quantity(o) != quantity => {
+                    format!("optimum of {}", quantity_label(objective_quantity(o)).1)
+                }
+                _ => "optimum".into(),
+            }),
             width: 720,
             height: 440,
         };
@@ -238,23 +287,24 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
             .iter()
             .map(|(s, _, opt)| json!({"lambda": s.lambda, "optimum": opt}))
             .collect();
-        println!(
-            "{}",
-            json!({
-                "quantity": args.quantity.name(),
+        let mut out = json!({
+                "quantity": quantity.name(),
                 "kappa": args.kappa,
                 "curves": list,
                 "image": args.output,
                 "data": args.data,
                 "engine": engine.describe(),
-            })
-        );
+        });
+        if let Some(o) = args.objective {
+            out["objective"] = json!(o.name());
+        }
+        println!("{out}");
     } else {
         println!(
             "{:>10} {:>16} {:>14}  interior",
             "lambda",
             "kappa_opt",
-            args.quantity.name()
+            quantity.name()
         );
         for (s, _, o) in &curves {
             println!(

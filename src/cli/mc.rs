@@ -206,16 +206,16 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
             s.nonfinite
         );
     }
-    println!(
-        "{:<8}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}",
-        "", "mean", "std", "p5", "p10", "p50", "p90", "p95"
-    );
     if meta.objective != Objective::Eta {
         println!(
             "objective: {} (energy and ROP from it; docs/model.md §6)",
             meta.objective.name()
         );
     }
+    println!(
+        "{:<8}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}",
+        "", "mean", "std", "p5", "p10", "p50", "p90", "p95"
+    );
     let units = ["", "", "", " J", " m/h"];
     for (q, name) in mc_quantities(meta.objective).iter().enumerate() {
         let st = s.stats(q);
@@ -472,10 +472,7 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
 
 /// The axis label of an objective's efficiency.
 pub fn objective_label(objective: Objective) -> &'static str {
-    match objective {
-        Objective::Eta => "transmission efficiency η",
-        Objective::EtaFrag => "fragmentation efficiency η_frag",
-    }
+    crate::render::figure::quantity_label(super::curve::objective_quantity(objective)).0
 }
 
 /// Writes `histogram_scene` as PNG or SVG.

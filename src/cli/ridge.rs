@@ -1,4 +1,5 @@
-//! `sweetspot ridge`: the optimum kappa for each lambda and the critical impedance ratio.
+//! `sweetspot ridge`: the optimum kappa of the objective for each lambda and the critical
+//! impedance ratio (eta's; eta_frag has none, docs/model.md §6).
 
 use clap::Args;
 use serde_json::json;
@@ -6,8 +7,9 @@ use serde_json::json;
 use super::args::{non_negative_axis, positive};
 use super::model_args::ModelArgs;
 use crate::analysis::lambda_critical;
-use crate::analysis::ridge::ridge_with;
+use crate::analysis::ridge::ridge_of;
 use crate::engine::{self, Backend};
+use crate::model::Objective;
 use crate::sample::Axis;
 use crate::InputError;
 
@@ -30,12 +32,20 @@ pub struct RidgeArgs {
     /// Overrides WGPU_ADAPTER_NAME.
     #[arg(long, value_name = "SUBSTRING")]
     pub adapter: Option<String>,
+    /// The efficiency maximised (docs/model.md §6): eta (fragmentation + radiation, the
+    /// paper's, with a critical impedance ratio) or eta_frag (the interface's loop alone, whose
+    /// optimum is interior for every lambda: no critical ratio).
+    #[arg(long, value_enum, default_value = "eta", value_name = "OBJECTIVE")]
+    pub objective: Objective,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
 }
+
+/// What `ridge --objective eta_frag` reports in place of a critical ratio.
+pub const NO_CRITICAL_RATIO: &str = "none: eta_frag has an interior maximum for every lambda (closed form: kappa = 1/(1+lambda), docs/model.md §6)";
 
 /// Tolerance on the critical impedance ratio.
 const LAMBDA_TOL: f64 = 1e-6;
@@ -68,27 +78,38 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         Some(what) => engine::select::cpu_only_work(args.backend, what, true),
     };
     let engine = engine::select_with(backend, args.adapter.as_deref(), true)?;
-    let rows = ridge_with(
+    let rows = ridge_of(
         engine.as_ref(),
         args.lambda,
         args.kappa_min,
         args.kappa_max,
         &model,
+        args.objective,
     )?;
     // The critical ratio is computed from the closed form's slope at kappa_max; the
     // time-stepped solver's step error is larger than that slope there, so it is left out.
-    let lc = model
-        .uses_closed_form()
+    let lc = (model.uses_closed_form() && args.objective == Objective::Eta)
         .then(|| lambda_critical(args.kappa_max, LAMBDA_TOL));
+    let max_name = format!("{}_max", args.objective.name());
     if args.json {
-        println!(
-            "{}",
-            json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe() })
-        );
+        let out = match args.objective {
+            Objective::Eta => {
+                json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe() })
+            }
+            // No lambda_critical key: there is no such ratio (not a value left uncomputed).
+            Objective::EtaFrag => {
+                let rows: Vec<_> = rows
+                    .iter()
+                    .map(|r| json!({"lambda": r.lambda, "kappa_opt": r.kappa_opt, "eta_frag_max": r.eta_max, "interior": r.interior}))
+                    .collect();
+                json!({ "objective": "eta_frag", "rows": rows, "critical_ratio": NO_CRITICAL_RATIO, "kappa_max": args.kappa_max, "model": model.describe() })
+            }
+        };
+        println!("{out}");
     } else {
         println!(
             "{:>10} {:>16} {:>14}  interior",
-            "lambda", "kappa_opt", "eta_max"
+            "lambda", "kappa_opt", max_name
         );
         for r in &rows {
             println!(
@@ -104,6 +125,9 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
             );
         }
         match lc {
+            None if args.objective == Objective::EtaFrag => {
+                println!("critical impedance ratio: {NO_CRITICAL_RATIO}")
+            }
             Some(lc) => println!(
                 "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
                 args.kappa_max
