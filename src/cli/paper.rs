@@ -162,7 +162,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
     let nk = args.resolution as usize;
     let nl = nk.div_ceil(2);
     let profiles = profiles();
-    let steps = 8 + u64::from(profiles.len() > 1);
+    let steps = 9 + u64::from(profiles.len() > 1);
     let bar = Progress::new(Some(steps), "paper", allowed(args.json));
     let mut figs: Vec<Figure> = Vec::new();
     let mut claims: Vec<(Claim, Option<&'static str>)> = Vec::new();
@@ -433,6 +433,15 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
     claims.push((critical, Some("lambda_critical.png")));
     bar.inc();
 
+    // 7b. The objective (docs/model.md §6): the ridges of eta and of eta_frag side by side.
+    bar.message("objectives");
+    let (objective_lines, eta_frag_json) = objective_figure(e, dir, &rows, lc)?;
+    figs.push(Figure {
+        file: "ridge_objectives.png".into(),
+        caption: "The optimum ridge κ*(λ) and the maximum of each objective, η and η_frag".into(),
+    });
+    bar.inc();
+
     // 8. Other impact profiles side by side (when the build has more than one).
     let mut missing = Vec::new();
     if profiles.len() > 1 {
@@ -450,7 +459,14 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
     // The self-check of §4 and the report.
     bar.message("report");
     claims.insert(0, (claims::energy_balance(e)?, None));
-    write_reports(dir, &claims, &figs, &missing, &engine.describe())?;
+    write_reports(
+        dir,
+        &claims,
+        &figs,
+        &missing,
+        &engine.describe(),
+        &objective_lines,
+    )?;
     bar.inc();
     bar.finish();
 
@@ -463,6 +479,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
                 "claims": claims.iter().map(|(c, _)| c).collect::<Vec<_>>(),
                 "all_hold": all,
                 "lambda_critical": lc,
+                "eta_frag": eta_frag_json,
                 "figures": figs.iter().map(|f| &f.file).collect::<Vec<_>>(),
                 "reports": ["report.md", "report.html"],
                 "missing": missing,
@@ -564,12 +581,143 @@ fn profile_panels(
     Ok(())
 }
 
+/// The ridges of both objectives over the rows' lambdas (eta's from `rows`, eta_frag's computed
+/// here) as `ridge_objectives.png`: kappa* above, the maxima below. Returns the report's
+/// paragraphs on eta_frag and its JSON: the largest deviations of its ridge from the closed
+/// form of docs/model.md §6, kappa* = 1/(1+lambda) and 4/(e^2 (1+lambda)).
+fn objective_figure(
+    e: &dyn Engine,
+    dir: &Path,
+    rows: &[crate::analysis::RidgeRow],
+    lc: f64,
+) -> crate::Result<(Vec<String>, serde_json::Value)> {
+    use crate::model::objective::eta_frag_optimum;
+    use crate::model::Objective;
+    let lambdas = Axis::new(0.0, 1.0, rows.len(), false);
+    let frag = crate::analysis::ridge::ridge_of(
+        e,
+        lambdas,
+        1e-6,
+        1e6,
+        &Model::default(),
+        Objective::EtaFrag,
+    )?;
+    let (mut dk, mut dm) = (0.0f64, 0.0f64);
+    for r in &frag {
+        let (k, m) = eta_frag_optimum(r.lambda);
+        dk = dk.max((r.kappa_opt / k - 1.0).abs());
+        dm = dm.max((r.eta_max / m - 1.0).abs());
+    }
+    let all_interior = frag.iter().all(|r| r.interior);
+    let eta_inner: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.interior)
+        .map(|r| (r.lambda, r.kappa_opt))
+        .collect();
+    let frag_k: Vec<(f64, f64)> = frag.iter().map(|r| (r.lambda, r.kappa_opt)).collect();
+    let (klo, khi) = auto_range(eta_inner.iter().chain(&frag_k).map(|p| p.1), true, None);
+    let x = PlotAxis {
+        label: figure::LAMBDA_LABEL.into(),
+        lo: 0.0,
+        hi: 1.0,
+        log: false,
+    };
+    let critical = RefLine {
+        vertical: true,
+        value: lc,
+        label: format!("λ_{{c}} of η = {lc:.4}"),
+    };
+    let top = LinePlot {
+        title: "Optimum ridge κ^{*}(λ) of each objective".into(),
+        x: x.clone(),
+        y: PlotAxis {
+            label: "optimal stiffness κ^{*}".into(),
+            lo: klo,
+            hi: khi,
+            log: true,
+        },
+        series: vec![
+            Series {
+                label: "η (interior optima)".into(),
+                points: eta_inner,
+                marker: None,
+            },
+            Series {
+                label: "η_{frag}: 1/(1+λ)".into(),
+                points: frag_k,
+                marker: None,
+            },
+        ],
+        refs: vec![critical.clone()],
+        marker_label: None,
+        width: 720,
+        height: 360,
+    };
+    let eta_max: Vec<(f64, f64)> = rows.iter().map(|r| (r.lambda, r.eta_max)).collect();
+    let frag_max: Vec<(f64, f64)> = frag.iter().map(|r| (r.lambda, r.eta_max)).collect();
+    let (ylo, yhi) = auto_range(
+        eta_max.iter().chain(&frag_max).map(|p| p.1),
+        false,
+        Some(0.0),
+    );
+    let bottom = LinePlot {
+        title: "Largest efficiency over κ (κ ≤ 10^{6})".into(),
+        x,
+        y: PlotAxis {
+            label: "maximum over κ".into(),
+            lo: ylo,
+            hi: yhi,
+            log: false,
+        },
+        series: vec![
+            Series {
+                label: "η_{max}".into(),
+                points: eta_max,
+                marker: None,
+            },
+            Series {
+                label: "η_{frag,max}: 4/(e^{2}(1+λ))".into(),
+                points: frag_max,
+                marker: None,
+            },
+        ],
+        refs: vec![critical],
+        marker_label: None,
+        width: 720,
+        height: 300,
+    };
+    let scene = super::mc::stacked(vec![
+        (top, Default::default()),
+        (bottom, Default::default()),
+    ]);
+    export::write_scene(&dir.join("ridge_objectives.png"), &scene)?;
+    let lines = vec![
+        format!(
+            "With η_frag, the interface's loop alone, as the objective (docs/model.md §6), the closed form gives η_frag = g(a)/(1+λ) with a = κ(1+λ) and g(a) = 4 a^(-(a+1)/(a-1)), largest at a = 1: κ* = 1/(1+λ) and η_frag,max = 4/(e²(1+λ)) for every λ. There is no critical impedance ratio for η_frag (η's is λ_c = {lc:.6} below κ = 10^6)."
+        ),
+        format!(
+            "Computed here over λ in [0, 1] ({} rows): every optimum interior: {}; largest relative deviation of κ* from 1/(1+λ): {dk:.1e}; of the maximum from 4/(e²(1+λ)): {dm:.1e} (the search's tolerance on κ is {:.0e}).",
+            frag.len(),
+            if all_interior { "yes" } else { "no" },
+            crate::analysis::ridge::KAPPA_RTOL
+        ),
+    ];
+    let j = json!({
+        "critical_ratio": super::ridge::NO_CRITICAL_RATIO,
+        "all_interior": all_interior,
+        "kappa_opt_max_rel_error": dk,
+        "max_rel_error": dm,
+    });
+    Ok((lines, j))
+}
+
 fn write_reports(
     dir: &Path,
     claims: &[(Claim, Option<&str>)],
     figs: &[Figure],
     missing: &[&str],
     engine: &str,
+    objective: &[String],
 ) -> crate::Result<()> {
     use std::io::Write;
     let plain = |s: &str| render::text::plain(s);
@@ -597,6 +745,10 @@ fn write_reports(
             if c.holds { "yes" } else { "**no**" },
             f.map(|f| format!("[{f}]({f})")).unwrap_or_default()
         ));
+    }
+    md.push_str("\n## What counts as useful energy: η or η_frag\n\n");
+    for l in objective {
+        md.push_str(&format!("{l}\n\n"));
     }
     md.push_str("\n## Figures\n\n");
     for f in figs {
@@ -641,7 +793,11 @@ fn write_reports(
                 .unwrap_or_default()
         ));
     }
-    html.push_str("</table>\n<h2>Figures</h2>\n");
+    html.push_str("</table>\n<h2>What counts as useful energy: η or η_frag</h2>\n");
+    for l in objective {
+        html.push_str(&format!("<p>{}</p>\n", esc(l)));
+    }
+    html.push_str("<h2>Figures</h2>\n");
     for f in figs {
         let cap = esc(&plain(&f.caption));
         html.push_str(&format!(
