@@ -276,3 +276,125 @@ fn transient_only_inputs_parse_but_are_refused_for_the_closed_form() {
         "{e}"
     );
 }
+
+/// MINIMAL with the column's `area` replaced by a half-space's keys.
+fn half_space(keys: &str) -> String {
+    edit("area = 6e-3\n", &format!("contact = \"half-space\"\n{keys}"))
+}
+
+#[test]
+fn half_space_lambda_is_the_bit_impedance_over_n_lysmer_dashpots() {
+    // lambda = Z/(N C), Z = E A/c, C = 3.4 a^2 sqrt(G rho_r)/(1 - nu), G = E_r/(2 (1 + nu))
+    // (docs/model.md §9.2), from MINIMAL's bit and rock.
+    let c = Config::parse(
+        "t.toml",
+        &half_space("buttons = 8\nbutton_radius = 5e-3\npoisson = 0.25\n"),
+    )
+    .unwrap();
+    let s = c.space();
+    let lambda = s.rig(&s.base).groups(1e9).lambda;
+    let z = 210e9 * 3e-3 / (210e9f64 / 7850.0).sqrt();
+    let g = 60e9 / (2.0 * 1.25);
+    let dashpot = 3.4 * 5e-3 * 5e-3 * (g * 2700.0f64).sqrt() / 0.75;
+    let want = z / (8.0 * dashpot);
+    assert!((lambda / want - 1.0).abs() < 1e-13, "{lambda} vs {want}");
+    assert!(s.uncertain.is_empty());
+    assert_eq!(
+        c.rock_contact,
+        crate::model::RockContact::HalfSpace {
+            buttons: 8.0,
+            button_radius: 5e-3,
+            poisson: 0.25
+        }
+    );
+}
+
+#[test]
+fn column_is_the_default_contact_and_unchanged() {
+    let plain = Config::parse("t.toml", MINIMAL).unwrap();
+    let explicit = Config::parse(
+        "t.toml",
+        &edit("area = 6e-3", "contact = \"column\"\narea = 6e-3"),
+    )
+    .unwrap();
+    assert_eq!(
+        plain.rock_contact,
+        crate::model::RockContact::Column { area: 6e-3 }
+    );
+    // Bit for bit (the unused hole-area slot holds NaN, which `==` would refuse).
+    let bits = |c: &Config| c.space().base.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&plain), bits(&explicit));
+    assert_eq!(plain.space().base[space::ROCK_AREA], 6e-3);
+}
+
+#[test]
+fn bad_rock_contacts_name_the_key_and_value() {
+    let ok = "buttons = 8\nbutton_radius = 5e-3\npoisson = 0.25\n";
+    let cases: &[(String, &str)] = &[
+        (
+            half_space(&ok.replace("poisson = 0.25", "poisson = 0.5")),
+            "rock.poisson = 0.5: must lie in (-1, 0.5)",
+        ),
+        (
+            half_space(&ok.replace("poisson = 0.25", "poisson = -1")),
+            "rock.poisson = -1: must lie in (-1, 0.5)",
+        ),
+        (
+            half_space(&ok.replace("button_radius = 5e-3", "button_radius = 0")),
+            "rock.button_radius = 0: must be > 0",
+        ),
+        (
+            half_space(&ok.replace("buttons = 8", "buttons = 0")),
+            "rock.buttons = 0: must be a whole number",
+        ),
+        (
+            half_space(&ok.replace("buttons = 8", "buttons = 2.5")),
+            "rock.buttons = 2.5: must be a whole number",
+        ),
+        (
+            half_space(&ok.replace("poisson = 0.25\n", "")),
+            "rock.poisson (missing): required with contact = \"half-space\"",
+        ),
+        (
+            half_space(&format!("{ok}area = 1e-3\n")),
+            "rock.area = 1e-3: not used with contact = \"half-space\"",
+        ),
+        (
+            edit("area = 6e-3", "area = 6e-3\nbuttons = 4"),
+            "rock.buttons = 4: belongs to contact = \"half-space\"",
+        ),
+        (
+            edit("area = 6e-3", "contact = \"sphere\"\narea = 6e-3"),
+            "rock.contact = \"sphere\": unknown contact",
+        ),
+        (
+            half_space(&ok.replace(
+                "buttons = 8",
+                "buttons = { dist = \"uniform\", lo = 6, hi = 10 }",
+            )),
+            "rock.buttons = { dist = \"uniform\", lo = 6, hi = 10 }: must be a number with contact = \"half-space\"",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = err(text);
+        assert!(e.contains(want), "{e}\nwanted: {want}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+}
+
+#[test]
+fn objective_is_a_top_level_key() {
+    use crate::model::Objective;
+    let c = Config::parse("t.toml", &format!("objective = \"eta_frag\"\n{MINIMAL}")).unwrap();
+    assert_eq!(c.objective_or(None), Objective::EtaFrag);
+    assert_eq!(c.objective_or(Some(Objective::Eta)), Objective::Eta);
+    let c = Config::parse("t.toml", MINIMAL).unwrap();
+    assert_eq!(c.objective_or(None), Objective::Eta);
+    let e = err(&format!("objective = \"rop\"\n{MINIMAL}"));
+    assert!(
+        e.starts_with("t.toml:1: objective = \"rop\": unknown objective"),
+        "{e}"
+    );
+    let e = err(&format!("objective = 1\n{MINIMAL}"));
+    assert!(e.contains("objective = 1: expected"), "{e}");
+}
