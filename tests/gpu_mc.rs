@@ -22,6 +22,7 @@ use sweetspot::engine::gpu::monte_carlo::{self as gmc, N_SLOTS};
 use sweetspot::engine::gpu::{DispatchLimits, GpuEngine, GpuOptions};
 use sweetspot::engine::mc::{McJob, McSummary, MC_BLOCK};
 use sweetspot::engine::Engine;
+use sweetspot::model::Objective;
 use sweetspot::sample::dist::Dist;
 use sweetspot::sample::space::TABLE_K;
 
@@ -185,8 +186,14 @@ fn check_draws(g: &GpuEngine, j: &McJob, first_block: u32, count: u32) {
         for u in space.uncertain.iter().filter(|u| u.slot < TABLE_K) {
             vd[u.slot] = d.slots[u.slot] as f64;
         }
-        let p = space.point(&vd, j.wob);
-        let want = [p.eta, p.kappa, p.lambda, p.energy, p.rop];
+        let p = space.point(&vd, j.wob, j.objective);
+        let want = [
+            j.objective.pick(p.eta, p.eta_frag),
+            p.kappa,
+            p.lambda,
+            p.energy,
+            p.rop,
+        ];
         // ROP = f (E - E_th)^+: its rounding is that of f E, not of the difference.
         let rop_scale =
             p.rop + space.rig(&vd).rop_factor() * vd[sweetspot::sample::space::THRESHOLD];
@@ -309,6 +316,24 @@ fn statistics_agree_with_the_cpu_for_every_law() {
     // Inside the table (between its second and third points), on a point, and clamped.
     for wob in [8e3, 1e4, 1.5e3, 3e4] {
         compare(g, &job(&table_law(), Some(wob), 50 * MC_BLOCK + 1, 3));
+    }
+}
+
+#[test]
+fn half_space_and_eta_frag_agree_with_the_cpu() {
+    // The rock on a half-space (fixed buttons: the effective area folded into the rock-area
+    // slot), its modulus and density uncertain; the objective eta_frag on both twins.
+    let Some(g) = gpu() else { return };
+    let text = all_laws("20e9").replace(
+        "area = { dist = \"uniform\", lo = 5e-2, hi = 1e-1 }\n",
+        "contact = \"half-space\"\nbuttons = 12\nbutton_radius = 3e-2\npoisson = 0.25\n",
+    );
+    assert!(text.contains("half-space"));
+    let c = Config::parse("t.toml", &text).unwrap_or_else(|e| panic!("{e}"));
+    for objective in Objective::ALL {
+        let j = McJob::with_objective(c.space(), 1.2e4, 5, 100 * MC_BLOCK + 3, objective);
+        check_draws(g, &j, 0, 4096);
+        compare(g, &j);
     }
 }
 

@@ -4,7 +4,7 @@
 use sweetspot::config::Config;
 use sweetspot::engine::cpu::monte_carlo;
 use sweetspot::engine::mc::{McJob, McSummary};
-use sweetspot::model::{closed_form, Physical};
+use sweetspot::model::{closed_form, Objective, Physical, RockContact};
 
 const BASE: &str = r#"
 [hammer]
@@ -54,7 +54,7 @@ fn without_distributions_every_statistic_is_the_point_value() {
         bit_area: 4.5e-3,
         rock_modulus: 60e9,
         rock_density: 2650.0,
-        rock_area: 7.5e-2,
+        rock: RockContact::Column { area: 7.5e-2 },
         stiffness: 4e9,
     }
     .scaled();
@@ -93,7 +93,7 @@ fn mean_over_a_uniform_input_converges_to_the_integral() {
             bit_area: 4.5e-3,
             rock_modulus: e_r,
             rock_density: 2650.0,
-            rock_area: 7.5e-2,
+            rock: RockContact::Column { area: 7.5e-2 },
             stiffness: 4e9,
         }
         .scaled();
@@ -389,7 +389,7 @@ fn each_uncertain_input_moves_what_it_enters() {
         let (mut lo, mut hi) = ([f64::INFINITY; 5], [f64::NEG_INFINITY; 5]);
         for i in 0..n {
             space.draw(j.key(), i, 0, &mut v);
-            let p = space.point(&v, j.wob);
+            let p = space.point(&v, j.wob, j.objective);
             for (q, x) in [p.eta, p.kappa, p.lambda, p.energy, p.rop]
                 .into_iter()
                 .enumerate()
@@ -415,5 +415,98 @@ fn each_uncertain_input_moves_what_it_enters() {
             }
             assert!(hi[q] >= lo[q]);
         }
+    }
+}
+
+/// BASE with the rock column replaced by a half-space of 6 buttons of 5 mm, nu = 0.25.
+fn half_space_base() -> String {
+    BASE.replacen(
+        "area = 7.5e-2\n",
+        "contact = \"half-space\"\nbuttons = 6\nbutton_radius = 5e-3\npoisson = 0.25\n",
+        1,
+    )
+}
+
+#[test]
+fn eta_frag_objective_gives_rop_from_eta_frag_by_hand() {
+    // A fixed rig on a half-space (nothing uncertain): kappa and lambda from the literal
+    // definitions (P 7, P 11; Z_r = N Lysmer dashpots, docs/model.md §9.2), eta_frag from the
+    // closed form, then energy = eta_frag m_h V0^2/2 and ROP = 3600 f energy/(SE A_hole) with
+    // the hole the bit's area (docs/model.md §10).
+    let c = Config::parse("t.toml", &half_space_base()).unwrap();
+    let j = McJob::with_objective(c.space(), 8e3, 1, 5000, Objective::EtaFrag);
+    let s = monte_carlo(&j, 0..j.blocks());
+    let rock = RockContact::HalfSpace {
+        buttons: 6.0,
+        button_radius: 5e-3,
+        poisson: 0.25,
+    };
+    let p = Physical {
+        hammer_mass: 12.0,
+        impact_velocity: 9.0,
+        bit_modulus: 210e9,
+        bit_density: 7850.0,
+        bit_area: 4.5e-3,
+        rock_modulus: 60e9,
+        rock_density: 2650.0,
+        rock,
+        stiffness: 4e9, // K_ref at wob_ref = 8e3
+    }
+    .scaled();
+    let case = closed_form(p.kappa, p.lambda);
+    let energy = case.eta_frag * 0.5 * 12.0 * 81.0;
+    let rop = 3600.0 * 25.0 * energy / (2.5e8 * 4.5e-3);
+    let want = [case.eta_frag, p.kappa, p.lambda, energy, rop];
+    assert_eq!(s.n, 5000);
+    for (q, w) in want.into_iter().enumerate() {
+        let st = s.stats(q);
+        assert_eq!(st.std, 0.0, "quantity {q}");
+        assert!((st.mean / w - 1.0).abs() < 1e-12, "quantity {q}: {} vs {w}", st.mean);
+    }
+    // The paper's objective on the same job differs by the radiated part exactly.
+    let eta = monte_carlo(&McJob::new(c.space(), 8e3, 1, 5000), 0..1);
+    let st = eta.stats(0);
+    assert!((st.mean - case.eta).abs() < 1e-12 && case.eta > case.eta_frag + 1e-3);
+}
+
+#[test]
+fn eta_frag_statistics_follow_the_samples_on_every_instruction_set() {
+    // Uncertain rock on a half-space: the block kernel's eta_frag, energy and ROP against the
+    // scalar model sample by sample, and the same bits on every instruction-set path.
+    use sweetspot::engine::cpu::monte_carlo_on;
+    use sweetspot::engine::lanes::Isa;
+    let text = half_space_base()
+        .replace(
+            "modulus = 60e9",
+            "modulus = { dist = \"normal\", mean = 60e9, std = 8e9 }",
+        )
+        .replace(
+            "stiffness_ref = 4e9",
+            "stiffness_ref = { dist = \"uniform\", lo = 3e9, hi = 5e9 }",
+        );
+    let c = Config::parse("t.toml", &text).unwrap();
+    let n = 2 * 4096 + 99;
+    let j = McJob::with_objective(c.space(), 8e3, 9, n, Objective::EtaFrag);
+    let want = monte_carlo_on(Isa::Plain, &j, 0..j.blocks());
+    for isa in Isa::available() {
+        same(&want, &monte_carlo_on(isa, &j, 0..j.blocks()));
+    }
+    let space = &j.space;
+    let mut v = space.base.clone();
+    let mut sums = [0.0; 5];
+    for i in 0..n {
+        space.draw(j.key(), i, 0, &mut v);
+        let p = space.point(&v, j.wob, Objective::EtaFrag);
+        for (s, x) in sums
+            .iter_mut()
+            .zip([p.eta_frag, p.kappa, p.lambda, p.energy, p.rop])
+        {
+            *s += x;
+        }
+    }
+    for (q, s) in sums.iter().enumerate() {
+        let mean = s / n as f64;
+        let got = want.stats(q).mean;
+        assert!((got / mean - 1.0).abs() < 1e-12, "quantity {q}: {got} vs {mean}");
     }
 }

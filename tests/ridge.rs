@@ -55,3 +55,41 @@ fn critical_impedance_ratio_is_one_half() {
     assert!(l6 < 0.5 && l8 < 0.5 && l8 > l6, "{l6} {l8}");
     assert!((l8 - 0.5).abs() < 1e-5, "{l8}");
 }
+
+#[test]
+fn eta_frag_ridge_is_one_over_one_plus_lambda_with_no_critical_ratio() {
+    // docs/model.md §6: eta_frag = g(a)/(1+lambda), a = kappa (1+lambda), g peaks at a = 1, so
+    // kappa* = 1/(1+lambda) and the maximum 4/(e^2 (1+lambda)), interior for every lambda.
+    use sweetspot::analysis::ridge::{ridge_of, KAPPA_RTOL};
+    use sweetspot::engine::Model;
+    use sweetspot::model::objective::eta_frag_optimum;
+    use sweetspot::model::Objective;
+    let rows = ridge_of(
+        &CpuEngine,
+        Axis::new(0.0, 2.0, 41, false),
+        1e-6,
+        1e6,
+        &Model::default(),
+        Objective::EtaFrag,
+    )
+    .unwrap();
+    for r in rows {
+        let (k, m) = eta_frag_optimum(r.lambda);
+        assert!((k - 1.0 / (1.0 + r.lambda)).abs() < 1e-15);
+        assert!(r.interior, "lambda {}", r.lambda);
+        assert!(
+            (r.kappa_opt / k - 1.0).abs() < KAPPA_RTOL,
+            "lambda {}: {} vs {k}",
+            r.lambda,
+            r.kappa_opt
+        );
+        // At a maximum the value is second order in the position's error.
+        assert!(
+            (r.eta_max / m - 1.0).abs() < 1e-12,
+            "lambda {}: {} vs {m}",
+            r.lambda,
+            r.eta_max
+        );
+        assert!(r.eta_max > closed_form(1e6, r.lambda).eta_frag);
+    }
+}
