@@ -461,7 +461,11 @@ fn eta_frag_objective_gives_rop_from_eta_frag_by_hand() {
     for (q, w) in want.into_iter().enumerate() {
         let st = s.stats(q);
         assert_eq!(st.std, 0.0, "quantity {q}");
-        assert!((st.mean / w - 1.0).abs() < 1e-12, "quantity {q}: {} vs {w}", st.mean);
+        assert!(
+            (st.mean / w - 1.0).abs() < 1e-12,
+            "quantity {q}: {} vs {w}",
+            st.mean
+        );
     }
     // The paper's objective on the same job differs by the radiated part exactly.
     let eta = monte_carlo(&McJob::new(c.space(), 8e3, 1, 5000), 0..1);
@@ -507,6 +511,9 @@ fn eta_frag_statistics_follow_the_samples_on_every_instruction_set() {
     for (q, s) in sums.iter().enumerate() {
         let mean = s / n as f64;
         let got = want.stats(q).mean;
-        assert!((got / mean - 1.0).abs() < 1e-12, "quantity {q}: {got} vs {mean}");
+        assert!(
+            (got / mean - 1.0).abs() < 1e-12,
+            "quantity {q}: {got} vs {mean}"
+        );
     }
 }

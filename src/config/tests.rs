@@ -279,7 +279,10 @@ fn transient_only_inputs_parse_but_are_refused_for_the_closed_form() {
 
 /// MINIMAL with the column's `area` replaced by a half-space's keys.
 fn half_space(keys: &str) -> String {
-    edit("area = 6e-3\n", &format!("contact = \"half-space\"\n{keys}"))
+    edit(
+        "area = 6e-3\n",
+        &format!("contact = \"half-space\"\n{keys}"),
+    )
 }
 
 #[test]
@@ -322,7 +325,13 @@ fn column_is_the_default_contact_and_unchanged() {
         crate::model::RockContact::Column { area: 6e-3 }
     );
     // Bit for bit (the unused hole-area slot holds NaN, which `==` would refuse).
-    let bits = |c: &Config| c.space().base.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let bits = |c: &Config| {
+        c.space()
+            .base
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
     assert_eq!(bits(&plain), bits(&explicit));
     assert_eq!(plain.space().base[space::ROCK_AREA], 6e-3);
 }
