@@ -68,13 +68,13 @@ fn eq16_overestimates_lambda_on_the_loading_phase() {
 
 #[test]
 fn table_one_lambdas_under_the_column_and_the_half_space() {
-    // docs/model.md §9.2: bit E 200 GPa, rho 7800, radius 1 cm; button radius 0.3 cm; rock
-    // E 60 GPa, nu 0.2, rho 2707. lambda = Z/Z_r with Z = A sqrt(E rho).
+    // docs/model.md §9.2: bit E 200 GPa, rho 7800, radius 2 cm; button radius 0.6 cm; third
+    // body radius 3 cm; rock E 60 GPa, nu 0.2, rho 2707. lambda = Z/Z_r, Z = A sqrt(E rho).
     let (e, rho) = (200e9f64, 7800.0f64);
     let (er, nu, rr) = (60e9f64, 0.2f64, 2707.0f64);
     let pi = std::f64::consts::PI;
     let area = |r: f64| pi * r * r;
-    let z_bit = area(0.01) * (e * rho).sqrt();
+    let z_bit = area(0.02) * (e * rho).sqrt();
     let column = |r: f64| z_bit / RockContact::Column { area: area(r) }.impedance(er, rr);
     let half_space = |a: f64| {
         let contact = RockContact::HalfSpace {
@@ -86,32 +86,32 @@ fn table_one_lambdas_under_the_column_and_the_half_space() {
     };
     // Column: lambda = (A/A_r) sqrt(E rho/(E_r rho_r)).
     let per_area = (e * rho / (er * rr)).sqrt();
-    for r in [0.01, 0.003, 0.015] {
-        let expected = (0.01 / r) * (0.01 / r) * per_area;
+    for r in [0.02, 0.006, 0.03] {
+        let expected = (0.02 / r) * (0.02 / r) * per_area;
         assert!((column(r) - expected).abs() <= 1e-12 * expected, "column r {r}");
     }
     // Half-space: Z_r = C = 3.4 a^2 sqrt(G rho_r)/(1 - nu), G = E_r/(2 (1 + nu)).
     let g = er / (2.0 * (1.0 + nu));
-    for a in [0.003, 0.015, 0.01] {
+    for a in [0.006, 0.03, 0.02] {
         let c = 3.4 * a * a * (g * rr).sqrt() / (1.0 - nu);
         let expected = z_bit / c;
         assert!((half_space(a) - expected).abs() <= 1e-12 * expected, "half-space a {a}");
     }
-    // Reading W as a radius instead of a diameter doubles every length: lambda unchanged.
-    let doubled = {
-        let z2 = area(0.02) * (e * rho).sqrt();
+    // Reading W as a diameter instead of a radius halves every length: lambda unchanged.
+    let halved = {
+        let z = area(0.01) * (e * rho).sqrt();
         let contact = RockContact::HalfSpace {
             buttons: 1.0,
-            button_radius: 0.006,
+            button_radius: 0.003,
             poisson: nu,
         };
-        z2 / contact.impedance(er, rr)
+        z / contact.impedance(er, rr)
     };
-    assert!((doubled - half_space(0.003)).abs() <= 1e-12 * doubled);
+    assert!((halved - half_space(0.006)).abs() <= 1e-12 * halved);
     // The section's conclusion: no mapping comes near the paper's lambda < 0.1.
-    let smallest = [column(0.01), column(0.003), column(0.015)]
+    let smallest = [column(0.02), column(0.006), column(0.03)]
         .into_iter()
-        .chain([half_space(0.003), half_space(0.015), half_space(0.01)])
+        .chain([half_space(0.006), half_space(0.03), half_space(0.02)])
         .fold(f64::INFINITY, f64::min);
     assert!(smallest > 1.0, "smallest lambda {smallest}");
 }
