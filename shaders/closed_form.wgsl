@@ -1,4 +1,4 @@
-// The closed form of MODEL.md §3-4 (rigid hammer, gamma = inf) in f32, one case per
+// The closed form of docs/model.md §4-5 (rigid hammer, gamma = inf) in f32, one case per
 // invocation. CPU twin: engine::cpu::closed_form (model::closed_form, f64), same algorithm:
 // peak time, peak force, and the factored loading-phase integral without 1/(a-1).
 //
@@ -52,7 +52,7 @@ fn closed_form(kappa: f32, lambda: f32) -> ClosedForm {
     // x = exp(-tau_p); |f_tmax| = 2 x/(1+lambda) (P 12).
     let x = exp(-c.tau_p);
     c.ft_max = 2.0 * x / one_l;
-    // Fragmentation: f_tmax^2/(2 kappa) over the incident energy 1/2 (MODEL.md §4).
+    // Fragmentation: f_tmax^2/(2 kappa) over the incident energy 1/2 (docs/model.md §5).
     c.eta_frag = c.ft_max * c.ft_max / kappa;
     // I1 = 2 kappa/((1+lambda)(a+1)) (1 - x^2 (1 + (3 + 1/a)/a)), the factored loading
     // phase (model/closed_form.rs). Its bracket cancels for a -> 0 and a -> inf, but there

@@ -1,4 +1,4 @@
-// The misfit kernel (issue 7, MODEL.md §7) in f32, one (kappa, lambda) case of a grid per
+// The misfit kernel (docs/model.md §12) in f32, one (kappa, lambda) case of a grid per
 // invocation. CPU twin: engine::misfit::misfit_case, same algorithm: run the time-stepped
 // solver (solver.wgsl) over a uniform record of nodes k h driven by the measured incident
 // wave, and at every node k of the compared range [lo, hi) add (f_r,model - y_s[k])^2 to the

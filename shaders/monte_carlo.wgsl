@@ -1,6 +1,6 @@
-// Monte Carlo over the uncertain inputs of a drilling configuration at one WOB (MODEL.md §6),
+// Monte Carlo over the uncertain inputs of a drilling configuration at one WOB (docs/model.md §10, §11),
 // generated, evaluated and reduced on the device. Compiled as common.wgsl, closed_form.wgsl
-// (for `closed_form`, MODEL.md §3-4) and this file (src/engine/gpu/pipelines.rs); only this
+// (for `closed_form`, docs/model.md §4-5) and this file (src/engine/gpu/pipelines.rs); only this
 // file's entry points are used, so closed_form.wgsl's bindings 0..2 stay unbound.
 // CPU twin: engine::cpu::monte_carlo / mc_block (f64), same algorithm:
 //

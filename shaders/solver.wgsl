@@ -1,4 +1,4 @@
-// The time-stepped solver of MODEL.md §2-4 in f32, shared by the kernels that run it
+// The time-stepped solver of docs/model.md §7 in f32, shared by the kernels that run it
 // (transient.wgsl, misfit.wgsl; each module is common.wgsl + solver.wgsl + the kernel,
 // src/engine/gpu/pipelines.rs). CPU twin: model::transient::Solver. The algorithm, the loop
 // budget per step and the precision are described at the top of transient.wgsl. The kernel

@@ -1,4 +1,4 @@
-// The time-stepped solver of MODEL.md §2-4 (one pass, any piecewise-linear incident wave,
+// The time-stepped solver of docs/model.md §7 (one pass, any piecewise-linear incident wave,
 // the full interface law) in f32, one case per invocation. CPU twin: engine::cpu::transient
 // (model::transient::Solver, f64), same algorithm line for line: the exponential integrator
 // with phi functions on each smooth sub-step, the regime switches located inside the step

@@ -1,4 +1,4 @@
-//! sweetspot: stress-wave energy transfer in percussive drilling (MODEL.md), evaluated over
+//! sweetspot: stress-wave energy transfer in percussive drilling (docs/model.md), evaluated over
 //! millions of cases on the CPU (rayon) or a GPU (wgpu).
 
 pub mod analysis;

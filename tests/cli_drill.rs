@@ -225,7 +225,7 @@ fn sobol_names_each_uncertain_input() {
     let j = json_of(&out.get_output().stdout);
     let inputs = j["inputs"].as_array().unwrap();
     assert_eq!(inputs.len(), 4);
-    // eta does not depend on the impact velocity or the specific energy (MODEL.md: the linear
+    // eta does not depend on the impact velocity or the specific energy (docs/model.md §1: the linear
     // model is scale-invariant in amplitude; SE only enters the ROP): total index exactly 0.
     for i in inputs {
         let k = i["key"].as_str().unwrap();

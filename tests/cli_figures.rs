@@ -209,7 +209,7 @@ fn curve_writes_figure_data_and_optima() {
     assert_eq!(stdout.lines().count(), 1, "one JSON object");
     let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let c0 = &j["curves"][0]["optimum"];
-    // lambda = 0: the optimum is kappa = 1, eta = 4 e^-2 (MODEL.md §4).
+    // lambda = 0: the optimum is kappa = 1, eta = 4 e^-2 (docs/model.md §5).
     assert!((c0["kappa"].as_f64().unwrap() - 1.0).abs() < 1e-5);
     assert!((c0["value"].as_f64().unwrap() - 4.0 * (-2.0f64).exp()).abs() < 1e-9);
     assert!(
@@ -287,7 +287,7 @@ fn paper_writes_figures_and_a_report_whose_links_resolve() {
             "report.html shows {f}"
         );
     }
-    // Every claim of MODEL.md §4 is a row, and each holds.
+    // Every claim of docs/model.md §5 is a row, and each holds.
     assert_eq!(
         md.matches("| yes |").count(),
         j["claims"].as_array().unwrap().len()

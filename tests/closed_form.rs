@@ -1,5 +1,5 @@
 //! The closed form against results derived by hand and an independent quadrature of its
-//! waveforms (MODEL.md §3-4). No number here was copied from the program's output.
+//! waveforms (docs/model.md §4-5). No number here was copied from the program's output.
 
 use sweetspot::model::closed_form::{
     closed_form, eta_stiff_limit, loading_force, peak_time, transmitted_force,
@@ -45,7 +45,7 @@ fn first_pass(kappa: f64, lambda: f64, f: &dyn Fn(f64) -> f64) -> f64 {
 
 /// Energies of the first pass from the waveforms alone:
 /// (int f_i^2, int f_r^2, W = int -f_t v_1, int f_t^2), with f_i = -exp(-tau),
-/// f_r = f_t - f_i and v_1 = f_t - 2 f_i (d'Alembert, MODEL.md §3).
+/// f_r = f_t - f_i and v_1 = f_t - 2 f_i (d'Alembert, docs/model.md §3).
 fn energies(kappa: f64, lambda: f64) -> (f64, f64, f64, f64) {
     let fi = |t: f64| -(-t).exp();
     let ft = |t: f64| transmitted_force(kappa, lambda, t);
@@ -105,9 +105,9 @@ fn energy_balance_from_quadrature() {
     for (k, l) in CASES {
         let c = closed_form(k, l);
         let (e_i, e_r, w, e_t) = energies(k, l);
-        // The incident wave carries the hammer's energy 1/2 (MODEL.md §2).
+        // The incident wave carries the hammer's energy 1/2 (docs/model.md §2).
         assert!((e_i - 0.5).abs() < 1e-11, "e_i = {e_i}");
-        // int f_i^2 = int f_r^2 + W (MODEL.md §4).
+        // int f_i^2 = int f_r^2 + W (docs/model.md §5).
         assert!(
             (e_i - e_r - w).abs() < 1e-10,
             "k={k} l={l}: {e_i} vs {e_r} + {w}"

@@ -511,7 +511,7 @@ fn validation_errors_are_errors() {
         Quantity::Eta,
     );
     let eta = gpu.evaluate(&b).unwrap()[0] as f64;
-    // eta(kappa = 1, lambda = 0) = 4 e^-2 (MODEL.md §4).
+    // eta(kappa = 1, lambda = 0) = 4 e^-2 (docs/model.md §5).
     assert!((eta - 4.0 * (-2f64).exp()).abs() < 1e-6, "{eta}");
 }
 

@@ -10,7 +10,7 @@ use sweetspot::sample::Axis;
 /// (step 0.01 T*), 2% noise (relative to the incident peak) on both waves.
 ///
 /// Why this pulse: while loading, f_t = -(2A/(1+lambda)) (1 - e^(-a tau)) with
-/// a = kappa (1+lambda) (MODEL.md §3 with f_i = -A constant), so the reflected wave shows both
+/// a = kappa (1+lambda) (docs/model.md §3 with f_i = -A constant), so the reflected wave shows both
 /// the rate a and the limit 2A/(1+lambda), and kappa and lambda separate. The sharp front
 /// resolves the rise time 1/a >= 1/15 T* with at least 6 samples at kappa = 10; the plateau
 /// lasts a D >= 1.5 rise times at kappa = 0.1, so the limit is approached there too. (With
@@ -55,7 +55,7 @@ fn options() -> FitOptions {
 fn recovers_kappa_and_lambda_within_3_percent_under_2_percent_noise() {
     // Tolerances: kappa within 3%; lambda within 3% where lambda > 0. At lambda = 0 a relative
     // error means nothing; the model depends on lambda only through 1 + lambda (a = kappa
-    // (1+lambda), g = 2 f_i/(1+lambda), MODEL.md §3), so an error d lambda disturbs the waves
+    // (1+lambda), g = 2 f_i/(1+lambda), docs/model.md §3), so an error d lambda disturbs the waves
     // as much at lambda = 0 as at lambda = 0.5, and the absolute demand made at the top of the
     // tested range, 3% of 0.5 = 0.015, is the consistent one there.
     let h = 20.0 / 1999.0;

@@ -7,7 +7,7 @@ use sweetspot::sample::Axis;
 
 #[test]
 fn lambda_zero_optimum_is_kappa_one() {
-    // lambda = 0: eta = 4 exp(-2 ln(k)/(k-1))/k; d ln(eta)/d ln(k) = 0 at k = 1 (MODEL.md §4).
+    // lambda = 0: eta = 4 exp(-2 ln(k)/(k-1))/k; d ln(eta)/d ln(k) = 0 at k = 1 (docs/model.md §5).
     let rows = ridge(&CpuEngine, Axis::new(0.0, 0.0, 1, false), 1e-6, 1e6).unwrap();
     assert!(rows[0].interior);
     assert!(

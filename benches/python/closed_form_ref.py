@@ -1,4 +1,4 @@
-"""The closed-form eta map of MODEL.md §3-4 in NumPy and in Numba: the same factored formula
+"""The closed-form eta map of docs/model.md §4-5 in NumPy and in Numba: the same factored formula
 as sweetspot's engine (one ln and one exp per case, e^{-a tau_p} = e^{-tau_p}/a), in f64.
 
     a = kappa (1 + lambda), tau_p = ln(a)/(a - 1), x = exp(-tau_p)

@@ -3,7 +3,7 @@
 The same per-sample work as engine::mc_block: four uncertain inputs drawn by inversion
 (impact velocity and rock modulus normal truncated above 0, rock density triangular, specific
 energy lognormal; Acklam's inverse normal), the groups kappa and lambda (P 11), the closed-form
-eta (MODEL.md §4), energy and ROP, then per block of 4096 samples the shifted sums and squares
+eta (docs/model.md §5), energy and ROP, then per block of 4096 samples the shifted sums and squares
 of the five quantities, their extremes and a 1000-bin eta histogram over [0, 1], merged at the
 end. Not the same random numbers: the four uniforms of sample i are a SplitMix64 hash of
 (seed, i, input) instead of Philox4x32-10 (cheaper, so the comparison favours this twin), and

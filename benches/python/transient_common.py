@@ -32,7 +32,7 @@ def grid(m):
 
 
 def closed_form_eta(kappa, lam):
-    """MODEL.md §4, for the check of both twins."""
+    """docs/model.md §5, for the check of both twins."""
     a = kappa * (1.0 + lam)
     d = a - 1.0
     tau_p = np.where(np.abs(d) < 1e-4, 1.0 - d * (0.5 - d * (1.0 / 3.0 - d * 0.25)),

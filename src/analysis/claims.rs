@@ -1,4 +1,4 @@
-//! The claims of MODEL.md §4, each computed from the engine's own numbers (and, where a claim
+//! The claims of docs/model.md §5, each computed from the engine's own numbers (and, where a claim
 //! is about the model's integrals, by quadrature of the force history of src/model), with
 //! the criterion that decides whether it holds.
 
@@ -8,7 +8,7 @@ use crate::sample::Axis;
 
 use super::{lambda_critical, ridge, RidgeRow};
 
-/// One claim: what MODEL.md says, what the numbers give, and whether they agree.
+/// One claim: what docs/model.md says, what the numbers give, and whether they agree.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Claim {
     pub id: &'static str,

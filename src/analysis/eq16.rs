@@ -1,6 +1,6 @@
-//! The paper's estimate of the impedance ratio from measured waves (MODEL.md §7, the paper's
+//! The paper's estimate of the impedance ratio from measured waves (docs/model.md §12, the paper's
 //! 4.1): with a stiff interface the transmitted force follows `f_t = 2 f_i/(1+lambda)`
-//! (MODEL.md §3), so `f_r = f_t - f_i = f_i (1-lambda)/(1+lambda)` and
+//! (docs/model.md §3), so `f_r = f_t - f_i = f_i (1-lambda)/(1+lambda)` and
 //!
 //! `lambda = (f_i - f_r)/(f_i + f_r)`
 //!

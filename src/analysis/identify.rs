@@ -1,4 +1,4 @@
-//! Model-based identification of the interface (MODEL.md §7, issue 7): the kappa and lambda
+//! Model-based identification of the interface (docs/model.md §12): the kappa and lambda
 //! (and gamma) whose model reflected wave, driven by the measured incident wave through the
 //! time-stepped solver, best matches the measured reflected wave in the least-squares sense,
 //!

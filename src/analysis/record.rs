@@ -1,6 +1,6 @@
 //! A measured wave record: incident and reflected force at the same section of the bit, the
-//! reflected one already shifted to the interface (MODEL.md §7). Read from a CSV with the
-//! header `t,f_i,f_r`, made dimensionless with T* and F* (MODEL.md §1), and prepared for the
+//! reflected one already shifted to the interface (docs/model.md §12). Read from a CSV with the
+//! header `t,f_i,f_r`, made dimensionless with T* and F* (docs/model.md §1), and prepared for the
 //! fit: baseline removal, a time window, a uniform time step.
 
 use std::path::Path;

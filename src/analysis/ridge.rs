@@ -1,5 +1,5 @@
 //! The optimum ridge kappa*(lambda) of eta, and the critical impedance ratio above which eta
-//! has no interior maximum in kappa (MODEL.md §4).
+//! has no interior maximum in kappa (docs/model.md §5).
 //!
 //! A coarse log scan in kappa runs on the engine; each row is then refined in f64 on the model
 //! by golden-section search in ln(kappa) on the bracket around the scan's maximum.

@@ -1,4 +1,4 @@
-//! The WOB sweet spot: the weight on bit that maximises the ROP proxy (MODEL.md §6), found by an
+//! The WOB sweet spot: the weight on bit that maximises the ROP proxy (docs/model.md §10), found by an
 //! optimiser rather than read off the user's grid: a scan of `SCAN_POINTS` points spaced evenly
 //! in ln(WOB) brackets the maximum, then golden-section search in ln(WOB) refines it to
 //! `WOB_RTOL`.

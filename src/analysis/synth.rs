@@ -58,7 +58,7 @@ pub fn synth(spec: &SynthSpec) -> (Record, Record) {
     let n = spec.samples.max(2);
     let h = spec.duration / (n - 1) as f64;
     let t: Vec<f64> = (0..n).map(|k| -spec.pre + k as f64 * h).collect();
-    // The normalised profile (MODEL.md §2), read at the samples; zero before it arrives.
+    // The normalised profile (docs/model.md §2), read at the samples; zero before it arrives.
     let table = spec.pulse.incident(Steps::default());
     let fi: Vec<f64> = t
         .iter()

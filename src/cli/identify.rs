@@ -1,5 +1,5 @@
 //! `sweetspot identify`: kappa, lambda (and gamma) of the interface from measured incident and
-//! reflected waves (MODEL.md §7, issue 7).
+//! reflected waves (docs/model.md §12).
 
 // Index loops over nodes, cases and shifts, as the WGSL twin writes them.
 #![allow(clippy::needless_range_loop)]

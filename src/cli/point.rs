@@ -135,7 +135,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         )
         .into());
     }
-    // tau_b = 2 L_b/(c T*) (MODEL.md §5).
+    // tau_b = 2 L_b/(c T*) (docs/model.md §8).
     let tau_b = match (args.bit_length_m, scaled) {
         (Some(l), Some(s)) => Some(2.0 * l / (s.bar_speed * s.time_scale)),
         _ => None,

@@ -16,10 +16,11 @@ pub struct RidgeArgs {
     /// Lambda values LO:HI:N[:log].
     #[arg(long, allow_hyphen_values = true, value_parser = non_negative_axis, default_value = "0:1:21")]
     pub lambda: Axis,
-    /// Upper end of the kappa search; an optimum that runs into it is not interior.
+    /// Upper end of the kappa search, between 10 and 1e8; an optimum that runs into it is not
+    /// interior, and the critical ratio found approaches 1/2 as it grows (docs/model.md §5).
     #[arg(long, allow_hyphen_values = true, value_parser = positive, default_value = "1e6")]
     pub kappa_max: f64,
-    /// Lower end of the kappa search.
+    /// Lower end of the kappa search, below --kappa-max / 10.
     #[arg(long, allow_hyphen_values = true, value_parser = positive, default_value = "1e-6")]
     pub kappa_min: f64,
     /// Engine for the coarse scan: auto takes a discrete or integrated GPU when there is one,

@@ -439,7 +439,7 @@ impl Config {
 
     /// The one place that decides whether the closed form (rigid hammer `exp` pulse, one pass,
     /// gamma = inf) can evaluate this configuration. Inputs that need the transient solver
-    /// (MODEL.md §3 gamma, §5 bit length, §2 other pulses) are refused here, naming the key.
+    /// (docs/model.md §3 gamma, §8 bit length, §2 other pulses) are refused here, naming the key.
     pub fn closed_form_only(&self) -> Result<(), InputError> {
         let refuse = |key: &str, line: usize, value: String, what: &str| {
             Err(InputError::new(
@@ -565,7 +565,7 @@ fn plain_number(
 /// A numeric leaf: a number in `bound`, or a distribution table (truncated to `bound`).
 fn number_leaf(ctx: &Ctx, key: &str, node: &Node, bound: Bound) -> Result<Param, InputError> {
     let line = ctx.line(node.span.start);
-    // gamma -> inf is the paper's case (MODEL.md §3): TOML's `inf` is accepted there.
+    // gamma -> inf is the paper's case (docs/model.md §3): TOML's `inf` is accepted there.
     let allow_inf = bound == Bound::AT_LEAST_ONE;
     let value = match &node.kind {
         Kind::Int(_) | Kind::Float(_) => Value::Fixed(plain_number(ctx, key, node, Some(bound), allow_inf)?),
@@ -720,7 +720,7 @@ fn table_points(ctx: &Ctx, node: &Node) -> Result<(Vec<f64>, Vec<Param>), InputE
                 return Err(ctx.bad(
                     &format!("{rk}[1]"),
                     &pair[1],
-                    format!("K must not decrease with WOB (MODEL.md §6; previous point: {prev})"),
+                    format!("K must not decrease with WOB (docs/model.md §10; previous point: {prev})"),
                 ));
             }
         }

@@ -53,7 +53,7 @@ fn examples_parse_and_evaluate_with_the_closed_form() {
 
 #[test]
 fn paper_example_reproduces_the_papers_scales() {
-    // The paper's FE study has T* = 2e-5 s and F* = 2e5 N (MODEL.md §2, texp).
+    // The paper's FE study has T* = 2e-5 s and F* = 2e5 N (docs/model.md §2, texp).
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper_fe.toml");
     let c = Config::load("--config", &path).unwrap();
     let s = c.space();

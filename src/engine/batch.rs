@@ -4,7 +4,7 @@ use crate::error::InputError;
 use crate::model::ClosedForm;
 use crate::sample::Axis;
 
-/// An output of the closed form (MODEL.md §3-4).
+/// An output of the closed form (docs/model.md §4-5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 #[value(rename_all = "snake_case")]
@@ -227,7 +227,7 @@ pub enum SolverChoice {
     Auto,
 }
 
-/// The bit, for multiple reflections (MODEL.md §5).
+/// The bit, for multiple reflections (docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bit {
     /// Round trip `tau_b = 2 L_b/(c T*)`.
@@ -299,7 +299,7 @@ impl Model {
             return Err(InputError::new(
                 "--pulse",
                 self.pulse.spec(),
-                "multiple reflections model the rigid hammer at the top of the bit (MODEL.md §5): use --pulse exp with --bit-length/--passes",
+                "multiple reflections model the rigid hammer at the top of the bit (docs/model.md §8): use --pulse exp with --bit-length/--passes",
             ));
         }
         Ok(())
@@ -308,9 +308,9 @@ impl Model {
     /// One line for metadata and logs.
     pub fn describe(&self) -> String {
         let solver = if self.uses_closed_form() {
-            "closed form (MODEL.md §3-4)"
+            "closed form (docs/model.md §4)"
         } else {
-            "time-stepped solver (MODEL.md §2-5)"
+            "time-stepped solver (docs/model.md §7)"
         };
         let pulse = match &self.pulse_axis {
             Some(a) => format!(

@@ -1,5 +1,5 @@
 //! The closed form of model::closed_form, written for the CPU's vector lanes: the same
-//! factored formula (MODEL.md §3-4), with ln and exp as branch-free polynomials and the
+//! factored formula (docs/model.md §4-5), with ln and exp as branch-free polynomials and the
 //! four reciprocals the formula needs taken from one division, so that the compiler turns
 //! a row of cases into AVX2/AVX-512 code. Accuracy: a few ulps of f64 before the result is
 //! rounded to f32 (tests/lanes.rs compares it with model::closed_form over the whole range).

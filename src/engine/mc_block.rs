@@ -319,7 +319,7 @@ impl RigColumns<'_> {
 }
 
 /// The groups (P 11), impact energy and ROP factor per sample from the columns (Rig's
-/// formulas, MODEL.md §6), each part per sample only where it varies.
+/// formulas, docs/model.md §9.1), each part per sample only where it varies.
 #[inline(always)]
 fn groups(job: &McJob, n: usize, w: &mut Worker) {
     use crate::model::Rig;

@@ -1,6 +1,6 @@
 //! The `misfit` kernel: for every (kappa, lambda) case of a grid, the squared misfit between
 //! the model's reflected wave, driven by a measured incident wave, and the measured reflected
-//! wave (issue 7, MODEL.md §7), minimised over a set of candidate time shifts of the latter.
+//! wave (docs/model.md §12), minimised over a set of candidate time shifts of the latter.
 //!
 //! The record is uniform: node `k` sits at `tau_k = k h`, the incident force is linear between
 //! nodes (the time-stepped solver of model::transient is exact for such a wave). Per case the
@@ -71,7 +71,7 @@ pub struct Stepper {
     pub solver: Solver,
     law: Law,
     h: f64,
-    /// `2/(1+lambda)`: `g = c f_i` (MODEL.md §3).
+    /// `2/(1+lambda)`: `g = c f_i` (docs/model.md §3).
     c: f64,
     /// Loading, `z = kappa (1+lambda) h`: `z phi_1`, `h z phi_2`, `phi_0`, `h phi_1`.
     zp1: f64,
@@ -125,7 +125,7 @@ impl Stepper {
                 }
             }
             Regime::Locked => {
-                // gamma = inf below the maximum penetration: f_t = g (MODEL.md §3) while g is
+                // gamma = inf below the maximum penetration: f_t = g (docs/model.md §3) while g is
                 // compressive and above the virgin curve; g is linear, so both ends inside
                 // means the whole step is.
                 let virgin = -law.kappa * st.p_max;
@@ -278,7 +278,7 @@ impl Lanes {
                 & !near(f1, g0 + g1 * h);
             let f_load = f1.min(0.0);
             let pm_load = pm.max(-f_load / self.kappa[j]);
-            // Locked, gamma = inf (MODEL.md §3): f_t = g while g stays in (virgin, 0).
+            // Locked, gamma = inf (docs/model.md §3): f_t = g while g stays in (virgin, 0).
             let virgin = -self.kappa[j] * pm;
             let ok_lock = (reg == LOCKED)
                 & (g0 < 0.0)

@@ -9,7 +9,7 @@
 //! - locked (gamma = inf after the peak): `Solver::step`'s own fast path (g strictly inside
 //!   (virgin, 0) over the whole step), as a tight loop while every case is locked;
 //! - loading with the peak not inside the step: the exponential-integrator step over the
-//!   whole step with the cached phis (MODEL.md §3, transient.rs module doc). The peak lies
+//!   whole step with the cached phis (docs/model.md §7, transient.rs module doc). The peak lies
 //!   inside iff `g - f` changes sign on the step (it is monotone there), so a step whose end
 //!   value is below zero by more than rounding has none; the rest go to `Solver::step`;
 //! - elastic (finite gamma) with no interior extremum (`-a D0/g1 <= 0`) and an end force

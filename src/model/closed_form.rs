@@ -1,4 +1,4 @@
-//! Rigid hammer (`f_i = -exp(-tau)`), gamma = inf: the closed form of MODEL.md §3-4.
+//! Rigid hammer (`f_i = -exp(-tau)`), gamma = inf: the closed form of docs/model.md §4-5.
 //!
 //! The textbook loading-phase integral `I1 = C^2 [..]` with `C = 2 kappa/(a-1)` cancels to
 //! O((a-1)^2) inside its bracket. Using `exp(-a tau_p) = exp(-tau_p)/a` (from
@@ -8,7 +8,7 @@
 //!
 //! which has no 1/(a-1) left anywhere: one ln and one exp per case, sound at a = 1.
 
-/// Every output of the closed form for one case (dimensionless, MODEL.md §1).
+/// Every output of the closed form for one case (dimensionless, docs/model.md §1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedForm {
     /// Peak time `tau_p = ln(a)/(a-1)` (P 12).
@@ -61,7 +61,7 @@ pub fn transmitted_force(kappa: f64, lambda: f64, tau: f64) -> f64 {
     }
 }
 
-/// The closed form for one case (MODEL.md §3-4). `kappa > 0`, `lambda >= 0`.
+/// The closed form for one case (docs/model.md §4-5). `kappa > 0`, `lambda >= 0`.
 pub fn closed_form(kappa: f64, lambda: f64) -> ClosedForm {
     let a = kappa * (1.0 + lambda);
     let tau_p = peak_time(a);

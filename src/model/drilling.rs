@@ -1,4 +1,4 @@
-//! From a drilling rig to the model's numbers and back (MODEL.md §6): the stiffness law
+//! From a drilling rig to the model's numbers and back (docs/model.md §9.1, §10): the stiffness law
 //! K(WOB), the groups kappa and lambda, the energy per blow and the ROP proxy.
 
 use super::Physical;
@@ -99,7 +99,7 @@ impl Rig {
         0.5 * self.hammer_mass * self.impact_velocity * self.impact_velocity
     }
 
-    /// The ROP proxy in m/h for transmission efficiency `eta` (MODEL.md §6):
+    /// The ROP proxy in m/h for transmission efficiency `eta` (docs/model.md §10):
     /// `ROP = f_imp (eta E_impact - E_threshold)^+ / (SE A_hole)`, times 3600 s/h.
     /// The threshold is subtracted (a blow below it breaks nothing, and the proxy stays
     /// continuous in eta so that the sweet spot is a smooth maximum).
@@ -127,7 +127,7 @@ pub fn rop_from_energy(energy: f64, threshold: f64, factor: f64) -> f64 {
 
 impl Rig {}
 
-/// K(WOB): increasing in WOB (MODEL.md §6).
+/// K(WOB): increasing in WOB (docs/model.md §10).
 #[derive(Debug, Clone, PartialEq)]
 pub enum StiffnessLaw {
     /// `K = stiffness_ref (wob/wob_ref)^exponent`.

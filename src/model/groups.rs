@@ -1,4 +1,4 @@
-//! From physical (SI) inputs to the dimensionless groups and scales (MODEL.md §1, §6).
+//! From physical (SI) inputs to the dimensionless groups and scales (docs/model.md §1, §9.1).
 
 /// A drilling case in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,7 +43,7 @@ pub struct Scaled {
 }
 
 impl Physical {
-    /// The groups and scales of MODEL.md §1. Inputs must be positive and finite
+    /// The groups and scales of docs/model.md §1, §9.1. Inputs must be positive and finite
     /// (checked where they are parsed).
     pub fn scaled(&self) -> Scaled {
         let c = (self.bit_modulus / self.bit_density).sqrt();

@@ -1,9 +1,9 @@
-//! The bit-rock interface law (MODEL.md §3): loading slope kappa on the virgin curve,
+//! The bit-rock interface law (docs/model.md §3): loading slope kappa on the virgin curve,
 //! unloading and reloading slope gamma*kappa below the maximum penetration, no tension.
 //!
 //! Penetration `p = u_1 - u_2 >= 0` (bit end into the rock surface), force `f_t <= 0`
 //! (compression negative). With `g = 2 f_i/(1+lambda)` the penetration rate is
-//! `dp/dtau = v_1 - v_2 = (1+lambda)(f_t - g)` (MODEL.md §3: `v_1 = f_t - 2 f_i`,
+//! `dp/dtau = v_1 - v_2 = (1+lambda)(f_t - g)` (docs/model.md §3: `v_1 = f_t - 2 f_i`,
 //! `v_2 = -lambda f_t`). The four regimes:
 //! - `Loading` (virgin curve, `p = p_max` growing): `f_t = -kappa p`, so
 //!   `df_t/dtau = kappa (2 f_i - (1+lambda) f_t)` (P 9, P 27); it ends when `f_t = g`.
@@ -11,14 +11,14 @@
 //!   permanent penetration `p_res = p_max (1 - 1/gamma)`; the same equation with
 //!   `gamma kappa`; it ends when `f_t` reaches 0 (separation) or the virgin curve
 //!   `-kappa p_max` (loading again).
-//! - `Locked` (gamma = inf): `p = p_max`, `f_t = g` (MODEL.md §3); it ends when `g` turns
+//! - `Locked` (gamma = inf): `p = p_max`, `f_t = g` (docs/model.md §3); it ends when `g` turns
 //!   tensile or reaches the virgin curve.
 //! - `Separated`: `f_t = 0`, `dp/dtau = -2 f_i`; contact again when `p` returns to `p_res`.
 //!
 //! Energy: the work on the interface `int -f_t dp` equals the state function
 //! `kappa p_max^2 (1 - 1/gamma)/2 + f_t^2/(2 gamma kappa)`: the virgin work up to `p_max`,
 //! less what the elastic line returns from `-kappa p_max` to `f_t`. The first term is
-//! dissipated (the loop area, fragmentation: `f_tmax^2/(2 kappa)` for gamma = inf, MODEL.md §4),
+//! dissipated (the loop area, fragmentation: `f_tmax^2/(2 kappa)` for gamma = inf, docs/model.md §5),
 //! the second is stored and given back on unloading.
 
 /// The interface and rock of one case.

@@ -1,4 +1,4 @@
-//! The physics of MODEL.md in f64: pure functions, no I/O, no GPU.
+//! The physics of docs/model.md in f64: pure functions, no I/O, no GPU.
 //! Every other path (the GPU shaders, the f32 kernels) is checked against this module.
 
 pub mod closed_form;

@@ -1,4 +1,4 @@
-//! Impact profiles: the incident wave `f_i(tau)` at the bit-rock interface (MODEL.md §2).
+//! Impact profiles: the incident wave `f_i(tau)` at the bit-rock interface (docs/model.md §2).
 //!
 //! Every profile becomes an [`Incident`]: a table of nodes `(tau_k, f_k)`, the incident force
 //! being linear between nodes (equal times mark a jump) and zero after the last node. The
@@ -6,7 +6,7 @@
 //! linear interpolation of a smooth profile between its nodes; the automatic node placement
 //! controls exactly that defect.
 //!
-//! Normalisation (MODEL.md §2): `exp` (the rigid hammer) and `stepped:r` (an elastic hammer of
+//! Normalisation (docs/model.md §2): `exp` (the rigid hammer) and `stepped:r` (an elastic hammer of
 //! the bit's material) come from hammer models, whose impact energy is 1/2 in units of
 //! `m_h V0^2`: `exp` carries all of it, `stepped:r` with `r < 1` only `2r/(1+r)^2` (the rest
 //! stays with the hammer). Every other shape is scaled to incident energy 1/2. The scaling is
@@ -31,7 +31,7 @@ const MAX_STEPS_OF_STEPPED: usize = 100_000;
 /// Fewest samples a measured wave must have.
 pub const MIN_SAMPLES: usize = 3;
 
-/// The shape of an impact profile (MODEL.md §2).
+/// The shape of an impact profile (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Pulse {
     /// `-exp(-tau)`: the rigid hammer (the paper's case, P 6, P 8).
@@ -220,13 +220,13 @@ impl Pulse {
     /// The incident energy after normalisation, in units of `m_h V0^2` (impact energy 1/2).
     pub fn target_energy(&self) -> f64 {
         match *self {
-            // First step only: duration 2/r, amplitude r/(1+r): 2r/(1+r)^2 (MODEL.md §2).
+            // First step only: duration 2/r, amplitude r/(1+r): 2r/(1+r)^2 (docs/model.md §2).
             Pulse::Stepped { ratio } if ratio < 1.0 => 2.0 * ratio / ((1.0 + ratio).powi(2)),
             _ => 0.5,
         }
     }
 
-    /// The piecewise-constant levels of `stepped:r` (MODEL.md §2): duration `2/r` each, the
+    /// The piecewise-constant levels of `stepped:r` (docs/model.md §2): duration `2/r` each, the
     /// first of amplitude `r/(1+r)`, each later one times `R = (r-1)/(r+1)` while `R > 0`.
     /// Cut where the energy left is below 1e-30 of the total.
     fn stepped_levels(ratio: f64) -> Vec<f64> {

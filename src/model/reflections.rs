@@ -1,4 +1,4 @@
-//! Beyond the first pass (MODEL.md §5): the rigid hammer, the bit as a delay line of round
+//! Beyond the first pass (docs/model.md §8): the rigid hammer, the bit as a delay line of round
 //! trip `tau_b`, and the bit-rock interface with its memory, stepped together.
 //!
 //! Time is counted at the interface: the hammer's down-going wave `f_d` reaches the

@@ -1,4 +1,4 @@
-//! The time-stepped solver of MODEL.md §3-4 for any incident wave and interface law.
+//! The time-stepped solver of docs/model.md §7 for any incident wave and interface law.
 //!
 //! The incident force is linear between the nodes of an [`Incident`]. On a sub-step of length
 //! `L` where the interface is in a smooth regime, the force obeys
@@ -165,7 +165,7 @@ impl Tally {
         self.i_ii - 2.0 * self.i_ti + self.i_tt
     }
 
-    /// `int lambda f_t^2`: radiated into the rock (MODEL.md §4).
+    /// `int lambda f_t^2`: radiated into the rock (docs/model.md §5).
     pub fn radiated(&self, law: &Law) -> f64 {
         law.lambda * self.i_tt
     }
@@ -256,7 +256,7 @@ impl Solver {
 
     /// As [`Solver::step`], calling `jump(s, before, after)` where `f_t` jumps inside the
     /// step, `s` into it: only rigid unloading does that, when the separated interface meets
-    /// the rock again and the force takes the value `g` at once (MODEL.md §3). The caller
+    /// the rock again and the force takes the value `g` at once (docs/model.md §3). The caller
     /// that stores `f_r` as nodes (model::reflections) makes the jump a node.
     #[inline(always)]
     pub fn step_noting(
@@ -624,7 +624,7 @@ pub(crate) fn finish(mut sv: Solver, law: &Law, inc: &Incident) -> Transient {
     }
 }
 
-/// The reflected wave `f_r(tau)` at the nodes of `inc` (for identification, issue 7).
+/// The reflected wave `f_r(tau)` at the nodes of `inc` (for identification, docs/model.md §12).
 pub fn reflected_wave(law: &Law, inc: &Incident) -> Vec<f64> {
     let mut out = vec![0.0; inc.t.len()];
     transient(law, inc, Some(&mut out));
