@@ -21,9 +21,9 @@
 # 5. Monte Carlo: tests/gpu_mc.rs on the device (same draws as the CPU, statistics within f32
 #    rounding, chunking invariance), the `bench` mc row at MC_N samples and `mc` as a user
 #    runs it.
-# Targets: closed-form kernel >= 1e10 cases/s and map 4096 x 4096 to PNG < 0.5 s (issue 3);
-# transient kernel (rigid hammer, gamma = inf) >= 1e12 case-steps/s (issue 4); Monte Carlo
-# 1e9 samples < 0.5 s (issue 6; bench mc row, generation and reduction included).
+# Targets: closed-form kernel >= 1e10 cases/s and map 4096 x 4096 to PNG < 0.5 s;
+# transient kernel (rigid hammer, gamma = inf) >= 1e12 case-steps/s; Monte Carlo
+# 1e9 samples < 0.5 s (bench mc row, generation and reduction included).
 # Everything goes to OUT_DIR (default $OUT, else ./gpu-device-out); exit 1 if a target fails.
 set -uo pipefail
 cd "$(dirname "$0")/.."

@@ -1,4 +1,4 @@
-//! Identification benchmark (issue 7): one full fit (brute force over 1024 x 1024 candidates
+//! Identification benchmark (docs/model.md §12): one full fit (brute force over 1024 x 1024 candidates
 //! on the CPU engine + refinement) from a 2000-sample synthetic record with 2% noise.
 //! Run: cargo bench --bench identify. Prints the best of 3 after a warm-up, per record.
 

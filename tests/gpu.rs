@@ -223,7 +223,7 @@ fn worst(cases: &[CasePoint], q: Quantity, got: &[f32]) -> (f64, CasePoint) {
     w
 }
 
-/// Target of issue 3: relative error <= 1e-4 on eta and ft_max against the f64 twin.
+/// The f32 kernels' accuracy target: relative error <= 1e-4 on eta and ft_max against the f64 twin.
 const RTOL: f64 = 1e-4;
 
 #[test]
@@ -568,7 +568,7 @@ fn device_loss_is_an_error() {
     assert!(t.elapsed().as_secs() < 20, "took {:?}", t.elapsed());
 }
 
-/// The issue's size: a 16384 x 16384 map (268 million cases, 1 GiB of f32, eight times
+/// A large map: 16384 x 16384 (268 million cases, 1 GiB of f32, eight times
 /// lavapipe's 128 MiB binding limit) through the chunked dispatch and the tiled render.
 /// Rows spread over the grid are checked against the CPU twin. About a minute on lavapipe
 /// with two cores, so run on demand: `cargo test --release --test gpu -- --ignored`.

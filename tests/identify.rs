@@ -1,4 +1,4 @@
-//! Identification recovers the interface from synthetic measured waves (issue 7).
+//! Identification recovers the interface from synthetic measured waves (docs/model.md §12).
 
 use sweetspot::analysis::identify::{fit, FitOptions, TRIM_LEVEL};
 use sweetspot::analysis::synth::{synth, SynthSpec};
@@ -134,7 +134,7 @@ fn intervals_are_calibrated_when_only_the_reflected_wave_is_noisy() {
     // covariance assumes: white residuals of variance s^2) the 95% intervals must cover the
     // truth at 4 standard deviations; a wrong curvature or residual variance fails this.
     // (Noise on the incident wave also drives the model; the intervals do not account for it
-    // and come out narrower than the scatter: see the report of issue 7.)
+    // and come out narrower than the scatter.)
     use sweetspot::analysis::synth::SplitMix64;
     let h = 20.0 / 1999.0;
     for (seed, &(kappa, lambda)) in [(0.2, 0.3), (1.0, 0.1), (5.0, 0.4)].iter().enumerate() {

@@ -68,7 +68,7 @@ def main():
     # End to end at 2048 x 2048.
     e2e = {}
     with tempfile.TemporaryDirectory() as d:
-        # The command as a user types it (annotated figure, --backend auto), and
+        # The README's map command as a user types it (annotated figure, --backend auto), and
         # --bare: the plain grid image, as imsave writes it.
         cmd = [args.bin, "map", "--kappa", "1e-2:1e2:2048:log", "--lambda", "0:1:2048",
                "--data", os.path.join(d, "m.npy"), "-o", os.path.join(d, "m.png")]

@@ -1,4 +1,4 @@
-//! Synthetic measured waves (issue 7): the model's reflected wave for a known interface, with
+//! Synthetic measured waves (docs/model.md §12): the model's reflected wave for a known interface, with
 //! seeded Gaussian noise on both channels, for tests and demonstrations of `identify`.
 //!
 //! The record is sampled uniformly, `n` samples over `[-pre, duration - pre]` (the pulse

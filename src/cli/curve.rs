@@ -61,7 +61,7 @@ pub struct CurveArgs {
 
 /// One curve to draw: its label and the cases along kappa.
 ///
-/// Impact profiles (issue 4's `--pulse`) add specs here: one per (profile, lambda), with the
+/// Impact profiles (`--pulse`) add specs here: one per (profile, lambda), with the
 /// profile carried in the cases once the engine's batch takes one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurveSpec {
