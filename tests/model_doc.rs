@@ -12,8 +12,16 @@ fn eta_at_lambda_zero_is_symmetric_under_kappa_to_one_over_kappa() {
     // ln(kappa); tau_p(1/kappa) = kappa tau_p(kappa) (docs/model.md §5).
     for kappa in [1e-3, 0.05, 0.25, 0.7, 0.999, 1.3, 4.0, 37.0, 1e4] {
         let (a, b) = (closed_form(kappa, 0.0), closed_form(1.0 / kappa, 0.0));
-        assert!((a.eta - b.eta).abs() <= 1e-13, "kappa {kappa}: {} {}", a.eta, b.eta);
-        assert!((b.tau_p - kappa * a.tau_p).abs() <= 1e-12 * b.tau_p, "kappa {kappa}");
+        assert!(
+            (a.eta - b.eta).abs() <= 1e-13,
+            "kappa {kappa}: {} {}",
+            a.eta,
+            b.eta
+        );
+        assert!(
+            (b.tau_p - kappa * a.tau_p).abs() <= 1e-12 * b.tau_p,
+            "kappa {kappa}"
+        );
         let direct = 4.0 * kappa.powf(-(kappa + 1.0) / (kappa - 1.0));
         assert!((a.eta - direct).abs() <= 1e-12, "kappa {kappa}");
     }
@@ -31,7 +39,11 @@ fn stiff_interface_expansion_has_the_derived_first_order_term() {
         };
         for a in [1e3f64, 1e5] {
             let bound = 8.0 * a.ln().powi(2) / a;
-            assert!(gap(a) <= bound, "lambda {lambda} a {a}: {} > {bound}", gap(a));
+            assert!(
+                gap(a) <= bound,
+                "lambda {lambda} a {a}: {} > {bound}",
+                gap(a)
+            );
         }
         // The sign that decides the optimum: above the limit for lambda < 1/2, below above it.
         let e = closed_form(1e5, lambda).eta - eta_stiff_limit(lambda);
@@ -56,11 +68,17 @@ fn eq16_overestimates_lambda_on_the_loading_phase() {
             let est = 2.0 * fi / ft - 1.0;
             let e = (-(a - 1.0) * tau).exp();
             let bias = (a * e - 1.0) / (kappa * (1.0 - e));
-            assert!((est - (lambda + bias)).abs() <= 1e-9 * (1.0 + est.abs()), "{kappa} {tau}");
+            assert!(
+                (est - (lambda + bias)).abs() <= 1e-9 * (1.0 + est.abs()),
+                "{kappa} {tau}"
+            );
             if j < 20 {
                 assert!(est > lambda, "kappa {kappa} tau {tau}: {est} <= {lambda}");
             } else {
-                assert!((est - lambda).abs() <= 1e-9, "at the peak: {est} vs {lambda}");
+                assert!(
+                    (est - lambda).abs() <= 1e-9,
+                    "at the peak: {est} vs {lambda}"
+                );
             }
         }
     }
@@ -88,14 +106,20 @@ fn table_one_lambdas_under_the_column_and_the_half_space() {
     let per_area = (e * rho / (er * rr)).sqrt();
     for r in [0.02, 0.006, 0.03] {
         let expected = (0.02 / r) * (0.02 / r) * per_area;
-        assert!((column(r) - expected).abs() <= 1e-12 * expected, "column r {r}");
+        assert!(
+            (column(r) - expected).abs() <= 1e-12 * expected,
+            "column r {r}"
+        );
     }
     // Half-space: Z_r = C = 3.4 a^2 sqrt(G rho_r)/(1 - nu), G = E_r/(2 (1 + nu)).
     let g = er / (2.0 * (1.0 + nu));
     for a in [0.006, 0.03, 0.02] {
         let c = 3.4 * a * a * (g * rr).sqrt() / (1.0 - nu);
         let expected = z_bit / c;
-        assert!((half_space(a) - expected).abs() <= 1e-12 * expected, "half-space a {a}");
+        assert!(
+            (half_space(a) - expected).abs() <= 1e-12 * expected,
+            "half-space a {a}"
+        );
     }
     // Reading W as a diameter instead of a radius halves every length: lambda unchanged.
     let halved = {

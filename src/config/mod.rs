@@ -720,7 +720,9 @@ fn table_points(ctx: &Ctx, node: &Node) -> Result<(Vec<f64>, Vec<Param>), InputE
                 return Err(ctx.bad(
                     &format!("{rk}[1]"),
                     &pair[1],
-                    format!("K must not decrease with WOB (docs/model.md §10; previous point: {prev})"),
+                    format!(
+                        "K must not decrease with WOB (docs/model.md §10; previous point: {prev})"
+                    ),
                 ));
             }
         }
