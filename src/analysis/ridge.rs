@@ -1,5 +1,5 @@
 //! The optimum ridge kappa*(lambda) of eta (or of eta_frag, docs/model.md §6), and the critical
-//! impedance ratio above which eta has no interior maximum in kappa (docs/model.md §4; eta_frag
+//! impedance ratio above which eta has no interior maximum in kappa (docs/model.md §5; eta_frag
 //! has none: its maximum is interior for every lambda).
 //!
 //! A coarse log scan in kappa runs on the engine; each row is then refined in f64 on the model

@@ -1,4 +1,4 @@
-//! From a drilling rig to the model's numbers and back (MODEL.md §6): the stiffness law
+//! From a drilling rig to the model's numbers and back (docs/model.md §9.1, §10): the stiffness law
 //! K(WOB), the groups kappa and lambda, the energy per blow and the ROP proxy.
 
 use super::{Objective, Physical};
@@ -128,7 +128,7 @@ pub fn rop_from_energy(energy: f64, threshold: f64, factor: f64) -> f64 {
     factor * (energy - threshold).max(0.0)
 }
 
-/// K(WOB): increasing in WOB (MODEL.md §6).
+/// K(WOB): increasing in WOB (docs/model.md §10).
 #[derive(Debug, Clone, PartialEq)]
 pub enum StiffnessLaw {
     /// `K = stiffness_ref (wob/wob_ref)^exponent`.

@@ -1,4 +1,5 @@
-//! From physical (SI) inputs to the dimensionless groups and scales (docs/model.md §1, §9).
+//! From physical (SI) inputs to the dimensionless groups and scales (docs/model.md §1, §9.1,
+//! §9.2).
 
 use super::rock::RockContact;
 
@@ -45,7 +46,7 @@ pub struct Scaled {
 }
 
 impl Physical {
-    /// The groups and scales of MODEL.md §1. Inputs must be positive and finite
+    /// The groups and scales of docs/model.md §1, §9.1. Inputs must be positive and finite
     /// (checked where they are parsed).
     pub fn scaled(&self) -> Scaled {
         let c = (self.bit_modulus / self.bit_density).sqrt();
