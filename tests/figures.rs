@@ -629,6 +629,7 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
                 kappa: 0.0,
                 lambda: 0.0,
                 eta: 0.0,
+                eta_frag: 0.0,
                 energy: 0.0,
                 rop: 11.0 * (w / 16e3) / (1.0 + (w / 16e3).powi(2)) * 2.0,
             })
