@@ -10,6 +10,7 @@ use super::args::{non_negative_axis, positive_axis, warn_range, KAPPA_RANGE, LAM
 use super::mapfig::{self, MapStyle};
 use super::model_args::ModelArgs;
 use super::progress::{allowed, Progress};
+use crate::engine::tile::{self, MapInputs, MapTile};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
 use crate::render::{self, output, Colormap};
 use crate::sample::Axis;
@@ -184,7 +185,8 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         }
         output::write_npy(d, &values, &[nl, nk])?;
         let meta = output::sibling(d, "json");
-        output::write_json(&meta, &metadata(&args, &batch, &engine.describe(), &stats))?;
+        let describe = engine.describe();
+        output::write_json(&meta, &MapMeta::of(&args, &batch, &describe).json(&stats))?;
         Ok(Some(meta))
     };
     let (image, data) = rayon::join(write_image, write_data);
@@ -256,30 +258,61 @@ impl Stats {
     }
 }
 
-fn metadata(args: &MapArgs, batch: &Batch, engine: &str, stats: &Stats) -> serde_json::Value {
-    let (rows, row_axis) = match &batch.model.pulse_axis {
-        Some(a) => (
-            batch.model.pulse.parameter_name().unwrap_or("parameter"),
-            *a,
-        ),
-        None => ("lambda", args.lambda),
-    };
-    json!({
-        "program": concat!("sweetspot ", env!("CARGO_PKG_VERSION")),
-        "quantity": args.quantity.name(),
-        "dtype": "float32",
-        "shape": [row_axis.n, args.kappa.n],
-        "layout": format!("row-major: row i is {rows}[i], column j is kappa[j]"),
-        "kappa": args.kappa,
-        "rows": rows,
-        rows: row_axis,
-        "lambda": if batch.model.pulse_axis.is_some() { json!(batch.model.lambda) } else { json!(args.lambda) },
-        "axis_rule": "linear: lo + (hi - lo) i/(n - 1); log: exp(ln lo + (ln hi - ln lo) i/(n - 1))",
-        "model": batch.model.describe(),
-        "engine": engine,
-        "min": stats.min,
-        "max": stats.max,
-    })
+/// What a map's metadata (FILE.json beside FILE.npy) says besides its min and max.
+pub(crate) struct MapMeta<'a> {
+    pub(crate) quantity: Quantity,
+    pub(crate) kappa: Axis,
+    /// The name of the rows ("lambda", or the swept pulse parameter) and their axis.
+    pub(crate) rows: &'a str,
+    pub(crate) row_axis: Axis,
+    /// The lambda axis, or the one lambda of a pulse sweep.
+    pub(crate) lambda: serde_json::Value,
+    pub(crate) model: String,
+    pub(crate) engine: &'a str,
+}
+
+impl MapMeta<'_> {
+    fn of<'a>(args: &MapArgs, batch: &'a Batch, engine: &'a str) -> MapMeta<'a> {
+        let (rows, row_axis) = match &batch.model.pulse_axis {
+            Some(a) => (
+                batch.model.pulse.parameter_name().unwrap_or("parameter"),
+                *a,
+            ),
+            None => ("lambda", args.lambda),
+        };
+        MapMeta {
+            quantity: args.quantity,
+            kappa: args.kappa,
+            rows,
+            row_axis,
+            lambda: if batch.model.pulse_axis.is_some() {
+                json!(batch.model.lambda)
+            } else {
+                json!(args.lambda)
+            },
+            model: batch.model.describe(),
+            engine,
+        }
+    }
+
+    pub(crate) fn json(&self, stats: &Stats) -> serde_json::Value {
+        json!({
+            "program": concat!("sweetspot ", env!("CARGO_PKG_VERSION")),
+            "quantity": self.quantity.name(),
+            "dtype": "float32",
+            "shape": [self.row_axis.n, self.kappa.n],
+            "layout": format!("row-major: row i is {}[i], column j is kappa[j]", self.rows),
+            "kappa": self.kappa,
+            "rows": self.rows,
+            self.rows: self.row_axis,
+            "lambda": self.lambda,
+            "axis_rule": "linear: lo + (hi - lo) i/(n - 1); log: exp(ln lo + (ln hi - ln lo) i/(n - 1))",
+            "model": self.model,
+            "engine": self.engine,
+            "min": stats.min,
+            "max": stats.max,
+        })
+    }
 }
 
 fn write_csv(
@@ -309,14 +342,6 @@ fn write_csv(
     })
 }
 
-/// The kind tag of a map tile's metadata.
-pub const TILE_KIND: &str = "sweetspot-map-tile";
-
-/// Rows of shard `i` (1-based) of `count` over `rows` lambda rows.
-pub fn shard_rows(rows: u64, i: u64, count: u64) -> std::ops::Range<u64> {
-    rows * (i - 1) / count..rows * i / count
-}
-
 /// One shard of a map: the lambda rows of the shard, evaluated at the full axes' points (so every
 /// value is bit-identical to the unsharded map's), written as an npy tile with its metadata.
 fn run_shard(
@@ -342,7 +367,7 @@ fn run_shard(
         .into());
     }
     let (nk, nl) = (args.kappa.n as u64, args.lambda.n as u64);
-    let rows = shard_rows(nl, shard.index, shard.count);
+    let rows = tile::shard_rows(nl, shard.index, shard.count);
     let cases = (rows.end - rows.start).saturating_mul(nk);
     check_host_memory(
         &format!("shard {}/{} of {nl} x {nk} cases", shard.index, shard.count),
@@ -361,16 +386,22 @@ fn run_shard(
         Some(what) => engine::select::cpu_only_work(args.backend, what, !args.json),
     };
     let engine = engine::select_with(backend, args.adapter.as_deref(), !args.json)?;
+    let inputs = MapInputs::new(args.quantity, args.kappa, args.lambda, &model);
     let batch = Batch::list(list, args.quantity).with_model(model);
     let values = engine.evaluate(&batch)?;
+    let tile = MapTile::new(
+        inputs,
+        [shard.index, shard.count],
+        &batch.model.describe(),
+        &engine.describe(),
+        &values,
+    );
     output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
-    let stats = Stats::of(&values);
-    let mut meta = metadata(&args, &batch, &engine.describe(), &stats);
-    meta["kind"] = json!(TILE_KIND);
-    meta["shard"] = json!([shard.index, shard.count]);
-    meta["row_range"] = json!([rows.start, rows.end]);
     let meta_path = output::sibling(&data, "json");
-    output::write_json(&meta_path, &meta)?;
+    output::write_json(
+        &meta_path,
+        &serde_json::to_value(&tile).expect("plain data"),
+    )?;
     if args.json {
         println!(
             "{}",

@@ -9,7 +9,7 @@ use serde_json::{json, Value as Json};
 use super::args::{count, positive, shard, Shard};
 use crate::analysis::stats::{sketch_value, Histogram};
 use crate::config::Config;
-use crate::engine::mc::{McJob, McSummary, MC_QUANTITIES};
+use crate::engine::mc::{McJob, McShard, McSummary, MC_QUANTITIES};
 use crate::engine::{self, Backend};
 use crate::render::plot::{auto_range, line_plot_with, plot_left, Bars, Layers, LinePlot};
 use crate::render::plot::{Mark, PlotAxis};
@@ -56,9 +56,6 @@ pub struct McArgs {
     #[arg(long)]
     pub json: bool,
 }
-
-/// The kind tag of a shard summary file.
-pub const SHARD_KIND: &str = "sweetspot-mc-shard";
 
 pub fn run(args: McArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
@@ -124,7 +121,14 @@ pub fn run(args: McArgs) -> crate::Result<()> {
         if o.extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"))
         {
-            output::write_json(o, &shard_file(&job, &meta, shard, blocks, &summary))?;
+            let part = McShard::new(
+                &job,
+                &config.file,
+                [shard.index, shard.count],
+                blocks,
+                &summary,
+            );
+            output::write_json(o, &serde_json::to_value(&part).expect("plain data"))?;
         } else {
             write_histograms(o, &summary, &meta)?;
         }
@@ -208,45 +212,6 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
     if let Some(p) = written {
         println!("wrote {}", p.display());
     }
-}
-
-/// A configuration fingerprint: FNV-1a of everything that defines the samples.
-pub fn fingerprint(job: &McJob) -> String {
-    let text = format!(
-        "{:?}|{:?}|{}|{}",
-        job.space,
-        job.wob.to_bits(),
-        job.seed,
-        job.n
-    );
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
-
-fn shard_file(
-    job: &McJob,
-    meta: &Meta,
-    shard: Shard,
-    blocks: std::ops::Range<u64>,
-    s: &McSummary,
-) -> Json {
-    json!({
-        "kind": SHARD_KIND,
-        "version": 1,
-        "fingerprint": fingerprint(job),
-        "config": meta.file,
-        "uncertain": meta.keys,
-        "seed": meta.seed,
-        "n": meta.n,
-        "wob": meta.wob,
-        "shard": [shard.index, shard.count],
-        "blocks": [blocks.start, blocks.end],
-        "summary": s.to_parts(),
-    })
 }
 
 /// Linear bins over [lo, hi] filled from the sketch's buckets. Each bucket's count is spread

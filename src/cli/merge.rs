@@ -5,11 +5,14 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use serde_json::{json, Value as Json};
+use serde_json::json;
 
-use super::map::{Stats, TILE_KIND};
-use super::mc::{self, Meta, SHARD_KIND};
-use crate::engine::mc::{McSummary, SummaryParts};
+use super::map::{MapMeta, Stats};
+use super::mc::{self, Meta};
+use crate::engine::check_host_memory;
+use crate::engine::mc::{merge_shards, McShard};
+use crate::engine::shard::MergeError;
+use crate::engine::tile::{check_tiles, MapTile};
 use crate::render::{self, output, ColorScale, Colormap};
 use crate::InputError;
 
@@ -37,111 +40,62 @@ fn bad(path: &Path, reason: impl Into<String>) -> InputError {
     InputError::new("merge", path.display(), reason)
 }
 
-fn read_json(path: &Path) -> Result<Json, InputError> {
+/// A part's metadata, read through its type.
+fn read_part<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T, InputError> {
     let text =
         std::fs::read_to_string(path).map_err(|e| bad(path, format!("cannot be read ({e})")))?;
-    serde_json::from_str(&text).map_err(|e| bad(path, format!("is not JSON ({e})")))
+    serde_json::from_str(&text).map_err(|e| bad(path, format!("is not {what} ({e})")))
 }
 
-/// Checks that the parts are shards 1..N of one run, each once; returns N.
-fn check_cover(parts: &[(PathBuf, Json)]) -> Result<u64, InputError> {
-    let count = parts[0].1["shard"][1].as_u64().unwrap_or(0);
-    let mut seen = vec![false; count as usize];
-    for (p, j) in parts {
-        let (i, n) = (
-            j["shard"][0].as_u64().unwrap_or(0),
-            j["shard"][1].as_u64().unwrap_or(0),
-        );
-        if n != count || i == 0 || i > n {
-            return Err(bad(
-                p,
-                format!("is shard {i}/{n}, the first part is of {count}"),
-            ));
-        }
-        if std::mem::replace(&mut seen[i as usize - 1], true) {
-            return Err(bad(p, format!("shard {i}/{n} is given twice")));
-        }
+/// A merge error as an input error naming the file at fault (or how many files were given).
+fn refuse(files: &[PathBuf], e: MergeError) -> InputError {
+    match e.part {
+        Some(p) => bad(&files[p], e.reason),
+        None => InputError::new("merge", format!("{} files", files.len()), e.reason),
     }
-    if let Some(m) = seen.iter().position(|s| !s) {
-        return Err(InputError::new(
-            "merge",
-            format!("{} files", parts.len()),
-            format!("shard {}/{count} is missing", m + 1),
-        ));
-    }
-    Ok(count)
 }
 
 pub fn run(args: MergeArgs) -> crate::Result<()> {
-    let first = &args.files[0];
-    let is_tile = first
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
-    let mut parts = Vec::new();
-    for f in &args.files {
-        let meta = if is_tile {
-            output::sibling(f, "json")
-        } else {
-            f.clone()
-        };
-        let j = read_json(&meta)?;
-        let want = if is_tile { TILE_KIND } else { SHARD_KIND };
-        if j["kind"] != want {
-            return Err(bad(
-                &meta,
-                format!("is not a {want} file (all parts must be of one kind)"),
-            )
-            .into());
-        }
-        parts.push((f.clone(), j));
+    let is_tile = |f: &PathBuf| f.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+    let tiles = is_tile(&args.files[0]);
+    if let Some(f) = args.files.iter().find(|f| is_tile(f) != tiles) {
+        return Err(bad(
+            f,
+            "is of another kind than the first part (give only mc summaries or only map tiles)",
+        )
+        .into());
     }
-    check_cover(&parts)?;
-    if is_tile {
-        merge_tiles(&args, parts)
+    if tiles {
+        merge_tiles(&args)
     } else {
-        merge_mc(&args, parts)
+        merge_mc(&args)
     }
 }
 
-fn merge_mc(args: &MergeArgs, parts: Vec<(PathBuf, Json)>) -> crate::Result<()> {
+fn merge_mc(args: &MergeArgs) -> crate::Result<()> {
     if let Some(o) = &args.output {
         output::check_output("--output", o, &["png", "svg", "json"])?;
     }
-    let head = &parts[0].1;
-    let mut total: Option<McSummary> = None;
-    for (p, j) in &parts {
-        if j["fingerprint"] != head["fingerprint"] {
-            return Err(bad(
-                p,
-                "comes from another run (configuration, WOB, seed or -n differ)",
-            )
-            .into());
-        }
-        let sp: SummaryParts = serde_json::from_value(j["summary"].clone())
-            .map_err(|e| bad(p, format!("has a damaged summary ({e})")))?;
-        let s = McSummary::from_parts(&sp).ok_or_else(|| bad(p, "has a damaged summary"))?;
-        match &mut total {
-            None => total = Some(s),
-            Some(t) => t.merge(&s),
-        }
-    }
-    let total = total.expect("at least one part");
+    let shards = args
+        .files
+        .iter()
+        .map(|f| read_part::<McShard>(f, "an mc shard"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let total = merge_shards(&shards).map_err(|e| refuse(&args.files, e))?;
+    let head = &shards[0];
     let meta = Meta {
-        file: head["config"].as_str().unwrap_or("").to_string(),
-        keys: serde_json::from_value(head["uncertain"].clone()).unwrap_or_default(),
-        seed: head["seed"].as_u64().unwrap_or(0),
-        n: head["n"].as_u64().unwrap_or(0),
-        wob: head["wob"].as_f64().unwrap_or(f64::NAN),
+        file: head.config.clone(),
+        keys: head.uncertain.clone(),
+        seed: head.inputs.seed,
+        n: head.inputs.n,
+        wob: head.inputs.wob,
     };
     if let Some(o) = &args.output {
         if o.extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"))
         {
-            let mut whole = head.clone();
-            whole["shard"] = json!([1, 1]);
-            whole["blocks"] = json!([0, meta.n.div_ceil(crate::engine::mc::MC_BLOCK)]);
-            whole["summary"] = serde_json::to_value(total.to_parts()).expect("serialisable");
-            output::write_json(o, &whole)?;
+            let whole = McShard::whole(head, &total);
+            output::write_json(o, &serde_json::to_value(&whole).expect("plain data"))?;
         } else {
             mc::write_histograms(o, &total, &meta)?;
         }
@@ -150,69 +104,61 @@ fn merge_mc(args: &MergeArgs, parts: Vec<(PathBuf, Json)>) -> crate::Result<()> 
     Ok(())
 }
 
-fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Result<()> {
+/// A tile's array: its shape and values (float32).
+fn read_tile_values(p: &Path) -> Result<(Vec<u64>, Vec<f32>), InputError> {
+    let file = std::fs::File::open(p).map_err(|e| bad(p, format!("cannot be read ({e})")))?;
+    let npy = npyz::NpyFile::new(std::io::BufReader::new(file))
+        .map_err(|e| bad(p, format!("is not an npy file ({e})")))?;
+    let shape = npy.shape().to_vec();
+    let values = npy
+        .into_vec::<f32>()
+        .map_err(|e| bad(p, format!("is not an npy array of float32 ({e})")))?;
+    Ok((shape, values))
+}
+
+fn merge_tiles(args: &MergeArgs) -> crate::Result<()> {
     if let Some(o) = &args.output {
         output::check_output("--output", o, &["png"])?;
     }
     if let Some(d) = &args.data {
         output::check_output("--data", d, &["npy"])?;
     }
-    parts.sort_by_key(|(_, j)| j["shard"][0].as_u64());
-    let head = parts[0].1.clone();
-    let (nl, nk) = (
-        head["shape"][0].as_u64().unwrap_or(0),
-        head["shape"][1].as_u64().unwrap_or(0),
-    );
+    let metas: Vec<PathBuf> = args
+        .files
+        .iter()
+        .map(|f| output::sibling(f, "json"))
+        .collect();
+    let tiles = metas
+        .iter()
+        .map(|m| read_part::<MapTile>(m, "the metadata of a map tile"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let order = check_tiles(&tiles).map_err(|e| refuse(&metas, e))?;
+    let head = &tiles[order[0]];
+    let (ka, la) = (head.inputs.kappa, head.inputs.lambda);
+    let (nl, nk) = (la.n as u64, ka.n as u64);
+    check_host_memory(
+        &format!("the merged map of {nl} x {nk} cases"),
+        nl.saturating_mul(nk).saturating_mul(8),
+    )?;
     let mut values: Vec<f32> = Vec::new();
-    for (p, j) in &parts {
-        for k in ["kappa", "lambda", "quantity", "shape"] {
-            if j[k] != head[k] {
-                return Err(bad(p, format!("belongs to another map ({k} differs)")).into());
-            }
-        }
-        let rows = (
-            j["row_range"][0].as_u64().unwrap_or(0),
-            j["row_range"][1].as_u64().unwrap_or(0),
-        );
-        if rows.0 != values.len() as u64 / nk.max(1) {
-            return Err(bad(p, "its rows do not follow the previous tile's").into());
-        }
-        let file = std::fs::File::open(p).map_err(|e| bad(p, format!("cannot be read ({e})")))?;
-        let npy = npyz::NpyFile::new(std::io::BufReader::new(file))
-            .map_err(|e| bad(p, format!("is not an npy file ({e})")))?;
-        if npy.shape() != [rows.1 - rows.0, nk] {
-            return Err(bad(
-                p,
-                format!(
-                    "has shape {:?}, its metadata says {:?}",
-                    npy.shape(),
-                    [rows.1 - rows.0, nk]
-                ),
-            )
-            .into());
-        }
-        values.extend(
-            npy.into_vec::<f32>()
-                .map_err(|e| bad(p, format!("cannot be read ({e})")))?,
-        );
-    }
-    if values.len() as u64 != nl * nk {
-        return Err(InputError::new(
-            "merge",
-            format!("{} tiles", parts.len()),
-            "the tiles do not cover the map",
-        )
-        .into());
+    for &p in &order {
+        let (shape, v) = read_tile_values(&args.files[p])?;
+        tiles[p]
+            .verify_values(&shape, &v)
+            .map_err(|e| bad(&args.files[p], e))?;
+        values.extend(v);
     }
     let stats = Stats::of(&values);
-    let mut meta = head.clone();
-    if let Some(m) = meta.as_object_mut() {
-        for k in ["kind", "shard", "row_range"] {
-            m.remove(k);
-        }
+    let meta = MapMeta {
+        quantity: head.inputs.quantity,
+        kappa: ka,
+        rows: "lambda",
+        row_axis: la,
+        lambda: serde_json::json!(la),
+        model: head.model.clone(),
+        engine: &head.engine,
     }
-    meta["min"] = json!(stats.min);
-    meta["max"] = json!(stats.max);
+    .json(&stats);
     if let Some(o) = &args.output {
         let lut = args.colormap.lut();
         let px = render::heatmap(
@@ -231,16 +177,6 @@ fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Resu
         output::write_json(&m, &meta)?;
         meta_path = Some(m);
     }
-    let axis = |k: &str| -> crate::sample::Axis {
-        let a = &head[k];
-        crate::sample::Axis::new(
-            a["lo"].as_f64().unwrap_or(0.0),
-            a["hi"].as_f64().unwrap_or(0.0),
-            a["n"].as_u64().unwrap_or(1) as usize,
-            a["log"].as_bool().unwrap_or(false),
-        )
-    };
-    let (ka, la) = (axis("kappa"), axis("lambda"));
     let (k_at, l_at) = (
         ka.value(stats.argmax % nk as usize),
         la.value(stats.argmax / nk as usize),
@@ -248,10 +184,10 @@ fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Resu
     if args.json {
         println!(
             "{}",
-            json!({"image": args.output, "data": args.data, "metadata": meta_path, "shape": [nl, nk], "quantity": head["quantity"], "min": stats.min, "max": stats.max, "argmax": {"kappa": k_at, "lambda": l_at}, "tiles": parts.len()})
+            json!({"image": args.output, "data": args.data, "metadata": meta_path, "shape": [nl, nk], "quantity": head.inputs.quantity.name(), "min": stats.min, "max": stats.max, "argmax": {"kappa": k_at, "lambda": l_at}, "tiles": tiles.len()})
         );
     } else {
-        println!("merged {} tiles into {nl} x {nk}: min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}", parts.len(), stats.min, stats.max);
+        println!("merged {} tiles into {nl} x {nk}: min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}", tiles.len(), stats.min, stats.max);
         for p in [&args.output, &args.data, &meta_path].into_iter().flatten() {
             println!("wrote {}", p.display());
         }

@@ -5,7 +5,9 @@ use crate::model::ClosedForm;
 use crate::sample::Axis;
 
 /// An output of the closed form (MODEL.md §3-4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 #[value(rename_all = "snake_case")]
 pub enum Quantity {
@@ -228,7 +230,7 @@ pub enum SolverChoice {
 }
 
 /// The bit, for multiple reflections (MODEL.md §5).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Bit {
     /// Round trip `tau_b = 2 L_b/(c T*)`.
     pub tau_b: f64,
@@ -239,7 +241,7 @@ pub struct Bit {
 
 /// What the cases are evaluated with: the impact profile, the interface law, the solver.
 /// The default is the paper's model (rigid hammer, gamma = inf, one pass, closed form).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Model {
     pub pulse: crate::model::Pulse,
     /// When set, the grid's rows are this sweep of the pulse parameter (its `lambda` axis

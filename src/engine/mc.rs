@@ -148,6 +148,35 @@ impl McSummary {
         self.eta_hist.merge(&o.eta_hist);
     }
 
+    /// `merge` that refuses (naming the counter) when a count would overflow u64; `self` is
+    /// unchanged then.
+    pub fn checked_merge(&mut self, o: &McSummary) -> Result<(), &'static str> {
+        fn add(a: &[u64], b: &[u64]) -> Option<Vec<u64>> {
+            a.iter().zip(b).map(|(x, y)| x.checked_add(*y)).collect()
+        }
+        let n = self.n.checked_add(o.n).ok_or("the sample count")?;
+        let nonfinite = self
+            .nonfinite
+            .checked_add(o.nonfinite)
+            .ok_or("the non-finite count")?;
+        let hist = add(&self.eta_hist.counts, &o.eta_hist.counts).ok_or("the eta histogram")?;
+        let mut sketches = Vec::with_capacity(self.quantities.len());
+        for (a, b) in self.quantities.iter().zip(&o.quantities) {
+            sketches.push(add(&a.sketch.counts, &b.sketch.counts).ok_or("a sketch count")?);
+        }
+        self.n = n;
+        self.nonfinite = nonfinite;
+        self.eta_hist.counts = hist;
+        for ((a, b), counts) in self.quantities.iter_mut().zip(&o.quantities).zip(sketches) {
+            a.s1.merge(&b.s1);
+            a.s2.merge(&b.s2);
+            a.min = a.min.min(b.min);
+            a.max = a.max.max(b.max);
+            a.sketch.counts = counts;
+        }
+        Ok(())
+    }
+
     /// Mean, standard deviation (n - 1) and sketch percentiles of quantity `q`.
     pub fn stats(&self, q: usize) -> QuantityStats {
         let a = &self.quantities[q];
@@ -236,4 +265,239 @@ pub struct QuantityParts {
     pub min: Option<f64>,
     pub max: Option<f64>,
     pub sketch: Vec<[u64; 2]>,
+}
+
+/// The kind tag of a Monte Carlo shard file.
+pub const MC_SHARD_KIND: &str = "sweetspot-mc-shard";
+
+/// What defines the samples of a run, and so its identity (engine::shard): the program, the
+/// seed, the sample count, the WOB and every value of the configuration (the slots and the
+/// distributions of `Space`; the file's name is not part of it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct McInputs {
+    pub program: String,
+    pub seed: u64,
+    pub n: u64,
+    pub wob: f64,
+    pub space: serde_json::Value,
+}
+
+impl McInputs {
+    pub fn of(job: &McJob) -> McInputs {
+        McInputs {
+            program: super::shard::PROGRAM.to_string(),
+            seed: job.seed,
+            n: job.n,
+            wob: job.wob,
+            space: serde_json::to_value(&job.space).expect("plain data serialises"),
+        }
+    }
+
+    /// The first input in which `self` differs from the run's `run`, as a sentence.
+    pub fn difference(&self, run: &McInputs) -> Option<String> {
+        if self.program != run.program {
+            return Some(format!(
+                "written by {}, the run by {}",
+                self.program, run.program
+            ));
+        }
+        if self.seed != run.seed {
+            return Some(format!(
+                "seed {} differs from the run's {}",
+                self.seed, run.seed
+            ));
+        }
+        if self.n != run.n {
+            return Some(format!("-n {} differs from the run's {}", self.n, run.n));
+        }
+        if self.wob.to_bits() != run.wob.to_bits() {
+            return Some(format!(
+                "WOB {} N differs from the run's {} N",
+                self.wob, run.wob
+            ));
+        }
+        if self.space != run.space {
+            return Some("its configuration values differ from the run's".into());
+        }
+        None
+    }
+}
+
+/// One shard of a Monte Carlo run as a file (`mc --shard I/N -o FILE.json`): the run's inputs
+/// and identity, which blocks it holds, its mergeable summary, and a checksum over all of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct McShard {
+    pub kind: String,
+    pub version: u32,
+    /// `digest(inputs)` (engine::shard): equal for all shards of one run.
+    pub run: String,
+    pub inputs: McInputs,
+    /// The configuration file and the uncertain keys, for the report (not part of the identity).
+    pub config: String,
+    pub uncertain: Vec<String>,
+    /// `[I, N]`: shard I (1-based) of N.
+    pub shard: [u64; 2],
+    /// The blocks `[first, end)` of the shard (McJob::shard_blocks).
+    pub blocks: [u64; 2],
+    pub summary: SummaryParts,
+    /// `digest` of this document with `checksum` empty.
+    pub checksum: String,
+}
+
+impl McShard {
+    /// The shard `[index, count]` of `job` holding `blocks`, sealed with its checksum.
+    pub fn new(
+        job: &McJob,
+        config: &str,
+        shard: [u64; 2],
+        blocks: std::ops::Range<u64>,
+        summary: &McSummary,
+    ) -> McShard {
+        let inputs = McInputs::of(job);
+        McShard {
+            kind: MC_SHARD_KIND.into(),
+            version: super::shard::FORMAT_VERSION,
+            run: super::shard::digest(&inputs),
+            inputs,
+            config: config.into(),
+            uncertain: job.space.uncertain_keys(),
+            shard,
+            blocks: [blocks.start, blocks.end],
+            summary: summary.to_parts(),
+            checksum: String::new(),
+        }
+        .sealed()
+    }
+
+    /// The checksum this document should carry.
+    pub fn expected_checksum(&self) -> String {
+        let mut copy = self.clone();
+        copy.checksum.clear();
+        super::shard::digest(&copy)
+    }
+
+    /// With its checksum (re)computed.
+    pub fn sealed(mut self) -> McShard {
+        self.checksum = self.expected_checksum();
+        self
+    }
+
+    /// Checks a shard on its own: its format, its checksum, its identity against its inputs,
+    /// its blocks against its shard index, and that its counts add up; returns its summary.
+    pub fn verify(&self) -> Result<McSummary, String> {
+        if self.kind != MC_SHARD_KIND {
+            return Err(format!("is not an mc shard (kind {:?})", self.kind));
+        }
+        if self.version != super::shard::FORMAT_VERSION {
+            return Err(format!(
+                "has format version {}, this program reads {}",
+                self.version,
+                super::shard::FORMAT_VERSION
+            ));
+        }
+        let sum = self.expected_checksum();
+        if self.checksum != sum {
+            return Err(format!(
+                "checksum {} does not match its contents ({sum}): the file was changed after it was written",
+                self.checksum
+            ));
+        }
+        let id = super::shard::digest(&self.inputs);
+        if self.run != id {
+            return Err(format!(
+                "run identity {} does not match its inputs ({id})",
+                self.run
+            ));
+        }
+        let [i, count] = self.shard;
+        if i == 0 || i > count {
+            return Err(format!("shard {i}/{count} is not in 1..={count}"));
+        }
+        let nb = self.inputs.n.div_ceil(MC_BLOCK);
+        // McJob::shard_blocks, in u128 (nb * i may not fit in u64 for a damaged count).
+        let (lo, hi) = (
+            (nb as u128 * (i - 1) as u128 / count as u128) as u64,
+            (nb as u128 * i as u128 / count as u128) as u64,
+        );
+        if self.blocks != [lo, hi] {
+            return Err(format!(
+                "holds blocks {}..{}, shard {i}/{count} of -n {} is blocks {lo}..{hi}",
+                self.blocks[0], self.blocks[1], self.inputs.n
+            ));
+        }
+        let samples = (hi * MC_BLOCK).min(self.inputs.n) - (lo * MC_BLOCK).min(self.inputs.n);
+        let p = &self.summary;
+        let counted = p.n.checked_add(p.nonfinite);
+        if counted != Some(samples) {
+            return Err(format!(
+                "counts {} + {} non-finite samples, its blocks hold {samples}",
+                p.n, p.nonfinite
+            ));
+        }
+        match checked_total(p.eta_hist.counts.iter().copied()) {
+            Some(t) if t == p.n => {}
+            Some(t) => return Err(format!("eta histogram holds {t} samples, not {}", p.n)),
+            None => return Err("eta histogram counts overflow".into()),
+        }
+        if p.quantities.len() != MC_QUANTITIES.len() {
+            return Err(format!(
+                "has {} quantities, not {}",
+                p.quantities.len(),
+                MC_QUANTITIES.len()
+            ));
+        }
+        for (q, name) in p.quantities.iter().zip(MC_QUANTITIES) {
+            match checked_total(q.sketch.iter().map(|&[_, c]| c)) {
+                Some(t) if t == p.n => {}
+                Some(t) => return Err(format!("{name} sketch holds {t} samples, not {}", p.n)),
+                None => return Err(format!("{name} sketch counts overflow")),
+            }
+        }
+        McSummary::from_parts(p).ok_or_else(|| "has a damaged summary".to_string())
+    }
+
+    /// The whole run as one shard (`merge -o FILE.json`): `parts`' inputs with `total`.
+    pub fn whole(part: &McShard, total: &McSummary) -> McShard {
+        McShard {
+            shard: [1, 1],
+            blocks: [0, part.inputs.n.div_ceil(MC_BLOCK)],
+            summary: total.to_parts(),
+            ..part.clone()
+        }
+        .sealed()
+    }
+}
+
+/// Merges the shards of one run: every shard verified (McShard::verify), their inputs equal to
+/// the run's (those most of them share), shards 1..=N each once; the merge is exact.
+pub fn merge_shards(shards: &[McShard]) -> Result<McSummary, super::shard::MergeError> {
+    use super::shard::{check_cover, reference, MergeError};
+    let inputs: Vec<String> = shards
+        .iter()
+        .map(|s| super::shard::canonical(&s.inputs))
+        .collect();
+    let r = reference(&inputs);
+    let mut summaries = Vec::with_capacity(shards.len());
+    for (p, s) in shards.iter().enumerate() {
+        if let Some(d) = s.inputs.difference(&shards[r].inputs) {
+            return Err(MergeError::of(p, d));
+        }
+        summaries.push(s.verify().map_err(|e| MergeError::of(p, e))?);
+    }
+    let split: Vec<[u64; 2]> = shards.iter().map(|s| s.shard).collect();
+    check_cover(&split, r)?;
+    let mut total = summaries[0].clone();
+    for (p, s) in summaries.iter().enumerate().skip(1) {
+        total
+            .checked_merge(s)
+            .map_err(|what| MergeError::of(p, format!("merging it overflows {what}")))?;
+    }
+    Ok(total)
+}
+
+/// The sum of counts, None when it overflows u64.
+fn checked_total(counts: impl IntoIterator<Item = u64>) -> Option<u64> {
+    counts
+        .into_iter()
+        .try_fold(0u64, |acc, c| acc.checked_add(c))
 }

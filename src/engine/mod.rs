@@ -12,6 +12,8 @@ pub mod mc;
 pub mod mc_block;
 pub mod misfit;
 pub mod select;
+pub mod shard;
+pub mod tile;
 pub mod transient_lanes;
 
 pub use batch::{Batch, Bit, CasePoint, Cases, Grid, Model, Quantity, SolverChoice};

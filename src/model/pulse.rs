@@ -32,7 +32,7 @@ const MAX_STEPS_OF_STEPPED: usize = 100_000;
 pub const MIN_SAMPLES: usize = 3;
 
 /// The shape of an impact profile (MODEL.md §2).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub enum Pulse {
     /// `-exp(-tau)`: the rigid hammer (the paper's case, P 6, P 8).
     Exp,
@@ -84,7 +84,7 @@ pub enum TimeUnit {
 }
 
 /// How the nodes of a smooth profile are placed.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Steps {
     /// `n` equal steps over the profile's support.
     Fixed(usize),

@@ -3,7 +3,7 @@
 use crate::error::InputError;
 
 /// `n` points from `lo` to `hi` inclusive, evenly spaced, or evenly in log when `log`.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Axis {
     pub lo: f64,
     pub hi: f64,

@@ -43,7 +43,7 @@ impl Bound {
 }
 
 /// A distribution of one input.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Dist {
     Uniform {
         lo: f64,

@@ -28,7 +28,7 @@ pub const EXPONENT: usize = 14;
 pub const TABLE_K: usize = 15;
 
 /// One uncertain input: its slot, its law and the configuration key it came from.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct UncertainInput {
     pub slot: usize,
     pub dist: Dist,
@@ -36,7 +36,7 @@ pub struct UncertainInput {
 }
 
 /// The shape of the stiffness law; its numbers live in the slots.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub enum LawShape {
     Power,
     /// The WOB of each point (fixed); the K of point k is slot `TABLE_K + k`.
@@ -46,7 +46,7 @@ pub enum LawShape {
 }
 
 /// Every input of a configuration as slots, with the uncertain ones listed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Space {
     /// Fixed values (uncertain slots hold their distribution's mean: the nominal case).
     pub base: Vec<f64>,
