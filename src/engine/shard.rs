@@ -94,7 +94,11 @@ pub fn check_cover(shards: &[[u64; 2]], reference: usize) -> Result<u64, MergeEr
             if let Some(q) = seen[i as usize - 1] {
                 return Err(MergeError::of(
                     p,
-                    format!("shard {i}/{n} is given twice (also part {})", q + 1),
+                    format!(
+                        "shard {i}/{n} is given twice (files {} and {} of the list)",
+                        q + 1,
+                        p + 1
+                    ),
                 ));
             }
             seen[i as usize - 1] = Some(p);
