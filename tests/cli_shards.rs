@@ -277,6 +277,27 @@ fn missing_duplicate_and_foreign_mc_shards_are_refused() {
         .args([parts[0].clone(), q, parts[2].clone()])
         .assert()
         .success();
+    // Shards of two engines merge, with a warning that the result matches either only to
+    // rounding.
+    let mut g = read_shard(&parts[1]);
+    g.engine = "gpu: some adapter".into();
+    let q = other.path().join("gpu-2.json");
+    write_shard(&q, &g.sealed());
+    bin()
+        .arg("merge")
+        .args([parts[0].clone(), q, parts[2].clone()])
+        .assert()
+        .success()
+        .stderr(predicates::str::contains(
+            "the parts come from different engines (cpu, gpu)",
+        ));
+    // The largest shard index of the largest count: no overflow, one block, and merge says
+    // which shard is missing.
+    let m = u64::MAX;
+    let q = mc_shard(other.path(), &config(), "5", "1e12", m, m);
+    assert_eq!(read_shard(&q).blocks, [244140624, 244140625]);
+    let err = refused(&[q], &out);
+    assert!(err.contains(&format!("missing shard 1/{m}")), "{err}");
     // A map tile among mc shards.
     let err = refused(&[parts[0].clone(), dir.path().join("t.npy")], &out);
     assert!(err.contains("t.npy: is of another kind"), "{err}");

@@ -124,6 +124,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
             let part = McShard::new(
                 &job,
                 &config.file,
+                &engine.describe(),
                 [shard.index, shard.count],
                 blocks,
                 &summary,

@@ -1,6 +1,8 @@
 //! `sweetspot merge`: joins the parts of sharded runs into exactly what the unsharded run
-//! gives: Monte Carlo summaries (`mc --shard I/N -o part.json`, exact merges) or map tiles
-//! (`map --shard I/N --data tile.npy`, rows concatenated).
+//! gives: Monte Carlo summaries (`mc --shard I/N -o part.json`, engine::mc::McShard, exact
+//! merges) or map tiles (`map --shard I/N --data tile.npy`, engine::tile::MapTile, rows
+//! concatenated). Every part is read through its type and checked (engine::mc::merge_shards,
+//! engine::tile::check_tiles) before anything is written; a refusal names the file.
 
 use std::path::{Path, PathBuf};
 
@@ -18,7 +20,8 @@ use crate::InputError;
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// The parts: mc summaries (FILE.json) or map tiles (FILE.npy, with FILE.json beside each).
+    /// The parts: mc summaries (FILE.json) or map tiles (FILE.npy, with FILE.json beside each),
+    /// in any order; every shard 1..N of one run exactly once.
     #[arg(required = true, value_name = "FILES")]
     pub files: Vec<PathBuf>,
     /// mc: FILE.png or FILE.svg (histograms) or FILE.json (the merged summary); map: FILE.png
@@ -55,6 +58,26 @@ fn refuse(files: &[PathBuf], e: MergeError) -> InputError {
     }
 }
 
+/// Parts from engines of different kinds (the first word: cpu, gpu) merge, but the GPU and
+/// CPU engines agree to rounding, not bit for bit: say so on stderr.
+fn warn_engines<'a>(engines: impl Iterator<Item = &'a str>) {
+    let mut kinds: Vec<&str> = engines
+        .map(|e| {
+            e.split(|c: char| !c.is_ascii_alphanumeric())
+                .next()
+                .unwrap_or("")
+        })
+        .collect();
+    kinds.sort_unstable();
+    kinds.dedup();
+    if kinds.len() > 1 {
+        eprintln!(
+            "merge: warning: the parts come from different engines ({}); the merge is exact, but it matches an unsharded run on one engine only to rounding",
+            kinds.join(", ")
+        );
+    }
+}
+
 pub fn run(args: MergeArgs) -> crate::Result<()> {
     let is_tile = |f: &PathBuf| f.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
     let tiles = is_tile(&args.files[0]);
@@ -83,6 +106,7 @@ fn merge_mc(args: &MergeArgs) -> crate::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let total = merge_shards(&shards).map_err(|e| refuse(&args.files, e))?;
     let head = &shards[0];
+    warn_engines(shards.iter().map(|s| s.engine.as_str()));
     let meta = Meta {
         file: head.config.clone(),
         keys: head.uncertain.clone(),
@@ -134,6 +158,7 @@ fn merge_tiles(args: &MergeArgs) -> crate::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let order = check_tiles(&tiles).map_err(|e| refuse(&metas, e))?;
     let head = &tiles[order[0]];
+    warn_engines(tiles.iter().map(|t| t.engine.as_str()));
     let (ka, la) = (head.inputs.kappa, head.inputs.lambda);
     let (nl, nk) = (la.n as u64, ka.n as u64);
     check_host_memory(

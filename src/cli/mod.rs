@@ -55,7 +55,9 @@ pub enum Command {
     Wob(wob::WobArgs),
     /// Monte Carlo over a drilling configuration's uncertain inputs at one WOB (or --sobol).
     Mc(mc::McArgs),
-    /// Join the parts of sharded runs (mc summaries or map tiles) into the unsharded result.
+    /// Join the parts of sharded runs (mc summaries or map tiles) into the unsharded result,
+    /// after checking each part (checksums, run identity, counts) and that every shard is
+    /// there once.
     Merge(merge::MergeArgs),
     /// Fit kappa and lambda (and gamma) of the interface to measured incident and reflected waves.
     #[command(allow_negative_numbers = true)]

@@ -61,10 +61,12 @@ impl McJob {
         b * MC_BLOCK..((b + 1) * MC_BLOCK).min(self.n)
     }
 
-    /// Blocks of shard `i` (0-based) of `count`: contiguous, as even as whole blocks allow.
+    /// Blocks of shard `i` (0-based) of `count`: contiguous, as even as whole blocks allow
+    /// (in u128: `nb i` overflows u64 for the largest counts).
     pub fn shard_blocks(&self, i: u64, count: u64) -> std::ops::Range<u64> {
-        let nb = self.blocks();
-        (nb * i / count)..(nb * (i + 1) / count)
+        let nb = self.blocks() as u128;
+        let at = |k: u64| (nb * k as u128 / count as u128) as u64;
+        at(i)..at(i + 1)
     }
 
     pub fn empty_summary(&self) -> McSummary {
@@ -332,9 +334,11 @@ pub struct McShard {
     /// `digest(inputs)` (engine::shard): equal for all shards of one run.
     pub run: String,
     pub inputs: McInputs,
-    /// The configuration file and the uncertain keys, for the report (not part of the identity).
+    /// The configuration file and the uncertain keys, for the report, and the engine that
+    /// evaluated the shard (none of them part of the identity).
     pub config: String,
     pub uncertain: Vec<String>,
+    pub engine: String,
     /// `[I, N]`: shard I (1-based) of N.
     pub shard: [u64; 2],
     /// The blocks `[first, end)` of the shard (McJob::shard_blocks).
@@ -349,6 +353,7 @@ impl McShard {
     pub fn new(
         job: &McJob,
         config: &str,
+        engine: &str,
         shard: [u64; 2],
         blocks: std::ops::Range<u64>,
         summary: &McSummary,
@@ -361,6 +366,7 @@ impl McShard {
             inputs,
             config: config.into(),
             uncertain: job.space.uncertain_keys(),
+            engine: engine.into(),
             shard,
             blocks: [blocks.start, blocks.end],
             summary: summary.to_parts(),
@@ -413,19 +419,18 @@ impl McShard {
         if i == 0 || i > count {
             return Err(format!("shard {i}/{count} is not in 1..={count}"));
         }
-        let nb = self.inputs.n.div_ceil(MC_BLOCK);
-        // McJob::shard_blocks, in u128 (nb * i may not fit in u64 for a damaged count).
-        let (lo, hi) = (
-            (nb as u128 * (i - 1) as u128 / count as u128) as u64,
-            (nb as u128 * i as u128 / count as u128) as u64,
-        );
+        let nb = self.inputs.n.div_ceil(MC_BLOCK) as u128;
+        // McJob::shard_blocks (without the job).
+        let at = |k: u64| (nb * k as u128 / count as u128) as u64;
+        let (lo, hi) = (at(i - 1), at(i));
         if self.blocks != [lo, hi] {
             return Err(format!(
                 "holds blocks {}..{}, shard {i}/{count} of -n {} is blocks {lo}..{hi}",
                 self.blocks[0], self.blocks[1], self.inputs.n
             ));
         }
-        let samples = (hi * MC_BLOCK).min(self.inputs.n) - (lo * MC_BLOCK).min(self.inputs.n);
+        let end = |b: u64| b.saturating_mul(MC_BLOCK).min(self.inputs.n);
+        let samples = end(hi) - end(lo);
         let p = &self.summary;
         let counted = p.n.checked_add(p.nonfinite);
         if counted != Some(samples) {
