@@ -32,7 +32,6 @@ if [ ${#need[@]} -gt 0 ]; then
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends slurm-wlm munge "${need[@]}" >/dev/null
 fi
-echo "slurm: $(sinfo --version)"
 
 # --- a one-node cluster under a temporary folder --------------------------------------------
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/sweetspot-slurm.XXXXXX")"
@@ -116,6 +115,7 @@ KillWait=5
 $NODE_LINE NodeAddr=127.0.0.1 State=UNKNOWN
 PartitionName=compute Nodes=$NODE Default=YES MaxTime=INFINITE State=UP
 CONF
+echo "slurm: $(sinfo --version)"
 slurmctld -D -i -f "$SLURM_CONF" >>"$WORK/log/slurmctld.out" 2>&1 &
 PIDS+=($!)
 slurmd -D -N "$NODE" -f "$SLURM_CONF" >>"$WORK/log/slurmd.out" 2>&1 &
