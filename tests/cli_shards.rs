@@ -173,10 +173,22 @@ fn damaged_mc_shards_are_refused_naming_the_file() {
     }
     let err = refused(&parts, &out);
     assert!(err.contains("mc-1.json: run identity"), "{err}");
-    // Not a shard at all.
-    std::fs::write(&parts[2], "{\"kind\": \"sweetspot-mc-shard\"}").unwrap();
+    // Not a shard at all, a shard of the first format, a shard without its summary.
+    std::fs::write(&parts[2], "[1, 2]").unwrap();
     let err = refused(&parts, &out);
     assert!(err.contains("mc-3.json: is not an mc shard"), "{err}");
+    std::fs::write(&parts[2], r#"{"kind": "sweetspot-mc-shard", "version": 1}"#).unwrap();
+    let err = refused(&parts, &out);
+    assert!(
+        err.contains("mc-3.json: has format version 1, this program reads 2"),
+        "{err}"
+    );
+    std::fs::write(&parts[2], r#"{"kind": "sweetspot-mc-shard", "version": 2}"#).unwrap();
+    let err = refused(&parts, &out);
+    assert!(
+        err.contains("mc-3.json: is not an mc shard (missing field"),
+        "{err}"
+    );
 }
 
 #[test]

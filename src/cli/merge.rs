@@ -12,9 +12,9 @@ use serde_json::json;
 use super::map::{MapMeta, Stats};
 use super::mc::{self, Meta};
 use crate::engine::check_host_memory;
-use crate::engine::mc::{merge_shards, McShard};
-use crate::engine::shard::MergeError;
-use crate::engine::tile::{check_tiles, MapTile};
+use crate::engine::mc::{merge_shards, McShard, MC_SHARD_KIND};
+use crate::engine::shard::{MergeError, FORMAT_VERSION};
+use crate::engine::tile::{check_tiles, MapTile, TILE_KIND};
 use crate::render::{self, output, ColorScale, Colormap};
 use crate::InputError;
 
@@ -43,11 +43,30 @@ fn bad(path: &Path, reason: impl Into<String>) -> InputError {
     InputError::new("merge", path.display(), reason)
 }
 
-/// A part's metadata, read through its type.
-fn read_part<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T, InputError> {
+/// A part's metadata, read through its type (its kind and format version checked first, so
+/// that a part of an older format says so).
+fn read_part<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    kind: &str,
+    what: &str,
+) -> Result<T, InputError> {
     let text =
         std::fs::read_to_string(path).map_err(|e| bad(path, format!("cannot be read ({e})")))?;
-    serde_json::from_str(&text).map_err(|e| bad(path, format!("is not {what} ({e})")))
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(path, format!("is not {what} ({e})")))?;
+    if value["kind"] != kind {
+        return Err(bad(path, format!("is not {what} (kind {})", value["kind"])));
+    }
+    if value["version"] != FORMAT_VERSION {
+        return Err(bad(
+            path,
+            format!(
+                "has format version {}, this program reads {FORMAT_VERSION}: write it again with this program",
+                value["version"]
+            ),
+        ));
+    }
+    serde_json::from_value(value).map_err(|e| bad(path, format!("is not {what} ({e})")))
 }
 
 /// A merge error as an input error naming the file at fault (or how many files were given).
@@ -102,7 +121,7 @@ fn merge_mc(args: &MergeArgs) -> crate::Result<()> {
     let shards = args
         .files
         .iter()
-        .map(|f| read_part::<McShard>(f, "an mc shard"))
+        .map(|f| read_part::<McShard>(f, MC_SHARD_KIND, "an mc shard"))
         .collect::<Result<Vec<_>, _>>()?;
     let total = merge_shards(&shards).map_err(|e| refuse(&args.files, e))?;
     let head = &shards[0];
@@ -154,7 +173,7 @@ fn merge_tiles(args: &MergeArgs) -> crate::Result<()> {
         .collect();
     let tiles = metas
         .iter()
-        .map(|m| read_part::<MapTile>(m, "the metadata of a map tile"))
+        .map(|m| read_part::<MapTile>(m, TILE_KIND, "the metadata of a map tile"))
         .collect::<Result<Vec<_>, _>>()?;
     let order = check_tiles(&tiles).map_err(|e| refuse(&metas, e))?;
     let head = &tiles[order[0]];

@@ -55,9 +55,10 @@ pub enum Command {
     Wob(wob::WobArgs),
     /// Monte Carlo over a drilling configuration's uncertain inputs at one WOB (or --sobol).
     Mc(mc::McArgs),
-    /// Join the parts of sharded runs (mc summaries or map tiles) into the unsharded result,
-    /// after checking each part (checksums, run identity, counts) and that every shard is
-    /// there once.
+    /// Join the parts of sharded runs (mc summaries or map tiles) into the unsharded result.
+    ///
+    /// Every part is checked first (its checksums, its run identity, its counts), and every
+    /// shard of the run must be there once.
     Merge(merge::MergeArgs),
     /// Fit kappa and lambda (and gamma) of the interface to measured incident and reflected waves.
     #[command(allow_negative_numbers = true)]
