@@ -38,7 +38,12 @@ WORK="$(mktemp -d "${TMPDIR:-/tmp}/sweetspot-slurm.XXXXXX")"
 PIDS=()
 cleanup() {
   local rc=$?
-  # Stop the daemons this script started (by their process ids), then wait for them.
+  # Cancel what is still queued or running (an interrupted run), so that no job step outlives
+  # the daemons; then stop the daemons this script started (by their process ids).
+  if [ -n "${SLURM_CONF:-}" ] && [ -n "$(squeue -h -o %i 2>/dev/null)" ]; then
+    scancel --quiet --full $(squeue -h -o %A 2>/dev/null | sort -u) 2>/dev/null || true
+    for _ in $(seq 50); do [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break; sleep 0.2; done
+  fi
   for ((k = ${#PIDS[@]} - 1; k >= 0; k--)); do
     kill "${PIDS[k]}" 2>/dev/null || true
   done
