@@ -387,3 +387,35 @@ fn bad_objectives_are_refused_with_exit_code_2() {
         assert!(err.contains("--objective"), "{err}");
     }
 }
+
+#[test]
+fn shards_of_different_objectives_do_not_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = format!("{}/examples/dth_granite.toml", env!("CARGO_MANIFEST_DIR"));
+    let shard = |i: &str, objective: &str, name: &str| {
+        let path = dir.path().join(name);
+        bin()
+            .args(["mc", "--config", &config, "-n", "20000", "--backend", "cpu"])
+            .args(["--shard", i, "--objective", objective, "-o"])
+            .arg(&path)
+            .assert()
+            .success();
+        path
+    };
+    let a = shard("1/2", "eta_frag", "a.json");
+    let b = shard("2/2", "eta", "b.json");
+    let c = shard("2/2", "eta_frag", "c.json");
+    let out = bin().arg("merge").arg(&a).arg(&b).assert().code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("objective eta differs"), "{err}");
+    let out = bin()
+        .arg("merge")
+        .arg(&a)
+        .arg(&c)
+        .arg("--json")
+        .assert()
+        .success();
+    let j = json_of(&out.get_output().stdout);
+    assert_eq!(j["objective"], "eta_frag");
+    assert!(j["eta_frag"]["mean"].as_f64().unwrap() > 0.0);
+}

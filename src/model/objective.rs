@@ -21,7 +21,18 @@ pub fn eta_frag_optimum(lambda: f64) -> (f64, f64) {
 }
 
 /// The efficiency a sweet spot maximises.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 #[value(rename_all = "snake_case")]
 pub enum Objective {
@@ -35,6 +46,11 @@ pub enum Objective {
 
 impl Objective {
     pub const ALL: [Objective; 2] = [Objective::Eta, Objective::EtaFrag];
+
+    /// Whether this is the paper's eta (the default).
+    pub fn is_eta(&self) -> bool {
+        *self == Objective::Eta
+    }
 
     /// The snake-case name used on the command line, in configs and in JSON.
     pub fn name(self) -> &'static str {
