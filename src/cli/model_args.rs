@@ -105,7 +105,7 @@ impl ModelArgs {
             steps_per_trip: self.steps.map(|n| n as usize),
             stop: match self.passes {
                 Some(n) => Stop::Passes(n as usize),
-                None => Stop::Residual(self.residual_tol),
+                None => Stop::Settled(self.residual_tol),
             },
         });
         let model = Model {

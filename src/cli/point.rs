@@ -173,6 +173,16 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
         let mut ring = BitRing::new();
         let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
+        if r.stop == reflections::StopReason::Cap {
+            eprintln!(
+                "warning: --bit-length {}: stopped at the cost bound after {} passes ({} steps) before the stop rule held; {} of the impact energy is still in the bit and {} with the hammer",
+                bit.tau_b,
+                r.passes.len(),
+                r.steps,
+                r.residual,
+                r.rebound
+            );
+        }
         out = json!({
             "kappa": kappa,
             "lambda": lambda,
@@ -194,6 +204,8 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             "recontacts": r.recontacts,
             "steps_per_trip": r.steps_per_trip,
             "steps": r.steps,
+            "stop": r.stop.name(),
+            "round_trip_run": r.tau_b_run,
             "solver": "transient",
         });
         (r.ft_max, r.eta_total)

@@ -38,24 +38,61 @@
 
 use std::collections::VecDeque;
 
-use super::interface::Law;
+use super::interface::{Contact, Law, Regime};
 use super::transient::{phis, Solver};
 
-/// Default step: `tau_b/D <= 2e-3` T*, at least 64 steps per round trip.
+/// Default step: `tau_b/D <= DEFAULT_STEP` T*, at least [`MIN_STEPS_PER_TRIP`] steps per
+/// round trip.
 pub const DEFAULT_STEP: f64 = 2e-3;
+/// Fewest steps per round trip with the default step.
+pub const MIN_STEPS_PER_TRIP: usize = 64;
 /// Most steps per round trip (the bit's ring buffer).
 pub const MAX_STEPS_PER_TRIP: usize = 1 << 20;
-/// Most passes when running until the bit is empty.
+/// Most passes in one run (`--passes` is bounded by it too).
 pub const MAX_PASSES: usize = 10_000;
+/// Most steps in one run, all passes together: the cost bound (about a second on one core).
+/// A run that has not settled by then stops with [`StopReason::Cap`].
+pub const MAX_STEPS: usize = 1 << 24;
+/// Round trips longer than this are run as this one (docs/model.md §8): the passes of such a
+/// bit are isolated events separated by silence, and the silence changes nothing.
+pub const TAU_B_LONG: f64 = 100.0;
+/// Round trips shorter than this, run until settled, take the short-bit limit
+/// ([`short_bit_limit`], docs/model.md §8): the bit is a mass-less link.
+pub const TAU_B_SHORT: f64 = 1e-3;
 
 /// When to stop.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Stop {
     /// After this many round trips.
     Passes(usize),
-    /// At the end of the first pass after which the energy in the bit and the interface is
-    /// below this fraction of the impact energy with the hammer off the bit.
-    Residual(f64),
+    /// At the end of the first pass after which at most this fraction of the impact energy
+    /// can still reach the rock (the stop rule, docs/model.md §8).
+    Settled(f64),
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The number of passes asked for.
+    Passes,
+    /// The stop rule: no more than the tolerance can still reach the rock.
+    Settled,
+    /// The cost bound ([`MAX_STEPS`] or [`MAX_PASSES`]) was hit before the rule held.
+    Cap,
+    /// The short-bit limit was evaluated instead of the passes ([`TAU_B_SHORT`]).
+    ShortBitLimit,
+}
+
+impl StopReason {
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Passes => "passes",
+            StopReason::Settled => "settled",
+            StopReason::Cap => "cap",
+            StopReason::ShortBitLimit => "short_bit_limit",
+        }
+    }
 }
 
 /// The hammer at the top of the bit.
@@ -100,11 +137,23 @@ pub struct Reflections {
     /// Steps per round trip and in all.
     pub steps_per_trip: usize,
     pub steps: usize,
+    /// Why the run stopped.
+    pub stop: StopReason,
+    /// The round trip the passes were run with: `tau_b`, or [`TAU_B_LONG`] for a longer bit.
+    pub tau_b_run: f64,
+}
+
+/// The round trip a run uses for `tau_b`: `tau_b` itself up to [`TAU_B_LONG`].
+pub fn run_round_trip(tau_b: f64) -> f64 {
+    tau_b.min(TAU_B_LONG)
 }
 
 /// Steps per round trip for `tau_b`: `fixed`, or the default step.
 pub fn steps_per_trip(tau_b: f64, fixed: Option<usize>) -> usize {
-    let d = fixed.unwrap_or_else(|| (tau_b / DEFAULT_STEP).ceil().max(64.0) as usize);
+    let tau = run_round_trip(tau_b);
+    let d = fixed.unwrap_or_else(|| {
+        ((tau / DEFAULT_STEP).ceil() as usize).max(MIN_STEPS_PER_TRIP)
+    });
     d.clamp(1, MAX_STEPS_PER_TRIP)
 }
 
@@ -192,8 +241,17 @@ impl Pieces {
 }
 
 /// Runs the hammer, bit and interface for `tau_b` with `d` steps per round trip. `ring` is
-/// the caller's scratch (reuse it across cases to avoid allocation).
+/// the caller's scratch (reuse it across cases to avoid allocation). A round trip above
+/// [`TAU_B_LONG`] runs as that one; below [`TAU_B_SHORT`], run until settled, the result is
+/// the short-bit limit (docs/model.md §8).
 pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRing) -> Reflections {
+    if let Stop::Settled(tol) = stop {
+        if tau_b < TAU_B_SHORT {
+            return short_bit_limit(law, tol);
+        }
+    }
+    let tau_b = run_round_trip(tau_b);
+    let d = d.max(1);
     let h = tau_b / d as f64;
     ring.ends.clear();
     ring.ends.resize(2 * d, 0.0);
@@ -210,12 +268,16 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
     let mut passes = Vec::new();
     let (mut rad_prev, mut frag_prev) = (0.0, 0.0);
     let max_passes = match stop {
-        Stop::Passes(n) => n.max(1),
-        Stop::Residual(_) => MAX_PASSES,
+        Stop::Passes(n) => n.clamp(1, MAX_PASSES),
+        Stop::Settled(_) => MAX_PASSES,
     };
+    let mut reason = StopReason::Cap;
     let mut k = 0usize;
     let e_phi = phis(h); // the hammer's rate is 1: full steps share these
-    for _ in 0..max_passes {
+    for pass in 0..max_passes {
+        if k + d > MAX_STEPS {
+            break;
+        }
         for _ in 0..d {
             // The up-going wave at the top over [k, k+1]: step k - d of f_r (nothing before
             // the front, which arrives at node d), with its jumps.
@@ -291,11 +353,16 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
         let frag = law.dissipated(bri.contact.p_max);
         passes.push(2.0 * ((rad - rad_prev) + (frag - frag_prev)));
         (rad_prev, frag_prev) = (rad, frag);
-        if let Stop::Residual(tol) = stop {
-            let left = 2.0 * (bit_energy(ring, k, d, h) + law.stored(bri.contact.f));
-            if left < tol && !hammer.contact {
+        match stop {
+            Stop::Passes(_) if pass + 1 == max_passes => {
+                reason = StopReason::Passes;
                 break;
             }
+            Stop::Settled(tol) if settled(law, &hammer, &bri.contact, ring, k, d, h, tol) => {
+                reason = StopReason::Settled;
+                break;
+            }
+            _ => {}
         }
     }
     let rad = bri.tally.radiated(law);
@@ -316,12 +383,14 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
         tau_p: bri.tally.tau_max,
         steps_per_trip: d,
         steps: k,
+        stop: reason,
+        tau_b_run: tau_b,
     }
 }
 
-/// Energy of the up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps.
-fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
-    let mut e = 0.0;
+/// The up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps, in the
+/// order in which they reach it: calls `piece(len, a, b)` for each linear piece.
+fn for_each_piece(ring: &BitRing, k: usize, d: usize, h: f64, mut piece: impl FnMut(f64, f64, f64)) {
     let mut jumps = ring.jumps.iter().peekable();
     for j in k.saturating_sub(d)..k {
         let slot = j % d;
@@ -332,9 +401,290 @@ fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
             }
         }
         p.end(h, ring.ends[2 * slot + 1]);
-        e += p.energy();
+        for i in 0..p.n {
+            piece(p.s[i + 1] - p.s[i], p.a[i], p.b[i]);
+        }
     }
+}
+
+/// Energy of the waves in the bit, `int f_u^2` over the next round trip (module doc: with
+/// the top's clock shifted, the up-going wave of the last round trip is all the bit holds).
+fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
+    let mut e = 0.0;
+    for_each_piece(ring, k, d, h, |len, a, b| e += lin2(len, a, b));
     e
+}
+
+/// The stop rule (docs/model.md §8), in the solver's units (energies in `m_h V0^2`, half the
+/// impact energy): true when no more than `tol` of the impact energy can still reach the
+/// rock, whatever happens next. With `e` the energy in the bit and the interface and the
+/// hammer's kinetic energy `v_h^2/2`, any of
+/// 1. `e + v_h^2/2 < tol/2`: everything left, wherever it goes, is below the tolerance;
+/// 2. the hammer can never strike the bit again ([`hammer_gone`]) and `e < tol/2`;
+/// 3. hammer and bit are both in free flight away from the rock, for ever ([`free_flight`]):
+///    nothing more reaches the rock (the bit's energy stays in it, the residual).
+#[allow(clippy::too_many_arguments)]
+fn settled(
+    law: &Law,
+    hm: &Hammer,
+    bri: &Contact,
+    ring: &BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+    tol: f64,
+) -> bool {
+    let e = bit_energy(ring, k, d, h) + law.stored(bri.f);
+    if 2.0 * (e + 0.5 * hm.v * hm.v) < tol {
+        return true;
+    }
+    if hm.contact {
+        return false;
+    }
+    let tau_b = h * d as f64;
+    (2.0 * e < tol && hammer_gone(hm, e, tau_b)) || free_flight(law, hm, bri, ring, k, d, h)
+}
+
+/// Whether a separated hammer can never come back onto the bit, with energy `e` (waves and
+/// interface) left below it. The hammer coasts at `v_h < 0`; the top end, free, moves at
+/// `2 f_u`, so the gap is `g(t) = g0 - v_h t + 2 int_0^t f_u`. No round trip brings more
+/// than `e` up to the top (the interface and the rock only absorb or give back what they
+/// stored), so `int_0^t f_u^2 <= e (1 + t/tau_b)` and, by Cauchy-Schwarz,
+/// `2 int_0^t f_u >= -2 sqrt(e t) - 2 sqrt(e/tau_b) t`. With `w = -v_h - 2 sqrt(e/tau_b) > 0`
+/// the bound `g0 + w t - 2 sqrt(e t)` is smallest at `sqrt t = sqrt(e)/w`, where it is
+/// `g0 - e/w`: the gap stays open for ever when `g0 w > e` (or `e = 0`).
+fn hammer_gone(hm: &Hammer, e: f64, tau_b: f64) -> bool {
+    let w = -hm.v - 2.0 * (e / tau_b).sqrt();
+    !hm.contact && w > 0.0 && (e == 0.0 || hm.gap * w > e)
+}
+
+/// Whether the hammer and the bit are both separated, the bit from the rock too, and stay
+/// so for ever. Free at both ends, the bit's waves are periodic: the top reflects
+/// `f_d = -f_u`, the bottom `f_r = -f_i`, so the up-going wave of the next round trip, `u`,
+/// comes back unchanged every `tau_b`. With `U(s) = int_0^s u`, the hammer's gap is
+/// `g0 + 2 U(s) - v_h s` and the bottom's gap to the rock (`p_res - p`, `dp/dtau = -2 f_i =
+/// 2 u`) is `gb0 - 2 U(s)`; a round trip adds `2 U(tau_b) - v_h tau_b` and `-2 U(tau_b)` to
+/// them. Both stay open for ever when these drifts are not negative and both gaps are
+/// positive over one round trip (quadratic on each linear piece: checked at the piece ends
+/// and at the vertex).
+fn free_flight(
+    law: &Law,
+    hm: &Hammer,
+    bri: &Contact,
+    ring: &BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+) -> bool {
+    if hm.contact || bri.regime != Regime::Separated {
+        return false;
+    }
+    let (mut g, mut gb) = (hm.gap, law.p_res(bri.p_max) - bri.p);
+    let mut open = g > 0.0 && gb > 0.0;
+    let mut big_u = 0.0;
+    // q(s) = q0 + q1 s + q2 s^2 positive on [0, len]?
+    let positive = |q0: f64, q1: f64, q2: f64, len: f64| {
+        let end = q0 + q1 * len + q2 * len * len;
+        let vertex = if q2 > 0.0 { -q1 / (2.0 * q2) } else { -1.0 };
+        let mid = if vertex > 0.0 && vertex < len {
+            q0 + q1 * vertex + q2 * vertex * vertex
+        } else {
+            end
+        };
+        end > 0.0 && mid > 0.0
+    };
+    for_each_piece(ring, k, d, h, |len, a, b| {
+        if !open || len <= 0.0 {
+            return;
+        }
+        // 2 int_0^s u = 2 a s + (b - a) s^2/len on the piece.
+        let (u1, u2) = (2.0 * a, (b - a) / len);
+        open = positive(g, u1 - hm.v, u2, len) && positive(gb, -u1, -u2, len);
+        let du = u1 * len + u2 * len * len;
+        g += du - hm.v * len;
+        gb -= du;
+        big_u += du;
+    });
+    let tau_b = h * d as f64;
+    open && big_u - hm.v * tau_b >= 0.0 && big_u <= 0.0
+}
+
+/// The short-bit limit (docs/model.md §8): as `tau_b -> 0` the bit's mass, `tau_b/2` of the
+/// hammer's, vanishes and it becomes a rigid, mass-less link. The hammer (velocity `v`)
+/// then pushes the interface directly: `dv/dtau = f`, the bit end moves with the hammer and
+/// the rock surface at `-lambda f`, so the penetration rate is `dp/dtau = v + lambda f`, and
+/// on a branch of slope `k` (`kappa` loading, `gamma kappa` elastic) `df/dtau = -k (v +
+/// lambda f)`. On each branch `v'' + k lambda v' + k v = 0`, solved exactly
+/// ([`LinearBranch`]); the switches (`dp/dtau = 0` ends loading, `f = 0` or the virgin curve
+/// ends the elastic branch) are located by bisection. On a branch `d/dtau (v^2/2 + f^2/(2k))
+/// = -lambda f^2`, so the radiated energy is the drop of that sum. Rigid unloading locks the
+/// penetration: `v = -lambda f`, the hammer's remaining energy all radiates (`v` decays as
+/// `e^(-tau/lambda)`), or, with `lambda = 0`, the hammer stops at the turn.
+pub fn short_bit_limit(law: &Law, tol: f64) -> Reflections {
+    let (kappa, lambda, gamma) = (law.kappa, law.lambda, law.gamma);
+    let (mut v, mut f) = (1.0f64, 0.0f64);
+    let mut p_max = 0.0f64;
+    let mut rad = 0.0;
+    let mut tau = 0.0;
+    let (mut ft_max, mut tau_p) = (0.0f64, 0.0);
+    let mut separated = false;
+    let mut loading = true;
+    for _ in 0..64 {
+        let k = if loading { kappa } else { gamma * kappa };
+        let branch = LinearBranch::new(k, lambda);
+        let e0 = 0.5 * v * v + 0.5 * f * f / k;
+        // The event that ends the branch, as a function that turns negative there.
+        let virgin = -kappa * p_max;
+        let event = |x: (f64, f64)| -> f64 {
+            if loading {
+                x.0 + lambda * x.1 // dp/dtau >= 0
+            } else {
+                (-x.1).min(x.1 - virgin) // virgin <= f <= 0
+            }
+        };
+        let (s, x) = branch.first_event(v, f, &event, tol);
+        (v, f) = x;
+        if !loading && s.is_finite() {
+            // Land on the boundary the branch ended at: f = 0 (separation) or the virgin curve.
+            f = if -f < f - virgin { 0.0 } else { virgin };
+        }
+        tau += s;
+        rad += e0 - (0.5 * v * v + 0.5 * f * f / k);
+        if loading {
+            p_max = p_max.max(-f / kappa);
+            if -f > ft_max {
+                ft_max = -f;
+                tau_p = tau;
+            }
+        }
+        if !s.is_finite() {
+            break; // decayed on the branch: v, f -> 0 (first_event returns them as 0)
+        }
+        if loading {
+            if law.rigid_unloading() {
+                // Locked: v = -lambda f decays; all of v^2/2 is radiated (lambda > 0) or
+                // v = 0 already (lambda = 0).
+                rad += 0.5 * v * v;
+                v = 0.0;
+                f = 0.0;
+                break;
+            }
+            loading = false;
+        } else if f == 0.0 {
+            separated = true;
+            break;
+        } else {
+            loading = true;
+        }
+    }
+    let frag = law.dissipated(p_max);
+    let stored = law.stored(f);
+    Reflections {
+        passes: Vec::new(),
+        eta_total: 2.0 * (rad + frag),
+        rebound: v * v,
+        hammer_velocity: v,
+        hammer_contact: !separated && v != 0.0,
+        separations: usize::from(separated),
+        recontacts: 0,
+        residual: 2.0 * stored,
+        defect: 0.0,
+        eta_rad: 2.0 * rad,
+        eta_frag: 2.0 * frag,
+        ft_max,
+        tau_p,
+        steps_per_trip: 0,
+        steps: 0,
+        stop: StopReason::ShortBitLimit,
+        tau_b_run: 0.0,
+    }
+}
+
+/// `v'' + m v' + k v = 0` (`m = k lambda`) with `f = v'`: the hammer on a mass-less link, one
+/// branch of the interface law (docs/model.md §8), solved exactly. The characteristic roots
+/// are `r = -m/2 +- q`, `q^2 = m^2/4 - k`.
+struct LinearBranch {
+    k: f64,
+    m: f64,
+    /// `q^2`.
+    q2: f64,
+}
+
+impl LinearBranch {
+    fn new(k: f64, lambda: f64) -> Self {
+        let m = k * lambda;
+        LinearBranch {
+            k,
+            m,
+            q2: 0.25 * m * m - k,
+        }
+    }
+
+    /// `(v, f)` after `s` from `(v0, f0)`: `e^(-m s/2) [C(s) x0 + S(s) (A + m/2) x0]` with
+    /// `A = [[0, 1], [-k, -m]]`, `C = cosh(q s)`, `S = sinh(q s)/q` (their circular forms for
+    /// `q^2 < 0`, `1` and `s` for `q = 0`). For real `q` the products with `e^(-m s/2)` are
+    /// taken as sums of the two decaying exponentials, which neither overflow nor cancel.
+    fn at(&self, v0: f64, f0: f64, s: f64) -> (f64, f64) {
+        let half = 0.5 * self.m;
+        let (c, sn) = if self.q2 > 0.0 {
+            let q = self.q2.sqrt();
+            let (ep, em) = ((-(half - q) * s).exp(), (-(half + q) * s).exp());
+            (0.5 * (ep + em), 0.5 * (ep - em) / q)
+        } else if self.q2 < 0.0 {
+            let w = (-self.q2).sqrt();
+            let e = (-half * s).exp();
+            (e * (w * s).cos(), e * (w * s).sin() / w)
+        } else {
+            let e = (-half * s).exp();
+            (e, e * s)
+        };
+        // (A + m/2) x0 = (f0 + m/2 v0, -k v0 - m/2 f0)
+        let (ax_v, ax_f) = (f0 + half * v0, -self.k * v0 - half * f0);
+        (c * v0 + sn * ax_v, c * f0 + sn * ax_f)
+    }
+
+    /// The first `s > 0` at which `event(v, f)` turns negative, and the state there; scanned
+    /// in steps of a tenth of the branch's fastest time scale (growing by 5 % once each
+    /// crossing can only be single), then bisected. If the state
+    /// decays (`v^2 + f^2/k` below `tol * 1e-6`) first: `s = inf` and the state `(0, 0)`.
+    fn first_event(
+        &self,
+        v0: f64,
+        f0: f64,
+        event: &dyn Fn((f64, f64)) -> f64,
+        tol: f64,
+    ) -> (f64, (f64, f64)) {
+        let rate = (self.m.abs() + self.k.sqrt()).max(1.0);
+        let ds = 0.1 / rate;
+        let mut s0 = 0.0;
+        // Real roots: v and f are sums of two exponentials (or e^(rs) times a line), so each
+        // of them crosses a level at most once and the scan may lengthen its steps.
+        let one_crossing = self.q2 >= 0.0;
+        for _ in 0..10_000_000u64 {
+            let s1 = s0 + if one_crossing { ds.max(0.05 * s0) } else { ds };
+            let x = self.at(v0, f0, s1);
+            if event(x) < 0.0 {
+                let (mut lo, mut hi) = (s0, s1);
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if event(self.at(v0, f0, mid)) < 0.0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                return (hi, self.at(v0, f0, hi));
+            }
+            if x.0 * x.0 + x.1 * x.1 / self.k < 1e-6 * tol {
+                return (f64::INFINITY, (0.0, 0.0));
+            }
+            s0 = s1;
+        }
+        (f64::INFINITY, (0.0, 0.0))
+    }
 }
 
 /// The down-going wave the hammer emits over a step, given the up-going pieces `up`: right
@@ -607,7 +957,7 @@ mod tests {
         // A soft, radiating rock keeps the hammer in contact longer; across many passes
         // it takes almost everything and the run stops when the bit is empty.
         let l = law(0.5, 1.0, INF);
-        let r = reflections(&l, 2.0, 200, Stop::Residual(1e-6), &mut ring);
+        let r = reflections(&l, 2.0, 200, Stop::Settled(1e-6), &mut ring);
         assert!(r.residual < 1e-6 && r.passes.len() > 1, "{r:?}");
         assert!((r.eta_total + r.rebound + r.residual + r.defect - 1.0).abs() < 1e-9);
     }
