@@ -81,3 +81,13 @@ pub fn shard(s: &str) -> Result<Shard, String> {
     }
     Ok(Shard { index: i, count: n })
 }
+
+/// gamma in JSON, the same in every output: a number, or the string "inf" for rigid
+/// unloading (JSON has no infinity; serde would write null).
+pub fn gamma_json(gamma: f64) -> serde_json::Value {
+    if gamma.is_finite() {
+        serde_json::json!(gamma)
+    } else {
+        serde_json::json!("inf")
+    }
+}

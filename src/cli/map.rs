@@ -140,6 +140,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         allowed(args.json),
     );
     let values = engine.evaluate(&batch)?;
+    warn_capped(&batch);
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
@@ -256,6 +257,21 @@ impl Stats {
     }
 }
 
+/// Says on stderr how many cases of a multiple-reflection map stopped at the cost bound or
+/// the defect bound.
+fn warn_capped(batch: &Batch) {
+    let n = crate::engine::cpu::REFLECTIONS_CAPPED.swap(0, std::sync::atomic::Ordering::Relaxed);
+    if let (Some(b), true) = (batch.model.bit, n > 0) {
+        eprintln!(
+            "warning: --bit-length {}: {n} of {} cases stopped at the cost bound ({} steps) or the sampling-defect bound ({} of the impact energy) before the stop rule held; their values are off by up to the energy still in the bit and the hammer, or by that defect",
+            b.tau_b,
+            batch.len(),
+            crate::model::reflections::MAX_STEPS,
+            crate::model::reflections::DEFECT_MAX
+        );
+    }
+}
+
 fn metadata(args: &MapArgs, batch: &Batch, engine: &str, stats: &Stats) -> serde_json::Value {
     let (rows, row_axis) = match &batch.model.pulse_axis {
         Some(a) => (
@@ -276,6 +292,7 @@ fn metadata(args: &MapArgs, batch: &Batch, engine: &str, stats: &Stats) -> serde
         "lambda": if batch.model.pulse_axis.is_some() { json!(batch.model.lambda) } else { json!(args.lambda) },
         "axis_rule": "linear: lo + (hi - lo) i/(n - 1); log: exp(ln lo + (ln hi - ln lo) i/(n - 1))",
         "model": batch.model.describe(),
+        "gamma": super::args::gamma_json(batch.model.gamma),
         "engine": engine,
         "min": stats.min,
         "max": stats.max,
@@ -363,6 +380,7 @@ fn run_shard(
     let engine = engine::select_with(backend, args.adapter.as_deref(), !args.json)?;
     let batch = Batch::list(list, args.quantity).with_model(model);
     let values = engine.evaluate(&batch)?;
+    warn_capped(&batch);
     output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
     let stats = Stats::of(&values);
     let mut meta = metadata(&args, &batch, &engine.describe(), &stats);

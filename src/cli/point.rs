@@ -166,6 +166,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             "eta_refl": c.eta_refl,
             "ft_max": c.ft_max,
             "tau_p": c.tau_p,
+            "gamma": super::args::gamma_json(f64::INFINITY),
             "solver": "closed",
         });
         (c.ft_max, c.eta)
@@ -173,6 +174,15 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
         let mut ring = BitRing::new();
         let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
+        if r.stop == reflections::StopReason::Defect {
+            eprintln!(
+                "warning: --bit-length {}: stopped after {} passes, the sampling defect ({}) above {} of the impact energy: the step is too coarse for this case (raise --steps)",
+                bit.tau_b,
+                r.passes.len(),
+                r.defect,
+                reflections::DEFECT_MAX
+            );
+        }
         if r.stop == reflections::StopReason::Cap {
             eprintln!(
                 "warning: --bit-length {}: stopped at the cost bound after {} passes ({} steps) before the stop rule held; {} of the impact energy is still in the bit and {} with the hammer",
@@ -186,7 +196,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         out = json!({
             "kappa": kappa,
             "lambda": lambda,
-            "gamma": model.gamma,
+            "gamma": super::args::gamma_json(model.gamma),
             "pulse": model.pulse.spec(),
             "bit_round_trip": bit.tau_b,
             "eta": r.eta_total,
@@ -227,7 +237,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         out = json!({
             "kappa": kappa,
             "lambda": lambda,
-            "gamma": model.gamma,
+            "gamma": super::args::gamma_json(model.gamma),
             "pulse": model.pulse.spec(),
             "eta": t.eta,
             "eta_frag": t.eta_frag,

@@ -83,7 +83,7 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
     if args.json {
         println!(
             "{}",
-            json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe() })
+            json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe(), "gamma": super::args::gamma_json(model.gamma) })
         );
     } else {
         println!(

@@ -106,7 +106,7 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
                 "output": args.output,
                 "kappa": args.kappa,
                 "lambda": args.lambda,
-                "gamma": if gamma.is_finite() { json!(gamma) } else { json!("inf") },
+                "gamma": super::args::gamma_json(gamma),
                 "pulse": s.pulse.spec(),
                 "samples": s.samples,
                 "step": s.duration / (s.samples - 1) as f64,

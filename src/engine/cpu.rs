@@ -145,6 +145,12 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             for (j, o) in out.iter_mut().enumerate() {
                 let (k, l) = kappa_lambda(j);
                 let r = model::reflections(&law(k, l), b.tau_b, d, b.stop, ring);
+                if matches!(
+                    r.stop,
+                    model::reflections::StopReason::Cap | model::reflections::StopReason::Defect
+                ) {
+                    REFLECTIONS_CAPPED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
                 *o = q.of_reflections(&r) as f32;
             }
         }
@@ -181,6 +187,11 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
         }
     }
 }
+
+/// Cases whose multiple reflections stopped at the cost bound or the defect bound before the
+/// stop rule held (model::reflections::StopReason::Cap, Defect), counted for the commands to report; they read
+/// and reset it with `swap(0)`.
+pub static REFLECTIONS_CAPPED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 /// Cases per task for lists in the time-stepped solver (a few lane groups).
 const LIST_CHUNK_TRANSIENT: usize = 4 * super::transient_lanes::LANES;

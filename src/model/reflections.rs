@@ -50,9 +50,14 @@ pub const MIN_STEPS_PER_TRIP: usize = 64;
 pub const MAX_STEPS_PER_TRIP: usize = 1 << 20;
 /// Most passes in one run (`--passes` is bounded by it too).
 pub const MAX_PASSES: usize = 10_000;
-/// Most steps in one run, all passes together: the cost bound (about a second on one core).
+/// Most steps in one run, all passes together: the cost bound (about a second on one core of
+/// the reference machine, at some 250 ns a step).
 /// A run that has not settled by then stops with [`StopReason::Cap`].
-pub const MAX_STEPS: usize = 1 << 24;
+pub const MAX_STEPS: usize = 1 << 22;
+/// Largest sampling defect (fraction of the impact energy) a run may accumulate: beyond it
+/// the run stops with [`StopReason::Defect`], its step too coarse for the case (a slow,
+/// nearly periodic state of bit and interface can pump O(h^2) per pass into the waves).
+pub const DEFECT_MAX: f64 = 1e-4;
 /// Round trips longer than this are run as this one (docs/model.md §8): the passes of such a
 /// bit are isolated events separated by silence, and the silence changes nothing.
 pub const TAU_B_LONG: f64 = 100.0;
@@ -80,6 +85,8 @@ pub enum StopReason {
     Settled,
     /// The cost bound ([`MAX_STEPS`] or [`MAX_PASSES`]) was hit before the rule held.
     Cap,
+    /// The sampling defect passed [`DEFECT_MAX`] before the rule held.
+    Defect,
     /// The short-bit limit was evaluated instead of the passes ([`TAU_B_SHORT`]).
     ShortBitLimit,
 }
@@ -90,6 +97,7 @@ impl StopReason {
             StopReason::Passes => "passes",
             StopReason::Settled => "settled",
             StopReason::Cap => "cap",
+            StopReason::Defect => "defect",
             StopReason::ShortBitLimit => "short_bit_limit",
         }
     }
@@ -353,6 +361,10 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
         let frag = law.dissipated(bri.contact.p_max);
         passes.push(2.0 * ((rad - rad_prev) + (frag - frag_prev)));
         (rad_prev, frag_prev) = (rad, frag);
+        if 2.0 * defect.abs() > DEFECT_MAX {
+            reason = StopReason::Defect;
+            break;
+        }
         match stop {
             Stop::Passes(_) if pass + 1 == max_passes => {
                 reason = StopReason::Passes;
