@@ -54,10 +54,11 @@ pub const MAX_PASSES: usize = 10_000;
 /// the reference machine, at some 250 ns a step).
 /// A run that has not settled by then stops with [`StopReason::Cap`].
 pub const MAX_STEPS: usize = 1 << 22;
-/// Largest sampling defect (fraction of the impact energy) a run may accumulate: beyond it
-/// the run stops with [`StopReason::Defect`], its step too coarse for the case (a slow,
-/// nearly periodic state of bit and interface can pump O(h^2) per pass into the waves).
-pub const DEFECT_MAX: f64 = 1e-4;
+/// Largest sampling defect (fraction of the impact energy) a run until settled may
+/// accumulate: beyond it the run stops with [`StopReason::Defect`], its step too coarse for
+/// the case (a slow, nearly periodic state of bit and interface can pump O(h^2) per pass
+/// into the waves; a stiff interface, kappa (1+lambda) h >> 1, costs O(h) per pulse front).
+pub const DEFECT_MAX: f64 = 1e-3;
 /// Round trips longer than this are run as this one (docs/model.md §8): the passes of such a
 /// bit are isolated events separated by silence, and the silence changes nothing.
 pub const TAU_B_LONG: f64 = 100.0;
@@ -85,7 +86,7 @@ pub enum StopReason {
     Settled,
     /// The cost bound ([`MAX_STEPS`] or [`MAX_PASSES`]) was hit before the rule held.
     Cap,
-    /// The sampling defect passed [`DEFECT_MAX`] before the rule held.
+    /// The sampling defect passed [`DEFECT_MAX`] before the rule held (runs until settled).
     Defect,
     /// The short-bit limit was evaluated instead of the passes ([`TAU_B_SHORT`]).
     ShortBitLimit,
@@ -361,7 +362,7 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
         let frag = law.dissipated(bri.contact.p_max);
         passes.push(2.0 * ((rad - rad_prev) + (frag - frag_prev)));
         (rad_prev, frag_prev) = (rad, frag);
-        if 2.0 * defect.abs() > DEFECT_MAX {
+        if matches!(stop, Stop::Settled(_)) && 2.0 * defect.abs() > DEFECT_MAX {
             reason = StopReason::Defect;
             break;
         }
@@ -972,5 +973,164 @@ mod tests {
         let r = reflections(&l, 2.0, 200, Stop::Settled(1e-6), &mut ring);
         assert!(r.residual < 1e-6 && r.passes.len() > 1, "{r:?}");
         assert!((r.eta_total + r.rebound + r.residual + r.defect - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_settled_result_is_the_long_run_s_total() {
+        // The stop rule (docs/model.md §8) stops when at most `tol` of the impact energy can
+        // still reach the rock. The long run is the same run continued (same steps, same
+        // arithmetic), and the work on the rock only grows, so the settled total may fall
+        // short of the long run's by no more than tol: 0 <= eta_long - eta_settled <= tol.
+        // The grid has gamma = inf with lambda >= 1, where the hammer, off the bit with an
+        // empty bit, still moves towards it (the rule that looked at the bit alone stopped
+        // there), and lambda = 0, where the bit leaves the rock and rings for ever.
+        let tol = 1e-6;
+        let mut ring = BitRing::new();
+        let mut reasons = Vec::new();
+        for gamma in [INF, 3.0] {
+            for kappa in [0.3, 3.0] {
+                for lambda in [0.0, 0.3, 1.0, 2.0] {
+                    for tau_b in [1.0, 4.0] {
+                        let l = law(kappa, lambda, gamma);
+                        let d = steps_per_trip(tau_b, None);
+                        let r = reflections(&l, tau_b, d, Stop::Settled(tol), &mut ring);
+                        let what = format!("kappa {kappa} lambda {lambda} gamma {gamma} tau_b {tau_b}");
+                        assert_eq!(r.stop, StopReason::Settled, "{what}: {r:?}");
+                        let long = reflections(&l, tau_b, d, Stop::Passes(300), &mut ring);
+                        assert_eq!(long.stop, StopReason::Passes, "{what}");
+                        let gap = long.eta_total - r.eta_total;
+                        assert!(gap >= -1e-12 && gap <= tol, "{what}: {gap:e}");
+                        // The passes listed are the passes run, no trailing zeros.
+                        assert_eq!(r.passes.len() * d, r.steps, "{what}");
+                        assert!(r.passes.len() < 300, "{what}");
+                        let sum = r.eta_total + r.rebound + r.residual + r.defect;
+                        assert!((sum - 1.0).abs() < 1e-9, "{what}");
+                        reasons.push((lambda, r.residual > tol));
+                    }
+                }
+            }
+        }
+        // Both kinds of ending happen: everything delivered, and a bit left ringing in flight.
+        assert!(reasons.iter().any(|&(_, ringing)| ringing));
+        assert!(reasons.iter().any(|&(l, ringing)| l >= 1.0 && !ringing));
+    }
+
+    #[test]
+    fn a_hammer_moving_towards_the_bit_is_not_settled() {
+        // kappa 1, lambda 1, gamma inf, tau_b 2: after the first passes the bit is nearly empty
+        // and the hammer off it but still moving towards the rock with v_h = e^-2 (its
+        // kinetic energy 1.8 % of the impact energy): it strikes again, and the run must
+        // go on until that energy has been delivered too.
+        let mut ring = BitRing::new();
+        let l = law(1.0, 1.0, INF);
+        let r = reflections(&l, 2.0, 1000, Stop::Settled(1e-6), &mut ring);
+        assert_eq!(r.stop, StopReason::Settled);
+        assert!(r.rebound + r.residual < 1e-6, "{r:?}");
+        assert!((r.eta_total - 1.0).abs() < 1e-5, "{r:?}");
+    }
+
+    #[test]
+    fn a_long_bit_is_run_as_the_longest_round_trip_and_its_first_pass_is_the_closed_form() {
+        // Beyond TAU_B_LONG every wave has died out (below e^-100) before the next arrives:
+        // the passes are isolated events and the silence between them changes nothing. Pass 1
+        // is the paper's single pass; any longer bit gives the same run.
+        let mut ring = BitRing::new();
+        for (kappa, lambda) in [(1.0, 0.0), (0.3, 0.5), (10.0, 0.2)] {
+            let l = law(kappa, lambda, INF);
+            let cf = crate::model::closed_form(kappa, lambda);
+            for tau_b in [TAU_B_LONG, 1e3, 1e10, f64::MAX] {
+                let d = steps_per_trip(tau_b, None);
+                assert_eq!(d, (TAU_B_LONG / DEFAULT_STEP).ceil() as usize);
+                let r = reflections(&l, tau_b, d, Stop::Passes(1), &mut ring);
+                assert_eq!(r.tau_b_run, TAU_B_LONG);
+                assert!((r.passes[0] - cf.eta).abs() < 1e-6, "{tau_b}: {} {}", r.passes[0], cf.eta);
+            }
+            // Settled totals agree with a round trip well below the longest one (40 T*).
+            let a = reflections(&l, 1e10, steps_per_trip(1e10, None), Stop::Settled(1e-6), &mut ring);
+            let b = reflections(&l, 40.0, steps_per_trip(40.0, None), Stop::Settled(1e-6), &mut ring);
+            assert!((a.eta_total - b.eta_total).abs() < 1e-6, "{a:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn the_short_bit_limit_has_the_analytic_rigid_rock_values() {
+        // lambda = 0: loading is the undamped v'' + kappa v = 0, v = cos(sqrt(kappa) tau),
+        // f = -sqrt(kappa) sin(...): the turn at tau_p = pi/(2 sqrt kappa) with f = -sqrt(kappa).
+        // Elastic unloading on gamma kappa gives back f^2/(2 gamma kappa) = 1/(2 gamma): the
+        // hammer leaves at v = -1/sqrt(gamma), eta = 1 - 1/gamma, all of it dissipated.
+        // gamma = inf keeps everything: eta = 1.
+        for kappa in [0.04, 1.0, 25.0] {
+            for gamma in [1.0, 4.0, 100.0, INF] {
+                let r = short_bit_limit(&law(kappa, 0.0, gamma), 1e-6);
+                let what = format!("kappa {kappa} gamma {gamma}");
+                assert_eq!(r.stop, StopReason::ShortBitLimit);
+                assert!((r.tau_p - std::f64::consts::FRAC_PI_2 / kappa.sqrt()).abs() < 1e-9, "{what}: {r:?}");
+                assert!((r.ft_max - kappa.sqrt()).abs() < 1e-9 * kappa.sqrt(), "{what}");
+                assert!((r.eta_total - (1.0 - 1.0 / gamma)).abs() < 1e-9, "{what}: {r:?}");
+                assert!((r.hammer_velocity + (1.0 / gamma).sqrt()).abs() < 1e-9, "{what}");
+                assert!(r.eta_rad.abs() < 1e-12);
+            }
+        }
+        // lambda > 0, gamma = inf: the locked interface turns the hammer's remaining energy
+        // into radiation; the dissipated part is the peak force squared over kappa.
+        for (kappa, lambda) in [(1.0, 0.3), (0.05, 2.0), (400.0, 0.1)] {
+            let r = short_bit_limit(&law(kappa, lambda, INF), 1e-6);
+            assert!((r.eta_total - 1.0).abs() < 1e-12 && r.rebound == 0.0, "{r:?}");
+            assert!((r.eta_frag - r.ft_max * r.ft_max / kappa).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_short_bit_limit_branch_solves_its_equation() {
+        // LinearBranch::at against a fine classical Runge-Kutta integration of
+        // v' = f, f' = -k (v + lambda f), in the three cases of the roots.
+        for (k, lambda) in [(1.0, 0.3), (4.0, 1.0), (100.0, 0.5)] {
+            let b = LinearBranch::new(k, lambda);
+            let rhs = |v: f64, f: f64| (f, -k * (v + lambda * f));
+            let (mut v, mut f) = (0.7, -0.2);
+            let n = 200_000;
+            let s = 1.3;
+            let h = s / n as f64;
+            for _ in 0..n {
+                let k1 = rhs(v, f);
+                let k2 = rhs(v + 0.5 * h * k1.0, f + 0.5 * h * k1.1);
+                let k3 = rhs(v + 0.5 * h * k2.0, f + 0.5 * h * k2.1);
+                let k4 = rhs(v + h * k3.0, f + h * k3.1);
+                v += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+                f += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+            }
+            let (ve, fe) = b.at(0.7, -0.2, s);
+            assert!((ve - v).abs() < 1e-10 && (fe - f).abs() < 1e-9, "k {k}: {ve} {v} {fe} {f}");
+        }
+    }
+
+    #[test]
+    fn short_bits_approach_the_limit_with_rigid_unloading() {
+        // The bit's mass is tau_b/2 of the hammer's: as it vanishes the time-stepped run
+        // tends to the mass-less link, which delivers everything for gamma = inf (η = 1).
+        let mut ring = BitRing::new();
+        for (kappa, lambda) in [(1.0, 0.3), (5.0, 1.0)] {
+            let l = law(kappa, lambda, INF);
+            let lim = short_bit_limit(&l, 1e-6);
+            for tau_b in [0.05, 0.02] {
+                let r = reflections(&l, tau_b, steps_per_trip(tau_b, None), Stop::Settled(1e-6), &mut ring);
+                assert_eq!(r.stop, StopReason::Settled);
+                assert!((r.eta_total - lim.eta_total).abs() < 2e-5, "tau_b {tau_b}: {r:?}");
+            }
+            // Below TAU_B_SHORT the limit itself is returned.
+            let r = reflections(&l, 1e-6, 64, Stop::Settled(1e-6), &mut ring);
+            assert_eq!(r.stop, StopReason::ShortBitLimit);
+            assert_eq!(r.eta_total, lim.eta_total);
+        }
+    }
+
+    #[test]
+    fn runs_are_bounded() {
+        // Every run stops within MAX_STEPS steps: a fixed number of passes on the longest
+        // ring, and a case that never settles.
+        let mut ring = BitRing::new();
+        let l = law(1.0, 0.0, 1.0); // no dissipation, no radiation: it rings for ever
+        let r = reflections(&l, 2.0, MAX_STEPS_PER_TRIP, Stop::Passes(MAX_PASSES), &mut ring);
+        assert!(r.steps <= MAX_STEPS && r.stop == StopReason::Cap, "{:?}", r.stop);
     }
 }
