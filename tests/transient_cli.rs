@@ -93,17 +93,40 @@ fn multiple_passes_report_the_energy_ledger() {
 fn a_settled_run_says_why_it_stopped_and_lists_only_its_passes() {
     // kappa 1, lambda 0.2, tau_b 20: the hammer rebounds after the second pass and the bit
     // leaves the rock ringing; nothing more can reach the rock (docs/model.md §8).
-    let v = json(&["point", "--kappa", "1", "--lambda", "0.2", "--bit-length", "20"]);
+    let v = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.2",
+        "--bit-length",
+        "20",
+    ]);
     assert_eq!(v["stop"], "settled", "{v}");
     let passes = v["passes"].as_array().expect("passes");
     assert!(!passes.is_empty() && passes.len() < 10, "{v}");
-    assert_eq!(passes.len() as f64 * f(&v, "steps_per_trip"), f(&v, "steps"));
+    assert_eq!(
+        passes.len() as f64 * f(&v, "steps_per_trip"),
+        f(&v, "steps")
+    );
     assert!(passes.iter().all(|p| p.as_f64().unwrap() > 0.0), "{v}");
     // gamma = inf is the string "inf" in every JSON output, a number otherwise.
     assert_eq!(v["gamma"], "inf");
     let c = json(&["point", "--kappa", "1", "--lambda", "0.2"]);
     assert_eq!(c["gamma"], "inf");
-    let g = json(&["point", "--kappa", "1", "--lambda", "0.2", "--gamma", "3", "--bit-length", "2", "--passes", "2"]);
+    let g = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.2",
+        "--gamma",
+        "3",
+        "--bit-length",
+        "2",
+        "--passes",
+        "2",
+    ]);
     assert_eq!(g["gamma"], 3.0);
     assert_eq!(g["stop"], "passes");
 }
@@ -112,18 +135,62 @@ fn a_settled_run_says_why_it_stopped_and_lists_only_its_passes() {
 fn bits_of_every_length_run_in_bounded_time() {
     // A round trip far longer than the pulse: pass 1 is the single pass (4 e^-2 at kappa 1,
     // lambda 0), not a step-size artefact.
-    let v = json(&["point", "--kappa", "1", "--lambda", "0", "--bit-length", "1e10", "--passes", "1"]);
+    let v = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0",
+        "--bit-length",
+        "1e10",
+        "--passes",
+        "1",
+    ]);
     assert!((f(&v, "eta") - 4.0 * (-2f64).exp()).abs() < 1e-6, "{v}");
     assert_eq!(f(&v, "round_trip_run"), 100.0);
     // Far shorter: the mass-less link; with rigid unloading everything reaches the rock.
-    let v = json(&["point", "--kappa", "1", "--lambda", "0.3", "--bit-length", "1e-6"]);
+    let v = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.3",
+        "--bit-length",
+        "1e-6",
+    ]);
     assert_eq!(v["stop"], "short_bit_limit", "{v}");
-    assert!((f(&v, "eta") - 1.0).abs() < 1e-12 && f(&v, "rebound") == 0.0, "{v}");
+    assert!(
+        (f(&v, "eta") - 1.0).abs() < 1e-12 && f(&v, "rebound") == 0.0,
+        "{v}"
+    );
     // Rigid rock, elastic unloading: the hammer leaves with v = -1/sqrt(gamma).
-    let v = json(&["point", "--kappa", "2", "--lambda", "0", "--gamma", "4", "--bit-length", "1e-9"]);
-    assert!((f(&v, "hammer_velocity") + 0.5).abs() < 1e-9 && (f(&v, "eta") - 0.75).abs() < 1e-9, "{v}");
+    let v = json(&[
+        "point",
+        "--kappa",
+        "2",
+        "--lambda",
+        "0",
+        "--gamma",
+        "4",
+        "--bit-length",
+        "1e-9",
+    ]);
+    assert!(
+        (f(&v, "hammer_velocity") + 0.5).abs() < 1e-9 && (f(&v, "eta") - 0.75).abs() < 1e-9,
+        "{v}"
+    );
     // --passes on a short bit runs the passes themselves.
-    let v = json(&["point", "--kappa", "1", "--lambda", "0.3", "--bit-length", "1e-6", "--passes", "3"]);
+    let v = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.3",
+        "--bit-length",
+        "1e-6",
+        "--passes",
+        "3",
+    ]);
     assert_eq!(v["stop"], "passes");
     assert_eq!(v["passes"].as_array().map(|p| p.len()), Some(3));
 }

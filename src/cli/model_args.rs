@@ -37,12 +37,18 @@ pub struct ModelArgs {
     #[arg(long, value_parser = tolerance, default_value_t = DEFAULT_TOL, help_heading = HEADING)]
     pub tol: f64,
     /// Bit round trip tau_b = 2 L_b/(c T*), in T*: enables multiple reflections (rigid hammer).
+    /// Any positive value: above 100 it runs as 100 (the passes no longer overlap), below 1e-3
+    /// without --passes it is the mass-less-link limit; a run is at most 2^22 steps (about a
+    /// second). docs/model.md §8.
     #[arg(long, value_parser = super::args::positive, help_heading = HEADING)]
     pub bit_length: Option<f64>,
-    /// Round trips to simulate (default with --bit-length: until the bit is empty).
+    /// Round trips to simulate (default with --bit-length: until settled, i.e. until no more
+    /// than --residual-tol can still reach the rock, docs/model.md §8).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000), help_heading = HEADING)]
     pub passes: Option<u32>,
-    /// Stop when the energy left in the bit is below this fraction of the impact energy.
+    /// The stop rule's tolerance: stop once at most this fraction of the impact energy can
+    /// still reach the rock (energy left in bit, interface and hammer, or the hammer gone for
+    /// good, docs/model.md §8).
     #[arg(long, value_parser = tolerance, default_value_t = 1e-6, help_heading = HEADING)]
     pub residual_tol: f64,
 }

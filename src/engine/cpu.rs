@@ -191,7 +191,8 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
 /// Cases whose multiple reflections stopped at the cost bound or the defect bound before the
 /// stop rule held (model::reflections::StopReason::Cap, Defect), counted for the commands to report; they read
 /// and reset it with `swap(0)`.
-pub static REFLECTIONS_CAPPED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static REFLECTIONS_CAPPED: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
 
 /// Cases per task for lists in the time-stepped solver (a few lane groups).
 const LIST_CHUNK_TRANSIENT: usize = 4 * super::transient_lanes::LANES;

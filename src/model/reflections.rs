@@ -160,9 +160,7 @@ pub fn run_round_trip(tau_b: f64) -> f64 {
 /// Steps per round trip for `tau_b`: `fixed`, or the default step.
 pub fn steps_per_trip(tau_b: f64, fixed: Option<usize>) -> usize {
     let tau = run_round_trip(tau_b);
-    let d = fixed.unwrap_or_else(|| {
-        ((tau / DEFAULT_STEP).ceil() as usize).max(MIN_STEPS_PER_TRIP)
-    });
+    let d = fixed.unwrap_or_else(|| ((tau / DEFAULT_STEP).ceil() as usize).max(MIN_STEPS_PER_TRIP));
     d.clamp(1, MAX_STEPS_PER_TRIP)
 }
 
@@ -403,7 +401,13 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
 
 /// The up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps, in the
 /// order in which they reach it: calls `piece(len, a, b)` for each linear piece.
-fn for_each_piece(ring: &BitRing, k: usize, d: usize, h: f64, mut piece: impl FnMut(f64, f64, f64)) {
+fn for_each_piece(
+    ring: &BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+    mut piece: impl FnMut(f64, f64, f64),
+) {
     let mut jumps = ring.jumps.iter().peekable();
     for j in k.saturating_sub(d)..k {
         let slot = j % d;
@@ -994,7 +998,8 @@ mod tests {
                         let l = law(kappa, lambda, gamma);
                         let d = steps_per_trip(tau_b, None);
                         let r = reflections(&l, tau_b, d, Stop::Settled(tol), &mut ring);
-                        let what = format!("kappa {kappa} lambda {lambda} gamma {gamma} tau_b {tau_b}");
+                        let what =
+                            format!("kappa {kappa} lambda {lambda} gamma {gamma} tau_b {tau_b}");
                         assert_eq!(r.stop, StopReason::Settled, "{what}: {r:?}");
                         let long = reflections(&l, tau_b, d, Stop::Passes(300), &mut ring);
                         assert_eq!(long.stop, StopReason::Passes, "{what}");
@@ -1043,11 +1048,28 @@ mod tests {
                 assert_eq!(d, (TAU_B_LONG / DEFAULT_STEP).ceil() as usize);
                 let r = reflections(&l, tau_b, d, Stop::Passes(1), &mut ring);
                 assert_eq!(r.tau_b_run, TAU_B_LONG);
-                assert!((r.passes[0] - cf.eta).abs() < 1e-6, "{tau_b}: {} {}", r.passes[0], cf.eta);
+                assert!(
+                    (r.passes[0] - cf.eta).abs() < 1e-6,
+                    "{tau_b}: {} {}",
+                    r.passes[0],
+                    cf.eta
+                );
             }
             // Settled totals agree with a round trip well below the longest one (40 T*).
-            let a = reflections(&l, 1e10, steps_per_trip(1e10, None), Stop::Settled(1e-6), &mut ring);
-            let b = reflections(&l, 40.0, steps_per_trip(40.0, None), Stop::Settled(1e-6), &mut ring);
+            let a = reflections(
+                &l,
+                1e10,
+                steps_per_trip(1e10, None),
+                Stop::Settled(1e-6),
+                &mut ring,
+            );
+            let b = reflections(
+                &l,
+                40.0,
+                steps_per_trip(40.0, None),
+                Stop::Settled(1e-6),
+                &mut ring,
+            );
             assert!((a.eta_total - b.eta_total).abs() < 1e-6, "{a:?} {b:?}");
         }
     }
@@ -1064,10 +1086,22 @@ mod tests {
                 let r = short_bit_limit(&law(kappa, 0.0, gamma), 1e-6);
                 let what = format!("kappa {kappa} gamma {gamma}");
                 assert_eq!(r.stop, StopReason::ShortBitLimit);
-                assert!((r.tau_p - std::f64::consts::FRAC_PI_2 / kappa.sqrt()).abs() < 1e-9, "{what}: {r:?}");
-                assert!((r.ft_max - kappa.sqrt()).abs() < 1e-9 * kappa.sqrt(), "{what}");
-                assert!((r.eta_total - (1.0 - 1.0 / gamma)).abs() < 1e-9, "{what}: {r:?}");
-                assert!((r.hammer_velocity + (1.0 / gamma).sqrt()).abs() < 1e-9, "{what}");
+                assert!(
+                    (r.tau_p - std::f64::consts::FRAC_PI_2 / kappa.sqrt()).abs() < 1e-9,
+                    "{what}: {r:?}"
+                );
+                assert!(
+                    (r.ft_max - kappa.sqrt()).abs() < 1e-9 * kappa.sqrt(),
+                    "{what}"
+                );
+                assert!(
+                    (r.eta_total - (1.0 - 1.0 / gamma)).abs() < 1e-9,
+                    "{what}: {r:?}"
+                );
+                assert!(
+                    (r.hammer_velocity + (1.0 / gamma).sqrt()).abs() < 1e-9,
+                    "{what}"
+                );
                 assert!(r.eta_rad.abs() < 1e-12);
             }
         }
@@ -1075,7 +1109,10 @@ mod tests {
         // into radiation; the dissipated part is the peak force squared over kappa.
         for (kappa, lambda) in [(1.0, 0.3), (0.05, 2.0), (400.0, 0.1)] {
             let r = short_bit_limit(&law(kappa, lambda, INF), 1e-6);
-            assert!((r.eta_total - 1.0).abs() < 1e-12 && r.rebound == 0.0, "{r:?}");
+            assert!(
+                (r.eta_total - 1.0).abs() < 1e-12 && r.rebound == 0.0,
+                "{r:?}"
+            );
             assert!((r.eta_frag - r.ft_max * r.ft_max / kappa).abs() < 1e-12);
         }
     }
@@ -1100,7 +1137,10 @@ mod tests {
                 f += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
             }
             let (ve, fe) = b.at(0.7, -0.2, s);
-            assert!((ve - v).abs() < 1e-10 && (fe - f).abs() < 1e-9, "k {k}: {ve} {v} {fe} {f}");
+            assert!(
+                (ve - v).abs() < 1e-10 && (fe - f).abs() < 1e-9,
+                "k {k}: {ve} {v} {fe} {f}"
+            );
         }
     }
 
@@ -1113,9 +1153,18 @@ mod tests {
             let l = law(kappa, lambda, INF);
             let lim = short_bit_limit(&l, 1e-6);
             for tau_b in [0.05, 0.02] {
-                let r = reflections(&l, tau_b, steps_per_trip(tau_b, None), Stop::Settled(1e-6), &mut ring);
+                let r = reflections(
+                    &l,
+                    tau_b,
+                    steps_per_trip(tau_b, None),
+                    Stop::Settled(1e-6),
+                    &mut ring,
+                );
                 assert_eq!(r.stop, StopReason::Settled);
-                assert!((r.eta_total - lim.eta_total).abs() < 2e-5, "tau_b {tau_b}: {r:?}");
+                assert!(
+                    (r.eta_total - lim.eta_total).abs() < 2e-5,
+                    "tau_b {tau_b}: {r:?}"
+                );
             }
             // Below TAU_B_SHORT the limit itself is returned.
             let r = reflections(&l, 1e-6, 64, Stop::Settled(1e-6), &mut ring);
@@ -1130,7 +1179,17 @@ mod tests {
         // ring, and a case that never settles.
         let mut ring = BitRing::new();
         let l = law(1.0, 0.0, 1.0); // no dissipation, no radiation: it rings for ever
-        let r = reflections(&l, 2.0, MAX_STEPS_PER_TRIP, Stop::Passes(MAX_PASSES), &mut ring);
-        assert!(r.steps <= MAX_STEPS && r.stop == StopReason::Cap, "{:?}", r.stop);
+        let r = reflections(
+            &l,
+            2.0,
+            MAX_STEPS_PER_TRIP,
+            Stop::Passes(MAX_PASSES),
+            &mut ring,
+        );
+        assert!(
+            r.steps <= MAX_STEPS && r.stop == StopReason::Cap,
+            "{:?}",
+            r.stop
+        );
     }
 }
