@@ -141,6 +141,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         allowed(args.json),
     );
     let values = engine.evaluate(&batch)?;
+    warn_capped(&batch);
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
@@ -258,6 +259,21 @@ impl Stats {
     }
 }
 
+/// Says on stderr how many cases of a multiple-reflection map stopped at the cost bound or
+/// the defect bound.
+fn warn_capped(batch: &Batch) {
+    let n = crate::engine::cpu::REFLECTIONS_CAPPED.swap(0, std::sync::atomic::Ordering::Relaxed);
+    if let (Some(b), true) = (batch.model.bit, n > 0) {
+        eprintln!(
+            "warning: --bit-length {}: {n} of {} cases stopped at the cost bound ({} steps) or the sampling-defect bound ({} of the impact energy) before the stop rule held; their values are off by up to the energy still in the bit and the hammer, or by that defect",
+            b.tau_b,
+            batch.len(),
+            crate::model::reflections::MAX_STEPS,
+            crate::model::reflections::DEFECT_MAX
+        );
+    }
+}
+
 /// What a map's metadata (FILE.json beside FILE.npy) says besides its min and max.
 pub(crate) struct MapMeta<'a> {
     pub(crate) quantity: Quantity,
@@ -268,6 +284,8 @@ pub(crate) struct MapMeta<'a> {
     /// The lambda axis, or the one lambda of a pulse sweep.
     pub(crate) lambda: serde_json::Value,
     pub(crate) model: String,
+    /// gamma as every JSON output writes it (see `args::gamma_json`).
+    pub(crate) gamma: serde_json::Value,
     pub(crate) engine: &'a str,
 }
 
@@ -291,6 +309,7 @@ impl MapMeta<'_> {
                 json!(args.lambda)
             },
             model: batch.model.describe(),
+            gamma: super::args::gamma_json(batch.model.gamma),
             engine,
         }
     }
@@ -308,6 +327,7 @@ impl MapMeta<'_> {
             "lambda": self.lambda,
             "axis_rule": "linear: lo + (hi - lo) i/(n - 1); log: exp(ln lo + (ln hi - ln lo) i/(n - 1))",
             "model": self.model,
+            "gamma": self.gamma,
             "engine": self.engine,
             "min": stats.min,
             "max": stats.max,
@@ -389,6 +409,7 @@ fn run_shard(
     let inputs = MapInputs::new(args.quantity, args.kappa, args.lambda, &model);
     let batch = Batch::list(list, args.quantity).with_model(model);
     let values = engine.evaluate(&batch)?;
+    warn_capped(&batch);
     let tile = MapTile::new(
         inputs,
         [shard.index, shard.count],

@@ -201,6 +201,10 @@ fn merge_tiles(args: &MergeArgs) -> crate::Result<()> {
         row_axis: la,
         lambda: serde_json::json!(la),
         model: head.model.clone(),
+        // The model serialises an infinite gamma as null (JSON has no inf).
+        gamma: super::args::gamma_json(
+            head.inputs.model["gamma"].as_f64().unwrap_or(f64::INFINITY),
+        ),
         engine: &head.engine,
     }
     .json(&stats);

@@ -95,7 +95,7 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
     if args.json {
         let out = match args.objective {
             Objective::Eta => {
-                json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe() })
+                json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe(), "gamma": super::args::gamma_json(model.gamma) })
             }
             // No lambda_critical key: there is no such ratio (not a value left uncomputed).
             Objective::EtaFrag => {
@@ -103,7 +103,7 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
                     .iter()
                     .map(|r| json!({"lambda": r.lambda, "kappa_opt": r.kappa_opt, "eta_frag_max": r.eta_max, "interior": r.interior}))
                     .collect();
-                json!({ "objective": "eta_frag", "rows": rows, "critical_ratio": NO_CRITICAL_RATIO, "kappa_max": args.kappa_max, "model": model.describe() })
+                json!({ "objective": "eta_frag", "rows": rows, "critical_ratio": NO_CRITICAL_RATIO, "kappa_max": args.kappa_max, "model": model.describe(), "gamma": super::args::gamma_json(model.gamma) })
             }
         };
         println!("{out}");

@@ -38,24 +38,70 @@
 
 use std::collections::VecDeque;
 
-use super::interface::Law;
+use super::interface::{Contact, Law, Regime};
 use super::transient::{phis, Solver};
 
-/// Default step: `tau_b/D <= 2e-3` T*, at least 64 steps per round trip.
+/// Default step: `tau_b/D <= DEFAULT_STEP` T*, at least [`MIN_STEPS_PER_TRIP`] steps per
+/// round trip.
 pub const DEFAULT_STEP: f64 = 2e-3;
+/// Fewest steps per round trip with the default step.
+pub const MIN_STEPS_PER_TRIP: usize = 64;
 /// Most steps per round trip (the bit's ring buffer).
 pub const MAX_STEPS_PER_TRIP: usize = 1 << 20;
-/// Most passes when running until the bit is empty.
+/// Most passes in one run (`--passes` is bounded by it too).
 pub const MAX_PASSES: usize = 10_000;
+/// Most steps in one run, all passes together: the cost bound (about a second on one core of
+/// the reference machine, at some 250 ns a step).
+/// A run that has not settled by then stops with [`StopReason::Cap`].
+pub const MAX_STEPS: usize = 1 << 22;
+/// Largest sampling defect (fraction of the impact energy) a run until settled may
+/// accumulate: beyond it the run stops with [`StopReason::Defect`], its step too coarse for
+/// the case (a slow, nearly periodic state of bit and interface can pump O(h^2) per pass
+/// into the waves; a stiff interface, kappa (1+lambda) h >> 1, costs O(h) per pulse front).
+pub const DEFECT_MAX: f64 = 1e-3;
+/// Round trips longer than this are run as this one (docs/model.md §8): the passes of such a
+/// bit are isolated events separated by silence, and the silence changes nothing.
+pub const TAU_B_LONG: f64 = 100.0;
+/// Round trips shorter than this, run until settled, take the short-bit limit
+/// ([`short_bit_limit`], docs/model.md §8): the bit is a mass-less link.
+pub const TAU_B_SHORT: f64 = 1e-3;
 
 /// When to stop.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Stop {
     /// After this many round trips.
     Passes(usize),
-    /// At the end of the first pass after which the energy in the bit and the interface is
-    /// below this fraction of the impact energy with the hammer off the bit.
-    Residual(f64),
+    /// At the end of the first pass after which at most this fraction of the impact energy
+    /// can still reach the rock (the stop rule, docs/model.md §8).
+    Settled(f64),
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The number of passes asked for.
+    Passes,
+    /// The stop rule: no more than the tolerance can still reach the rock.
+    Settled,
+    /// The cost bound ([`MAX_STEPS`] or [`MAX_PASSES`]) was hit before the rule held.
+    Cap,
+    /// The sampling defect passed [`DEFECT_MAX`] before the rule held (runs until settled).
+    Defect,
+    /// The short-bit limit was evaluated instead of the passes ([`TAU_B_SHORT`]).
+    ShortBitLimit,
+}
+
+impl StopReason {
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Passes => "passes",
+            StopReason::Settled => "settled",
+            StopReason::Cap => "cap",
+            StopReason::Defect => "defect",
+            StopReason::ShortBitLimit => "short_bit_limit",
+        }
+    }
 }
 
 /// The hammer at the top of the bit.
@@ -100,11 +146,21 @@ pub struct Reflections {
     /// Steps per round trip and in all.
     pub steps_per_trip: usize,
     pub steps: usize,
+    /// Why the run stopped.
+    pub stop: StopReason,
+    /// The round trip the passes were run with: `tau_b`, or [`TAU_B_LONG`] for a longer bit.
+    pub tau_b_run: f64,
+}
+
+/// The round trip a run uses for `tau_b`: `tau_b` itself up to [`TAU_B_LONG`].
+pub fn run_round_trip(tau_b: f64) -> f64 {
+    tau_b.min(TAU_B_LONG)
 }
 
 /// Steps per round trip for `tau_b`: `fixed`, or the default step.
 pub fn steps_per_trip(tau_b: f64, fixed: Option<usize>) -> usize {
-    let d = fixed.unwrap_or_else(|| (tau_b / DEFAULT_STEP).ceil().max(64.0) as usize);
+    let tau = run_round_trip(tau_b);
+    let d = fixed.unwrap_or_else(|| ((tau / DEFAULT_STEP).ceil() as usize).max(MIN_STEPS_PER_TRIP));
     d.clamp(1, MAX_STEPS_PER_TRIP)
 }
 
@@ -192,8 +248,17 @@ impl Pieces {
 }
 
 /// Runs the hammer, bit and interface for `tau_b` with `d` steps per round trip. `ring` is
-/// the caller's scratch (reuse it across cases to avoid allocation).
+/// the caller's scratch (reuse it across cases to avoid allocation). A round trip above
+/// [`TAU_B_LONG`] runs as that one; below [`TAU_B_SHORT`], run until settled, the result is
+/// the short-bit limit (docs/model.md §8).
 pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRing) -> Reflections {
+    if let Stop::Settled(tol) = stop {
+        if tau_b < TAU_B_SHORT {
+            return short_bit_limit(law, tol);
+        }
+    }
+    let tau_b = run_round_trip(tau_b);
+    let d = d.max(1);
     let h = tau_b / d as f64;
     ring.ends.clear();
     ring.ends.resize(2 * d, 0.0);
@@ -210,12 +275,16 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
     let mut passes = Vec::new();
     let (mut rad_prev, mut frag_prev) = (0.0, 0.0);
     let max_passes = match stop {
-        Stop::Passes(n) => n.max(1),
-        Stop::Residual(_) => MAX_PASSES,
+        Stop::Passes(n) => n.clamp(1, MAX_PASSES),
+        Stop::Settled(_) => MAX_PASSES,
     };
+    let mut reason = StopReason::Cap;
     let mut k = 0usize;
     let e_phi = phis(h); // the hammer's rate is 1: full steps share these
-    for _ in 0..max_passes {
+    for pass in 0..max_passes {
+        if k + d > MAX_STEPS {
+            break;
+        }
         for _ in 0..d {
             // The up-going wave at the top over [k, k+1]: step k - d of f_r (nothing before
             // the front, which arrives at node d), with its jumps.
@@ -291,11 +360,20 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
         let frag = law.dissipated(bri.contact.p_max);
         passes.push(2.0 * ((rad - rad_prev) + (frag - frag_prev)));
         (rad_prev, frag_prev) = (rad, frag);
-        if let Stop::Residual(tol) = stop {
-            let left = 2.0 * (bit_energy(ring, k, d, h) + law.stored(bri.contact.f));
-            if left < tol && !hammer.contact {
+        if matches!(stop, Stop::Settled(_)) && 2.0 * defect.abs() > DEFECT_MAX {
+            reason = StopReason::Defect;
+            break;
+        }
+        match stop {
+            Stop::Passes(_) if pass + 1 == max_passes => {
+                reason = StopReason::Passes;
                 break;
             }
+            Stop::Settled(tol) if settled(law, &hammer, &bri.contact, ring, k, d, h, tol) => {
+                reason = StopReason::Settled;
+                break;
+            }
+            _ => {}
         }
     }
     let rad = bri.tally.radiated(law);
@@ -316,12 +394,20 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
         tau_p: bri.tally.tau_max,
         steps_per_trip: d,
         steps: k,
+        stop: reason,
+        tau_b_run: tau_b,
     }
 }
 
-/// Energy of the up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps.
-fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
-    let mut e = 0.0;
+/// The up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps, in the
+/// order in which they reach it: calls `piece(len, a, b)` for each linear piece.
+fn for_each_piece(
+    ring: &BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+    mut piece: impl FnMut(f64, f64, f64),
+) {
     let mut jumps = ring.jumps.iter().peekable();
     for j in k.saturating_sub(d)..k {
         let slot = j % d;
@@ -332,9 +418,290 @@ fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
             }
         }
         p.end(h, ring.ends[2 * slot + 1]);
-        e += p.energy();
+        for i in 0..p.n {
+            piece(p.s[i + 1] - p.s[i], p.a[i], p.b[i]);
+        }
     }
+}
+
+/// Energy of the waves in the bit, `int f_u^2` over the next round trip (module doc: with
+/// the top's clock shifted, the up-going wave of the last round trip is all the bit holds).
+fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
+    let mut e = 0.0;
+    for_each_piece(ring, k, d, h, |len, a, b| e += lin2(len, a, b));
     e
+}
+
+/// The stop rule (docs/model.md §8), in the solver's units (energies in `m_h V0^2`, half the
+/// impact energy): true when no more than `tol` of the impact energy can still reach the
+/// rock, whatever happens next. With `e` the energy in the bit and the interface and the
+/// hammer's kinetic energy `v_h^2/2`, any of
+/// 1. `e + v_h^2/2 < tol/2`: everything left, wherever it goes, is below the tolerance;
+/// 2. the hammer can never strike the bit again ([`hammer_gone`]) and `e < tol/2`;
+/// 3. hammer and bit are both in free flight away from the rock, for ever ([`free_flight`]):
+///    nothing more reaches the rock (the bit's energy stays in it, the residual).
+#[allow(clippy::too_many_arguments)]
+fn settled(
+    law: &Law,
+    hm: &Hammer,
+    bri: &Contact,
+    ring: &BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+    tol: f64,
+) -> bool {
+    let e = bit_energy(ring, k, d, h) + law.stored(bri.f);
+    if 2.0 * (e + 0.5 * hm.v * hm.v) < tol {
+        return true;
+    }
+    if hm.contact {
+        return false;
+    }
+    let tau_b = h * d as f64;
+    (2.0 * e < tol && hammer_gone(hm, e, tau_b)) || free_flight(law, hm, bri, ring, k, d, h)
+}
+
+/// Whether a separated hammer can never come back onto the bit, with energy `e` (waves and
+/// interface) left below it. The hammer coasts at `v_h < 0`; the top end, free, moves at
+/// `2 f_u`, so the gap is `g(t) = g0 - v_h t + 2 int_0^t f_u`. No round trip brings more
+/// than `e` up to the top (the interface and the rock only absorb or give back what they
+/// stored), so `int_0^t f_u^2 <= e (1 + t/tau_b)` and, by Cauchy-Schwarz,
+/// `2 int_0^t f_u >= -2 sqrt(e t) - 2 sqrt(e/tau_b) t`. With `w = -v_h - 2 sqrt(e/tau_b) > 0`
+/// the bound `g0 + w t - 2 sqrt(e t)` is smallest at `sqrt t = sqrt(e)/w`, where it is
+/// `g0 - e/w`: the gap stays open for ever when `g0 w > e` (or `e = 0`).
+fn hammer_gone(hm: &Hammer, e: f64, tau_b: f64) -> bool {
+    let w = -hm.v - 2.0 * (e / tau_b).sqrt();
+    !hm.contact && w > 0.0 && (e == 0.0 || hm.gap * w > e)
+}
+
+/// Whether the hammer and the bit are both separated, the bit from the rock too, and stay
+/// so for ever. Free at both ends, the bit's waves are periodic: the top reflects
+/// `f_d = -f_u`, the bottom `f_r = -f_i`, so the up-going wave of the next round trip, `u`,
+/// comes back unchanged every `tau_b`. With `U(s) = int_0^s u`, the hammer's gap is
+/// `g0 + 2 U(s) - v_h s` and the bottom's gap to the rock (`p_res - p`, `dp/dtau = -2 f_i =
+/// 2 u`) is `gb0 - 2 U(s)`; a round trip adds `2 U(tau_b) - v_h tau_b` and `-2 U(tau_b)` to
+/// them. Both stay open for ever when these drifts are not negative and both gaps are
+/// positive over one round trip (quadratic on each linear piece: checked at the piece ends
+/// and at the vertex).
+fn free_flight(
+    law: &Law,
+    hm: &Hammer,
+    bri: &Contact,
+    ring: &BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+) -> bool {
+    if hm.contact || bri.regime != Regime::Separated {
+        return false;
+    }
+    let (mut g, mut gb) = (hm.gap, law.p_res(bri.p_max) - bri.p);
+    let mut open = g > 0.0 && gb > 0.0;
+    let mut big_u = 0.0;
+    // q(s) = q0 + q1 s + q2 s^2 positive on [0, len]?
+    let positive = |q0: f64, q1: f64, q2: f64, len: f64| {
+        let end = q0 + q1 * len + q2 * len * len;
+        let vertex = if q2 > 0.0 { -q1 / (2.0 * q2) } else { -1.0 };
+        let mid = if vertex > 0.0 && vertex < len {
+            q0 + q1 * vertex + q2 * vertex * vertex
+        } else {
+            end
+        };
+        end > 0.0 && mid > 0.0
+    };
+    for_each_piece(ring, k, d, h, |len, a, b| {
+        if !open || len <= 0.0 {
+            return;
+        }
+        // 2 int_0^s u = 2 a s + (b - a) s^2/len on the piece.
+        let (u1, u2) = (2.0 * a, (b - a) / len);
+        open = positive(g, u1 - hm.v, u2, len) && positive(gb, -u1, -u2, len);
+        let du = u1 * len + u2 * len * len;
+        g += du - hm.v * len;
+        gb -= du;
+        big_u += du;
+    });
+    let tau_b = h * d as f64;
+    open && big_u - hm.v * tau_b >= 0.0 && big_u <= 0.0
+}
+
+/// The short-bit limit (docs/model.md §8): as `tau_b -> 0` the bit's mass, `tau_b/2` of the
+/// hammer's, vanishes and it becomes a rigid, mass-less link. The hammer (velocity `v`)
+/// then pushes the interface directly: `dv/dtau = f`, the bit end moves with the hammer and
+/// the rock surface at `-lambda f`, so the penetration rate is `dp/dtau = v + lambda f`, and
+/// on a branch of slope `k` (`kappa` loading, `gamma kappa` elastic) `df/dtau = -k (v +
+/// lambda f)`. On each branch `v'' + k lambda v' + k v = 0`, solved exactly
+/// ([`LinearBranch`]); the switches (`dp/dtau = 0` ends loading, `f = 0` or the virgin curve
+/// ends the elastic branch) are located by bisection. On a branch `d/dtau (v^2/2 + f^2/(2k))
+/// = -lambda f^2`, so the radiated energy is the drop of that sum. Rigid unloading locks the
+/// penetration: `v = -lambda f`, the hammer's remaining energy all radiates (`v` decays as
+/// `e^(-tau/lambda)`), or, with `lambda = 0`, the hammer stops at the turn.
+pub fn short_bit_limit(law: &Law, tol: f64) -> Reflections {
+    let (kappa, lambda, gamma) = (law.kappa, law.lambda, law.gamma);
+    let (mut v, mut f) = (1.0f64, 0.0f64);
+    let mut p_max = 0.0f64;
+    let mut rad = 0.0;
+    let mut tau = 0.0;
+    let (mut ft_max, mut tau_p) = (0.0f64, 0.0);
+    let mut separated = false;
+    let mut loading = true;
+    for _ in 0..64 {
+        let k = if loading { kappa } else { gamma * kappa };
+        let branch = LinearBranch::new(k, lambda);
+        let e0 = 0.5 * v * v + 0.5 * f * f / k;
+        // The event that ends the branch, as a function that turns negative there.
+        let virgin = -kappa * p_max;
+        let event = |x: (f64, f64)| -> f64 {
+            if loading {
+                x.0 + lambda * x.1 // dp/dtau >= 0
+            } else {
+                (-x.1).min(x.1 - virgin) // virgin <= f <= 0
+            }
+        };
+        let (s, x) = branch.first_event(v, f, &event, tol);
+        (v, f) = x;
+        if !loading && s.is_finite() {
+            // Land on the boundary the branch ended at: f = 0 (separation) or the virgin curve.
+            f = if -f < f - virgin { 0.0 } else { virgin };
+        }
+        tau += s;
+        rad += e0 - (0.5 * v * v + 0.5 * f * f / k);
+        if loading {
+            p_max = p_max.max(-f / kappa);
+            if -f > ft_max {
+                ft_max = -f;
+                tau_p = tau;
+            }
+        }
+        if !s.is_finite() {
+            break; // decayed on the branch: v, f -> 0 (first_event returns them as 0)
+        }
+        if loading {
+            if law.rigid_unloading() {
+                // Locked: v = -lambda f decays; all of v^2/2 is radiated (lambda > 0) or
+                // v = 0 already (lambda = 0).
+                rad += 0.5 * v * v;
+                v = 0.0;
+                f = 0.0;
+                break;
+            }
+            loading = false;
+        } else if f == 0.0 {
+            separated = true;
+            break;
+        } else {
+            loading = true;
+        }
+    }
+    let frag = law.dissipated(p_max);
+    let stored = law.stored(f);
+    Reflections {
+        passes: Vec::new(),
+        eta_total: 2.0 * (rad + frag),
+        rebound: v * v,
+        hammer_velocity: v,
+        hammer_contact: !separated && v != 0.0,
+        separations: usize::from(separated),
+        recontacts: 0,
+        residual: 2.0 * stored,
+        defect: 0.0,
+        eta_rad: 2.0 * rad,
+        eta_frag: 2.0 * frag,
+        ft_max,
+        tau_p,
+        steps_per_trip: 0,
+        steps: 0,
+        stop: StopReason::ShortBitLimit,
+        tau_b_run: 0.0,
+    }
+}
+
+/// `v'' + m v' + k v = 0` (`m = k lambda`) with `f = v'`: the hammer on a mass-less link, one
+/// branch of the interface law (docs/model.md §8), solved exactly. The characteristic roots
+/// are `r = -m/2 +- q`, `q^2 = m^2/4 - k`.
+struct LinearBranch {
+    k: f64,
+    m: f64,
+    /// `q^2`.
+    q2: f64,
+}
+
+impl LinearBranch {
+    fn new(k: f64, lambda: f64) -> Self {
+        let m = k * lambda;
+        LinearBranch {
+            k,
+            m,
+            q2: 0.25 * m * m - k,
+        }
+    }
+
+    /// `(v, f)` after `s` from `(v0, f0)`: `e^(-m s/2) [C(s) x0 + S(s) (A + m/2) x0]` with
+    /// `A = [[0, 1], [-k, -m]]`, `C = cosh(q s)`, `S = sinh(q s)/q` (their circular forms for
+    /// `q^2 < 0`, `1` and `s` for `q = 0`). For real `q` the products with `e^(-m s/2)` are
+    /// taken as sums of the two decaying exponentials, which neither overflow nor cancel.
+    fn at(&self, v0: f64, f0: f64, s: f64) -> (f64, f64) {
+        let half = 0.5 * self.m;
+        let (c, sn) = if self.q2 > 0.0 {
+            let q = self.q2.sqrt();
+            let (ep, em) = ((-(half - q) * s).exp(), (-(half + q) * s).exp());
+            (0.5 * (ep + em), 0.5 * (ep - em) / q)
+        } else if self.q2 < 0.0 {
+            let w = (-self.q2).sqrt();
+            let e = (-half * s).exp();
+            (e * (w * s).cos(), e * (w * s).sin() / w)
+        } else {
+            let e = (-half * s).exp();
+            (e, e * s)
+        };
+        // (A + m/2) x0 = (f0 + m/2 v0, -k v0 - m/2 f0)
+        let (ax_v, ax_f) = (f0 + half * v0, -self.k * v0 - half * f0);
+        (c * v0 + sn * ax_v, c * f0 + sn * ax_f)
+    }
+
+    /// The first `s > 0` at which `event(v, f)` turns negative, and the state there; scanned
+    /// in steps of a tenth of the branch's fastest time scale (growing by 5 % once each
+    /// crossing can only be single), then bisected. If the state
+    /// decays (`v^2 + f^2/k` below `tol * 1e-6`) first: `s = inf` and the state `(0, 0)`.
+    fn first_event(
+        &self,
+        v0: f64,
+        f0: f64,
+        event: &dyn Fn((f64, f64)) -> f64,
+        tol: f64,
+    ) -> (f64, (f64, f64)) {
+        let rate = (self.m.abs() + self.k.sqrt()).max(1.0);
+        let ds = 0.1 / rate;
+        let mut s0 = 0.0;
+        // Real roots: v and f are sums of two exponentials (or e^(rs) times a line), so each
+        // of them crosses a level at most once and the scan may lengthen its steps.
+        let one_crossing = self.q2 >= 0.0;
+        for _ in 0..10_000_000u64 {
+            let s1 = s0 + if one_crossing { ds.max(0.05 * s0) } else { ds };
+            let x = self.at(v0, f0, s1);
+            if event(x) < 0.0 {
+                let (mut lo, mut hi) = (s0, s1);
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if event(self.at(v0, f0, mid)) < 0.0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                return (hi, self.at(v0, f0, hi));
+            }
+            if x.0 * x.0 + x.1 * x.1 / self.k < 1e-6 * tol {
+                return (f64::INFINITY, (0.0, 0.0));
+            }
+            s0 = s1;
+        }
+        (f64::INFINITY, (0.0, 0.0))
+    }
 }
 
 /// The down-going wave the hammer emits over a step, given the up-going pieces `up`: right
@@ -607,8 +974,222 @@ mod tests {
         // A soft, radiating rock keeps the hammer in contact longer; across many passes
         // it takes almost everything and the run stops when the bit is empty.
         let l = law(0.5, 1.0, INF);
-        let r = reflections(&l, 2.0, 200, Stop::Residual(1e-6), &mut ring);
+        let r = reflections(&l, 2.0, 200, Stop::Settled(1e-6), &mut ring);
         assert!(r.residual < 1e-6 && r.passes.len() > 1, "{r:?}");
         assert!((r.eta_total + r.rebound + r.residual + r.defect - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_settled_result_is_the_long_run_s_total() {
+        // The stop rule (docs/model.md §8) stops when at most `tol` of the impact energy can
+        // still reach the rock. The long run is the same run continued (same steps, same
+        // arithmetic), and the work on the rock only grows, so the settled total may fall
+        // short of the long run's by no more than tol: 0 <= eta_long - eta_settled <= tol.
+        // The grid has gamma = inf with lambda >= 1, where the hammer, off the bit with an
+        // empty bit, still moves towards it (the rule that looked at the bit alone stopped
+        // there), and lambda = 0, where the bit leaves the rock and rings for ever.
+        let tol = 1e-6;
+        let mut ring = BitRing::new();
+        let mut reasons = Vec::new();
+        for gamma in [INF, 3.0] {
+            for kappa in [0.3, 3.0] {
+                for lambda in [0.0, 0.3, 1.0, 2.0] {
+                    for tau_b in [1.0, 4.0] {
+                        let l = law(kappa, lambda, gamma);
+                        let d = steps_per_trip(tau_b, None);
+                        let r = reflections(&l, tau_b, d, Stop::Settled(tol), &mut ring);
+                        let what =
+                            format!("kappa {kappa} lambda {lambda} gamma {gamma} tau_b {tau_b}");
+                        assert_eq!(r.stop, StopReason::Settled, "{what}: {r:?}");
+                        let long = reflections(&l, tau_b, d, Stop::Passes(300), &mut ring);
+                        assert_eq!(long.stop, StopReason::Passes, "{what}");
+                        let gap = long.eta_total - r.eta_total;
+                        assert!(gap >= -1e-12 && gap <= tol, "{what}: {gap:e}");
+                        // The passes listed are the passes run, no trailing zeros.
+                        assert_eq!(r.passes.len() * d, r.steps, "{what}");
+                        assert!(r.passes.len() < 300, "{what}");
+                        let sum = r.eta_total + r.rebound + r.residual + r.defect;
+                        assert!((sum - 1.0).abs() < 1e-9, "{what}");
+                        reasons.push((lambda, r.residual > tol));
+                    }
+                }
+            }
+        }
+        // Both kinds of ending happen: everything delivered, and a bit left ringing in flight.
+        assert!(reasons.iter().any(|&(_, ringing)| ringing));
+        assert!(reasons.iter().any(|&(l, ringing)| l >= 1.0 && !ringing));
+    }
+
+    #[test]
+    fn a_hammer_moving_towards_the_bit_is_not_settled() {
+        // kappa 1, lambda 1, gamma inf, tau_b 2: after the first passes the bit is nearly empty
+        // and the hammer off it but still moving towards the rock with v_h = e^-2 (its
+        // kinetic energy 1.8 % of the impact energy): it strikes again, and the run must
+        // go on until that energy has been delivered too.
+        let mut ring = BitRing::new();
+        let l = law(1.0, 1.0, INF);
+        let r = reflections(&l, 2.0, 1000, Stop::Settled(1e-6), &mut ring);
+        assert_eq!(r.stop, StopReason::Settled);
+        assert!(r.rebound + r.residual < 1e-6, "{r:?}");
+        assert!((r.eta_total - 1.0).abs() < 1e-5, "{r:?}");
+    }
+
+    #[test]
+    fn a_long_bit_is_run_as_the_longest_round_trip_and_its_first_pass_is_the_closed_form() {
+        // Beyond TAU_B_LONG every wave has died out (below e^-100) before the next arrives:
+        // the passes are isolated events and the silence between them changes nothing. Pass 1
+        // is the paper's single pass; any longer bit gives the same run.
+        let mut ring = BitRing::new();
+        for (kappa, lambda) in [(1.0, 0.0), (0.3, 0.5), (10.0, 0.2)] {
+            let l = law(kappa, lambda, INF);
+            let cf = crate::model::closed_form(kappa, lambda);
+            for tau_b in [TAU_B_LONG, 1e3, 1e10, f64::MAX] {
+                let d = steps_per_trip(tau_b, None);
+                assert_eq!(d, (TAU_B_LONG / DEFAULT_STEP).ceil() as usize);
+                let r = reflections(&l, tau_b, d, Stop::Passes(1), &mut ring);
+                assert_eq!(r.tau_b_run, TAU_B_LONG);
+                assert!(
+                    (r.passes[0] - cf.eta).abs() < 1e-6,
+                    "{tau_b}: {} {}",
+                    r.passes[0],
+                    cf.eta
+                );
+            }
+            // Settled totals agree with a round trip well below the longest one (40 T*).
+            let a = reflections(
+                &l,
+                1e10,
+                steps_per_trip(1e10, None),
+                Stop::Settled(1e-6),
+                &mut ring,
+            );
+            let b = reflections(
+                &l,
+                40.0,
+                steps_per_trip(40.0, None),
+                Stop::Settled(1e-6),
+                &mut ring,
+            );
+            assert!((a.eta_total - b.eta_total).abs() < 1e-6, "{a:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn the_short_bit_limit_has_the_analytic_rigid_rock_values() {
+        // lambda = 0: loading is the undamped v'' + kappa v = 0, v = cos(sqrt(kappa) tau),
+        // f = -sqrt(kappa) sin(...): the turn at tau_p = pi/(2 sqrt kappa) with f = -sqrt(kappa).
+        // Elastic unloading on gamma kappa gives back f^2/(2 gamma kappa) = 1/(2 gamma): the
+        // hammer leaves at v = -1/sqrt(gamma), eta = 1 - 1/gamma, all of it dissipated.
+        // gamma = inf keeps everything: eta = 1.
+        for kappa in [0.04, 1.0, 25.0] {
+            for gamma in [1.0, 4.0, 100.0, INF] {
+                let r = short_bit_limit(&law(kappa, 0.0, gamma), 1e-6);
+                let what = format!("kappa {kappa} gamma {gamma}");
+                assert_eq!(r.stop, StopReason::ShortBitLimit);
+                assert!(
+                    (r.tau_p - std::f64::consts::FRAC_PI_2 / kappa.sqrt()).abs() < 1e-9,
+                    "{what}: {r:?}"
+                );
+                assert!(
+                    (r.ft_max - kappa.sqrt()).abs() < 1e-9 * kappa.sqrt(),
+                    "{what}"
+                );
+                assert!(
+                    (r.eta_total - (1.0 - 1.0 / gamma)).abs() < 1e-9,
+                    "{what}: {r:?}"
+                );
+                assert!(
+                    (r.hammer_velocity + (1.0 / gamma).sqrt()).abs() < 1e-9,
+                    "{what}"
+                );
+                assert!(r.eta_rad.abs() < 1e-12);
+            }
+        }
+        // lambda > 0, gamma = inf: the locked interface turns the hammer's remaining energy
+        // into radiation; the dissipated part is the peak force squared over kappa.
+        for (kappa, lambda) in [(1.0, 0.3), (0.05, 2.0), (400.0, 0.1)] {
+            let r = short_bit_limit(&law(kappa, lambda, INF), 1e-6);
+            assert!(
+                (r.eta_total - 1.0).abs() < 1e-12 && r.rebound == 0.0,
+                "{r:?}"
+            );
+            assert!((r.eta_frag - r.ft_max * r.ft_max / kappa).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_short_bit_limit_branch_solves_its_equation() {
+        // LinearBranch::at against a fine classical Runge-Kutta integration of
+        // v' = f, f' = -k (v + lambda f), in the three cases of the roots.
+        for (k, lambda) in [(1.0, 0.3), (4.0, 1.0), (100.0, 0.5)] {
+            let b = LinearBranch::new(k, lambda);
+            let rhs = |v: f64, f: f64| (f, -k * (v + lambda * f));
+            let (mut v, mut f) = (0.7, -0.2);
+            let n = 200_000;
+            let s = 1.3;
+            let h = s / n as f64;
+            for _ in 0..n {
+                let k1 = rhs(v, f);
+                let k2 = rhs(v + 0.5 * h * k1.0, f + 0.5 * h * k1.1);
+                let k3 = rhs(v + 0.5 * h * k2.0, f + 0.5 * h * k2.1);
+                let k4 = rhs(v + h * k3.0, f + h * k3.1);
+                v += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+                f += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+            }
+            let (ve, fe) = b.at(0.7, -0.2, s);
+            assert!(
+                (ve - v).abs() < 1e-10 && (fe - f).abs() < 1e-9,
+                "k {k}: {ve} {v} {fe} {f}"
+            );
+        }
+    }
+
+    #[test]
+    fn short_bits_approach_the_limit_with_rigid_unloading() {
+        // The bit's mass is tau_b/2 of the hammer's: as it vanishes the time-stepped run
+        // tends to the mass-less link, which delivers everything for gamma = inf (η = 1).
+        let mut ring = BitRing::new();
+        for (kappa, lambda) in [(1.0, 0.3), (5.0, 1.0)] {
+            let l = law(kappa, lambda, INF);
+            let lim = short_bit_limit(&l, 1e-6);
+            for tau_b in [0.05, 0.02] {
+                let r = reflections(
+                    &l,
+                    tau_b,
+                    steps_per_trip(tau_b, None),
+                    Stop::Settled(1e-6),
+                    &mut ring,
+                );
+                assert_eq!(r.stop, StopReason::Settled);
+                assert!(
+                    (r.eta_total - lim.eta_total).abs() < 2e-5,
+                    "tau_b {tau_b}: {r:?}"
+                );
+            }
+            // Below TAU_B_SHORT the limit itself is returned.
+            let r = reflections(&l, 1e-6, 64, Stop::Settled(1e-6), &mut ring);
+            assert_eq!(r.stop, StopReason::ShortBitLimit);
+            assert_eq!(r.eta_total, lim.eta_total);
+        }
+    }
+
+    #[test]
+    fn runs_are_bounded() {
+        // Every run stops within MAX_STEPS steps: a fixed number of passes on the longest
+        // ring, and a case that never settles.
+        let mut ring = BitRing::new();
+        let l = law(1.0, 0.0, 1.0); // no dissipation, no radiation: it rings for ever
+        let r = reflections(
+            &l,
+            2.0,
+            MAX_STEPS_PER_TRIP,
+            Stop::Passes(MAX_PASSES),
+            &mut ring,
+        );
+        assert!(
+            r.steps <= MAX_STEPS && r.stop == StopReason::Cap,
+            "{:?}",
+            r.stop
+        );
     }
 }
