@@ -6,6 +6,7 @@ pub mod cli;
 pub mod config;
 pub mod engine;
 pub mod error;
+pub mod explore;
 pub mod model;
 pub mod render;
 pub mod sample;

@@ -156,22 +156,13 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             let px = engine.render_heatmap(&values, nk as usize, nl as usize, &lut, scale)?;
             output::write_png(o, &px, nk as u32, nl as u32)?;
         } else {
-            // The figure shows at most plot-size pixels of the grid: colour only those.
-            let (pw, ph) = mapfig::plot_size(nk as usize, nl as usize);
-            let shown = render::figure::fit_values(&values, nk as usize, nl as usize, pw, ph);
-            let (v, cols, rows) = match &shown {
-                Some((v, c, r)) => (v.as_slice(), *c, *r),
-                None => (values.as_slice(), nk as usize, nl as usize),
-            };
-            let px = engine.render_heatmap(v, cols, rows, &lut, scale)?;
             let grid = mapfig::Grid {
                 values: &values,
                 kappa: args.kappa,
                 lambda: args.lambda,
                 quantity: args.quantity,
             };
-            let image = mapfig::raster(px, cols, rows);
-            let scene = mapfig::map_scene(engine.as_ref(), &grid, image, &args.style, lut, scale)?;
+            let scene = mapfig::figure(engine.as_ref(), &grid, &args.style, lut, scale)?;
             render::export::write_scene(o, &scene)?;
         }
         Ok(Some(t.elapsed().as_secs_f64()))

@@ -287,3 +287,24 @@ pub fn capitalise(s: &str) -> String {
         None => String::new(),
     }
 }
+
+/// The annotated figure of a computed grid, as `map -o` draws it: the heatmap coloured on
+/// `engine` at the plot's resolution, framed with axes, colorbar, ridge and contours.
+pub fn figure(
+    engine: &dyn Engine,
+    g: &Grid,
+    style: &MapStyle,
+    lut: Vec<[u8; 4]>,
+    scale: ColorScale,
+) -> Result<Scene, crate::engine::EngineError> {
+    let (nk, nl) = (g.kappa.n, g.lambda.n);
+    // The figure shows at most plot-size pixels of the grid: colour only those.
+    let (pw, ph) = plot_size(nk, nl);
+    let shown = figure::fit_values(g.values, nk, nl, pw, ph);
+    let (v, cols, rows) = match &shown {
+        Some((v, c, r)) => (v.as_slice(), *c, *r),
+        None => (g.values, nk, nl),
+    };
+    let px = engine.render_heatmap(v, cols, rows, &lut, scale)?;
+    map_scene(engine, g, raster(px, cols, rows), style, lut, scale)
+}

@@ -4,14 +4,15 @@ mod adapters;
 mod args;
 mod bench;
 mod curve;
+mod explore;
 pub mod identify;
 mod map;
 pub mod mapfig;
 pub mod mc;
 mod merge;
-mod model_args;
+pub(crate) mod model_args;
 mod paper;
-mod point;
+pub(crate) mod point;
 pub mod progress;
 mod ridge;
 pub mod sobol;
@@ -63,6 +64,9 @@ pub enum Command {
     /// Write synthetic measured waves (t,f_i,f_r) for a known interface, with seeded noise.
     #[command(allow_negative_numbers = true)]
     Synth(synth::SynthArgs),
+    /// The parametric explorer: a local web page of maps over (kappa, lambda), with the waves
+    /// of any case and the figures of `map` to download.
+    Explore(explore::ExploreArgs),
     /// Time each engine kernel on fixed sizes.
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
@@ -80,6 +84,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Wob(a) => wob::run(a),
         Command::Mc(a) => mc::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Explore(a) => explore::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Adapters(a) => adapters::run(a),
         Command::Identify(a) => identify::run(a),

@@ -5,6 +5,7 @@ use serde_json::json;
 
 use super::args::{non_negative, positive};
 use super::model_args::ModelArgs;
+use crate::engine::Model;
 use crate::model::{closed_form, reflections, transient, BitRing, Law, Physical, Steps};
 use crate::InputError;
 
@@ -149,12 +150,42 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         )
         .into());
     }
+    let (mut out, ft_max, eta) = case_json(kappa, lambda, &model);
+    if let Some(p) = physical {
+        let s = p.scaled();
+        let peak_force = ft_max * s.force_scale;
+        let si = json!({
+            "time_scale_s": s.time_scale,
+            "force_scale_n": s.force_scale,
+            "bar_speed_m_per_s": s.bar_speed,
+            "impact_energy_j": s.impact_energy,
+            "transmitted_energy_j": eta * s.impact_energy,
+            "peak_force_n": peak_force,
+            "peak_time_s": out["tau_p"].as_f64().unwrap_or(f64::NAN) * s.time_scale,
+            // Spring law on loading: the penetration at the peak force.
+            "penetration_m": peak_force / p.stiffness,
+        });
+        out.as_object_mut()
+            .expect("object")
+            .extend(si.as_object().expect("object").clone());
+    }
+    if args.json {
+        println!("{out}");
+    } else {
+        print_table(&out);
+    }
+    Ok(())
+}
+
+/// Every output for one case under `model` as `point --json` prints it (without the SI
+/// part), and its peak force and eta. The explorer's pinned case uses the same function.
+pub(crate) fn case_json(kappa: f64, lambda: f64, model: &Model) -> (serde_json::Value, f64, f64) {
     let law = Law {
         kappa,
         lambda,
         gamma: model.gamma,
     };
-    let mut out;
+    let out;
     let (ft_max, eta) = if model.uses_closed_form() {
         let c = closed_form(kappa, lambda);
         out = json!({
@@ -230,30 +261,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         });
         (t.ft_max, t.eta)
     };
-    if let Some(p) = physical {
-        let s = p.scaled();
-        let peak_force = ft_max * s.force_scale;
-        let si = json!({
-            "time_scale_s": s.time_scale,
-            "force_scale_n": s.force_scale,
-            "bar_speed_m_per_s": s.bar_speed,
-            "impact_energy_j": s.impact_energy,
-            "transmitted_energy_j": eta * s.impact_energy,
-            "peak_force_n": peak_force,
-            "peak_time_s": out["tau_p"].as_f64().unwrap_or(f64::NAN) * s.time_scale,
-            // Spring law on loading: the penetration at the peak force.
-            "penetration_m": peak_force / p.stiffness,
-        });
-        out.as_object_mut()
-            .expect("object")
-            .extend(si.as_object().expect("object").clone());
-    }
-    if args.json {
-        println!("{out}");
-    } else {
-        print_table(&out);
-    }
-    Ok(())
+    (out, ft_max, eta)
 }
 
 fn print_table(out: &serde_json::Value) {

@@ -132,7 +132,7 @@ pub fn write_png(path: &Path, rgba: &[u8], width: u32, height: u32) -> Result<()
 
 /// The NPY (format 1.0) header for little-endian float32 of `shape`, C order, padded so the
 /// data starts on a 64-byte boundary.
-fn npy_header(shape: &[u64]) -> Vec<u8> {
+pub(crate) fn npy_header(shape: &[u64]) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let shape_text = match dims.len() {
         1 => format!("({},)", dims[0]),
