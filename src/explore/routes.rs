@@ -24,7 +24,7 @@ const APP_CSS: &str = include_str!("../../assets/explore/app.css");
 /// Grids kept for contours and exports.
 const CACHE_GRIDS: usize = 6;
 /// Cases per chunk of time-stepped work (a cancelled request stops within one chunk).
-const CHUNK_CASES: usize = 4096;
+const CHUNK_CASES: usize = 512;
 /// Clients remembered for cancellation (the table is cleared beyond this).
 const MAX_CLIENTS: usize = 4096;
 
@@ -298,10 +298,7 @@ fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
         .style
         .scale(&c.values)
         .map_err(BadRequest::from)?;
-    let mut body = Vec::with_capacity(c.values.len() * 4);
-    for v in c.values.iter() {
-        body.extend_from_slice(&v.to_le_bytes());
-    }
+    let body = le_bytes(&c.values);
     let (min, max) = render::extremes::finite_range(&c.values, false);
     Ok(Reply::new("application/octet-stream", body)
         .header("X-Shape", format!("{} {}", view.args.lambda.n, view.args.kappa.n))
@@ -317,6 +314,15 @@ fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
             },
         )
         .header("X-Seconds", format!("{:.6}", c.seconds)))
+}
+
+/// Values as little-endian f32 bytes.
+fn le_bytes(values: &[f32]) -> Vec<u8> {
+    if cfg!(target_endian = "little") {
+        bytemuck::cast_slice(values).to_vec()
+    } else {
+        values.iter().flat_map(|v| v.to_le_bytes()).collect()
+    }
 }
 
 /// The optimum ridge of eta over the view's range, as polylines of (kappa, lambda).
@@ -377,9 +383,7 @@ fn export(state: &State, q: &Query) -> Result<Reply, Reply> {
     if format == "npy" {
         let shape = [view.args.lambda.n as u64, view.args.kappa.n as u64];
         let mut body = render::output::npy_header(&shape);
-        for v in c.values.iter() {
-            body.extend_from_slice(&v.to_le_bytes());
-        }
+        body.extend_from_slice(&le_bytes(&c.values));
         return Ok(Reply::new("application/octet-stream", body)
             .header("Content-Disposition", disposition));
     }

@@ -36,8 +36,9 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
     if !opts.bind.is_loopback() {
         eprintln!(
             "warning: --bind {}: the explorer is reachable from other machines on this network \
-             and has no authentication",
-            opts.bind
+             and has no authentication (pages are served to the Host names localhost, \
+             127.0.0.1, [::1] and {})",
+            opts.bind, opts.bind
         );
     }
     let listener = TcpListener::bind((opts.bind, opts.port)).map_err(|e| {
@@ -62,7 +63,13 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
     let server = tiny_http::Server::from_listener(listener, None)
         .map_err(|e| InputError::new("--port", opts.port, format!("cannot serve ({e})")))?;
     let state = Arc::new(State::new(addr));
-    let page = url(addr);
+    // An unspecified address (0.0.0.0, ::) listens on every interface; this machine reaches
+    // it on loopback.
+    let page = if addr.ip().is_unspecified() {
+        url(SocketAddr::new(IpAddr::from([127, 0, 0, 1]), addr.port()))
+    } else {
+        url(addr)
+    };
     println!("sweetspot explore: {page} (engine: {}; Ctrl-C stops)", state.auto_engine());
     use std::io::Write;
     let _ = std::io::stdout().flush();
@@ -127,11 +134,12 @@ fn header(name: &str, value: &str) -> Header {
 fn handle(state: &State, req: Request) {
     let reply = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| route(state, &req)))
         .unwrap_or_else(|_| Reply::error(500, "internal error while answering this request"));
+    let len = reply.body.len();
     let mut resp = Response::new(
         StatusCode(reply.status),
         Vec::new(),
         Cursor::new(reply.body),
-        None,
+        Some(len),
         None,
     )
     .with_header(header("Content-Type", reply.content_type))
