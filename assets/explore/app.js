@@ -173,6 +173,7 @@ const app = {
   point: null,
 };
 window.explore = app;
+app.plotRect = () => plotRect();
 
 const canvas = $("map");
 const ctx = canvas.getContext("2d");

@@ -297,7 +297,8 @@ pub fn figure(
     lut: Vec<[u8; 4]>,
     scale: ColorScale,
 ) -> Result<Scene, crate::engine::EngineError> {
-    let (nk, nl) = (g.kappa.n, g.lambda.n);
+    // Rows of the values (a swept pulse's rows are its parameter, not g.lambda's points).
+    let (nk, nl) = (g.kappa.n, g.values.len() / g.kappa.n.max(1));
     // The figure shows at most plot-size pixels of the grid: colour only those.
     let (pw, ph) = plot_size(nk, nl);
     let shown = figure::fit_values(g.values, nk, nl, pw, ph);

@@ -198,11 +198,17 @@ impl From<InputError> for BadRequest {
     }
 }
 
-/// The first line of a clap error, without its `error: ` prefix: it names the flag and value.
+/// A clap error's first paragraph on one line, without its `error: ` prefix: it names the
+/// flag and the value (or the missing flags, on the lines after the first).
 fn clap_error(e: clap::Error) -> BadRequest {
     let text = e.render().to_string();
-    let line = text.lines().next().unwrap_or("bad parameters");
-    BadRequest(line.strip_prefix("error: ").unwrap_or(line).to_string())
+    let para: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let line = para.join(" ");
+    BadRequest(line.strip_prefix("error: ").unwrap_or(&line).to_string())
 }
 
 /// The model of a request, refusing what would read a file or sweep the pulse parameter.

@@ -42,7 +42,8 @@ async function plotColours(page) {
     const c = document.getElementById("map");
     const dpr = window.devicePixelRatio || 1;
     const g = c.getContext("2d");
-    const px = g.getImageData(80 * dpr, 40 * dpr, 600 * dpr, 480 * dpr).data;
+    const p = window.explore.plotRect();
+    const px = g.getImageData((p.x + 2) * dpr, (p.y + 2) * dpr, (p.w - 4) * dpr, (p.h - 4) * dpr).data;
     const seen = new Set();
     let hash = 0;
     for (let i = 0; i < px.length; i += 4 * 7) {
@@ -123,9 +124,23 @@ try {
   await until(page, (k) => window.explore.drawCount > k, n);
   check((await plotColours(page)).hash !== after.hash, "changing the colormap recolours it");
 
+  // Contours at the levels typed.
+  n = await page.evaluate(() => window.explore.drawCount);
+  await page.fill("#contours", "0.2,0.5");
+  await page.dispatchEvent("#contours", "change");
+  await until(page, () => window.explore.contours.length === 2);
+  const levels = await page.evaluate(() => window.explore.contours.map((c) => [c.level, c.lines.length]));
+  check(levels[0][0] === 0.2 && levels.every(([, k]) => k > 0), `contours drawn at ${JSON.stringify(levels)} (level, lines)`);
+  await page.screenshot({ path: join(out, "contours.png") });
+  await page.fill("#contours", "");
+  await page.dispatchEvent("#contours", "change");
+  await until(page, () => window.explore.contours.length === 0);
+
   // 3. The hover readout equals `sweetspot point --json` for that case.
   const box = await page.locator("#map").boundingBox();
-  await page.mouse.move(box.x + 72 + 0.37 * 638, box.y + 34 + 0.41 * 510);
+  const pr = await page.evaluate(() => window.explore.plotRect());
+  const at = (fx, fy) => [box.x + pr.x + fx * pr.w, box.y + pr.y + fy * pr.h];
+  await page.mouse.move(...at(0.37, 0.41));
   const ro = await page.evaluate(() => ({ ...document.getElementById("readout").dataset }));
   const pt = JSON.parse(execFileSync(bin, ["point", "--kappa", ro.kappa, "--lambda", ro.lambda, "--json"]));
   const v = Number(ro.value);
@@ -133,7 +148,7 @@ try {
     `hover at kappa ${ro.kappa}, lambda ${ro.lambda}: ${v} equals point's eta_rad ${pt.eta_rad} (f32)`);
 
   // 4. A click pins the case and opens its waves.
-  await page.mouse.click(box.x + 72 + 0.37 * 638, box.y + 34 + 0.41 * 510);
+  await page.mouse.click(...at(0.37, 0.41));
   await page.waitForSelector("#case:not([hidden])");
   await until(page, () => window.explore.point !== null);
   const p = await page.evaluate(() => window.explore.point);
@@ -162,7 +177,7 @@ try {
 
   // 6. A zoom redraws over a smaller range.
   n = await page.evaluate(() => window.explore.drawCount);
-  await page.mouse.move(box.x + 72 + 0.5 * 638, box.y + 34 + 0.5 * 510);
+  await page.mouse.move(...at(0.5, 0.5));
   await page.mouse.wheel(0, -300);
   await waitDrawn(page, n);
   const zoomed = await page.evaluate(() => window.explore.state);
