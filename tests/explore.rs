@@ -129,7 +129,10 @@ fn serves_the_page_and_answers_unknown_paths_with_404() {
     let page = get(s.port, "/");
     assert_eq!(page.status, 200);
     assert!(page.text().contains("app.js"));
-    assert!(page.header("Content-Type").unwrap().starts_with("text/html"));
+    assert!(page
+        .header("Content-Type")
+        .unwrap()
+        .starts_with("text/html"));
     for asset in ["/app.js", "/app.css"] {
         let r = get(s.port, asset);
         assert_eq!(r.status, 200, "{asset}");
@@ -138,14 +141,22 @@ fn serves_the_page_and_answers_unknown_paths_with_404() {
     let r = get(s.port, "/etc/passwd");
     assert_eq!(r.status, 404);
     assert!(r.json()["error"].as_str().unwrap().contains("/etc/passwd"));
-    let r = raw(s.port, "POST", "/api/map", Some(&format!("localhost:{}", s.port)));
+    let r = raw(
+        s.port,
+        "POST",
+        "/api/map",
+        Some(&format!("localhost:{}", s.port)),
+    );
     assert_eq!(r.status, 405);
 }
 
 #[test]
 fn the_map_is_the_closed_form_on_the_axes_points() {
     let s = start(&[]);
-    let r = get(s.port, "/api/map?kappa=0.5:8:5:log&lambda=0:2:3&quantity=eta");
+    let r = get(
+        s.port,
+        "/api/map?kappa=0.5:8:5:log&lambda=0:2:3&quantity=eta",
+    );
     assert_eq!(r.status, 200, "{}", r.text());
     assert_eq!(r.header("X-Shape").as_deref(), Some("3 5"));
     let v = f32s(&r.body);
@@ -156,11 +167,17 @@ fn the_map_is_the_closed_form_on_the_axes_points() {
             let kappa = 0.5 * 2f64.powi(j as i32);
             let want = closed_form(kappa, lambda).eta;
             let got = v[i * 5 + j] as f64;
-            assert!((got - want).abs() <= 1e-6 * want.abs() + 1e-7, "{kappa} {lambda}");
+            assert!(
+                (got - want).abs() <= 1e-6 * want.abs() + 1e-7,
+                "{kappa} {lambda}"
+            );
         }
     }
     // lambda = 0: nothing radiates, all delivered energy is dissipated in the interface.
-    let r = get(s.port, "/api/map?kappa=0.5:8:5:log&lambda=0:2:3&quantity=eta_rad");
+    let r = get(
+        s.port,
+        "/api/map?kappa=0.5:8:5:log&lambda=0:2:3&quantity=eta_rad",
+    );
     assert!(f32s(&r.body)[..5].iter().all(|&x| x == 0.0));
 }
 
@@ -201,8 +218,16 @@ fn bad_parameters_are_400_with_a_one_line_message_naming_the_key() {
 fn only_this_servers_names_pass_the_host_check() {
     let s = start(&[]);
     let p = s.port;
-    for host in [format!("localhost:{p}"), format!("127.0.0.1:{p}"), format!("[::1]:{p}")] {
-        assert_eq!(raw(p, "GET", "/api/status", Some(&host)).status, 200, "{host}");
+    for host in [
+        format!("localhost:{p}"),
+        format!("127.0.0.1:{p}"),
+        format!("[::1]:{p}"),
+    ] {
+        assert_eq!(
+            raw(p, "GET", "/api/status", Some(&host)).status,
+            200,
+            "{host}"
+        );
     }
     for host in [
         format!("evil.example:{p}"),
@@ -221,7 +246,10 @@ fn only_this_servers_names_pass_the_host_check() {
 fn point_answers_what_point_json_prints_and_its_waves() {
     let s = start(&[]);
     for (args, query) in [
-        (vec!["--kappa", "1.5", "--lambda", "0.4"], "kappa=1.5&lambda=0.4"),
+        (
+            vec!["--kappa", "1.5", "--lambda", "0.4"],
+            "kappa=1.5&lambda=0.4",
+        ),
         (
             vec!["--kappa", "0.7", "--lambda", "0.2", "--gamma", "3"],
             "kappa=0.7&lambda=0.2&gamma=3",
@@ -269,10 +297,19 @@ fn a_newer_request_of_the_same_client_cancels_the_older() {
     let (status, _) = slow.join().unwrap();
     assert_eq!(status, 409, "the older request is cancelled");
     // A request older than the client's newest is refused at once; other clients are not.
-    let stale = get(port, "/api/map?kappa=0.1:10:4:log&lambda=0:1:4&client=c1&gen=1");
+    let stale = get(
+        port,
+        "/api/map?kappa=0.1:10:4:log&lambda=0:1:4&client=c1&gen=1",
+    );
     assert_eq!(stale.status, 409);
-    assert!(stale.json()["error"].as_str().unwrap().contains("superseded"));
-    let other = get(port, "/api/map?kappa=0.1:10:4:log&lambda=0:1:4&client=c2&gen=1");
+    assert!(stale.json()["error"]
+        .as_str()
+        .unwrap()
+        .contains("superseded"));
+    let other = get(
+        port,
+        "/api/map?kappa=0.1:10:4:log&lambda=0:1:4&client=c2&gen=1",
+    );
     assert_eq!(other.status, 200);
 }
 

@@ -306,10 +306,24 @@ function draw() {
     ctx.drawImage(d.image, p.x + k0 * p.w, p.y + (1 - l1) * p.h, (k1 - k0) * p.w, (l1 - l0) * p.h);
   }
   ctx.lineJoin = "round";
+  ctx.font = "11px system-ui, sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "middle";
   for (const c of app.contours) {
     ctx.strokeStyle = "rgba(255,255,255,0.9)";
     ctx.lineWidth = 1.2;
     for (const line of c.lines) polyline(line, r, p);
+    // The level written at the middle of its longest line.
+    const longest = c.lines.reduce((a, b) => (b.length > a.length ? b : a), []);
+    if (longest.length > 4) {
+      const [x, y] = toPx(...longest[Math.floor(longest.length / 2)], r, p);
+      const label = fmt(c.level);
+      const w = ctx.measureText(label).width + 6;
+      ctx.fillStyle = "rgba(0,0,0,0.55)";
+      ctx.fillRect(x - w / 2, y - 8, w, 16);
+      ctx.fillStyle = "#fff";
+      ctx.fillText(label, x, y);
+    }
   }
   if (app.state.ridge && app.ridge.length) {
     ctx.setLineDash([7, 4]);
@@ -430,6 +444,22 @@ function levels(s) {
   return [32, 128, n].filter((m, i, a) => m <= n && a.indexOf(m) === i).map((m) => m / n);
 }
 
+// The ridge depends on the ranges only: asked again when they change, after the map's first
+// image (so the two do not share the server's cores).
+function loadRidge(s, gen, opts) {
+  const key = `${s.kappa_lo}:${s.kappa_hi}:${s.kappa_log}:${s.lambda_lo}:${s.lambda_hi}:${s.lambda_log}:${s.ridge}`;
+  if (key === app.ridgeKey) return;
+  fetch(`/api/ridge?${viewQuery(s, 2, 2)}`, opts)
+    .then((r) => (r.ok ? r.json() : null))
+    .then((j) => {
+      if (gen !== app.gen || !j) return;
+      app.ridge = j.lines;
+      app.ridgeKey = key;
+      draw();
+    })
+    .catch(() => {});
+}
+
 async function refresh() {
   const s = app.state;
   const gen = ++app.gen;
@@ -440,20 +470,6 @@ async function refresh() {
   const tag = `client=${app.client}&gen=${gen}`;
   const opts = { signal: abort.signal };
   const full = viewQuery(s);
-  // The ridge depends on the ranges only: asked again when they change.
-  const ridgeKey = `${s.kappa_lo}:${s.kappa_hi}:${s.kappa_log}:${s.lambda_lo}:${s.lambda_hi}:${s.lambda_log}:${s.ridge}`;
-  if (ridgeKey !== app.ridgeKey) {
-    const rq = viewQuery(s, 2, 2);
-    fetch(`/api/ridge?${rq}`, opts)
-      .then((r) => (r.ok ? r.json() : null))
-      .then((j) => {
-        if (gen !== app.gen || !j) return;
-        app.ridge = j.lines;
-        app.ridgeKey = ridgeKey;
-        draw();
-      })
-      .catch(() => {});
-  }
   try {
     for (const f of levels(s)) {
       const nk = Math.max(2, Math.round(s.nk * f)), nl = Math.max(2, Math.round(s.nl * f));
@@ -498,6 +514,7 @@ async function refresh() {
           colour: t2 - t1, draw: t3 - t2, total: ms,
         };
       }
+      if (f === levels(s)[0]) loadRidge(s, gen, opts);
       setStatus(`${QUANTITY[d.quantity]} over ${cols} × ${rows} · ${d.solver} · ${d.engine} · ` +
         `${f < 1 ? "coarse, refining" : "drawn"} in ${ms.toFixed(0)} ms`);
     }

@@ -163,7 +163,9 @@ impl Query {
         };
         if client.is_empty()
             || client.len() > 64
-            || !client.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+            || !client
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-')
         {
             return Err(InputError::new(
                 "client",

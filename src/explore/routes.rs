@@ -293,16 +293,18 @@ fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
     let view = request::view(q)?;
     let ticket = state.admit(q)?;
     let c = state.grid(&view, ticket.as_ref())?;
-    let scale = view
-        .args
-        .style
-        .scale(&c.values)
-        .map_err(BadRequest::from)?;
+    let scale = view.args.style.scale(&c.values).map_err(BadRequest::from)?;
     let body = le_bytes(&c.values);
     let (min, max) = render::extremes::finite_range(&c.values, false);
     Ok(Reply::new("application/octet-stream", body)
-        .header("X-Shape", format!("{} {}", view.args.lambda.n, view.args.kappa.n))
-        .header("X-Scale", format!("{} {} {}", scale.lo, scale.hi, scale.log as u8))
+        .header(
+            "X-Shape",
+            format!("{} {}", view.args.lambda.n, view.args.kappa.n),
+        )
+        .header(
+            "X-Scale",
+            format!("{} {} {}", scale.lo, scale.hi, scale.log as u8),
+        )
         .header("X-Range", format!("{min} {max}"))
         .header("X-Engine", c.engine)
         .header(
@@ -384,8 +386,9 @@ fn export(state: &State, q: &Query) -> Result<Reply, Reply> {
         let shape = [view.args.lambda.n as u64, view.args.kappa.n as u64];
         let mut body = render::output::npy_header(&shape);
         body.extend_from_slice(&le_bytes(&c.values));
-        return Ok(Reply::new("application/octet-stream", body)
-            .header("Content-Disposition", disposition));
+        return Ok(
+            Reply::new("application/octet-stream", body).header("Content-Disposition", disposition)
+        );
     }
     let style = &view.args.style;
     let scale = style.scale(&c.values).map_err(BadRequest::from)?;

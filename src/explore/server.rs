@@ -57,6 +57,7 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
         };
         InputError::new("--port", opts.port, reason)
     })?;
+    no_delay(&listener);
     let addr = listener
         .local_addr()
         .map_err(|e| InputError::new("--port", opts.port, format!("no local address ({e})")))?;
@@ -70,7 +71,10 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
     } else {
         url(addr)
     };
-    println!("sweetspot explore: {page} (engine: {}; Ctrl-C stops)", state.auto_engine());
+    println!(
+        "sweetspot explore: {page} (engine: {}; Ctrl-C stops)",
+        state.auto_engine()
+    );
     use std::io::Write;
     let _ = std::io::stdout().flush();
     if opts.open {
@@ -92,6 +96,30 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
         let _ = w.join();
     }
     Ok(())
+}
+
+/// TCP_NODELAY on the listening socket, which the sockets it accepts inherit on Linux: the
+/// server writes a response in many small pieces, and without it each piece waits for the
+/// browser to acknowledge the previous one (a 1 MiB view took tens of milliseconds more).
+fn no_delay(listener: &TcpListener) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        let one: libc::c_int = 1;
+        // SAFETY: a valid socket descriptor owned by `listener`, and a pointer to a c_int
+        // with its size; setsockopt only reads it.
+        unsafe {
+            libc::setsockopt(
+                listener.as_raw_fd(),
+                libc::IPPROTO_TCP,
+                libc::TCP_NODELAY,
+                &one as *const libc::c_int as *const libc::c_void,
+                std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+            );
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = listener;
 }
 
 /// Starts the desktop's browser on `url` (a warning when there is none).
@@ -174,7 +202,10 @@ fn route(state: &State, req: &Request) -> Reply {
         None => return Reply::error(400, "the request has no Host header"),
     }
     if !matches!(req.method(), Method::Get | Method::Head) {
-        return Reply::error(405, &format!("method {} is not served (GET only)", req.method()));
+        return Reply::error(
+            405,
+            &format!("method {} is not served (GET only)", req.method()),
+        );
     }
     let (path, query) = req.url().split_once('?').unwrap_or((req.url(), ""));
     routes::answer(state, path, query)
@@ -187,7 +218,12 @@ mod tests {
     #[test]
     fn only_this_servers_names_pass_the_host_check() {
         let addr: SocketAddr = "127.0.0.1:8787".parse().unwrap();
-        for ok in ["localhost:8787", "127.0.0.1:8787", "[::1]:8787", "LOCALHOST:8787"] {
+        for ok in [
+            "localhost:8787",
+            "127.0.0.1:8787",
+            "[::1]:8787",
+            "LOCALHOST:8787",
+        ] {
             assert!(host_allowed(ok, addr), "{ok}");
         }
         for bad in [

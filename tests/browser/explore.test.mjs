@@ -96,13 +96,17 @@ try {
   const ms = [], parts = [];
   for (let k = 0; k < 7; k++) {
     const n = await page.evaluate(() => window.explore.drawCount);
-    // Each redraw is a new request (a new generation, the grid's cache key differs by
-    // quantity, so alternate quantities to keep the server computing).
-    await page.selectOption("#quantity", k % 2 ? "eta" : "eta_frag");
+    // Each redraw is a new view (lambda's upper end moves), so the server computes it: no
+    // cached grid.
+    await page.fill("#lambda_hi", String(1 + (k + 1) / 1000));
+    await page.dispatchEvent("#lambda_hi", "change");
     await waitDrawn(page, n);
     ms.push(await page.evaluate(() => window.explore.lastDrawMs));
     parts.push(await page.evaluate(() => window.explore.lastTiming));
   }
+  await page.fill("#lambda_hi", "1");
+  await page.dispatchEvent("#lambda_hi", "change");
+  await waitDrawn(page, await page.evaluate(() => window.explore.drawCount));
   const median = (key) => parts.map((p) => p[key]).sort((a, b) => a - b)[3];
   console.log(`  median parts (ms): server compute ${median("server_compute").toFixed(1)}, fetch ${median("fetch").toFixed(1)}, ` +
     `colour ${median("colour").toFixed(1)}, draw ${median("draw").toFixed(1)}`);
