@@ -85,6 +85,9 @@ struct Computed {
     seconds: f64,
 }
 
+/// A cached grid: its key, its values and the engine that computed them.
+type CacheEntry = (String, Arc<Vec<f32>>, String);
+
 /// What the server keeps between requests.
 pub struct State {
     pub addr: SocketAddr,
@@ -93,7 +96,7 @@ pub struct State {
     gpu: OnceLock<Result<Arc<dyn Engine>, String>>,
     /// The newest generation each client has sent.
     latest: Mutex<HashMap<String, u64>>,
-    cache: Mutex<VecDeque<(String, Arc<Vec<f32>>, String)>>,
+    cache: Mutex<VecDeque<CacheEntry>>,
 }
 
 impl State {

@@ -57,7 +57,6 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
         };
         InputError::new("--port", opts.port, reason)
     })?;
-    no_delay(&listener);
     let addr = listener
         .local_addr()
         .map_err(|e| InputError::new("--port", opts.port, format!("no local address ({e})")))?;
@@ -96,30 +95,6 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
         let _ = w.join();
     }
     Ok(())
-}
-
-/// TCP_NODELAY on the listening socket, which the sockets it accepts inherit on Linux: the
-/// server writes a response in many small pieces, and without it each piece waits for the
-/// browser to acknowledge the previous one (a 1 MiB view took tens of milliseconds more).
-fn no_delay(listener: &TcpListener) {
-    #[cfg(target_os = "linux")]
-    {
-        use std::os::fd::AsRawFd;
-        let one: libc::c_int = 1;
-        // SAFETY: a valid socket descriptor owned by `listener`, and a pointer to a c_int
-        // with its size; setsockopt only reads it.
-        unsafe {
-            libc::setsockopt(
-                listener.as_raw_fd(),
-                libc::IPPROTO_TCP,
-                libc::TCP_NODELAY,
-                &one as *const libc::c_int as *const libc::c_void,
-                std::mem::size_of::<libc::c_int>() as libc::socklen_t,
-            );
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = listener;
 }
 
 /// Starts the desktop's browser on `url` (a warning when there is none).
