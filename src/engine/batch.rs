@@ -4,8 +4,10 @@ use crate::error::InputError;
 use crate::model::ClosedForm;
 use crate::sample::Axis;
 
-/// An output of the closed form (MODEL.md §3-4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+/// An output of the closed form (docs/model.md §4-5).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 #[value(rename_all = "snake_case")]
 pub enum Quantity {
@@ -227,8 +229,8 @@ pub enum SolverChoice {
     Auto,
 }
 
-/// The bit, for multiple reflections (MODEL.md §5).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The bit, for multiple reflections (docs/model.md §8).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Bit {
     /// Round trip `tau_b = 2 L_b/(c T*)`.
     pub tau_b: f64,
@@ -239,7 +241,7 @@ pub struct Bit {
 
 /// What the cases are evaluated with: the impact profile, the interface law, the solver.
 /// The default is the paper's model (rigid hammer, gamma = inf, one pass, closed form).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Model {
     pub pulse: crate::model::Pulse,
     /// When set, the grid's rows are this sweep of the pulse parameter (its `lambda` axis
@@ -299,7 +301,7 @@ impl Model {
             return Err(InputError::new(
                 "--pulse",
                 self.pulse.spec(),
-                "multiple reflections model the rigid hammer at the top of the bit (MODEL.md §5): use --pulse exp with --bit-length/--passes",
+                "multiple reflections model the rigid hammer at the top of the bit (docs/model.md §8): use --pulse exp with --bit-length/--passes",
             ));
         }
         Ok(())
@@ -308,9 +310,9 @@ impl Model {
     /// One line for metadata and logs.
     pub fn describe(&self) -> String {
         let solver = if self.uses_closed_form() {
-            "closed form (MODEL.md §3-4)"
+            "closed form (docs/model.md §4)"
         } else {
-            "time-stepped solver (MODEL.md §2-5)"
+            "time-stepped solver (docs/model.md §7)"
         };
         let pulse = match &self.pulse_axis {
             Some(a) => format!(
