@@ -1,20 +1,75 @@
-//! The claims of MODEL.md §4, each computed from the engine's own numbers (and, where a claim
-//! is about the model's integrals, by quadrature of the force history of src/model), with
-//! the criterion that decides whether it holds.
+//! The paper's quantitative claims, each set against the project's own numbers at report
+//! time (docs/model.md §4-§6, §9, §12): the paper's value, ours, a verdict and what explains a
+//! difference. Every number here is computed; none is typed in except the paper's own values
+//! and the inputs of its Table 1.
+//!
+//! Most claims are about the closed form and use it in f64 (src/model); the ridge rows come
+//! from the engine's coarse scan refined in f64 (analysis::ridge); the FE-load claims run the
+//! time-stepped solver (model::transient) on the CPU.
 
-use crate::engine::{Batch, CasePoint, Engine, EngineError, Quantity};
-use crate::model::closed_form::transmitted_force;
+use crate::engine::{Batch, CasePoint, CpuEngine, Engine, EngineError, Model, Quantity};
+use crate::model::closed_form::{closed_form, eta_stiff_limit, transmitted_force};
+use crate::model::{Law, Physical, Pulse, RockContact, Steps};
 use crate::sample::Axis;
 
+use super::eq16::{eq16, THRESHOLD};
+use super::ridge::ridge_with;
+use super::synth::{synth, SynthSpec};
 use super::{lambda_critical, ridge, RidgeRow};
 
-/// One claim: what MODEL.md says, what the numbers give, and whether they agree.
+/// How a row of the claims table comes out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Our numbers agree with the paper's.
+    Holds,
+    /// Our numbers disagree with the paper's.
+    Contradicted,
+    /// The paper gives no number (or data) to compare with.
+    NotCheckable,
+}
+
+impl Verdict {
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Contradicted => "contradicted",
+            Verdict::NotCheckable => "not checkable here",
+        }
+    }
+}
+
+/// One row of the claims table.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Claim {
     pub id: &'static str,
+    /// What the paper claims, and where.
+    pub claim: String,
+    /// The paper's value.
+    pub paper: String,
+    /// Ours, computed now.
+    pub ours: String,
+    pub verdict: Verdict,
+    /// What explains a difference (or how the agreement was judged).
+    pub note: String,
+    /// The numbers behind `ours`, by name (for tests and the JSON output).
+    pub values: Vec<(&'static str, f64)>,
+}
+
+impl Claim {
+    /// A named number of the row.
+    pub fn value(&self, name: &str) -> Option<f64> {
+        self.values.iter().find(|(n, _)| *n == name).map(|v| v.1)
+    }
+}
+
+/// A self-check of the model (not a claim of the paper): what was computed, the criterion,
+/// and whether it is met.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Check {
+    pub id: &'static str,
     pub statement: &'static str,
     pub computed: String,
-    /// The test applied to the computed numbers.
     pub criterion: String,
     pub holds: bool,
 }
@@ -53,8 +108,9 @@ pub fn reflected_by_quadrature(kappa: f64, lambda: f64) -> f64 {
     2.0 * (simpson(fr2, 0.0, tau_p, 4000) + simpson(fr2, tau_p, tau_p + 60.0, 20000))
 }
 
-/// `int f_i^2 = int f_r^2 + W`: the engine's eta against 1 - 2 int f_r^2 by quadrature.
-pub fn energy_balance(engine: &dyn Engine) -> Result<Claim, EngineError> {
+/// `int f_i^2 = int f_r^2 + W` (docs/model.md §5): the engine's eta against
+/// 1 - 2 int f_r^2 by quadrature.
+pub fn energy_balance(engine: &dyn Engine) -> Result<Check, EngineError> {
     let pts = [
         (0.1, 0.0),
         (1.0, 0.0),
@@ -71,134 +127,285 @@ pub fn energy_balance(engine: &dyn Engine) -> Result<Claim, EngineError> {
         .fold(0.0, f64::max);
     // The engine returns f32: its eta is good to a few units in 1e-7.
     let tol = 1e-6;
-    Ok(Claim {
+    Ok(Check {
         id: "energy-balance",
-        statement: "int f_i^2 = int f_r^2 + W holds exactly (the model's first self-check)",
+        statement: "incident energy = reflected energy + work on the rock, case by case",
         computed: format!(
-            "max |eta + 2 int f_r^2 - 1| = {worst:.2e} over {} cases (quadrature of f_r from the force history)",
+            "max |eta + 2 int f_r^2 - 1| = {worst:.2e} over {} cases (f_r by quadrature of the force history)",
             pts.len()
         ),
-        criterion: format!("below {tol:e} (f32 results)"),
+        criterion: format!("below {tol:e} (the engine's f32 results)"),
         holds: worst < tol,
     })
 }
 
-/// At lambda = 0 the maximum of eta is 4 e^-2 at kappa = 1.
+/// eta at lambda = 0 in closed form: `4 kappa^(-(kappa+1)/(kappa-1))` (docs/model.md §4).
 ///
-/// Derivation: at lambda = 0, a = kappa, eta = f_tmax^2/kappa with f_tmax = 2 kappa^(-1/(kappa-1)),
-/// so eta = 4 kappa^(-(kappa+1)/(kappa-1)) = 4 exp(-g) with, for kappa = e^s,
-/// g = s (e^s + 1)/(e^s - 1) = s coth(s/2): even in s, smallest (2) at s = 0, i.e. kappa = 1.
+/// Derivation: at lambda = 0, a = kappa, eta = f_tmax^2/kappa with
+/// f_tmax = 2 kappa^(-1/(kappa-1)), so eta = 4 kappa^(-(kappa+1)/(kappa-1)) = 4 exp(-g) with,
+/// for kappa = e^s, g = s coth(s/2): even in s, smallest (2) at s = 0, i.e. kappa = 1.
+/// Small kappa: eta ~ 4 kappa; large kappa: eta ~ 4/kappa.
+pub fn eta_lambda_zero(kappa: f64) -> f64 {
+    if (kappa - 1.0).abs() < 1e-9 {
+        return 4.0 * (-2.0f64).exp();
+    }
+    4.0 * kappa.powf(-(kappa + 1.0) / (kappa - 1.0))
+}
+
+/// The maximum at lambda = 0: eta(1, 0) = 4 e^-2 at kappa = 1 (Eq. 15, Fig. 14).
 pub fn optimum_at_lambda_zero(row: &RidgeRow) -> Claim {
     let expected = 4.0 * (-2.0f64).exp();
-    let holds =
-        row.interior && (row.kappa_opt - 1.0).abs() < 1e-5 && (row.eta_max - expected).abs() < 1e-9;
+    let at_one = closed_form(1.0, 0.0).eta;
+    let holds = row.interior
+        && (row.kappa_opt - 1.0).abs() < 1e-5
+        && (at_one - expected).abs() < 1e-12
+        && row.eta_max <= at_one + 1e-12;
     Claim {
         id: "lambda0-optimum",
-        statement: "at lambda = 0 the maximum of eta is 4 e^-2 ~ 0.5413 at kappa = 1 (P 15)",
-        computed: format!(
-            "kappa_opt = {:.7}, eta_max = {:.10} (4 e^-2 = {expected:.10})",
+        claim: "at lambda = 0 the efficiency peaks at kappa = 1 with eta = 4/e^2 (Eq. 15, Fig. 14)"
+            .into(),
+        paper: "kappa* = 1, eta_max = 4 e^-2 ~ 0.54".into(),
+        ours: format!(
+            "eta(1, 0) = {at_one:.12}; the ridge search finds kappa* = {:.7}, eta_max = {:.12}",
             row.kappa_opt, row.eta_max
         ),
-        criterion: "|kappa_opt - 1| < 1e-5 and |eta_max - 4 e^-2| < 1e-9".into(),
-        holds,
+        verdict: if holds {
+            Verdict::Holds
+        } else {
+            Verdict::Contradicted
+        },
+        note: format!(
+            "4 e^-2 = {expected:.12}; at lambda = 0, eta = 4 kappa^(-(kappa+1)/(kappa-1)) = 4 exp(-s coth(s/2)) with s = ln kappa, smallest exponent 2 at s = 0"
+        ),
+        values: vec![
+            ("eta_1_0", at_one),
+            ("kappa_opt", row.kappa_opt),
+            ("eta_max", row.eta_max),
+        ],
     }
 }
 
-/// f_tmax -> 2 as lambda -> 0, kappa -> inf. At lambda = 0, f_tmax = 2 exp(-ln(kappa)/(kappa-1))
-/// = 2 (1 - ln(kappa)/kappa + ...): the gap to 2 shrinks like 2 ln(kappa)/kappa.
-pub fn fixed_end_force(engine: &dyn Engine) -> Result<Claim, EngineError> {
-    let pts = [(1e2, 1e-6), (1e4, 1e-6), (1e6, 1e-6), (1e6, 0.0)];
-    let f = eval(engine, Quantity::FtMax, &pts)?;
-    let rising = f[0] < f[1] && f[1] < f[2];
-    let holds = rising && (2.0 - f[3]).abs() < 1e-4 && (2.0 - f[2]).abs() < 1e-4;
-    Ok(Claim {
-        id: "fixed-end-force",
-        statement: "f_tmax -> 2 as lambda -> 0 and kappa -> inf (a fixed end)",
-        computed: format!(
-            "f_tmax at lambda = 1e-6: {:.6} (kappa 1e2), {:.6} (1e4), {:.6} (1e6); at lambda = 0, kappa = 1e6: {:.6}",
-            f[0], f[1], f[2], f[3]
+/// At lambda = 0 no energy passes in either limit of the stiffness (Fig. 14).
+pub fn lambda_zero_limits() -> Claim {
+    let (small, large) = (1e-6, 1e6);
+    let (es, el) = (closed_form(small, 0.0).eta, closed_form(large, 0.0).eta);
+    // Leading orders of 4 kappa^(-(kappa+1)/(kappa-1)): 4 kappa (1 + O(kappa ln kappa)) and
+    // 4/kappa (1 + O(ln kappa/kappa)).
+    let holds = (es / (4.0 * small) - 1.0).abs() < 1e-4 && (el * large / 4.0 - 1.0).abs() < 1e-4;
+    Claim {
+        id: "lambda0-limits",
+        claim: "at lambda = 0, eta -> 0 both for a soft (kappa -> 0) and a stiff (kappa -> inf) interface (Fig. 14)".into(),
+        paper: "eta -> 0 in both limits".into(),
+        ours: format!(
+            "eta({small:e}, 0) = {es:.6e}, eta({large:e}, 0) = {el:.6e}"
         ),
-        criterion: "rising in kappa and within 1e-4 of 2 at kappa = 1e6".into(),
-        holds,
-    })
+        verdict: if holds { Verdict::Holds } else { Verdict::Contradicted },
+        note: "from eta = 4 kappa^(-(kappa+1)/(kappa-1)): eta ~ 4 kappa for small kappa and ~ 4/kappa for large kappa (both matched to 1e-4)".into(),
+        values: vec![("eta_small", es), ("eta_large", el)],
+    }
 }
 
-/// At lambda = 1 eta rises monotonically with kappa towards 1 (its stiff limit
-/// 4 lambda/(1+lambda)^2 = 1 at lambda = 1).
-pub fn monotone_at_lambda_one(
-    engine: &dyn Engine,
-    kappa: Axis,
-) -> Result<(Claim, Vec<f64>), EngineError> {
+/// f_tmax -> 2 as lambda -> 0 and kappa -> inf (Fig. 13): at lambda = 0,
+/// f_tmax = 2 kappa^(-1/(kappa-1)) = 2 (1 - ln(kappa)/kappa + ...).
+pub fn fixed_end_force() -> Claim {
+    let ks = [1e2, 1e4, 1e6];
+    let f: Vec<f64> = ks.iter().map(|&k| closed_form(k, 0.0).ft_max).collect();
+    let gap_ratio = (2.0 - f[2]) / (2.0 * ks[2].ln() / ks[2]);
+    let small_l = closed_form(1e6, 1e-6).ft_max;
+    let holds = f[0] < f[1] && f[1] < f[2] && (gap_ratio - 1.0).abs() < 1e-4;
+    Claim {
+        id: "fixed-end-force",
+        claim: "the peak transmitted force tends to twice the incident peak as lambda -> 0, kappa -> inf (a fixed end; Fig. 13)".into(),
+        paper: "f_tmax -> 2".into(),
+        ours: format!(
+            "f_tmax at lambda = 0: {:.6} (kappa 1e2), {:.6} (1e4), {:.8} (1e6); at lambda = 1e-6, kappa = 1e6: {small_l:.8}",
+            f[0], f[1], f[2]
+        ),
+        verdict: if holds { Verdict::Holds } else { Verdict::Contradicted },
+        note: format!(
+            "at lambda = 0, f_tmax = 2 kappa^(-1/(kappa-1)): the gap to 2 is 2 ln(kappa)/kappa to leading order (ratio {gap_ratio:.6} at kappa = 1e6); for lambda > 0 the limit is 2/(1+lambda)"
+        ),
+        values: vec![("ft_max_1e6", f[2]), ("gap_ratio", gap_ratio)],
+    }
+}
+
+/// At lambda = 1, eta rises monotonically with kappa towards 1; the expansion gives
+/// eta = 1 - 1/(2 kappa) + O(ln(kappa)^2/kappa^2) there.
+pub fn monotone_at_lambda_one(kappa: Axis) -> Claim {
     let ks = kappa.values();
-    let pts: Vec<(f64, f64)> = ks.iter().map(|&k| (k, 1.0)).collect();
-    let eta = eval(engine, Quantity::Eta, &pts)?;
-    // One f32 unit at 1 of slack for rounding in the engine.
-    let ulp = f32::EPSILON as f64;
+    let eta: Vec<f64> = ks.iter().map(|&k| closed_form(k, 1.0).eta).collect();
     let worst_drop = eta
         .windows(2)
         .map(|w| w[0] - w[1])
         .fold(f64::NEG_INFINITY, f64::max);
     let last = *eta.last().unwrap_or(&0.0);
-    let holds = worst_drop <= ulp && last > 1.0 - 1e-4 && last <= 1.0 + ulp;
-    Ok((
-        Claim {
-            id: "lambda1-monotone",
-            statement: "at lambda = 1, eta rises monotonically with kappa towards 1",
-            computed: format!(
-                "{} points, kappa {:e}..{:e}: largest step down {:.1e}, eta = {:.4} at kappa = {:e}, {:.7} at kappa = {:e}",
-                ks.len(),
-                kappa.lo,
-                kappa.hi,
-                worst_drop.max(0.0),
-                eta[0],
-                kappa.lo,
-                last,
-                kappa.hi
-            ),
-            criterion: "no step down beyond one f32 unit; eta(kappa_max) within 1e-4 of 1".into(),
-            holds,
-        },
-        eta,
-    ))
+    let deficit = (1.0 - last) * 2.0 * kappa.hi;
+    let holds = worst_drop <= 0.0 && (deficit - 1.0).abs() < 1e-2;
+    Claim {
+        id: "lambda1-monotone",
+        claim: "at lambda = 1, eta rises monotonically with kappa from 0 to 1 (Fig. 15)".into(),
+        paper: "monotone, eta -> 1".into(),
+        ours: format!(
+            "{} points, kappa {:e}..{:e}: largest step down {:.1e}; eta = {:.3e} at kappa = {:e}, 1 - {:.3e} at kappa = {:e}",
+            ks.len(),
+            kappa.lo,
+            kappa.hi,
+            worst_drop.max(0.0),
+            eta[0],
+            kappa.lo,
+            1.0 - last,
+            kappa.hi
+        ),
+        verdict: if holds { Verdict::Holds } else { Verdict::Contradicted },
+        note: format!(
+            "the stiff limit 4 lambda/(1+lambda)^2 is 1 at lambda = 1 and the first correction 4(1-2 lambda)/((1+lambda)^2 a) = -1/(2 kappa) is negative: eta approaches 1 from below (2 kappa (1 - eta) = {deficit:.5} at the last point)"
+        ),
+        values: vec![("worst_drop", worst_drop), ("deficit", deficit)],
+    }
 }
 
-/// eta -> 0 as kappa -> 0. For small kappa, a = kappa(1+lambda) -> 0, tau_p ~ -ln(a) and
-/// f_tmax ~ 2 kappa, so eta = O(kappa).
-pub fn vanishing_at_small_kappa(engine: &dyn Engine) -> Result<Claim, EngineError> {
-    let lambdas = [0.0, 0.3, 1.0];
-    let kappas = [1e-2, 1e-4, 1e-6];
-    let pts: Vec<(f64, f64)> = lambdas
-        .iter()
-        .flat_map(|&l| kappas.iter().map(move |&k| (k, l)))
-        .collect();
-    let eta = eval(engine, Quantity::Eta, &pts)?;
-    let falling = eta.chunks(3).all(|c| c[0] > c[1] && c[1] > c[2]);
-    let worst = eta.chunks(3).map(|c| c[2]).fold(0.0, f64::max);
-    Ok(Claim {
-        id: "small-kappa",
-        statement: "eta -> 0 as kappa -> 0",
-        computed: format!(
-            "eta at kappa = 1e-2, 1e-4, 1e-6: {} ",
-            eta.chunks(3)
-                .zip(lambdas)
-                .map(|(c, l)| format!("lambda = {l}: {:.2e}, {:.2e}, {:.2e}", c[0], c[1], c[2]))
-                .collect::<Vec<_>>()
-                .join("; ")
-        ),
-        criterion: "falling as kappa falls, below 1e-4 at kappa = 1e-6 for every lambda".into(),
-        holds: falling && worst < 1e-4,
+/// A ridge row at one lambda, kappa in [1e-6, kappa_max].
+fn ridge_at(engine: &dyn Engine, lambda: f64, kappa_max: f64) -> Result<RidgeRow, EngineError> {
+    Ok(ridge(engine, Axis::new(lambda, lambda, 1, false), 1e-6, kappa_max)?[0])
+}
+
+/// Height of the optimum above the stiff plateau, `eta_max - 4 lambda/(1+lambda)^2` (0 where
+/// the maximum is not interior).
+pub fn prominence(row: &RidgeRow) -> f64 {
+    if row.interior {
+        row.eta_max - eta_stiff_limit(row.lambda)
+    } else {
+        0.0
+    }
+}
+
+/// Where `f`, positive at `lo` and not at `hi`, changes sign: bisection to `tol`.
+fn crossing(
+    mut f: impl FnMut(f64) -> Result<f64, EngineError>,
+    mut lo: f64,
+    mut hi: f64,
+    tol: f64,
+) -> Result<f64, EngineError> {
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if f(mid)? > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// Where the ridge crosses the thresholds that explain a reading of the plot.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RidgeMarks {
+    pub kappa_max: f64,
+    /// lambda_c(kappa_max) and its limit 1/2.
+    pub lambda_c: f64,
+    /// lambda where the prominence falls below 0.01.
+    pub prominence_abs: f64,
+    /// lambda where the prominence falls below 1 % of eta_max.
+    pub prominence_rel: f64,
+    /// lambda where kappa* reaches each of `kappa_edges`.
+    pub kappa_edges: Vec<(f64, f64)>,
+    /// lambda where eta_rad/eta_frag reaches 0.1 and 1 along the ridge.
+    pub radiation_tenth: f64,
+    pub radiation_equal: f64,
+}
+
+/// Stiffness axis ends assumed for the paper's Fig. 15 (its text gives none).
+pub const FIG15_KAPPA_EDGES: [f64; 3] = [10.0, 100.0, 1000.0];
+
+/// The marks of the ridge, for kappa up to `kappa_max`.
+pub fn ridge_marks(engine: &dyn Engine, kappa_max: f64) -> Result<RidgeMarks, EngineError> {
+    let lambda_c = lambda_critical(kappa_max, 1e-9);
+    let top = lambda_c;
+    let tol = 1e-6;
+    let prominence_abs = crossing(
+        |l| Ok(prominence(&ridge_at(engine, l, kappa_max)?) - 0.01),
+        0.0,
+        top,
+        tol,
+    )?;
+    let prominence_rel = crossing(
+        |l| {
+            let r = ridge_at(engine, l, kappa_max)?;
+            Ok(prominence(&r) - 0.01 * r.eta_max)
+        },
+        0.0,
+        top,
+        tol,
+    )?;
+    let mut kappa_edges = Vec::new();
+    for &k in FIG15_KAPPA_EDGES.iter().filter(|&&k| k < kappa_max) {
+        let l = crossing(
+            |l| Ok(k - ridge_at(engine, l, kappa_max)?.kappa_opt),
+            0.0,
+            top,
+            tol,
+        )?;
+        kappa_edges.push((k, l));
+    }
+    let ratio = |l: f64| -> Result<f64, EngineError> {
+        let r = ridge_at(engine, l, kappa_max)?;
+        let c = closed_form(r.kappa_opt, l);
+        Ok(c.eta_rad / c.eta_frag)
+    };
+    let radiation_tenth = crossing(|l| Ok(0.1 - ratio(l)?), 0.0, top, tol)?;
+    let radiation_equal = crossing(|l| Ok(1.0 - ratio(l)?), 0.0, top, tol)?;
+    Ok(RidgeMarks {
+        kappa_max,
+        lambda_c,
+        prominence_abs,
+        prominence_rel,
+        kappa_edges,
+        radiation_tenth,
+        radiation_equal,
     })
 }
 
-/// For small lambda an interior optimum exists; above a critical ratio it does not.
-/// Returns the ridge rows (over `lambdas`, kappa in [1e-6, kappa_max]) for the figures.
-pub fn critical_ratio(
+/// One row of the ridge table of the report.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RidgeLine {
+    pub lambda: f64,
+    pub kappa_opt: f64,
+    pub eta_max: f64,
+    /// The stiff plateau 4 lambda/(1+lambda)^2.
+    pub plateau: f64,
+    pub prominence: f64,
+    pub eta_frag: f64,
+    pub eta_rad: f64,
+    pub interior: bool,
+}
+
+/// The ridge at `lambdas`, with the plateau, the prominence and the energy split.
+pub fn ridge_table(
     engine: &dyn Engine,
-    lambdas: Axis,
+    lambdas: &[f64],
     kappa_max: f64,
-) -> Result<(Claim, Claim, Vec<RidgeRow>, f64), EngineError> {
-    let rows = ridge(engine, lambdas, 1e-6, kappa_max)?;
-    let lc = lambda_critical(kappa_max, 1e-7);
+) -> Result<Vec<RidgeLine>, EngineError> {
+    lambdas
+        .iter()
+        .map(|&l| {
+            let r = ridge_at(engine, l, kappa_max)?;
+            let c = closed_form(r.kappa_opt, l);
+            Ok(RidgeLine {
+                lambda: l,
+                kappa_opt: r.kappa_opt,
+                eta_max: r.eta_max,
+                plateau: eta_stiff_limit(l),
+                prominence: prominence(&r),
+                eta_frag: c.eta_frag,
+                eta_rad: c.eta_rad,
+                interior: r.interior,
+            })
+        })
+        .collect()
+}
+
+/// For small lambda an interior optimum exists (Fig. 15).
+pub fn optimum_small_lambda(rows: &[RidgeRow], kappa_max: f64) -> Claim {
     let small: Vec<&RidgeRow> = rows.iter().filter(|r| r.lambda <= 0.3).collect();
     let exists = !small.is_empty() && small.iter().all(|r| r.interior);
     let kmin = small
@@ -206,39 +413,487 @@ pub fn critical_ratio(
         .map(|r| r.kappa_opt)
         .fold(f64::INFINITY, f64::min);
     let kmax = small.iter().map(|r| r.kappa_opt).fold(0.0, f64::max);
-    let first = Claim {
+    Claim {
         id: "optimum-small-lambda",
-        statement: "for small lambda an optimal kappa exists",
-        computed: format!(
-            "every lambda in [0, 0.3] of the scan ({} rows) has an interior maximum; kappa_opt from {kmin:.4} to {kmax:.4}",
+        claim: "for a small impedance ratio an optimal stiffness exists (Sec. 3.4, Fig. 15)"
+            .into(),
+        paper: "an interior optimum for lambda below lambda*".into(),
+        ours: format!(
+            "every lambda in [0, 0.3] of the scan ({} rows) has an interior maximum; kappa* from {kmin:.4} to {kmax:.4}",
             small.len()
         ),
-        criterion: format!("interior maximum in kappa in [1e-6, {kappa_max:e}] for each row"),
-        holds: exists,
-    };
-    // Independent checks of the bisection: the row scan must agree on either side of lc.
+        verdict: if exists {
+            Verdict::Holds
+        } else {
+            Verdict::Contradicted
+        },
+        note: format!("interior maximum of eta in kappa in [1e-6, {kappa_max:e}] for each row"),
+        values: vec![("kappa_opt_min", kmin), ("kappa_opt_max", kmax)],
+    }
+}
+
+/// The critical ratio: the paper's 0.3 read off Fig. 15 against the exact 1/2 (and
+/// lambda_c(kappa_max) for the range used), with the prominence that explains the reading.
+pub fn critical_ratio(rows: &[RidgeRow], m: &RidgeMarks) -> Claim {
+    let lc = m.lambda_c;
+    // The row scan must agree with the bisection on either side of lambda_c.
     let agree = rows
         .iter()
         .filter(|r| (r.lambda - lc).abs() > 1e-3)
         .all(|r| r.interior == (r.lambda < lc));
-    // lambda_c grows with kappa_max towards 1/2. Beyond kappa_max ~ 1e9 the central difference
-    // of lambda_critical (step 1e-3 in ln kappa, slope ~ (1 - 2 lambda)/a) sinks below f64
-    // rounding of eta, so the sequence is checked up to 1e8.
-    let far: Vec<f64> = [1e2, 1e4, 1e6, 1e8]
+    let edges = m
+        .kappa_edges
         .iter()
-        .map(|&k| lambda_critical(k, 1e-9))
-        .collect();
-    let rising = far.windows(2).all(|w| w[0] < w[1]);
-    let lc_far = far[3];
-    let second = Claim {
-        id: "critical-ratio",
-        statement: "above a critical impedance ratio no optimal kappa exists (the paper estimated it by eye)",
-        computed: format!(
-            "lambda_c = {lc:.6} for kappa up to {kappa_max:e}; lambda_c(kappa_max = 1e2, 1e4, 1e6, 1e8) = {:.6}, {:.6}, {:.6}, {lc_far:.7}; the asymptote is 1/2 (eta - 4 lambda/(1+lambda)^2 ~ 4 (1 - 2 lambda)/((1+lambda)^2 a))",
-            far[0], far[1], far[2]
-        ),
-        criterion: "the ridge scan is interior below lambda_c and not above it; lambda_c rises with kappa_max and lambda_c(1e8) is within 1e-5 of 1/2".into(),
-        holds: agree && rising && (lc_far - 0.5).abs() < 1e-5,
+        .map(|(k, l)| format!("kappa* = {k} at lambda = {l:.4}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let paper = 0.3;
+    let verdict = if !agree {
+        Verdict::Contradicted
+    } else if (lc - paper).abs() < 0.05 {
+        Verdict::Holds
+    } else {
+        Verdict::Contradicted
     };
-    Ok((first, second, rows, lc))
+    Claim {
+        id: "critical-ratio",
+        claim: "above a critical impedance ratio lambda* no optimal stiffness exists; estimated from Fig. 15".into(),
+        paper: format!("lambda* ~ {paper}"),
+        ours: format!(
+            "lambda_c = {lc:.6} for kappa up to {:e} (--kappa-max); exactly 1/2 for unbounded kappa",
+            m.kappa_max
+        ),
+        verdict,
+        note: format!(
+            "for large a = kappa(1+lambda), eta = 4 lambda/(1+lambda)^2 + 4(1-2 lambda)/((1+lambda)^2 a) + O(ln(a)^2/a^2): eta approaches its plateau from above, so an interior maximum exists, exactly when lambda < 1/2, and kappa* -> inf as lambda -> 1/2. A plot reads about 0.3 because the optimum's height over the plateau (the prominence) falls below 0.01 at lambda = {:.4} and below 1 % of eta_max at lambda = {:.4}, and because the ridge leaves a bounded kappa axis: {edges}. The paper's text gives no axis range for Fig. 15; the three ends are assumptions",
+            m.prominence_abs, m.prominence_rel
+        ),
+        values: vec![
+            ("lambda_c", lc),
+            ("prominence_abs", m.prominence_abs),
+            ("prominence_rel", m.prominence_rel),
+        ],
+    }
+}
+
+/// "The radiated energy is small compared to the fragmentation energy" (Sec. 3.3), along the
+/// ridge. Near lambda = 0 the ratio is (e^2 - 3)/2 lambda to first order: at kappa = 1,
+/// lambda = 0, I1 + I2 = 1 - 3 e^-2 and eta_frag = 4 e^-2.
+pub fn radiation_small(engine: &dyn Engine, m: &RidgeMarks) -> Result<Claim, EngineError> {
+    let at = |l: f64| -> Result<f64, EngineError> {
+        let r = ridge_at(engine, l, m.kappa_max)?;
+        let c = closed_form(r.kappa_opt, l);
+        Ok(c.eta_rad / c.eta_frag)
+    };
+    let (r01, r013, r03) = (at(0.1)?, at(0.13)?, at(0.3)?);
+    let slope0 = ((2.0f64).exp() - 3.0) / 2.0;
+    Ok(Claim {
+        id: "radiation-small",
+        claim: "the energy radiated into the rock is small next to the energy spent on fragmentation (Sec. 3.3, from the literature)".into(),
+        paper: "eta_rad << eta_frag".into(),
+        ours: format!(
+            "eta_rad/eta_frag at the optimum: {r01:.3} (lambda = 0.1), {r013:.3} (0.13), {r03:.3} (0.3); below 0.1 for lambda < {:.4}, equal to 1 at lambda = {:.4}, unbounded as lambda -> 1/2",
+            m.radiation_tenth, m.radiation_equal
+        ),
+        verdict: if r013 < 0.1 { Verdict::Holds } else { Verdict::Contradicted },
+        note: format!(
+            "in the model the ratio grows like (e^2-3)/2 lambda = {slope0:.4} lambda from lambda = 0; it is small (< 0.1) only for lambda < {:.4}, not at the paper's own estimate 0.13 (ratio {r013:.3}); near lambda = 1/2 the optimum moves to kappa -> inf where the interface locks and almost all transmitted energy is radiated",
+            m.radiation_tenth
+        ),
+        values: vec![
+            ("ratio_0_1", r01),
+            ("ratio_0_13", r013),
+            ("lambda_tenth", m.radiation_tenth),
+            ("lambda_equal", m.radiation_equal),
+        ],
+    })
+}
+
+/// The FE model of the paper's Table 1 (SI units) and its applied load (Sec. 4.2).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct FeModel {
+    pub bit_modulus: f64,
+    pub bit_density: f64,
+    /// Table 1's W of the bit, the button, the third body and the rock (m).
+    pub bit_w: f64,
+    pub button_w: f64,
+    pub third_w: f64,
+    pub third_h: f64,
+    pub third_modulus: f64,
+    pub rock_w: f64,
+    pub rock_modulus: f64,
+    pub rock_density: f64,
+    pub rock_poisson: f64,
+    /// The load F_i = F* (t/T*) exp(-t/T*).
+    pub time_scale: f64,
+    pub force_scale: f64,
+}
+
+/// Table 1 and the load of the paper's Sec. 4.2.
+pub const TABLE1: FeModel = FeModel {
+    bit_modulus: 200e9,
+    bit_density: 7800.0,
+    bit_w: 0.02,
+    button_w: 0.006,
+    third_w: 0.03,
+    third_h: 0.01,
+    third_modulus: 1000e9,
+    rock_w: 1.0,
+    rock_modulus: 60e9,
+    rock_density: 2707.0,
+    rock_poisson: 0.2,
+    time_scale: 2e-5,
+    force_scale: 2e5,
+};
+
+/// A way of reading the rock side of Table 1 as one impedance.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Mapping {
+    pub name: &'static str,
+    pub contact: String,
+    /// Effective radiating area (m^2).
+    pub area: f64,
+    pub lambda: f64,
+}
+
+impl FeModel {
+    /// Radius from Table 1's W: W is taken as the radius of the axisymmetric model's
+    /// rectangles (see `fe_lambda`); `as_radius = false` reads it as a diameter.
+    fn radius(&self, w: f64, as_radius: bool) -> f64 {
+        if as_radius {
+            w
+        } else {
+            w / 2.0
+        }
+    }
+
+    /// The bit as the project's physical case: the hammer mass and impact velocity that give
+    /// the load's T* = m_h c/(E A) and F* = E A V0/c; `stiffness` K and rock `area`.
+    pub fn physical(&self, as_radius: bool, rock_area: f64, stiffness: f64) -> Physical {
+        let r = self.radius(self.bit_w, as_radius);
+        let area = std::f64::consts::PI * r * r;
+        let c = (self.bit_modulus / self.bit_density).sqrt();
+        // Z = E A / c
+        let z = self.bit_modulus * area / c;
+        Physical {
+            hammer_mass: self.time_scale * z,
+            impact_velocity: self.force_scale / z,
+            bit_modulus: self.bit_modulus,
+            bit_density: self.bit_density,
+            bit_area: area,
+            rock_modulus: self.rock_modulus,
+            rock_density: self.rock_density,
+            rock_area,
+            stiffness,
+        }
+    }
+
+    /// The bit impedance `Z = E A/c`, c = sqrt(E/rho) (N s/m).
+    pub fn bit_impedance(&self, as_radius: bool) -> f64 {
+        let p = self.physical(as_radius, 1.0, 1.0);
+        p.bit_modulus * p.bit_area / (p.bit_modulus / p.bit_density).sqrt()
+    }
+
+    /// The third body as a spring, `K = E A/H` (N/m).
+    pub fn third_body_stiffness(&self, as_radius: bool) -> f64 {
+        let r = self.radius(self.third_w, as_radius);
+        self.third_modulus * std::f64::consts::PI * r * r / self.third_h
+    }
+
+    /// lambda through each reading of the rock side (docs/model.md §9.2).
+    pub fn mappings(&self, as_radius: bool) -> Vec<Mapping> {
+        let disc = |w: f64| {
+            let r = self.radius(w, as_radius);
+            std::f64::consts::PI * r * r
+        };
+        let a_button = self.radius(self.button_w, as_radius);
+        let cases = [
+            (
+                "column, bit area",
+                "rock column under the bit's cross-section",
+                RockContact::Column {
+                    area: disc(self.bit_w),
+                },
+            ),
+            (
+                "column, button area",
+                "rock column under the button",
+                RockContact::Column {
+                    area: disc(self.button_w),
+                },
+            ),
+            (
+                "column, third-body area",
+                "rock column under the third body",
+                RockContact::Column {
+                    area: disc(self.third_w),
+                },
+            ),
+            (
+                "half-space, one button",
+                "one rigid button on a half-space (Lysmer's dashpot)",
+                RockContact::HalfSpace {
+                    buttons: 1.0,
+                    button_radius: a_button,
+                    poisson: self.rock_poisson,
+                },
+            ),
+            (
+                "column, whole rock block",
+                "rock column as wide as the modelled block (W ~ 100 cm)",
+                RockContact::Column {
+                    area: disc(self.rock_w),
+                },
+            ),
+        ];
+        cases
+            .iter()
+            .map(|(name, contact, c)| {
+                let area = c.effective_area();
+                Mapping {
+                    name,
+                    contact: contact.to_string(),
+                    area,
+                    lambda: self.physical(as_radius, area, 1.0).scaled().lambda,
+                }
+            })
+            .collect()
+    }
+}
+
+/// The FE model's lambda < 0.1 (Sec. 4.2, Eq. 17) through the rock mappings of Table 1.
+pub fn fe_lambda(fe: &FeModel) -> Claim {
+    let maps = fe.mappings(true);
+    let diam = fe.mappings(false);
+    let z = fe.bit_impedance(true);
+    let p = fe.physical(true, 1.0, 1.0);
+    let pd = fe.physical(false, 1.0, 1.0);
+    let needed = z / (0.1 * (fe.rock_modulus * fe.rock_density).sqrt());
+    let needed_r = (needed / std::f64::consts::PI).sqrt();
+    let under_bit = &maps[..4];
+    let all_large = under_bit.iter().all(|m| m.lambda > 0.1);
+    let min_under = under_bit
+        .iter()
+        .map(|m| m.lambda)
+        .fold(f64::INFINITY, f64::min);
+    let same = maps
+        .iter()
+        .zip(&diam)
+        .take(4)
+        .all(|(a, b)| (a.lambda - b.lambda).abs() <= 1e-12 * a.lambda);
+    let list = |ms: &[Mapping]| {
+        ms.iter()
+            .map(|m| format!("{} {:.3}", m.name, m.lambda))
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    Claim {
+        id: "fe-lambda",
+        claim: "the FE model of Table 1 has an average impedance ratio below 0.1 (Sec. 4.2, Eq. 17)".into(),
+        paper: "lambda < 0.1".into(),
+        ours: format!("lambda = {}", list(&maps)),
+        verdict: if all_large { Verdict::Contradicted } else { Verdict::Holds },
+        note: format!(
+            "bit impedance Z = E A/c = {z:.4e} N s/m (c = {:.1} m/s). W is read as the radius of the axisymmetric model's rectangles: then the load's scales need V0 = F*/Z = {:.2} m/s and m_h = T* Z = {:.3} kg, in the paper's quoted 4-6 m/s; read as a diameter they need {:.1} m/s. The first four lambda are ratios of areas and do not depend on this reading ({}). The smallest lambda of a mapping under the bit is {min_under:.3}{}; lambda = 0.1 needs a radiating area of {needed:.4} m^2 (radius {:.1} cm), about the rock block's section, i.e. the FE rock radiates from far more than the contact",
+            p.scaled().bar_speed,
+            p.impact_velocity,
+            p.hammer_mass,
+            pd.impact_velocity,
+            if same { "checked" } else { "NOT the same: a defect" },
+            if min_under > 0.5 { ", above 1/2, where the model has no optimum at all" } else { "" },
+            needed_r * 100.0
+        ),
+        values: maps
+            .iter()
+            .zip(["column_bit", "column_button", "column_third", "half_space", "column_rock"])
+            .map(|(m, n)| (n, m.lambda))
+            .chain([("bit_impedance", z), ("needed_area", needed)])
+            .collect(),
+    }
+}
+
+/// Eq. 16 applied to the model's own waves at `lambda` for each stiffness: the FE load (texp)
+/// as incident wave, the reflected wave from the time-stepped solver.
+pub fn eq16_estimates(lambda: f64, kappas: &[f64]) -> Vec<(f64, f64)> {
+    kappas
+        .iter()
+        .map(|&kappa| {
+            let (clean, _) = synth(&SynthSpec {
+                law: Law {
+                    kappa,
+                    lambda,
+                    gamma: f64::INFINITY,
+                },
+                pulse: Pulse::Texp,
+                samples: 8000,
+                duration: 8.0,
+                pre: 0.5,
+                noise: 0.0,
+                seed: 0,
+            });
+            (kappa, eq16(&clean, THRESHOLD).lambda.unwrap_or(f64::NAN))
+        })
+        .collect()
+}
+
+/// The bias of Eq. 16 at moderate stiffness (Sec. 4.1: lambda = 0.13 from measured waves).
+///
+/// While loading, `f_t = g - g'/a + O(1/a^2)` with `g = 2 f_i/(1+lambda)` (docs/model.md §3),
+/// so the pointwise estimate `2 f_i/f_t - 1 = lambda + f_i'/(kappa f_i) + O(1/kappa^2)`: for
+/// the FE load `f_i = -tau e^-tau`, `f_i'/f_i = 1/tau - 1 > 0` before the peak, and Eq. 16
+/// overestimates lambda by about `<1/tau - 1>/kappa`.
+pub fn eq16_bias(lambda: f64) -> Claim {
+    let kappas = [1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0];
+    let est = eq16_estimates(lambda, &kappas);
+    // Smallest kappa with a bias under 10 % of lambda (bisection in ln kappa).
+    let bias = |k: f64| eq16_estimates(lambda, &[k])[0].1 - lambda;
+    let (mut lo, mut hi) = (0.0f64, 1e4f64.ln());
+    while hi - lo > 1e-4 {
+        let mid = 0.5 * (lo + hi);
+        if bias(mid.exp()) > 0.1 * lambda {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let k10 = (0.5 * (lo + hi)).exp();
+    let list = est
+        .iter()
+        .map(|(k, l)| format!("{l:.4} (kappa {k})"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let last = est[est.len() - 1];
+    Claim {
+        id: "eq16-bias",
+        claim: "Eq. 16 applied to measured incident and reflected waves gives lambda = 0.13 (Sec. 4.1), valid when kappa is large".into(),
+        paper: "lambda = 0.13".into(),
+        ours: format!("Eq. 16 on the model's waves of lambda = {lambda}: {list}"),
+        verdict: Verdict::NotCheckable,
+        note: format!(
+            "the measured waves of the paper's source are not available, so 0.13 itself cannot be checked. On the model's waves Eq. 16 overestimates lambda by about <1/tau - 1>/kappa over the loading phase (kappa x bias = {:.3} at kappa = {}); it is within 10 % of lambda = {lambda} only for kappa > {k10:.1}, i.e. when the interface is stiff compared with the load's rise (kappa lambda >> 1)",
+            last.0 * (last.1 - lambda),
+            last.0
+        ),
+        values: est
+            .iter()
+            .zip(["kappa_1", "kappa_3", "kappa_10", "kappa_30", "kappa_100", "kappa_300", "kappa_1000"])
+            .map(|(&(_, l), n)| (n, l))
+            .chain([("kappa_10pc", k10)])
+            .collect(),
+    }
+}
+
+/// The time-stepped model with the FE load (docs/model.md §2, §7).
+fn texp_model() -> Model {
+    Model {
+        pulse: Pulse::Texp,
+        steps: Steps::Auto { tol: 1e-6 },
+        ..Model::default()
+    }
+}
+
+/// Largest stiffness of the FE-load ridge searches.
+pub const FE_KAPPA_MAX: f64 = 1e3;
+
+/// The FE sweet spot of Fig. 18 against the model with the FE load and Table 1.
+pub fn fe_sweet_spot(fe: &FeModel) -> Result<Claim, EngineError> {
+    let model = texp_model();
+    let row = |l: f64| -> Result<RidgeRow, EngineError> {
+        Ok(ridge_with(
+            &CpuEngine,
+            Axis::new(l, l, 1, false),
+            1e-2,
+            FE_KAPPA_MAX,
+            &model,
+        )?[0])
+    };
+    let small = row(0.1)?;
+    let maps = fe.mappings(true);
+    let bit_col = row(maps[0].lambda)?;
+    // lambda_c of the FE load on kappa <= FE_KAPPA_MAX: bisection on interior-ness.
+    let lc = crossing(
+        |l| Ok(if row(l)?.interior { 1.0 } else { -1.0 }),
+        0.0,
+        1.0,
+        1e-4,
+    )?;
+    // K* = kappa*/(kappa per N/m) of the bit under the load's scales.
+    let per_unit = fe.physical(true, maps[0].area, 1.0).scaled().kappa;
+    let k_star = small.kappa_opt / per_unit;
+    let k_third = fe.third_body_stiffness(true);
+    let kappa_third = k_third * per_unit;
+    let holds = small.interior;
+    Ok(Claim {
+        id: "fe-sweet-spot",
+        claim: "the FE model, varying the third body's stiffness, has an optimal stiffness (Sec. 4.3, Fig. 18)".into(),
+        paper: "an optimum exists (no values in the text)".into(),
+        ours: format!(
+            "FE load (texp, T* = {:e} s): at lambda = 0.1, kappa* = {:.4} (K* = {:.3e} N/m), eta_max = {:.4}; at Table 1's column lambda = {:.2}: {}; optimum only for lambda < {lc:.4} (kappa <= {FE_KAPPA_MAX:e})",
+            fe.time_scale,
+            small.kappa_opt,
+            k_star,
+            small.eta_max,
+            maps[0].lambda,
+            if bit_col.interior {
+                format!("kappa* = {:.3}", bit_col.kappa_opt)
+            } else {
+                "no interior optimum".into()
+            }
+        ),
+        verdict: if holds { Verdict::Holds } else { Verdict::Contradicted },
+        note: format!(
+            "with the paper's own lambda < 0.1 the model has a sweet spot under the FE load too; with the lambda that Table 1 gives through any mapping under the bit it has none. Table 1's third body as a spring, K = E A/H = {k_third:.3e} N/m, is kappa = {kappa_third:.1} (the same for W as radius or diameter), far above kappa*. Fig. 18's axes carry no numbers in the text, so where its optimum lies and how high it is cannot be compared"
+        ),
+        values: vec![
+            ("kappa_opt", small.kappa_opt),
+            ("eta_max", small.eta_max),
+            ("k_star", k_star),
+            ("lambda_c_texp", lc),
+            ("kappa_third", kappa_third),
+        ],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::rock::{half_space_area, lysmer_dashpot};
+
+    #[test]
+    fn eta_at_lambda_zero_is_the_closed_form() {
+        for k in [1e-4, 0.3, 0.999, 1.0, 1.001, 2.0, 50.0, 1e5] {
+            let (a, b) = (eta_lambda_zero(k), closed_form(k, 0.0).eta);
+            assert!((a - b).abs() <= 1e-12 * b.max(1e-300), "{k}: {a} {b}");
+        }
+    }
+
+    #[test]
+    fn table1_column_lambda_is_the_ratio_of_rock_impedances_per_area() {
+        // Same area: lambda = sqrt(E rho)/sqrt(E_r rho_r); a button column is (W_bit/W_button)^2
+        // times that; the half-space one is Z over one Lysmer dashpot.
+        let fe = TABLE1;
+        let m = fe.mappings(true);
+        let base =
+            (fe.bit_modulus * fe.bit_density).sqrt() / (fe.rock_modulus * fe.rock_density).sqrt();
+        assert!((m[0].lambda - base).abs() < 1e-12 * base);
+        let ratio = (fe.bit_w / fe.button_w).powi(2);
+        assert!((m[1].lambda - base * ratio).abs() < 1e-12 * base * ratio);
+        let c = lysmer_dashpot(
+            fe.button_w,
+            fe.rock_modulus,
+            fe.rock_density,
+            fe.rock_poisson,
+        );
+        let h = fe.bit_impedance(true) / c;
+        assert!((m[3].lambda - h).abs() < 1e-12 * h, "{} {h}", m[3].lambda);
+        let area = half_space_area(1.0, fe.button_w, fe.rock_poisson);
+        assert!((m[3].area - area).abs() < 1e-15);
+    }
+
+    #[test]
+    fn table1_scales_give_the_load() {
+        let p = TABLE1.physical(true, 1.0, 1.0).scaled();
+        assert!((p.time_scale - 2e-5).abs() < 1e-18);
+        assert!((p.force_scale - 2e5).abs() < 1e-6);
+    }
 }

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use clap::Args;
 
-use crate::analysis::ridge;
-use crate::engine::{Engine, Quantity};
+use crate::analysis::ridge::ridge_with;
+use crate::engine::{Engine, Model, Quantity};
 use crate::render::contour::contour;
 use crate::render::figure::{self, axis_at, ColorBar, Contour, MapLegend, MapPanel};
 use crate::render::scene::{Raster, Scene};
@@ -152,6 +152,30 @@ pub fn maximum(g: &Grid) -> Option<(f64, f64, f64)> {
     ))
 }
 
+/// Whether the grid's maximum lies on the edge of the grid (then it is the largest value in
+/// the plotted range, not a maximum of the surface).
+pub fn maximum_on_edge(g: &Grid) -> bool {
+    use crate::render::extremes;
+    let (_, hi) = extremes::finite_range(g.values, false);
+    let Some(i) = extremes::first_index_of(g.values, hi) else {
+        return false;
+    };
+    let (col, row) = (i % g.kappa.n, i / g.kappa.n);
+    let rows = g.values.len() / g.kappa.n.max(1);
+    col == 0 || col + 1 == g.kappa.n || (rows > 1 && (row == 0 || row + 1 == rows))
+}
+
+/// The legend text of a maximum on the edge of the plotted range.
+pub fn edge_marker_text(symbol: &str, (k, l, v): (f64, f64, f64)) -> String {
+    use crate::render::text::format_number;
+    format!(
+        "largest {symbol} in the plotted range = {} at κ = {}, λ = {}: on its edge, not an interior maximum",
+        format_number(v, 4),
+        format_number(k, 3),
+        format_number(l, 3)
+    )
+}
+
 /// The optimum ridge of eta over the map's range, as polylines through the rows where the
 /// optimum lies inside the kappa range.
 pub fn ridge_lines(
@@ -159,13 +183,24 @@ pub fn ridge_lines(
     kappa: &Axis,
     lambda: &Axis,
 ) -> Result<Vec<Vec<(f64, f64)>>, crate::engine::EngineError> {
+    ridge_lines_with(engine, kappa, lambda, &Model::default(), RIDGE_ROWS)
+}
+
+/// [`ridge_lines`] under any model (impact profile), on `rows` rows of lambda.
+pub fn ridge_lines_with(
+    engine: &dyn Engine,
+    kappa: &Axis,
+    lambda: &Axis,
+    model: &Model,
+    rows: usize,
+) -> Result<Vec<Vec<(f64, f64)>>, crate::engine::EngineError> {
     if kappa.n < 2 || kappa.hi <= kappa.lo {
         return Ok(Vec::new());
     }
     // The ridge is a smooth curve of the model, drawn at its own resolution, not the grid's.
-    let n = if lambda.n > 1 { RIDGE_ROWS } else { 1 };
+    let n = if lambda.n > 1 { rows.max(2) } else { 1 };
     let rows = Axis::new(lambda.lo, lambda.hi, n, lambda.log);
-    let ridge = ridge(engine, rows, kappa.lo, kappa.hi)?;
+    let ridge = ridge_with(engine, rows, kappa.lo, kappa.hi, model)?;
     let mut lines: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut cur = Vec::new();
     for r in ridge {
@@ -274,7 +309,10 @@ pub fn map_scene(
     let (long, _) = figure::quantity_label(g.quantity);
     let title = style.title.clone().unwrap_or_else(|| capitalise(long));
     let p = panel(engine, g, image, style, title)?;
-    let (bar, legend) = bar_and_legend(g.quantity, lut, scale);
+    let (bar, mut legend) = bar_and_legend(g.quantity, lut, scale);
+    if let (true, Some(m)) = (maximum_on_edge(g), p.maximum) {
+        legend.marker = Some(edge_marker_text(&legend.quantity_symbol, m));
+    }
     let (pw, ph) = plot_size(g.kappa.n, g.lambda.n);
     Ok(figure::map_figure(&[p], &bar, &legend, None, pw, ph))
 }

@@ -1,6 +1,9 @@
-//! `sweetspot paper`: the paper's analysis from the engine's own numbers, as figures and a
-//! report (report.md, report.html) that lists each claim of MODEL.md §4 with the computed value
-//! and whether it holds.
+//! `sweetspot paper`: a referee's report on the paper from the project's own numbers: figures
+//! (each naming the paper figure it redoes) and report.md/report.html with one row per
+//! quantitative claim: the paper's value, ours, a verdict and what explains a difference
+//! (analysis::claims), then the model's self-checks.
+//!
+//! The figures are a table of specs (`FIGURES`): adding one is one entry and one function.
 
 use std::path::{Path, PathBuf};
 
@@ -9,8 +12,8 @@ use serde_json::json;
 
 use super::mapfig::{self, Levels, MapStyle};
 use super::progress::{allowed, Progress};
-use crate::analysis::claims::{self, Claim};
-use crate::analysis::lambda_critical;
+use crate::analysis::claims::{self, Check, Claim, RidgeLine, RidgeMarks, Verdict};
+use crate::analysis::{lambda_critical, RidgeRow};
 use crate::engine::{self, Backend, Batch, Engine, Quantity};
 use crate::engine::{CpuEngine, Model};
 use crate::model::{Pulse, Steps};
@@ -34,12 +37,24 @@ pub struct PaperArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Largest stiffness of the ridge and critical-ratio searches (10 < K <= 1e8; above 1e8
+    /// the slope test of lambda_c sinks into f64 rounding).
+    #[arg(long, default_value_t = 1e6, value_parser = kappa_max, value_name = "K")]
+    pub kappa_max: f64,
     /// Print one JSON object on stdout (the claims and the files).
     #[arg(long)]
     pub json: bool,
 }
 
-/// An impact profile of the side-by-side comparison (MODEL.md §2).
+fn kappa_max(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 10.0 && v <= 1e8 => Ok(v),
+        Ok(_) => Err(format!("'{s}' is outside (10, 1e8]")),
+        Err(_) => Err(format!("'{s}' is not a number")),
+    }
+}
+
+/// An impact profile of the side-by-side comparison (docs/model.md §2).
 ///
 /// The rigid hammer is the closed form; the others run the time-stepped solver with
 /// automatic steps to an interpolation tolerance of 1e-6 of the peak (second order: the
@@ -54,13 +69,16 @@ pub struct Profile {
 const PROFILE_TOL: f64 = 1e-6;
 
 impl Profile {
-    fn batch(&self, kappa: Axis, lambda: Axis, q: Quantity) -> Batch {
-        let model = Model {
+    fn model(&self) -> Model {
+        Model {
             pulse: self.pulse.clone(),
             steps: Steps::Auto { tol: PROFILE_TOL },
             ..Model::default()
-        };
-        Batch::grid(kappa, lambda, q).with_model(model)
+        }
+    }
+
+    fn batch(&self, kappa: Axis, lambda: Axis, q: Quantity) -> Batch {
+        Batch::grid(kappa, lambda, q).with_model(self.model())
     }
 }
 
@@ -94,12 +112,6 @@ pub fn profiles() -> Vec<Profile> {
     ]
 }
 
-/// A figure of the report: file name and caption.
-struct Figure {
-    file: String,
-    caption: String,
-}
-
 /// The output folder: created when missing; an existing file or a missing parent is refused.
 fn prepare_dir(dir: &Path) -> Result<(), crate::Error> {
     let bad = |reason: &str| InputError::new("--output", dir.display(), reason);
@@ -120,21 +132,217 @@ fn prepare_dir(dir: &Path) -> Result<(), crate::Error> {
     Ok(())
 }
 
+/// What every figure function gets.
+struct Ctx<'a> {
+    engine: &'a dyn Engine,
+    dir: &'a Path,
+    nk: usize,
+    nl: usize,
+    colormap: Colormap,
+    kappa_max: f64,
+    /// The ridge over lambda in [0, 1] (201 rows) and its marks, shared by several figures.
+    rows: Vec<RidgeRow>,
+    marks: RidgeMarks,
+}
+
+/// What a figure function returns: its caption and the claims it illustrates.
+struct Drawn {
+    caption: String,
+    claims: Vec<Claim>,
+}
+
+/// A figure of the report: its file and the function that computes and writes it.
+struct FigureSpec {
+    file: &'static str,
+    draw: fn(&Ctx, &str) -> crate::Result<Drawn>,
+}
+
+/// The report's figures, in order.
+const FIGURES: &[FigureSpec] = &[
+    FigureSpec {
+        file: "ft_max_map.png",
+        draw: fig_ft_max,
+    },
+    FigureSpec {
+        file: "eta_lambda0.png",
+        draw: fig_eta_lambda0,
+    },
+    FigureSpec {
+        file: "eta_map.png",
+        draw: fig_eta_map,
+    },
+    FigureSpec {
+        file: "eta_map_small_lambda.png",
+        draw: fig_eta_small_lambda,
+    },
+    FigureSpec {
+        file: "eta_curves.png",
+        draw: fig_eta_curves,
+    },
+    FigureSpec {
+        file: "ridge.png",
+        draw: fig_ridge,
+    },
+    FigureSpec {
+        file: "prominence.png",
+        draw: fig_prominence,
+    },
+    FigureSpec {
+        file: "lambda_critical.png",
+        draw: fig_lambda_critical,
+    },
+    FigureSpec {
+        file: "eta_profiles.png",
+        draw: fig_profiles,
+    },
+    FigureSpec {
+        file: "eq16_bias.png",
+        draw: fig_eq16,
+    },
+    FigureSpec {
+        file: "fe_load.png",
+        draw: fig_fe_load,
+    },
+];
+
+/// Lambda of the ridge table in the report.
+const TABLE_LAMBDAS: [f64; 12] = [
+    0.0, 0.05, 0.1, 0.13, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.48, 0.49,
+];
+
+pub fn run(args: PaperArgs) -> crate::Result<()> {
+    prepare_dir(&args.output)?;
+    let dir = args.output.as_path();
+    let engine = engine::select(args.backend, true)?;
+    let e = engine.as_ref();
+    let nk = args.resolution as usize;
+    let bar = Progress::new(Some(FIGURES.len() as u64 + 2), "paper", allowed(args.json));
+    bar.message("ridge");
+    let rows = crate::analysis::ridge(e, Axis::new(0.0, 1.0, 201, false), 1e-6, args.kappa_max)?;
+    let marks = claims::ridge_marks(e, args.kappa_max)?;
+    bar.inc();
+    let ctx = Ctx {
+        engine: e,
+        dir,
+        nk,
+        nl: nk.div_ceil(2),
+        colormap: args.colormap,
+        kappa_max: args.kappa_max,
+        rows,
+        marks,
+    };
+    let mut figs: Vec<(&str, String)> = Vec::new();
+    let mut rows: Vec<(Claim, Option<&str>)> = Vec::new();
+    for f in FIGURES {
+        bar.message(f.file.trim_end_matches(".png"));
+        let d = (f.draw)(&ctx, f.file)?;
+        rows.extend(d.claims.into_iter().map(|c| (c, Some(f.file))));
+        figs.push((f.file, d.caption));
+        bar.inc();
+    }
+    bar.message("report");
+    rows.push((claims::fe_lambda(&claims::TABLE1), None));
+    // Rows in the order of the brief's list of claims (the paper's order), figures linked.
+    let order = [
+        "lambda0-optimum",
+        "lambda0-limits",
+        "fixed-end-force",
+        "lambda1-monotone",
+        "optimum-small-lambda",
+        "critical-ratio",
+        "radiation-small",
+        "fe-lambda",
+        "eq16-bias",
+        "fe-sweet-spot",
+    ];
+    rows.sort_by_key(|(c, _)| {
+        order
+            .iter()
+            .position(|id| *id == c.id)
+            .unwrap_or(order.len())
+    });
+    let checks = vec![claims::energy_balance(e)?];
+    let table = claims::ridge_table(e, &TABLE_LAMBDAS, args.kappa_max)?;
+    let report = Report {
+        claims: &rows,
+        checks: &checks,
+        table: &table,
+        marks: &ctx.marks,
+        figs: &figs,
+        engine: &engine.describe(),
+    };
+    write_reports(dir, &report)?;
+    bar.inc();
+    bar.finish();
+
+    let checks_hold = checks.iter().all(|c| c.holds);
+    if args.json {
+        println!(
+            "{}",
+            json!({
+                "folder": dir,
+                "claims": rows.iter().map(|(c, f)| json!({
+                    "id": c.id,
+                    "claim": c.claim,
+                    "paper": c.paper,
+                    "ours": c.ours,
+                    "verdict": c.verdict,
+                    "note": c.note,
+                    "values": c.values.iter().map(|(n, v)| (n.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                    "figure": f,
+                })).collect::<Vec<_>>(),
+                "checks": checks,
+                "checks_hold": checks_hold,
+                "kappa_max": args.kappa_max,
+                "lambda_critical": ctx.marks.lambda_c,
+                "ridge_marks": ctx.marks,
+                "figures": figs.iter().map(|f| f.0).collect::<Vec<_>>(),
+                "reports": ["report.md", "report.html"],
+                "profiles": profiles().iter().map(|p| p.name).collect::<Vec<_>>(),
+                "engine": engine.describe(),
+            })
+        );
+    } else {
+        for (c, _) in &rows {
+            println!("{:<18} {}: {}", c.verdict.label(), c.id, c.ours);
+        }
+        for c in &checks {
+            println!(
+                "{:<18} {}: {}",
+                if c.holds {
+                    "self-check ok"
+                } else {
+                    "SELF-CHECK FAILS"
+                },
+                c.id,
+                c.computed
+            );
+        }
+        println!(
+            "wrote {} figures, report.md and report.html to {}",
+            figs.len(),
+            dir.display()
+        );
+    }
+    if !checks_hold {
+        eprintln!("paper: a self-check of the model failed (see the report)");
+    }
+    Ok(())
+}
+
 /// Computes one map and writes its annotated figure.
-#[allow(clippy::too_many_arguments)]
 fn map(
-    engine: &dyn Engine,
-    dir: &Path,
+    ctx: &Ctx,
     file: &str,
     kappa: Axis,
     lambda: Axis,
     q: Quantity,
     style: &MapStyle,
-    colormap: Colormap,
 ) -> crate::Result<()> {
-    let values = engine.evaluate(&Batch::grid(kappa, lambda, q))?;
+    let e = ctx.engine;
+    let values = e.evaluate(&Batch::grid(kappa, lambda, q))?;
     let scale = style.scale(&values)?;
-    let lut = colormap.lut();
+    let lut = ctx.colormap.lut();
     let px = render::heatmap(&values, kappa.n, lambda.n, &lut, scale);
     let g = mapfig::Grid {
         values: &values,
@@ -143,33 +351,33 @@ fn map(
         quantity: q,
     };
     let scene = mapfig::map_scene(
-        engine,
+        e,
         &g,
         mapfig::raster(px, kappa.n, lambda.n),
         style,
         lut,
         scale,
     )?;
-    export::write_scene(&dir.join(file), &scene)?;
+    export::write_scene(&ctx.dir.join(file), &scene)?;
     Ok(())
 }
 
-pub fn run(args: PaperArgs) -> crate::Result<()> {
-    prepare_dir(&args.output)?;
-    let dir = args.output.as_path();
-    let engine = engine::select(args.backend, true)?;
-    let e = engine.as_ref();
-    let nk = args.resolution as usize;
-    let nl = nk.div_ceil(2);
-    let profiles = profiles();
-    let steps = 8 + u64::from(profiles.len() > 1);
-    let bar = Progress::new(Some(steps), "paper", allowed(args.json));
-    let mut figs: Vec<Figure> = Vec::new();
-    let mut claims: Vec<(Claim, Option<&'static str>)> = Vec::new();
-    let kappa_wide = Axis::new(1e-2, 1e3, nk, true);
+/// eta along `kappa` at one lambda, from the engine.
+fn eval_line(e: &dyn Engine, kappa: &Axis, lambda: f64) -> crate::Result<Vec<f64>> {
+    let b = Batch::grid(*kappa, Axis::new(lambda, lambda, 1, false), Quantity::Eta);
+    Ok(e.evaluate(&b)?.into_iter().map(|v| v as f64).collect())
+}
 
-    // 1. Peak transmitted force over (kappa, lambda).
-    bar.message("peak force map");
+fn kappa_axis_of(a: &Axis) -> PlotAxis {
+    PlotAxis {
+        label: KAPPA_LABEL.into(),
+        lo: a.lo,
+        hi: a.hi,
+        log: true,
+    }
+}
+
+fn fig_ft_max(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     let style = MapStyle {
         contours: Some(Levels(vec![0.5, 1.0, 1.5, 1.9])),
         no_ridge: true,
@@ -177,36 +385,28 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         ..Default::default()
     };
     map(
-        e,
-        dir,
-        "ft_max_map.png",
-        kappa_wide,
-        Axis::new(0.0, 1.0, nl, false),
+        ctx,
+        file,
+        Axis::new(1e-2, 1e3, ctx.nk, true),
+        Axis::new(0.0, 1.0, ctx.nl, false),
         Quantity::FtMax,
         &style,
-        args.colormap,
     )?;
-    figs.push(Figure {
-        file: "ft_max_map.png".into(),
-        caption: "Peak transmitted force over (κ, λ), contours at 0.5, 1, 1.5, 1.9".into(),
-    });
-    claims.push((claims::fixed_end_force(e)?, Some("ft_max_map.png")));
-    bar.inc();
+    Ok(Drawn {
+        caption: "Peak transmitted force over (κ, λ), contours at 0.5, 1, 1.5, 1.9 (cf. the paper's Fig. 13); it rises with κ and falls with λ, towards 2 at λ = 0".into(),
+        claims: vec![claims::fixed_end_force()],
+    })
+}
 
-    // 2. eta against kappa at lambda = 0, with the optimum.
-    bar.message("eta at lambda = 0");
-    let ridge0 = crate::analysis::ridge(e, Axis::new(0.0, 0.0, 1, false), 1e-6, 1e6)?[0];
+fn fig_eta_lambda0(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    let e = ctx.engine;
+    let ridge0 = crate::analysis::ridge(e, Axis::new(0.0, 0.0, 1, false), 1e-6, ctx.kappa_max)?[0];
     let k_axis = Axis::new(1e-2, 1e2, 600, true);
     let eta0 = eval_line(e, &k_axis, 0.0)?;
     let (ylo, yhi) = auto_range(eta0.iter().copied(), false, Some(0.0));
     let plot = LinePlot {
         title: "Transmission efficiency at λ = 0".into(),
-        x: PlotAxis {
-            label: KAPPA_LABEL.into(),
-            lo: k_axis.lo,
-            hi: k_axis.hi,
-            log: true,
-        },
+        x: kappa_axis_of(&k_axis),
         y: PlotAxis {
             label: "transmission efficiency η".into(),
             lo: ylo,
@@ -215,11 +415,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         },
         series: vec![Series {
             label: "λ = 0".into(),
-            points: k_axis
-                .values()
-                .into_iter()
-                .zip(eta0.iter().copied())
-                .collect(),
+            points: k_axis.values().into_iter().zip(eta0).collect(),
             marker: Some((ridge0.kappa_opt, ridge0.eta_max)),
         }],
         refs: vec![
@@ -238,67 +434,59 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         width: 720,
         height: 420,
     };
-    export::write_scene(&dir.join("eta_lambda0.png"), &line_plot(&plot))?;
-    figs.push(Figure {
-        file: "eta_lambda0.png".into(),
-        caption: "η against κ at λ = 0; the optimum is marked".into(),
-    });
-    claims.push((
-        claims::optimum_at_lambda_zero(&ridge0),
-        Some("eta_lambda0.png"),
-    ));
-    bar.inc();
+    export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
+    Ok(Drawn {
+        caption: "η against κ at λ = 0 with its optimum (cf. the paper's Fig. 14)".into(),
+        claims: vec![
+            claims::optimum_at_lambda_zero(&ridge0),
+            claims::lambda_zero_limits(),
+        ],
+    })
+}
 
-    // 3. eta over (kappa, lambda).
-    bar.message("eta map");
+fn fig_eta_map(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     let style = MapStyle {
         contours: Some(Levels(vec![0.3, 0.5, 0.6, 0.8])),
         ..Default::default()
     };
     map(
-        e,
-        dir,
-        "eta_map.png",
-        kappa_wide,
-        Axis::new(0.0, 1.0, nl, false),
+        ctx,
+        file,
+        Axis::new(1e-2, 1e3, ctx.nk, true),
+        Axis::new(0.0, 1.0, ctx.nl, false),
         Quantity::Eta,
         &style,
-        args.colormap,
     )?;
-    figs.push(Figure {
-        file: "eta_map.png".into(),
-        caption: "η over (κ, λ) with the optimum ridge κ*(λ) and contours".into(),
-    });
-    bar.inc();
+    Ok(Drawn {
+        caption: "η over (κ, λ) with the optimum ridge κ*(λ) and contours (cf. the paper's Fig. 15); the ridge leaves this κ range at λ ≈ 0.49 and runs on to κ = ∞ at λ = 1/2. The largest value of the range, at its corner κ = 1000, λ = 1, is an edge value, not a maximum".into(),
+        claims: Vec::new(),
+    })
+}
 
-    // 4. eta over (kappa, small lambda).
-    bar.message("eta map, small lambda");
+fn fig_eta_small_lambda(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     let style = MapStyle {
         contours: Some(Levels(vec![0.3, 0.4, 0.5, 0.55])),
         title: Some("Transmission efficiency η at small λ".into()),
         ..Default::default()
     };
     map(
-        e,
-        dir,
-        "eta_map_small_lambda.png",
-        Axis::new(1e-2, 1e2, nk, true),
-        Axis::new(0.0, 0.1, nl, false),
+        ctx,
+        file,
+        Axis::new(1e-2, 1e2, ctx.nk, true),
+        Axis::new(0.0, 0.1, ctx.nl, false),
         Quantity::Eta,
         &style,
-        args.colormap,
     )?;
-    figs.push(Figure {
-        file: "eta_map_small_lambda.png".into(),
-        caption: "η over (κ, λ ≤ 0.1) with the optimum ridge".into(),
-    });
-    bar.inc();
+    Ok(Drawn {
+        caption: "η over (κ, λ ≤ 0.1) with the optimum ridge (cf. the paper's Fig. 16): the optimum rises with λ here, so the largest value sits on the top edge λ = 0.1".into(),
+        claims: Vec::new(),
+    })
+}
 
-    // 5. eta against kappa for several lambda: the rise towards 1 at lambda = 1.
-    bar.message("eta curves");
+fn fig_eta_curves(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    let e = ctx.engine;
     let lambdas = [0.0, 0.1, 0.3, 0.5, 1.0];
     let k_axis = Axis::new(1e-3, 1e6, 2001, true);
-    let (mono, _) = claims::monotone_at_lambda_one(e, k_axis)?;
     let mut series = Vec::new();
     for &l in &lambdas {
         let v = eval_line(e, &k_axis, l)?;
@@ -311,12 +499,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
     }
     let plot = LinePlot {
         title: "Transmission efficiency against κ".into(),
-        x: PlotAxis {
-            label: KAPPA_LABEL.into(),
-            lo: k_axis.lo,
-            hi: k_axis.hi,
-            log: true,
-        },
+        x: kappa_axis_of(&k_axis),
         y: PlotAxis {
             label: "transmission efficiency η".into(),
             lo: 0.0,
@@ -325,30 +508,38 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         },
         series,
         refs: Vec::new(),
-        marker_label: Some("optimum".into()),
+        marker_label: Some("interior optimum".into()),
         width: 720,
         height: 420,
     };
-    export::write_scene(&dir.join("eta_curves.png"), &line_plot(&plot))?;
-    figs.push(Figure {
-        file: "eta_curves.png".into(),
-        caption: "η against κ for λ = 0, 0.1, 0.3, 0.5, 1; interior optima marked".into(),
-    });
-    claims.push((mono, Some("eta_curves.png")));
-    claims.push((claims::vanishing_at_small_kappa(e)?, Some("eta_curves.png")));
-    bar.inc();
+    export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
+    Ok(Drawn {
+        caption: "η against κ for λ = 0, 0.1, 0.3, 0.5, 1, interior optima marked (sections of the paper's Fig. 15): at λ = 0.3 the optimum stands only 0.006 above the plateau; at λ = 1/2 and 1 there is none".into(),
+        claims: vec![claims::monotone_at_lambda_one(k_axis)],
+    })
+}
 
-    // 6. The ridge and the critical impedance ratio.
-    bar.message("ridge");
-    let kappa_max = 1e6;
-    let (exists, critical, rows, lc) =
-        claims::critical_ratio(e, Axis::new(0.0, 1.0, 201, false), kappa_max)?;
-    let inner: Vec<(f64, f64)> = rows
+fn fig_ridge(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    let lc = ctx.marks.lambda_c;
+    let inner: Vec<(f64, f64)> = ctx
+        .rows
         .iter()
         .filter(|r| r.interior)
         .map(|r| (r.lambda, r.kappa_opt))
         .collect();
     let (klo, khi) = auto_range(inner.iter().map(|p| p.1), true, None);
+    let mut refs = vec![RefLine {
+        vertical: true,
+        value: lc,
+        label: format!("λ_{{c}} = {lc:.4}"),
+    }];
+    if let Some(&(k, _)) = ctx.marks.kappa_edges.first() {
+        refs.push(RefLine {
+            vertical: false,
+            value: k,
+            label: format!("κ = {k}"),
+        });
+    }
     let plot = LinePlot {
         title: "Optimum ridge κ^{*}(λ)".into(),
         x: PlotAxis {
@@ -365,31 +556,107 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         },
         series: vec![Series {
             label: "κ^{*}(λ), interior optima".into(),
-            points: inner.clone(),
+            points: inner,
             marker: None,
         }],
-        refs: vec![RefLine {
-            vertical: true,
-            value: lc,
-            label: format!("λ_{{c}} = {lc:.4}"),
-        }],
+        refs,
         marker_label: None,
         width: 720,
         height: 420,
     };
-    export::write_scene(&dir.join("ridge.png"), &line_plot(&plot))?;
-    figs.push(Figure {
-        file: "ridge.png".into(),
+    export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
+    Ok(Drawn {
         caption: format!(
-            "The optimum ridge κ*(λ) for κ up to {kappa_max:e}, and the critical ratio λ_c"
+            "The optimum ridge κ*(λ) for κ up to {:e} and the critical ratio λ_c (the ridge of the paper's Fig. 15, which the paper does not draw)",
+            ctx.kappa_max
         ),
-    });
-    claims.push((exists, Some("ridge.png")));
-    bar.inc();
+        claims: vec![
+            claims::optimum_small_lambda(&ctx.rows, ctx.kappa_max),
+            claims::critical_ratio(&ctx.rows, &ctx.marks),
+        ],
+    })
+}
 
-    // 7. The critical ratio against the largest kappa considered: it tends to 1/2.
-    bar.message("critical ratio");
-    // (Up to 1e8: see claims::critical_ratio on the precision of lambda_critical.)
+fn fig_prominence(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    let e = ctx.engine;
+    let inner: Vec<&RidgeRow> = ctx
+        .rows
+        .iter()
+        .filter(|r| r.interior && r.lambda < 0.5)
+        .collect();
+    let prom: Vec<(f64, f64)> = inner
+        .iter()
+        .map(|r| (r.lambda, claims::prominence(r)))
+        .filter(|p| p.1 > 0.0)
+        .collect();
+    let ratio: Vec<(f64, f64)> = inner
+        .iter()
+        .map(|r| {
+            let c = crate::model::closed_form(r.kappa_opt, r.lambda);
+            (r.lambda, c.eta_rad / c.eta_frag)
+        })
+        .filter(|p| p.1 > 0.0)
+        .collect();
+    let m = &ctx.marks;
+    let plot = LinePlot {
+        title: "How visible the optimum is, and what it is made of".into(),
+        x: PlotAxis {
+            label: figure::LAMBDA_LABEL.into(),
+            lo: 0.0,
+            hi: 0.5,
+            log: false,
+        },
+        y: PlotAxis {
+            label: "energy fraction or ratio".into(),
+            lo: 1e-4,
+            hi: 1e2,
+            log: true,
+        },
+        series: vec![
+            Series {
+                label: "prominence η_{max} − 4λ/(1+λ)^{2}".into(),
+                points: prom,
+                marker: None,
+            },
+            Series {
+                label: "η_{rad}/η_{frag} at the optimum".into(),
+                points: ratio,
+                marker: None,
+            },
+        ],
+        refs: vec![
+            RefLine {
+                vertical: false,
+                value: 0.01,
+                label: "0.01".into(),
+            },
+            RefLine {
+                vertical: false,
+                value: 0.1,
+                label: "0.1".into(),
+            },
+            RefLine {
+                vertical: true,
+                value: m.prominence_abs,
+                label: format!("λ = {:.3}", m.prominence_abs),
+            },
+        ],
+        marker_label: None,
+        width: 720,
+        height: 420,
+    };
+    export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
+    Ok(Drawn {
+        caption: format!(
+            "Along the ridge of the paper's Fig. 15: the optimum's height over the stiff plateau (below 0.01 from λ = {:.3}, the reason a plot suggests λ* ≈ 0.3) and the radiated over the fragmentation energy (below 0.1 only for λ < {:.3})",
+            m.prominence_abs, m.radiation_tenth
+        ),
+        claims: vec![claims::radiation_small(e, m)?],
+    })
+}
+
+fn fig_lambda_critical(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    // (Up to 1e8: see analysis::ridge on the precision of lambda_critical.)
     let kmaxes = Axis::new(1e1, 1e8, 57, true);
     let lcs: Vec<(f64, f64)> = kmaxes
         .values()
@@ -413,7 +680,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         },
         series: vec![Series {
             label: "λ_{c}(κ_{max})".into(),
-            points: lcs.clone(),
+            points: lcs,
             marker: None,
         }],
         refs: vec![RefLine {
@@ -425,115 +692,44 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         width: 720,
         height: 420,
     };
-    export::write_scene(&dir.join("lambda_critical.png"), &line_plot(&plot))?;
-    figs.push(Figure {
-        file: "lambda_critical.png".into(),
-        caption: "λ_c, above which η has no interior maximum below κ_max, against κ_max".into(),
-    });
-    claims.push((critical, Some("lambda_critical.png")));
-    bar.inc();
-
-    // 8. Other impact profiles side by side (when the build has more than one).
-    let mut missing = Vec::new();
-    if profiles.len() > 1 {
-        bar.message("impact profiles");
-        profile_panels(e, dir, &profiles, nk, nl, args.colormap)?;
-        figs.push(Figure {
-            file: "eta_profiles.png".into(),
-            caption: "η over (κ, λ) for each impact profile, one colour scale".into(),
-        });
-        bar.inc();
-    } else {
-        missing.push("eta over (kappa, lambda) for other impact profiles side by side: this build evaluates only the rigid hammer (exp)");
-    }
-
-    // The self-check of §4 and the report.
-    bar.message("report");
-    claims.insert(0, (claims::energy_balance(e)?, None));
-    write_reports(dir, &claims, &figs, &missing, &engine.describe())?;
-    bar.inc();
-    bar.finish();
-
-    let all = claims.iter().all(|(c, _)| c.holds);
-    if args.json {
-        println!(
-            "{}",
-            json!({
-                "folder": dir,
-                "claims": claims.iter().map(|(c, _)| c).collect::<Vec<_>>(),
-                "all_hold": all,
-                "lambda_critical": lc,
-                "figures": figs.iter().map(|f| &f.file).collect::<Vec<_>>(),
-                "reports": ["report.md", "report.html"],
-                "missing": missing,
-                "profiles": profiles.iter().map(|p| p.name).collect::<Vec<_>>(),
-                "engine": engine.describe(),
-            })
-        );
-    } else {
-        for (c, _) in &claims {
-            println!(
-                "{:<5} {}: {}",
-                if c.holds { "holds" } else { "FAILS" },
-                c.id,
-                c.computed
-            );
-        }
-        for m in &missing {
-            println!("not drawn: {m}");
-        }
-        println!(
-            "wrote {} figures, report.md and report.html to {}",
-            figs.len(),
-            dir.display()
-        );
-    }
-    Ok(())
+    export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
+    Ok(Drawn {
+        caption: "λ_c, above which η has no interior maximum below κ_max, against κ_max: it tends to 1/2, not to the 0.3 read off the paper's Fig. 15".into(),
+        claims: Vec::new(),
+    })
 }
 
-/// eta along `kappa` at one lambda, from the engine.
-fn eval_line(e: &dyn Engine, kappa: &Axis, lambda: f64) -> crate::Result<Vec<f64>> {
-    let b = Batch::grid(*kappa, Axis::new(lambda, lambda, 1, false), Quantity::Eta);
-    Ok(e.evaluate(&b)?.into_iter().map(|v| v as f64).collect())
-}
+/// Columns of the profile figure.
+const PROFILE_COLUMNS: usize = 3;
+/// Rows of lambda on which each profile's ridge is found.
+const PROFILE_RIDGE_ROWS: usize = 80;
 
-/// The eta map of every profile, one colour scale for all.
-fn profile_panels(
-    e: &dyn Engine,
-    dir: &Path,
-    profiles: &[Profile],
-    nk: usize,
-    nl: usize,
-    colormap: Colormap,
-) -> crate::Result<()> {
+fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    let e = ctx.engine;
+    let profiles = profiles();
     let (kappa, lambda) = (
-        Axis::new(1e-2, 1e3, nk / 2, true),
-        Axis::new(0.0, 1.0, nl / 2, false),
+        Axis::new(1e-2, 1e3, ctx.nk / 2, true),
+        Axis::new(0.0, 1.0, ctx.nl / 2, false),
     );
     // The time-stepped solver runs on the CPU engine where the selected engine has no kernel
     // for it (said on stderr).
+    let on_engine = |p: &Profile, batch: &Batch| match e.evaluate(batch) {
+        Err(crate::engine::EngineError::Unsupported(why)) => {
+            eprintln!("paper: {why}; profile {} on the CPU engine", p.name);
+            CpuEngine.evaluate(batch)
+        }
+        r => r,
+    };
     let maps: Vec<Vec<f32>> = profiles
         .iter()
-        .map(|p| {
-            let batch = p.batch(kappa, lambda, Quantity::Eta);
-            match e.evaluate(&batch) {
-                Err(crate::engine::EngineError::Unsupported(why)) => {
-                    eprintln!("paper: {why}; profile {} on the CPU engine", p.name);
-                    CpuEngine.evaluate(&batch)
-                }
-                r => r,
-            }
-        })
+        .map(|p| on_engine(p, &p.batch(kappa, lambda, Quantity::Eta)))
         .collect::<Result<_, _>>()?;
     let all: Vec<f32> = maps.iter().flatten().copied().collect();
-    // The ridge overlay is the closed form's (rigid hammer): left off the profile panels.
-    let style = MapStyle {
-        no_ridge: true,
-        ..MapStyle::default()
-    };
+    let style = MapStyle::default();
     let scale = style.scale(&all)?;
-    let lut = colormap.lut();
+    let lut = ctx.colormap.lut();
     let mut panels = Vec::new();
+    let mut edge = false;
     for (p, v) in profiles.iter().zip(&maps) {
         let g = mapfig::Grid {
             values: v,
@@ -541,124 +737,355 @@ fn profile_panels(
             lambda,
             quantity: Quantity::Eta,
         };
+        let model = p.model();
+        // Each panel's own ridge, from its own model.
+        let ridge_engine: &dyn Engine = if model.closed_form_applies() {
+            e
+        } else {
+            &CpuEngine
+        };
+        let ridge =
+            mapfig::ridge_lines_with(ridge_engine, &kappa, &lambda, &model, PROFILE_RIDGE_ROWS)?;
         let px = render::heatmap(v, kappa.n, lambda.n, &lut, scale);
-        panels.push(mapfig::panel(
+        let mut panel = mapfig::panel(
             e,
             &g,
             mapfig::raster(px, kappa.n, lambda.n),
-            &style,
+            &MapStyle {
+                no_ridge: true,
+                ..MapStyle::default()
+            },
             p.label.into(),
-        )?);
+        )?;
+        panel.ridge = ridge;
+        // A largest value on the edge of the range is no maximum: no marker.
+        if mapfig::maximum_on_edge(&g) {
+            panel.maximum = None;
+            edge = true;
+        }
+        panels.push(panel);
     }
-    let (bar, legend) = mapfig::bar_and_legend(Quantity::Eta, lut, scale);
-    let (pw, ph) = (360, 260);
-    let scene = figure::map_figure(
+    let (bar, mut legend) = mapfig::bar_and_legend(Quantity::Eta, lut, scale);
+    legend.ridge = "optimum κ^{*}(λ) of η for the panel's profile".into();
+    legend.marker = Some("interior maximum of η".into());
+    let (pw, ph) = (400, 250);
+    let scene = figure::map_figure_grid(
         &panels,
         &bar,
         &legend,
         Some("Transmission efficiency η by impact profile"),
         pw,
         ph,
+        PROFILE_COLUMNS,
     );
-    export::write_scene(&dir.join("eta_profiles.png"), &scene)?;
+    export::write_scene(&ctx.dir.join(file), &scene)?;
+    Ok(Drawn {
+        caption: format!(
+            "η over (κ, λ) for five impact profiles on one colour scale, each with its own optimum ridge (the paper's Fig. 15 for other hammers; the FE load of its Sec. 4.2 is texp){}",
+            if edge {
+                "; in every panel whose largest value lies on the range's edge no maximum is marked"
+            } else {
+                ""
+            }
+        ),
+        claims: Vec::new(),
+    })
+}
+
+fn fig_eq16(_ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    let lambda = 0.13;
+    let ks = Axis::new(1.0, 1e3, 31, true);
+    let est = claims::eq16_estimates(lambda, &ks.values());
+    let (lo, hi) = auto_range(est.iter().map(|p| p.1).chain([lambda]), false, Some(0.0));
+    let plot = LinePlot {
+        title: "Eq. 16 on the model's own waves, λ = 0.13, FE load".into(),
+        x: kappa_axis_of(&ks),
+        y: PlotAxis {
+            label: "estimated impedance ratio".into(),
+            lo,
+            hi,
+            log: false,
+        },
+        series: vec![Series {
+            label: "Eq. 16 estimate".into(),
+            points: est,
+            marker: None,
+        }],
+        refs: vec![RefLine {
+            vertical: false,
+            value: lambda,
+            label: "true λ = 0.13".into(),
+        }],
+        marker_label: None,
+        width: 720,
+        height: 420,
+    };
+    export::write_scene(&Path::new(_ctx.dir).join(file), &line_plot(&plot))?;
+    Ok(Drawn {
+        caption: "The paper's Eq. 16 (Sec. 4.1) applied to waves the model generates at λ = 0.13 under the FE load: the estimate is biased upwards by about 1.5/κ and only converges for a stiff interface".into(),
+        claims: vec![claims::eq16_bias(lambda)],
+    })
+}
+
+fn fig_fe_load(_ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+    let fe = claims::TABLE1;
+    let model = Model {
+        pulse: Pulse::Texp,
+        steps: Steps::Auto { tol: PROFILE_TOL },
+        ..Model::default()
+    };
+    let ks = Axis::new(1e-2, claims::FE_KAPPA_MAX, 301, true);
+    let column = fe.mappings(true)[0].lambda;
+    let mut series = Vec::new();
+    for (l, name) in [
+        (0.05, "λ = 0.05".to_string()),
+        (0.1, "λ = 0.1 (the paper's bound)".to_string()),
+        (
+            column,
+            format!("λ = {column:.2} (Table 1, bit-area column)"),
+        ),
+    ] {
+        let b = Batch::grid(ks, Axis::new(l, l, 1, false), Quantity::Eta).with_model(model.clone());
+        let v = CpuEngine.evaluate(&b)?;
+        let r = crate::analysis::ridge::ridge_with(
+            &CpuEngine,
+            Axis::new(l, l, 1, false),
+            ks.lo,
+            ks.hi,
+            &model,
+        )?[0];
+        series.push(Series {
+            label: name,
+            points: ks
+                .values()
+                .into_iter()
+                .zip(v.into_iter().map(f64::from))
+                .collect(),
+            marker: r.interior.then_some((r.kappa_opt, r.eta_max)),
+        });
+    }
+    let third = fe.third_body_stiffness(true) * fe.physical(true, 1.0, 1.0).scaled().kappa;
+    let plot = LinePlot {
+        title: "The FE load −τ e^{−τ} (T^{*} = 2·10^{−5} s) in the model".into(),
+        x: kappa_axis_of(&ks),
+        y: PlotAxis {
+            label: "transmission efficiency η".into(),
+            lo: 0.0,
+            hi: 1.04,
+            log: false,
+        },
+        series,
+        refs: vec![RefLine {
+            vertical: true,
+            value: third,
+            label: format!("Table 1 third body, κ = {third:.0}"),
+        }],
+        marker_label: Some("interior optimum".into()),
+        width: 720,
+        height: 420,
+    };
+    export::write_scene(&Path::new(_ctx.dir).join(file), &line_plot(&plot))?;
+    Ok(Drawn {
+        caption: "η against κ under the paper's FE load (cf. the paper's Fig. 18, whose axes carry no numbers in the text): a sweet spot at the paper's λ ≤ 0.1, none at the λ that Table 1 gives through a rock column under the bit".into(),
+        claims: vec![claims::fe_sweet_spot(&fe)?],
+    })
+}
+
+/// Everything the report shows.
+struct Report<'a> {
+    claims: &'a [(Claim, Option<&'a str>)],
+    checks: &'a [Check],
+    table: &'a [RidgeLine],
+    marks: &'a RidgeMarks,
+    figs: &'a [(&'a str, String)],
+    engine: &'a str,
+}
+
+fn write_reports(dir: &Path, r: &Report) -> crate::Result<()> {
+    use std::io::Write;
+    let md = report_markdown(r);
+    let html = report_html(r);
+    output::write_atomic(&dir.join("report.md"), |w| w.write_all(md.as_bytes()))?;
+    output::write_atomic(&dir.join("report.html"), |w| w.write_all(html.as_bytes()))?;
     Ok(())
 }
 
-fn write_reports(
-    dir: &Path,
-    claims: &[(Claim, Option<&str>)],
-    figs: &[Figure],
-    missing: &[&str],
-    engine: &str,
-) -> crate::Result<()> {
-    use std::io::Write;
+const INTRO: &str = "This report sets each quantitative claim of Song, Aamo, Kane & Detournay's paper on weight-on-bit and percussive drilling against numbers computed, at the time of writing, by this program's own model (docs/model.md): the closed form of the rigid hammer in f64, the time-stepped solver for other loads, and the engine's maps for the figures. A verdict says whether the numbers agree (holds), disagree (contradicted), or whether the paper gives nothing to compare with (not checkable here).";
+
+fn verdict_counts(r: &Report) -> String {
+    let n = |v: Verdict| r.claims.iter().filter(|(c, _)| c.verdict == v).count();
+    format!(
+        "{} claims: {} hold, {} contradicted, {} not checkable here.",
+        r.claims.len(),
+        n(Verdict::Holds),
+        n(Verdict::Contradicted),
+        n(Verdict::NotCheckable)
+    )
+}
+
+/// The rows of the ridge table as text cells.
+fn ridge_cells(l: &RidgeLine) -> [String; 7] {
+    let f = |v: f64| format!("{v:.4}");
+    [
+        format!("{}", l.lambda),
+        if l.interior {
+            format!("{:.4}", l.kappa_opt)
+        } else {
+            "none".into()
+        },
+        f(l.eta_max),
+        f(l.plateau),
+        format!("{:.2e}", l.prominence),
+        f(l.eta_frag),
+        format!("{:.3}", l.eta_rad / l.eta_frag),
+    ]
+}
+
+const RIDGE_HEAD: [&str; 7] = [
+    "λ",
+    "κ*",
+    "η_max",
+    "plateau 4λ/(1+λ)²",
+    "prominence",
+    "η_frag",
+    "η_rad/η_frag",
+];
+
+fn report_markdown(r: &Report) -> String {
     let plain = |s: &str| render::text::plain(s);
-    let all = claims.iter().all(|(c, _)| c.holds);
-    let mut md = String::new();
-    md.push_str("# The paper's claims, from sweetspot's own numbers\n\n");
-    md.push_str(&format!(
-        "Generated by sweetspot {} (`sweetspot paper`), engine: {engine}. Each claim of MODEL.md §4 with the value computed here, the criterion applied, and whether it holds.\n\n",
-        env!("CARGO_PKG_VERSION")
-    ));
-    md.push_str(&format!(
-        "**{} of {} claims hold.**\n\n",
-        claims.iter().filter(|(c, _)| c.holds).count(),
-        claims.len()
-    ));
-    md.push_str("| claim | computed | criterion | holds | figure |\n|---|---|---|---|---|\n");
     // A '|' inside a cell would end it.
     let cell = |s: &str| s.replace('|', "\\|");
-    for (c, f) in claims {
+    let mut md = String::new();
+    md.push_str("# A referee's check of the paper's claims\n\n");
+    md.push_str(&format!(
+        "{INTRO}\n\nGenerated by sweetspot {} (`sweetspot paper`), engine: {}, κ up to {:e} in the ridge searches.\n\n**{}**\n\n",
+        env!("CARGO_PKG_VERSION"),
+        r.engine,
+        r.marks.kappa_max,
+        verdict_counts(r)
+    ));
+    md.push_str("## Claims\n\n| claim | paper | ours | verdict | explanation | figure |\n|---|---|---|---|---|---|\n");
+    for (c, f) in r.claims {
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} |\n",
-            cell(c.statement),
-            cell(&c.computed),
-            cell(&c.criterion),
-            if c.holds { "yes" } else { "**no**" },
+            "| {} | {} | {} | {} | {} | {} |\n",
+            cell(&c.claim),
+            cell(&c.paper),
+            cell(&c.ours),
+            c.verdict.label(),
+            cell(&c.note),
             f.map(|f| format!("[{f}]({f})")).unwrap_or_default()
         ));
     }
-    md.push_str("\n## Figures\n\n");
-    for f in figs {
+    md.push_str("\n## The ridge, the plateau and the energy split\n\n");
+    md.push_str("The optimum κ*(λ) of the rigid-hammer model, its height η_max, the stiff plateau it must rise above, their difference (the prominence: how much a plot can show), and how the transmitted energy at the optimum splits between the interface (fragmentation) and the rock (radiation).\n\n");
+    md.push_str(&format!(
+        "| {} |\n|{}\n",
+        RIDGE_HEAD.join(" | "),
+        "---|".repeat(7)
+    ));
+    for l in r.table {
+        md.push_str(&format!("| {} |\n", ridge_cells(l).join(" | ")));
+    }
+    md.push_str("\n## The FE model of Table 1 through the rock mappings\n\n");
+    md.push_str("W read as a radius (see the fe-lambda row); the effective area A_eff gives Z_r = A_eff sqrt(E_r ρ_r).\n\n| mapping | A_eff (m²) | λ |\n|---|---|---|\n");
+    for m in claims::TABLE1.mappings(true) {
         md.push_str(&format!(
-            "### {}\n\n![{}]({})\n\n",
-            plain(&f.caption),
-            plain(&f.caption),
-            f.file
+            "| {} | {:.4e} | {:.4} |\n",
+            m.contact, m.area, m.lambda
         ));
     }
-    if !missing.is_empty() {
-        md.push_str("## Not drawn\n\n");
-        for m in missing {
-            md.push_str(&format!("- {m}\n"));
-        }
+    md.push_str("\n## Self-checks of the model\n\n| check | computed | criterion | met |\n|---|---|---|---|\n");
+    for c in r.checks {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} |\n",
+            cell(c.statement),
+            cell(&c.computed),
+            cell(&c.criterion),
+            if c.holds { "yes" } else { "**no**" }
+        ));
     }
+    md.push_str("\n## Figures\n\n");
+    for (file, caption) in r.figs {
+        let cap = plain(caption);
+        md.push_str(&format!("### {file}\n\n![{cap}]({file})\n\n{cap}.\n\n"));
+    }
+    md
+}
+
+fn report_html(r: &Report) -> String {
+    let plain = |s: &str| render::text::plain(s);
     let esc = |s: &str| {
         s.replace('&', "&amp;")
             .replace('<', "&lt;")
             .replace('>', "&gt;")
     };
     let mut html = String::new();
-    html.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>sweetspot paper report</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:4px 8px;vertical-align:top}.no{color:#b00;font-weight:bold}img{max-width:100%}</style></head><body>\n");
-    html.push_str("<h1>The paper's claims, from sweetspot's own numbers</h1>\n");
+    html.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>sweetspot: a referee's check of the paper</title>\n<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}table{border-collapse:collapse;margin-bottom:1em}td,th{border:1px solid #bbb;padding:4px 8px;vertical-align:top}.contradicted{color:#b00;font-weight:bold}.no{color:#b00;font-weight:bold}img{max-width:100%}</style></head><body>\n");
+    html.push_str("<h1>A referee's check of the paper's claims</h1>\n");
     html.push_str(&format!(
-        "<p>Generated by sweetspot {} (<code>sweetspot paper</code>), engine: {}. Each claim of MODEL.md §4 with the value computed here, the criterion applied, and whether it holds.</p>\n<p><b>{} of {} claims hold.</b></p>\n",
+        "<p>{}</p>\n<p>Generated by sweetspot {} (<code>sweetspot paper</code>), engine: {}, κ up to {:e} in the ridge searches.</p>\n<p><b>{}</b></p>\n",
+        esc(INTRO),
         env!("CARGO_PKG_VERSION"),
-        esc(engine),
-        claims.iter().filter(|(c, _)| c.holds).count(),
-        claims.len()
+        esc(r.engine),
+        r.marks.kappa_max,
+        verdict_counts(r)
     ));
-    html.push_str("<table><tr><th>claim</th><th>computed</th><th>criterion</th><th>holds</th><th>figure</th></tr>\n");
-    for (c, f) in claims {
+    html.push_str("<h2>Claims</h2>\n<table><tr><th>claim</th><th>paper</th><th>ours</th><th>verdict</th><th>explanation</th><th>figure</th></tr>\n");
+    for (c, f) in r.claims {
+        let class = match c.verdict {
+            Verdict::Contradicted => " class=\"contradicted\"",
+            _ => "",
+        };
         html.push_str(&format!(
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td{}>{}</td><td>{}</td></tr>\n",
-            esc(c.statement),
-            esc(&c.computed),
-            esc(&c.criterion),
-            if c.holds { "" } else { " class=\"no\"" },
-            if c.holds { "yes" } else { "no" },
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td{class}>{}</td><td>{}</td><td>{}</td></tr>\n",
+            esc(&c.claim),
+            esc(&c.paper),
+            esc(&c.ours),
+            c.verdict.label(),
+            esc(&c.note),
             f.map(|f| format!("<a href=\"{f}\">{f}</a>"))
                 .unwrap_or_default()
         ));
     }
-    html.push_str("</table>\n<h2>Figures</h2>\n");
-    for f in figs {
-        let cap = esc(&plain(&f.caption));
+    html.push_str("</table>\n<h2>The ridge, the plateau and the energy split</h2>\n<table><tr>");
+    for h in RIDGE_HEAD {
+        html.push_str(&format!("<th>{}</th>", esc(h)));
+    }
+    html.push_str("</tr>\n");
+    for l in r.table {
+        html.push_str("<tr>");
+        for c in ridge_cells(l) {
+            html.push_str(&format!("<td>{}</td>", esc(&c)));
+        }
+        html.push_str("</tr>\n");
+    }
+    html.push_str("</table>\n<h2>The FE model of Table 1 through the rock mappings</h2>\n<table><tr><th>mapping</th><th>A_eff (m²)</th><th>λ</th></tr>\n");
+    for m in claims::TABLE1.mappings(true) {
         html.push_str(&format!(
-            "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{cap}\"/></a><figcaption>{cap}</figcaption></figure>\n",
-            f.file
+            "<tr><td>{}</td><td>{:.4e}</td><td>{:.4}</td></tr>\n",
+            esc(&m.contact),
+            m.area,
+            m.lambda
         ));
     }
-    if !missing.is_empty() {
-        html.push_str("<h2>Not drawn</h2><ul>\n");
-        for m in missing {
-            html.push_str(&format!("<li>{}</li>\n", esc(m)));
-        }
-        html.push_str("</ul>\n");
+    html.push_str("</table>\n<h2>Self-checks of the model</h2>\n<table><tr><th>check</th><th>computed</th><th>criterion</th><th>met</th></tr>\n");
+    for c in r.checks {
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td{}>{}</td></tr>\n",
+            esc(c.statement),
+            esc(&c.computed),
+            esc(&c.criterion),
+            if c.holds { "" } else { " class=\"no\"" },
+            if c.holds { "yes" } else { "no" }
+        ));
+    }
+    html.push_str("</table>\n<h2>Figures</h2>\n");
+    for (file, caption) in r.figs {
+        let cap = esc(&plain(caption));
+        html.push_str(&format!(
+            "<figure><a href=\"{file}\"><img src=\"{file}\" alt=\"{cap}\"/></a><figcaption>{cap}</figcaption></figure>\n"
+        ));
     }
     html.push_str("</body></html>\n");
-    let _ = all;
-    output::write_atomic(&dir.join("report.md"), |w| w.write_all(md.as_bytes()))?;
-    output::write_atomic(&dir.join("report.html"), |w| w.write_all(html.as_bytes()))?;
-    Ok(())
+    html
 }

@@ -188,7 +188,23 @@ pub fn map_figure(
     pw: u32,
     ph: u32,
 ) -> Scene {
+    map_figure_grid(panels, bar, legend, title, pw, ph, panels.len())
+}
+
+/// The figure of `panels` in rows of at most `cols`, of plot size `pw x ph` each, sharing
+/// `bar` (which spans all rows).
+pub fn map_figure_grid(
+    panels: &[MapPanel],
+    bar: &ColorBar,
+    legend: &MapLegend,
+    title: Option<&str>,
+    pw: u32,
+    ph: u32,
+    cols: usize,
+) -> Scene {
     let (pw, ph) = (pw as f32, ph as f32);
+    let cols = cols.clamp(1, panels.len().max(1));
+    let nrows = panels.len().div_ceil(cols).max(1);
     // Ticks per panel in local plot coordinates (x from 0, y from 0 at the top).
     let xs: Vec<Scale> = panels
         .iter()
@@ -210,36 +226,40 @@ pub fn map_figure(
         .zip(&xt)
         .map(|(s, t)| axes::label_extent(s, t, Side::Bottom))
         .fold(0.0, f32::max);
+    let label_h = Text::new(0.0, 0.0, "κλ", LABEL_SIZE).bounds().h;
+    let ptitle_h = if panels.len() > 1 {
+        Text::new(0.0, 0.0, "Tη", LABEL_SIZE).bounds().h + GAP
+    } else {
+        0.0
+    };
+    // Below each plot: its ticks and the kappa label; rows are this far apart.
+    let xaxis_h = TICK_LEN + GAP + xtick_h + LABEL_GAP + label_h;
+    let row_pitch = ph + xaxis_h + 2.0 * LABEL_GAP + ptitle_h;
+    let bar_h = ph + (nrows - 1) as f32 * row_pitch;
     // Colorbar ticks, top = high.
     let cscale = Scale {
         lo: bar.scale.lo as f64,
         hi: bar.scale.hi as f64,
         log: bar.scale.log,
-        p0: ph,
+        p0: bar_h,
         p1: 0.0,
     };
     let ct = axes::choose(&cscale, Side::Right);
     let ctick_w = axes::label_extent(&cscale, &ct, Side::Right);
     let bar_label = {
         let long = Text::new(0.0, 0.0, bar.label.0.clone(), LABEL_SIZE).vertical();
-        if long.bounds().h <= ph {
+        if long.bounds().h <= bar_h {
             bar.label.0.clone()
         } else {
             bar.label.1.clone()
         }
     };
-    let label_h = Text::new(0.0, 0.0, "κλ", LABEL_SIZE).bounds().h;
     let title_h = Text::new(0.0, 0.0, "Tη", TITLE_SIZE).bounds().h;
-    let ptitle_h = if panels.len() > 1 {
-        Text::new(0.0, 0.0, "Tη", LABEL_SIZE).bounds().h + GAP
-    } else {
-        0.0
-    };
 
     // Horizontal layout: left margin, panels with gaps, colorbar, its labels.
     let left = PAD + label_h + LABEL_GAP + ytick_w + TICK_LEN + GAP;
     let between = ytick_w + TICK_LEN + GAP + 2.0 * PAD;
-    let panels_w = pw * panels.len() as f32 + between * (panels.len() as f32 - 1.0);
+    let panels_w = pw * cols as f32 + between * (cols as f32 - 1.0);
     let bar_x = left + panels_w + 2.0 * PAD;
     let right_w = 2.0 * PAD + BAR_W + TICK_LEN + GAP + ctick_w + LABEL_GAP + label_h + PAD;
     let width = (left + panels_w + right_w).ceil();
@@ -284,7 +304,10 @@ pub fn map_figure(
     } else if panels.iter().any(|p| p.maximum.is_some()) {
         entries.push((
             LegendMark::Max,
-            format!("maximum of {} in each panel", legend.quantity_symbol),
+            legend
+                .marker
+                .clone()
+                .unwrap_or_else(|| format!("maximum of {} in each panel", legend.quantity_symbol)),
         ));
     }
     let legend_rows = flow(&entries, width - 2.0 * PAD);
@@ -300,7 +323,7 @@ pub fn map_figure(
             LABEL_GAP + row_h * legend_rows.len() as f32
         }
         + PAD;
-    let height = (top + ph + bottom).ceil();
+    let height = (top + bar_h + bottom).ceil();
     let mut scene = Scene::new(width as u32, height as u32);
 
     if has_title {
@@ -312,8 +335,9 @@ pub fn map_figure(
         scene.text(Text::new(width / 2.0, PAD, t, TITLE_SIZE).anchor(Anchor::Middle, VAlign::Top));
     }
     for (i, p) in panels.iter().enumerate() {
-        let px = (left + i as f32 * (pw + between)).round();
-        let py = top.round();
+        let (r, c) = (i / cols, i % cols);
+        let px = (left + c as f32 * (pw + between)).round();
+        let py = (top + r as f32 * row_pitch).round();
         let plot = Rect::new(px, py, pw, ph);
         let (sx, sy) = (xs[i].shifted(px), ys[i].shifted(py));
         scene.push(Item::Image {
@@ -380,15 +404,22 @@ pub fn map_figure(
                 .anchor(Anchor::Middle, VAlign::Top),
         );
     }
-    // The lambda label, left of the first panel.
-    scene.text(
-        Text::new(PAD, top + ph / 2.0, LAMBDA_LABEL, LABEL_SIZE)
+    // The lambda label, left of the first panel of each row.
+    for r in 0..nrows {
+        scene.text(
+            Text::new(
+                PAD,
+                top + r as f32 * row_pitch + ph / 2.0,
+                LAMBDA_LABEL,
+                LABEL_SIZE,
+            )
             .anchor(Anchor::Middle, VAlign::Top)
             .vertical(),
-    );
+        );
+    }
 
     // Colorbar: a 1 x 256 raster of the table, top = high.
-    let bar_rect = Rect::new(bar_x.round(), top.round(), BAR_W, ph);
+    let bar_rect = Rect::new(bar_x.round(), top.round(), BAR_W, bar_h);
     let lut_px: Vec<u8> = bar.lut.iter().rev().flat_map(|c| *c).collect();
     scene.push(Item::Image {
         rect: bar_rect,
@@ -409,7 +440,7 @@ pub fn map_figure(
     scene.text(
         Text::new(
             bar_rect.right() + TICK_LEN + GAP + ctick_w + LABEL_GAP,
-            bar_rect.y + ph / 2.0,
+            bar_rect.y + bar_h / 2.0,
             bar_label,
             LABEL_SIZE,
         )
@@ -418,7 +449,7 @@ pub fn map_figure(
     );
 
     // Legend rows.
-    let mut y = top + ph + TICK_LEN + GAP + xtick_h + LABEL_GAP + label_h + LABEL_GAP;
+    let mut y = top + bar_h + xaxis_h + LABEL_GAP;
     for row in legend_rows {
         let total: f32 =
             row.iter().map(|&(_, w)| w).sum::<f32>() + ENTRY_GAP * (row.len() as f32 - 1.0);
