@@ -266,7 +266,7 @@ fn paper_writes_figures_and_a_report_whose_links_resolve() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(j["all_hold"], true, "{j}");
+    assert_eq!(j["checks_hold"], true, "{j}");
     let lc = j["lambda_critical"].as_f64().unwrap();
     assert!(lc > 0.49 && lc < 0.5 + 1e-6, "{lc}");
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
@@ -277,7 +277,7 @@ fn paper_writes_figures_and_a_report_whose_links_resolve() {
         .iter()
         .map(|f| f.as_str().unwrap())
         .collect();
-    assert!(figs.len() >= 7);
+    assert!(figs.len() >= 11);
     for f in &figs {
         assert!(dir.join(f).is_file(), "{f}");
         assert!(!f.contains('/'), "relative to the report: {f}");
@@ -287,11 +287,32 @@ fn paper_writes_figures_and_a_report_whose_links_resolve() {
             "report.html shows {f}"
         );
     }
-    // Every claim of MODEL.md §4 is a row, and each holds.
+    // Every claim is a row with a verdict; the self-checks are met.
+    let claims = j["claims"].as_array().unwrap();
+    assert!(claims.len() >= 10);
+    let verdicts = ["| holds |", "| contradicted |", "| not checkable here |"];
+    let rows: usize = verdicts.iter().map(|v| md.matches(v).count()).sum();
+    assert_eq!(rows, claims.len());
+    for c in claims {
+        for key in ["paper", "ours", "note"] {
+            assert!(!c[key].as_str().unwrap().is_empty(), "{c}");
+        }
+    }
+    // The paper's eta(1, 0) = 4 e^-2 is reproduced, and lambda_c tends to 1/2, not 0.3.
+    let row = |id: &str| claims.iter().find(|c| c["id"] == id).unwrap();
+    let eta = row("lambda0-optimum")["values"]["eta_1_0"]
+        .as_f64()
+        .unwrap();
+    assert!((eta - 4.0 * (-2.0f64).exp()).abs() < 1e-12);
+    assert_eq!(row("critical-ratio")["verdict"], "contradicted");
+    // Each caption names the paper figure it redoes (report.md's figure section).
+    let figures = md.split("## Figures").nth(1).unwrap();
     assert_eq!(
-        md.matches("| yes |").count(),
-        j["claims"].as_array().unwrap().len()
+        figures.matches("paper's").count() >= figs.len(),
+        true,
+        "{figures}"
     );
+    assert!(md.contains("| yes |"), "self-checks");
     roxmltree::Document::parse(&html.replace("<!DOCTYPE html>", ""))
         .expect("the HTML is well-formed");
 }

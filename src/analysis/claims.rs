@@ -712,28 +712,58 @@ pub fn fe_lambda(fe: &FeModel) -> Claim {
     }
 }
 
-/// Eq. 16 applied to the model's own waves at `lambda` for each stiffness: the FE load (texp)
-/// as incident wave, the reflected wave from the time-stepped solver.
+/// Eq. 16 on the model's own waves of one case: the FE load (texp) as incident wave, the
+/// reflected wave from the time-stepped solver, without noise.
+pub fn eq16_of_model(kappa: f64, lambda: f64) -> super::eq16::Eq16 {
+    eq16_with_times(kappa, lambda).0
+}
+
+/// [`eq16_of_model`] and the record's sample times.
+fn eq16_with_times(kappa: f64, lambda: f64) -> (super::eq16::Eq16, Vec<f64>) {
+    let (clean, _) = synth(&SynthSpec {
+        law: Law {
+            kappa,
+            lambda,
+            gamma: f64::INFINITY,
+        },
+        pulse: Pulse::Texp,
+        samples: 8000,
+        duration: 8.0,
+        pre: 0.5,
+        noise: 0.0,
+        seed: 0,
+    });
+    (eq16(&clean, THRESHOLD), clean.t)
+}
+
+/// Eq. 16 applied to the model's own waves at `lambda` for each stiffness (NaN where the
+/// loading phase is empty).
 pub fn eq16_estimates(lambda: f64, kappas: &[f64]) -> Vec<(f64, f64)> {
     kappas
         .iter()
         .map(|&kappa| {
-            let (clean, _) = synth(&SynthSpec {
-                law: Law {
-                    kappa,
-                    lambda,
-                    gamma: f64::INFINITY,
-                },
-                pulse: Pulse::Texp,
-                samples: 8000,
-                duration: 8.0,
-                pre: 0.5,
-                noise: 0.0,
-                seed: 0,
-            });
-            (kappa, eq16(&clean, THRESHOLD).lambda.unwrap_or(f64::NAN))
+            (
+                kappa,
+                eq16_of_model(kappa, lambda).lambda.unwrap_or(f64::NAN),
+            )
         })
         .collect()
+}
+
+/// The first-order bias coefficient of Eq. 16 under the FE load at one case: the mean of
+/// `f_i'/f_i = 1/tau - 1` over the samples of its loading phase (uniform weights on the
+/// uniform record, as Eq. 16's mean), close to `(ln(t1/t0) - (t1 - t0))/(t1 - t0)` for the
+/// phase `[t0, t1]`.
+pub fn eq16_bias_coefficient(kappa: f64, lambda: f64) -> f64 {
+    let (e, t) = eq16_with_times(kappa, lambda);
+    let inside: Vec<f64> = e
+        .pointwise
+        .iter()
+        .zip(&t)
+        .filter(|(l, _)| l.is_finite())
+        .map(|(_, &tau)| 1.0 / tau - 1.0)
+        .collect();
+    inside.iter().sum::<f64>() / inside.len().max(1) as f64
 }
 
 /// The bias of Eq. 16 at moderate stiffness (Sec. 4.1: lambda = 0.13 from measured waves).
@@ -763,6 +793,9 @@ pub fn eq16_bias(lambda: f64) -> Claim {
         .collect::<Vec<_>>()
         .join(", ");
     let last = est[est.len() - 1];
+    let stiff = eq16_of_model(last.0, lambda);
+    let phase = stiff.phase.unwrap_or([f64::NAN; 2]);
+    let coefficient = eq16_bias_coefficient(last.0, lambda);
     Claim {
         id: "eq16-bias",
         claim: "Eq. 16 applied to measured incident and reflected waves gives lambda = 0.13 (Sec. 4.1), valid when kappa is large".into(),
@@ -770,7 +803,9 @@ pub fn eq16_bias(lambda: f64) -> Claim {
         ours: format!("Eq. 16 on the model's waves of lambda = {lambda}: {list}"),
         verdict: Verdict::NotCheckable,
         note: format!(
-            "the measured waves of the paper's source are not available, so 0.13 itself cannot be checked. On the model's waves Eq. 16 overestimates lambda by about <1/tau - 1>/kappa over the loading phase (kappa x bias = {:.3} at kappa = {}); it is within 10 % of lambda = {lambda} only for kappa > {k10:.1}, i.e. when the interface is stiff compared with the load's rise (kappa lambda >> 1)",
+            "the measured waves of the paper's source are not available, so 0.13 itself cannot be checked. While loading, f_t = g - g'/a + O(1/a^2) with g = 2 f_i/(1+lambda), so Eq. 16 reads lambda + f_i'/(kappa f_i): under the FE load f_i'/f_i = 1/tau - 1 > 0 and it overestimates lambda by <1/tau - 1>/kappa, {coefficient:.3}/kappa over the loading phase tau = {:.3}..{:.3} (kappa x bias = {:.3} at kappa = {}). It is within 10 % of lambda = {lambda} only for kappa > {k10:.1}: the condition is kappa lambda >> <1/tau - 1>, an interface stiff against the load's rise, not merely kappa >> 1",
+            phase[0],
+            phase[1],
             last.0 * (last.1 - lambda),
             last.0
         ),
@@ -778,7 +813,7 @@ pub fn eq16_bias(lambda: f64) -> Claim {
             .iter()
             .zip(["kappa_1", "kappa_3", "kappa_10", "kappa_30", "kappa_100", "kappa_300", "kappa_1000"])
             .map(|(&(_, l), n)| (n, l))
-            .chain([("kappa_10pc", k10)])
+            .chain([("kappa_10pc", k10), ("bias_coefficient", coefficient)])
             .collect(),
     }
 }
@@ -823,6 +858,16 @@ pub fn fe_sweet_spot(fe: &FeModel) -> Result<Claim, EngineError> {
     let k_third = fe.third_body_stiffness(true);
     let kappa_third = k_third * per_unit;
     let holds = small.interior;
+    // Large-kappa expansion for a load that rises from zero (docs/model.md §4), energies in
+    // units of the incident energy E_i = 1/2: while loading f_t = g - g'/a, which lowers the
+    // radiated lambda int f_t^2 by (lambda/a) g_p^2/E_i (g_p the peak of g, where loading
+    // stops); the interface keeps f_tmax^2/(2 kappa) = (1+lambda) g_p^2/(2a), i.e.
+    // (1+lambda) g_p^2/a in units of E_i. Together (eta - plateau) a/g_p^2 -> 1 - lambda.
+    // The lag term is really -(2 lambda/a)(g_p^2 - g_0^2) with g_0 the jump of g at the onset,
+    // and a jump costs 3 lambda g_0^2/a in the first transient: lambda g_0^2/a net, hence the
+    // rigid hammer's 1 - 2 lambda (g_p = g_0 there), the closed form's expansion.
+    let (l_check, k_check) = (0.3, 1e3);
+    let expansion = texp_expansion_coefficient(k_check, l_check);
     Ok(Claim {
         id: "fe-sweet-spot",
         claim: "the FE model, varying the third body's stiffness, has an optimal stiffness (Sec. 4.3, Fig. 18)".into(),
@@ -842,7 +887,8 @@ pub fn fe_sweet_spot(fe: &FeModel) -> Result<Claim, EngineError> {
         ),
         verdict: if holds { Verdict::Holds } else { Verdict::Contradicted },
         note: format!(
-            "with the paper's own lambda < 0.1 the model has a sweet spot under the FE load too; with the lambda that Table 1 gives through any mapping under the bit it has none. Table 1's third body as a spring, K = E A/H = {k_third:.3e} N/m, is kappa = {kappa_third:.1} (the same for W as radius or diameter), far above kappa*. Fig. 18's axes carry no numbers in the text, so where its optimum lies and how high it is cannot be compared"
+            "with the paper's own lambda < 0.1 the model has a sweet spot under the FE load too; with the lambda that Table 1 gives through any mapping under the bit it has none. The FE load rises from zero, so for large a the efficiency is 4 lambda/(1+lambda)^2 + (1 - lambda) g_p^2/a (g_p the peak of g = 2 f_i/(1+lambda); measured coefficient {expansion:.4} against 1 - lambda = {:.1} at lambda = {l_check}, kappa = {k_check:e}): its critical ratio tends to 1, not 1/2, which the rigid hammer's jump at the onset sets. Table 1's third body as a spring, K = E A/H = {k_third:.3e} N/m, is kappa = {kappa_third:.1} (the same for W as radius or diameter), far above kappa*. Fig. 18's axes carry no numbers in the text, so where its optimum lies and how high it is cannot be compared",
+            1.0 - l_check
         ),
         values: vec![
             ("kappa_opt", small.kappa_opt),
@@ -850,8 +896,24 @@ pub fn fe_sweet_spot(fe: &FeModel) -> Result<Claim, EngineError> {
             ("k_star", k_star),
             ("lambda_c_texp", lc),
             ("kappa_third", kappa_third),
+            ("expansion", expansion),
         ],
     })
+}
+
+/// `(eta - 4 lambda/(1+lambda)^2) a/g_p^2` of the FE load at one case (time-stepped solver):
+/// tends to `1 - lambda` for large a = kappa(1+lambda) (see `fe_sweet_spot`).
+pub fn texp_expansion_coefficient(kappa: f64, lambda: f64) -> f64 {
+    let incident = Pulse::Texp.incident(Steps::Auto { tol: 1e-8 });
+    let law = Law {
+        kappa,
+        lambda,
+        gamma: f64::INFINITY,
+    };
+    let t = crate::model::transient(&law, &incident, None);
+    let peak_i = incident.f.iter().fold(0.0f64, |m, v| m.max(-v));
+    let g_p = 2.0 * peak_i / (1.0 + lambda);
+    (t.eta - eta_stiff_limit(lambda)) * kappa * (1.0 + lambda) / (g_p * g_p)
 }
 
 #[cfg(test)]
@@ -895,5 +957,161 @@ mod tests {
         let p = TABLE1.physical(true, 1.0, 1.0).scaled();
         assert!((p.time_scale - 2e-5).abs() < 1e-18);
         assert!((p.force_scale - 2e5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn eta_at_lambda_zero_is_symmetric_in_ln_kappa() {
+        // eta(kappa, 0) = 4 exp(-s coth(s/2)), s = ln kappa: even in s.
+        for k in [1e-3, 0.2, 0.7, 3.0, 40.0] {
+            let (a, b) = (closed_form(k, 0.0).eta, closed_form(1.0 / k, 0.0).eta);
+            assert!((a - b).abs() <= 1e-12 * a, "{k}: {a} {b}");
+        }
+    }
+
+    #[test]
+    fn radiation_over_fragmentation_starts_as_e2_minus_3_over_2_lambda() {
+        // First order in lambda at kappa* = 1 (the shift of kappa* enters at second order).
+        let l = 1e-4;
+        let r = ridge_at(&CpuEngine, l, 1e6).unwrap();
+        let c = closed_form(r.kappa_opt, l);
+        let slope = c.eta_rad / c.eta_frag / l;
+        let expected = ((2.0f64).exp() - 3.0) / 2.0;
+        assert!(
+            (slope / expected - 1.0).abs() < 1e-3,
+            "{slope} vs {expected}"
+        );
+    }
+
+    #[test]
+    fn eq16_bias_is_the_first_order_lag_of_the_interface() {
+        // kappa (estimate - lambda) -> <1/tau - 1> over the loading phase as kappa grows;
+        // the next order is O(1/kappa) relative (variance of 1/tau over the phase, and the
+        // second-order lag), a few percent at kappa = 1e3.
+        let lambda = 0.13;
+        let gap = |kappa: f64| {
+            let e = eq16_of_model(kappa, lambda);
+            let got = kappa * (e.lambda.unwrap() - lambda);
+            let expected = eq16_bias_coefficient(kappa, lambda);
+            // The phase's closed-form mean is close to the samples' one.
+            let [t0, t1] = e.phase.unwrap();
+            let analytic = ((t1 / t0).ln() - (t1 - t0)) / (t1 - t0);
+            assert!(
+                (analytic / expected - 1.0).abs() < 0.02,
+                "{analytic} {expected}"
+            );
+            (got / expected - 1.0).abs()
+        };
+        let (g1, g3) = (gap(1e3), gap(3e3));
+        assert!(g1 < 0.06, "{g1}");
+        // O(1/kappa): a third of it at three times the stiffness (to 30 %).
+        assert!(g3 < 0.43 * g1 && g3 > 0.23 * g1, "{g1} {g3}");
+    }
+
+    #[test]
+    fn fe_load_approaches_its_plateau_with_coefficient_one_minus_lambda() {
+        // (eta - 4 lambda/(1+lambda)^2) a/g_p^2 -> 1 - lambda for a load rising from zero
+        // (fe_sweet_spot), with corrections O(1/a): above the plateau for lambda < 1, below it
+        // beyond.
+        for (kappa, lambda) in [(1e3, 0.3), (1e3, 0.8), (1e4, 3.1)] {
+            let c = texp_expansion_coefficient(kappa, lambda);
+            let a = kappa * (1.0 + lambda);
+            assert!(
+                (c - (1.0 - lambda)).abs() < 20.0 / a,
+                "kappa {kappa}, lambda {lambda}: {c}"
+            );
+        }
+    }
+
+    #[test]
+    fn every_row_of_the_claims_table_is_filled_and_its_numbers_match_their_derivations() {
+        let e = &CpuEngine;
+        let kappa_max = 1e6;
+        let rows = ridge(e, Axis::new(0.0, 1.0, 101, false), 1e-6, kappa_max).unwrap();
+        let marks = ridge_marks(e, kappa_max).unwrap();
+        let r0 = ridge_at(e, 0.0, kappa_max).unwrap();
+        let table = vec![
+            optimum_at_lambda_zero(&r0),
+            lambda_zero_limits(),
+            fixed_end_force(),
+            monotone_at_lambda_one(Axis::new(1e-3, 1e6, 301, true)),
+            optimum_small_lambda(&rows, kappa_max),
+            critical_ratio(&rows, &marks),
+            radiation_small(e, &marks).unwrap(),
+            fe_lambda(&TABLE1),
+            eq16_bias(0.13),
+            fe_sweet_spot(&TABLE1).unwrap(),
+        ];
+        for c in &table {
+            for (what, text) in [("claim", &c.claim), ("paper", &c.paper), ("ours", &c.ours)] {
+                assert!(!text.trim().is_empty(), "{}: empty {what}", c.id);
+            }
+            assert!(!c.note.trim().is_empty(), "{}: no explanation", c.id);
+            assert!(!c.values.is_empty(), "{}: no numbers", c.id);
+            assert!(
+                c.values.iter().all(|v| v.1.is_finite()),
+                "{}: {:?}",
+                c.id,
+                c.values
+            );
+        }
+        let get = |id: &str, name: &str| {
+            let c = table.iter().find(|c| c.id == id).unwrap();
+            (c.verdict, c.value(name).unwrap())
+        };
+        // eta(1, 0) = 4 e^-2 (Eq. 15 at its maximum).
+        let (v, eta) = get("lambda0-optimum", "eta_1_0");
+        assert_eq!(v, Verdict::Holds);
+        assert!((eta - 4.0 * (-2.0f64).exp()).abs() < 1e-12);
+        assert!((get("lambda0-optimum", "kappa_opt").1 - 1.0).abs() < 1e-5);
+        // 4 kappa and 4/kappa at the two ends, equal by the symmetry in ln kappa.
+        let (v, small) = get("lambda0-limits", "eta_small");
+        assert_eq!(v, Verdict::Holds);
+        assert!((small / 4e-6 - 1.0).abs() < 1e-4);
+        assert!((get("lambda0-limits", "eta_large").1 - small).abs() < 1e-15);
+        // f_tmax(1e6, 0) = 2 kappa^(-1/(kappa-1)).
+        let (v, f) = get("fixed-end-force", "ft_max_1e6");
+        assert_eq!(v, Verdict::Holds);
+        assert!((f - 2.0 * 1e6f64.powf(-1.0 / (1e6 - 1.0))).abs() < 1e-12);
+        // 2 kappa (1 - eta) -> 1 at lambda = 1.
+        assert_eq!(get("lambda1-monotone", "deficit").0, Verdict::Holds);
+        // The critical ratio: 1/2 in the limit, contradicting 0.3; lambda_c(1e6) just below.
+        let (v, lc) = get("critical-ratio", "lambda_c");
+        assert_eq!(v, Verdict::Contradicted);
+        assert!(lc < 0.5 && lc > 0.4999, "{lc}");
+        // The prominence crosses 0.01 where the ridge row says so.
+        let l = marks.prominence_abs;
+        let p = prominence(&ridge_at(e, l, kappa_max).unwrap());
+        assert!((p - 0.01).abs() < 1e-5, "{p}");
+        // Along the ridge eta_rad/eta_frag crosses 0.1 and 1 where found, in order.
+        assert!(marks.radiation_tenth < marks.radiation_equal && marks.radiation_equal < lc);
+        // Table 1: the bit column is sqrt(E rho / (E_r rho_r)) (areas cancel).
+        let (v, col) = get("fe-lambda", "column_bit");
+        assert_eq!(v, Verdict::Contradicted);
+        let base = (200e9f64 * 7800.0 / (60e9 * 2707.0)).sqrt();
+        assert!((col - base).abs() < 1e-12 * base);
+        // Eq. 16's value itself is not checkable; its bias falls like 1/kappa.
+        assert_eq!(get("eq16-bias", "kappa_10pc").0, Verdict::NotCheckable);
+        let (b100, b1000) = (
+            get("eq16-bias", "kappa_100").1 - 0.13,
+            get("eq16-bias", "kappa_1000").1 - 0.13,
+        );
+        let c = get("eq16-bias", "bias_coefficient").1;
+        assert!(
+            b100 > 0.0 && (1e3 * b1000 / c - 1.0).abs() < 0.06,
+            "{b1000} {c}"
+        );
+        assert!(
+            (1e2 * b100 - c).abs() > (1e3 * b1000 - c).abs(),
+            "{b100} {b1000}"
+        );
+        // The FE load's sweet spot at lambda = 0.1, and the expansion coefficient 1 - lambda.
+        let (v, k) = get("fe-sweet-spot", "kappa_opt");
+        assert_eq!(v, Verdict::Holds);
+        assert!(k > 0.1 && k < 10.0);
+        assert!((get("fe-sweet-spot", "expansion").1 - 0.7).abs() < 0.02);
+        // The third body: kappa = K T*/Z = (E_tb A_tb/H) T*/Z.
+        let z = TABLE1.bit_impedance(true);
+        let kt = 1000e9 * std::f64::consts::PI * 0.03f64.powi(2) / 0.01 * 2e-5 / z;
+        assert!((get("fe-sweet-spot", "kappa_third").1 - kt).abs() < 1e-9 * kt);
     }
 }

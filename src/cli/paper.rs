@@ -792,11 +792,19 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     })
 }
 
-fn fig_eq16(_ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+fn fig_eq16(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     let lambda = 0.13;
+    let claim = claims::eq16_bias(lambda);
+    let coefficient = claim.value("bias_coefficient").unwrap_or(f64::NAN);
     let ks = Axis::new(1.0, 1e3, 31, true);
     let est = claims::eq16_estimates(lambda, &ks.values());
-    let (lo, hi) = auto_range(est.iter().map(|p| p.1).chain([lambda]), false, Some(0.0));
+    let first: Vec<(f64, f64)> = ks
+        .values()
+        .into_iter()
+        .filter(|k| *k >= 10.0)
+        .map(|k| (k, lambda + coefficient / k))
+        .collect();
+    let (lo, hi) = auto_range(est.iter().map(|p| p.1).chain([lambda]), true, None);
     let plot = LinePlot {
         title: "Eq. 16 on the model's own waves, λ = 0.13, FE load".into(),
         x: kappa_axis_of(&ks),
@@ -804,13 +812,20 @@ fn fig_eq16(_ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
             label: "estimated impedance ratio".into(),
             lo,
             hi,
-            log: false,
+            log: true,
         },
-        series: vec![Series {
-            label: "Eq. 16 estimate".into(),
-            points: est,
-            marker: None,
-        }],
+        series: vec![
+            Series {
+                label: "Eq. 16 estimate".into(),
+                points: est,
+                marker: None,
+            },
+            Series {
+                label: format!("λ + {coefficient:.2}/κ (first order)"),
+                points: first,
+                marker: None,
+            },
+        ],
         refs: vec![RefLine {
             vertical: false,
             value: lambda,
@@ -820,14 +835,17 @@ fn fig_eq16(_ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         width: 720,
         height: 420,
     };
-    export::write_scene(&Path::new(_ctx.dir).join(file), &line_plot(&plot))?;
+    export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
     Ok(Drawn {
-        caption: "The paper's Eq. 16 (Sec. 4.1) applied to waves the model generates at λ = 0.13 under the FE load: the estimate is biased upwards by about 1.5/κ and only converges for a stiff interface".into(),
-        claims: vec![claims::eq16_bias(lambda)],
+        caption: format!(
+            "The paper's Eq. 16 (its Sec. 4.1) applied to waves the model generates at λ = 0.13 under the FE load: biased upwards by about {coefficient:.2}/κ, within 10 % of λ only for κ > {:.0}",
+            claim.value("kappa_10pc").unwrap_or(f64::NAN)
+        ),
+        claims: vec![claim],
     })
 }
 
-fn fig_fe_load(_ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
+fn fig_fe_load(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     let fe = claims::TABLE1;
     let model = Model {
         pulse: Pulse::Texp,
@@ -884,7 +902,7 @@ fn fig_fe_load(_ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         width: 720,
         height: 420,
     };
-    export::write_scene(&Path::new(_ctx.dir).join(file), &line_plot(&plot))?;
+    export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
     Ok(Drawn {
         caption: "η against κ under the paper's FE load (cf. the paper's Fig. 18, whose axes carry no numbers in the text): a sweet spot at the paper's λ ≤ 0.1, none at the λ that Table 1 gives through a rock column under the bit".into(),
         claims: vec![claims::fe_sweet_spot(&fe)?],
