@@ -457,8 +457,17 @@ fn fig_eta_map(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         Quantity::Eta,
         &style,
     )?;
+    let leaves = ctx
+        .marks
+        .kappa_edges
+        .iter()
+        .find(|(k, _)| *k == 1000.0)
+        .map(|(_, l)| {
+            format!("; the ridge leaves this κ range at λ = {l:.4} and runs on to κ = ∞ at λ = 1/2")
+        })
+        .unwrap_or_default();
     Ok(Drawn {
-        caption: "η over (κ, λ) with the optimum ridge κ*(λ) and contours (cf. the paper's Fig. 15); the ridge leaves this κ range at λ ≈ 0.49 and runs on to κ = ∞ at λ = 1/2. The largest value of the range, at its corner κ = 1000, λ = 1, is an edge value, not a maximum".into(),
+        caption: format!("η over (κ, λ) with the optimum ridge κ*(λ) and contours (cf. the paper's Fig. 15){leaves}. A largest value on the edge of the range is marked as such, not as a maximum"),
         claims: Vec::new(),
     })
 }
@@ -513,8 +522,13 @@ fn fig_eta_curves(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         height: 420,
     };
     export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
+    let r3 = crate::analysis::ridge(e, Axis::new(0.3, 0.3, 1, false), k_axis.lo, k_axis.hi)?[0];
     Ok(Drawn {
-        caption: "η against κ for λ = 0, 0.1, 0.3, 0.5, 1, interior optima marked (sections of the paper's Fig. 15): at λ = 0.3 the optimum stands only 0.006 above the plateau; at λ = 1/2 and 1 there is none".into(),
+        caption: format!(
+            "η against κ for λ = 0, 0.1, 0.3, 0.5, 1, interior optima marked (sections of the paper's Fig. 15): at λ = 0.3 the optimum stands {:.3} above the plateau 4λ/(1+λ)² ({:.1} % of its height); at λ = 1/2 and 1 there is none",
+            claims::prominence(&r3),
+            100.0 * claims::prominence(&r3) / r3.eta_max
+        ),
         claims: vec![claims::monotone_at_lambda_one(k_axis)],
     })
 }
@@ -531,13 +545,13 @@ fn fig_ridge(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     let mut refs = vec![RefLine {
         vertical: true,
         value: lc,
-        label: format!("λ_{{c}} = {lc:.4}"),
+        label: format!("λ_{{c}} = {lc:.6} (κ ≤ {:e})", ctx.kappa_max),
     }];
-    if let Some(&(k, _)) = ctx.marks.kappa_edges.first() {
+    if let Some(&(k, l)) = ctx.marks.kappa_edges.first() {
         refs.push(RefLine {
             vertical: false,
             value: k,
-            label: format!("κ = {k}"),
+            label: format!("κ = {k}, an assumed end of Fig. 15's axis (reached at λ = {l:.3})"),
         });
     }
     let plot = LinePlot {
