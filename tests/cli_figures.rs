@@ -307,11 +307,10 @@ fn paper_writes_figures_and_a_report_whose_links_resolve() {
     assert_eq!(row("critical-ratio")["verdict"], "contradicted");
     // Each caption names the paper figure it redoes (report.md's figure section).
     let figures = md.split("## Figures").nth(1).unwrap();
-    assert_eq!(
-        figures.matches("paper's").count() >= figs.len(),
-        true,
-        "{figures}"
-    );
+    for section in figures.split("\n### ").skip(1) {
+        assert!(section.contains("the paper's"), "{section}");
+    }
+    assert_eq!(figures.matches("\n### ").count(), figs.len());
     assert!(md.contains("| yes |"), "self-checks");
     roxmltree::Document::parse(&html.replace("<!DOCTYPE html>", ""))
         .expect("the HTML is well-formed");

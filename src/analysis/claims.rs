@@ -307,12 +307,18 @@ pub struct RidgeMarks {
     pub prominence_abs: f64,
     /// lambda where the prominence falls below 1 % of eta_max.
     pub prominence_rel: f64,
+    /// The prominence and eta_max at the paper's lambda* = 0.3.
+    pub prominence_paper: f64,
+    pub eta_max_paper: f64,
     /// lambda where kappa* reaches each of `kappa_edges`.
     pub kappa_edges: Vec<(f64, f64)>,
     /// lambda where eta_rad/eta_frag reaches 0.1 and 1 along the ridge.
     pub radiation_tenth: f64,
     pub radiation_equal: f64,
 }
+
+/// The critical ratio the paper reads off its Fig. 15.
+pub const PAPER_LAMBDA_STAR: f64 = 0.3;
 
 /// Stiffness axis ends assumed for the paper's Fig. 15 (its text gives none).
 pub const FIG15_KAPPA_EDGES: [f64; 3] = [10.0, 100.0, 1000.0];
@@ -337,6 +343,7 @@ pub fn ridge_marks(engine: &dyn Engine, kappa_max: f64) -> Result<RidgeMarks, En
         top,
         tol,
     )?;
+    let at_paper = ridge_at(engine, PAPER_LAMBDA_STAR, kappa_max)?;
     let mut kappa_edges = Vec::new();
     for &k in FIG15_KAPPA_EDGES.iter().filter(|&&k| k < kappa_max) {
         let l = crossing(
@@ -359,6 +366,8 @@ pub fn ridge_marks(engine: &dyn Engine, kappa_max: f64) -> Result<RidgeMarks, En
         lambda_c,
         prominence_abs,
         prominence_rel,
+        prominence_paper: prominence(&at_paper),
+        eta_max_paper: at_paper.eta_max,
         kappa_edges,
         radiation_tenth,
         radiation_equal,
@@ -447,7 +456,7 @@ pub fn critical_ratio(rows: &[RidgeRow], m: &RidgeMarks) -> Claim {
         .map(|(k, l)| format!("kappa* = {k} at lambda = {l:.4}"))
         .collect::<Vec<_>>()
         .join(", ");
-    let paper = 0.3;
+    let paper = PAPER_LAMBDA_STAR;
     let verdict = if !agree {
         Verdict::Contradicted
     } else if (lc - paper).abs() < 0.05 {
@@ -465,8 +474,11 @@ pub fn critical_ratio(rows: &[RidgeRow], m: &RidgeMarks) -> Claim {
         ),
         verdict,
         note: format!(
-            "for large a = kappa(1+lambda), eta = 4 lambda/(1+lambda)^2 + 4(1-2 lambda)/((1+lambda)^2 a) + O(ln(a)^2/a^2): eta approaches its plateau from above, so an interior maximum exists, exactly when lambda < 1/2, and kappa* -> inf as lambda -> 1/2. A plot reads about 0.3 because the optimum's height over the plateau (the prominence) falls below 0.01 at lambda = {:.4} and below 1 % of eta_max at lambda = {:.4}, and because the ridge leaves a bounded kappa axis: {edges}. The paper's text gives no axis range for Fig. 15; the three ends are assumptions",
-            m.prominence_abs, m.prominence_rel
+            "for large a = kappa(1+lambda), eta = 4 lambda/(1+lambda)^2 + 4(1-2 lambda)/((1+lambda)^2 a) + O(ln(a)^2/a^2): eta approaches its plateau from above, so an interior maximum exists, exactly when lambda < 1/2, and kappa* -> inf as lambda -> 1/2. Why a plot suggests about 0.3: the optimum's height over the plateau (its prominence) is only {:.3} at lambda = 0.3 ({:.1} % of eta_max) and falls below 0.01 at lambda = {:.4} and below 1 % of eta_max at lambda = {:.4}, a bump a surface plot hardly shows; and the ridge leaves a bounded kappa axis: {edges}. The paper's text gives no axis range for Fig. 15; these three ends are assumptions",
+            m.prominence_paper,
+            100.0 * m.prominence_paper / m.eta_max_paper,
+            m.prominence_abs,
+            m.prominence_rel
         ),
         values: vec![
             ("lambda_c", lc),

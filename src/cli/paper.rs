@@ -662,8 +662,11 @@ fn fig_prominence(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
     Ok(Drawn {
         caption: format!(
-            "Along the ridge of the paper's Fig. 15: the optimum's height over the stiff plateau (below 0.01 from λ = {:.3}, the reason a plot suggests λ* ≈ 0.3) and the radiated over the fragmentation energy (below 0.1 only for λ < {:.3})",
-            m.prominence_abs, m.radiation_tenth
+            "Along the ridge of the paper's Fig. 15: the optimum's height over the stiff plateau, {:.3} at λ = 0.3 ({:.1} % of η_max) and below 0.01 from λ = {:.3} on, bumps a surface plot hardly shows (how the optimum seems to vanish near the paper's λ* = 0.3); and the radiated over the fragmentation energy at the optimum, below 0.1 only for λ < {:.3}",
+            m.prominence_paper,
+            100.0 * m.prominence_paper / m.eta_max_paper,
+            m.prominence_abs,
+            m.radiation_tenth
         ),
         claims: vec![claims::radiation_small(e, m)?],
     })
