@@ -855,7 +855,7 @@ fn fig_eq16(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     export::write_scene(&ctx.dir.join(file), &line_plot(&plot))?;
     Ok(Drawn {
         caption: format!(
-            "The paper's Eq. 16 (its Sec. 4.1) applied to waves the model generates at λ = 0.13 under the FE load: biased upwards by about {coefficient:.2}/κ, within 10 % of λ only for κ > {:.0}",
+            "Redoes the paper's Eq. 16 (its Sec. 4.1, which has no figure of it) on waves the model generates at λ = 0.13 under the FE load: biased upwards by about {coefficient:.2}/κ, within 10 % of λ only for κ > {:.0}",
             claim.value("kappa_10pc").unwrap_or(f64::NAN)
         ),
         claims: vec![claim],
