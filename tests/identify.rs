@@ -1,4 +1,4 @@
-//! Identification recovers the interface from synthetic measured waves (issue 7).
+//! Identification recovers the interface from synthetic measured waves (docs/model.md §12).
 
 use sweetspot::analysis::identify::{fit, FitOptions, TRIM_LEVEL};
 use sweetspot::analysis::synth::{synth, SynthSpec};
@@ -10,7 +10,7 @@ use sweetspot::sample::Axis;
 /// (step 0.01 T*), 2% noise (relative to the incident peak) on both waves.
 ///
 /// Why this pulse: while loading, f_t = -(2A/(1+lambda)) (1 - e^(-a tau)) with
-/// a = kappa (1+lambda) (MODEL.md §3 with f_i = -A constant), so the reflected wave shows both
+/// a = kappa (1+lambda) (docs/model.md §3 with f_i = -A constant), so the reflected wave shows both
 /// the rate a and the limit 2A/(1+lambda), and kappa and lambda separate. The sharp front
 /// resolves the rise time 1/a >= 1/15 T* with at least 6 samples at kappa = 10; the plateau
 /// lasts a D >= 1.5 rise times at kappa = 0.1, so the limit is approached there too. (With
@@ -55,7 +55,7 @@ fn options() -> FitOptions {
 fn recovers_kappa_and_lambda_within_3_percent_under_2_percent_noise() {
     // Tolerances: kappa within 3%; lambda within 3% where lambda > 0. At lambda = 0 a relative
     // error means nothing; the model depends on lambda only through 1 + lambda (a = kappa
-    // (1+lambda), g = 2 f_i/(1+lambda), MODEL.md §3), so an error d lambda disturbs the waves
+    // (1+lambda), g = 2 f_i/(1+lambda), docs/model.md §3), so an error d lambda disturbs the waves
     // as much at lambda = 0 as at lambda = 0.5, and the absolute demand made at the top of the
     // tested range, 3% of 0.5 = 0.015, is the consistent one there.
     let h = 20.0 / 1999.0;
@@ -134,7 +134,7 @@ fn intervals_are_calibrated_when_only_the_reflected_wave_is_noisy() {
     // covariance assumes: white residuals of variance s^2) the 95% intervals must cover the
     // truth at 4 standard deviations; a wrong curvature or residual variance fails this.
     // (Noise on the incident wave also drives the model; the intervals do not account for it
-    // and come out narrower than the scatter: see the report of issue 7.)
+    // and come out narrower than the scatter.)
     use sweetspot::analysis::synth::SplitMix64;
     let h = 20.0 / 1999.0;
     for (seed, &(kappa, lambda)) in [(0.2, 0.3), (1.0, 0.1), (5.0, 0.4)].iter().enumerate() {

@@ -139,7 +139,7 @@ pub fn energy_balance(engine: &dyn Engine) -> Result<Check, EngineError> {
     })
 }
 
-/// eta at lambda = 0 in closed form: `4 kappa^(-(kappa+1)/(kappa-1))` (docs/model.md §4).
+/// eta at lambda = 0 in closed form: `4 kappa^(-(kappa+1)/(kappa-1))` (docs/model.md §5).
 ///
 /// Derivation: at lambda = 0, a = kappa, eta = f_tmax^2/kappa with
 /// f_tmax = 2 kappa^(-1/(kappa-1)), so eta = 4 kappa^(-(kappa+1)/(kappa-1)) = 4 exp(-g) with,
@@ -870,7 +870,7 @@ pub fn fe_sweet_spot(fe: &FeModel) -> Result<Claim, EngineError> {
     let k_third = fe.third_body_stiffness(true);
     let kappa_third = k_third * per_unit;
     let holds = small.interior;
-    // Large-kappa expansion for a load that rises from zero (docs/model.md §4), energies in
+    // Large-kappa expansion for a load that rises from zero (docs/model.md §5), energies in
     // units of the incident energy E_i = 1/2: while loading f_t = g - g'/a, which lowers the
     // radiated lambda int f_t^2 by (lambda/a) g_p^2/E_i (g_p the peak of g, where loading
     // stops); the interface keeps f_tmax^2/(2 kappa) = (1+lambda) g_p^2/(2a), i.e.

@@ -1,4 +1,4 @@
-//! Synthetic measured waves (issue 7): the model's reflected wave for a known interface, with
+//! Synthetic measured waves (docs/model.md §12): the model's reflected wave for a known interface, with
 //! seeded Gaussian noise on both channels, for tests and demonstrations of `identify`.
 //!
 //! The record is sampled uniformly, `n` samples over `[-pre, duration - pre]` (the pulse
@@ -58,7 +58,7 @@ pub fn synth(spec: &SynthSpec) -> (Record, Record) {
     let n = spec.samples.max(2);
     let h = spec.duration / (n - 1) as f64;
     let t: Vec<f64> = (0..n).map(|k| -spec.pre + k as f64 * h).collect();
-    // The normalised profile (MODEL.md §2), read at the samples; zero before it arrives.
+    // The normalised profile (docs/model.md §2), read at the samples; zero before it arrives.
     let table = spec.pulse.incident(Steps::default());
     let fi: Vec<f64> = t
         .iter()

@@ -37,8 +37,8 @@ pub struct PaperArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
-    /// Largest stiffness of the ridge and critical-ratio searches (10 < K <= 1e8; above 1e8
-    /// the slope test of lambda_c sinks into f64 rounding).
+    /// Largest stiffness of the ridge and critical-ratio searches, in [10, 1e8] (above 1e8 the
+    /// slope test of lambda_c sinks into f64 rounding; docs/model.md §5).
     #[arg(long, default_value_t = 1e6, value_parser = kappa_max, value_name = "K")]
     pub kappa_max: f64,
     /// Print one JSON object on stdout (the claims and the files).
@@ -48,8 +48,8 @@ pub struct PaperArgs {
 
 fn kappa_max(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 10.0 && v <= 1e8 => Ok(v),
-        Ok(_) => Err(format!("'{s}' is outside (10, 1e8]")),
+        Ok(v) if (10.0..=1e8).contains(&v) => Ok(v),
+        Ok(_) => Err(format!("'{s}' is outside [10, 1e8]")),
         Err(_) => Err(format!("'{s}' is not a number")),
     }
 }
