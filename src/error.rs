@@ -42,6 +42,11 @@ impl Error {
             _ => 1,
         }
     }
+
+    /// A write to a closed stdout (`| head`), which ends a command quietly.
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, Error::Output(e) if e.is_broken_pipe())
+    }
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -2,7 +2,11 @@
 
 use clap::Parser;
 
+use sweetspot::errln;
+
 fn main() {
+    // Before any thread starts: SIGINT/SIGTERM remove the temporaries of unfinished outputs.
+    sweetspot::process::install_signal_cleanup();
     sweetspot::engine::gpu::context::quiet_vulkan_layers();
     let cli = match sweetspot::cli::Cli::try_parse() {
         Ok(cli) => cli,
@@ -18,12 +22,16 @@ fn main() {
             }
             // One line: clap's first line names the flag and the value.
             let text = e.render().to_string();
-            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
+            errln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
             std::process::exit(2);
         }
     };
     if let Err(e) = sweetspot::cli::run(cli) {
-        eprintln!("error: {e}");
-        std::process::exit(e.exit_code());
+        if e.is_broken_pipe() {
+            // stdout was closed by the reader (`| head`): a quiet end, as for printed lines.
+            sweetspot::process::exit_clean(0);
+        }
+        errln!("error: {e}");
+        sweetspot::process::exit_clean(e.exit_code());
     }
 }

@@ -34,7 +34,7 @@ impl Record {
     /// blank lines and `#` comments skipped); time divided by `time_scale`, forces by
     /// `force_scale`. The error names the line and the problem.
     pub fn read(path: &Path, time_scale: f64, force_scale: f64) -> Result<Record, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
+        let text = crate::inputs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
         Record::parse(&text, time_scale, force_scale)
     }
 

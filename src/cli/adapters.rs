@@ -42,17 +42,17 @@ pub fn run(args: AdaptersArgs) -> crate::Result<()> {
     context::sort(&mut found);
     let reports: Vec<serde_json::Value> = found.iter().map(report).collect();
     if args.json {
-        println!("{}", json!({ "adapters": reports }));
+        outln!("{}", json!({ "adapters": reports }));
         return Ok(());
     }
     if reports.is_empty() {
-        println!("no adapter found; {}", context::DRIVER_HINT);
+        outln!("no adapter found; {}", context::DRIVER_HINT);
         return Ok(());
     }
     let mib = |v: &serde_json::Value| v.as_u64().unwrap_or(0) as f64 / (1u64 << 20) as f64;
     for (i, r) in reports.iter().enumerate() {
         let l = &r["limits"];
-        println!(
+        outln!(
             "{i}: {} [{} {}] driver {} {}",
             r["name"].as_str().unwrap_or(""),
             r["backend"].as_str().unwrap_or(""),
@@ -60,7 +60,7 @@ pub fn run(args: AdaptersArgs) -> crate::Result<()> {
             r["driver"].as_str().unwrap_or(""),
             r["driver_info"].as_str().unwrap_or(""),
         );
-        println!(
+        outln!(
             "   f64 {}, timestamp queries {}, --backend auto {}",
             yes(&r["shader_f64"]),
             yes(&r["timestamp_query"]),
@@ -70,7 +70,7 @@ pub fn run(args: AdaptersArgs) -> crate::Result<()> {
                 "skips it (software or unknown type; --backend gpu takes it)"
             }
         );
-        println!(
+        outln!(
             "   workgroups/dim {}, invocations/workgroup {}, storage binding {:.0} MiB, buffer {:.0} MiB, texture 2D {}",
             l["max_compute_workgroups_per_dimension"],
             l["max_compute_invocations_per_workgroup"],

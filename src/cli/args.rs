@@ -36,9 +36,10 @@ pub const LAMBDA_MAX: f64 = 100.0;
 /// Warns on stderr when an axis leaves the tested range.
 pub fn warn_range(flag: &str, lo: f64, hi: f64, range: (f64, f64)) {
     if lo < range.0 || hi > range.1 {
-        eprintln!(
+        errln!(
             "warning: {flag} {lo}:{hi} leaves the tested range {}..{}",
-            range.0, range.1
+            range.0,
+            range.1
         );
     }
 }

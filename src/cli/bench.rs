@@ -107,7 +107,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         match engine::select::open_gpu(args.adapter.as_deref()) {
             Ok((g, _)) => gpu = Some(g),
             Err(e) if args.engines == Engines::Gpu => return Err(e.into()),
-            Err(e) => eprintln!("bench: no GPU rows ({e})"),
+            Err(e) => errln!("bench: no GPU rows ({e})"),
         }
     }
     let all: Vec<&dyn Engine> = engines
@@ -196,7 +196,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             || engine::gpu::context::is_real_gpu(g.context().info.device_type)
     });
     if gpu.is_some() && gpu_transient.is_none() {
-        eprintln!("bench: no GPU rows of the time-stepped solver on a software adapter (--engines gpu times them)");
+        errln!("bench: no GPU rows of the time-stepped solver on a software adapter (--engines gpu times them)");
     }
     let all_transient: Vec<&dyn Engine> = engines
         .iter()
@@ -262,11 +262,11 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         }
     }
     if args.json {
-        println!("{}", json!({ "results": results }));
+        outln!("{}", json!({ "results": results }));
     } else {
         for r in &results {
             if let Some(cs) = r["case_steps_per_s"].as_f64() {
-                println!(
+                outln!(
                     "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} case-steps/s   ({})",
                     r["kernel"].as_str().unwrap_or(""),
                     r["measure"].as_str().unwrap_or(""),
@@ -278,7 +278,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
                 );
                 continue;
             }
-            println!(
+            outln!(
                 "{:<12} {:<19} {:<4} n = {:>10}  {:>9.4} s  {:>8.1} M/s   ({})",
                 r["kernel"].as_str().unwrap_or(""),
                 r["measure"].as_str().unwrap_or(""),

@@ -173,72 +173,76 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
     }
     bar.finish();
 
-    if let Some(o) = &args.output {
-        let (long, _) = quantity_label(args.quantity);
-        let series: Vec<Series> = curves
-            .iter()
-            .map(|(s, v, opt)| Series {
-                label: s.label.clone(),
-                points: kappas.iter().zip(v).map(|(&k, &y)| (k, y as f64)).collect(),
-                marker: opt.interior.then_some((opt.kappa, opt.value)),
-            })
-            .collect();
-        let (ylo, yhi) = auto_range(
-            curves
+    // One group: the figure and the data appear together (render::output).
+    output::group(|| {
+        if let Some(o) = &args.output {
+            let (long, _) = quantity_label(args.quantity);
+            let series: Vec<Series> = curves
                 .iter()
-                .flat_map(|(_, v, _)| v.iter().map(|&y| y as f64)),
-            false,
-            Some(0.0),
-        );
-        let plot = LinePlot {
-            title: args
-                .title
-                .clone()
-                .unwrap_or_else(|| super::mapfig::capitalise(long) + " against κ"),
-            x: PlotAxis {
-                label: KAPPA_LABEL.into(),
-                lo: args.kappa.lo,
-                hi: args.kappa.hi,
-                log: args.kappa.log,
-            },
-            y: PlotAxis {
-                label: long.into(),
-                lo: ylo,
-                hi: yhi,
-                log: false,
-            },
-            series,
-            refs: Vec::new(),
-            marker_label: Some("optimum".into()),
-            width: 720,
-            height: 440,
-        };
-        export::write_scene(o, &line_plot(&plot))?;
-    }
-    if let Some(d) = &args.data {
-        use std::io::Write;
-        output::write_atomic(d, |w| {
-            write!(w, "kappa")?;
-            for (s, _, _) in &curves {
-                write!(w, ",{}", s.column)?;
-            }
-            writeln!(w)?;
-            for (i, k) in kappas.iter().enumerate() {
-                write!(w, "{k}")?;
-                for (_, v, _) in &curves {
-                    write!(w, ",{}", v[i])?;
+                .map(|(s, v, opt)| Series {
+                    label: s.label.clone(),
+                    points: kappas.iter().zip(v).map(|(&k, &y)| (k, y as f64)).collect(),
+                    marker: opt.interior.then_some((opt.kappa, opt.value)),
+                })
+                .collect();
+            let (ylo, yhi) = auto_range(
+                curves
+                    .iter()
+                    .flat_map(|(_, v, _)| v.iter().map(|&y| y as f64)),
+                false,
+                Some(0.0),
+            );
+            let plot = LinePlot {
+                title: args
+                    .title
+                    .clone()
+                    .unwrap_or_else(|| super::mapfig::capitalise(long) + " against κ"),
+                x: PlotAxis {
+                    label: KAPPA_LABEL.into(),
+                    lo: args.kappa.lo,
+                    hi: args.kappa.hi,
+                    log: args.kappa.log,
+                },
+                y: PlotAxis {
+                    label: long.into(),
+                    lo: ylo,
+                    hi: yhi,
+                    log: false,
+                },
+                series,
+                refs: Vec::new(),
+                marker_label: Some("optimum".into()),
+                width: 720,
+                height: 440,
+            };
+            export::write_scene(o, &line_plot(&plot))?;
+        }
+        if let Some(d) = &args.data {
+            use std::io::Write;
+            output::write_atomic(d, |w| {
+                write!(w, "kappa")?;
+                for (s, _, _) in &curves {
+                    write!(w, ",{}", s.column)?;
                 }
                 writeln!(w)?;
-            }
-            Ok(())
-        })?;
-    }
+                for (i, k) in kappas.iter().enumerate() {
+                    write!(w, "{k}")?;
+                    for (_, v, _) in &curves {
+                        write!(w, ",{}", v[i])?;
+                    }
+                    writeln!(w)?;
+                }
+                Ok(())
+            })?;
+        }
+        Ok::<_, crate::Error>(())
+    })?;
     if args.json {
         let list: Vec<_> = curves
             .iter()
             .map(|(s, _, opt)| json!({"lambda": s.lambda, "optimum": opt}))
             .collect();
-        println!(
+        outln!(
             "{}",
             json!({
                 "quantity": args.quantity.name(),
@@ -250,14 +254,14 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
             })
         );
     } else {
-        println!(
+        outln!(
             "{:>10} {:>16} {:>14}  interior",
             "lambda",
             "kappa_opt",
             args.quantity.name()
         );
         for (s, _, o) in &curves {
-            println!(
+            outln!(
                 "{:>10.6} {:>16.9e} {:>14.10}  {}",
                 s.lambda,
                 o.kappa,
@@ -270,7 +274,7 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
             );
         }
         for p in [&args.output, &args.data].into_iter().flatten() {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())

@@ -259,7 +259,7 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     }
     let (mut rec, h, resampled) = rec.uniform();
     if resampled {
-        eprintln!(
+        errln!(
             "note: {file}: the time step is not uniform; resampled to {} samples at step {h:.6e} T*",
             rec.len()
         );
@@ -300,52 +300,56 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     }
 
     let window_t = (rec.t[f.compare.0], rec.t[f.compare.1 - 1]);
-    if let Some(p) = &args.waves {
-        output::write_atomic(p, |w| {
-            writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
-            for k in 0..rec.len() {
-                writeln!(
-                    w,
-                    "{:e},{:e},{:e},{:e},{:e},{:e}",
-                    rec.t[k],
-                    rec.fi[k],
-                    f.measured[k],
-                    f.model[k],
-                    f.model[k] - f.measured[k],
-                    l16[k]
-                )?;
-            }
-            Ok(())
-        })?;
-    }
-    if let Some(p) = &args.plot {
-        let units = Units {
-            time_s: (args.time_unit == TimeUnit::Seconds).then_some(ts),
-            force_n: (args.force_unit == ForceUnit::Newton).then_some(fs),
-        };
-        let w = Waves {
-            t: &rec.t,
-            incident: &rec.fi,
-            measured: &f.measured,
-            model: &f.model,
-            window: window_t,
-        };
-        let scene = waves_scene(&w, units, (f.kappa.value, f.lambda.value));
-        export::write_scene(p, &scene)?;
-    }
-    if let Some(p) = &args.landscape {
-        let scene = landscape_scene(
-            &f.brute.grid.kappa,
-            &f.brute.grid.lambda,
-            &f.brute.map.misfit,
-            (f.kappa.value, f.lambda.value),
-            f.residual,
-        );
-        export::write_scene(p, &scene)?;
-    }
+    // One group: the waves, the plot and the landscape appear together (render::output).
+    output::group(|| {
+        if let Some(p) = &args.waves {
+            output::write_atomic(p, |w| {
+                writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
+                for k in 0..rec.len() {
+                    writeln!(
+                        w,
+                        "{:e},{:e},{:e},{:e},{:e},{:e}",
+                        rec.t[k],
+                        rec.fi[k],
+                        f.measured[k],
+                        f.model[k],
+                        f.model[k] - f.measured[k],
+                        l16[k]
+                    )?;
+                }
+                Ok(())
+            })?;
+        }
+        if let Some(p) = &args.plot {
+            let units = Units {
+                time_s: (args.time_unit == TimeUnit::Seconds).then_some(ts),
+                force_n: (args.force_unit == ForceUnit::Newton).then_some(fs),
+            };
+            let w = Waves {
+                t: &rec.t,
+                incident: &rec.fi,
+                measured: &f.measured,
+                model: &f.model,
+                window: window_t,
+            };
+            let scene = waves_scene(&w, units, (f.kappa.value, f.lambda.value));
+            export::write_scene(p, &scene)?;
+        }
+        if let Some(p) = &args.landscape {
+            let scene = landscape_scene(
+                &f.brute.grid.kappa,
+                &f.brute.grid.lambda,
+                &f.brute.map.misfit,
+                (f.kappa.value, f.lambda.value),
+                f.residual,
+            );
+            export::write_scene(p, &scene)?;
+        }
+        Ok::<_, crate::Error>(())
+    })?;
     let out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
     if args.json {
-        println!("{out}");
+        outln!("{out}");
     } else {
         print_table(&out);
     }
@@ -465,11 +469,11 @@ fn print_table(out: &Value) {
     ];
     for &(key, label) in rows {
         if let Some(v) = out.get(key) {
-            println!("{key:<24}{:>34}   {label}", fmt(v));
+            outln!("{key:<24}{:>34}   {label}", fmt(v));
         }
     }
     let b = &out["brute_force"];
-    println!(
+    outln!(
         "brute force: {} cases on {} samples in {:.2} s ({}); refinement {} iterations, {:.3} s",
         b["cases"],
         b["coarse_samples"],

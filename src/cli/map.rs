@@ -187,9 +187,11 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         output::write_json(&meta, &metadata(&args, &batch, &engine.describe(), &stats))?;
         Ok(Some(meta))
     };
-    let (image, data) = rayon::join(write_image, write_data);
-    let render_s = image?;
-    let metadata_path = data?;
+    // One group: the image, the data and its sidecar appear together (render::output).
+    let (render_s, metadata_path) = output::group(|| {
+        let (image, data) = rayon::join(write_image, write_data);
+        Ok::<_, crate::Error>((image?, data?))
+    })?;
     spin.finish();
     let (k_at, l_at) = (
         args.kappa.value(stats.argmax % nk as usize),
@@ -200,7 +202,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         None => "lambda",
     };
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "image": args.output,
@@ -219,7 +221,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             })
         );
     } else {
-        println!(
+        outln!(
             "{} over {nl} x {nk} ({row_name} x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, {row_name} = {l_at:.6}",
             args.quantity.name(),
             stats.min,
@@ -229,7 +231,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             .into_iter()
             .flatten()
         {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())
@@ -363,21 +365,23 @@ fn run_shard(
     let engine = engine::select_with(backend, args.adapter.as_deref(), !args.json)?;
     let batch = Batch::list(list, args.quantity).with_model(model);
     let values = engine.evaluate(&batch)?;
-    output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
     let stats = Stats::of(&values);
     let mut meta = metadata(&args, &batch, &engine.describe(), &stats);
     meta["kind"] = json!(TILE_KIND);
     meta["shard"] = json!([shard.index, shard.count]);
     meta["row_range"] = json!([rows.start, rows.end]);
     let meta_path = output::sibling(&data, "json");
-    output::write_json(&meta_path, &meta)?;
+    output::group(|| {
+        output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
+        output::write_json(&meta_path, &meta)
+    })?;
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({"shard": [shard.index, shard.count], "row_range": [rows.start, rows.end], "data": data, "metadata": meta_path})
         );
     } else {
-        println!(
+        outln!(
             "shard {}/{}: lambda rows {}..{} of {nl}; wrote {} and {}",
             shard.index,
             shard.count,

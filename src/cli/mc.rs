@@ -107,7 +107,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     let t0 = std::time::Instant::now();
     let summary = engine.monte_carlo(&job, blocks.clone())?;
     let secs = t0.elapsed().as_secs_f64();
-    eprintln!(
+    errln!(
         "mc: {} samples in {secs:.3} s ({:.1} M samples/s) on {}",
         summary.n + summary.nonfinite,
         (summary.n + summary.nonfinite) as f64 / secs / 1e6,
@@ -132,12 +132,12 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     if args.shard.is_some() && shard.count > 1 {
         // A part's statistics are not the run's: say so, and report the part.
         if args.json {
-            println!(
+            outln!(
                 "{}",
                 json!({"shard": [shard.index, shard.count], "samples": summary.n + summary.nonfinite, "output": args.output})
             );
         } else {
-            println!(
+            outln!(
                 "shard {}/{}: {} samples; merge the parts with `sweetspot merge`",
                 shard.index,
                 shard.count,
@@ -176,10 +176,10 @@ pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
 
 pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBuf>) {
     if as_json {
-        println!("{}", result_json(meta, s));
+        outln!("{}", result_json(meta, s));
         return;
     }
-    println!(
+    outln!(
         "{} samples at WOB = {} N, seed {} ({} uncertain: {})",
         meta.n,
         meta.wob,
@@ -188,25 +188,40 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
         meta.keys.join(", ")
     );
     if s.nonfinite > 0 {
-        println!(
+        outln!(
             "{} samples gave non-finite outputs and are left out",
             s.nonfinite
         );
     }
-    println!(
+    outln!(
         "{:<8}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}",
-        "", "mean", "std", "p5", "p10", "p50", "p90", "p95"
+        "",
+        "mean",
+        "std",
+        "p5",
+        "p10",
+        "p50",
+        "p90",
+        "p95"
     );
     let units = ["", "", "", " J", " m/h"];
     for (q, name) in MC_QUANTITIES.iter().enumerate() {
         let st = s.stats(q);
-        println!(
+        outln!(
             "{:<8}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{}",
-            name, st.mean, st.std, st.p5, st.p10, st.p50, st.p90, st.p95, units[q]
+            name,
+            st.mean,
+            st.std,
+            st.p5,
+            st.p10,
+            st.p50,
+            st.p90,
+            st.p95,
+            units[q]
         );
     }
     if let Some(p) = written {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
 }
 

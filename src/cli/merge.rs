@@ -38,8 +38,8 @@ fn bad(path: &Path, reason: impl Into<String>) -> InputError {
 }
 
 fn read_json(path: &Path) -> Result<Json, InputError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| bad(path, format!("cannot be read ({e})")))?;
+    let text = crate::inputs::read_to_string(path)
+        .map_err(|e| bad(path, format!("cannot be read ({e})")))?;
     serde_json::from_str(&text).map_err(|e| bad(path, format!("is not JSON ({e})")))
 }
 
@@ -177,7 +177,7 @@ fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Resu
         if rows.0 != values.len() as u64 / nk.max(1) {
             return Err(bad(p, "its rows do not follow the previous tile's").into());
         }
-        let file = std::fs::File::open(p).map_err(|e| bad(p, format!("cannot be read ({e})")))?;
+        let file = crate::inputs::open(p).map_err(|e| bad(p, format!("cannot be read ({e})")))?;
         let npy = npyz::NpyFile::new(std::io::BufReader::new(file))
             .map_err(|e| bad(p, format!("is not an npy file ({e})")))?;
         if npy.shape() != [rows.1 - rows.0, nk] {
@@ -213,24 +213,28 @@ fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Resu
     }
     meta["min"] = json!(stats.min);
     meta["max"] = json!(stats.max);
-    if let Some(o) = &args.output {
-        let lut = args.colormap.lut();
-        let px = render::heatmap(
-            &values,
-            nk as usize,
-            nl as usize,
-            &lut,
-            ColorScale::fit(&values, false),
-        );
-        output::write_png(o, &px, nk as u32, nl as u32)?;
-    }
-    let mut meta_path = None;
-    if let Some(d) = &args.data {
-        output::write_npy(d, &values, &[nl, nk])?;
-        let m = output::sibling(d, "json");
-        output::write_json(&m, &meta)?;
-        meta_path = Some(m);
-    }
+    // One group: image, data and sidecar appear together (render::output).
+    let meta_path = output::group(|| {
+        if let Some(o) = &args.output {
+            let lut = args.colormap.lut();
+            let px = render::heatmap(
+                &values,
+                nk as usize,
+                nl as usize,
+                &lut,
+                ColorScale::fit(&values, false),
+            );
+            output::write_png(o, &px, nk as u32, nl as u32)?;
+        }
+        let mut meta_path = None;
+        if let Some(d) = &args.data {
+            output::write_npy(d, &values, &[nl, nk])?;
+            let m = output::sibling(d, "json");
+            output::write_json(&m, &meta)?;
+            meta_path = Some(m);
+        }
+        Ok::<_, crate::Error>(meta_path)
+    })?;
     let axis = |k: &str| -> crate::sample::Axis {
         let a = &head[k];
         crate::sample::Axis::new(
@@ -246,14 +250,14 @@ fn merge_tiles(args: &MergeArgs, mut parts: Vec<(PathBuf, Json)>) -> crate::Resu
         la.value(stats.argmax / nk as usize),
     );
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({"image": args.output, "data": args.data, "metadata": meta_path, "shape": [nl, nk], "quantity": head["quantity"], "min": stats.min, "max": stats.max, "argmax": {"kappa": k_at, "lambda": l_at}, "tiles": parts.len()})
         );
     } else {
-        println!("merged {} tiles into {nl} x {nk}: min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}", parts.len(), stats.min, stats.max);
+        outln!("merged {} tiles into {nl} x {nk}: min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}", parts.len(), stats.min, stats.max);
         for p in [&args.output, &args.data, &meta_path].into_iter().flatten() {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())

@@ -155,7 +155,18 @@ fn map(
 }
 
 pub fn run(args: PaperArgs) -> crate::Result<()> {
+    let created = !args.output.exists();
     prepare_dir(&args.output)?;
+    // One group: the figures and the reports appear together, the report last
+    // (render::output); a folder this run created is removed again on an error.
+    let r = output::group(|| write_all(&args));
+    if r.is_err() && created {
+        let _ = std::fs::remove_dir(&args.output);
+    }
+    r
+}
+
+fn write_all(args: &PaperArgs) -> crate::Result<()> {
     let dir = args.output.as_path();
     let engine = engine::select(args.backend, true)?;
     let e = engine.as_ref();
@@ -456,7 +467,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
 
     let all = claims.iter().all(|(c, _)| c.holds);
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "folder": dir,
@@ -472,7 +483,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         );
     } else {
         for (c, _) in &claims {
-            println!(
+            outln!(
                 "{:<5} {}: {}",
                 if c.holds { "holds" } else { "FAILS" },
                 c.id,
@@ -480,9 +491,9 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
             );
         }
         for m in &missing {
-            println!("not drawn: {m}");
+            outln!("not drawn: {m}");
         }
-        println!(
+        outln!(
             "wrote {} figures, report.md and report.html to {}",
             figs.len(),
             dir.display()
@@ -518,7 +529,7 @@ fn profile_panels(
             let batch = p.batch(kappa, lambda, Quantity::Eta);
             match e.evaluate(&batch) {
                 Err(crate::engine::EngineError::Unsupported(why)) => {
-                    eprintln!("paper: {why}; profile {} on the CPU engine", p.name);
+                    errln!("paper: {why}; profile {} on the CPU engine", p.name);
                     CpuEngine.evaluate(&batch)
                 }
                 r => r,

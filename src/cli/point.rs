@@ -249,7 +249,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             .extend(si.as_object().expect("object").clone());
     }
     if args.json {
-        println!("{out}");
+        outln!("{out}");
     } else {
         print_table(&out);
     }
@@ -287,16 +287,16 @@ fn print_table(out: &serde_json::Value) {
             .filter_map(|v| v.as_f64())
             .map(|v| format!("{v:.6}"))
             .collect();
-        println!(
+        outln!(
             "{:<22}{:>22}   eta of each round trip:",
             "passes",
             list.len()
         );
-        println!("    {}", list.join(" "));
+        outln!("    {}", list.join(" "));
     }
     for &(key, label) in rows {
         if let Some(v) = out.get(key).and_then(|v| v.as_f64()) {
-            println!("{key:<22}{:>22}   {label}", format_number(v));
+            outln!("{key:<22}{:>22}   {label}", format_number(v));
         }
     }
 }

@@ -81,17 +81,19 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         .uses_closed_form()
         .then(|| lambda_critical(args.kappa_max, LAMBDA_TOL));
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe() })
         );
     } else {
-        println!(
+        outln!(
             "{:>10} {:>16} {:>14}  interior",
-            "lambda", "kappa_opt", "eta_max"
+            "lambda",
+            "kappa_opt",
+            "eta_max"
         );
         for r in &rows {
-            println!(
+            outln!(
                 "{:>10.6} {:>16.9e} {:>14.10}  {}",
                 r.lambda,
                 r.kappa_opt,
@@ -104,11 +106,11 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
             );
         }
         match lc {
-            Some(lc) => println!(
+            Some(lc) => outln!(
                 "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
                 args.kappa_max
             ),
-            None => println!("model: {}", model.describe()),
+            None => outln!("model: {}", model.describe()),
         }
     }
     Ok(())

@@ -63,15 +63,13 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
         .collect();
     drop(rows);
     let (mean, var, idx) = sobol_indices(&fa, &fb, &fab, args.bootstrap, args.seed);
-    eprintln!(
+    errln!(
         "sobol: {} model evaluations in {:.3} s",
         n * (d + 2),
         t0.elapsed().as_secs_f64()
     );
     if var == 0.0 {
-        eprintln!(
-            "warning: eta does not vary over the inputs at this WOB; the indices are undefined"
-        );
+        errln!("warning: eta does not vary over the inputs at this WOB; the indices are undefined");
     }
     let keys = space.uncertain_keys();
     if let Some(o) = &args.output {
@@ -83,18 +81,23 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
             .zip(&idx)
             .map(|(k, i)| json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci}))
             .collect();
-        println!(
+        outln!(
             "{}",
             json!({"quantity": "eta", "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "inputs": inputs})
         );
     } else {
-        println!("Sobol indices of eta at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", args.n, d + 2, args.bootstrap);
-        println!(
+        outln!("Sobol indices of eta at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", args.n, d + 2, args.bootstrap);
+        outln!(
             "{:<4}{:<36}{:>10}{:>22}{:>10}{:>22}",
-            "bar", "input", "first", "", "total", ""
+            "bar",
+            "input",
+            "first",
+            "",
+            "total",
+            ""
         );
         for (j, (k, i)) in keys.iter().zip(&idx).enumerate() {
-            println!(
+            outln!(
                 "{:<4}{:<36}{:>10.4}   [{:>8.4}, {:>8.4}]{:>10.4}   [{:>8.4}, {:>8.4}]",
                 j + 1,
                 k,
@@ -107,7 +110,7 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
             );
         }
         if let Some(o) = &args.output {
-            println!(
+            outln!(
                 "wrote {} (bars: first order and total per input, 95% intervals as whiskers)",
                 o.display()
             );

@@ -100,7 +100,7 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
     })?;
     let sigma = args.noise * clean.incident_peak();
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "output": args.output,
@@ -116,7 +116,7 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
             })
         );
     } else {
-        println!(
+        outln!(
             "wrote {} ({} samples, step {:.6} T*, noise sigma {:.3e} F*)",
             args.output.display(),
             s.samples,

@@ -71,7 +71,7 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     let rows: Vec<WobPoint> = wobs.iter().map(|&w| space.point(&space.base, w)).collect();
     let spot = maximise(|w| space.point(&space.base, w), axis.lo, axis.hi);
     if !spot.interior {
-        eprintln!(
+        errln!(
             "warning: ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
             spot.point.wob
         );
@@ -81,7 +81,7 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         None => None,
         Some(n) => {
             if space.uncertain.is_empty() {
-                eprintln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
+                errln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
             }
             check_host_memory(
                 &format!("--mc {n} over {} WOB points", wobs.len()),
@@ -138,21 +138,33 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
                 "sweet_spot_wob": {"mean": mean, "p10": s[0], "p50": s[1], "p90": s[2]},
             });
         }
-        println!("{out}");
+        outln!("{out}");
         return Ok(());
     }
-    println!(
+    outln!(
         "{:>12}{:>14}{:>12}{:>10}{:>10}{:>12}{:>11}",
-        "wob (N)", "K (N/m)", "kappa", "lambda", "eta", "energy (J)", "rop (m/h)"
+        "wob (N)",
+        "K (N/m)",
+        "kappa",
+        "lambda",
+        "eta",
+        "energy (J)",
+        "rop (m/h)"
     );
     for p in &rows {
-        println!(
+        outln!(
             "{:>12.1}{:>14.4e}{:>12.5}{:>10.5}{:>10.5}{:>12.3}{:>11.4}",
-            p.wob, p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop
+            p.wob,
+            p.stiffness,
+            p.kappa,
+            p.lambda,
+            p.eta,
+            p.energy,
+            p.rop
         );
     }
     let s = &spot.point;
-    println!(
+    outln!(
         "sweet spot: wob = {:.1} N, rop = {:.4} m/h, eta = {:.6}, kappa = {:.6}{}",
         s.wob,
         s.rop,
@@ -166,13 +178,15 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     );
     if let Some((n, _, spots)) = &mc {
         let q = bands(spots);
-        println!(
+        outln!(
             "sweet-spot wob over {n} samples: P10 {:.1} N, P50 {:.1} N, P90 {:.1} N",
-            q[0], q[1], q[2]
+            q[0],
+            q[1],
+            q[2]
         );
     }
     if let Some(o) = &args.output {
-        println!(
+        outln!(
             "wrote {} (ROP against WOB, sweet spot marked{})",
             o.display(),
             if mc.is_some() {

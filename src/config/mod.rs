@@ -145,7 +145,7 @@ fn get<'t>(table: &'t Table, name: &str) -> Option<&'t (Spanned<String>, Node)> 
 impl Config {
     /// Reads and parses a configuration file; `flag` names the option that gave the path.
     pub fn load(flag: &str, path: &Path) -> Result<Config, InputError> {
-        let text = std::fs::read_to_string(path)
+        let text = crate::inputs::read_to_string(path)
             .map_err(|e| InputError::new(flag, path.display(), format!("cannot be read ({e})")))?;
         Config::parse(&path.display().to_string(), &text)
     }

@@ -112,12 +112,12 @@ pub fn select_for(
 ) -> Result<Box<dyn Engine>, EngineError> {
     let say = |engine: &dyn Engine, why: &str| {
         if verbose {
-            eprintln!("engine: {} ({why})", engine.describe());
+            errln!("engine: {} ({why})", engine.describe());
         }
     };
     if backend == Backend::Cpu {
         if adapter.is_some() && verbose {
-            eprintln!("warning: --adapter is ignored with --backend cpu");
+            errln!("warning: --adapter is ignored with --backend cpu");
         }
         let e = CpuEngine;
         say(&e, "--backend cpu");
@@ -186,7 +186,7 @@ pub const SMALL_JOB_CASES_PER_THREAD: u64 = 2_500_000;
 pub fn cpu_only_work(backend: Backend, what: &str, verbose: bool) -> Backend {
     if backend == Backend::Auto {
         if verbose {
-            eprintln!("{what} has no GPU kernel yet; --backend auto takes the CPU engine");
+            errln!("{what} has no GPU kernel yet; --backend auto takes the CPU engine");
         }
         return Backend::Cpu;
     }

@@ -536,7 +536,7 @@ fn check_parameter(name: &str, v: f64) -> Result<(), String> {
 /// Reads a `t,f` CSV (header required, columns in any order, extra columns ignored),
 /// time divided by `time_scale` and shifted to start at 0. Errors name the line.
 pub fn read_wave(path: &Path, time_scale: f64) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
+    let text = crate::inputs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
     let mut lines = text
         .lines()
         .enumerate()

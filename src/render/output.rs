@@ -1,5 +1,16 @@
 //! Writers that never leave a half-written file: each writes to a temporary file beside the
-//! target and renames it into place.
+//! target (named `.sweetspot-*.tmp`) and renames it into place.
+//!
+//! Groups. The files one command writes together (an .npy and its .json sidecar, a map's
+//! image and data, the paper's folder, identify's plots) are staged inside [`group`]: every
+//! file goes to its temporary first, and only when the command has written all of them are
+//! they renamed, in the order they were written but JSON sidecars after the rest; the last
+//! one (the sidecar, or the report: the group's marker) is renamed last and its old copy removed before the first
+//! rename. So a reader that takes the marker as proof sees either the whole new group or no
+//! group: the marker is never newer or older than the files it describes. On an error
+//! nothing is renamed and the temporaries are removed; on SIGINT/SIGTERM/SIGHUP the
+//! temporaries are removed (crate::process); after kill -9 only `.sweetspot-*.tmp` files
+//! can remain. A target that is one of the command's inputs is refused.
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -15,6 +26,9 @@ pub enum OutputError {
         path: String,
         reason: String,
     },
+    /// An output that would overwrite one of the command's inputs (exit code 2).
+    #[error("{path}: is one of this command's inputs ({input}); give another output path")]
+    OverInput { path: String, input: String },
     #[error("writing {path}: {source}")]
     Io {
         path: String,
@@ -24,7 +38,15 @@ pub enum OutputError {
 
 impl OutputError {
     pub fn is_input(&self) -> bool {
-        matches!(self, OutputError::BadPath { .. })
+        matches!(
+            self,
+            OutputError::BadPath { .. } | OutputError::OverInput { .. }
+        )
+    }
+
+    /// Whether this is a write to a closed pipe (stdout gone: a quiet end, not an error).
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, OutputError::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe)
     }
 }
 
@@ -43,17 +65,42 @@ pub fn check_output(flag: &str, path: &Path, exts: &[&str]) -> Result<(), Output
     if path.is_dir() {
         return Err(bad("is a folder, not a file".into()));
     }
+    if let Some(input) = crate::inputs::input_at(path) {
+        return Err(bad(format!(
+            "is one of this command's inputs ({}); give another output path",
+            input.display()
+        )));
+    }
     let dir = parent_dir(path);
     if !dir.is_dir() {
         return Err(bad(format!("the folder {} does not exist", dir.display())));
     }
-    tempfile::NamedTempFile::new_in(&dir).map_err(|e| {
+    writable_dir(&dir).map_err(|e| {
         bad(format!(
             "the folder {} cannot be written to ({e})",
             dir.display()
         ))
     })?;
     Ok(())
+}
+
+/// Whether files can be created in `dir`, asked without creating one.
+fn writable_dir(dir: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let c = std::ffi::CString::new(dir.as_os_str().as_bytes())
+            .map_err(|_| std::io::Error::other("the path holds a NUL byte"))?;
+        // SAFETY: access() reads a NUL-terminated path and touches nothing else.
+        if unsafe { libc::access(c.as_ptr(), libc::W_OK | libc::X_OK) } != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok(())
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        tempfile::NamedTempFile::new_in(dir).map(drop)
+    }
 }
 
 /// A temporary file in the folder of `path`, created with the mode an ordinary file gets
@@ -76,7 +123,92 @@ fn parent_dir(path: &Path) -> PathBuf {
     }
 }
 
-/// Writes through `fill` into a temporary file beside `path`, then renames it into place.
+/// A temporary written in full and its target, waiting for the group's commit.
+struct Staged {
+    tmp: tempfile::TempPath,
+    target: PathBuf,
+}
+
+/// Removes staged temporaries (dropping a TempPath deletes its file).
+fn discard(staged: Vec<Staged>) {
+    for s in staged {
+        crate::process::forget_temp(&s.tmp);
+    }
+}
+
+/// The group being staged (None: each file is renamed into place when written).
+static GROUP: std::sync::Mutex<Option<Vec<Staged>>> = std::sync::Mutex::new(None);
+
+fn group_slot() -> std::sync::MutexGuard<'static, Option<Vec<Staged>>> {
+    GROUP.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Runs `write` (a command's writes) as one group (see the module's doc): nothing appears
+/// unless `write` succeeds, then every file appears, the last one written last. Nested
+/// groups join the outer one.
+pub fn group<T, E: From<OutputError>>(write: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
+    {
+        let mut slot = group_slot();
+        if slot.is_some() {
+            drop(slot);
+            return write();
+        }
+        *slot = Some(Vec::new());
+    }
+    // Clears the slot (and removes the staged temporaries) on an error or a panic.
+    struct Reset;
+    impl Drop for Reset {
+        fn drop(&mut self) {
+            let staged = group_slot().take();
+            discard(staged.unwrap_or_default());
+        }
+    }
+    let reset = Reset;
+    let value = write()?;
+    let staged = group_slot().take().unwrap_or_default();
+    drop(reset);
+    commit(staged)?;
+    Ok(value)
+}
+
+/// Renames staged files into place in order, the marker (last) last, with signals held off.
+fn commit(mut staged: Vec<Staged>) -> Result<(), OutputError> {
+    // JSON sidecars last (stable: the rest keep their write order).
+    staged.sort_by_key(|s| {
+        s.target
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    });
+    crate::process::with_temps_held(|temps| {
+        if staged.len() > 1 {
+            if let Some(last) = staged.last() {
+                // The old marker goes first: a stop part-way then leaves no marker at all.
+                let _ = std::fs::remove_file(&last.target);
+            }
+        }
+        let mut rest = staged.into_iter();
+        for Staged { tmp, target } in rest.by_ref() {
+            let path = tmp.to_path_buf();
+            let r = tmp.persist(&target);
+            temps.retain(|p| p != &path);
+            if let Err(e) = r {
+                let _ = std::fs::remove_file(&path);
+                for s in rest {
+                    temps.retain(|p| p != &*s.tmp);
+                }
+                return Err(OutputError::Io {
+                    path: target.display().to_string(),
+                    source: e.error,
+                });
+            }
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// Writes through `fill` into a temporary file beside `path`, then renames it into place
+/// (inside a [`group`]: when the group commits).
 pub fn write_atomic(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
@@ -85,14 +217,40 @@ pub fn write_atomic(
         path: path.display().to_string(),
         source,
     };
-    let mut tmp = temp_beside(path).map_err(io)?;
-    {
-        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
-        fill(&mut w).map_err(io)?;
-        w.flush().map_err(io)?;
+    if let Some(input) = crate::inputs::input_at(path) {
+        return Err(OutputError::OverInput {
+            path: path.display().to_string(),
+            input: input.display().to_string(),
+        });
     }
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+    let mut tmp = temp_beside(path).map_err(io)?;
+    crate::process::register_temp(tmp.path());
+    let staged = Staged {
+        target: path.to_path_buf(),
+        tmp: {
+            let filled = {
+                let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
+                fill(&mut w).and_then(|()| w.flush())
+            };
+            let tmp = tmp.into_temp_path();
+            if let Err(e) = filled {
+                crate::process::forget_temp(&tmp);
+                return Err(io(e));
+            }
+            tmp
+        },
+    };
+    let mut slot = group_slot();
+    match slot.as_mut() {
+        Some(list) => {
+            list.push(staged);
+            Ok(())
+        }
+        None => {
+            drop(slot);
+            commit(vec![staged])
+        }
+    }
 }
 
 /// RGBA8 pixels as PNG. Maps are opaque, so the alpha channel is dropped (RGB8), and rows are
