@@ -22,7 +22,8 @@ fn main() {
             }
             // One line: clap's first line names the flag and the value.
             let text = e.render().to_string();
-            errln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
+            let line = text.lines().next().unwrap_or("error: bad arguments");
+            errln!("{}", cut_quoted(line));
             std::process::exit(2);
         }
     };
@@ -34,4 +35,19 @@ fn main() {
         errln!("error: {e}");
         sweetspot::process::exit_clean(e.exit_code());
     }
+}
+
+/// clap's line with every quoted value cut to 60 characters (a pasted file is not echoed).
+fn cut_quoted(line: &str) -> String {
+    line.split('\'')
+        .enumerate()
+        .map(|(i, part)| {
+            if i % 2 == 1 {
+                sweetspot::error::short(part)
+            } else {
+                part.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("'")
 }

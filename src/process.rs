@@ -18,11 +18,6 @@ fn temps() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     TEMPS.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Notes a temporary file, removed if the process is stopped before it is renamed.
-pub fn register_temp(path: &Path) {
-    temps().push(path.to_path_buf());
-}
-
 /// Forgets a temporary (renamed into place or removed).
 pub fn forget_temp(path: &Path) {
     temps().retain(|p| p != path);

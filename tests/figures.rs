@@ -702,6 +702,7 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
                 first_ci: [0.1 * j as f64 - 0.03, 0.1 * j as f64 + 0.03],
                 total: 0.12 * j as f64,
                 total_ci: [0.12 * j as f64 - 0.02, 0.12 * j as f64 + 0.04],
+                first_above_total: false,
             })
             .collect::<Vec<_>>()
     };

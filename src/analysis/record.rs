@@ -167,6 +167,60 @@ impl Record {
     pub fn incident_peak(&self) -> f64 {
         self.fi.iter().fold(0.0, |m, v| m.max(v.abs()))
     }
+
+    /// What in the record the model cannot represent (errors) or points to a mistake in the
+    /// data (warnings), checked before a fit: see [`RecordCheck`].
+    pub fn check_amplitudes(&self) -> RecordCheck {
+        let peak_of = |f: &[f64]| {
+            f.iter().copied().fold((0.0f64, 0.0f64), |(m, s), v| {
+                if v.abs() > m {
+                    (v.abs(), v)
+                } else {
+                    (m, s)
+                }
+            })
+        };
+        let (pi, si) = peak_of(&self.fi);
+        let (pr, _) = peak_of(&self.fr);
+        let mut c = RecordCheck::default();
+        if pi == 0.0 {
+            c.errors
+                .push("the incident wave f_i is zero throughout".into());
+        } else if !(AMPLITUDE.0..=AMPLITUDE.1).contains(&pi) {
+            c.errors.push(format!(
+                "the incident peak is {} F*, outside {:e}..{:e} F* where the fit holds (squared residuals in f32 and f64): give the force scale (--force-unit N --force-scale NEWTONS)",
+                crate::error::num(pi),
+                AMPLITUDE.0,
+                AMPLITUDE.1
+            ));
+        }
+        if si > 0.0 {
+            c.warnings.push(format!(
+                "the incident peak is positive (+{} F*): compression is negative here, so the sign looks flipped (the fit expects f_i < 0 in compression)",
+                crate::error::num(pi)
+            ));
+        }
+        if pi > 0.0 && pr > 1.05 * pi {
+            c.warnings.push(format!(
+                "the reflected peak {} exceeds the incident peak {}: no passive interface reflects more than it receives (channels swapped, or different gains?)",
+                crate::error::num(pr),
+                crate::error::num(pi)
+            ));
+        }
+        c
+    }
+}
+
+/// Incident peaks (units of F*) within which a fit is computed.
+pub const AMPLITUDE: (f64, f64) = (1e-12, 1e12);
+
+/// The outcome of [`Record::check`].
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct RecordCheck {
+    /// The fit cannot represent the record.
+    pub errors: Vec<String>,
+    /// The record can be fitted but looks wrong.
+    pub warnings: Vec<String>,
 }
 
 /// Linear interpolation of `(t, f)` at `x` (`t` increasing), constant beyond the ends.
@@ -294,5 +348,27 @@ mod tests {
         assert_eq!(interp_uniform(&g, 0.5, 0.25), 2.0);
         assert_eq!(interp_uniform(&g, 0.5, 0.75), 2.5);
         assert_eq!(interp_uniform(&g, 0.5, 5.0), 2.0);
+    }
+
+    #[test]
+    fn checks_flag_flipped_swapped_and_unrepresentable_records() {
+        let wave = |a: f64, b: f64| Record {
+            t: (0..50).map(|k| k as f64 * 0.1).collect(),
+            fi: (0..50).map(|k| -a * (-(k as f64) * 0.1).exp()).collect(),
+            fr: (0..50).map(|k| b * (-(k as f64) * 0.1).exp()).collect(),
+        };
+        // An incident compression of -1 F* with a smaller reflection: nothing to say.
+        assert_eq!(wave(1.0, 0.5).check_amplitudes(), RecordCheck::default());
+        // Sign flipped (tension-positive convention).
+        let c = wave(-1.0, 0.5).check_amplitudes();
+        assert!(c.errors.is_empty() && c.warnings.len() == 1, "{c:?}");
+        assert!(c.warnings[0].contains("flipped"));
+        // Reflected larger than incident.
+        let c = wave(1.0, 3.0).check_amplitudes();
+        assert!(c.warnings.iter().any(|w| w.contains("exceeds")), "{c:?}");
+        // Amplitudes the fit cannot hold, and a zero incident wave.
+        for a in [1e15, 1e-15, 0.0] {
+            assert_eq!(wave(a, 0.0).check_amplitudes().errors.len(), 1, "{a}");
+        }
     }
 }

@@ -21,6 +21,26 @@ pub struct SobolIndex {
     pub first_ci: [f64; 2],
     pub total: f64,
     pub total_ci: [f64; 2],
+    /// The first-order index above the total one beyond both intervals (S_j <= ST_j holds
+    /// for the true indices, so this says the sample is too small or the output too noisy).
+    pub first_above_total: bool,
+}
+
+/// Why indices are undefined for outputs of this mean and variance, if they are: a variance
+/// within rounding of the mean (spread below 1e-12 of it, or zero) leaves V_j/V as noise
+/// over noise.
+pub fn undefined_reason(mean: f64, variance: f64) -> Option<String> {
+    let spread = variance.max(0.0).sqrt();
+    if !variance.is_finite() {
+        return Some(format!("the output's variance is not finite ({variance})"));
+    }
+    if spread <= 1e-12 * mean.abs() || variance == 0.0 {
+        return Some(format!(
+            "the output does not vary over the inputs (standard deviation {:e}, mean {:e})",
+            spread, mean
+        ));
+    }
+    None
 }
 
 /// Mean and variance (n - 1) of the outputs over A and B together.
@@ -84,11 +104,14 @@ pub fn sobol_indices(
                 .unzip();
             bs.sort_by(f64::total_cmp);
             bt.sort_by(f64::total_cmp);
+            let first_ci = [quantile_sorted(&bs, 0.025), quantile_sorted(&bs, 0.975)];
+            let total_ci = [quantile_sorted(&bt, 0.025), quantile_sorted(&bt, 0.975)];
             SobolIndex {
                 first,
-                first_ci: [quantile_sorted(&bs, 0.025), quantile_sorted(&bs, 0.975)],
+                first_ci,
                 total,
-                total_ci: [quantile_sorted(&bt, 0.025), quantile_sorted(&bt, 0.975)],
+                total_ci,
+                first_above_total: first_ci[0] > total_ci[1],
             }
         })
         .collect();
@@ -170,5 +193,22 @@ mod tests {
             close(idx[j].total, idx[j].total_ci, want);
         }
         assert_eq!(idx[2].total, 0.0);
+    }
+
+    #[test]
+    fn a_constant_output_has_undefined_indices() {
+        // f does not depend on its inputs: V = 0, and rounding-level spreads are no better.
+        let (fa, fb, fab) = saltelli(200, 2, |_| 0.7);
+        let (mean, v, _) = sobol_indices(&fa, &fb, &fab, 10, 1);
+        assert!(undefined_reason(mean, v).is_some());
+        let (fa, fb, fab) = saltelli(200, 2, |x| 0.7 + 1e-15 * x[0]);
+        let (mean, v, _) = sobol_indices(&fa, &fb, &fab, 10, 1);
+        assert!(undefined_reason(mean, v).is_some(), "{v}");
+        // A real spread is defined.
+        let (fa, fb, fab) = saltelli(200, 2, |x| 0.7 + 1e-3 * x[0]);
+        let (mean, v, idx) = sobol_indices(&fa, &fb, &fab, 10, 1);
+        assert!(undefined_reason(mean, v).is_none());
+        // f = x0 only: S_0 = ST_0 = 1 exactly in the estimator's limit; not flagged.
+        assert!(!idx[0].first_above_total);
     }
 }

@@ -38,6 +38,7 @@ fn report(a: &wgpu::Adapter) -> serde_json::Value {
 }
 
 pub fn run(args: AdaptersArgs) -> crate::Result<()> {
+    context::check_backend_env()?;
     let mut found = context::adapters(true);
     context::sort(&mut found);
     let reports: Vec<serde_json::Value> = found.iter().map(report).collect();

@@ -1,6 +1,7 @@
 //! Value parsers shared by the subcommands: each error names what is wrong with the value;
 //! clap adds the flag.
 
+use crate::error::num;
 use crate::sample::axis::{check_value, parse_value, Axis, Domain};
 
 fn reason(e: crate::InputError) -> String {
@@ -37,9 +38,11 @@ pub const LAMBDA_MAX: f64 = 100.0;
 pub fn warn_range(flag: &str, lo: f64, hi: f64, range: (f64, f64)) {
     if lo < range.0 || hi > range.1 {
         errln!(
-            "warning: {flag} {lo}:{hi} leaves the tested range {}..{}",
-            range.0,
-            range.1
+            "warning: {flag} {}:{} leaves the tested range {}..{}",
+            num(lo),
+            num(hi),
+            num(range.0),
+            num(range.1)
         );
     }
 }
@@ -51,17 +54,7 @@ pub fn check(flag: &str, v: f64, domain: Domain) -> Result<f64, crate::InputErro
 
 /// A sample count: a whole number >= 1 (`1000000` or `1e6`), at most 1e12.
 pub fn count(s: &str) -> Result<u64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| "is not a number".to_string())?;
-    if !v.is_finite() || v < 1.0 || v.fract() != 0.0 {
-        return Err("must be a whole number of at least 1".into());
-    }
-    if v > 1e12 {
-        return Err("must be at most 1e12".into());
-    }
-    Ok(v as u64)
+    crate::sample::axis::parse_count(s)
 }
 
 /// `I/N`: shard I (1-based) of N.

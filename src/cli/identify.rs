@@ -266,6 +266,22 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     }
     let t_start = rec.t[0];
     rec.t.iter_mut().for_each(|t| *t -= t_start);
+    let checked = rec.check_amplitudes();
+    if let Some(e) = checked.errors.first() {
+        return Err(InputError::new("input", &file, e.clone()).into());
+    }
+    for w in &checked.warnings {
+        errln!("warning: {file}: {w}");
+    }
+    // The brute force holds one misfit (and its case) per grid point.
+    let grid = (args.kappa.n as u64).saturating_mul(args.lambda.n as u64);
+    crate::engine::check_host_memory(
+        &format!(
+            "--kappa x --lambda brute-force grid of {} x {} cases",
+            args.kappa.n, args.lambda.n
+        ),
+        grid.saturating_mul(32),
+    )?;
     let opts = FitOptions {
         kappa: args.kappa,
         lambda: args.lambda,
@@ -347,13 +363,41 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         }
         Ok::<_, crate::Error>(())
     })?;
-    let out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
+    let edges = box_edges(&f, &args.kappa, &args.lambda);
+    for e in &edges {
+        errln!("warning: the fit lies on the {e} edge of its search box (--kappa {}, --lambda {}): widen it; the true value may lie beyond", args.kappa.spec(), args.lambda.spec());
+    }
+    let mut out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
+    out["at_box_edge"] = json!(edges);
+    out["record_warnings"] = json!(checked.warnings);
     if args.json {
         outln!("{out}");
     } else {
         print_table(&out);
     }
     Ok(())
+}
+
+/// Which edges of the brute-force box (`kappa low`, `lambda high`, ...) the fitted values
+/// lie on: within one grid step of a bound, or beyond it.
+fn box_edges(f: &Fit, kappa: &Axis, lambda: &Axis) -> Vec<String> {
+    let mut edges = Vec::new();
+    for (name, v, a) in [
+        ("kappa", f.kappa.value, kappa),
+        ("lambda", f.lambda.value, lambda),
+    ] {
+        if a.n < 2 || a.hi <= a.lo {
+            continue;
+        }
+        // Position in grid steps from lo (in log for a log axis).
+        let steps = a.position(v);
+        if steps < 1.0 {
+            edges.push(format!("{name} low"));
+        } else if steps > (a.n - 2) as f64 {
+            edges.push(format!("{name} high"));
+        }
+    }
+    edges
 }
 
 fn report(

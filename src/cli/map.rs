@@ -11,6 +11,7 @@ use super::mapfig::{self, MapStyle};
 use super::model_args::ModelArgs;
 use super::progress::{allowed, Progress};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
+use crate::error::sig;
 use crate::render::{self, output, Colormap};
 use crate::sample::Axis;
 
@@ -222,10 +223,12 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         );
     } else {
         outln!(
-            "{} over {nl} x {nk} ({row_name} x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, {row_name} = {l_at:.6}",
+            "{} over {nl} x {nk} ({row_name} x kappa): min {}, max {} at kappa = {}, {row_name} = {}",
             args.quantity.name(),
-            stats.min,
-            stats.max
+            sig(stats.min as f64),
+            sig(stats.max as f64),
+            sig(k_at),
+            sig(l_at)
         );
         for p in [&args.output, &args.data, &metadata_path]
             .into_iter()

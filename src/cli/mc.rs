@@ -35,6 +35,9 @@ pub struct McArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// FILE.png or FILE.svg: histograms of eta and ROP (with --sobol: the indices as bars);
     /// FILE.json: the mergeable summary (for `sweetspot merge`).
     #[arg(
@@ -103,7 +106,12 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     // auto: a real GPU (shaders/monte_carlo.wgsl) unless the job is small enough for the CPU
     // to finish before a device opens, or there is none; gpu: any adapter, lavapipe included.
     let samples = (blocks.end - blocks.start) * engine::mc::MC_BLOCK;
-    let engine = engine::select::select_for(args.backend, None, Some(samples), !args.json)?;
+    let engine = engine::select::select_for(
+        args.backend,
+        args.adapter.as_deref(),
+        Some(samples),
+        !args.json,
+    )?;
     let t0 = std::time::Instant::now();
     let summary = engine.monte_carlo(&job, blocks.clone())?;
     let secs = t0.elapsed().as_secs_f64();

@@ -118,6 +118,9 @@ impl ModelArgs {
             bit,
         };
         model.check()?;
+        if self.steps.is_some() && model.uses_closed_form() {
+            errln!("warning: --steps has no effect: this case runs on the closed form (give --solver transient to step it)");
+        }
         Ok((model, spec))
     }
 }

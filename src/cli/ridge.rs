@@ -54,6 +54,11 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         )
         .into());
     }
+    // One row per lambda (the row and its evaluations): refuse what cannot fit first.
+    crate::engine::check_host_memory(
+        &format!("--lambda with {} rows", args.lambda.n),
+        (args.lambda.n as u64).saturating_mul(256),
+    )?;
     let (model, spec) = args.model.model(None, None)?;
     if spec.sweep.is_some() {
         return Err(InputError::new(

@@ -68,23 +68,45 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
         n * (d + 2),
         t0.elapsed().as_secs_f64()
     );
-    if var == 0.0 {
-        errln!("warning: eta does not vary over the inputs at this WOB; the indices are undefined");
-    }
     let keys = space.uncertain_keys();
-    if let Some(o) = &args.output {
+    // Indices of an output that does not vary are undefined: null with the reason, no bars.
+    let undefined = crate::analysis::sobol::undefined_reason(mean, var);
+    if let Some(why) = &undefined {
+        errln!("warning: eta at WOB = {wob} N: {why}; the Sobol indices are undefined");
+        if let Some(o) = &args.output {
+            errln!(
+                "warning: --output {}: not written (no indices to draw)",
+                o.display()
+            );
+        }
+    }
+    for (k, i) in keys.iter().zip(&idx) {
+        if undefined.is_none() && i.first_above_total {
+            errln!(
+                "warning: {k}: the first-order index {:.4} exceeds the total {:.4} beyond both 95% intervals (raise -n)",
+                i.first,
+                i.total
+            );
+        }
+    }
+    if let (Some(o), None) = (&args.output, &undefined) {
         export::write_scene(o, &sobol_scene(&keys, &idx, wob, args.n, args.bootstrap))?;
     }
     if args.json {
         let inputs: Vec<_> = keys
             .iter()
             .zip(&idx)
-            .map(|(k, i)| json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci}))
+            .map(|(k, i)| match &undefined {
+                Some(why) => json!({"key": k, "first": null, "first_ci": null, "total": null, "total_ci": null, "undefined": why}),
+                None => json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci, "first_above_total": i.first_above_total}),
+            })
             .collect();
         outln!(
             "{}",
-            json!({"quantity": "eta", "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "inputs": inputs})
+            json!({"quantity": "eta", "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "undefined": undefined, "inputs": inputs})
         );
+    } else if let Some(why) = &undefined {
+        outln!("Sobol indices of eta at WOB = {wob} N: undefined ({why})");
     } else {
         outln!("Sobol indices of eta at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", args.n, d + 2, args.bootstrap);
         outln!(

@@ -65,10 +65,35 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     if let Some(o) = &args.output {
         output::check_output("--output", o, &export::FIGURE_EXTS)?;
     }
+    // One row per WOB point (the point and its value): refuse what cannot fit first.
+    check_host_memory(
+        &format!("{}: wob.range with {} points", config.file, axis.n),
+        (axis.n as u64).saturating_mul(std::mem::size_of::<WobPoint>() as u64 + 8),
+    )?;
     let space = config.space();
     let wobs = axis.values();
     // The nominal case: every distribution at its mean.
     let rows: Vec<WobPoint> = wobs.iter().map(|&w| space.point(&space.base, w)).collect();
+    // Every row finite, or the command says where and why (never a silent NaN or 0).
+    if let Some(p) = rows.iter().find(|p| {
+        !(p.stiffness > 0.0
+            && [p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop]
+                .iter()
+                .all(|v| v.is_finite()))
+    }) {
+        return Err(InputError::new(
+            format!("{}: [interface]", config.file),
+            format!("wob = {} N", crate::error::num(p.wob)),
+            format!(
+                "gives K = {} N/m, kappa = {}, eta = {}, rop = {}: the stiffness law leaves the f64 range (K must be finite and above 0); change stiffness_ref or exponent, or narrow wob.range",
+                crate::error::num(p.stiffness),
+                crate::error::num(p.kappa),
+                crate::error::num(p.eta),
+                crate::error::num(p.rop)
+            ),
+        )
+        .into());
+    }
     let spot = maximise(|w| space.point(&space.base, w), axis.lo, axis.hi);
     if !spot.interior {
         errln!(
@@ -153,14 +178,14 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     );
     for p in &rows {
         outln!(
-            "{:>12.1}{:>14.4e}{:>12.5}{:>10.5}{:>10.5}{:>12.3}{:>11.4}",
+            "{:>12.1}{:>14.4e}{:>12}{:>10}{:>10.5}{:>12}{:>11}",
             p.wob,
             p.stiffness,
-            p.kappa,
-            p.lambda,
+            cell(p.kappa, 5),
+            cell(p.lambda, 5),
             p.eta,
-            p.energy,
-            p.rop
+            cell(p.energy, 3),
+            cell(p.rop, 4)
         );
     }
     let s = &spot.point;
@@ -320,4 +345,13 @@ pub fn wob_scene(
         ..hist
     };
     super::mc::stacked(vec![(top, layers), (hist, hl)])
+}
+
+/// A table cell: `prec` decimals where that is short, else the exponent form.
+fn cell(v: f64, prec: usize) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.prec$}")
+    } else {
+        format!("{v:.3e}")
+    }
 }

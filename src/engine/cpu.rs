@@ -48,10 +48,15 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
         Cases::Grid(g) => {
             // The kappa axis is shared by every row: compute its points once.
             let kappas = g.kappa.values();
+            let (klo, khi) = (g.kappa.lo.min(g.kappa.hi), g.kappa.hi.max(g.kappa.lo));
             out.par_chunks_mut(g.kappa.n)
                 .enumerate()
                 .for_each(|(row, line)| {
-                    closed_form_row(q, &kappas, Lambdas::Row(g.lambda.value(row)), line);
+                    let l = g.lambda.value(row);
+                    closed_form_row(q, &kappas, Lambdas::Row(l), line);
+                    if !in_lanes_range(klo, l) || !in_lanes_range(khi, l) {
+                        beyond_lanes(q, kappas.iter().map(|&k| (k, l)), line);
+                    }
                 });
         }
         Cases::List(list) => {
@@ -61,7 +66,27 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
                     let kappas: Vec<f64> = cases.iter().map(|c| c.kappa).collect();
                     let lambdas: Vec<f64> = cases.iter().map(|c| c.lambda).collect();
                     closed_form_row(q, &kappas, Lambdas::Each(&lambdas), o);
+                    beyond_lanes(q, cases.iter().map(|c| (c.kappa, c.lambda)), o);
                 });
+        }
+    }
+}
+
+/// Where the vector lanes hold: their one division multiplies a, a+1 and 1+lambda, which
+/// stays inside f64 for `a = kappa (1+lambda)` and `1+lambda` within 1e-150..1e150.
+const LANES_RANGE: (f64, f64) = (1e-150, 1e150);
+
+fn in_lanes_range(kappa: f64, lambda: f64) -> bool {
+    let r = LANES_RANGE.0..=LANES_RANGE.1;
+    r.contains(&(kappa * (1.0 + lambda))) && r.contains(&(1.0 + lambda))
+}
+
+/// Recomputes, with the scalar model::closed_form (its kappa -> 0 and kappa -> inf forms),
+/// the cases the lanes cannot hold.
+fn beyond_lanes(q: super::Quantity, cases: impl Iterator<Item = (f64, f64)>, out: &mut [f32]) {
+    for (o, (k, l)) in out.iter_mut().zip(cases) {
+        if !in_lanes_range(k, l) {
+            *o = q.of(&model::closed_form(k, l)) as f32;
         }
     }
 }

@@ -32,6 +32,9 @@ pub enum EngineError {
         needed: Bytes,
         available: Bytes,
     },
+    /// An environment variable the engine reads holds a value it cannot use (input error).
+    #[error("{0}")]
+    BadEnv(String),
     /// `--backend gpu` (or `--adapter`) and no usable adapter.
     #[error("{0}")]
     NoAdapter(String),
@@ -45,7 +48,7 @@ pub enum EngineError {
 
 impl EngineError {
     pub fn is_input(&self) -> bool {
-        matches!(self, EngineError::TooLarge { .. })
+        matches!(self, EngineError::TooLarge { .. } | EngineError::BadEnv(_))
     }
 }
 

@@ -52,6 +52,7 @@ fn name_filter(adapter: Option<&str>) -> Option<(&'static str, String)> {
 /// The best adapter of any type whose name contains `adapter` (or WGPU_ADAPTER_NAME), as a
 /// GPU engine, and why it was taken; an error that says how to get one when there is none.
 pub fn open_gpu(adapter: Option<&str>) -> Result<(GpuEngine, String), EngineError> {
+    context::check_backend_env()?;
     let mut found = context::adapters(false);
     context::sort(&mut found);
     let listed: Vec<String> = found
@@ -143,6 +144,7 @@ pub fn select_for(
             return Ok(Box::new(e));
         }
     }
+    context::check_backend_env()?;
     let mut found = context::adapters(false);
     context::sort(&mut found);
     let listed: Vec<String> = found

@@ -122,7 +122,9 @@ impl Rig {
 /// ROP (m/h) from the energy transmitted per blow, the threshold and `Rig::rop_factor`.
 #[inline(always)]
 pub fn rop_from_energy(energy: f64, threshold: f64, factor: f64) -> f64 {
-    factor * (energy - threshold).max(0.0)
+    // (x)^+ that keeps NaN a NaN (f64::max would turn it into 0 and hide it).
+    let excess = energy - threshold;
+    factor * if excess < 0.0 { 0.0 } else { excess }
 }
 
 impl Rig {}
@@ -242,6 +244,8 @@ mod tests {
         let mut t = r;
         t.threshold = 700.0;
         assert_eq!(t.rop(1.0), 0.0);
+        // A non-finite efficiency stays visible: never a silent 0.
+        assert!(t.rop(f64::NAN).is_nan());
     }
 
     #[test]

@@ -580,6 +580,22 @@ pub fn read_wave(path: &Path, time_scale: f64) -> Result<(Vec<f64>, Vec<f64>), S
     if f.iter().all(|&v| v == 0.0) {
         return Err("the force is zero everywhere".into());
     }
+    // The profile is scaled to its energy; what it cannot carry is a sign flipped or a size
+    // whose squares leave f64 (the energy integral).
+    let peak = f
+        .iter()
+        .copied()
+        .fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
+    if peak > 0.0 {
+        return Err(format!(
+            "the largest force is +{peak:e}: compression is negative here (f_i < 0), so the sign looks flipped; negate the f column"
+        ));
+    }
+    if !(1e-150..=1e150).contains(&peak.abs()) {
+        return Err(format!(
+            "the largest force is {peak:e}: outside 1e-150..1e150 in magnitude, where its energy (sum of squares) stays finite; rescale the column"
+        ));
+    }
     let t0 = t[0];
     for v in &mut t {
         *v -= t0;
@@ -722,6 +738,8 @@ mod tests {
             ("t,f\n0,-1\n1,-2\n", "at least 3"),
             ("t,f\n0,-1\n1\n2,-3\n", "missing column"),
             ("t,f\n0,0\n1,0\n2,0\n", "zero everywhere"),
+            ("t,f\n0,0\n1,2\n2,0\n", "sign looks flipped"),
+            ("t,f\n0,0\n1,-1e200\n2,0\n", "outside 1e-150..1e150"),
             ("", "empty file"),
         ];
         for (body, want) in cases {

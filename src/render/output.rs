@@ -71,6 +71,7 @@ pub fn check_output(flag: &str, path: &Path, exts: &[&str]) -> Result<(), Output
             input.display()
         )));
     }
+    crate::inputs::note_output(flag, path);
     let dir = parent_dir(path);
     if !dir.is_dir() {
         return Err(bad(format!("the folder {} does not exist", dir.display())));
@@ -223,8 +224,13 @@ pub fn write_atomic(
             input: input.display().to_string(),
         });
     }
-    let mut tmp = temp_beside(path).map_err(io)?;
-    crate::process::register_temp(tmp.path());
+    // Created and noted under one lock, so that a signal removes it or comes after it.
+    let mut tmp = crate::process::with_temps_held(|temps| {
+        let t = temp_beside(path)?;
+        temps.push(t.path().to_path_buf());
+        std::io::Result::Ok(t)
+    })
+    .map_err(io)?;
     let staged = Staged {
         target: path.to_path_buf(),
         tmp: {

@@ -41,6 +41,26 @@ pub fn check_value(flag: &str, v: f64, domain: Domain) -> Result<f64, InputError
     }
 }
 
+/// The largest count any option takes (the memory checks of the commands refuse most of
+/// this range first, naming both sizes).
+pub const MAX_COUNT: f64 = 1e12;
+
+/// A count: a whole number >= 1 written as `1000000` or `1e6`, at most [`MAX_COUNT`]. The
+/// error is the reason, for the caller to prefix with what the count is.
+pub fn parse_count(text: &str) -> Result<u64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| "is not a number".to_string())?;
+    if !v.is_finite() || v < 1.0 || v.fract() != 0.0 {
+        return Err("must be a whole number of at least 1".into());
+    }
+    if v > MAX_COUNT {
+        return Err(format!("must be at most {MAX_COUNT:e}"));
+    }
+    Ok(v as u64)
+}
+
 impl Axis {
     pub fn new(lo: f64, hi: f64, n: usize, log: bool) -> Self {
         Axis { lo, hi, n, log }
@@ -64,13 +84,7 @@ impl Axis {
         };
         let lo = parse_value(flag, parts[0], domain).map_err(|e| err(&e.reason))?;
         let hi = parse_value(flag, parts[1], domain).map_err(|e| err(&e.reason))?;
-        let n: usize = parts[2]
-            .trim()
-            .parse()
-            .map_err(|_| err("the count N must be a whole number"))?;
-        if n == 0 {
-            return Err(err("the count N must be at least 1"));
-        }
+        let n = parse_count(parts[2]).map_err(|r| err(&format!("the count N {r}")))? as usize;
         if log && lo <= 0.0 {
             return Err(err("a log axis needs LO > 0"));
         }
@@ -157,12 +171,21 @@ mod tests {
             "0:1:3:lin",
             "1:1:3",
             "0:1:2.5",
+            "0:1:1e13",
+            "0:1:-3",
         ] {
             let e = Axis::parse("--lambda", bad, Domain::NonNegative).unwrap_err();
             assert_eq!(e.flag, "--lambda");
             assert_eq!(e.value, bad);
         }
         assert!(Axis::parse("--kappa", "0:1:3:log", Domain::Positive).is_err());
+        // A count may be written as -n is: 1e3 is 1000.
+        assert_eq!(
+            Axis::parse("--lambda", "0:1:1e3", Domain::NonNegative)
+                .unwrap()
+                .n,
+            1000
+        );
         assert!(Axis::parse("--kappa", "-1:1:3", Domain::Positive).is_err());
         assert!(Axis::parse("--lambda", "-0.1:1:3", Domain::NonNegative).is_err());
     }

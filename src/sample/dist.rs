@@ -84,6 +84,16 @@ fn bad(param: &'static str, reason: impl Into<String>) -> DistError {
     }
 }
 
+/// The largest magnitude a draw may reach: the statistics sum squares of the outputs, which
+/// stay finite (and the ROP's products with them) for inputs within 1e-150..1e150.
+pub const DRAW_LIMIT: f64 = 1e150;
+
+/// The largest |z| the generator gives: the normal quantile of the smallest uniform number
+/// (rng::unit_open(0) = 2^-33), about 6.4.
+pub fn z_max() -> f64 {
+    -normal_quantile(crate::sample::rng::unit_open(0))
+}
+
 impl Dist {
     pub fn uniform(lo: f64, hi: f64, bound: Bound) -> Result<Dist, DistError> {
         if hi <= lo {
@@ -110,6 +120,17 @@ impl Dist {
             return Err(bad(
                 "std",
                 "must be greater than 0 (use a plain number for a fixed value)",
+            ));
+        }
+        // Draws span mean +- z_max std: refuse what would overflow the statistics.
+        if mean.abs() + z_max() * std > DRAW_LIMIT {
+            return Err(bad(
+                "std",
+                format!(
+                    "draws reach mean +- {:.1} std, beyond {:e} (the statistics would overflow)",
+                    z_max(),
+                    DRAW_LIMIT
+                ),
             ));
         }
         let (fa, floor) = match bound {
@@ -152,6 +173,20 @@ impl Dist {
             return Err(bad(
                 "sigma",
                 "must be greater than 0 (use a plain number for a fixed value)",
+            ));
+        }
+        // Draws span median exp(+-z_max sigma): refuse what would overflow the statistics.
+        let reach = median.ln().abs() + z_max() * sigma;
+        if reach > DRAW_LIMIT.ln() {
+            let most = (DRAW_LIMIT.ln() - median.ln().abs()) / z_max();
+            return Err(bad(
+                "sigma",
+                format!(
+                    "draws reach median x exp(+-{:.1} sigma), beyond {:e} (the statistics would overflow): sigma must be at most {:.3} for this median",
+                    z_max(),
+                    DRAW_LIMIT,
+                    most.max(0.0)
+                ),
             ));
         }
         if bound.min > 0.0 {
@@ -572,6 +607,25 @@ pub fn normal_quantile_refined(p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn draws_that_would_overflow_are_refused_and_the_edge_is_kept() {
+        // The largest sigma allowed keeps every draw within DRAW_LIMIT, even at z_max.
+        let median: f64 = 2.5e8;
+        let most = (DRAW_LIMIT.ln() - median.ln()) / z_max();
+        let ok = Dist::lognormal(median, 0.999 * most, Bound::POSITIVE).unwrap();
+        let Dist::Lognormal { sigma, .. } = ok else {
+            unreachable!()
+        };
+        assert!(median * (z_max() * sigma).exp() < DRAW_LIMIT);
+        let e = Dist::lognormal(median, 800.0, Bound::POSITIVE).unwrap_err();
+        assert_eq!(e.param, "sigma");
+        assert!(e.reason.contains("at most"), "{}", e.reason);
+        assert!(Dist::lognormal(median, 1.001 * most, Bound::POSITIVE).is_err());
+        assert_eq!(Dist::normal(0.0, 1e300, None).unwrap_err().param, "std");
+        // z_max is the quantile of the smallest uniform the generator gives.
+        assert!((6.0..7.0).contains(&z_max()), "{}", z_max());
+    }
 
     #[test]
     fn normal_cdf_matches_tabulated_values() {

@@ -25,6 +25,32 @@ pub fn quiet_vulkan_layers() {
     }
 }
 
+/// The names wgpu takes in `WGPU_BACKEND` (comma-separated).
+pub const BACKEND_NAMES: [&str; 11] = [
+    "vulkan", "vk", "dx12", "d3d12", "metal", "mtl", "opengl", "gles", "gl", "webgpu", "noop",
+];
+
+/// Refuses a `WGPU_BACKEND` that names a backend wgpu does not know (wgpu itself would skip
+/// it silently and then find no adapter).
+pub fn check_backend_env() -> Result<(), crate::engine::EngineError> {
+    let Ok(value) = std::env::var("WGPU_BACKEND") else {
+        return Ok(());
+    };
+    let bad = value
+        .split(',')
+        .map(|b| b.trim().to_lowercase())
+        .find(|b| !BACKEND_NAMES.contains(&b.as_str()));
+    match bad {
+        None => Ok(()),
+        Some(b) => Err(crate::engine::EngineError::BadEnv(format!(
+            "WGPU_BACKEND {}: unknown backend '{}' (one or more of {}, comma-separated)",
+            crate::error::short(&value),
+            crate::error::short(&b),
+            BACKEND_NAMES.join(", ")
+        ))),
+    }
+}
+
 /// Every adapter wgpu offers. `WGPU_BACKEND` (wgpu's own variable) chooses the backends when
 /// set; otherwise the primary backends (Vulkan here) are asked first and GL only when they
 /// offer nothing (GL through EGL prints noise on stderr where XDG_RUNTIME_DIR is unset), or

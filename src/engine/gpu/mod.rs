@@ -223,6 +223,45 @@ impl GpuEngine {
     }
 }
 
+/// kappa where the f32 closed form (shaders/closed_form.wgsl) holds: with lambda up to
+/// [`F32_LAMBDA_MAX`], every product in it (a, (1+lambda)(a+1), (1+lambda)^2, 1/a^2) stays
+/// within 1e36 and above 1e-36, inside f32's normal range (1.2e-38..3.4e38).
+pub const F32_KAPPA: (f64, f64) = (1e-12, 1e12);
+/// See [`F32_KAPPA`].
+pub const F32_LAMBDA_MAX: f64 = 1e12;
+
+/// Which input of a closed-form batch leaves the f32 kernel's range, if any.
+fn outside_f32_kernel(batch: &Batch) -> Option<String> {
+    let kappa_ok = |k: f64| (F32_KAPPA.0..=F32_KAPPA.1).contains(&k);
+    let lambda_ok = |l: f64| (0.0..=F32_LAMBDA_MAX).contains(&l);
+    let short = crate::error::num;
+    match &batch.cases {
+        crate::engine::Cases::Grid(g) => {
+            if !kappa_ok(g.kappa.lo) || !kappa_ok(g.kappa.hi) {
+                return Some(format!("kappa {}:{}", short(g.kappa.lo), short(g.kappa.hi)));
+            }
+            if !lambda_ok(g.lambda.lo) || !lambda_ok(g.lambda.hi) {
+                return Some(format!(
+                    "lambda {}:{}",
+                    short(g.lambda.lo),
+                    short(g.lambda.hi)
+                ));
+            }
+            None
+        }
+        crate::engine::Cases::List(list) => list
+            .iter()
+            .find(|c| !kappa_ok(c.kappa) || !lambda_ok(c.lambda))
+            .map(|c| {
+                format!(
+                    "the case kappa {}, lambda {}",
+                    short(c.kappa),
+                    short(c.lambda)
+                )
+            }),
+    }
+}
+
 impl Engine for GpuEngine {
     fn backend(&self) -> Backend {
         Backend::Gpu
@@ -271,6 +310,17 @@ impl Engine for GpuEngine {
     }
 
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
+        if batch.model.uses_closed_form() {
+            if let Some(what) = outside_f32_kernel(batch) {
+                errln!(
+                    "note: {what} leaves the range of the GPU's f32 closed form (kappa {}..{}, lambda <= {}): the batch runs on the CPU",
+                    crate::error::num(F32_KAPPA.0),
+                    crate::error::num(F32_KAPPA.1),
+                    crate::error::num(F32_LAMBDA_MAX)
+                );
+                return super::CpuEngine.evaluate(batch);
+            }
+        }
         if let Some(why) = cpu_only_model(&batch.model) {
             return Err(EngineError::Unsupported(format!(
                 "{why} has no GPU kernel yet: run it with --backend cpu"
