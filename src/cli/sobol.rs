@@ -28,10 +28,16 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
         .into());
     }
     let n = args.n as usize;
-    // f(A), f(B) and f(AB_j) for every row, plus a bootstrap index vector.
-    let bytes = (args.n).saturating_mul(8 * (d as u64 + 3));
+    // f(A), f(B) and f(AB_j) for every row, plus the bootstrap's index vectors (all held
+    // at once by analysis::sobol).
+    let bytes = (args.n)
+        .saturating_mul(8 * (d as u64 + 3))
+        .saturating_add(args.n.saturating_mul(8 * u64::from(args.bootstrap)));
     check_host_memory(
-        &format!("--sobol with -n {} and {d} uncertain inputs", args.n),
+        &format!(
+            "--sobol with -n {}, {d} uncertain inputs and --bootstrap {}",
+            args.n, args.bootstrap
+        ),
         bytes,
     )?;
     let key = seed_key(args.seed);
