@@ -410,7 +410,16 @@ fn counts_beyond_memory_are_refused_with_both_sizes() {
             "0:1:1e6",
         ],
         vec!["mc", "--config", &plain, "-n", "1e12", "--sobol"],
-        vec!["mc", "--config", &plain, "-n", "1e7", "--sobol", "--bootstrap", "10000"],
+        vec![
+            "mc",
+            "--config",
+            &plain,
+            "-n",
+            "1e7",
+            "--sobol",
+            "--bootstrap",
+            "10000",
+        ],
     ] {
         let last = refused(&args, &["needs about", "available"]);
         // Both sizes in binary units.

@@ -183,6 +183,13 @@ pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
 }
 
 pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBuf>) {
+    if s.nonfinite > 0 {
+        errln!(
+            "warning: {} of {} samples gave a non-finite output and are left out of the statistics (JSON: nonfinite)",
+            s.nonfinite,
+            s.n + s.nonfinite
+        );
+    }
     if as_json {
         outln!("{}", result_json(meta, s));
         return;

@@ -248,6 +248,15 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             .expect("object")
             .extend(si.as_object().expect("object").clone());
     }
+    // A quantity that is not finite (JSON null) is said, never left out silently. (gamma is
+    // null for its default, infinity; error_estimate where the steps are fixed.)
+    if let Some(obj) = out.as_object() {
+        for (key, v) in obj {
+            if v.is_null() && !matches!(key.as_str(), "gamma" | "error_estimate") {
+                errln!("warning: {key} is not finite for this case (null in the JSON, left out of the table)");
+            }
+        }
+    }
     if args.json {
         outln!("{out}");
     } else {

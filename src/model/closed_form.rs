@@ -123,9 +123,18 @@ pub fn closed_form_extreme(kappa: f64, lambda: f64) -> ClosedForm {
     let inv_l = 1.0 / one_l;
     let l_frac = lambda * inv_l; // lambda/(1+lambda), in [0, 1)
     let ln_a = kappa.ln() + lambda.ln_1p();
+    // tau_p = ln(a)/(a-1) = ln(a)/expm1(ln a), whose limit at a = 1 is 1 (there a is near 1
+    // with 1+lambda huge and kappa tiny); the series 1 - ln(a)/2 + ln(a)^2/12 for |ln a| < 1e-5.
+    let peak = |l: f64| {
+        if l.abs() < 1e-5 {
+            1.0 - l * (0.5 - l / 12.0)
+        } else {
+            l / l.exp_m1()
+        }
+    };
     if ln_a <= 0.0 {
         let a = ln_a.exp();
-        let tau_p = -ln_a / (1.0 - a);
+        let tau_p = peak(ln_a);
         let w = -2.0 * a * tau_p; // ln r^2
         let r2 = w.exp();
         let ft_max = 2.0 * kappa * (0.5 * w).exp();
@@ -145,7 +154,12 @@ pub fn closed_form_extreme(kappa: f64, lambda: f64) -> ClosedForm {
         }
     } else {
         let b = (-ln_a).exp();
-        let tau_p = ln_a * b / (1.0 - b);
+        // ln(a) b/(1-b) = ln(a)/(a-1), without forming a.
+        let tau_p = if ln_a < 1e-5 {
+            peak(ln_a)
+        } else {
+            ln_a * b / -(-ln_a).exp_m1()
+        };
         let x = (-tau_p).exp();
         let e = (-2.0 * tau_p).exp_m1();
         let x2 = 1.0 + e;
@@ -227,11 +241,12 @@ mod tests {
                 assert!(c.eta_refl == 1.0);
             }
         }
-        // kappa -> inf: eta -> 4 lambda/(1+lambda)^2, f_tmax -> 2/(1+lambda), tau_p -> 0.
+        // kappa -> inf: eta -> 4 lambda/(1+lambda)^2 plus the leading eta_frag
+        // 4/(kappa (1+lambda)^2), f_tmax -> 2/(1+lambda), tau_p -> 0.
         for k in [1e120, 1e200, 1e300, 1.7e308, f64::MAX] {
             for l in [0.0, 0.2, 1.0, 100.0, 1e300] {
                 let c = closed_form(k, l);
-                let lim = 4.0 * (l / (1.0 + l)) / (1.0 + l);
+                let lim = 4.0 * (l / (1.0 + l)) / (1.0 + l) + 4.0 / (k * (1.0 + l)) / (1.0 + l);
                 assert!(
                     close(c.eta, lim, 1e-9),
                     "kappa {k} lambda {l}: {} vs {lim}",
