@@ -259,13 +259,29 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     }
     let (mut rec, h, resampled) = rec.uniform();
     if resampled {
-        eprintln!(
+        errln!(
             "note: {file}: the time step is not uniform; resampled to {} samples at step {h:.6e} T*",
             rec.len()
         );
     }
     let t_start = rec.t[0];
     rec.t.iter_mut().for_each(|t| *t -= t_start);
+    let checked = rec.check_amplitudes();
+    if let Some(e) = checked.errors.first() {
+        return Err(InputError::new("input", &file, e.clone()).into());
+    }
+    for w in &checked.warnings {
+        errln!("warning: {file}: {w}");
+    }
+    // The brute force holds one misfit (and its case) per grid point.
+    let grid = (args.kappa.n as u64).saturating_mul(args.lambda.n as u64);
+    crate::engine::check_host_memory(
+        &format!(
+            "--kappa x --lambda brute-force grid of {} x {} cases",
+            args.kappa.n, args.lambda.n
+        ),
+        grid.saturating_mul(32),
+    )?;
     let opts = FitOptions {
         kappa: args.kappa,
         lambda: args.lambda,
@@ -300,56 +316,88 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     }
 
     let window_t = (rec.t[f.compare.0], rec.t[f.compare.1 - 1]);
-    if let Some(p) = &args.waves {
-        output::write_atomic(p, |w| {
-            writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
-            for k in 0..rec.len() {
-                writeln!(
-                    w,
-                    "{:e},{:e},{:e},{:e},{:e},{:e}",
-                    rec.t[k],
-                    rec.fi[k],
-                    f.measured[k],
-                    f.model[k],
-                    f.model[k] - f.measured[k],
-                    l16[k]
-                )?;
-            }
-            Ok(())
-        })?;
+    // One group: the waves, the plot and the landscape appear together (render::output).
+    output::group(|| {
+        if let Some(p) = &args.waves {
+            output::write_atomic(p, |w| {
+                writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
+                for k in 0..rec.len() {
+                    writeln!(
+                        w,
+                        "{:e},{:e},{:e},{:e},{:e},{:e}",
+                        rec.t[k],
+                        rec.fi[k],
+                        f.measured[k],
+                        f.model[k],
+                        f.model[k] - f.measured[k],
+                        l16[k]
+                    )?;
+                }
+                Ok(())
+            })?;
+        }
+        if let Some(p) = &args.plot {
+            let units = Units {
+                time_s: (args.time_unit == TimeUnit::Seconds).then_some(ts),
+                force_n: (args.force_unit == ForceUnit::Newton).then_some(fs),
+            };
+            let w = Waves {
+                t: &rec.t,
+                incident: &rec.fi,
+                measured: &f.measured,
+                model: &f.model,
+                window: window_t,
+            };
+            let scene = waves_scene(&w, units, (f.kappa.value, f.lambda.value));
+            export::write_scene(p, &scene)?;
+        }
+        if let Some(p) = &args.landscape {
+            let scene = landscape_scene(
+                &f.brute.grid.kappa,
+                &f.brute.grid.lambda,
+                &f.brute.map.misfit,
+                (f.kappa.value, f.lambda.value),
+                f.residual,
+            );
+            export::write_scene(p, &scene)?;
+        }
+        Ok::<_, crate::Error>(())
+    })?;
+    let edges = box_edges(&f, &args.kappa, &args.lambda);
+    for e in &edges {
+        errln!("warning: the fit lies on the {e} edge of its search box (--kappa {}, --lambda {}): widen it; the true value may lie beyond", args.kappa.spec(), args.lambda.spec());
     }
-    if let Some(p) = &args.plot {
-        let units = Units {
-            time_s: (args.time_unit == TimeUnit::Seconds).then_some(ts),
-            force_n: (args.force_unit == ForceUnit::Newton).then_some(fs),
-        };
-        let w = Waves {
-            t: &rec.t,
-            incident: &rec.fi,
-            measured: &f.measured,
-            model: &f.model,
-            window: window_t,
-        };
-        let scene = waves_scene(&w, units, (f.kappa.value, f.lambda.value));
-        export::write_scene(p, &scene)?;
-    }
-    if let Some(p) = &args.landscape {
-        let scene = landscape_scene(
-            &f.brute.grid.kappa,
-            &f.brute.grid.lambda,
-            &f.brute.map.misfit,
-            (f.kappa.value, f.lambda.value),
-            f.residual,
-        );
-        export::write_scene(p, &scene)?;
-    }
-    let out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
+    let mut out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
+    out["at_box_edge"] = json!(edges);
+    out["record_warnings"] = json!(checked.warnings);
     if args.json {
-        println!("{out}");
+        outln!("{out}");
     } else {
         print_table(&out);
     }
     Ok(())
+}
+
+/// Which edges of the brute-force box (`kappa low`, `lambda high`, ...) the fitted values
+/// lie on: within one grid step of a bound, or beyond it.
+fn box_edges(f: &Fit, kappa: &Axis, lambda: &Axis) -> Vec<String> {
+    let mut edges = Vec::new();
+    for (name, v, a) in [
+        ("kappa", f.kappa.value, kappa),
+        ("lambda", f.lambda.value, lambda),
+    ] {
+        if a.n < 2 || a.hi <= a.lo {
+            continue;
+        }
+        // Position in grid steps from lo (in log for a log axis).
+        let steps = a.position(v);
+        if steps < 1.0 {
+            edges.push(format!("{name} low"));
+        } else if steps > (a.n - 2) as f64 {
+            edges.push(format!("{name} high"));
+        }
+    }
+    edges
 }
 
 fn report(
@@ -465,11 +513,11 @@ fn print_table(out: &Value) {
     ];
     for &(key, label) in rows {
         if let Some(v) = out.get(key) {
-            println!("{key:<24}{:>34}   {label}", fmt(v));
+            outln!("{key:<24}{:>34}   {label}", fmt(v));
         }
     }
     let b = &out["brute_force"];
-    println!(
+    outln!(
         "brute force: {} cases on {} samples in {:.2} s ({}); refinement {} iterations, {:.3} s",
         b["cases"],
         b["coarse_samples"],

@@ -12,6 +12,7 @@ use super::model_args::ModelArgs;
 use super::progress::{allowed, Progress};
 use crate::engine::tile::{self, MapInputs, MapTile};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
+use crate::error::sig;
 use crate::render::{self, output, Colormap};
 use crate::sample::Axis;
 
@@ -181,9 +182,11 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         output::write_json(&meta, &MapMeta::of(&args, &batch, &describe).json(&stats))?;
         Ok(Some(meta))
     };
-    let (image, data) = rayon::join(write_image, write_data);
-    let render_s = image?;
-    let metadata_path = data?;
+    // One group: the image, the data and its sidecar appear together (render::output).
+    let (render_s, metadata_path) = output::group(|| {
+        let (image, data) = rayon::join(write_image, write_data);
+        Ok::<_, crate::Error>((image?, data?))
+    })?;
     spin.finish();
     let (k_at, l_at) = (
         args.kappa.value(stats.argmax % nk as usize),
@@ -194,7 +197,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         None => "lambda",
     };
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "image": args.output,
@@ -213,17 +216,19 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             })
         );
     } else {
-        println!(
-            "{} over {nl} x {nk} ({row_name} x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, {row_name} = {l_at:.6}",
+        outln!(
+            "{} over {nl} x {nk} ({row_name} x kappa): min {}, max {} at kappa = {}, {row_name} = {}",
             args.quantity.name(),
-            stats.min,
-            stats.max
+            sig(stats.min as f64),
+            sig(stats.max as f64),
+            sig(k_at),
+            sig(l_at)
         );
         for p in [&args.output, &args.data, &metadata_path]
             .into_iter()
             .flatten()
         {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())
@@ -255,7 +260,7 @@ impl Stats {
 fn warn_capped(batch: &Batch) {
     let n = crate::engine::cpu::REFLECTIONS_CAPPED.swap(0, std::sync::atomic::Ordering::Relaxed);
     if let (Some(b), true) = (batch.model.bit, n > 0) {
-        eprintln!(
+        errln!(
             "warning: --bit-length {}: {n} of {} cases stopped at the cost bound ({} steps) or the sampling-defect bound ({} of the impact energy) before the stop rule held; their values are off by up to the energy still in the bit and the hammer, or by that defect",
             b.tau_b,
             batch.len(),
@@ -408,19 +413,22 @@ fn run_shard(
         &engine.describe(),
         &values,
     );
-    output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
     let meta_path = output::sibling(&data, "json");
-    output::write_json(
-        &meta_path,
-        &serde_json::to_value(&tile).expect("plain data"),
-    )?;
+    // One group: the tile's npy and its sidecar appear together (render::output).
+    output::group(|| {
+        output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
+        output::write_json(
+            &meta_path,
+            &serde_json::to_value(&tile).expect("plain data"),
+        )
+    })?;
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({"shard": [shard.index, shard.count], "row_range": [rows.start, rows.end], "data": data, "metadata": meta_path})
         );
     } else {
-        println!(
+        outln!(
             "shard {}/{}: lambda rows {}..{} of {nl}; wrote {} and {}",
             shard.index,
             shard.count,

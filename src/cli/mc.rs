@@ -36,6 +36,9 @@ pub struct McArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// FILE.png or FILE.svg: histograms of eta and ROP (with --sobol: the indices as bars);
     /// FILE.json: the mergeable summary (for `sweetspot merge`).
     #[arg(
@@ -107,11 +110,16 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     // auto: a real GPU (shaders/monte_carlo.wgsl) unless the job is small enough for the CPU
     // to finish before a device opens, or there is none; gpu: any adapter, lavapipe included.
     let samples = (blocks.end - blocks.start) * engine::mc::MC_BLOCK;
-    let engine = engine::select::select_for(args.backend, None, Some(samples), !args.json)?;
+    let engine = engine::select::select_for(
+        args.backend,
+        args.adapter.as_deref(),
+        Some(samples),
+        !args.json,
+    )?;
     let t0 = std::time::Instant::now();
     let summary = engine.monte_carlo(&job, blocks.clone())?;
     let secs = t0.elapsed().as_secs_f64();
-    eprintln!(
+    errln!(
         "mc: {} samples in {secs:.3} s ({:.1} M samples/s) on {}",
         summary.n + summary.nonfinite,
         (summary.n + summary.nonfinite) as f64 / secs / 1e6,
@@ -145,12 +153,12 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     if args.shard.is_some() && shard.count > 1 {
         // A part's statistics are not the run's: say so, and report the part.
         if args.json {
-            println!(
+            outln!(
                 "{}",
                 json!({"shard": [shard.index, shard.count], "samples": summary.n + summary.nonfinite, "output": args.output})
             );
         } else {
-            println!(
+            outln!(
                 "shard {}/{}: {} samples; merge the parts with `sweetspot merge`",
                 shard.index,
                 shard.count,
@@ -193,11 +201,18 @@ pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
 }
 
 pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBuf>) {
+    if s.nonfinite > 0 {
+        errln!(
+            "warning: {} of {} samples gave a non-finite output and are left out of the statistics (JSON: nonfinite)",
+            s.nonfinite,
+            s.n + s.nonfinite
+        );
+    }
     if as_json {
-        println!("{}", result_json(meta, s));
+        outln!("{}", result_json(meta, s));
         return;
     }
-    println!(
+    outln!(
         "{} samples at WOB = {} N, seed {} ({} uncertain: {})",
         meta.n,
         meta.wob,
@@ -206,31 +221,46 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
         meta.keys.join(", ")
     );
     if s.nonfinite > 0 {
-        println!(
+        outln!(
             "{} samples gave non-finite outputs and are left out",
             s.nonfinite
         );
     }
     if meta.objective != Objective::Eta {
-        println!(
+        outln!(
             "objective: {} (energy and ROP from it; docs/model.md §6)",
             meta.objective.name()
         );
     }
-    println!(
+    outln!(
         "{:<8}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}",
-        "", "mean", "std", "p5", "p10", "p50", "p90", "p95"
+        "",
+        "mean",
+        "std",
+        "p5",
+        "p10",
+        "p50",
+        "p90",
+        "p95"
     );
     let units = ["", "", "", " J", " m/h"];
     for (q, name) in mc_quantities(meta.objective).iter().enumerate() {
         let st = s.stats(q);
-        println!(
+        outln!(
             "{:<8}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{}",
-            name, st.mean, st.std, st.p5, st.p10, st.p50, st.p90, st.p95, units[q]
+            name,
+            st.mean,
+            st.std,
+            st.p5,
+            st.p10,
+            st.p50,
+            st.p90,
+            st.p95,
+            units[q]
         );
     }
     if let Some(p) = written {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
 }
 

@@ -215,7 +215,18 @@ const TABLE_LAMBDAS: [f64; 12] = [
 ];
 
 pub fn run(args: PaperArgs) -> crate::Result<()> {
+    let created = !args.output.exists();
     prepare_dir(&args.output)?;
+    // One group: the figures and the reports appear together, the report last
+    // (render::output); a folder this run created is removed again on an error.
+    let r = output::group(|| write_all(&args));
+    if r.is_err() && created {
+        let _ = std::fs::remove_dir(&args.output);
+    }
+    r
+}
+
+fn write_all(args: &PaperArgs) -> crate::Result<()> {
     let dir = args.output.as_path();
     let engine = engine::select(args.backend, true)?;
     let e = engine.as_ref();
@@ -281,7 +292,7 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
 
     let checks_hold = checks.iter().all(|c| c.holds);
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "folder": dir,
@@ -308,10 +319,10 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
         );
     } else {
         for (c, _) in &rows {
-            println!("{:<18} {}: {}", c.verdict.label(), c.id, c.ours);
+            outln!("{:<18} {}: {}", c.verdict.label(), c.id, c.ours);
         }
         for c in &checks {
-            println!(
+            outln!(
                 "{:<18} {}: {}",
                 if c.holds {
                     "self-check ok"
@@ -322,14 +333,14 @@ pub fn run(args: PaperArgs) -> crate::Result<()> {
                 c.computed
             );
         }
-        println!(
+        outln!(
             "wrote {} figures, report.md and report.html to {}",
             figs.len(),
             dir.display()
         );
     }
     if !checks_hold {
-        eprintln!("paper: a self-check of the model failed (see the report)");
+        errln!("paper: a self-check of the model failed (see the report)");
     }
     Ok(())
 }
@@ -875,7 +886,7 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     // for it (said on stderr).
     let on_engine = |p: &Profile, batch: &Batch| match e.evaluate(batch) {
         Err(crate::engine::EngineError::Unsupported(why)) => {
-            eprintln!("paper: {why}; profile {} on the CPU engine", p.name);
+            errln!("paper: {why}; profile {} on the CPU engine", p.name);
             CpuEngine.evaluate(batch)
         }
         r => r,

@@ -276,8 +276,17 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             .expect("object")
             .extend(si.as_object().expect("object").clone());
     }
+    // A quantity that is not finite (JSON null) is said, never left out silently. (gamma is
+    // null for its default, infinity; error_estimate where the steps are fixed.)
+    if let Some(obj) = out.as_object() {
+        for (key, v) in obj {
+            if v.is_null() && !matches!(key.as_str(), "gamma" | "error_estimate") {
+                errln!("warning: {key} is not finite for this case (null in the JSON, left out of the table)");
+            }
+        }
+    }
     if args.json {
-        println!("{out}");
+        outln!("{out}");
     } else {
         print_table(&out);
     }
@@ -313,7 +322,7 @@ pub(crate) fn case_json(kappa: f64, lambda: f64, model: &Model) -> (serde_json::
         let mut ring = BitRing::new();
         let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
         if r.stop == reflections::StopReason::Defect {
-            eprintln!(
+            errln!(
                 "warning: --bit-length {}: stopped after {} passes, the sampling defect ({}) above {} of the impact energy: the step is too coarse for this case (raise --steps)",
                 bit.tau_b,
                 r.passes.len(),
@@ -322,7 +331,7 @@ pub(crate) fn case_json(kappa: f64, lambda: f64, model: &Model) -> (serde_json::
             );
         }
         if r.stop == reflections::StopReason::Cap {
-            eprintln!(
+            errln!(
                 "warning: --bit-length {}: stopped at the cost bound after {} passes ({} steps) before the stop rule held; {} of the impact energy is still in the bit and {} with the hammer",
                 bit.tau_b,
                 r.passes.len(),
@@ -425,16 +434,16 @@ fn print_table(out: &serde_json::Value) {
             .filter_map(|v| v.as_f64())
             .map(|v| format!("{v:.6}"))
             .collect();
-        println!(
+        outln!(
             "{:<22}{:>22}   eta of each round trip:",
             "passes",
             list.len()
         );
-        println!("    {}", list.join(" "));
+        outln!("    {}", list.join(" "));
     }
     for &(key, label) in rows {
         if let Some(v) = out.get(key).and_then(|v| v.as_f64()) {
-            println!("{key:<22}{:>22}   {label}", format_number(v));
+            outln!("{key:<22}{:>22}   {label}", format_number(v));
         }
     }
 }

@@ -65,6 +65,11 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         )
         .into());
     }
+    // One row per lambda (the row and its evaluations): refuse what cannot fit first.
+    crate::engine::check_host_memory(
+        &format!("--lambda with {} rows", args.lambda.n),
+        (args.lambda.n as u64).saturating_mul(256),
+    )?;
     let (model, spec) = args.model.model(None, None)?;
     if spec.sweep.is_some() {
         return Err(InputError::new(
@@ -106,14 +111,16 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
                 json!({ "objective": "eta_frag", "rows": rows, "critical_ratio": NO_CRITICAL_RATIO, "kappa_max": args.kappa_max, "model": model.describe(), "gamma": super::args::gamma_json(model.gamma) })
             }
         };
-        println!("{out}");
+        outln!("{out}");
     } else {
-        println!(
+        outln!(
             "{:>10} {:>16} {:>14}  interior",
-            "lambda", "kappa_opt", max_name
+            "lambda",
+            "kappa_opt",
+            max_name
         );
         for r in &rows {
-            println!(
+            outln!(
                 "{:>10.6} {:>16.9e} {:>14.10}  {}",
                 r.lambda,
                 r.kappa_opt,
@@ -127,13 +134,13 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         }
         match lc {
             None if args.objective == Objective::EtaFrag => {
-                println!("critical impedance ratio: {NO_CRITICAL_RATIO}")
+                outln!("critical impedance ratio: {NO_CRITICAL_RATIO}")
             }
-            Some(lc) => println!(
+            Some(lc) => outln!(
                 "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
                 args.kappa_max
             ),
-            None => println!("model: {}", model.describe()),
+            None => outln!("model: {}", model.describe()),
         }
     }
     Ok(())

@@ -35,10 +35,16 @@ pub fn run(
         .into());
     }
     let n = args.n as usize;
-    // f(A), f(B) and f(AB_j) for every row, plus a bootstrap index vector.
-    let bytes = (args.n).saturating_mul(8 * (d as u64 + 3));
+    // f(A), f(B) and f(AB_j) for every row, plus the bootstrap's index vectors (all held
+    // at once by analysis::sobol).
+    let bytes = (args.n)
+        .saturating_mul(8 * (d as u64 + 3))
+        .saturating_add(args.n.saturating_mul(8 * u64::from(args.bootstrap)));
     check_host_memory(
-        &format!("--sobol with -n {} and {d} uncertain inputs", args.n),
+        &format!(
+            "--sobol with -n {}, {d} uncertain inputs and --bootstrap {}",
+            args.n, args.bootstrap
+        ),
         bytes,
     )?;
     let key = seed_key(args.seed);
@@ -73,39 +79,63 @@ pub fn run(
         .collect();
     drop(rows);
     let (mean, var, idx) = sobol_indices(&fa, &fb, &fab, args.bootstrap, args.seed);
-    eprintln!(
+    errln!(
         "sobol: {} model evaluations in {:.3} s",
         n * (d + 2),
         t0.elapsed().as_secs_f64()
     );
-    if var == 0.0 {
-        eprintln!(
-            "warning: {} does not vary over the inputs at this WOB; the indices are undefined",
-            objective.name()
-        );
-    }
     let keys = space.uncertain_keys();
-    if let Some(o) = &args.output {
+    // Indices of an output that does not vary are undefined: null with the reason, no bars.
+    let undefined = crate::analysis::sobol::undefined_reason(mean, var);
+    if let Some(why) = &undefined {
+        errln!("warning: eta at WOB = {wob} N: {why}; the Sobol indices are undefined");
+        if let Some(o) = &args.output {
+            errln!(
+                "warning: --output {}: not written (no indices to draw)",
+                o.display()
+            );
+        }
+    }
+    for (k, i) in keys.iter().zip(&idx) {
+        if undefined.is_none() && i.first_above_total {
+            errln!(
+                "warning: {k}: the first-order index {:.4} exceeds the total {:.4} beyond both 95% intervals (raise -n)",
+                i.first,
+                i.total
+            );
+        }
+    }
+    if let (Some(o), None) = (&args.output, &undefined) {
         export::write_scene(o, &sobol_scene(&keys, &idx, wob, args.n, args.bootstrap))?;
     }
     if args.json {
         let inputs: Vec<_> = keys
             .iter()
             .zip(&idx)
-            .map(|(k, i)| json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci}))
+            .map(|(k, i)| match &undefined {
+                Some(why) => json!({"key": k, "first": null, "first_ci": null, "total": null, "total_ci": null, "undefined": why}),
+                None => json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci, "first_above_total": i.first_above_total}),
+            })
             .collect();
-        println!(
+        outln!(
             "{}",
-            json!({"quantity": objective.name(), "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "inputs": inputs})
+            json!({"quantity": objective.name(), "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "undefined": undefined, "inputs": inputs})
         );
+    } else if let Some(why) = &undefined {
+        outln!("Sobol indices of eta at WOB = {wob} N: undefined ({why})");
     } else {
-        println!("Sobol indices of {} at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", objective.name(), args.n, d + 2, args.bootstrap);
-        println!(
+        outln!("Sobol indices of {} at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", objective.name(), args.n, d + 2, args.bootstrap);
+        outln!(
             "{:<4}{:<36}{:>10}{:>22}{:>10}{:>22}",
-            "bar", "input", "first", "", "total", ""
+            "bar",
+            "input",
+            "first",
+            "",
+            "total",
+            ""
         );
         for (j, (k, i)) in keys.iter().zip(&idx).enumerate() {
-            println!(
+            outln!(
                 "{:<4}{:<36}{:>10.4}   [{:>8.4}, {:>8.4}]{:>10.4}   [{:>8.4}, {:>8.4}]",
                 j + 1,
                 k,
@@ -118,7 +148,7 @@ pub fn run(
             );
         }
         if let Some(o) = &args.output {
-            println!(
+            outln!(
                 "wrote {} (bars: first order and total per input, 95% intervals as whiskers)",
                 o.display()
             );

@@ -74,15 +74,40 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     if let Some(o) = &args.output {
         output::check_output("--output", o, &export::FIGURE_EXTS)?;
     }
+    // One row per WOB point (the point and its value): refuse what cannot fit first.
+    check_host_memory(
+        &format!("{}: wob.range with {} points", config.file, axis.n),
+        (axis.n as u64).saturating_mul(std::mem::size_of::<WobPoint>() as u64 + 8),
+    )?;
     let space = config.space();
     let objective = config.objective_or(args.objective);
     let wobs = axis.values();
     // The nominal case: every distribution at its mean.
     let point = |v: &[f64], w: f64| space.point(v, w, objective);
     let rows: Vec<WobPoint> = wobs.iter().map(|&w| point(&space.base, w)).collect();
+    // Every row finite, or the command says where and why (never a silent NaN or 0).
+    if let Some(p) = rows.iter().find(|p| {
+        !(p.stiffness > 0.0
+            && [p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop]
+                .iter()
+                .all(|v| v.is_finite()))
+    }) {
+        return Err(InputError::new(
+            format!("{}: [interface]", config.file),
+            format!("wob = {} N", crate::error::num(p.wob)),
+            format!(
+                "gives K = {} N/m, kappa = {}, eta = {}, rop = {}: the stiffness law leaves the f64 range (K must be finite and above 0); change stiffness_ref or exponent, or narrow wob.range",
+                crate::error::num(p.stiffness),
+                crate::error::num(p.kappa),
+                crate::error::num(p.eta),
+                crate::error::num(p.rop)
+            ),
+        )
+        .into());
+    }
     let spot = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
     if !spot.interior {
-        eprintln!(
+        errln!(
             "warning: ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
             spot.point.wob
         );
@@ -92,7 +117,7 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         None => None,
         Some(n) => {
             if space.uncertain.is_empty() {
-                eprintln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
+                errln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
             }
             check_host_memory(
                 &format!("--mc {n} over {} WOB points", wobs.len()),
@@ -151,32 +176,38 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
                 "sweet_spot_wob": {"mean": mean, "p10": s[0], "p50": s[1], "p90": s[2]},
             });
         }
-        println!("{out}");
+        outln!("{out}");
         return Ok(());
     }
     let name = objective.name();
     if objective != Objective::Eta {
-        println!("objective: {name} (energy and ROP from it; docs/model.md §6)");
+        outln!("objective: {name} (energy and ROP from it; docs/model.md §6)");
     }
-    println!(
+    outln!(
         "{:>12}{:>14}{:>12}{:>10}{:>10}{:>12}{:>11}",
-        "wob (N)", "K (N/m)", "kappa", "lambda", name, "energy (J)", "rop (m/h)"
+        "wob (N)",
+        "K (N/m)",
+        "kappa",
+        "lambda",
+        name,
+        "energy (J)",
+        "rop (m/h)"
     );
     let useful = |p: &WobPoint| objective.pick(p.eta, p.eta_frag);
     for p in &rows {
-        println!(
-            "{:>12.1}{:>14.4e}{:>12.5}{:>10.5}{:>10.5}{:>12.3}{:>11.4}",
+        outln!(
+            "{:>12.1}{:>14.4e}{:>12}{:>10}{:>10.5}{:>12}{:>11}",
             p.wob,
             p.stiffness,
-            p.kappa,
-            p.lambda,
+            cell(p.kappa, 5),
+            cell(p.lambda, 5),
             useful(p),
-            p.energy,
-            p.rop
+            cell(p.energy, 3),
+            cell(p.rop, 4)
         );
     }
     let s = &spot.point;
-    println!(
+    outln!(
         "sweet spot: wob = {:.1} N, rop = {:.4} m/h, {name} = {:.6}, kappa = {:.6}{}",
         s.wob,
         s.rop,
@@ -190,13 +221,15 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     );
     if let Some((n, _, spots)) = &mc {
         let q = bands(spots);
-        println!(
+        outln!(
             "sweet-spot wob over {n} samples: P10 {:.1} N, P50 {:.1} N, P90 {:.1} N",
-            q[0], q[1], q[2]
+            q[0],
+            q[1],
+            q[2]
         );
     }
     if let Some(o) = &args.output {
-        println!(
+        outln!(
             "wrote {} (ROP against WOB, sweet spot marked{})",
             o.display(),
             if mc.is_some() {
@@ -330,4 +363,13 @@ pub fn wob_scene(
         ..hist
     };
     super::mc::stacked(vec![(top, layers), (hist, hl)])
+}
+
+/// A table cell: `prec` decimals where that is short, else the exponent form.
+fn cell(v: f64, prec: usize) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.prec$}")
+    } else {
+        format!("{v:.3e}")
+    }
 }

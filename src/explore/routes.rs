@@ -107,7 +107,7 @@ impl State {
             match engine::select::select_for(Backend::Auto, None, None, true) {
                 Ok(e) => Arc::from(e),
                 Err(e) => {
-                    eprintln!("explore: {e}; the CPU engine serves every request");
+                    errln!("explore: {e}; the CPU engine serves every request");
                     Arc::new(CpuEngine)
                 }
             };

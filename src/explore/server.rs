@@ -34,11 +34,12 @@ pub fn url(addr: SocketAddr) -> String {
 /// Binds, prints the URL and serves until the process is stopped.
 pub fn serve(opts: &Options) -> crate::Result<()> {
     if !opts.bind.is_loopback() {
-        eprintln!(
+        errln!(
             "warning: --bind {}: the explorer is reachable from other machines on this network \
              and has no authentication (pages are served to the Host names localhost, \
              127.0.0.1, [::1] and {})",
-            opts.bind, opts.bind
+            opts.bind,
+            opts.bind
         );
     }
     let listener = TcpListener::bind((opts.bind, opts.port)).map_err(|e| {
@@ -70,7 +71,7 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
     } else {
         url(addr)
     };
-    println!(
+    outln!(
         "sweetspot explore: {page} (engine: {}; Ctrl-C stops)",
         state.auto_engine()
     );
@@ -86,7 +87,7 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
             std::thread::spawn(move || loop {
                 match server.recv() {
                     Ok(req) => handle(&state, req),
-                    Err(e) => eprintln!("explore: {e}"),
+                    Err(e) => errln!("explore: {e}"),
                 }
             })
         })
@@ -112,7 +113,7 @@ fn open_browser(url: &str) {
         .stderr(std::process::Stdio::null())
         .spawn()
     {
-        eprintln!("warning: --open: {opener} failed ({e}); open {url} by hand");
+        errln!("warning: --open: {opener} failed ({e}); open {url} by hand");
     }
 }
 
