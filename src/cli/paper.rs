@@ -736,8 +736,8 @@ fn fig_objectives(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
     let (lines, _) = objective_figure(ctx.engine, ctx.dir, file, &ctx.rows, ctx.marks.lambda_c)?;
     Ok(Drawn {
         caption: format!(
-            "The optimum ridge κ*(λ) and the maximum of each objective, η and η_frag (the paper has no such figure). {}",
-            lines.join(" ")
+            "The optimum ridge κ*(λ) and the maximum of each objective, η and η_frag (none of the paper's figures shows η_frag, docs/model.md §6): κ* = 1/(1+λ) and η_frag,max = 4/(e²(1+λ)) for every λ, so η_frag has no critical ratio. {}",
+            lines.get(1).map(String::as_str).unwrap_or("")
         ),
         claims: Vec::new(),
     })
