@@ -4,7 +4,7 @@
 use clap::Args;
 
 use crate::engine::{Bit, Model, SolverChoice};
-use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_TOL};
+use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_ACCURACY, MAX_TOL};
 use crate::model::{Steps, Stop};
 use crate::InputError;
 
@@ -29,13 +29,15 @@ pub struct ModelArgs {
     #[arg(long, value_enum, default_value = "auto", help_heading = HEADING)]
     pub solver: SolverChoice,
     /// Fixed number of steps over the pulse (with --bit-length: per round trip) instead of the
-    /// automatic choice.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000_000), help_heading = HEADING)]
+    /// default choice. Default: steps chosen per case so that eta and ft_max are within 1e-6
+    /// relative (absolute below 1e-2), by step doubling (docs/model.md §7).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), help_heading = HEADING)]
     pub steps: Option<u32>,
-    /// Automatic steps: largest interpolation defect of the incident wave per step,
-    /// relative to its peak.
-    #[arg(long, value_parser = tolerance, default_value_t = DEFAULT_TOL, help_heading = HEADING)]
-    pub tol: f64,
+    /// Node placement by the incident wave instead of the default accuracy: largest linear
+    /// interpolation defect per step, relative to the pulse's peak, in (0, 1e-2] (docs/model.md
+    /// §7).
+    #[arg(long, value_parser = tolerance_tol, help_heading = HEADING)]
+    pub tol: Option<f64>,
     /// Bit round trip tau_b = 2 L_b/(c T*), in T*: enables multiple reflections (rigid hammer).
     #[arg(long, value_parser = super::args::positive, help_heading = HEADING)]
     pub bit_length: Option<f64>,
@@ -71,6 +73,19 @@ pub fn tolerance(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+/// A `--tol` in (0, 1e-2].
+pub fn tolerance_tol(s: &str) -> Result<f64, String> {
+    let v = super::args::positive(s)?;
+    if v > MAX_TOL {
+        return Err(format!("must be at most {MAX_TOL:e}"));
+    }
+    Ok(v)
+}
+
+/// Bytes per node of a table held by the solver and its callers (time and force, and a
+/// reflected wave or a second level beside it).
+const BYTES_PER_NODE: f64 = 32.0;
+
 impl ModelArgs {
     /// The parsed profile (with `time_scale` from the SI inputs when the flag is absent).
     pub fn pulse_spec(&self, si_time_scale: Option<f64>) -> Result<PulseSpec, InputError> {
@@ -96,10 +111,42 @@ impl ModelArgs {
                 "needs the bit's round trip: give --bit-length (or the bit length in SI)",
             ));
         }
-        let steps = match self.steps {
-            Some(n) => Steps::Fixed(n as usize),
-            None => Steps::Auto { tol: self.tol },
+        let steps = match (self.steps, self.tol) {
+            (Some(n), Some(_)) => {
+                return Err(InputError::new(
+                    "--steps",
+                    n,
+                    "cannot be combined with --tol: give one of them",
+                ))
+            }
+            (Some(n), None) => Steps::Fixed(n as usize),
+            (None, Some(tol)) => Steps::Auto { tol },
+            (None, None) => Steps::Accuracy {
+                rel: DEFAULT_ACCURACY,
+            },
         };
+        // The table's memory against what this machine has free.
+        let (flag, value) = match (self.steps, self.tol) {
+            (Some(n), _) => ("--steps", n.to_string()),
+            (_, Some(t)) => ("--tol", format!("{t:e}")),
+            _ => ("", String::new()),
+        };
+        if !flag.is_empty() {
+            let bytes = BYTES_PER_NODE * spec.pulse.nodes_estimate(steps);
+            if let Some(avail) = crate::engine::available_memory() {
+                if bytes > avail as f64 {
+                    return Err(InputError::new(
+                        flag,
+                        value,
+                        format!(
+                            "needs about {:.3e} bytes for the node table, more than the {} bytes \
+                             available",
+                            bytes, avail
+                        ),
+                    ));
+                }
+            }
+        }
         let bit = tau_b.map(|tau_b| Bit {
             tau_b,
             steps_per_trip: self.steps.map(|n| n as usize),

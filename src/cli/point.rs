@@ -5,7 +5,9 @@ use serde_json::json;
 
 use super::args::{non_negative, positive};
 use super::model_args::ModelArgs;
-use crate::model::{closed_form, reflections, transient, BitRing, Law, Physical, Steps};
+use crate::model::{
+    closed_form, reflections, transient, transient_to, BitRing, Ladder, Law, Physical, Steps,
+};
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -198,19 +200,29 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         });
         (r.ft_max, r.eta_total)
     } else {
-        let t = transient(&law, &model.pulse.incident(model.steps), None);
-        // Error estimate for automatic steps: the same run with 4x the tolerance (2x the
-        // steps' size; the error is O(h^2) or smaller, so the difference bounds it).
-        let estimate = match model.steps {
+        // Default: the step doubling per case (docs/model.md §7); `accuracy` is its estimate.
+        // --tol: one table, with the estimate from the same run at 4x the tolerance (2x the
+        // steps' size; the error is second order). --steps: no estimate.
+        let (t, estimate, tol) = match model.steps {
+            Steps::Accuracy { rel } => {
+                let a = transient_to(&law, &Ladder::new(&model.pulse, rel));
+                (a.t, Some(a.error), Some(rel))
+            }
             Steps::Auto { tol } => {
+                let t = transient(&law, &model.pulse.incident(model.steps), None);
                 let coarse = transient(
                     &law,
                     &model.pulse.incident(Steps::Auto { tol: 4.0 * tol }),
                     None,
                 );
-                Some((coarse.eta - t.eta).abs())
+                let e = Ladder::estimate(&coarse, &t);
+                (t, Some(e), None)
             }
-            Steps::Fixed(_) => None,
+            Steps::Fixed(_) => (
+                transient(&law, &model.pulse.incident(model.steps), None),
+                None,
+                None,
+            ),
         };
         out = json!({
             "kappa": kappa,
@@ -225,7 +237,8 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
             "tau_p": t.tau_p,
             "incident": t.incident,
             "steps": t.steps,
-            "error_estimate": estimate,
+            "tol": tol,
+            "accuracy": estimate,
             "solver": "transient",
         });
         (t.ft_max, t.eta)
@@ -271,7 +284,8 @@ fn print_table(out: &serde_json::Value) {
         ("residual", "still in the bit and the interface"),
         ("sampling_defect", "sampling defect of the waves in the bit"),
         ("bit_round_trip", "bit round trip tau_b / T*"),
-        ("error_estimate", "estimated error of eta (steps)"),
+        ("tol", "accuracy asked of eta and ft_max (relative)"),
+        ("accuracy", "estimated error of eta and ft_max (relative)"),
         ("time_scale_s", "T*, s"),
         ("force_scale_n", "F*, N"),
         ("bar_speed_m_per_s", "bar speed c, m/s"),

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::lanes::{closed_form_row, Lambdas};
 use super::mc::{McJob, McSummary};
 use super::mc_block::{mc_block_dispatch, Worker};
-use super::transient_lanes::transient_cases;
+use super::transient_lanes::{transient_cases, transient_cases_to};
 use super::{Backend, Batch, Cases, Engine, EngineError};
 use crate::model::{self, Law};
 
@@ -129,9 +129,9 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
     // Cases `kappa_lambda(j)` for j in 0..out.len(), all on `inc`.
     let run = |out: &mut [f32],
                kappa_lambda: &dyn Fn(usize) -> (f64, f64),
-               inc: &model::Incident,
-               ring: &mut model::BitRing| match m.bit {
-        None => transient_cases(
+               table: &Table,
+               ring: &mut model::BitRing| match (m.bit, table) {
+        (None, Table::One(inc)) => transient_cases(
             out.len(),
             |j| {
                 let (k, l) = kappa_lambda(j);
@@ -140,7 +140,16 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             inc,
             |j, t| out[j] = q.of_transient(t) as f32,
         ),
-        Some(b) => {
+        (None, Table::Ladder(ladder)) => transient_cases_to(
+            out.len(),
+            |j| {
+                let (k, l) = kappa_lambda(j);
+                law(k, l)
+            },
+            ladder,
+            |j, a| out[j] = q.of_transient(&a.t) as f32,
+        ),
+        (Some(b), _) => {
             let d = model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
             for (j, o) in out.iter_mut().enumerate() {
                 let (k, l) = kappa_lambda(j);
@@ -153,12 +162,12 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
         Cases::Grid(g) => {
             let kappas = g.kappa.values();
             // Rows: lambda values, or the pulse parameter (then lambda is fixed).
-            let incidents: Vec<model::Incident> = match &m.pulse_axis {
+            let incidents: Vec<Table> = match &m.pulse_axis {
                 Some(_) => (0..g.lambda.n)
                     .into_par_iter()
-                    .map(|r| m.pulse.with_parameter(g.lambda.value(r)).incident(m.steps))
+                    .map(|r| Table::new(&m.pulse.with_parameter(g.lambda.value(r)), m))
                     .collect(),
-                None => vec![m.pulse.incident(m.steps)],
+                None => vec![Table::new(&m.pulse, m)],
             };
             out.par_chunks_mut(g.kappa.n).enumerate().for_each_init(
                 model::BitRing::new,
@@ -172,12 +181,33 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             );
         }
         Cases::List(list) => {
-            let inc = m.pulse.incident(m.steps);
+            let inc = Table::new(&m.pulse, m);
             out.par_chunks_mut(LIST_CHUNK_TRANSIENT)
                 .zip(list.par_chunks(LIST_CHUNK_TRANSIENT))
                 .for_each_init(model::BitRing::new, |ring, (o, cases)| {
                     run(o, &|j| (cases[j].kappa, cases[j].lambda), &inc, ring);
                 });
+        }
+    }
+}
+
+/// The incident wave of a batch: one node table for every case, or the nested tables of the
+/// per-case step doubling (`Steps::Accuracy`, one pass).
+enum Table {
+    One(model::Incident),
+    Ladder(model::Ladder),
+}
+
+impl Table {
+    fn new(pulse: &model::Pulse, m: &super::Model) -> Table {
+        match (m.steps, m.bit) {
+            (model::Steps::Accuracy { rel }, None) => Table::Ladder(model::Ladder::new(pulse, rel)),
+            // (Multiple reflections do not read the table.)
+            (_, Some(_)) => Table::One(model::Incident {
+                t: Vec::new(),
+                f: Vec::new(),
+            }),
+            (steps, None) => Table::One(pulse.incident(steps)),
         }
     }
 }

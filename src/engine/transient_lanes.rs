@@ -25,7 +25,9 @@
 
 use crate::model::interface::{near, Contact, Law, Regime};
 use crate::model::pulse::Incident;
-use crate::model::transient::{finish, phi4_series, PhiCache, Solver, Tally, Transient, THIRD};
+use crate::model::transient::{
+    finish, phi4_series, Accurate, Ladder, PhiCache, Solver, Tally, Transient, THIRD,
+};
 
 use super::lanes::Isa;
 
@@ -503,6 +505,57 @@ pub fn transient_cases(
         } else {
             let m = m.min(TAIL_LANES);
             group::<TAIL_LANES>(j0, m, &law_of, inc, &mut put);
+            j0 += m;
+        }
+    }
+}
+
+/// Cases `j0 .. j0 + m` at the accuracy of `ladder`: levels 0 and 1 in lock-step, then each
+/// case whose estimate does not meet the accuracy continues alone (`Ladder::refine`).
+fn group_to<const L: usize>(
+    j0: usize,
+    m: usize,
+    law_of: &impl Fn(usize) -> Law,
+    ladder: &Ladder,
+    put: &mut impl FnMut(usize, &Accurate),
+) {
+    let laws: [Law; L] = std::array::from_fn(|j| law_of(j0 + j.min(m - 1)));
+    let coarse = transient_lanes(&laws, ladder.level(0));
+    if ladder.len() == 1 {
+        for (j, t) in coarse.iter().enumerate().take(m) {
+            let a = Accurate {
+                t: *t,
+                error: 0.0,
+                level: 0,
+            };
+            put(j0 + j, &a);
+        }
+        return;
+    }
+    let fine = transient_lanes(&laws, ladder.level(1));
+    for j in 0..m {
+        let a = ladder.refine(&laws[j], coarse[j], fine[j], 1);
+        put(j0 + j, &a);
+    }
+}
+
+/// As [`transient_cases`] at the accuracy of `ladder` (`model::transient_to` per case, the
+/// first two levels in lock-step).
+pub fn transient_cases_to(
+    n: usize,
+    law_of: impl Fn(usize) -> Law,
+    ladder: &Ladder,
+    mut put: impl FnMut(usize, &Accurate),
+) {
+    let mut j0 = 0;
+    while j0 < n {
+        let m = n - j0;
+        if m >= LANES {
+            group_to::<LANES>(j0, LANES, &law_of, ladder, &mut put);
+            j0 += LANES;
+        } else {
+            let m = m.min(TAIL_LANES);
+            group_to::<TAIL_LANES>(j0, m, &law_of, ladder, &mut put);
             j0 += m;
         }
     }

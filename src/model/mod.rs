@@ -19,4 +19,4 @@ pub use objective::Objective;
 pub use pulse::{Incident, Pulse, PulseSpec, Steps};
 pub use reflections::{reflections, BitRing, Reflections, Stop};
 pub use rock::RockContact;
-pub use transient::{reflected_wave, transient, Transient};
+pub use transient::{reflected_wave, transient, transient_to, Accurate, Ladder, Transient};

@@ -91,14 +91,40 @@ pub enum Steps {
     /// Steps chosen so that the linear interpolation defect at each step's midpoint,
     /// `|f(mid) - (f(a) + f(b))/2|`, stays below `tol` (relative to the profile's peak).
     Auto { tol: f64 },
+    /// Steps chosen per case for the answer: eta and ft_max within `rel` (relative, with a
+    /// floor, docs/model.md §7) by step doubling on nested tables (model::transient::Ladder).
+    /// Callers that need one table for every case get [`Steps::table_tol`]'s table.
+    Accuracy { rel: f64 },
 }
 
-/// Default interpolation tolerance of automatic steps.
-pub const DEFAULT_TOL: f64 = 1e-9;
+/// Interpolation tolerance of the single table that `Steps::Accuracy` stands for where one
+/// table serves every case (the GPU, multiple reflections): `rel` times this.
+pub const TABLE_TOL_PER_ACCURACY: f64 = 1e-3;
+
+/// Default accuracy of eta and ft_max (relative, docs/model.md §7).
+pub const DEFAULT_ACCURACY: f64 = 1e-6;
+
+/// Largest `--tol` (and accuracy) accepted.
+pub const MAX_TOL: f64 = 1e-2;
 
 impl Default for Steps {
     fn default() -> Self {
-        Steps::Auto { tol: DEFAULT_TOL }
+        Steps::Accuracy {
+            rel: DEFAULT_ACCURACY,
+        }
+    }
+}
+
+impl Steps {
+    /// The node-placement rule of one table for every case: `Accuracy` becomes the
+    /// interpolation tolerance `TABLE_TOL_PER_ACCURACY rel`.
+    pub fn table(self) -> Steps {
+        match self {
+            Steps::Accuracy { rel } => Steps::Auto {
+                tol: TABLE_TOL_PER_ACCURACY * rel,
+            },
+            s => s,
+        }
     }
 }
 
@@ -305,8 +331,48 @@ impl Pulse {
         }
     }
 
+    /// True for profiles that are piecewise linear (rect, stepped, a measured record): the
+    /// solver is exact for their node table, so no step control is needed.
+    pub fn is_piecewise_linear(&self) -> bool {
+        !matches!(self, Pulse::Exp | Pulse::Texp | Pulse::HalfSine { .. })
+    }
+
+    /// `int sqrt(|f''|) dtau` of a smooth profile's shape (peak 1): with the rule
+    /// `h^2 |f''|/8 <= T` the automatic placement needs about `int sqrt(|f''|/(8T)) dtau`
+    /// nodes. Values: exp `2`; halfsine `int_0^D (pi/D) sqrt(sin) = pi * 0.7628`;
+    /// texp `int sqrt(|tau - 2| e^-tau) / e^-1 ~ 4.7` (quadrature, rounded up).
+    fn curvature_integral(&self) -> f64 {
+        match self {
+            Pulse::Exp => 2.0,
+            Pulse::HalfSine { .. } => std::f64::consts::PI * 0.7628,
+            Pulse::Texp => 4.7,
+            _ => 0.0,
+        }
+    }
+
+    /// About how many nodes `Steps` gives this profile (an upper estimate, for the memory
+    /// check before a table is built).
+    pub fn nodes_estimate(&self, steps: Steps) -> f64 {
+        let base = self.breakpoints().len() as f64 * 2.0 + 16.0;
+        match steps.table() {
+            Steps::Fixed(n) => base + n as f64,
+            Steps::Auto { tol } => base + 1.5 * self.curvature_integral() / (8.0 * tol).sqrt(),
+            Steps::Accuracy { .. } => unreachable!("table() maps Accuracy to Auto"),
+        }
+    }
+
+    /// The node table of `steps` with every step of a smooth profile halved `halvings` times
+    /// (the nested tables of the step doubling in model::transient::Ladder).
+    pub fn incident_halved(&self, steps: Steps, halvings: u32) -> Incident {
+        self.incident_with(steps.table(), halvings)
+    }
+
     /// The node table of this profile, normalised (module doc).
     pub fn incident(&self, steps: Steps) -> Incident {
+        self.incident_with(steps.table(), 0)
+    }
+
+    fn incident_with(&self, steps: Steps, halvings: u32) -> Incident {
         if let Pulse::Sampled { t, f, .. } = self {
             // Zero before the first sample (the table starts there: the solver begins at
             // the first node) and after the last one (a jump to zero where it is nonzero).
@@ -365,9 +431,20 @@ impl Pulse {
                 }
                 knots.push(end);
             }
-            Steps::Auto { .. } => knots.extend_from_slice(&bps),
+            Steps::Auto { .. } | Steps::Accuracy { .. } => knots.extend_from_slice(&bps),
         }
         knots.dedup();
+        if smooth {
+            for _ in 0..halvings {
+                let mut finer = Vec::with_capacity(2 * knots.len());
+                for w in knots.windows(2) {
+                    finer.push(w[0]);
+                    finer.push(0.5 * (w[0] + w[1]));
+                }
+                finer.extend(knots.last());
+                knots = finer;
+            }
+        }
         // Nodes: at each knot the left limit, then the right limit when they differ.
         let mut inc = Incident {
             t: Vec::with_capacity(knots.len() + 2),

@@ -624,6 +624,158 @@ pub(crate) fn finish(mut sv: Solver, law: &Law, inc: &Incident) -> Transient {
     }
 }
 
+/// Scale below which the accuracy of eta and ft_max is absolute rather than relative: eta is
+/// a fraction of the impact energy, ft_max a force in units of the hammer's `Z V0`, both of
+/// order 1 (docs/model.md §7).
+pub const ACCURACY_FLOOR: f64 = 1e-2;
+
+/// Interpolation tolerance of the coarsest table of a [`Ladder`] (at least 16 steps per
+/// smooth segment in any case, `pulse::adaptive_nodes`).
+pub const LEVEL0_TOL: f64 = 1e-3;
+
+/// Most halvings of the coarsest table in the step doubling (its defect shrinks 4x per level;
+/// 14 levels take an interpolation tolerance of 1e-3 below 1e-11).
+pub const MAX_LEVELS: u32 = 14;
+
+/// The nested node tables of one profile for step doubling (docs/model.md §7): level `j` is
+/// the coarsest table with every step halved `j` times, built on first use and shared by all
+/// cases (and threads). A piecewise-linear profile has one level: the solver is exact on it.
+pub struct Ladder {
+    pulse: super::pulse::Pulse,
+    /// Interpolation tolerance of level 0.
+    tol0: f64,
+    /// Accuracy asked of eta and ft_max.
+    pub rel: f64,
+    levels: Vec<std::sync::OnceLock<Incident>>,
+}
+
+/// A time-stepped result with the error estimate of the step doubling.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accurate {
+    /// The finest level's result.
+    pub t: Transient,
+    /// Estimated error of `t.eta` and `t.ft_max`, each over `max(|value|, ACCURACY_FLOOR)`
+    /// (the larger of the two); 0 for a piecewise-linear profile (exact up to rounding).
+    /// Above the accuracy asked only where the levels ran out.
+    pub error: f64,
+    /// Level of `t` (0: the coarsest table).
+    pub level: u32,
+}
+
+impl Ladder {
+    /// The ladder for eta and ft_max within `rel` (0 < rel <= 1e-2). Level 0 places nodes at
+    /// the interpolation tolerance `LEVEL0_TOL` (docs/model.md §7).
+    pub fn new(pulse: &super::pulse::Pulse, rel: f64) -> Ladder {
+        let n = if pulse.is_piecewise_linear() {
+            1
+        } else {
+            MAX_LEVELS as usize + 1
+        };
+        Ladder {
+            pulse: pulse.clone(),
+            tol0: LEVEL0_TOL,
+            rel,
+            levels: (0..n).map(|_| std::sync::OnceLock::new()).collect(),
+        }
+    }
+
+    /// Number of levels.
+    pub fn len(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// Never empty (at least one level).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The table of level `j`.
+    pub fn level(&self, j: usize) -> &Incident {
+        self.levels[j].get_or_init(|| {
+            self.pulse.incident_halved(
+                super::pulse::Steps::Auto { tol: self.tol0 },
+                j as u32,
+            )
+        })
+    }
+
+    /// Richardson's extrapolation of two results one level apart: the error is second order
+    /// in the step, so `fine - exact ~ (fine - coarse)/3`, and `fine + (fine - coarse)/3`
+    /// cancels that term (every energy and force, so the balance `incident = eta + eta_refl`
+    /// is kept; the peak's time and the step count are the fine run's).
+    pub fn extrapolate(coarse: &Transient, fine: &Transient) -> Transient {
+        let r = |c: f64, f: f64| f + (f - c) / 3.0;
+        Transient {
+            eta: r(coarse.eta, fine.eta),
+            eta_frag: r(coarse.eta_frag, fine.eta_frag),
+            eta_rad: r(coarse.eta_rad, fine.eta_rad),
+            eta_refl: r(coarse.eta_refl, fine.eta_refl),
+            incident: r(coarse.incident, fine.incident),
+            interface_work: r(coarse.interface_work, fine.interface_work),
+            ft_max: r(coarse.ft_max, fine.ft_max),
+            tau_p: fine.tau_p,
+            steps: fine.steps,
+        }
+    }
+
+    /// The difference of eta and of ft_max between two results, each over
+    /// `max(|value|, ACCURACY_FLOOR)`, the larger of the two.
+    pub fn difference(a: &Transient, b: &Transient) -> f64 {
+        let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(ACCURACY_FLOOR);
+        rel(a.eta, b.eta).max(rel(a.ft_max, b.ft_max))
+    }
+
+    /// The step-doubling estimate of the finer of two plain results: `|fine - coarse|/3`
+    /// (second order), relative as in [`Ladder::difference`].
+    pub fn estimate(coarse: &Transient, fine: &Transient) -> f64 {
+        Ladder::difference(coarse, fine) / 3.0
+    }
+
+    /// Continues the doubling of one case from its results at levels `j - 1` and `j`
+    /// (`j >= 1`): the answer at level `j` is the extrapolation `R_j` of levels `j - 1, j`,
+    /// its error estimate `|R_j - R_(j-1)|` (R converges at third order or better, so this
+    /// overstates its error several times); levels are added until the estimate is at most
+    /// `rel` or the levels run out.
+    pub fn refine(&self, law: &Law, coarse: Transient, fine: Transient, j: usize) -> Accurate {
+        let mut j = j;
+        let mut last = fine;
+        let mut r_prev = Ladder::extrapolate(&coarse, &fine);
+        let mut r = r_prev;
+        let mut error = f64::INFINITY;
+        while j + 1 < self.len() {
+            j += 1;
+            let next = transient(law, self.level(j), None);
+            r = Ladder::extrapolate(&last, &next);
+            error = Ladder::difference(&r_prev, &r);
+            if error <= self.rel {
+                break;
+            }
+            last = next;
+            r_prev = r;
+        }
+        Accurate {
+            t: r,
+            error,
+            level: j as u32,
+        }
+    }
+}
+
+/// One case at the accuracy of `ladder`: the solver on levels 0, 1, 2, ... of the ladder
+/// until the step-doubling estimate of eta and ft_max meets it (docs/model.md §7).
+pub fn transient_to(law: &Law, ladder: &Ladder) -> Accurate {
+    let t0 = transient(law, ladder.level(0), None);
+    if ladder.len() == 1 {
+        return Accurate {
+            t: t0,
+            error: 0.0,
+            level: 0,
+        };
+    }
+    let t1 = transient(law, ladder.level(1), None);
+    ladder.refine(law, t0, t1, 1)
+}
+
 /// The reflected wave `f_r(tau)` at the nodes of `inc` (for identification, docs/model.md §12).
 pub fn reflected_wave(law: &Law, inc: &Incident) -> Vec<f64> {
     let mut out = vec![0.0; inc.t.len()];

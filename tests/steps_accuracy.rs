@@ -1,0 +1,140 @@
+//! The default step choice (docs/model.md §7): eta and ft_max within the stated accuracy of a
+//! converged reference, per case, over every profile, gamma in {1, 3, inf} and kappa 1e-2..1e3.
+
+use std::path::PathBuf;
+
+use sweetspot::engine::transient_lanes::transient_cases_to;
+use sweetspot::model::pulse::{Pulse, Steps, DEFAULT_ACCURACY};
+use sweetspot::model::transient::ACCURACY_FLOOR;
+use sweetspot::model::{closed_form, transient, transient_to, Incident, Ladder, Law};
+
+const INF: f64 = f64::INFINITY;
+
+/// A measured-like record: compression, a tensile dip, compression again, zero at the end.
+fn record() -> Pulse {
+    Pulse::Sampled {
+        source: PathBuf::from("record.csv"),
+        t: vec![0.0, 0.2, 0.5, 0.9, 1.4, 1.8, 2.3, 2.6, 3.0],
+        f: vec![0.0, -0.6, -1.0, -0.7, 0.2, 0.1, -0.5, -0.3, 0.0],
+    }
+}
+
+/// `inc` with every step cut into `m` equal pieces (the same piecewise-linear wave).
+fn refine(inc: &Incident, m: usize) -> Incident {
+    let (mut t, mut f) = (vec![inc.t[0]], vec![inc.f[0]]);
+    for k in 1..inc.t.len() {
+        for j in 1..=m {
+            let w = j as f64 / m as f64;
+            t.push(inc.t[k - 1] + w * (inc.t[k] - inc.t[k - 1]));
+            f.push(inc.f[k - 1] + w * (inc.f[k] - inc.f[k - 1]));
+        }
+    }
+    Incident { t, f }
+}
+
+/// The converged reference of eta and ft_max: for a smooth profile the same solver on the
+/// ladder's levels 8 and 9 (256 and 512 times the coarsest table's steps), Richardson-
+/// extrapolated; for a piecewise-linear one the table with 16x the nodes (exact either way).
+fn reference(law: &Law, pulse: &Pulse, ladder: &Ladder) -> (f64, f64) {
+    if pulse.is_piecewise_linear() {
+        let t = transient(law, &refine(ladder.level(0), 16), None);
+        return (t.eta, t.ft_max);
+    }
+    let a = transient(law, ladder.level(8), None);
+    let b = transient(law, ladder.level(9), None);
+    let r = Ladder::extrapolate(&a, &b);
+    (r.eta, r.ft_max)
+}
+
+fn within(got: f64, want: f64, rel: f64) -> bool {
+    (got - want).abs() <= rel * want.abs().max(ACCURACY_FLOOR)
+}
+
+#[test]
+fn default_steps_meet_the_stated_accuracy_for_every_profile() {
+    let rel = DEFAULT_ACCURACY;
+    assert_eq!(Steps::default(), Steps::Accuracy { rel });
+    let pulses = [
+        Pulse::Exp,
+        Pulse::Rect { duration: 0.7 },
+        Pulse::Texp,
+        Pulse::HalfSine { duration: 2.0 },
+        Pulse::HalfSine { duration: 0.5 },
+        Pulse::Stepped { ratio: 3.0 },
+        Pulse::Stepped { ratio: 0.5 },
+        record(),
+    ];
+    let kappas = [1e-2, 0.1, 1.0, 10.0, 100.0, 1e3];
+    let lambdas = [0.0, 0.4, 1.0];
+    let mut worst = 0.0f64;
+    for pulse in &pulses {
+        let ladder = Ladder::new(pulse, rel);
+        for gamma in [1.0, 3.0, INF] {
+            for &kappa in &kappas {
+                for &lambda in &lambdas {
+                    let law = Law {
+                        kappa,
+                        lambda,
+                        gamma,
+                    };
+                    let a = transient_to(&law, &ladder);
+                    let (eta, ft) = reference(&law, pulse, &ladder);
+                    let what = format!("{pulse:?} gamma {gamma} kappa {kappa} lambda {lambda}");
+                    assert!(a.error <= rel, "{what}: estimate {}", a.error);
+                    assert!(within(a.t.eta, eta, rel), "{what}: eta {} vs {eta}", a.t.eta);
+                    assert!(within(a.t.ft_max, ft, rel), "{what}: ft {} vs {ft}", a.t.ft_max);
+                    // The energy balance survives the extrapolation.
+                    assert!((a.t.incident - a.t.eta - a.t.eta_refl).abs() < 1e-9, "{what}");
+                    let e = ((a.t.eta - eta).abs() / eta.abs().max(ACCURACY_FLOOR))
+                        .max((a.t.ft_max - ft).abs() / ft.abs().max(ACCURACY_FLOOR));
+                    worst = worst.max(e);
+                    if gamma == INF && *pulse == Pulse::Exp {
+                        // The closed form (docs/model.md §4).
+                        let c = closed_form(kappa, lambda);
+                        assert!(within(a.t.eta, c.eta, rel), "{what}: closed form eta");
+                        assert!(within(a.t.ft_max, c.ft_max, rel), "{what}: closed form ft");
+                    }
+                }
+            }
+        }
+    }
+    // The test can fail: the accuracy is not met by a margin of 1e6 trivially.
+    assert!(worst > 0.0 && worst <= rel, "worst {worst}");
+}
+
+#[test]
+fn lock_step_cases_take_the_same_steps_as_single_cases() {
+    for pulse in [Pulse::HalfSine { duration: 2.0 }, Pulse::Texp, Pulse::Rect { duration: 1.0 }] {
+        let ladder = Ladder::new(&pulse, DEFAULT_ACCURACY);
+        let laws: Vec<Law> = (0..37)
+            .map(|j| Law {
+                kappa: 1e-2 * 1e5f64.powf(j as f64 / 36.0),
+                lambda: 0.05 * (j % 7) as f64,
+                gamma: 3.0,
+            })
+            .collect();
+        let mut got = vec![None; laws.len()];
+        transient_cases_to(laws.len(), |j| laws[j], &ladder, |j, a| got[j] = Some(*a));
+        for (j, l) in laws.iter().enumerate() {
+            let want = transient_to(l, &ladder);
+            assert_eq!(got[j], Some(want), "{pulse:?} case {j}");
+        }
+    }
+}
+
+#[test]
+fn coarse_levels_alone_would_miss_the_accuracy() {
+    // The estimate matters: the plain coarsest table is off by far more than 1e-6 for a
+    // stiff interface on the half-sine, so accepting it blindly would fail the test above.
+    let pulse = Pulse::HalfSine { duration: 2.0 };
+    let ladder = Ladder::new(&pulse, DEFAULT_ACCURACY);
+    let law = Law {
+        kappa: 100.0,
+        lambda: 0.0,
+        gamma: 3.0,
+    };
+    let coarse = transient(&law, ladder.level(0), None);
+    let (eta, ft) = reference(&law, &pulse, &ladder);
+    assert!(!within(coarse.eta, eta, 1e-6) || !within(coarse.ft_max, ft, 1e-6));
+    assert!(transient_to(&law, &ladder).level >= 2);
+}
