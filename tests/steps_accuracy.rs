@@ -81,10 +81,21 @@ fn default_steps_meet_the_stated_accuracy_for_every_profile() {
                     let (eta, ft) = reference(&law, pulse, &ladder);
                     let what = format!("{pulse:?} gamma {gamma} kappa {kappa} lambda {lambda}");
                     assert!(a.error <= rel, "{what}: estimate {}", a.error);
-                    assert!(within(a.t.eta, eta, rel), "{what}: eta {} vs {eta}", a.t.eta);
-                    assert!(within(a.t.ft_max, ft, rel), "{what}: ft {} vs {ft}", a.t.ft_max);
+                    assert!(
+                        within(a.t.eta, eta, rel),
+                        "{what}: eta {} vs {eta}",
+                        a.t.eta
+                    );
+                    assert!(
+                        within(a.t.ft_max, ft, rel),
+                        "{what}: ft {} vs {ft}",
+                        a.t.ft_max
+                    );
                     // The energy balance survives the extrapolation.
-                    assert!((a.t.incident - a.t.eta - a.t.eta_refl).abs() < 1e-9, "{what}");
+                    assert!(
+                        (a.t.incident - a.t.eta - a.t.eta_refl).abs() < 1e-9,
+                        "{what}"
+                    );
                     let e = ((a.t.eta - eta).abs() / eta.abs().max(ACCURACY_FLOOR))
                         .max((a.t.ft_max - ft).abs() / ft.abs().max(ACCURACY_FLOOR));
                     worst = worst.max(e);
@@ -104,7 +115,11 @@ fn default_steps_meet_the_stated_accuracy_for_every_profile() {
 
 #[test]
 fn lock_step_cases_take_the_same_steps_as_single_cases() {
-    for pulse in [Pulse::HalfSine { duration: 2.0 }, Pulse::Texp, Pulse::Rect { duration: 1.0 }] {
+    for pulse in [
+        Pulse::HalfSine { duration: 2.0 },
+        Pulse::Texp,
+        Pulse::Rect { duration: 1.0 },
+    ] {
         let ladder = Ladder::new(&pulse, DEFAULT_ACCURACY);
         let laws: Vec<Law> = (0..37)
             .map(|j| Law {

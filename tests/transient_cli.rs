@@ -321,14 +321,30 @@ fn ridge_runs_on_the_transient_model() {
 
 #[test]
 fn step_flags_reject_bad_values_in_one_line() {
-    let base = ["point", "--kappa", "1", "--lambda", "0.2", "--solver", "transient"];
+    let base = [
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.2",
+        "--solver",
+        "transient",
+    ];
     let with = |extra: &[&str]| [&base[..], extra].concat();
     rejects(&with(&["--tol", "0.02"]), "--tol", "0.02");
     rejects(&with(&["--tol", "0"]), "--tol", "0");
     rejects(&with(&["--tol", "-1e-6"]), "--tol", "-1e-6");
-    rejects(&with(&["--steps", "100", "--tol", "1e-6"]), "--steps", "100");
+    rejects(
+        &with(&["--steps", "100", "--tol", "1e-6"]),
+        "--steps",
+        "100",
+    );
     // A table that would not fit in memory: refused before anything is allocated.
-    rejects(&with(&["--pulse", "halfsine:2", "--tol", "1e-300"]), "--tol", "1e-300");
+    rejects(
+        &with(&["--pulse", "halfsine:2", "--tol", "1e-300"]),
+        "--tol",
+        "1e-300",
+    );
     rejects(&with(&["--steps", "4000000000"]), "--steps", "4000000000");
 }
 
@@ -337,7 +353,11 @@ fn the_default_accuracy_is_on_the_output_and_met() {
     // halfsine:2 at gamma = 3: the reference is the same solver at 100x the default's
     // steps (second order: 1e-4 of the default's error).
     let args = ["point", "--kappa", "30", "--lambda", "0.3", "--gamma", "3"];
-    let args = [&args[..], &["--solver", "transient", "--pulse", "halfsine:2"]].concat();
+    let args = [
+        &args[..],
+        &["--solver", "transient", "--pulse", "halfsine:2"],
+    ]
+    .concat();
     let d = json(&args);
     assert_eq!(f(&d, "tol"), 1e-6);
     assert!(f(&d, "accuracy") <= 1e-6);
@@ -345,6 +365,9 @@ fn the_default_accuracy_is_on_the_output_and_met() {
     assert!(fine["accuracy"].is_null() && fine["tol"].is_null());
     for key in ["eta", "ft_max"] {
         let (want, got) = (f(&fine, key), f(&d, key));
-        assert!((want - got).abs() <= 1e-6 * want.abs().max(1e-2), "{key}: {got} vs {want}");
+        assert!(
+            (want - got).abs() <= 1e-6 * want.abs().max(1e-2),
+            "{key}: {got} vs {want}"
+        );
     }
 }

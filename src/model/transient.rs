@@ -692,10 +692,8 @@ impl Ladder {
     /// The table of level `j`.
     pub fn level(&self, j: usize) -> &Incident {
         self.levels[j].get_or_init(|| {
-            self.pulse.incident_halved(
-                super::pulse::Steps::Auto { tol: self.tol0 },
-                j as u32,
-            )
+            self.pulse
+                .incident_halved(super::pulse::Steps::Auto { tol: self.tol0 }, j as u32)
         })
     }
 
