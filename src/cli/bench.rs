@@ -261,6 +261,46 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             }
         }
     }
+    // The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
+    // every profile, on the CPU engines (the GPU kernel runs one table for all cases).
+    let accuracy_rows: [(&str, Pulse); 5] = [
+        ("accuracy_exp", Pulse::Exp),
+        ("accuracy_rect", Pulse::Rect { duration: 1.0 }),
+        ("accuracy_texp", Pulse::Texp),
+        ("accuracy_halfsine", Pulse::HalfSine { duration: 2.0 }),
+        ("accuracy_stepped", Pulse::Stepped { ratio: 3.0 }),
+    ];
+    for (name, pulse) in accuracy_rows {
+        let model = Model {
+            pulse,
+            gamma: 3.0,
+            solver: SolverChoice::Transient,
+            steps: Steps::default(),
+            ..Model::default()
+        };
+        let batch = Batch::grid(
+            Axis::new(1e-2, 1e2, m, true),
+            Axis::new(0.0, 1.0, m, false),
+            Quantity::Eta,
+        )
+        .with_model(model);
+        for e in engines.iter().filter(|e| e.backend() == Backend::Cpu) {
+            let s = best_of(args.repeat, || {
+                std::hint::black_box(e.evaluate(&batch)?);
+                Ok(())
+            })?;
+            results.push(json!({
+                "kernel": name,
+                "measure": "end_to_end",
+                "backend": e.backend(),
+                "device": e.describe(),
+                "n": batch.len(),
+                "accuracy": crate::model::pulse::DEFAULT_ACCURACY,
+                "seconds": s,
+                "cases_per_s": batch.len() as f64 / s,
+            }));
+        }
+    }
     if args.json {
         println!("{}", json!({ "results": results }));
     } else {
