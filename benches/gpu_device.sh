@@ -79,6 +79,20 @@ for i in 1 2 3; do
 done
 echo "map 4096 x 4096 gpu: best $best s" | tee -a "$OUT_DIR/summary.txt"
 
+log "transient at the default accuracy: map 256 x 256, halfsine:2 and exp, gamma = 3 (GPU and CPU)"
+for p in halfsine:2 exp; do
+    for be in gpu cpu; do
+        t0=$(date +%s.%N)
+        "$BIN" map --backend "$be" --adapter "$ADAPTER" --kappa 1e-2:1e2:256:log --lambda 0:1:256 \
+            --pulse "$p" --gamma 3 --solver transient --data "$OUT_DIR/tr_default_${be}.npy" \
+            > /dev/null 2>> "$OUT_DIR/map.err" || status=1
+        t1=$(date +%s.%N)
+        echo "$t0 $t1" | awk -v p="$p" -v be="$be" \
+            '{printf "transient default accuracy %s %s: %.3f s\n", p, be, $2 - $1}' \
+            | tee -a "$OUT_DIR/summary.txt"
+    done
+done
+
 log "Monte Carlo cross-check (tests/gpu_mc.rs on $ADAPTER)"
 if [ -n "${GPU_MC_TEST_BIN:-}" ]; then
     timeout 120 "$GPU_MC_TEST_BIN" --test-threads=1 --nocapture \
