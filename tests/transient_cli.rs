@@ -330,10 +330,10 @@ fn step_flags_reject_bad_values_in_one_line() {
         "--solver",
         "transient",
     ];
-    let with = |extra: &[&str]| [&base[..], extra].concat();
+    let with = |extra: &[&'static str]| -> Vec<&'static str> { [&base[..], extra].concat() };
     rejects(&with(&["--tol", "0.02"]), "--tol", "0.02");
     rejects(&with(&["--tol", "0"]), "--tol", "0");
-    rejects(&with(&["--tol", "-1e-6"]), "--tol", "-1e-6");
+    rejects(&with(&["--tol=-1e-6"]), "--tol", "-1e-6");
     rejects(
         &with(&["--steps", "100", "--tol", "1e-6"]),
         "--steps",
