@@ -263,17 +263,20 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
     }
     // The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
     // every profile, on the CPU engines (the GPU kernel runs one table for all cases).
-    let accuracy_rows: [(&str, Pulse); 5] = [
-        ("accuracy_exp", Pulse::Exp),
-        ("accuracy_rect", Pulse::Rect { duration: 1.0 }),
-        ("accuracy_texp", Pulse::Texp),
-        ("accuracy_halfsine", Pulse::HalfSine { duration: 2.0 }),
-        ("accuracy_stepped", Pulse::Stepped { ratio: 3.0 }),
+    // `accuracy_exp_rigid` is the rigid hammer with rigid unloading on the time-stepped
+    // solver, the case of the Numba twin (benches/python/equal_accuracy.py).
+    let accuracy_rows: [(&str, Pulse, f64); 6] = [
+        ("accuracy_exp", Pulse::Exp, 3.0),
+        ("accuracy_rect", Pulse::Rect { duration: 1.0 }, 3.0),
+        ("accuracy_texp", Pulse::Texp, 3.0),
+        ("accuracy_halfsine", Pulse::HalfSine { duration: 2.0 }, 3.0),
+        ("accuracy_stepped", Pulse::Stepped { ratio: 3.0 }, 3.0),
+        ("accuracy_exp_rigid", Pulse::Exp, f64::INFINITY),
     ];
-    for (name, pulse) in accuracy_rows {
+    for (name, pulse, gamma) in accuracy_rows {
         let model = Model {
             pulse,
-            gamma: 3.0,
+            gamma,
             solver: SolverChoice::Transient,
             steps: Steps::default(),
             ..Model::default()
@@ -296,10 +299,46 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
                 "device": e.describe(),
                 "n": batch.len(),
                 "accuracy": crate::model::pulse::DEFAULT_ACCURACY,
+                "gamma": super::args::gamma_json(gamma),
                 "seconds": s,
                 "cases_per_s": batch.len() as f64 / s,
             }));
         }
+    }
+    // Multiple reflections (docs/model.md §8) at the default accuracy: a round trip of 4 T*
+    // until settled, on a grid an eighth of the time-stepped rows' side (a case costs some
+    // hundred passes' worth of steps where the interface is soft).
+    let mr = (m / 8).max(2);
+    let model = Model {
+        solver: SolverChoice::Transient,
+        bit: Some(engine::Bit {
+            tau_b: 4.0,
+            steps_per_trip: None,
+            stop: crate::model::Stop::Settled(1e-6),
+        }),
+        ..Model::default()
+    };
+    let batch = Batch::grid(
+        Axis::new(1e-2, 1e2, mr, true),
+        Axis::new(0.0, 1.0, mr, false),
+        Quantity::Eta,
+    )
+    .with_model(model);
+    for e in engines.iter().filter(|e| e.backend() == Backend::Cpu) {
+        let s = best_of(args.repeat, || {
+            std::hint::black_box(e.evaluate(&batch)?);
+            Ok(())
+        })?;
+        results.push(json!({
+            "kernel": "reflections_tau4",
+            "measure": "end_to_end",
+            "backend": e.backend(),
+            "device": e.describe(),
+            "n": batch.len(),
+            "accuracy": crate::model::pulse::DEFAULT_ACCURACY,
+            "seconds": s,
+            "cases_per_s": batch.len() as f64 / s,
+        }));
     }
     if args.json {
         outln!("{}", json!({ "results": results }));
@@ -314,6 +353,20 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
                     r["n"],
                     r["seconds"].as_f64().unwrap_or(0.0),
                     cs,
+                    r["device"].as_str().unwrap_or("")
+                );
+                continue;
+            }
+            if let Some(acc) = r["accuracy"].as_f64() {
+                outln!(
+                    "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} cases/s at accuracy {:e}   ({})",
+                    r["kernel"].as_str().unwrap_or(""),
+                    r["measure"].as_str().unwrap_or(""),
+                    r["backend"].as_str().unwrap_or(""),
+                    r["n"],
+                    r["seconds"].as_f64().unwrap_or(0.0),
+                    r["cases_per_s"].as_f64().unwrap_or(0.0),
+                    acc,
                     r["device"].as_str().unwrap_or("")
                 );
                 continue;

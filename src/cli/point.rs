@@ -319,9 +319,26 @@ pub(crate) fn case_json(kappa: f64, lambda: f64, model: &Model) -> (serde_json::
         });
         (c.ft_max, c.eta)
     } else if let Some(bit) = model.bit {
-        let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
+        // Default: the step halved per case until the extrapolated results agree to the
+        // accuracy (docs/model.md §8); `--steps`: that many steps per round trip.
         let mut ring = BitRing::new();
-        let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
+        let (r, accuracy) = match bit.steps_per_trip {
+            Some(_) => {
+                let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
+                let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
+                (r, None)
+            }
+            None => {
+                let a = reflections::reflections_to(
+                    &law,
+                    bit.tau_b,
+                    bit.stop,
+                    &mut ring,
+                    crate::model::pulse::DEFAULT_ACCURACY,
+                );
+                (a.r, Some(a.accuracy))
+            }
+        };
         if r.stop == reflections::StopReason::Defect {
             errln!(
                 "warning: --bit-length {}: stopped after {} passes, the sampling defect ({}) above {} of the impact energy: the step is too coarse for this case (raise --steps)",
@@ -364,6 +381,8 @@ pub(crate) fn case_json(kappa: f64, lambda: f64, model: &Model) -> (serde_json::
             "steps": r.steps,
             "stop": r.stop.name(),
             "round_trip_run": r.tau_b_run,
+            "accuracy": accuracy,
+            "tol": accuracy.map(|_| crate::model::pulse::DEFAULT_ACCURACY),
             "solver": "transient",
         });
         (r.ft_max, r.eta_total)

@@ -187,10 +187,23 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             |j, a| out[j] = q.of_transient(&a.t) as f32,
         ),
         (Some(b), _) => {
+            // Default: per-case step halving to the accuracy (docs/model.md §8).
             let d = model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
             for (j, o) in out.iter_mut().enumerate() {
                 let (k, l) = kappa_lambda(j);
-                let r = model::reflections(&law(k, l), b.tau_b, d, b.stop, ring);
+                let r = match b.steps_per_trip {
+                    Some(_) => model::reflections(&law(k, l), b.tau_b, d, b.stop, ring),
+                    None => {
+                        model::reflections::reflections_to(
+                            &law(k, l),
+                            b.tau_b,
+                            b.stop,
+                            ring,
+                            model::pulse::DEFAULT_ACCURACY,
+                        )
+                        .r
+                    }
+                };
                 if matches!(
                     r.stop,
                     model::reflections::StopReason::Cap | model::reflections::StopReason::Defect

@@ -196,12 +196,17 @@ impl BitRing {
 }
 
 /// Most pieces of one step of a wave; a jump beyond them is smeared over its piece (the
-/// energy defect accounts for it), which never happens with a handful of jumps per trip.
-const MAX_PIECES: usize = 8;
+/// energy defect accounts for it). A free bit keeps its jumps for ever, and a contact that
+/// chatters under a steep front (rigid unloading re-contacting the rock again and again)
+/// adds one per re-contact, all inside the step of the front: with 8 pieces such fronts
+/// overflowed and the smeared jumps created about 1e-4 of the impact energy per pass
+/// (kappa = 0.01, lambda = 0.97, tau_b = 4; test `no_energy_is_created_pass_by_pass`).
+const MAX_PIECES: usize = 64;
 
 /// One step of a wave: linear pieces between jumps. Piece `i` runs over `[s[i], s[i+1]]`
-/// (`s[0] = 0`, `s[n] = h`) from `a[i]` (right limit) to `b[i]` (left limit).
-#[derive(Debug, Clone, Copy)]
+/// (`s[0] = 0`, `s[n] = h`) from `a[i]` (right limit) to `b[i]` (left limit). One is
+/// scratch reused step after step (`reset`), never copied.
+#[derive(Debug, Clone)]
 struct Pieces {
     n: usize,
     s: [f64; MAX_PIECES + 1],
@@ -210,16 +215,22 @@ struct Pieces {
 }
 
 impl Pieces {
-    /// A wave starting at `a` (its end still to be set with `end`).
-    fn start(a: f64) -> Self {
-        let mut p = Pieces {
+    /// Empty scratch.
+    fn new() -> Self {
+        Pieces {
             n: 1,
             s: [0.0; MAX_PIECES + 1],
             a: [0.0; MAX_PIECES],
             b: [0.0; MAX_PIECES],
-        };
-        p.a[0] = a;
-        p
+        }
+    }
+
+    /// Restarts as a wave starting at `a` (its end still to be set with `end`).
+    #[inline]
+    fn reset(&mut self, a: f64) {
+        self.n = 1;
+        self.s[0] = 0.0;
+        self.a[0] = a;
     }
 
     /// A jump from `left` to `right` at `s` (inside the step).
@@ -281,6 +292,9 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
     let mut reason = StopReason::Cap;
     let mut k = 0usize;
     let e_phi = phis(h); // the hammer's rate is 1: full steps share these
+    // One step of the up-going wave at the top, the down-going one it makes there, and the
+    // reflected one at the interface: scratch reused every step.
+    let (mut up, mut down, mut fr) = (Pieces::new(), Pieces::new(), Pieces::new());
     for pass in 0..max_passes {
         if k + d > MAX_STEPS {
             break;
@@ -289,11 +303,7 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
             // The up-going wave at the top over [k, k+1]: step k - d of f_r (nothing before
             // the front, which arrives at node d), with its jumps.
             let slot = k % d;
-            let mut up = if k >= d {
-                Pieces::start(ring.ends[2 * slot])
-            } else {
-                Pieces::start(0.0)
-            };
+            up.reset(if k >= d { ring.ends[2 * slot] } else { 0.0 });
             while let Some(j) = ring.jumps.front().copied() {
                 if k < d || j.step != k - d {
                     break;
@@ -303,11 +313,11 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
             }
             up.end(h, if k >= d { ring.ends[2 * slot + 1] } else { 0.0 });
             // The hammer: the down-going wave with its jumps (module doc).
-            let (down, emitted) = hammer_wave(&mut hammer, h, &up, &e_phi);
+            let emitted = hammer_wave(&mut hammer, h, &up, &e_phi, &mut down);
             defect += emitted - down.energy();
             // The interface, piece by piece of f_i = f_d: f_r with the same jumps.
             let refl0 = bri.tally.reflected();
-            let mut fr = Pieces::start(0.0);
+            fr.reset(0.0);
             let mut first = true;
             for i in 0..down.n {
                 let (s0, s1) = (down.s[i], down.s[i + 1]);
@@ -318,15 +328,6 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                 }
                 law.resolve(&mut bri.contact, a, (b - a) / len);
                 let r0 = bri.contact.f - a;
-                // Jumps of f_t inside the piece (rigid unloading meeting the rock again).
-                let mut inner = [(0.0, 0.0, 0.0); MAX_PIECES];
-                let mut n_inner = 0;
-                let ft1 = bri.step_noting(law, k as f64 * h + s0, len, a, b, |s, l, r| {
-                    if n_inner < MAX_PIECES {
-                        inner[n_inner] = (s, l, r);
-                        n_inner += 1;
-                    }
-                });
                 if first {
                     fr.a[0] = r0;
                     first = false;
@@ -334,11 +335,13 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                     let left = fr.b[fr.n - 1];
                     fr.jump(s0, left, r0);
                 }
-                // f_r = f_t - f_i on either side of each inner jump: nodes of the wave.
-                for &(s, l, r) in &inner[..n_inner] {
+                // Jumps of f_t inside the piece (rigid unloading meeting the rock again):
+                // f_r = f_t - f_i on either side of each, nodes of the wave.
+                let frp = &mut fr;
+                let ft1 = bri.step_noting(law, k as f64 * h + s0, len, a, b, |s, l, r| {
                     let fi = a + (b - a) * (s / len);
-                    fr.jump(s0 + s, l - fi, r - fi);
-                }
+                    frp.jump(s0 + s, l - fi, r - fi);
+                });
                 fr.b[fr.n - 1] = ft1 - b;
             }
             let last = fr.b[fr.n - 1];
@@ -399,6 +402,124 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
     }
 }
 
+/// First level of the default step control: `h <= LADDER_STEP` T*, at least
+/// [`MIN_STEPS_PER_TRIP`] steps per round trip.
+pub const LADDER_STEP: f64 = 1.0 / 32.0;
+/// Most halvings of the step after the first level (the finest level has 2^LADDER_LEVELS
+/// times its steps: 2048 per round trip for `tau_b = 4`, the fixed default's step).
+pub const LADDER_LEVELS: usize = 4;
+
+/// A run of the default step control and its error estimate (docs/model.md §8).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccurateReflections {
+    /// The extrapolated result (steps and counts those of the finest level run).
+    pub r: Reflections,
+    /// `|R_j - R_(j-1)|` of `eta_total` and `ft_max` (relative above 1e-2), the estimate.
+    pub accuracy: f64,
+    /// Levels run.
+    pub levels: usize,
+}
+
+/// Richardson's extrapolation of two runs one halving apart, the error second order in the
+/// step: `e + (e - e_coarse)/3` for every energy (so the balance still closes) and for the
+/// peak force; per pass where both runs have as many passes. Counts are the fine run's.
+fn extrapolate(coarse: &Reflections, fine: &Reflections) -> Reflections {
+    let x = |c: f64, f: f64| f + (f - c) / 3.0;
+    let mut r = fine.clone();
+    if coarse.passes.len() == fine.passes.len() {
+        for (p, &c) in r.passes.iter_mut().zip(&coarse.passes) {
+            *p = x(c, *p);
+        }
+        r.eta_total = r.passes.iter().sum();
+    } else {
+        r.eta_total = x(coarse.eta_total, fine.eta_total);
+    }
+    r.rebound = x(coarse.rebound, fine.rebound);
+    r.hammer_velocity = x(coarse.hammer_velocity, fine.hammer_velocity);
+    r.residual = x(coarse.residual, fine.residual);
+    r.defect = x(coarse.defect, fine.defect);
+    r.eta_rad = x(coarse.eta_rad, fine.eta_rad);
+    r.eta_frag = x(coarse.eta_frag, fine.eta_frag);
+    r.ft_max = x(coarse.ft_max, fine.ft_max);
+    r
+}
+
+/// The larger of the differences of `eta_total` and `ft_max` between two results, each over
+/// `max(|value|, 1e-2)`.
+fn rel_difference(a: &Reflections, b: &Reflections) -> f64 {
+    let d = |x: f64, y: f64| (x - y).abs() / x.abs().max(y.abs()).max(1e-2);
+    d(a.eta_total, b.eta_total).max(d(a.ft_max, b.ft_max))
+}
+
+/// The default step control of the multiple reflections (docs/model.md §8), per case: runs
+/// `D_0, 2 D_0, 4 D_0, ...` steps per round trip (`D_0` from [`LADDER_STEP`]), extrapolates
+/// each pair one halving apart ([`extrapolate`]) and stops at the first level `j >= 2` whose
+/// extrapolation agrees with the previous one to `rel`, where a further halving does not at
+/// least halve that difference (stalled), or after [`LADDER_LEVELS`] halvings (in the last
+/// two, the accuracy reported is what was reached). A level stopped by the sampling defect
+/// is too coarse: the ladder goes on from the next one. Below [`TAU_B_SHORT`], run until
+/// settled, this is the short-bit limit, exact (accuracy 0).
+pub fn reflections_to(
+    law: &Law,
+    tau_b: f64,
+    stop: Stop,
+    ring: &mut BitRing,
+    rel: f64,
+) -> AccurateReflections {
+    if let Stop::Settled(tol) = stop {
+        if tau_b < TAU_B_SHORT {
+            return AccurateReflections {
+                r: short_bit_limit(law, tol),
+                accuracy: 0.0,
+                levels: 0,
+            };
+        }
+    }
+    let tau = run_round_trip(tau_b);
+    let d0 = ((tau / LADDER_STEP).ceil() as usize).clamp(MIN_STEPS_PER_TRIP, MAX_STEPS_PER_TRIP);
+    let mut coarse: Option<Reflections> = None;
+    let mut extra: Option<Reflections> = None;
+    let mut accuracy = f64::INFINITY;
+    let mut levels = 0;
+    let mut last = None;
+    for j in 0..=LADDER_LEVELS {
+        let d = d0 << j;
+        if d > MAX_STEPS_PER_TRIP {
+            break;
+        }
+        let fine = reflections(law, tau_b, d, stop, ring);
+        levels = j + 1;
+        if fine.stop == StopReason::Defect {
+            (coarse, extra) = (None, None);
+            last = Some(fine);
+            continue;
+        }
+        let e = coarse.as_ref().map(|c| extrapolate(c, &fine));
+        if let (Some(e), Some(p)) = (&e, &extra) {
+            let previous = accuracy;
+            accuracy = rel_difference(e, p);
+            // Converged; or stalled: a halving that does not halve the estimate is not in
+            // the asymptotic range (a chattering contact whose re-contacts move with the
+            // step), and finer levels would only cost more.
+            if accuracy <= rel || (previous.is_finite() && accuracy > 0.5 * previous) {
+                return AccurateReflections {
+                    r: e.clone(),
+                    accuracy: accuracy.max(if accuracy <= rel { 0.0 } else { previous }),
+                    levels,
+                };
+            }
+        }
+        last = Some(e.clone().unwrap_or_else(|| fine.clone()));
+        extra = e;
+        coarse = Some(fine);
+    }
+    AccurateReflections {
+        r: last.expect("at least one level runs"),
+        accuracy,
+        levels,
+    }
+}
+
 /// The up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps, in the
 /// order in which they reach it: calls `piece(len, a, b)` for each linear piece.
 fn for_each_piece(
@@ -409,9 +530,10 @@ fn for_each_piece(
     mut piece: impl FnMut(f64, f64, f64),
 ) {
     let mut jumps = ring.jumps.iter().peekable();
+    let mut p = Pieces::new();
     for j in k.saturating_sub(d)..k {
         let slot = j % d;
-        let mut p = Pieces::start(ring.ends[2 * slot]);
+        p.reset(ring.ends[2 * slot]);
         while let Some(x) = jumps.next_if(|x| x.step <= j) {
             if x.step == j {
                 p.jump(x.s, x.left, x.right);
@@ -717,8 +839,8 @@ fn down_of(hm: &Hammer, u: f64) -> f64 {
 /// The hammer over one step of the up-going wave `up`: the down-going wave, with a jump where
 /// `up` jumps and where the hammer comes back onto the bit, and the exact energy it carried
 /// into the bit, `int f_d^2`. `full` holds the phi functions of `z = h`.
-fn hammer_wave(hm: &mut Hammer, h: f64, up: &Pieces, full: &[f64; 5]) -> (Pieces, f64) {
-    let mut down = Pieces::start(down_of(hm, up.a[0]));
+fn hammer_wave(hm: &mut Hammer, h: f64, up: &Pieces, full: &[f64; 5], down: &mut Pieces) -> f64 {
+    down.reset(down_of(hm, up.a[0]));
     let mut emitted = 0.0;
     let mut left = down.a[0];
     for i in 0..up.n {
@@ -727,12 +849,12 @@ fn hammer_wave(hm: &mut Hammer, h: f64, up: &Pieces, full: &[f64; 5]) -> (Pieces
             down.jump(s0, left, down_of(hm, up.a[i]));
         }
         if s1 > s0 {
-            emitted += hammer_step(hm, s0, s1 - s0, h, up.a[i], up.b[i], full, &mut down);
+            emitted += hammer_step(hm, s0, s1 - s0, h, up.a[i], up.b[i], full, down);
         }
         left = if hm.contact { up.b[i] - hm.v } else { -up.b[i] };
     }
     down.end(h, left);
-    (down, emitted)
+    emitted
 }
 
 /// Advances the hammer over `[off, off + h]` of a step of length `step` with the up-going

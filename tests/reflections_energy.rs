@@ -1,0 +1,109 @@
+//! The energy balance of the multiple reflections, pass by pass (docs/model.md §8).
+//!
+//! After any number of passes the impact energy (1) is what the rock received, the hammer's
+//! kinetic energy, what is still in the bit and the interface, and the sampling defect. The
+//! solver computes each term on its own, so the balance is a check; and since the waves are
+//! stored second-order accurately, the defect is O(h^2): energy appears or vanishes in the
+//! bit only by that much. A run must never deliver more than the impact energy, and a bit
+//! that rings for a hundred passes must not feed the rock from energy it does not have.
+
+use sweetspot::model::reflections::{reflections, steps_per_trip, BitRing, Stop, StopReason};
+use sweetspot::model::Law;
+
+const INF: f64 = f64::INFINITY;
+
+fn law(kappa: f64, lambda: f64, gamma: f64) -> Law {
+    Law {
+        kappa,
+        lambda,
+        gamma,
+    }
+}
+
+/// Soft interfaces ringing for many passes, among them the one where a chattering contact
+/// under a steep front overflowed the per-step jumps (kappa = 0.01, lambda = 0.97): no
+/// energy created beyond the O(h^2) defect, after any number of passes.
+#[test]
+fn no_energy_is_created_pass_by_pass() {
+    let mut ring = BitRing::new();
+    for (kappa, lambda, gamma) in [
+        (0.01, 0.97, INF),
+        (0.01, 0.7, INF),
+        (0.1, 0.5, INF),
+        (0.3, 0.3, INF),
+        (0.05, 0.5, 3.0),
+    ] {
+        let tau_b = 4.0;
+        let d = steps_per_trip(tau_b, None);
+        let l = law(kappa, lambda, gamma);
+        for n in [1, 3, 10, 30, 60, 100, 150, 200] {
+            let r = reflections(&l, tau_b, d, Stop::Passes(n), &mut ring);
+            let held = r.eta_total + r.rebound + r.residual;
+            let case = format!("kappa {kappa} lambda {lambda} gamma {gamma} after {n} passes");
+            // The balance closes with the defect (each term computed on its own).
+            assert!(
+                (held + r.defect - 1.0).abs() < 1e-9,
+                "{case}: {held} + defect {} != 1",
+                r.defect
+            );
+            // No energy created: what is accounted for is at most the impact energy, to the
+            // O(h^2) defect of the default step (h = 2e-3).
+            assert!(held <= 1.0 + 2e-5, "{case}: {held} > 1 (defect {})", r.defect);
+            assert!(r.defect.abs() < 2e-5, "{case}: defect {}", r.defect);
+            // Every pass only adds to the rock's energy.
+            assert!(r.passes.iter().all(|&p| p >= -1e-12), "{case}: {:?}", r.passes);
+        }
+    }
+}
+
+/// Ringing cases run until settled: the stop rule holds (energy created in the bit would
+/// end them on the defect bound), and the total stays below the impact energy.
+#[test]
+fn ringing_bits_settle_without_created_energy() {
+    let mut ring = BitRing::new();
+    for (kappa, lambda) in [(0.01, 0.97), (0.01, 0.5), (0.02, 0.9)] {
+        let tau_b = 4.0;
+        let r = reflections(
+            &law(kappa, lambda, INF),
+            tau_b,
+            steps_per_trip(tau_b, None),
+            Stop::Settled(1e-6),
+            &mut ring,
+        );
+        let case = format!("kappa {kappa} lambda {lambda}");
+        assert_eq!(r.stop, StopReason::Settled, "{case}: {:?}", r.stop);
+        assert!(r.eta_total <= 1.0 + 2e-5, "{case}: eta_total {}", r.eta_total);
+        assert!(r.defect.abs() < 2e-5, "{case}: defect {}", r.defect);
+    }
+}
+
+/// The default step control (docs/model.md §8): where the results converge at second order,
+/// the extrapolated answer is within the accuracy 1e-6 of a converged reference, the same
+/// solver at 8192 and 16384 steps per round trip extrapolated alike, and the estimate it
+/// reports is at most the accuracy.
+#[test]
+fn the_default_steps_reach_the_stated_accuracy() {
+    use sweetspot::model::reflections::reflections_to;
+    let mut ring = BitRing::new();
+    let tau_b = 4.0;
+    for (kappa, lambda) in [(3.0, 0.8), (1.0, 0.5)] {
+        let l = law(kappa, lambda, INF);
+        let a = reflections_to(&l, tau_b, Stop::Settled(1e-6), &mut ring, 1e-6);
+        let c = reflections(&l, tau_b, 8192, Stop::Settled(1e-6), &mut ring);
+        let f = reflections(&l, tau_b, 16384, Stop::Settled(1e-6), &mut ring);
+        let reference = f.eta_total + (f.eta_total - c.eta_total) / 3.0;
+        let case = format!("kappa {kappa} lambda {lambda}");
+        assert_eq!(a.r.stop, StopReason::Settled, "{case}");
+        assert!(a.accuracy <= 1e-6, "{case}: estimate {}", a.accuracy);
+        assert!(
+            (a.r.eta_total - reference).abs() <= 1e-6,
+            "{case}: {} against {reference}",
+            a.r.eta_total
+        );
+        // The balance still closes after the extrapolation.
+        let total = a.r.eta_total + a.r.rebound + a.r.residual + a.r.defect;
+        assert!((total - 1.0).abs() < 1e-9, "{case}: {total}");
+        // Fewer steps than the fixed default's 2000 per round trip at each of its levels.
+        assert!(a.r.steps_per_trip <= 2048, "{case}: {}", a.r.steps_per_trip);
+    }
+}
