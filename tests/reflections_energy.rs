@@ -48,10 +48,18 @@ fn no_energy_is_created_pass_by_pass() {
             );
             // No energy created: what is accounted for is at most the impact energy, to the
             // O(h^2) defect of the default step (h = 2e-3).
-            assert!(held <= 1.0 + 2e-5, "{case}: {held} > 1 (defect {})", r.defect);
+            assert!(
+                held <= 1.0 + 2e-5,
+                "{case}: {held} > 1 (defect {})",
+                r.defect
+            );
             assert!(r.defect.abs() < 2e-5, "{case}: defect {}", r.defect);
             // Every pass only adds to the rock's energy.
-            assert!(r.passes.iter().all(|&p| p >= -1e-12), "{case}: {:?}", r.passes);
+            assert!(
+                r.passes.iter().all(|&p| p >= -1e-12),
+                "{case}: {:?}",
+                r.passes
+            );
         }
     }
 }
@@ -72,7 +80,11 @@ fn ringing_bits_settle_without_created_energy() {
         );
         let case = format!("kappa {kappa} lambda {lambda}");
         assert_eq!(r.stop, StopReason::Settled, "{case}: {:?}", r.stop);
-        assert!(r.eta_total <= 1.0 + 2e-5, "{case}: eta_total {}", r.eta_total);
+        assert!(
+            r.eta_total <= 1.0 + 2e-5,
+            "{case}: eta_total {}",
+            r.eta_total
+        );
         assert!(r.defect.abs() < 2e-5, "{case}: defect {}", r.defect);
     }
 }

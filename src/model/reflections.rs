@@ -292,8 +292,8 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
     let mut reason = StopReason::Cap;
     let mut k = 0usize;
     let e_phi = phis(h); // the hammer's rate is 1: full steps share these
-    // One step of the up-going wave at the top, the down-going one it makes there, and the
-    // reflected one at the interface: scratch reused every step.
+                         // One step of the up-going wave at the top, the down-going one it makes there, and the
+                         // reflected one at the interface: scratch reused every step.
     let (mut up, mut down, mut fr) = (Pieces::new(), Pieces::new(), Pieces::new());
     for pass in 0..max_passes {
         if k + d > MAX_STEPS {
