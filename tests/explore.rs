@@ -410,3 +410,52 @@ fn backend_gpu_serves_the_closed_form_on_an_adapter() {
         assert!((g - c).abs() <= 1e-5 * c.abs() + 1e-6, "{g} {c}");
     }
 }
+
+/// The ridge's points as (kappa, lambda).
+fn ridge_points(port: u16, query: &str) -> Vec<(f64, f64)> {
+    let r = get(port, &format!("/api/ridge?{query}"));
+    assert_eq!(r.status, 200, "{}", r.text());
+    let v: serde_json::Value = serde_json::from_slice(&r.body).unwrap();
+    v["lines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|l| l.as_array().unwrap().clone())
+        .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn the_ridge_follows_the_objective_and_the_model() {
+    let s = start(&[]);
+    // eta_frag = g(a)/(1+lambda) with a = kappa(1+lambda) peaks at a = 1 (docs/model.md §6):
+    // kappa* = 1/(1+lambda) on every row, for the closed form and for the time-stepped solver
+    // of the same model alike.
+    for solver in ["", "&solver=transient"] {
+        let pts = ridge_points(
+            s.port,
+            &format!("kappa=0.05:20:2:log&lambda=0:1:2&objective=eta_frag{solver}"),
+        );
+        assert!(pts.len() >= 10, "{solver}: {} points", pts.len());
+        for (k, l) in pts {
+            let want = 1.0 / (1.0 + l);
+            assert!((k / want - 1.0).abs() < 1e-5, "{solver}: kappa {k} at lambda {l}");
+        }
+    }
+    // eta's own ridge (the paper's objective) parts from it as lambda grows: both peak at
+    // kappa = 1 at lambda = 0, and at lambda = 0.3 eta's kappa* is 4.9 against 1/1.3 (§6).
+    let eta = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.3:2");
+    let frag = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.3:2&objective=eta_frag");
+    let (ke, le) = *eta.last().unwrap();
+    let (kf, lf) = *frag.last().unwrap();
+    assert_eq!((le, lf), (0.3, 0.3));
+    assert!(ke > 4.0 && (kf * 1.3 - 1.0).abs() < 1e-5, "eta {ke}, eta_frag {kf}");
+    // Another impact profile has its own ridge: a half-sine's differs from the exp pulse's.
+    let half = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.5:2&pulse=halfsine:2");
+    let exp = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.5:2");
+    assert!(!half.is_empty());
+    let (k, l) = half[0];
+    let (ke, le) = exp[0];
+    assert_eq!(l, le);
+    assert!((k / ke - 1.0).abs() > 1e-3, "halfsine {k} vs exp {ke} at lambda {l}");
+}

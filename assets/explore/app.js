@@ -14,7 +14,7 @@ const PARAM_DEFAULT = { rect: "2", halfsine: "2", stepped: "1" };
 const DEFAULTS = {
   kappa_lo: "0.01", kappa_hi: "100", kappa_log: true, nk: 512,
   lambda_lo: "0", lambda_hi: "1", lambda_log: false, nl: 512,
-  quantity: "eta", colormap: "viridis", log_color: false, ridge: true, contours: "",
+  quantity: "eta", objective: "eta", colormap: "viridis", log_color: false, ridge: true, contours: "",
   pulse: "exp", param: "", gamma: "inf", bit_length: "", passes: "", backend: "auto",
   pin: null,
 };
@@ -42,7 +42,7 @@ function stateFromUrl() {
     const a = parseAxis(q.get("lambda"), { lo: s.lambda_lo, hi: s.lambda_hi, n: s.nl, log: s.lambda_log });
     Object.assign(s, { lambda_lo: a.lo, lambda_hi: a.hi, nl: a.n, lambda_log: a.log });
   }
-  for (const k of ["quantity", "colormap", "contours", "gamma", "bit_length", "passes", "backend"]) {
+  for (const k of ["quantity", "objective", "colormap", "contours", "gamma", "bit_length", "passes", "backend"]) {
     if (q.has(k)) s[k] = q.get(k);
   }
   if (q.has("log_color")) s.log_color = q.get("log_color") === "1";
@@ -77,6 +77,7 @@ function viewQuery(s, nk = s.nk, nl = s.nl) {
   q.set("colormap", s.colormap);
   if (s.log_color) q.set("log_color", "1");
   if (!s.ridge) q.set("no_ridge", "1");
+  if (s.objective !== "eta") q.set("objective", s.objective);
   if (s.contours.trim() !== "") q.set("contours", s.contours.trim());
   if (s.backend !== "auto") q.set("backend", s.backend);
   return modelQuery(s, q);
@@ -353,7 +354,7 @@ function draw() {
     ctx.fillStyle = "#c00";
     ctx.textAlign = "right";
     ctx.textBaseline = "bottom";
-    ctx.fillText("– – optimum κ*(λ) of η", p.x + p.w, p.y - 6);
+    ctx.fillText(`– – optimum κ*(λ) of ${QUANTITY[app.state.objective] || "η"}`, p.x + p.w, p.y - 6);
   }
   app.drawCount++;
 }
@@ -444,11 +445,17 @@ function levels(s) {
   return [32, 128, n].filter((m, i, a) => m <= n && a.indexOf(m) === i).map((m) => m / n);
 }
 
-// The ridge depends on the ranges only: asked again when they change, after the map's first
-// image (so the two do not share the server's cores).
+// The ridge depends on the ranges, the model and the objective (not on the quantity shown):
+// asked again when they change, after the map's first image (so the two do not share the
+// server's cores). A ridge of another model is not shown while the new one is computed.
+function ridgeModel(s) {
+  return `${s.pulse}:${s.param}:${s.gamma}:${s.bit_length}:${s.passes}:${s.objective}:${s.ridge}`;
+}
+
 function loadRidge(s, gen, opts) {
-  const key = `${s.kappa_lo}:${s.kappa_hi}:${s.kappa_log}:${s.lambda_lo}:${s.lambda_hi}:${s.lambda_log}:${s.ridge}`;
+  const key = `${s.kappa_lo}:${s.kappa_hi}:${s.kappa_log}:${s.lambda_lo}:${s.lambda_hi}:${s.lambda_log}|${ridgeModel(s)}`;
   if (key === app.ridgeKey) return;
+  if (!app.ridgeKey || app.ridgeKey.split("|")[1] !== ridgeModel(s)) app.ridge = [];
   fetch(`/api/ridge?${viewQuery(s, 2, 2)}`, opts)
     .then((r) => (r.ok ? r.json() : null))
     .then((j) => {
@@ -777,7 +784,7 @@ canvas.addEventListener("wheel", (e) => {
 // --- controls -----------------------------------------------------------------------------
 
 const TEXT = ["kappa_lo", "kappa_hi", "lambda_lo", "lambda_hi", "contours", "param", "gamma", "bit_length", "passes"];
-const SELECT = ["quantity", "colormap", "pulse", "backend"];
+const SELECT = ["quantity", "objective", "colormap", "pulse", "backend"];
 const CHECK = ["kappa_log", "lambda_log", "log_color", "ridge"];
 
 function syncControls() {

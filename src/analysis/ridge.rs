@@ -6,7 +6,7 @@
 //! by golden-section search in ln(kappa) on the bracket around the scan's maximum.
 
 use crate::engine::{Batch, Engine, EngineError, Model, Quantity};
-use crate::model::{closed_form, Law, Objective};
+use crate::model::{closed_form, Incident, Law, Objective, Steps};
 use crate::sample::Axis;
 
 /// Points of the coarse scan in kappa.
@@ -30,15 +30,43 @@ fn eta(kappa: f64, lambda: f64) -> f64 {
     closed_form(kappa, lambda).eta
 }
 
+/// Interpolation tolerance of the refinement's table, per unit of the model's accuracy.
+/// The refinement needs eta smooth in kappa more than exact: one table for every kappa of a row
+/// makes its error a smooth function of kappa, which moves the maximiser by about (error
+/// slope)/(curvature), far less than the error itself (per-case step doubling switches levels
+/// between neighbouring kappas, and golden-section search on such steps misplaces the peak).
+pub const REFINE_TABLE_TOL: f64 = 0.1;
+
+/// How one case is stepped in f64 by the refinement: on one table for every case, the model's
+/// own (`--steps N`, `--tol`) or, where the model asks for an accuracy, a table at
+/// `REFINE_TABLE_TOL` times it. Multiple reflections build their own.
+pub struct Stepping(Incident);
+
+impl Stepping {
+    pub fn of(model: &Model) -> Stepping {
+        let steps = match model.steps {
+            Steps::Accuracy { rel } => Steps::Auto {
+                tol: REFINE_TABLE_TOL * rel,
+            },
+            s => s,
+        };
+        Stepping(model.pulse.incident(steps))
+    }
+
+    fn transient(&self, law: &Law) -> crate::model::Transient {
+        crate::model::transient(law, &self.0, None)
+    }
+}
+
 /// eta of one case under `model`, in f64 (the refinement's objective).
-pub fn model_eta(model: &Model, incident: &crate::model::Incident, kappa: f64, lambda: f64) -> f64 {
-    model_objective(model, incident, Objective::Eta, kappa, lambda)
+pub fn model_eta(model: &Model, stepping: &Stepping, kappa: f64, lambda: f64) -> f64 {
+    model_objective(model, stepping, Objective::Eta, kappa, lambda)
 }
 
 /// The objective's efficiency (eta or eta_frag) of one case under `model`, in f64.
 pub fn model_objective(
     model: &Model,
-    incident: &crate::model::Incident,
+    stepping: &Stepping,
     objective: Objective,
     kappa: f64,
     lambda: f64,
@@ -53,7 +81,7 @@ pub fn model_objective(
     };
     match model.bit {
         None => {
-            let t = crate::model::transient(&law, incident, None);
+            let t = stepping.transient(&law);
             objective.pick(t.eta, t.eta_frag)
         }
         Some(b) => {
@@ -191,8 +219,8 @@ pub fn ridge_of(
     let batch = Batch::grid(kappa_axis, lambdas, quantity).with_model(model.clone());
     let scan = engine.evaluate(&batch)?;
     let kappas = kappa_axis.values();
-    let incident = model.pulse.incident(model.steps);
-    let objective = |k: f64, l: f64| model_objective(model, &incident, objective, k, l);
+    let stepping = Stepping::of(model);
+    let objective = |k: f64, l: f64| model_objective(model, &stepping, objective, k, l);
     // Rows are independent: refined in parallel, collected in order.
     use rayon::prelude::*;
     Ok(scan

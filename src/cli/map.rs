@@ -164,6 +164,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
                 kappa: args.kappa,
                 lambda: args.lambda,
                 quantity: args.quantity,
+                model: &batch.model,
             };
             let scene = mapfig::figure(engine.as_ref(), &grid, &args.style, lut, scale)?;
             render::export::write_scene(o, &scene)?;

@@ -5,8 +5,9 @@ use std::sync::Arc;
 
 use clap::Args;
 
-use crate::analysis::ridge::ridge_with;
-use crate::engine::{Engine, Model, Quantity};
+use crate::analysis::ridge::ridge_of;
+use crate::engine::{CpuEngine, Engine, Model, Quantity};
+use crate::model::Objective;
 use crate::render::contour::contour;
 use crate::render::figure::{self, axis_at, ColorBar, Contour, MapLegend, MapPanel};
 use crate::render::scene::{Raster, Scene};
@@ -71,16 +72,23 @@ pub struct MapStyle {
     /// Logarithmic colour scale (needs positive values; non-positive ones take the lowest colour).
     #[arg(long)]
     pub log_color: bool,
-    /// Leave out the optimum ridge kappa*(lambda) of eta.
+    /// Leave out the optimum ridge kappa*(lambda) (drawn for one-pass models; a bit's multiple
+    /// reflections or a swept pulse draw none).
     #[arg(long)]
     pub no_ridge: bool,
+    /// The objective whose optimum ridge is drawn (docs/model.md §6).
+    #[arg(long, value_enum, default_value = "eta")]
+    pub objective: Objective,
     /// Title of the figure (default: the quantity's name).
     #[arg(long)]
     pub title: Option<String>,
 }
 
-/// Rows of the ridge drawn over a map at most.
+/// Rows of the ridge drawn over a map at most (closed form).
 const RIDGE_ROWS: usize = 160;
+/// Rows of the ridge of a time-stepped model (each row is a scan and a refinement on the
+/// solver).
+const STEPPED_RIDGE_ROWS: usize = 40;
 
 impl MapStyle {
     /// Checks the flags against each other before any work.
@@ -135,6 +143,8 @@ pub struct Grid<'a> {
     pub kappa: Axis,
     pub lambda: Axis,
     pub quantity: Quantity,
+    /// The model the values were computed with (its ridge is the one drawn).
+    pub model: &'a Model,
 }
 
 /// The grid's maximum (NaNs ignored; the first one in row-major order): (kappa, lambda, value).
@@ -176,8 +186,7 @@ pub fn edge_marker_text(symbol: &str, (k, l, v): (f64, f64, f64)) -> String {
     )
 }
 
-/// The optimum ridge of eta over the map's range, as polylines through the rows where the
-/// optimum lies inside the kappa range.
+/// The optimum ridge of eta under the paper's model over the range, as polylines.
 pub fn ridge_lines(
     engine: &dyn Engine,
     kappa: &Axis,
@@ -194,13 +203,46 @@ pub fn ridge_lines_with(
     model: &Model,
     rows: usize,
 ) -> Result<Vec<Vec<(f64, f64)>>, crate::engine::EngineError> {
+    ridge_lines_of(engine, kappa, lambda, model, Objective::Eta, rows)
+}
+
+/// The ridge a map of `model` shows: its own model's and objective's, on the closed form's
+/// rows or fewer for the time-stepped solver (scanned on the CPU, in f64, like the paper's
+/// profile panels); none for multiple reflections or a swept pulse (whose rows are not lambda).
+pub fn model_ridge_lines(
+    engine: &dyn Engine,
+    kappa: &Axis,
+    lambda: &Axis,
+    model: &Model,
+    objective: Objective,
+) -> Result<Vec<Vec<(f64, f64)>>, crate::engine::EngineError> {
+    if model.bit.is_some() || model.pulse_axis.is_some() {
+        return Ok(Vec::new());
+    }
+    if model.uses_closed_form() {
+        ridge_lines_of(engine, kappa, lambda, model, objective, RIDGE_ROWS)
+    } else {
+        ridge_lines_of(&CpuEngine, kappa, lambda, model, objective, STEPPED_RIDGE_ROWS)
+    }
+}
+
+/// The optimum ridge of `objective` under `model`, on `rows` rows of lambda, as polylines of
+/// (kappa, lambda) (rows whose maximum is not interior break the line).
+pub fn ridge_lines_of(
+    engine: &dyn Engine,
+    kappa: &Axis,
+    lambda: &Axis,
+    model: &Model,
+    objective: Objective,
+    rows: usize,
+) -> Result<Vec<Vec<(f64, f64)>>, crate::engine::EngineError> {
     if kappa.n < 2 || kappa.hi <= kappa.lo {
         return Ok(Vec::new());
     }
     // The ridge is a smooth curve of the model, drawn at its own resolution, not the grid's.
     let n = if lambda.n > 1 { rows.max(2) } else { 1 };
     let rows = Axis::new(lambda.lo, lambda.hi, n, lambda.log);
-    let ridge = ridge_with(engine, rows, kappa.lo, kappa.hi, model)?;
+    let ridge = ridge_of(engine, rows, kappa.lo, kappa.hi, model, objective)?;
     let mut lines: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut cur = Vec::new();
     for r in ridge {
@@ -254,7 +296,7 @@ pub fn panel(
     let ridge = if style.no_ridge {
         Vec::new()
     } else {
-        ridge_lines(engine, &g.kappa, &g.lambda)?
+        model_ridge_lines(engine, &g.kappa, &g.lambda, g.model, style.objective)?
     };
     let contours = style
         .contours
@@ -310,6 +352,9 @@ pub fn map_scene(
     let title = style.title.clone().unwrap_or_else(|| capitalise(long));
     let p = panel(engine, g, image, style, title)?;
     let (bar, mut legend) = bar_and_legend(g.quantity, lut, scale);
+    if style.objective == Objective::EtaFrag {
+        legend.ridge = "optimum κ^{*}(λ) of η_{frag}".into();
+    }
     if let (true, Some(m)) = (maximum_on_edge(g), p.maximum) {
         legend.marker = Some(edge_marker_text(&legend.quantity_symbol, m));
     }

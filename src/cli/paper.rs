@@ -364,6 +364,7 @@ fn map(
         kappa,
         lambda,
         quantity: q,
+        model: &Model::default(),
     };
     let scene = mapfig::map_scene(
         e,
@@ -907,6 +908,7 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
             kappa,
             lambda,
             quantity: Quantity::Eta,
+            model: &Model::default(),
         };
         let model = p.model();
         // Each panel's own ridge, from its own model.

@@ -330,15 +330,21 @@ fn le_bytes(values: &[f32]) -> Vec<u8> {
     }
 }
 
-/// The optimum ridge of eta over the view's range, as polylines of (kappa, lambda).
+/// The optimum ridge of the view's objective under its model, as polylines of (kappa, lambda).
 fn ridge(state: &State, q: &Query) -> Result<Reply, Reply> {
     let view = request::view(q)?;
     state.admit(q)?;
     let lines = if view.args.style.no_ridge {
         Vec::new()
     } else {
-        mapfig::ridge_lines(state.cpu.as_ref(), &view.args.kappa, &view.args.lambda)
-            .map_err(engine_error)?
+        mapfig::model_ridge_lines(
+            state.cpu.as_ref(),
+            &view.args.kappa,
+            &view.args.lambda,
+            &view.model,
+            view.args.style.objective,
+        )
+        .map_err(engine_error)?
     };
     Ok(Reply::json(&json!({ "lines": lines })))
 }
@@ -356,6 +362,7 @@ fn contours(state: &State, q: &Query) -> Result<Reply, Reply> {
         kappa: view.args.kappa,
         lambda: view.args.lambda,
         quantity: view.args.quantity,
+        model: &view.model,
     };
     let list: Vec<serde_json::Value> = mapfig::contour_lines(&grid, &levels.0)
         .into_iter()
@@ -401,6 +408,7 @@ fn export(state: &State, q: &Query) -> Result<Reply, Reply> {
         kappa: view.args.kappa,
         lambda: view.args.lambda,
         quantity: view.args.quantity,
+        model: &view.model,
     };
     let scene = mapfig::figure(
         engine.as_ref(),

@@ -128,6 +128,17 @@ try {
   await until(page, (k) => window.explore.drawCount > k, n);
   check((await plotColours(page)).hash !== after.hash, "changing the colormap recolours it");
 
+  // The objective control: the ridge becomes eta_frag's, kappa* = 1/(1 + lambda) on every row
+  // (docs/model.md §6), and its legend says so.
+  await page.selectOption("#objective", "eta_frag");
+  await until(page, () => window.explore.ridge.length > 0 &&
+    window.explore.ridgeKey && window.explore.ridgeKey.includes(":eta_frag:"));
+  const worst = await page.evaluate(() => Math.max(...window.explore.ridge.flat().map(([k, l]) => Math.abs(k * (1 + l) - 1))));
+  check(worst < 1e-5, `the eta_frag ridge lies on kappa = 1/(1 + lambda) (worst ${worst.toExponential(1)})`);
+  await page.screenshot({ path: join(out, "objective.png") });
+  await page.selectOption("#objective", "eta");
+  await until(page, () => window.explore.ridgeKey && window.explore.ridgeKey.includes(":eta:"));
+
   // Contours at the levels typed.
   n = await page.evaluate(() => window.explore.drawCount);
   await page.fill("#contours", "0.2,0.5");
