@@ -61,6 +61,7 @@ pub fn serve(opts: &Options) -> crate::Result<()> {
     let addr = listener
         .local_addr()
         .map_err(|e| InputError::new("--port", opts.port, format!("no local address ({e})")))?;
+    no_delay(&listener);
     let server = tiny_http::Server::from_listener(listener, None)
         .map_err(|e| InputError::new("--port", opts.port, format!("cannot serve ({e})")))?;
     let state = Arc::new(State::new(addr));
@@ -134,6 +135,32 @@ fn header(name: &str, value: &str) -> Header {
     Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("ASCII header")
 }
 
+/// Sends every reply's segments as soon as they are written (TCP_NODELAY on the listening
+/// socket, which the connections it accepts inherit). Without it, Nagle's rule holds each
+/// small segment of a reply until the client acknowledges the one before, and a browser that
+/// delays its acknowledgements turns a 1 MiB map into tens of milliseconds of waiting.
+/// Best effort: a socket that refuses the option serves as before.
+fn no_delay(listener: &TcpListener) {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        let one: libc::c_int = 1;
+        // SAFETY: the descriptor is the listener's own open socket for the whole call, and the
+        // option value is a c_int whose size is the length given.
+        unsafe {
+            libc::setsockopt(
+                listener.as_raw_fd(),
+                libc::IPPROTO_TCP,
+                libc::TCP_NODELAY,
+                (&one as *const libc::c_int).cast(),
+                std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+            );
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = listener;
+}
+
 /// Answers one request; a handler that panics answers 500 and leaves the server up.
 fn handle(state: &State, req: Request) {
     let reply = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| route(state, &req)))
@@ -146,6 +173,8 @@ fn handle(state: &State, req: Request) {
         Some(len),
         None,
     )
+    // The length is known: one identity body, not 8 KiB chunks of three writes each.
+    .with_chunked_threshold(usize::MAX)
     .with_header(header("Content-Type", reply.content_type))
     .with_header(header("Cache-Control", "no-store"))
     .with_header(header("X-Content-Type-Options", "nosniff"))
