@@ -4,6 +4,7 @@
 pub mod eq16;
 pub mod identify;
 pub mod record;
+pub mod report;
 pub mod ridge;
 pub mod sobol;
 pub mod stats;

@@ -87,6 +87,33 @@ impl Record {
         Ok(r)
     }
 
+    /// A record from its columns (time in units of T*, forces in F*), checked as a file is:
+    /// equal lengths, finite values, time increasing, enough samples, an incident wave.
+    pub fn from_columns(t: Vec<f64>, fi: Vec<f64>, fr: Vec<f64>) -> Result<Record, String> {
+        if fi.len() != t.len() || fr.len() != t.len() {
+            return Err(format!(
+                "t, f_i and f_r have {}, {} and {} samples: they must be equal",
+                t.len(),
+                fi.len(),
+                fr.len()
+            ));
+        }
+        for (k, ((&tk, &a), &b)) in t.iter().zip(&fi).zip(&fr).enumerate() {
+            if !(tk.is_finite() && a.is_finite() && b.is_finite()) {
+                return Err(format!("sample {k}: t, f_i and f_r must be finite"));
+            }
+            if k > 0 && tk <= t[k - 1] {
+                return Err(format!(
+                    "sample {k}: time {tk} does not increase (previous {})",
+                    t[k - 1]
+                ));
+            }
+        }
+        let r = Record { t, fi, fr };
+        r.check("")?;
+        Ok(r)
+    }
+
     /// Enough samples and a nonzero incident wave; `what` says after which step.
     fn check(&self, what: &str) -> Result<(), String> {
         if self.len() < MIN_SAMPLES {

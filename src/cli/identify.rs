@@ -11,11 +11,12 @@ use clap::Args;
 use serde_json::{json, Value};
 
 use super::args::{non_negative, non_negative_axis, positive, positive_axis};
-use crate::analysis::eq16::{eq16, THRESHOLD};
+use crate::analysis::eq16::THRESHOLD;
 use crate::analysis::identify::{
-    fit, Fit, FitError, FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
+    FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
 };
 use crate::analysis::record::Record;
+use crate::analysis::report;
 use crate::engine::{self, Backend};
 use crate::model::pulse::TimeUnit;
 use crate::render::figure::{self, ColorBar, MapLegend, MapPanel};
@@ -219,20 +220,6 @@ fn parse_window(s: &str) -> Result<(f64, f64), InputError> {
     Ok((a, b))
 }
 
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else if v > 0.0 {
-        json!("inf")
-    } else {
-        Value::Null
-    }
-}
-
-fn pair(v: [f64; 2]) -> Value {
-    json!([num(v[0]), num(v[1])])
-}
-
 pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     for (flag, p, exts) in [
         ("--waves", &args.waves, &["csv"][..]),
@@ -248,24 +235,16 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     let (ts, fs) = args.scales(&bar)?;
     let file = args.input.display().to_string();
     let in_err = |reason: String| InputError::new("input", &file, reason);
-    let mut rec = Record::read(&args.input, ts, fs).map_err(in_err)?;
-    if let Some(b) = args.baseline {
-        rec.remove_baseline(b / ts)
-            .map_err(|r| InputError::new("--baseline", b, r))?;
-    }
-    if let Some((a, b)) = window {
-        rec.window(a / ts, b / ts)
-            .map_err(|r| InputError::new("--window", args.window.as_deref().unwrap_or(""), r))?;
-    }
-    let (mut rec, h, resampled) = rec.uniform();
-    if resampled {
-        eprintln!(
-            "note: {file}: the time step is not uniform; resampled to {} samples at step {h:.6e} T*",
-            rec.len()
-        );
-    }
-    let t_start = rec.t[0];
-    rec.t.iter_mut().for_each(|t| *t -= t_start);
+    let rec = Record::read(&args.input, ts, fs).map_err(in_err)?;
+    let prep = report::Preparation {
+        baseline: args.baseline.map(|b| (b / ts, b)),
+        window: window.map(|(a, b)| {
+            (
+                (a / ts, b / ts),
+                args.window.clone().unwrap_or_default(),
+            )
+        }),
+    };
     let opts = FitOptions {
         kappa: args.kappa,
         lambda: args.lambda,
@@ -278,28 +257,15 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     };
     // auto: a real GPU when there is one, else the CPU (a software adapter is slower).
     let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
-    let f = fit(engine.as_ref(), &rec, h, &opts).map_err(|e| match e {
-        FitError::Options(i) => crate::Error::Input(i),
-        FitError::Engine(e) => crate::Error::Engine(e),
-    })?;
-
-    // The paper's estimate on the aligned waves (the measured reflected wave at the fitted
-    // shift), where both are defined.
-    let ok: Vec<usize> = (0..rec.len())
-        .filter(|&k| f.measured[k].is_finite())
-        .collect();
-    let aligned = Record {
-        t: ok.iter().map(|&k| rec.t[k]).collect(),
-        fi: ok.iter().map(|&k| rec.fi[k]).collect(),
-        fr: ok.iter().map(|&k| f.measured[k]).collect(),
-    };
-    let e16 = eq16(&aligned, args.eq16_threshold);
-    let mut l16 = vec![f64::NAN; rec.len()];
-    for (j, &k) in ok.iter().enumerate() {
-        l16[k] = e16.pointwise[j];
+    let id = report::identify(engine.as_ref(), rec, &prep, &opts, args.eq16_threshold)?;
+    if id.resampled {
+        eprintln!(
+            "note: {file}: the time step is not uniform; resampled to {} samples at step {:.6e} T*",
+            id.rec.len(),
+            id.step
+        );
     }
-
-    let window_t = (rec.t[f.compare.0], rec.t[f.compare.1 - 1]);
+    let (rec, f, l16, window_t) = (&id.rec, &id.fit, &id.lambda_eq16, id.window);
     if let Some(p) = &args.waves {
         output::write_atomic(p, |w| {
             writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
@@ -343,89 +309,22 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         );
         export::write_scene(p, &scene)?;
     }
-    let out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
+    let ctx = report::IdentifyContext {
+        input: Some(&args.input),
+        waves: args.waves.as_deref(),
+        plot: args.plot.as_deref(),
+        landscape: args.landscape.as_deref(),
+        stiffness: bar.stiffness,
+        time_scale: bar.time_scale.or(args.time_scale),
+        force_scale: bar.force_scale.or(args.force_scale),
+    };
+    let out = id.json(&ctx, &engine.describe());
     if args.json {
         println!("{out}");
     } else {
         print_table(&out);
     }
     Ok(())
-}
-
-fn report(
-    args: &IdentifyArgs,
-    f: &Fit,
-    e16: &crate::analysis::eq16::Eq16,
-    bar: &Bar,
-    rec: &Record,
-    window: (f64, f64),
-    engine: &str,
-) -> Value {
-    let peak = rec.incident_peak();
-    let mut out = json!({
-        "kappa": f.kappa.value,
-        "kappa_ci": pair(f.kappa.ci),
-        "lambda": f.lambda.value,
-        "lambda_ci": pair(f.lambda.ci),
-        "gamma": num(f.gamma.value),
-        "gamma_fitted": f.gamma_fitted,
-        "residual": f.residual,
-        "residual_relative": f.residual / peak,
-        "samples": f.samples,
-        "fit_window": [window.0, window.1],
-        "lambda_eq16": e16.lambda,
-        "lambda_eq16_phase": e16.phase,
-        "lambda_eq16_samples": e16.samples,
-        "brute_force": {
-            "kappa": f.brute.kappa,
-            "lambda": f.brute.lambda,
-            "shift": f.brute.shift,
-            "cases": f.brute.grid.len(),
-            "coarse_samples": f.brute.samples,
-            "seconds": f.brute.seconds,
-            "engine": engine,
-        },
-        "refinement": {
-            "iterations": f.iterations,
-            "evaluations": f.evaluations,
-            "seconds": f.refine_seconds,
-        },
-        "input": args.input,
-        "waves": args.waves,
-        "plot": args.plot,
-        "landscape": args.landscape,
-    });
-    let o = out.as_object_mut().expect("object");
-    if f.gamma_fitted {
-        o.insert("gamma_ci".into(), pair(f.gamma.ci));
-    }
-    if f.shift_fitted {
-        o.insert("shift".into(), json!(f.shift.value));
-        o.insert("shift_ci".into(), pair(f.shift.ci));
-    }
-    if let Some((ea, c, m)) = bar.stiffness {
-        // K = kappa (E A)^2/(m_h c^2) (P 11).
-        let k = |kappa: f64| kappa * ea * ea / (m * c * c);
-        o.insert("stiffness_n_per_m".into(), json!(k(f.kappa.value)));
-        o.insert(
-            "stiffness_ci_n_per_m".into(),
-            pair([k(f.kappa.ci[0]), k(f.kappa.ci[1])]),
-        );
-        // Z_r = Z/lambda, Z = E A/c.
-        if f.lambda.value > 0.0 {
-            o.insert(
-                "rock_impedance_kg_per_s".into(),
-                json!(ea / c / f.lambda.value),
-            );
-        }
-    }
-    if let Some(t) = bar.time_scale.or(args.time_scale) {
-        o.insert("time_scale_s".into(), json!(t));
-    }
-    if let Some(fs) = bar.force_scale.or(args.force_scale) {
-        o.insert("force_scale_n".into(), json!(fs));
-    }
-    out
 }
 
 fn print_table(out: &Value) {

@@ -64,21 +64,7 @@ const BYTES_PER_CASE: u64 = 4 + 4;
 pub fn run(args: MapArgs) -> crate::Result<()> {
     let (mut model, spec) = args.model.model(None, None)?;
     // Rows: lambda, or the swept pulse parameter at one lambda.
-    let rows = match spec.sweep {
-        Some(axis) => {
-            if args.lambda.n != 1 {
-                return Err(crate::InputError::new(
-                    "--lambda",
-                    args.lambda.spec(),
-                    "a swept --pulse maps over (kappa, pulse parameter): give one --lambda value",
-                )
-                .into());
-            }
-            model.lambda = args.lambda.lo;
-            axis
-        }
-        None => args.lambda,
-    };
+    let rows = Batch::map_rows(args.lambda, &mut model)?;
     let (nk, nl) = (args.kappa.n as u64, rows.n as u64);
     if let Some(shard) = args.shard {
         if spec.sweep.is_some() {

@@ -63,16 +63,7 @@ pub const SHARD_KIND: &str = "sweetspot-mc-shard";
 pub fn run(args: McArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
     config.closed_form_only()?;
-    let wob = match args.wob {
-        Some(w) => config.check_wob("--wob", w)?,
-        None => config.wob_ref().ok_or_else(|| {
-            InputError::new(
-                "--wob",
-                "(missing)",
-                "law = \"table\" without interface.wob_ref: give --wob",
-            )
-        })?,
-    };
+    let wob = crate::analysis::report::mc_wob(&config, args.wob)?;
     if let Some(o) = &args.output {
         let exts: &[&str] = if args.sobol {
             &["png", "svg"]
@@ -150,28 +141,11 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     Ok(())
 }
 
-/// What a report names besides the statistics.
-pub struct Meta {
-    pub file: String,
-    pub keys: Vec<String>,
-    pub seed: u64,
-    pub n: u64,
-    pub wob: f64,
-}
+pub use crate::analysis::report::McMeta as Meta;
 
 /// The run's JSON object (the same from `mc` and from `merge` of its shards).
 pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
-    let mut out = serde_json::Map::new();
-    out.insert("n".into(), json!(meta.n));
-    out.insert("seed".into(), json!(meta.seed));
-    out.insert("wob".into(), json!(meta.wob));
-    out.insert("nonfinite".into(), json!(s.nonfinite));
-    out.insert("uncertain".into(), json!(meta.keys));
-    for (q, name) in MC_QUANTITIES.iter().enumerate() {
-        let st = s.stats(q);
-        out.insert((*name).into(), json!({"mean": st.mean, "std": st.std, "p5": st.p5, "p10": st.p10, "p50": st.p50, "p90": st.p90, "p95": st.p95}));
-    }
-    Json::Object(out)
+    crate::analysis::report::mc_json(meta, s)
 }
 
 pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBuf>) {

@@ -3,9 +3,8 @@
 
 use clap::Args;
 
-use crate::engine::{Bit, Model, SolverChoice};
+use crate::engine::{Model, ModelOptions, SolverChoice};
 use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_TOL};
-use crate::model::{Steps, Stop};
 use crate::InputError;
 
 const HEADING: &str = "Model (impact profile, interface law, solver)";
@@ -72,13 +71,25 @@ pub fn tolerance(s: &str) -> Result<f64, String> {
 }
 
 impl ModelArgs {
+    /// The flags as the library's plain options.
+    pub fn options(&self) -> ModelOptions {
+        ModelOptions {
+            pulse: self.pulse.clone(),
+            time_unit: self.time_unit,
+            time_scale: self.time_scale,
+            gamma: self.gamma,
+            solver: self.solver,
+            steps: self.steps,
+            tol: self.tol,
+            bit_length: self.bit_length,
+            passes: self.passes,
+            residual_tol: self.residual_tol,
+        }
+    }
+
     /// The parsed profile (with `time_scale` from the SI inputs when the flag is absent).
     pub fn pulse_spec(&self, si_time_scale: Option<f64>) -> Result<PulseSpec, InputError> {
-        PulseSpec::parse(
-            &self.pulse,
-            self.time_unit,
-            self.time_scale.or(si_time_scale),
-        )
+        self.options().pulse_spec(si_time_scale)
     }
 
     /// The model for the engine; `tau_b` overrides --bit-length (from SI inputs).
@@ -87,37 +98,6 @@ impl ModelArgs {
         si_time_scale: Option<f64>,
         tau_b: Option<f64>,
     ) -> Result<(Model, PulseSpec), InputError> {
-        let spec = self.pulse_spec(si_time_scale)?;
-        let tau_b = tau_b.or(self.bit_length);
-        if self.passes.is_some() && tau_b.is_none() {
-            return Err(InputError::new(
-                "--passes",
-                self.passes.unwrap_or(0),
-                "needs the bit's round trip: give --bit-length (or the bit length in SI)",
-            ));
-        }
-        let steps = match self.steps {
-            Some(n) => Steps::Fixed(n as usize),
-            None => Steps::Auto { tol: self.tol },
-        };
-        let bit = tau_b.map(|tau_b| Bit {
-            tau_b,
-            steps_per_trip: self.steps.map(|n| n as usize),
-            stop: match self.passes {
-                Some(n) => Stop::Passes(n as usize),
-                None => Stop::Residual(self.residual_tol),
-            },
-        });
-        let model = Model {
-            pulse: spec.pulse.clone(),
-            pulse_axis: spec.sweep,
-            lambda: 0.0,
-            gamma: self.gamma,
-            solver: self.solver,
-            steps,
-            bit,
-        };
-        model.check()?;
-        Ok((model, spec))
+        self.options().model(si_time_scale, tau_b)
     }
 }

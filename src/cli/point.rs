@@ -1,11 +1,10 @@
 //! `sweetspot point`: every output for one case.
 
 use clap::Args;
-use serde_json::json;
 
 use super::args::{non_negative, positive};
 use super::model_args::ModelArgs;
-use crate::model::{closed_form, reflections, transient, BitRing, Law, Physical, Steps};
+use crate::model::Physical;
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -149,105 +148,7 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         )
         .into());
     }
-    let law = Law {
-        kappa,
-        lambda,
-        gamma: model.gamma,
-    };
-    let mut out;
-    let (ft_max, eta) = if model.uses_closed_form() {
-        let c = closed_form(kappa, lambda);
-        out = json!({
-            "kappa": kappa,
-            "lambda": lambda,
-            "eta": c.eta,
-            "eta_frag": c.eta_frag,
-            "eta_rad": c.eta_rad,
-            "eta_refl": c.eta_refl,
-            "ft_max": c.ft_max,
-            "tau_p": c.tau_p,
-            "solver": "closed",
-        });
-        (c.ft_max, c.eta)
-    } else if let Some(bit) = model.bit {
-        let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
-        let mut ring = BitRing::new();
-        let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
-        out = json!({
-            "kappa": kappa,
-            "lambda": lambda,
-            "gamma": model.gamma,
-            "pulse": model.pulse.spec(),
-            "bit_round_trip": bit.tau_b,
-            "eta": r.eta_total,
-            "eta_frag": r.eta_frag,
-            "eta_rad": r.eta_rad,
-            "ft_max": r.ft_max,
-            "tau_p": r.tau_p,
-            "passes": r.passes,
-            "eta_total": r.eta_total,
-            "rebound": r.rebound,
-            "residual": r.residual,
-            "sampling_defect": r.defect,
-            "hammer_velocity": r.hammer_velocity,
-            "separations": r.separations,
-            "recontacts": r.recontacts,
-            "steps_per_trip": r.steps_per_trip,
-            "steps": r.steps,
-            "solver": "transient",
-        });
-        (r.ft_max, r.eta_total)
-    } else {
-        let t = transient(&law, &model.pulse.incident(model.steps), None);
-        // Error estimate for automatic steps: the same run with 4x the tolerance (2x the
-        // steps' size; the error is O(h^2) or smaller, so the difference bounds it).
-        let estimate = match model.steps {
-            Steps::Auto { tol } => {
-                let coarse = transient(
-                    &law,
-                    &model.pulse.incident(Steps::Auto { tol: 4.0 * tol }),
-                    None,
-                );
-                Some((coarse.eta - t.eta).abs())
-            }
-            Steps::Fixed(_) => None,
-        };
-        out = json!({
-            "kappa": kappa,
-            "lambda": lambda,
-            "gamma": model.gamma,
-            "pulse": model.pulse.spec(),
-            "eta": t.eta,
-            "eta_frag": t.eta_frag,
-            "eta_rad": t.eta_rad,
-            "eta_refl": t.eta_refl,
-            "ft_max": t.ft_max,
-            "tau_p": t.tau_p,
-            "incident": t.incident,
-            "steps": t.steps,
-            "error_estimate": estimate,
-            "solver": "transient",
-        });
-        (t.ft_max, t.eta)
-    };
-    if let Some(p) = physical {
-        let s = p.scaled();
-        let peak_force = ft_max * s.force_scale;
-        let si = json!({
-            "time_scale_s": s.time_scale,
-            "force_scale_n": s.force_scale,
-            "bar_speed_m_per_s": s.bar_speed,
-            "impact_energy_j": s.impact_energy,
-            "transmitted_energy_j": eta * s.impact_energy,
-            "peak_force_n": peak_force,
-            "peak_time_s": out["tau_p"].as_f64().unwrap_or(f64::NAN) * s.time_scale,
-            // Spring law on loading: the penetration at the peak force.
-            "penetration_m": peak_force / p.stiffness,
-        });
-        out.as_object_mut()
-            .expect("object")
-            .extend(si.as_object().expect("object").clone());
-    }
+    let out = crate::analysis::report::point(kappa, lambda, physical.as_ref(), &model);
     if args.json {
         println!("{out}");
     } else {

@@ -1,15 +1,12 @@
 //! `sweetspot ridge`: the optimum kappa for each lambda and the critical impedance ratio.
 
 use clap::Args;
-use serde_json::json;
 
 use super::args::{non_negative_axis, positive};
 use super::model_args::ModelArgs;
-use crate::analysis::lambda_critical;
-use crate::analysis::ridge::ridge_with;
+use crate::analysis::report;
 use crate::engine::{self, Backend};
 use crate::sample::Axis;
-use crate::InputError;
 
 #[derive(Debug, Args)]
 pub struct RidgeArgs {
@@ -37,60 +34,30 @@ pub struct RidgeArgs {
     pub json: bool,
 }
 
-/// Tolerance on the critical impedance ratio.
-const LAMBDA_TOL: f64 = 1e-6;
-
 pub fn run(args: RidgeArgs) -> crate::Result<()> {
-    if !(10.0..=1e8).contains(&args.kappa_max) {
-        return Err(
-            InputError::new("--kappa-max", args.kappa_max, "must be between 10 and 1e8 (beyond 1e8 the slope of eta at kappa_max falls below f64 rounding)").into(),
-        );
-    }
-    if args.kappa_min >= args.kappa_max / 10.0 {
-        return Err(InputError::new(
-            "--kappa-min",
-            args.kappa_min,
-            "must be below --kappa-max / 10",
-        )
-        .into());
-    }
-    let (model, spec) = args.model.model(None, None)?;
-    if spec.sweep.is_some() {
-        return Err(InputError::new(
-            "--pulse",
-            &args.model.pulse,
-            "ridge runs over lambda: give one value of the pulse parameter",
-        )
-        .into());
-    }
+    report::ridge_range(args.kappa_min, args.kappa_max)?;
+    let (model, _) = args.model.model(None, None)?;
+    report::ridge_model(&model, &args.model.pulse)?;
     let backend = match engine::gpu::cpu_only_model(&model) {
         None => args.backend,
         Some(what) => engine::select::cpu_only_work(args.backend, what, true),
     };
     let engine = engine::select_with(backend, args.adapter.as_deref(), true)?;
-    let rows = ridge_with(
+    let run = report::ridge(
         engine.as_ref(),
         args.lambda,
         args.kappa_min,
         args.kappa_max,
         &model,
     )?;
-    // The critical ratio is computed from the closed form's slope at kappa_max; the
-    // time-stepped solver's step error is larger than that slope there, so it is left out.
-    let lc = model
-        .uses_closed_form()
-        .then(|| lambda_critical(args.kappa_max, LAMBDA_TOL));
     if args.json {
-        println!(
-            "{}",
-            json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe() })
-        );
+        println!("{}", run.json());
     } else {
         println!(
             "{:>10} {:>16} {:>14}  interior",
             "lambda", "kappa_opt", "eta_max"
         );
-        for r in &rows {
+        for r in &run.rows {
             println!(
                 "{:>10.6} {:>16.9e} {:>14.10}  {}",
                 r.lambda,
@@ -103,12 +70,12 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
                 }
             );
         }
-        match lc {
+        match run.lambda_critical {
             Some(lc) => println!(
                 "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
                 args.kappa_max
             ),
-            None => println!("model: {}", model.describe()),
+            None => println!("model: {}", run.model),
         }
     }
     Ok(())

@@ -1,71 +1,24 @@
 //! `sweetspot mc --sobol`: Sobol indices of eta for each uncertain input (analysis::sobol).
 
-use rayon::prelude::*;
-use serde_json::json;
-
 use super::mc::McArgs;
-use crate::analysis::sobol::sobol_indices;
+use crate::analysis::report;
 use crate::analysis::sobol::SobolIndex;
 use crate::config::Config;
-use crate::engine::check_host_memory;
 use crate::render::bars::{bar_chart, BarChart, BarGroup};
 use crate::render::export;
 use crate::render::plot::{auto_range, PlotAxis};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
-use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
-use crate::InputError;
 
 pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Result<()> {
-    let d = space.uncertain.len();
-    if d == 0 {
-        return Err(InputError::new(
-            "--sobol",
-            config.file.as_str(),
-            "the configuration has no distributions: nothing is uncertain",
-        )
-        .into());
-    }
-    let n = args.n as usize;
-    // f(A), f(B) and f(AB_j) for every row, plus a bootstrap index vector.
-    let bytes = (args.n).saturating_mul(8 * (d as u64 + 3));
-    check_host_memory(
-        &format!("--sobol with -n {} and {d} uncertain inputs", args.n),
-        bytes,
-    )?;
-    let key = seed_key(args.seed);
     let t0 = std::time::Instant::now();
-    // Row i: A from stream 0, B from stream 1 (sample/space.rs layout); eta at `wob`.
-    let rows: Vec<(f64, f64, Vec<f64>)> = (0..n as u64)
-        .into_par_iter()
-        .map(|i| {
-            let (mut a, mut b) = (space.base.clone(), space.base.clone());
-            space.draw(key, i, 0, &mut a);
-            space.draw(key, i, 1, &mut b);
-            let eta = |v: &[f64]| space.point(v, wob).eta;
-            let fab = space
-                .uncertain
-                .iter()
-                .map(|u| {
-                    let mut x = a.clone();
-                    x[u.slot] = b[u.slot];
-                    eta(&x)
-                })
-                .collect();
-            (eta(&a), eta(&b), fab)
-        })
-        .collect();
-    let fa: Vec<f64> = rows.iter().map(|r| r.0).collect();
-    let fb: Vec<f64> = rows.iter().map(|r| r.1).collect();
-    let fab: Vec<Vec<f64>> = (0..d)
-        .map(|j| rows.iter().map(|r| r.2[j]).collect())
-        .collect();
-    drop(rows);
-    let (mean, var, idx) = sobol_indices(&fa, &fb, &fab, args.bootstrap, args.seed);
+    let run = report::sobol(&config.file, &space, wob, args.n, args.seed, args.bootstrap)?;
+    let (var, idx) = (run.variance, &run.indices);
+    let d = run.keys.len();
     eprintln!(
         "sobol: {} model evaluations in {:.3} s",
-        n * (d + 2),
+        run.evaluations,
         t0.elapsed().as_secs_f64()
     );
     if var == 0.0 {
@@ -73,27 +26,19 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
             "warning: eta does not vary over the inputs at this WOB; the indices are undefined"
         );
     }
-    let keys = space.uncertain_keys();
+    let keys = &run.keys;
     if let Some(o) = &args.output {
-        export::write_scene(o, &sobol_scene(&keys, &idx, wob, args.n, args.bootstrap))?;
+        export::write_scene(o, &sobol_scene(keys, idx, wob, args.n, args.bootstrap))?;
     }
     if args.json {
-        let inputs: Vec<_> = keys
-            .iter()
-            .zip(&idx)
-            .map(|(k, i)| json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci}))
-            .collect();
-        println!(
-            "{}",
-            json!({"quantity": "eta", "n": args.n, "seed": args.seed, "wob": wob, "bootstrap": args.bootstrap, "mean": mean, "variance": var, "inputs": inputs})
-        );
+        println!("{}", run.json());
     } else {
         println!("Sobol indices of eta at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", args.n, d + 2, args.bootstrap);
         println!(
             "{:<4}{:<36}{:>10}{:>22}{:>10}{:>22}",
             "bar", "input", "first", "", "total", ""
         );
-        for (j, (k, i)) in keys.iter().zip(&idx).enumerate() {
+        for (j, (k, i)) in keys.iter().zip(idx).enumerate() {
             println!(
                 "{:<4}{:<36}{:>10.4}   [{:>8.4}, {:>8.4}]{:>10.4}   [{:>8.4}, {:>8.4}]",
                 j + 1,

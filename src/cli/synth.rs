@@ -5,11 +5,10 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
-use serde_json::json;
 
 use super::args::{non_negative, positive};
-use crate::analysis::synth::{synth, SynthSpec};
-use crate::model::pulse::{PulseSpec, TimeUnit};
+use crate::analysis::report;
+use crate::analysis::synth::SynthSpec;
 use crate::model::Law;
 use crate::render::output;
 use crate::InputError;
@@ -64,63 +63,32 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
             }
         },
     };
-    let spec = PulseSpec::parse(&args.pulse, TimeUnit::TStar, None)?;
-    if spec.sweep.is_some() {
-        return Err(InputError::new(
-            "--pulse",
-            &args.pulse,
-            "synth takes one profile, not a sweep",
-        )
-        .into());
-    }
-    if args.pre >= args.duration {
-        return Err(InputError::new(
-            "--pre",
-            args.pre,
-            format!("must be below --duration {}", args.duration),
-        )
-        .into());
-    }
-    let s = SynthSpec {
+    let pulse = report::synth_pulse(&args.pulse)?;
+    let s = report::synthesise(SynthSpec {
         law: Law {
             kappa: args.kappa,
             lambda: args.lambda,
             gamma,
         },
-        pulse: spec.pulse,
+        pulse,
         samples: args.samples as usize,
         duration: args.duration,
         pre: args.pre,
         noise: args.noise,
         seed: args.seed,
-    };
-    let (clean, noisy) = synth(&s);
-    output::write_atomic(&args.output, |w| {
-        w.write_all(crate::analysis::synth::to_csv(&noisy).as_bytes())
     })?;
-    let sigma = args.noise * clean.incident_peak();
+    output::write_atomic(&args.output, |w| {
+        w.write_all(crate::analysis::synth::to_csv(&s.noisy).as_bytes())
+    })?;
+    let sigma = args.noise * s.clean.incident_peak();
     if args.json {
-        println!(
-            "{}",
-            json!({
-                "output": args.output,
-                "kappa": args.kappa,
-                "lambda": args.lambda,
-                "gamma": if gamma.is_finite() { json!(gamma) } else { json!("inf") },
-                "pulse": s.pulse.spec(),
-                "samples": s.samples,
-                "step": s.duration / (s.samples - 1) as f64,
-                "noise_sigma": sigma,
-                "incident_peak": clean.incident_peak(),
-                "seed": args.seed,
-            })
-        );
+        println!("{}", s.json(Some(&args.output)));
     } else {
         println!(
             "wrote {} ({} samples, step {:.6} T*, noise sigma {:.3e} F*)",
             args.output.display(),
-            s.samples,
-            s.duration / (s.samples - 1) as f64,
+            s.spec.samples,
+            s.spec.duration / (s.spec.samples - 1) as f64,
             sigma
         );
     }

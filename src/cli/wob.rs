@@ -4,21 +4,16 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use rayon::prelude::*;
-use serde_json::json;
 
 use super::args::count;
-use crate::analysis::stats::{quantile_sorted, Histogram};
-use crate::analysis::sweetspot::maximise;
+use crate::analysis::report::{self, bands};
+use crate::analysis::stats::Histogram;
 use crate::config::Config;
-use crate::engine::check_host_memory;
 use crate::model::WobPoint;
 use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 use crate::render::{export, output};
-use crate::sample::rng::seed_key;
-use crate::InputError;
 
 #[derive(Debug, Args)]
 pub struct WobArgs {
@@ -39,133 +34,64 @@ pub struct WobArgs {
     pub json: bool,
 }
 
-fn row(p: &WobPoint) -> serde_json::Value {
-    json!({"wob": p.wob, "stiffness": p.stiffness, "kappa": p.kappa, "lambda": p.lambda, "eta": p.eta, "energy": p.energy, "rop": p.rop})
-}
-
-/// P10, P50, P90 of sorted values.
-fn bands(v: &[f64]) -> [f64; 3] {
-    [
-        quantile_sorted(v, 0.1),
-        quantile_sorted(v, 0.5),
-        quantile_sorted(v, 0.9),
-    ]
-}
-
 pub fn run(args: WobArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
-    config.closed_form_only()?;
-    let axis = config.wob_range.as_ref().map(|r| r.value).ok_or_else(|| {
-        InputError::new(
-            format!("{}: wob.range", config.file),
-            "(missing)",
-            "the wob command needs a [wob] section with range = \"LO:HI:N\"",
-        )
-    })?;
+    report::wob_axis(&config)?;
     if let Some(o) = &args.output {
         output::check_output("--output", o, &export::FIGURE_EXTS)?;
     }
-    let space = config.space();
-    let wobs = axis.values();
-    // The nominal case: every distribution at its mean.
-    let rows: Vec<WobPoint> = wobs.iter().map(|&w| space.point(&space.base, w)).collect();
-    let spot = maximise(|w| space.point(&space.base, w), axis.lo, axis.hi);
-    if !spot.interior {
+    let run = report::wob(&config, args.mc, args.seed)?;
+    let spot = &run.spot;
+    if !run.interior {
         eprintln!(
             "warning: ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
-            spot.point.wob
+            spot.wob
         );
     }
-    // Monte Carlo: sample i of the inputs is the same rock at every WOB (common numbers).
-    let mc = match args.mc {
-        None => None,
-        Some(n) => {
-            if space.uncertain.is_empty() {
-                eprintln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
-            }
-            check_host_memory(
-                &format!("--mc {n} over {} WOB points", wobs.len()),
-                n.saturating_mul(8 * (wobs.len() as u64 + 1)),
-            )?;
-            let key = seed_key(args.seed);
-            let per: Vec<(Vec<f64>, f64)> = (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    let mut v = space.base.clone();
-                    space.draw(key, i, 0, &mut v);
-                    let rops = wobs.iter().map(|&w| space.point(&v, w).rop).collect();
-                    (
-                        rops,
-                        maximise(|w| space.point(&v, w), axis.lo, axis.hi).point.wob,
-                    )
-                })
-                .collect();
-            let mut b = Vec::with_capacity(wobs.len());
-            let mut col = vec![0.0; per.len()];
-            for j in 0..wobs.len() {
-                for (c, p) in col.iter_mut().zip(&per) {
-                    *c = p.0[j];
-                }
-                col.sort_by(f64::total_cmp);
-                b.push(bands(&col));
-            }
-            let mut spots: Vec<f64> = per.iter().map(|p| p.1).collect();
-            spots.sort_by(f64::total_cmp);
-            Some((n, b, spots))
-        }
-    };
-
+    if run.mc.is_some() && run.nothing_uncertain {
+        eprintln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
+    }
+    let rows = &run.rows;
+    let mc = run.mc.as_ref();
     if let Some(o) = &args.output {
         let scene = wob_scene(
             &config.file,
-            &axis,
-            &rows,
-            (&spot.point, spot.interior),
-            mc.as_ref().map(|m| (&m.1, &m.2)),
+            &run.axis,
+            rows,
+            (spot, run.interior),
+            mc.map(|m| (&m.bands, &m.spots)),
         );
         export::write_scene(o, &scene)?;
     }
-    let sweet = json!({"wob": spot.point.wob, "rop": spot.point.rop, "eta": spot.point.eta, "kappa": spot.point.kappa});
     if args.json {
-        let mut out =
-            json!({"rows": rows.iter().map(row).collect::<Vec<_>>(), "sweet_spot": sweet});
-        if let Some((n, b, spots)) = &mc {
-            let mean = spots.iter().sum::<f64>() / spots.len() as f64;
-            let s = bands(spots);
-            out["mc"] = json!({
-                "n": n, "seed": args.seed,
-                "bands": wobs.iter().zip(b).map(|(w, q)| json!({"wob": w, "p10": q[0], "p50": q[1], "p90": q[2]})).collect::<Vec<_>>(),
-                "sweet_spot_wob": {"mean": mean, "p10": s[0], "p50": s[1], "p90": s[2]},
-            });
-        }
-        println!("{out}");
+        println!("{}", run.json());
         return Ok(());
     }
     println!(
         "{:>12}{:>14}{:>12}{:>10}{:>10}{:>12}{:>11}",
         "wob (N)", "K (N/m)", "kappa", "lambda", "eta", "energy (J)", "rop (m/h)"
     );
-    for p in &rows {
+    for p in rows {
         println!(
             "{:>12.1}{:>14.4e}{:>12.5}{:>10.5}{:>10.5}{:>12.3}{:>11.4}",
             p.wob, p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop
         );
     }
-    let s = &spot.point;
+    let s = spot;
     println!(
         "sweet spot: wob = {:.1} N, rop = {:.4} m/h, eta = {:.6}, kappa = {:.6}{}",
         s.wob,
         s.rop,
         s.eta,
         s.kappa,
-        if spot.interior {
+        if run.interior {
             ""
         } else {
             " (end of the range)"
         }
     );
-    if let Some((n, _, spots)) = &mc {
-        let q = bands(spots);
+    if let Some(m) = mc {
+        let (n, q) = (m.n, bands(&m.spots));
         println!(
             "sweet-spot wob over {n} samples: P10 {:.1} N, P50 {:.1} N, P90 {:.1} N",
             q[0], q[1], q[2]

@@ -200,6 +200,25 @@ impl Batch {
         }
     }
 
+    /// The rows of a map over (kappa, rows): the lambda axis, or, when `model` sweeps its
+    /// pulse parameter, that sweep at the one value of `lambda` (which `model` then takes).
+    pub fn map_rows(lambda: Axis, model: &mut Model) -> Result<Axis, InputError> {
+        match model.pulse_axis {
+            Some(axis) => {
+                if lambda.n != 1 {
+                    return Err(InputError::new(
+                        "--lambda",
+                        lambda.spec(),
+                        "a swept --pulse maps over (kappa, pulse parameter): give one --lambda value",
+                    ));
+                }
+                model.lambda = lambda.lo;
+                Ok(axis)
+            }
+            None => Ok(lambda),
+        }
+    }
+
     /// The same cases with another model.
     pub fn with_model(mut self, model: Model) -> Self {
         self.model = model;

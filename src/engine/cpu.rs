@@ -2,6 +2,7 @@
 //! Each function here is the twin of the shader of the same name in shaders/.
 
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
@@ -26,24 +27,46 @@ impl Engine for CpuEngine {
     }
 
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
+        self.evaluate_until(batch, &AtomicBool::new(false))
+    }
+
+    fn evaluate_until(&self, batch: &Batch, cancel: &AtomicBool) -> Result<Vec<f32>, EngineError> {
         let mut out = super::output_buffer(batch.len());
         if batch.model.uses_closed_form() {
-            closed_form(batch, &mut out);
+            closed_form_until(batch, &mut out, cancel);
         } else {
-            transient(batch, &mut out);
+            transient_until(batch, &mut out, cancel);
         }
+        super::cancelled(cancel)?;
         Ok(out)
     }
 
     fn monte_carlo(&self, job: &McJob, blocks: Range<u64>) -> Result<McSummary, EngineError> {
         Ok(monte_carlo(job, blocks))
     }
+
+    fn monte_carlo_until(
+        &self,
+        job: &McJob,
+        blocks: Range<u64>,
+        cancel: &AtomicBool,
+    ) -> Result<McSummary, EngineError> {
+        let s = monte_carlo_until(super::lanes::best_isa(), job, blocks, cancel);
+        super::cancelled(cancel)?;
+        Ok(s)
+    }
 }
 
 /// Twin of shaders/closed_form.wgsl: the closed form of `batch.quantity` for every case,
 /// in f64 lanes (engine::lanes) rounded to f32.
 pub fn closed_form(batch: &Batch, out: &mut [f32]) {
+    closed_form_until(batch, out, &AtomicBool::new(false));
+}
+
+/// As `closed_form`, leaving the rows and chunks not yet begun untouched once `cancel` is set.
+pub fn closed_form_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
     let q = batch.quantity;
+    let go = || !cancel.load(Ordering::Relaxed);
     match &batch.cases {
         Cases::Grid(g) => {
             // The kappa axis is shared by every row: compute its points once.
@@ -51,13 +74,18 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
             out.par_chunks_mut(g.kappa.n)
                 .enumerate()
                 .for_each(|(row, line)| {
-                    closed_form_row(q, &kappas, Lambdas::Row(g.lambda.value(row)), line);
+                    if go() {
+                        closed_form_row(q, &kappas, Lambdas::Row(g.lambda.value(row)), line);
+                    }
                 });
         }
         Cases::List(list) => {
             out.par_chunks_mut(LIST_CHUNK)
                 .zip(list.par_chunks(LIST_CHUNK))
                 .for_each(|(o, cases)| {
+                    if !go() {
+                        return;
+                    }
                     let kappas: Vec<f64> = cases.iter().map(|c| c.kappa).collect();
                     let lambdas: Vec<f64> = cases.iter().map(|c| c.lambda).collect();
                     closed_form_row(q, &kappas, Lambdas::Each(&lambdas), o);
@@ -85,6 +113,17 @@ pub fn monte_carlo(job: &McJob, blocks: Range<u64>) -> McSummary {
 /// As `monte_carlo` on a given instruction set (one of `lanes::Isa::available()`), for the
 /// tests that every path gives the same bits.
 pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -> McSummary {
+    monte_carlo_until(isa, job, blocks, &AtomicBool::new(false))
+}
+
+/// As `monte_carlo_on`, skipping the blocks not yet begun once `cancel` is set (the summary is
+/// then partial: the caller discards it).
+pub fn monte_carlo_until(
+    isa: super::lanes::Isa,
+    job: &McJob,
+    blocks: Range<u64>,
+    cancel: &AtomicBool,
+) -> McSummary {
     assert!(
         super::lanes::Isa::available().contains(&isa),
         "{isa:?} is not available on this CPU"
@@ -99,6 +138,9 @@ pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -
         .map(|p| {
             let mut w = Worker::new(job);
             for b in blocks.start + nb * p / parts..blocks.start + nb * (p + 1) / parts {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
                 mc_block_dispatch(isa, job, b, &mut w);
             }
             w.finish()
@@ -119,6 +161,12 @@ pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -
 /// (engine::transient_lanes, the same numbers as `model::transient` per case); with multiple
 /// reflections one by one, with a per-thread ring buffer reused across cases.
 pub fn transient(batch: &Batch, out: &mut [f32]) {
+    transient_until(batch, out, &AtomicBool::new(false));
+}
+
+/// As `transient`, leaving the rows and chunks not yet begun untouched once `cancel` is set.
+pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
+    let go = || !cancel.load(Ordering::Relaxed);
     let m = &batch.model;
     let q = batch.quantity;
     let law = |kappa: f64, lambda: f64| Law {
@@ -163,6 +211,9 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             out.par_chunks_mut(g.kappa.n).enumerate().for_each_init(
                 model::BitRing::new,
                 |ring, (row, line)| {
+                    if !go() {
+                        return;
+                    }
                     let (lambda, inc) = match &m.pulse_axis {
                         Some(_) => (m.lambda, &incidents[row]),
                         None => (g.lambda.value(row), &incidents[0]),
@@ -176,6 +227,9 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             out.par_chunks_mut(LIST_CHUNK_TRANSIENT)
                 .zip(list.par_chunks(LIST_CHUNK_TRANSIENT))
                 .for_each_init(model::BitRing::new, |ring, (o, cases)| {
+                    if !go() {
+                        return;
+                    }
                     run(o, &|j| (cases[j].kappa, cases[j].lambda), &inc, ring);
                 });
         }

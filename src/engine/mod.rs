@@ -11,6 +11,7 @@ pub mod lanes;
 pub mod mc;
 pub mod mc_block;
 pub mod misfit;
+pub mod options;
 pub mod select;
 pub mod transient_lanes;
 
@@ -19,7 +20,10 @@ pub use cpu::CpuEngine;
 pub use gpu::GpuEngine;
 pub use mc::{McJob, McSummary};
 pub use misfit::{MisfitJob, MisfitMap};
+pub use options::ModelOptions;
 pub use select::{select, select_with, Backend};
+
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use thiserror::Error;
 
@@ -41,6 +45,9 @@ pub enum EngineError {
     /// The device failed: validation, out of memory, loss, a map that never completed.
     #[error("GPU: {0}")]
     Device(String),
+    /// The caller's cancel flag was set while the work ran (the Python binding's Ctrl-C).
+    #[error("cancelled")]
+    Cancelled,
 }
 
 impl EngineError {
@@ -77,6 +84,14 @@ pub trait Engine: Send + Sync {
     fn describe(&self) -> String;
     /// The batch's quantity for every case, in batch order (grid: kappa fastest).
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError>;
+    /// As `evaluate`, stopping early with `EngineError::Cancelled` once `cancel` is set (the
+    /// CPU engine looks at it between rows and chunks; the default, and the GPU engine, only
+    /// after the whole batch).
+    fn evaluate_until(&self, batch: &Batch, cancel: &AtomicBool) -> Result<Vec<f32>, EngineError> {
+        let values = self.evaluate(batch)?;
+        cancelled(cancel)?;
+        Ok(values)
+    }
     /// RGBA8 heatmap of a `cols x rows` grid of values (row 0 at the bottom), top row first.
     /// The default is the CPU renderer; the GPU engine renders with shaders/heatmap.wgsl.
     fn render_heatmap(
@@ -96,10 +111,31 @@ pub trait Engine: Send + Sync {
         job: &McJob,
         blocks: std::ops::Range<u64>,
     ) -> Result<McSummary, EngineError>;
+    /// As `monte_carlo`, stopping early with `EngineError::Cancelled` once `cancel` is set
+    /// (the CPU engine looks between blocks; the default only at the end).
+    fn monte_carlo_until(
+        &self,
+        job: &McJob,
+        blocks: std::ops::Range<u64>,
+        cancel: &AtomicBool,
+    ) -> Result<McSummary, EngineError> {
+        let s = self.monte_carlo(job, blocks)?;
+        cancelled(cancel)?;
+        Ok(s)
+    }
     /// The `misfit` kernel (engine/misfit.rs) over a grid; the CPU twin unless an engine has
     /// its own.
     fn misfit(&self, job: &MisfitJob) -> Result<MisfitMap, EngineError> {
         Ok(misfit::misfit(job))
+    }
+}
+
+/// `Err(Cancelled)` once `cancel` is set.
+pub fn cancelled(cancel: &AtomicBool) -> Result<(), EngineError> {
+    if cancel.load(Ordering::Relaxed) {
+        Err(EngineError::Cancelled)
+    } else {
+        Ok(())
     }
 }
 

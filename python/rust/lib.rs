@@ -1,0 +1,658 @@
+//! `sweetspot._sweetspot`: the Python binding of the sweetspot library. Each function turns
+//! its arguments into the library's types, runs the library with the GIL released, and hands
+//! the results back: engine buffers as NumPy arrays without a copy, reports as dicts built
+//! from the same JSON values the CLI prints. Broadcasting, shapes and the choice of how a
+//! configuration was given live in the Python package (python/sweetspot/__init__.py).
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use pyo3::IntoPyObjectExt;
+use serde_json::Value;
+
+use sweetspot::analysis::identify::FitOptions;
+use sweetspot::analysis::record::Record;
+use sweetspot::analysis::report;
+use sweetspot::analysis::synth::SynthSpec;
+use sweetspot::config::Config;
+use sweetspot::engine::mc::McJob;
+use sweetspot::engine::{
+    self, Backend, Batch, CasePoint, Engine, EngineError, Model, ModelOptions, Quantity,
+    SolverChoice,
+};
+use sweetspot::model::Law;
+use sweetspot::sample::axis::{check_value, Axis, Domain};
+use sweetspot::{Error, InputError};
+
+/// The library's errors as Python exceptions: bad input (the CLI's exit code 2) is a
+/// ValueError with the CLI's message, the rest a RuntimeError.
+fn py_err(e: impl Into<Error>) -> PyErr {
+    let e = e.into();
+    if e.exit_code() == 2 {
+        PyValueError::new_err(e.to_string())
+    } else {
+        PyRuntimeError::new_err(e.to_string())
+    }
+}
+
+/// Runs `work` on a thread of its own with the GIL released, while this thread looks for
+/// signals every 50 ms: on Ctrl-C it sets `cancel` (the engine stops between rows, chunks or
+/// blocks), waits for the worker and raises the KeyboardInterrupt.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    cancel: &AtomicBool,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
+    let (value, signal) = py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel();
+            s.spawn(move || {
+                let _ = tx.send(work());
+            });
+            let mut signal: Option<PyErr> = None;
+            loop {
+                match rx.recv_timeout(Duration::from_millis(50)) {
+                    Ok(v) => return (Some(v), signal),
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        if signal.is_none() {
+                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                                cancel.store(true, Ordering::Relaxed);
+                                signal = Some(e);
+                            }
+                        }
+                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => return (None, signal),
+                }
+            }
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    value.ok_or_else(|| PyRuntimeError::new_err("the engine's thread ended without a result"))
+}
+
+/// A JSON value as Python objects (integers stay int, null is None).
+fn to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => (*b).into_bound_py_any(py)?,
+        Value::Number(n) => match (n.as_i64(), n.as_u64()) {
+            (Some(i), _) => i.into_bound_py_any(py)?,
+            (None, Some(u)) => u.into_bound_py_any(py)?,
+            _ => n.as_f64().unwrap_or(f64::NAN).into_bound_py_any(py)?,
+        },
+        Value::String(s) => s.as_str().into_bound_py_any(py)?,
+        Value::Array(a) => {
+            let items: PyResult<Vec<_>> = a.iter().map(|x| to_py(py, x)).collect();
+            PyList::new(py, items?)?.into_any()
+        }
+        Value::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+fn dict<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyDict>> {
+    Ok(to_py(py, v)?.cast_into::<PyDict>()?)
+}
+
+fn array<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    v.into_pyarray(py)
+}
+
+fn backend(name: &str) -> PyResult<Backend> {
+    match name {
+        "auto" => Ok(Backend::Auto),
+        "cpu" => Ok(Backend::Cpu),
+        "gpu" => Ok(Backend::Gpu),
+        _ => Err(py_err(InputError::new(
+            "backend",
+            name,
+            "unknown backend (one of auto, gpu, cpu)",
+        ))),
+    }
+}
+
+fn solver(name: &str) -> PyResult<SolverChoice> {
+    match name {
+        "auto" => Ok(SolverChoice::Auto),
+        "closed" => Ok(SolverChoice::Closed),
+        "transient" => Ok(SolverChoice::Transient),
+        _ => Err(py_err(InputError::new(
+            "solver",
+            name,
+            "unknown solver (one of auto, closed, transient)",
+        ))),
+    }
+}
+
+/// An axis from `LO:HI:N[:log]` (or one number) for argument `name`.
+fn axis(name: &str, text: &str, domain: Domain) -> PyResult<Axis> {
+    Axis::parse(name, text, domain).map_err(py_err)
+}
+
+/// The model keyword arguments shared by evaluate, grid, point and ridge.
+#[derive(Clone)]
+struct ModelKw {
+    pulse: String,
+    gamma: f64,
+    bit_length: Option<f64>,
+    solver: String,
+    steps: Option<u32>,
+    tol: f64,
+    passes: Option<u32>,
+    residual_tol: f64,
+}
+
+impl ModelKw {
+    fn model(&self) -> PyResult<(Model, sweetspot::model::PulseSpec)> {
+        let opts = ModelOptions {
+            pulse: self.pulse.clone(),
+            gamma: self.gamma,
+            solver: solver(&self.solver)?,
+            steps: self.steps,
+            tol: self.tol,
+            bit_length: self.bit_length,
+            passes: self.passes,
+            residual_tol: self.residual_tol,
+            ..ModelOptions::default()
+        };
+        opts.model(None, None).map_err(py_err)
+    }
+}
+
+/// The engine for `backend` and the work in `batch` (as the CLI chooses it, without its
+/// messages on stderr).
+fn engine_for(backend_name: &str, model: &Model, closed_cases: Option<u64>) -> PyResult<Box<dyn Engine>> {
+    let b = backend(backend_name)?;
+    let b = match engine::gpu::cpu_only_model(model) {
+        None => b,
+        Some(what) => engine::select::cpu_only_work(b, what, false),
+    };
+    engine::select::select_for(b, None, closed_cases, false).map_err(py_err)
+}
+
+/// Evaluates `batch` on the engine chosen by `backend`, interruptibly; the engine's buffer
+/// becomes the array.
+fn run_batch<'py>(
+    py: Python<'py>,
+    backend_name: &str,
+    batch: Batch,
+) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    let closed = batch.model.uses_closed_form().then_some(batch.len() as u64);
+    let engine = engine_for(backend_name, &batch.model, closed)?;
+    let cancel = AtomicBool::new(false);
+    let values = interruptible(py, &cancel, || engine.evaluate_until(&batch, &cancel))?;
+    match values {
+        Ok(v) => Ok(PyArray1::from_vec(py, v)),
+        Err(EngineError::Cancelled) => Err(PyRuntimeError::new_err("cancelled")),
+        Err(e) => Err(py_err(e)),
+    }
+}
+
+/// One quantity for the cases (kappa[i], lam[i]) of two equal-length float64 arrays.
+#[pyfunction]
+#[pyo3(signature = (kappa, lam, quantity, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol, backend))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate<'py>(
+    py: Python<'py>,
+    kappa: PyReadonlyArray1<'py, f64>,
+    lam: PyReadonlyArray1<'py, f64>,
+    quantity: &str,
+    pulse: String,
+    gamma: f64,
+    bit_length: Option<f64>,
+    solver: String,
+    steps: Option<u32>,
+    tol: f64,
+    passes: Option<u32>,
+    residual_tol: f64,
+    backend: &str,
+) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    let q = Quantity::parse(quantity)
+        .map_err(|e| py_err(InputError::new("quantity", e.value, e.reason)))?;
+    let kw = ModelKw {
+        pulse,
+        gamma,
+        bit_length,
+        solver,
+        steps,
+        tol,
+        passes,
+        residual_tol,
+    };
+    let (model, spec) = kw.model()?;
+    if spec.sweep.is_some() {
+        return Err(py_err(InputError::new(
+            "pulse",
+            &kw.pulse,
+            "evaluate takes one profile: sweep its parameter with grid",
+        )));
+    }
+    let (k, l) = (kappa.as_slice()?, lam.as_slice()?);
+    if k.len() != l.len() {
+        return Err(py_err(InputError::new(
+            "lam",
+            l.len(),
+            format!("cases: kappa has {}", k.len()),
+        )));
+    }
+    let mut cases = Vec::with_capacity(k.len());
+    for (&kappa, &lambda) in k.iter().zip(l) {
+        check_value("kappa", kappa, Domain::Positive).map_err(py_err)?;
+        check_value("lam", lambda, Domain::NonNegative).map_err(py_err)?;
+        cases.push(CasePoint { kappa, lambda });
+    }
+    run_batch(py, backend, Batch::list(cases, q).with_model(model))
+}
+
+/// One quantity over the grid of two axes `LO:HI:N[:log]`, row-major (n_rows, n_kappa).
+#[pyfunction]
+#[pyo3(signature = (kappa_axis, lam_axis, quantity, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol, backend))]
+#[allow(clippy::too_many_arguments)]
+fn grid<'py>(
+    py: Python<'py>,
+    kappa_axis: &str,
+    lam_axis: &str,
+    quantity: &str,
+    pulse: String,
+    gamma: f64,
+    bit_length: Option<f64>,
+    solver: String,
+    steps: Option<u32>,
+    tol: f64,
+    passes: Option<u32>,
+    residual_tol: f64,
+    backend: &str,
+) -> PyResult<(Bound<'py, PyArray1<f32>>, usize, usize)> {
+    let q = Quantity::parse(quantity)
+        .map_err(|e| py_err(InputError::new("quantity", e.value, e.reason)))?;
+    let kappa = axis("kappa_axis", kappa_axis, Domain::Positive)?;
+    let lam = axis("lam_axis", lam_axis, Domain::NonNegative)?;
+    let kw = ModelKw {
+        pulse,
+        gamma,
+        bit_length,
+        solver,
+        steps,
+        tol,
+        passes,
+        residual_tol,
+    };
+    let (mut model, _) = kw.model()?;
+    let rows = Batch::map_rows(lam, &mut model).map_err(py_err)?;
+    let cases = (kappa.n as u64).saturating_mul(rows.n as u64);
+    engine::check_host_memory(
+        &format!("kappa_axis x lam_axis grid of {} x {} cases", kappa.n, rows.n),
+        cases.saturating_mul(4),
+    )
+    .map_err(py_err)?;
+    let batch = Batch::grid(kappa, rows, q).with_model(model);
+    Ok((run_batch(py, backend, batch)?, rows.n, kappa.n))
+}
+
+/// The axis values of `LO:HI:N[:log]`, as the engine computes them.
+#[pyfunction]
+#[pyo3(signature = (text, name, non_negative))]
+fn axis_values<'py>(
+    py: Python<'py>,
+    text: &str,
+    name: &str,
+    non_negative: bool,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let domain = if non_negative {
+        Domain::NonNegative
+    } else {
+        Domain::Positive
+    };
+    Ok(array(py, axis(name, text, domain)?.values()))
+}
+
+/// Every output for one case (`point --json`) and its one-pass waves.
+#[pyfunction]
+#[pyo3(signature = (kappa, lam, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol))]
+#[allow(clippy::too_many_arguments)]
+fn point<'py>(
+    py: Python<'py>,
+    kappa: f64,
+    lam: f64,
+    pulse: String,
+    gamma: f64,
+    bit_length: Option<f64>,
+    solver: String,
+    steps: Option<u32>,
+    tol: f64,
+    passes: Option<u32>,
+    residual_tol: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    check_value("kappa", kappa, Domain::Positive).map_err(py_err)?;
+    check_value("lam", lam, Domain::NonNegative).map_err(py_err)?;
+    let kw = ModelKw {
+        pulse,
+        gamma,
+        bit_length,
+        solver,
+        steps,
+        tol,
+        passes,
+        residual_tol,
+    };
+    let (model, spec) = kw.model()?;
+    if spec.sweep.is_some() {
+        return Err(py_err(InputError::new(
+            "pulse",
+            &kw.pulse,
+            "point evaluates one case: give one parameter value (sweeps are for grid)",
+        )));
+    }
+    let (out, waves) = py.detach(|| {
+        (
+            report::point(kappa, lam, None, &model),
+            report::point_waves(kappa, lam, &model),
+        )
+    });
+    let d = dict(py, &out)?;
+    match waves {
+        Some(w) => {
+            let wd = PyDict::new(py);
+            wd.set_item("t", array(py, w.t))?;
+            wd.set_item("f_i", array(py, w.f_i))?;
+            wd.set_item("f_r", array(py, w.f_r))?;
+            wd.set_item("f_t", array(py, w.f_t))?;
+            d.set_item("waves", wd)?;
+        }
+        None => d.set_item("waves", py.None())?,
+    }
+    Ok(d)
+}
+
+/// The optimum ridge and the critical impedance ratio (`ridge --json`).
+#[pyfunction]
+#[pyo3(signature = (lam_axis, kappa_min, kappa_max, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol, backend))]
+#[allow(clippy::too_many_arguments)]
+fn ridge<'py>(
+    py: Python<'py>,
+    lam_axis: &str,
+    kappa_min: f64,
+    kappa_max: f64,
+    pulse: String,
+    gamma: f64,
+    bit_length: Option<f64>,
+    solver: String,
+    steps: Option<u32>,
+    tol: f64,
+    passes: Option<u32>,
+    residual_tol: f64,
+    backend: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let lam = axis("lam", lam_axis, Domain::NonNegative)?;
+    report::ridge_range(kappa_min, kappa_max).map_err(py_err)?;
+    let kw = ModelKw {
+        pulse,
+        gamma,
+        bit_length,
+        solver,
+        steps,
+        tol,
+        passes,
+        residual_tol,
+    };
+    let (model, _) = kw.model()?;
+    report::ridge_model(&model, &kw.pulse).map_err(py_err)?;
+    let engine = engine_for(backend, &model, None)?;
+    let cancel = AtomicBool::new(false);
+    let run = interruptible(py, &cancel, || {
+        report::ridge(engine.as_ref(), lam, kappa_min, kappa_max, &model)
+    })?
+    .map_err(py_err)?;
+    dict(py, &run.json())
+}
+
+/// A configuration given as a file path, TOML text or JSON text (from a dict).
+fn load_config(config: &str, kind: &str) -> PyResult<Config> {
+    let parsed = match kind {
+        "path" => Config::load("config", Path::new(config)),
+        "toml" => Config::parse("config", config),
+        "json" => {
+            let v: Value = serde_json::from_str(config)
+                .map_err(|e| py_err(InputError::new("config", "(dict)", e.to_string())))?;
+            let text = toml::to_string(&v).map_err(|e| {
+                py_err(InputError::new(
+                    "config",
+                    "(dict)",
+                    format!("cannot be written as TOML: {e}"),
+                ))
+            })?;
+            Config::parse("config", &text)
+        }
+        _ => Err(InputError::new("config", kind, "unknown kind")),
+    };
+    parsed.map_err(py_err)
+}
+
+/// ROP against WOB and the sweet spot for a configuration (`wob --json`).
+#[pyfunction]
+#[pyo3(signature = (config, kind, mc, seed))]
+fn wob<'py>(
+    py: Python<'py>,
+    config: &str,
+    kind: &str,
+    mc: Option<u64>,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let config = load_config(config, kind)?;
+    if let Some(n) = mc {
+        report::check_samples("mc", n).map_err(py_err)?;
+    }
+    let cancel = AtomicBool::new(false);
+    let run = interruptible(py, &cancel, || report::wob(&config, mc, seed))?.map_err(py_err)?;
+    dict(py, &run.json())
+}
+
+/// Monte Carlo statistics at one WOB (`mc --json`), or the Sobol indices (`mc --sobol --json`).
+#[pyfunction]
+#[pyo3(signature = (config, kind, n, seed, sobol, wob, bootstrap, backend))]
+#[allow(clippy::too_many_arguments)]
+fn mc<'py>(
+    py: Python<'py>,
+    config: &str,
+    kind: &str,
+    n: u64,
+    seed: u64,
+    sobol: bool,
+    wob: Option<f64>,
+    bootstrap: u32,
+    backend: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let config = load_config(config, kind)?;
+    config.closed_form_only().map_err(py_err)?;
+    let n = report::check_samples("n", n).map_err(py_err)?;
+    let wob = report::mc_wob(&config, wob).map_err(py_err)?;
+    let space = config.space();
+    let cancel = AtomicBool::new(false);
+    if sobol {
+        if !(10..=10_000).contains(&bootstrap) {
+            return Err(py_err(InputError::new(
+                "bootstrap",
+                bootstrap,
+                "must be in 10..=10000",
+            )));
+        }
+        let run = interruptible(py, &cancel, || {
+            report::sobol(&config.file, &space, wob, n, seed, bootstrap)
+        })?
+        .map_err(py_err)?;
+        return dict(py, &run.json());
+    }
+    let b = backend(backend)?;
+    let job = McJob::new(space, wob, seed, n);
+    let samples = job.blocks() * engine::mc::MC_BLOCK;
+    let engine = engine::select::select_for(b, None, Some(samples), false).map_err(py_err)?;
+    let summary = interruptible(py, &cancel, || {
+        engine.monte_carlo_until(&job, 0..job.blocks(), &cancel)
+    })?
+    .map_err(py_err)?;
+    let meta = report::McMeta {
+        file: config.file.clone(),
+        keys: job.space.uncertain_keys(),
+        seed,
+        n,
+        wob,
+    };
+    dict(py, &report::mc_json(&meta, &summary))
+}
+
+
+/// Fits kappa, lambda (and gamma, a shift) to measured waves (`identify --json`), with the
+/// waves of the fit.
+#[pyfunction]
+#[pyo3(signature = (t, f_i, f_r, kappa_axis, lam_axis, gamma, fit_gamma, align, align_steps, coarse, trim, eq16_threshold, baseline, window, backend))]
+#[allow(clippy::too_many_arguments)]
+fn identify<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    f_i: PyReadonlyArray1<'py, f64>,
+    f_r: PyReadonlyArray1<'py, f64>,
+    kappa_axis: &str,
+    lam_axis: &str,
+    gamma: f64,
+    fit_gamma: bool,
+    align: f64,
+    align_steps: usize,
+    coarse: usize,
+    trim: f64,
+    eq16_threshold: f64,
+    baseline: Option<f64>,
+    window: Option<(f64, f64)>,
+    backend: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (t, f_i, f_r) = (
+        t.as_slice()?.to_vec(),
+        f_i.as_slice()?.to_vec(),
+        f_r.as_slice()?.to_vec(),
+    );
+    let rec = Record::from_columns(t, f_i, f_r)
+        .map_err(|r| py_err(InputError::new("t, f_i, f_r", "(arrays)", r)))?;
+    if let Some((a, b)) = window {
+        if !(a.is_finite() && b.is_finite() && b > a) {
+            return Err(py_err(InputError::new(
+                "window",
+                format!("({a}, {b})"),
+                "T1 must be above T0, both finite",
+            )));
+        }
+    }
+    if let Some(b) = baseline {
+        check_value("baseline", b, Domain::Positive).map_err(py_err)?;
+    }
+    let prep = report::Preparation {
+        baseline: baseline.map(|b| (b, b)),
+        window: window.map(|(a, b)| ((a, b), format!("{a}:{b}"))),
+    };
+    let opts = FitOptions {
+        kappa: axis("kappa_axis", kappa_axis, Domain::Positive)?,
+        lambda: axis("lam_axis", lam_axis, Domain::NonNegative)?,
+        gamma,
+        fit_gamma,
+        align,
+        align_steps,
+        coarse,
+        trim,
+    };
+    let engine = engine::select_with(backend(backend)?, None, false).map_err(py_err)?;
+    let cancel = AtomicBool::new(false);
+    let id = interruptible(py, &cancel, || {
+        report::identify(engine.as_ref(), rec, &prep, &opts, eq16_threshold)
+    })?
+    .map_err(py_err)?;
+    let d = dict(py, &id.json(&report::IdentifyContext::default(), &engine.describe()))?;
+    let f = id.fit;
+    let residual: Vec<f64> = f.model.iter().zip(&f.measured).map(|(m, x)| m - x).collect();
+    let w = PyDict::new(py);
+    w.set_item("t", array(py, id.rec.t))?;
+    w.set_item("f_i", array(py, id.rec.fi))?;
+    w.set_item("f_r", array(py, f.measured))?;
+    w.set_item("f_r_model", array(py, f.model))?;
+    w.set_item("residual", array(py, residual))?;
+    w.set_item("lambda_eq16", array(py, id.lambda_eq16))?;
+    d.set_item("waves", w)?;
+    Ok(d)
+}
+
+/// Synthetic measured waves for a known interface (`synth --json` and the record itself).
+#[pyfunction]
+#[pyo3(signature = (kappa, lam, gamma, pulse, noise, seed, samples, duration, pre))]
+#[allow(clippy::too_many_arguments)]
+fn synth<'py>(
+    py: Python<'py>,
+    kappa: f64,
+    lam: f64,
+    gamma: f64,
+    pulse: &str,
+    noise: f64,
+    seed: u64,
+    samples: usize,
+    duration: f64,
+    pre: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let pulse = report::synth_pulse(pulse).map_err(py_err)?;
+    let spec = SynthSpec {
+        law: Law {
+            kappa,
+            lambda: lam,
+            gamma,
+        },
+        pulse,
+        samples,
+        duration,
+        pre,
+        noise,
+        seed,
+    };
+    let s = py.detach(|| report::synthesise(spec)).map_err(py_err)?;
+    let d = dict(py, &s.json(None))?;
+    d.set_item("t", array(py, s.noisy.t))?;
+    d.set_item("f_i", array(py, s.noisy.fi))?;
+    d.set_item("f_r", array(py, s.noisy.fr))?;
+    Ok(d)
+}
+
+/// The library's version.
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+#[pymodule]
+fn _sweetspot(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(grid, m)?)?;
+    m.add_function(wrap_pyfunction!(axis_values, m)?)?;
+    m.add_function(wrap_pyfunction!(point, m)?)?;
+    m.add_function(wrap_pyfunction!(ridge, m)?)?;
+    m.add_function(wrap_pyfunction!(wob, m)?)?;
+    m.add_function(wrap_pyfunction!(mc, m)?)?;
+    m.add_function(wrap_pyfunction!(identify, m)?)?;
+    m.add_function(wrap_pyfunction!(synth, m)?)?;
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    // The library's defaults, for the Python signatures.
+    let d = PyDict::new(m.py());
+    d.set_item("tol", sweetspot::model::pulse::DEFAULT_TOL)?;
+    d.set_item("align_steps", sweetspot::analysis::identify::ALIGN_STEPS)?;
+    d.set_item("coarse", sweetspot::analysis::identify::COARSE_SAMPLES)?;
+    d.set_item("trim", sweetspot::analysis::identify::TRIM_LEVEL)?;
+    d.set_item("eq16_threshold", sweetspot::analysis::eq16::THRESHOLD)?;
+    m.add("DEFAULTS", d)?;
+    Ok(())
+}

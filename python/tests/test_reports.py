@@ -1,0 +1,182 @@
+"""point, ridge, wob, mc, identify, synth: the CLI's --json objects, and derived checks."""
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+import sweetspot
+
+
+def without(d, *keys):
+    return {k: v for k, v in d.items() if k not in keys}
+
+
+@pytest.mark.parametrize(
+    "args, kwargs",
+    [
+        (["--kappa", "1", "--lambda", "0"], {"kappa": 1.0, "lam": 0.0}),
+        (["--kappa", "0.7", "--lambda", "0.3"], {"kappa": 0.7, "lam": 0.3}),
+        (["--kappa", "2", "--lambda", "0.4", "--pulse", "rect:1", "--gamma", "3"],
+         {"kappa": 2.0, "lam": 0.4, "pulse": "rect:1", "gamma": 3.0}),
+        (["--kappa", "2", "--lambda", "0.4", "--solver", "transient", "--steps", "400"],
+         {"kappa": 2.0, "lam": 0.4, "solver": "transient", "steps": 400}),
+        (["--kappa", "1.5", "--lambda", "0.2", "--bit-length", "3"],
+         {"kappa": 1.5, "lam": 0.2, "bit_length": 3.0}),
+    ],
+    ids=["closed-1-0", "closed", "rect-gamma", "transient-fixed", "reflections"],
+)
+def test_point_is_the_cli_json(cli, args, kwargs):
+    want = cli("point", *args, "--json")
+    got = sweetspot.point(**kwargs)
+    assert without(got, "waves") == want
+
+
+def test_point_closed_form_limit_and_balance():
+    p = sweetspot.point(1.0, 0.0)
+    assert p["eta"] == pytest.approx(4.0 / math.e**2, rel=1e-14)
+    assert p["eta"] + p["eta_refl"] == pytest.approx(1.0, abs=1e-14)
+    assert p["eta_frag"] + p["eta_rad"] == pytest.approx(p["eta"], abs=1e-14)
+    # The rigid-hammer peak (docs/model.md §4) at lambda = 0, kappa = 1: tau_p = 1.
+    assert p["tau_p"] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_point_waves():
+    p = sweetspot.point(2.0, 0.3, pulse="halfsine:2", gamma=2.0)
+    w = p["waves"]
+    t, fi, fr, ft = (w[k] for k in ("t", "f_i", "f_r", "f_t"))
+    assert t.dtype == np.float64 and t.shape == fi.shape == fr.shape == ft.shape
+    assert np.all(np.diff(t) >= 0)
+    # The interface starts untouched: nothing is transmitted at the first node, so the
+    # reflected wave is the incident one reversed there.
+    assert ft[0] == 0.0 and fr[0] == -fi[0]
+    np.testing.assert_array_equal(ft, fi + fr)
+    # The peak transmitted force is reached at a node or between two (max over the nodes
+    # is below it by at most the step's curvature).
+    assert np.max(np.abs(ft)) <= p["ft_max"] * (1 + 1e-12)
+    assert np.max(np.abs(ft)) == pytest.approx(p["ft_max"], rel=1e-3)
+    assert sweetspot.point(1.0, 0.2, bit_length=2.0)["waves"] is None
+
+
+def test_ridge_is_the_cli_json_and_derived(cli):
+    want = cli("ridge", "--lambda", "0:0.6:7", "--backend", "cpu", "--json")
+    got = sweetspot.ridge("0:0.6:7", backend="cpu")
+    assert got == want
+    # lambda = 0: eta(kappa, 0) is symmetric in ln(kappa), so the optimum is kappa = 1.
+    r0 = got["rows"][0]
+    assert r0["lambda"] == 0.0 and r0["interior"]
+    assert r0["kappa_opt"] == pytest.approx(1.0, rel=1e-5)
+    assert r0["eta_max"] == pytest.approx(4.0 / math.e**2, rel=1e-10)
+    # The critical ratio tends to 1/2 as kappa_max grows (docs/model.md §4).
+    assert abs(got["lambda_critical"] - 0.5) < 0.01
+    assert [r["interior"] for r in got["rows"]] == [r["lambda"] < got["lambda_critical"]
+                                                    for r in got["rows"]]
+
+
+def test_ridge_bad_range():
+    with pytest.raises(ValueError, match="--kappa-max 5"):
+        sweetspot.ridge(kappa_max=5.0)
+    with pytest.raises(ValueError, match="lam -1"):
+        sweetspot.ridge("-1:1:3")
+
+
+def test_wob_is_the_cli_json_for_path_text_and_dict(cli, granite):
+    want = cli("wob", "--config", granite, "--json")
+    assert sweetspot.wob(granite) == want
+    assert sweetspot.wob(str(granite)) == want
+    assert sweetspot.wob(granite.read_text()) == want
+    with open(granite, "rb") as f:
+        assert sweetspot.wob(tomllib.load(f)) == want
+    # The sweet spot is the largest ROP of the sweep or between its points.
+    rops = [r["rop"] for r in want["rows"]]
+    assert want["sweet_spot"]["rop"] >= max(rops) * (1 - 1e-12)
+
+
+def test_wob_monte_carlo_is_the_cli_json(cli, granite):
+    want = cli("wob", "--config", granite, "--mc", "200", "--seed", "7", "--json")
+    assert sweetspot.wob(granite, mc=200, seed=7) == want
+    for b in want["mc"]["bands"]:
+        assert b["p10"] <= b["p50"] <= b["p90"]
+
+
+def test_mc_is_the_cli_json(cli, granite):
+    want = cli("mc", "--config", granite, "-n", "20000", "--seed", "3", "--backend", "cpu",
+               "--json")
+    got = sweetspot.mc(granite, 20000, seed=3, backend="cpu")
+    assert got == want
+    e = got["eta"]
+    assert 0.0 <= e["p5"] <= e["p50"] <= e["p95"] <= 1.0
+    assert got["n"] == 20000 and got["nonfinite"] == 0
+
+
+def test_mc_sobol_is_the_cli_json(cli, granite):
+    want = cli("mc", "--config", granite, "-n", "2000", "--sobol", "--bootstrap", "20",
+               "--json")
+    got = sweetspot.mc(granite, 2000, sobol=True, bootstrap=20)
+    assert got == want
+    for i in got["inputs"]:
+        # Jansen's estimators: total >= first up to sampling error.
+        assert i["total"] >= i["first"] - 0.1
+
+
+def test_config_errors(granite):
+    text = granite.read_text()
+    with pytest.raises(ValueError, match="config"):
+        sweetspot.wob(text.replace('range = "2e3:40e3:60"', 'range = "40e3:2e3:60"'))
+    with pytest.raises(ValueError, match="config"):
+        sweetspot.wob("no/such/file.toml")
+    with pytest.raises(ValueError):
+        sweetspot.wob({"hammer": {"mass": -1.0}})
+    with pytest.raises(ValueError, match="n 0"):
+        sweetspot.mc(granite, 0)
+    with pytest.raises(ValueError, match="n -5"):
+        sweetspot.mc(granite, -5)
+    with pytest.raises(TypeError):
+        sweetspot.wob(42)
+
+
+def test_synth_is_the_cli_json_and_file(cli, tmp_path):
+    out = tmp_path / "w.csv"
+    want = cli("synth", "--kappa", "1.3", "--lambda", "0.25", "--gamma", "2", "--noise",
+               "0.01", "--seed", "5", "--samples", "600", "-o", out, "--json")
+    got = sweetspot.synth(1.3, 0.25, gamma=2.0, noise=0.01, seed=5, samples=600)
+    assert without(got, "t", "f_i", "f_r", "output") == without(want, "output")
+    assert got["output"] is None
+    rec = np.loadtxt(out, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(rec[:, 0], got["t"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rec[:, 1], got["f_i"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rec[:, 2], got["f_r"], rtol=1e-12, atol=1e-15)
+
+
+def test_identify_recovers_a_synthetic_interface_and_matches_the_cli(cli, tmp_path):
+    out = tmp_path / "w.csv"
+    cli("synth", "--kappa", "1.3", "--lambda", "0.25", "--samples", "800", "-o", out, "--json")
+    want = cli("identify", out, "--kappa", "0.1:10:64:log", "--lambda", "0:1:64",
+               "--backend", "cpu", "--json")
+    rec = np.loadtxt(out, delimiter=",", skiprows=1)
+    got = sweetspot.identify(rec[:, 0], rec[:, 1], rec[:, 2], kappa_axis="0.1:10:64:log",
+                             lam_axis="0:1:64", backend="cpu")
+    timing = ("seconds",)
+    assert without(got, "waves", "input", "brute_force", "refinement") == without(
+        want, "input", "brute_force", "refinement")
+    assert without(got["brute_force"], *timing) == without(want["brute_force"], *timing)
+    assert without(got["refinement"], *timing) == without(want["refinement"], *timing)
+    # Noise-free waves of a known interface: the fit returns it.
+    assert got["kappa"] == pytest.approx(1.3, rel=1e-4)
+    assert got["lambda"] == pytest.approx(0.25, rel=1e-4)
+    w = got["waves"]
+    np.testing.assert_allclose(w["residual"], w["f_r_model"] - w["f_r"], atol=0)
+    assert np.nanmax(np.abs(w["residual"])) < 1e-4
+
+
+def test_identify_bad_input():
+    with pytest.raises(ValueError, match="t, f_i, f_r"):
+        sweetspot.identify([0.0, 1.0], [1.0, 0.0], [0.0, 0.0])
+    t = np.linspace(0, 1, 50)
+    with pytest.raises(ValueError, match="must be equal"):
+        sweetspot.identify(t, np.ones(50), np.ones(49))
+    with pytest.raises(ValueError, match="align-steps 1"):
+        sweetspot.identify(t, np.ones(50), np.zeros(50), align_steps=1)
+    with pytest.raises(ValueError, match="window"):
+        sweetspot.identify(t, np.ones(50), np.zeros(50), window=(1.0, 0.5))

@@ -1,0 +1,131 @@
+//! The model options of point, map and ridge as plain values (the CLI's flags and the Python
+//! binding's keyword arguments both end here), and the checked `Model` they give.
+
+use super::{Bit, Model, SolverChoice};
+use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_TOL};
+use crate::model::{Steps, Stop};
+use crate::InputError;
+
+/// Impact profile, interface law, solver, steps and multiple reflections (docs/model.md §2,
+/// §3, §7, §8). Errors name the CLI flag of the field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelOptions {
+    /// `exp`, `rect:D`, `texp`, `halfsine:D`, `stepped:R`, `csv:FILE`, or a sweep.
+    pub pulse: String,
+    pub time_unit: TimeUnit,
+    /// T* in seconds, for a csv pulse in seconds.
+    pub time_scale: Option<f64>,
+    /// Unloading over loading slope (>= 1, or infinity).
+    pub gamma: f64,
+    pub solver: SolverChoice,
+    /// Fixed steps over the pulse (per round trip with a bit) instead of the automatic choice.
+    pub steps: Option<u32>,
+    /// Automatic steps' tolerance.
+    pub tol: f64,
+    /// Bit round trip tau_b in T*: enables multiple reflections.
+    pub bit_length: Option<f64>,
+    /// Round trips to simulate (default: until the bit is empty).
+    pub passes: Option<u32>,
+    /// Stop when the energy left in the bit is below this fraction of the impact energy.
+    pub residual_tol: f64,
+}
+
+impl Default for ModelOptions {
+    fn default() -> Self {
+        ModelOptions {
+            pulse: "exp".into(),
+            time_unit: TimeUnit::TStar,
+            time_scale: None,
+            gamma: f64::INFINITY,
+            solver: SolverChoice::Auto,
+            steps: None,
+            tol: DEFAULT_TOL,
+            bit_length: None,
+            passes: None,
+            residual_tol: 1e-6,
+        }
+    }
+}
+
+/// The tolerance flags' range: (0, 0.1].
+fn check_tolerance(flag: &str, v: f64) -> Result<(), InputError> {
+    if !(v.is_finite() && v > 0.0 && v <= 0.1) {
+        return Err(InputError::new(flag, v, "must be in (0, 0.1]"));
+    }
+    Ok(())
+}
+
+impl ModelOptions {
+    /// The parsed profile (`time_scale` from the SI inputs when the option is absent).
+    pub fn pulse_spec(&self, si_time_scale: Option<f64>) -> Result<PulseSpec, InputError> {
+        PulseSpec::parse(
+            &self.pulse,
+            self.time_unit,
+            self.time_scale.or(si_time_scale),
+        )
+    }
+
+    /// The model for the engine; `tau_b` overrides `bit_length` (from SI inputs). Values the
+    /// CLI's parsers already check (gamma, tolerances, counts) are checked again here for
+    /// callers that build the options directly.
+    pub fn model(
+        &self,
+        si_time_scale: Option<f64>,
+        tau_b: Option<f64>,
+    ) -> Result<(Model, PulseSpec), InputError> {
+        if self.gamma.is_nan() || self.gamma < 1.0 {
+            return Err(InputError::new(
+                "--gamma",
+                self.gamma,
+                "must be >= 1 (unloading is at least as stiff as loading) or inf",
+            ));
+        }
+        check_tolerance("--tol", self.tol)?;
+        check_tolerance("--residual-tol", self.residual_tol)?;
+        if let Some(n) = self.steps {
+            if !(1..=10_000_000).contains(&n) {
+                return Err(InputError::new("--steps", n, "must be in 1..=10000000"));
+            }
+        }
+        if let Some(n) = self.passes {
+            if !(1..=10_000).contains(&n) {
+                return Err(InputError::new("--passes", n, "must be in 1..=10000"));
+            }
+        }
+        if let Some(b) = self.bit_length {
+            crate::sample::axis::check_value("--bit-length", b, crate::sample::axis::Domain::Positive)?;
+        }
+        let spec = self.pulse_spec(si_time_scale)?;
+        let tau_b = tau_b.or(self.bit_length);
+        if self.passes.is_some() && tau_b.is_none() {
+            return Err(InputError::new(
+                "--passes",
+                self.passes.unwrap_or(0),
+                "needs the bit's round trip: give --bit-length (or the bit length in SI)",
+            ));
+        }
+        let steps = match self.steps {
+            Some(n) => Steps::Fixed(n as usize),
+            None => Steps::Auto { tol: self.tol },
+        };
+        let bit = tau_b.map(|tau_b| Bit {
+            tau_b,
+            steps_per_trip: self.steps.map(|n| n as usize),
+            stop: match self.passes {
+                Some(n) => Stop::Passes(n as usize),
+                None => Stop::Residual(self.residual_tol),
+            },
+        });
+        let model = Model {
+            pulse: spec.pulse.clone(),
+            pulse_axis: spec.sweep,
+            lambda: 0.0,
+            gamma: self.gamma,
+            solver: self.solver,
+            steps,
+            bit,
+        };
+        model.check()?;
+        Ok((model, spec))
+    }
+}
