@@ -111,7 +111,7 @@ fn array<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     v.into_pyarray(py)
 }
 
-fn backend(name: &str) -> PyResult<Backend> {
+fn parse_backend(name: &str) -> PyResult<Backend> {
     match name {
         "auto" => Ok(Backend::Auto),
         "cpu" => Ok(Backend::Cpu),
@@ -124,7 +124,7 @@ fn backend(name: &str) -> PyResult<Backend> {
     }
 }
 
-fn solver(name: &str) -> PyResult<SolverChoice> {
+fn parse_solver(name: &str) -> PyResult<SolverChoice> {
     match name {
         "auto" => Ok(SolverChoice::Auto),
         "closed" => Ok(SolverChoice::Closed),
@@ -160,7 +160,7 @@ impl ModelKw {
         let opts = ModelOptions {
             pulse: self.pulse.clone(),
             gamma: self.gamma,
-            solver: solver(&self.solver)?,
+            solver: parse_solver(&self.solver)?,
             steps: self.steps,
             tol: self.tol,
             bit_length: self.bit_length,
@@ -174,8 +174,12 @@ impl ModelKw {
 
 /// The engine for `backend` and the work in `batch` (as the CLI chooses it, without its
 /// messages on stderr).
-fn engine_for(backend_name: &str, model: &Model, closed_cases: Option<u64>) -> PyResult<Box<dyn Engine>> {
-    let b = backend(backend_name)?;
+fn engine_for(
+    backend_name: &str,
+    model: &Model,
+    closed_cases: Option<u64>,
+) -> PyResult<Box<dyn Engine>> {
+    let b = parse_backend(backend_name)?;
     let b = match engine::gpu::cpu_only_model(model) {
         None => b,
         Some(what) => engine::select::cpu_only_work(b, what, false),
@@ -294,7 +298,10 @@ fn grid<'py>(
     let rows = Batch::map_rows(lam, &mut model).map_err(py_err)?;
     let cases = (kappa.n as u64).saturating_mul(rows.n as u64);
     engine::check_host_memory(
-        &format!("kappa_axis x lam_axis grid of {} x {} cases", kappa.n, rows.n),
+        &format!(
+            "kappa_axis x lam_axis grid of {} x {} cases",
+            kappa.n, rows.n
+        ),
         cases.saturating_mul(4),
     )
     .map_err(py_err)?;
@@ -495,7 +502,7 @@ fn mc<'py>(
         .map_err(py_err)?;
         return dict(py, &run.json());
     }
-    let b = backend(backend)?;
+    let b = parse_backend(backend)?;
     let job = McJob::new(space, wob, seed, n);
     let samples = job.blocks() * engine::mc::MC_BLOCK;
     let engine = engine::select::select_for(b, None, Some(samples), false).map_err(py_err)?;
@@ -512,7 +519,6 @@ fn mc<'py>(
     };
     dict(py, &report::mc_json(&meta, &summary))
 }
-
 
 /// Fits kappa, lambda (and gamma, a shift) to measured waves (`identify --json`), with the
 /// waves of the fit.
@@ -570,15 +576,23 @@ fn identify<'py>(
         coarse,
         trim,
     };
-    let engine = engine::select_with(backend(backend)?, None, false).map_err(py_err)?;
+    let engine = engine::select_with(parse_backend(backend)?, None, false).map_err(py_err)?;
     let cancel = AtomicBool::new(false);
     let id = interruptible(py, &cancel, || {
         report::identify(engine.as_ref(), rec, &prep, &opts, eq16_threshold)
     })?
     .map_err(py_err)?;
-    let d = dict(py, &id.json(&report::IdentifyContext::default(), &engine.describe()))?;
+    let d = dict(
+        py,
+        &id.json(&report::IdentifyContext::default(), &engine.describe()),
+    )?;
     let f = id.fit;
-    let residual: Vec<f64> = f.model.iter().zip(&f.measured).map(|(m, x)| m - x).collect();
+    let residual: Vec<f64> = f
+        .model
+        .iter()
+        .zip(&f.measured)
+        .map(|(m, x)| m - x)
+        .collect();
     let w = PyDict::new(py);
     w.set_item("t", array(py, id.rec.t))?;
     w.set_item("f_i", array(py, id.rec.fi))?;

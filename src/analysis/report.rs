@@ -16,7 +16,7 @@ use super::stats::quantile_sorted;
 use super::sweetspot::maximise;
 use super::synth::{synth, SynthSpec};
 use crate::config::Config;
-use crate::engine::mc::{McJob, McSummary, MC_QUANTITIES};
+use crate::engine::mc::{McSummary, MC_QUANTITIES};
 use crate::engine::{check_host_memory, Engine, Model};
 use crate::model::{closed_form, reflections, transient, BitRing, Law, Physical, Steps, WobPoint};
 use crate::sample::rng::seed_key;
@@ -309,7 +309,9 @@ pub fn wob(config: &Config, mc: Option<u64>, seed: u64) -> crate::Result<WobRun>
         None => None,
         Some(n) => {
             if n == 0 {
-                return Err(InputError::new("--mc", n, "must be a whole number of at least 1").into());
+                return Err(
+                    InputError::new("--mc", n, "must be a whole number of at least 1").into(),
+                );
             }
             check_host_memory(
                 &format!("--mc {n} over {} WOB points", wobs.len()),
@@ -339,11 +341,7 @@ pub fn wob(config: &Config, mc: Option<u64>, seed: u64) -> crate::Result<WobRun>
             }
             let mut spots: Vec<f64> = per.iter().map(|p| p.1).collect();
             spots.sort_by(f64::total_cmp);
-            Some(WobMc {
-                n,
-                bands: b,
-                spots,
-            })
+            Some(WobMc { n, bands: b, spots })
         }
     };
     Ok(WobRun {
@@ -790,7 +788,11 @@ pub fn synthesise(spec: SynthSpec) -> Result<Synthesised, InputError> {
         ));
     }
     if !(spec.noise.is_finite() && spec.noise >= 0.0) {
-        return Err(InputError::new("--noise", spec.noise, "must not be negative"));
+        return Err(InputError::new(
+            "--noise",
+            spec.noise,
+            "must not be negative",
+        ));
     }
     if !(spec.pre.is_finite() && spec.pre >= 0.0) {
         return Err(InputError::new("--pre", spec.pre, "must not be negative"));

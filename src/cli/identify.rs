@@ -8,13 +8,11 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use super::args::{non_negative, non_negative_axis, positive, positive_axis};
 use crate::analysis::eq16::THRESHOLD;
-use crate::analysis::identify::{
-    FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
-};
+use crate::analysis::identify::{FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL};
 use crate::analysis::record::Record;
 use crate::analysis::report;
 use crate::engine::{self, Backend};
@@ -238,12 +236,7 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     let rec = Record::read(&args.input, ts, fs).map_err(in_err)?;
     let prep = report::Preparation {
         baseline: args.baseline.map(|b| (b / ts, b)),
-        window: window.map(|(a, b)| {
-            (
-                (a / ts, b / ts),
-                args.window.clone().unwrap_or_default(),
-            )
-        }),
+        window: window.map(|(a, b)| ((a / ts, b / ts), args.window.clone().unwrap_or_default())),
     };
     let opts = FitOptions {
         kappa: args.kappa,

@@ -93,7 +93,11 @@ impl ModelOptions {
             }
         }
         if let Some(b) = self.bit_length {
-            crate::sample::axis::check_value("--bit-length", b, crate::sample::axis::Domain::Positive)?;
+            crate::sample::axis::check_value(
+                "--bit-length",
+                b,
+                crate::sample::axis::Domain::Positive,
+            )?;
         }
         let spec = self.pulse_spec(si_time_scale)?;
         let tau_b = tau_b.or(self.bit_length);
