@@ -340,8 +340,9 @@ def identify(
 
     `t`, `f_i`, `f_r` are 1-D arrays in units of T* and F* (the reflected wave already
     shifted to the interface). The options are those of ``identify``. Returns the dict of
-    ``identify --json`` plus "waves": t, f_i, f_r (measured, at the fitted shift),
-    f_r_model, residual and lambda_eq16 as float64 arrays.
+    ``identify --json``, where "waves" (the CLI's --waves file) holds the waves of the fit
+    as float64 arrays: t, f_i, f_r (measured, at the fitted shift), f_r_model, residual and
+    lambda_eq16 (the paper's pointwise estimate, NaN where undefined).
     """
     cols = []
     for name, x in (("t", t), ("f_i", f_i), ("f_r", f_r)):

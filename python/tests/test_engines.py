@@ -144,7 +144,7 @@ def test_result_is_the_engine_buffer_not_a_copy():
     "call, words",
     [
         (lambda: sweetspot.evaluate([1.0, 2.0, 3.0], [0.0, 0.1]), ["kappa", "lam", "(3,)", "(2,)"]),
-        (lambda: sweetspot.evaluate(float("nan"), 0.0), ["kappa nan", "finite"]),
+        (lambda: sweetspot.evaluate(float("nan"), 0.0), ["kappa NaN", "finite"]),
         (lambda: sweetspot.evaluate(-1.0, 0.0), ["kappa -1", "greater than 0"]),
         (lambda: sweetspot.evaluate(0.0, 0.0), ["kappa 0", "greater than 0"]),
         (lambda: sweetspot.evaluate(1.0, -0.5), ["lam -0.5", "negative"]),

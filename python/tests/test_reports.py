@@ -158,8 +158,9 @@ def test_identify_recovers_a_synthetic_interface_and_matches_the_cli(cli, tmp_pa
     got = sweetspot.identify(rec[:, 0], rec[:, 1], rec[:, 2], kappa_axis="0.1:10:64:log",
                              lam_axis="0:1:64", backend="cpu")
     timing = ("seconds",)
+    # "waves" names the CLI's --waves file; here it holds the arrays.
     assert without(got, "waves", "input", "brute_force", "refinement") == without(
-        want, "input", "brute_force", "refinement")
+        want, "waves", "input", "brute_force", "refinement")
     assert without(got["brute_force"], *timing) == without(want["brute_force"], *timing)
     assert without(got["refinement"], *timing) == without(want["refinement"], *timing)
     # Noise-free waves of a known interface: the fit returns it.

@@ -211,14 +211,20 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
             out.par_chunks_mut(g.kappa.n).enumerate().for_each_init(
                 model::BitRing::new,
                 |ring, (row, line)| {
-                    if !go() {
-                        return;
-                    }
                     let (lambda, inc) = match &m.pulse_axis {
                         Some(_) => (m.lambda, &incidents[row]),
                         None => (g.lambda.value(row), &incidents[0]),
                     };
-                    run(line, &|j| (kappas[j], lambda), inc, ring);
+                    // A row in chunks of a few lane groups, so that a cancel is seen within
+                    // a fraction of a row's time (each case's numbers do not depend on its
+                    // neighbours, so the chunks give the same values).
+                    for (c, part) in line.chunks_mut(LIST_CHUNK_TRANSIENT).enumerate() {
+                        if !go() {
+                            return;
+                        }
+                        let base = c * LIST_CHUNK_TRANSIENT;
+                        run(part, &|j| (kappas[base + j], lambda), inc, ring);
+                    }
                 },
             );
         }
