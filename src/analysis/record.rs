@@ -238,6 +238,33 @@ mod tests {
     }
 
     #[test]
+    fn columns_are_checked_as_a_file_is() {
+        let text = body(20);
+        let from_text = Record::parse(&text, 1.0, 1.0).unwrap();
+        let cols = Record::from_columns(
+            from_text.t.clone(),
+            from_text.fi.clone(),
+            from_text.fr.clone(),
+        );
+        assert_eq!(cols.unwrap(), from_text);
+        let t: Vec<f64> = (0..20).map(|k| k as f64).collect();
+        let ones = vec![1.0; 20];
+        let err =
+            |t: Vec<f64>, fi: Vec<f64>, fr: Vec<f64>| Record::from_columns(t, fi, fr).unwrap_err();
+        assert!(err(t.clone(), ones.clone(), vec![0.0; 19]).contains("must be equal"));
+        let mut back = t.clone();
+        back[5] = 4.0;
+        assert!(err(back, ones.clone(), ones.clone()).contains("sample 5"));
+        let mut nan = ones.clone();
+        nan[3] = f64::NAN;
+        assert!(err(t.clone(), nan, ones.clone()).contains("finite"));
+        assert!(
+            err(t[..10].to_vec(), ones[..10].to_vec(), ones[..10].to_vec()).contains("at least")
+        );
+        assert!(err(t, vec![0.0; 20], ones).contains("zero everywhere"));
+    }
+
+    #[test]
     fn bad_records_say_what_is_wrong() {
         let ok = body(20);
         let cases = [

@@ -244,3 +244,80 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
 
 /// Cases per task for lists in the time-stepped solver (a few lane groups).
 const LIST_CHUNK_TRANSIENT: usize = 4 * super::transient_lanes::LANES;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::{Model, Quantity};
+    use crate::model::pulse::Pulse;
+    use crate::sample::Axis;
+
+    fn transient_batch() -> Batch {
+        // 200 columns: more than one chunk of a row (LIST_CHUNK_TRANSIENT).
+        Batch::grid(
+            Axis::new(0.1, 10.0, 200, true),
+            Axis::new(0.0, 1.0, 3, false),
+            Quantity::Eta,
+        )
+        .with_model(Model {
+            pulse: Pulse::Rect { duration: 1.0 },
+            gamma: 2.0,
+            ..Model::default()
+        })
+    }
+
+    #[test]
+    fn an_unset_cancel_flag_changes_nothing() {
+        let closed = Batch::grid(
+            Axis::new(1e-2, 1e2, 300, true),
+            Axis::new(0.0, 1.0, 7, false),
+            Quantity::EtaRad,
+        );
+        let flag = AtomicBool::new(false);
+        for batch in [closed, transient_batch()] {
+            let a = CpuEngine.evaluate(&batch).unwrap();
+            let b = CpuEngine.evaluate_until(&batch, &flag).unwrap();
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn transient_rows_in_chunks_are_the_single_case_solver() {
+        let batch = transient_batch();
+        let values = CpuEngine.evaluate(&batch).unwrap();
+        let inc = batch.model.pulse.incident(batch.model.steps);
+        for (i, &v) in values.iter().enumerate() {
+            let c = batch.cases.case(i);
+            let law = Law {
+                kappa: c.kappa,
+                lambda: c.lambda,
+                gamma: 2.0,
+            };
+            assert_eq!(v, model::transient(&law, &inc, None).eta as f32, "case {i}");
+        }
+    }
+
+    #[test]
+    fn a_set_cancel_flag_stops_before_any_row() {
+        let flag = AtomicBool::new(true);
+        let closed = Batch::grid(
+            Axis::new(1e-2, 1e2, 64, true),
+            Axis::new(0.0, 1.0, 8, false),
+            Quantity::Eta,
+        );
+        for batch in [closed, transient_batch()] {
+            assert!(matches!(
+                CpuEngine.evaluate_until(&batch, &flag),
+                Err(EngineError::Cancelled)
+            ));
+            // Nothing was computed: the buffer is as allocated.
+            let mut out = vec![0.0f32; batch.len()];
+            if batch.model.uses_closed_form() {
+                closed_form_until(&batch, &mut out, &flag);
+            } else {
+                transient_until(&batch, &mut out, &flag);
+            }
+            assert!(out.iter().all(|&v| v == 0.0));
+        }
+    }
+}

@@ -133,3 +133,74 @@ impl ModelOptions {
         Ok((model, spec))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_options_are_the_papers_model() {
+        let (model, spec) = ModelOptions::default().model(None, None).unwrap();
+        assert_eq!(model, Model::default());
+        assert!(spec.sweep.is_none());
+    }
+
+    #[test]
+    fn values_the_cli_parsers_would_refuse_are_refused_by_name() {
+        let bad = |o: ModelOptions| o.model(None, None).unwrap_err().flag;
+        let d = ModelOptions::default;
+        assert_eq!(bad(ModelOptions { gamma: 0.5, ..d() }), "--gamma");
+        assert_eq!(
+            bad(ModelOptions {
+                gamma: f64::NAN,
+                ..d()
+            }),
+            "--gamma"
+        );
+        assert_eq!(bad(ModelOptions { tol: 0.0, ..d() }), "--tol");
+        assert_eq!(bad(ModelOptions { tol: 0.2, ..d() }), "--tol");
+        assert_eq!(
+            bad(ModelOptions {
+                residual_tol: f64::NAN,
+                ..d()
+            }),
+            "--residual-tol"
+        );
+        assert_eq!(
+            bad(ModelOptions {
+                steps: Some(0),
+                ..d()
+            }),
+            "--steps"
+        );
+        assert_eq!(
+            bad(ModelOptions {
+                passes: Some(3),
+                ..d()
+            }),
+            "--passes"
+        );
+        assert_eq!(
+            bad(ModelOptions {
+                bit_length: Some(-1.0),
+                ..d()
+            }),
+            "--bit-length"
+        );
+        assert_eq!(
+            bad(ModelOptions {
+                pulse: "nope".into(),
+                ..d()
+            }),
+            "--pulse"
+        );
+        let (m, _) = ModelOptions {
+            bit_length: Some(2.0),
+            passes: Some(3),
+            ..d()
+        }
+        .model(None, None)
+        .unwrap();
+        assert_eq!(m.bit.map(|b| b.stop), Some(Stop::Passes(3)));
+    }
+}
