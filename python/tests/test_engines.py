@@ -1,6 +1,6 @@
 """evaluate and grid: against derived values, against the CLI's map, and their array rules.
 
-Derived values (docs/model.md §4): at lambda = 0 the closed form reduces to
+Derived values (docs/model.md §4, §5): at lambda = 0 the closed form reduces to
 eta = (4/kappa) exp(-2 tau_p) with tau_p = ln(kappa)/(kappa - 1), that is
 eta(kappa, 0) = 4 kappa^(-(kappa + 1)/(kappa - 1)); at kappa = 1 (tau_p -> 1) it is 4/e^2, and
 ln(eta/4) = -ln(kappa) (kappa + 1)/(kappa - 1) is unchanged by kappa -> 1/kappa. One pass

@@ -38,7 +38,7 @@ def test_point_closed_form_limit_and_balance():
     assert p["eta"] == pytest.approx(4.0 / math.e**2, rel=1e-14)
     assert p["eta"] + p["eta_refl"] == pytest.approx(1.0, abs=1e-14)
     assert p["eta_frag"] + p["eta_rad"] == pytest.approx(p["eta"], abs=1e-14)
-    # The rigid-hammer peak (docs/model.md §4) at lambda = 0, kappa = 1: tau_p = 1.
+    # The symmetry point kappa = 1 at lambda = 0 has tau_p = 1 (docs/model.md §5).
     assert p["tau_p"] == pytest.approx(1.0, rel=1e-12)
 
 
@@ -68,7 +68,7 @@ def test_ridge_is_the_cli_json_and_derived(cli):
     assert r0["lambda"] == 0.0 and r0["interior"]
     assert r0["kappa_opt"] == pytest.approx(1.0, rel=1e-5)
     assert r0["eta_max"] == pytest.approx(4.0 / math.e**2, rel=1e-10)
-    # The critical ratio tends to 1/2 as kappa_max grows (docs/model.md §4).
+    # The critical ratio tends to 1/2 as kappa_max grows (docs/model.md §5).
     assert abs(got["lambda_critical"] - 0.5) < 0.01
     assert [r["interior"] for r in got["rows"]] == [r["lambda"] < got["lambda_critical"]
                                                     for r in got["rows"]]
