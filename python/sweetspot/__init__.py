@@ -86,6 +86,7 @@ def _axis_text(name: str, v: Any) -> Optional[str]:
 
 
 def _model(pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol):
+    """The model keyword arguments in the order and types the extension takes."""
     return (
         str(pulse),
         float(gamma),
