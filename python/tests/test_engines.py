@@ -63,13 +63,14 @@ def test_one_pass_energy_balance(model):
 @pytest.mark.parametrize(
     "model, flags",
     [({}, []), ({"pulse": "rect:1", "gamma": 3.0}, ["--pulse", "rect:1", "--gamma", "3"]),
-     ({"bit_length": 2.0}, ["--bit-length", "2"])],
+     ({"bit_length": 2.0, "steps": 200, "passes": 3},
+      ["--bit-length", "2", "--steps", "200", "--passes", "3"])],
     ids=["closed", "rect-gamma", "reflections"],
 )
 def test_evaluate_is_the_cli_point_to_f32_rounding(cli, model, flags):
     # The engines compute in f64 (the closed form in vector lanes, the same formula) and
     # round to f32: within half an f32 ulp of the CLI's f64 value, plus f64 rounding.
-    cases = [(0.05, 0.0), (1.0, 0.2), (3.7, 0.45), (40.0, 1.3)]
+    cases = [(0.05, 0.1), (1.0, 0.2), (3.7, 0.45), (40.0, 1.3)]
     k = np.array([c[0] for c in cases])
     lam = np.array([c[1] for c in cases])
     for quantity in ("eta", "eta_frag", "eta_rad", "ft_max", "tau_p"):
