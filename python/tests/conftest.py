@@ -19,7 +19,7 @@ def cli_path() -> pathlib.Path:
     return target / "release" / "sweetspot"
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def cli():
     """Runs `sweetspot ARGS --json` and returns the parsed object (stdout must be one line)."""
     exe = cli_path()
@@ -38,6 +38,6 @@ def cli():
     return run
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def granite():
     return ROOT / "examples" / "dth_granite.toml"
