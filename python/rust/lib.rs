@@ -4,6 +4,7 @@
 //! from the same JSON values the CLI prints. Broadcasting, shapes and the choice of how a
 //! configuration was given live in the Python package (python/sweetspot/__init__.py).
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -26,7 +27,7 @@ use sweetspot::engine::{
     self, Backend, Batch, CasePoint, Engine, EngineError, Model, ModelOptions, Quantity,
     SolverChoice,
 };
-use sweetspot::model::Law;
+use sweetspot::model::{Law, Objective};
 use sweetspot::sample::axis::{check_value, Axis, Domain};
 use sweetspot::{Error, InputError};
 
@@ -150,13 +151,49 @@ struct ModelKw {
     bit_length: Option<f64>,
     solver: String,
     steps: Option<u32>,
-    tol: f64,
+    tol: Option<f64>,
     passes: Option<u32>,
     residual_tol: f64,
 }
 
+/// `objective` by name (docs/model.md §6).
+fn parse_objective(name: &str) -> PyResult<Objective> {
+    match name {
+        "eta" => Ok(Objective::Eta),
+        "eta_frag" => Ok(Objective::EtaFrag),
+        _ => Err(py_err(InputError::new(
+            "objective",
+            name,
+            "unknown objective (one of eta, eta_frag)",
+        ))),
+    }
+}
+
+/// `objective` by name, or None for the configuration's own (else eta).
+fn parse_objective_opt(name: Option<&str>) -> PyResult<Option<Objective>> {
+    name.map(parse_objective).transpose()
+}
+
+/// The warnings of a run as a Python list of strings (the Python package issues them with
+/// `warnings.warn`; the CLI prints them on stderr).
+fn warning_list<'py>(py: Python<'py>, w: &[String]) -> PyResult<Bound<'py, PyList>> {
+    PyList::new(
+        py,
+        w.iter().map(|s| s.strip_prefix("warning: ").unwrap_or(s)),
+    )
+}
+
 impl ModelKw {
     fn model(&self) -> PyResult<(Model, sweetspot::model::PulseSpec)> {
+        self.model_with(None, None)
+    }
+
+    /// The model with T* from SI inputs and the bit's round trip from its length in m.
+    fn model_with(
+        &self,
+        si_time_scale: Option<f64>,
+        tau_b: Option<f64>,
+    ) -> PyResult<(Model, sweetspot::model::PulseSpec)> {
         let opts = ModelOptions {
             pulse: self.pulse.clone(),
             gamma: self.gamma,
@@ -168,7 +205,7 @@ impl ModelKw {
             residual_tol: self.residual_tol,
             ..ModelOptions::default()
         };
-        opts.model(None, None).map_err(py_err)
+        opts.model(si_time_scale, tau_b).map_err(py_err)
     }
 }
 
@@ -219,7 +256,7 @@ fn evaluate<'py>(
     bit_length: Option<f64>,
     solver: String,
     steps: Option<u32>,
-    tol: f64,
+    tol: Option<f64>,
     passes: Option<u32>,
     residual_tol: f64,
     backend: &str,
@@ -275,7 +312,7 @@ fn grid<'py>(
     bit_length: Option<f64>,
     solver: String,
     steps: Option<u32>,
-    tol: f64,
+    tol: Option<f64>,
     passes: Option<u32>,
     residual_tol: f64,
     backend: &str,
@@ -328,23 +365,61 @@ fn axis_values<'py>(
 
 /// Every output for one case (`point --json`) and its one-pass waves.
 #[pyfunction]
-#[pyo3(signature = (kappa, lam, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol))]
+#[pyo3(signature = (kappa, lam, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol, si, rock_contact))]
 #[allow(clippy::too_many_arguments)]
 fn point<'py>(
     py: Python<'py>,
-    kappa: f64,
-    lam: f64,
+    kappa: Option<f64>,
+    lam: Option<f64>,
     pulse: String,
     gamma: f64,
     bit_length: Option<f64>,
     solver: String,
     steps: Option<u32>,
-    tol: f64,
+    tol: Option<f64>,
     passes: Option<u32>,
     residual_tol: f64,
-) -> PyResult<Bound<'py, PyDict>> {
-    check_value("kappa", kappa, Domain::Positive).map_err(py_err)?;
-    check_value("lam", lam, Domain::NonNegative).map_err(py_err)?;
+    si: HashMap<String, f64>,
+    rock_contact: Option<String>,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
+    if let Some(k) = kappa {
+        check_value("kappa", k, Domain::Positive).map_err(py_err)?;
+    }
+    if let Some(l) = lam {
+        check_value("lam", l, Domain::NonNegative).map_err(py_err)?;
+    }
+    let get = |key: &str| si.get(key).copied();
+    let contact = match rock_contact.as_deref() {
+        None => None,
+        Some("column") => Some(report::ContactKind::Column),
+        Some("half-space") => Some(report::ContactKind::HalfSpace),
+        Some(other) => {
+            return Err(py_err(InputError::new(
+                "rock_contact",
+                other,
+                "unknown rock contact (one of column, half-space)",
+            )))
+        }
+    };
+    let inputs = report::SiInputs {
+        hammer_mass: get("hammer_mass"),
+        impact_velocity: get("impact_velocity"),
+        bit_modulus: get("bit_modulus"),
+        bit_density: get("bit_density"),
+        bit_area: get("bit_area"),
+        rock_modulus: get("rock_modulus"),
+        rock_density: get("rock_density"),
+        rock_contact: contact,
+        rock_area: get("rock_area"),
+        buttons: get("buttons"),
+        button_radius: get("button_radius"),
+        rock_poisson: get("rock_poisson"),
+        stiffness: get("stiffness"),
+        bit_length_m: get("bit_length_m"),
+    };
+    let case = report::point_inputs(kappa, lam, &inputs).map_err(py_err)?;
+    let (kappa, lam, physical) = (case.kappa, case.lambda, case.physical);
+    let time_scale = physical.map(|p| p.scaled().time_scale);
     let kw = ModelKw {
         pulse,
         gamma,
@@ -355,7 +430,7 @@ fn point<'py>(
         passes,
         residual_tol,
     };
-    let (model, spec) = kw.model()?;
+    let (model, spec) = kw.model_with(time_scale, case.tau_b)?;
     if spec.sweep.is_some() {
         return Err(py_err(InputError::new(
             "pulse",
@@ -363,13 +438,13 @@ fn point<'py>(
             "point evaluates one case: give one parameter value (sweeps are for grid)",
         )));
     }
-    let (out, waves) = py.detach(|| {
+    let (run, waves) = py.detach(|| {
         (
-            report::point(kappa, lam, None, &model),
+            report::point(kappa, lam, physical.as_ref(), &model),
             report::point_waves(kappa, lam, &model),
         )
     });
-    let d = dict(py, &out)?;
+    let d = dict(py, &run.json)?;
     match waves {
         Some(w) => {
             let wd = PyDict::new(py);
@@ -381,30 +456,37 @@ fn point<'py>(
         }
         None => d.set_item("waves", py.None())?,
     }
-    Ok(d)
+    let mut warnings = run.warnings;
+    if kw.steps.is_some() && model.uses_closed_form() {
+        warnings.push("steps has no effect: this case runs on the closed form (give solver=\"transient\" to step it)".into());
+    }
+    Ok((d, warning_list(py, &warnings)?))
 }
 
 /// The optimum ridge and the critical impedance ratio (`ridge --json`).
 #[pyfunction]
-#[pyo3(signature = (lam_axis, kappa_min, kappa_max, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol, backend))]
+#[pyo3(signature = (lam_axis, kappa_min, kappa_max, objective, pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol, backend))]
 #[allow(clippy::too_many_arguments)]
 fn ridge<'py>(
     py: Python<'py>,
     lam_axis: &str,
     kappa_min: f64,
     kappa_max: f64,
+    objective: &str,
     pulse: String,
     gamma: f64,
     bit_length: Option<f64>,
     solver: String,
     steps: Option<u32>,
-    tol: f64,
+    tol: Option<f64>,
     passes: Option<u32>,
     residual_tol: f64,
     backend: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let lam = axis("lam", lam_axis, Domain::NonNegative)?;
+    let objective = parse_objective(objective)?;
     report::ridge_range(kappa_min, kappa_max).map_err(py_err)?;
+    report::ridge_memory(lam.n).map_err(py_err)?;
     let kw = ModelKw {
         pulse,
         gamma,
@@ -420,7 +502,14 @@ fn ridge<'py>(
     let engine = engine_for(backend, &model, None)?;
     let cancel = AtomicBool::new(false);
     let run = interruptible(py, &cancel, || {
-        report::ridge(engine.as_ref(), lam, kappa_min, kappa_max, &model)
+        report::ridge(
+            engine.as_ref(),
+            lam,
+            kappa_min,
+            kappa_max,
+            &model,
+            objective,
+        )
     })?
     .map_err(py_err)?;
     dict(py, &run.json())
@@ -450,26 +539,41 @@ fn load_config(config: &str, kind: &str) -> PyResult<Config> {
 
 /// ROP against WOB and the sweet spot for a configuration (`wob --json`).
 #[pyfunction]
-#[pyo3(signature = (config, kind, mc, seed))]
+#[pyo3(signature = (config, kind, mc, seed, objective))]
 fn wob<'py>(
     py: Python<'py>,
     config: &str,
     kind: &str,
     mc: Option<u64>,
     seed: u64,
-) -> PyResult<Bound<'py, PyDict>> {
+    objective: Option<&str>,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
+    let objective = parse_objective_opt(objective)?;
     let config = load_config(config, kind)?;
     if let Some(n) = mc {
         report::check_samples("mc", n).map_err(py_err)?;
     }
     let cancel = AtomicBool::new(false);
-    let run = interruptible(py, &cancel, || report::wob(&config, mc, seed))?.map_err(py_err)?;
-    dict(py, &run.json())
+    let run = interruptible(py, &cancel, || report::wob(&config, objective, mc, seed))?
+        .map_err(py_err)?;
+    let mut warnings = Vec::new();
+    if !run.interior {
+        warnings.push(format!(
+            "ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
+            run.spot.wob
+        ));
+    }
+    if run.mc.is_some() && run.nothing_uncertain {
+        warnings.push(
+            "mc: the configuration has no distributions; the bands are the nominal curve".into(),
+        );
+    }
+    Ok((dict(py, &run.json())?, warning_list(py, &warnings)?))
 }
 
 /// Monte Carlo statistics at one WOB (`mc --json`), or the Sobol indices (`mc --sobol --json`).
 #[pyfunction]
-#[pyo3(signature = (config, kind, n, seed, sobol, wob, bootstrap, backend))]
+#[pyo3(signature = (config, kind, n, seed, sobol, wob, bootstrap, backend, objective))]
 #[allow(clippy::too_many_arguments)]
 fn mc<'py>(
     py: Python<'py>,
@@ -481,12 +585,15 @@ fn mc<'py>(
     wob: Option<f64>,
     bootstrap: u32,
     backend: &str,
+    objective: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let objective = parse_objective_opt(objective)?;
     let config = load_config(config, kind)?;
     config.closed_form_only().map_err(py_err)?;
     let n = report::check_samples("n", n).map_err(py_err)?;
     let wob = report::mc_wob(&config, wob).map_err(py_err)?;
     let space = config.space();
+    let objective = config.objective_or(objective);
     let cancel = AtomicBool::new(false);
     if sobol {
         if !(10..=10_000).contains(&bootstrap) {
@@ -497,13 +604,13 @@ fn mc<'py>(
             )));
         }
         let run = interruptible(py, &cancel, || {
-            report::sobol(&config.file, &space, wob, n, seed, bootstrap)
+            report::sobol(&config.file, &space, wob, n, seed, bootstrap, objective)
         })?
         .map_err(py_err)?;
         return dict(py, &run.json());
     }
     let b = parse_backend(backend)?;
-    let job = McJob::new(space, wob, seed, n);
+    let job = McJob::with_objective(space, wob, seed, n, objective);
     let samples = job.blocks() * engine::mc::MC_BLOCK;
     let engine = engine::select::select_for(b, None, Some(samples), false).map_err(py_err)?;
     let summary = interruptible(py, &cancel, || {
@@ -516,6 +623,7 @@ fn mc<'py>(
         seed,
         n,
         wob,
+        objective,
     };
     dict(py, &report::mc_json(&meta, &summary))
 }
@@ -542,7 +650,7 @@ fn identify<'py>(
     baseline: Option<f64>,
     window: Option<(f64, f64)>,
     backend: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
     let (t, f_i, f_r) = (
         t.as_slice()?.to_vec(),
         f_i.as_slice()?.to_vec(),
@@ -579,14 +687,32 @@ fn identify<'py>(
     let engine = engine::select_with(parse_backend(backend)?, None, false).map_err(py_err)?;
     let cancel = AtomicBool::new(false);
     let id = interruptible(py, &cancel, || {
-        report::identify(engine.as_ref(), rec, &prep, &opts, eq16_threshold)
+        report::identify(
+            engine.as_ref(),
+            rec,
+            &prep,
+            &opts,
+            eq16_threshold,
+            "f_i, f_r",
+        )
     })?
     .map_err(py_err)?;
     let d = dict(
         py,
         &id.json(&report::IdentifyContext::default(), &engine.describe()),
     )?;
-    let f = id.fit;
+    let warnings: Vec<String> = id
+        .record_warnings
+        .iter()
+        .chain(&id.edge_warnings)
+        .cloned()
+        .collect();
+    let report::Identified {
+        rec,
+        fit: f,
+        lambda_eq16,
+        ..
+    } = id;
     let residual: Vec<f64> = f
         .model
         .iter()
@@ -594,14 +720,14 @@ fn identify<'py>(
         .map(|(m, x)| m - x)
         .collect();
     let w = PyDict::new(py);
-    w.set_item("t", array(py, id.rec.t))?;
-    w.set_item("f_i", array(py, id.rec.fi))?;
+    w.set_item("t", array(py, rec.t))?;
+    w.set_item("f_i", array(py, rec.fi))?;
     w.set_item("f_r", array(py, f.measured))?;
     w.set_item("f_r_model", array(py, f.model))?;
     w.set_item("residual", array(py, residual))?;
-    w.set_item("lambda_eq16", array(py, id.lambda_eq16))?;
+    w.set_item("lambda_eq16", array(py, lambda_eq16))?;
     d.set_item("waves", w)?;
-    Ok(d)
+    Ok((d, warning_list(py, &warnings)?))
 }
 
 /// Synthetic measured waves for a known interface (`synth --json` and the record itself).
@@ -662,7 +788,8 @@ fn _sweetspot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     // The library's defaults, for the Python signatures.
     let d = PyDict::new(m.py());
-    d.set_item("tol", sweetspot::model::pulse::DEFAULT_TOL)?;
+    d.set_item("accuracy", sweetspot::model::pulse::DEFAULT_ACCURACY)?;
+    d.set_item("max_tol", sweetspot::model::pulse::MAX_TOL)?;
     d.set_item("align_steps", sweetspot::analysis::identify::ALIGN_STEPS)?;
     d.set_item("coarse", sweetspot::analysis::identify::COARSE_SAMPLES)?;
     d.set_item("trim", sweetspot::analysis::identify::TRIM_LEVEL)?;

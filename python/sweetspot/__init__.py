@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings as _warnings
 from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -27,6 +28,8 @@ from . import _sweetspot as _ext
 
 __all__ = [
     "QUANTITIES",
+    "OBJECTIVES",
+    "SI_KEYS",
     "evaluate",
     "grid",
     "axis",
@@ -85,6 +88,21 @@ def _axis_text(name: str, v: Any) -> Optional[str]:
     return None
 
 
+#: What counts as useful energy (docs/model.md §6): the paper's eta (fragmentation plus
+#: radiation) or eta_frag (the interface's loop alone).
+OBJECTIVES: Tuple[str, ...] = ("eta", "eta_frag")
+
+
+def _warn(messages) -> None:
+    """Issues the library's warnings (what the command line prints on stderr)."""
+    for m in messages:
+        _warnings.warn(m, RuntimeWarning, stacklevel=3)
+
+
+def _objective(v: Optional[str]) -> Optional[str]:
+    return None if v is None else str(v)
+
+
 def _model(pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol):
     """The model keyword arguments in the order and types the extension takes."""
     return (
@@ -93,7 +111,7 @@ def _model(pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol):
         None if bit_length is None else float(bit_length),
         str(solver),
         None if steps is None else min(_count("steps", steps), 2**32 - 1),
-        float(_D["tol"] if tol is None else tol),
+        None if tol is None else float(tol),
         None if passes is None else min(_count("passes", passes), 2**32 - 1),
         float(residual_tol),
     )
@@ -123,10 +141,12 @@ def evaluate(
     `quantity` is one of QUANTITIES. The model options are those of the command line (docs/
     model.md §2, §3, §7, §8): `pulse` ("exp", "rect:D", "texp", "halfsine:D", "stepped:R",
     "csv:FILE"), `gamma` (unloading over loading slope, >= 1 or inf), `bit_length` (the bit's
-    round trip tau_b in T*: multiple reflections), `solver` ("auto", "closed", "transient"),
-    `steps` (fixed steps instead of automatic ones with tolerance `tol`), `passes` and
-    `residual_tol` (the multiple-reflection stop rule). `backend` is "auto", "cpu" or "gpu",
-    as ``--backend``.
+    round trip tau_b in T*: multiple reflections), `solver` ("auto", "closed", "transient").
+    The time-stepped solver chooses its steps per case for eta and ft_max within 1e-6
+    (relative, docs/model.md §7) unless `steps` (a fixed count; per round trip with a bit)
+    or `tol` (node placement by the incident wave's interpolation defect, in (0, 1e-2]) is
+    given, not both. `passes` and `residual_tol` set the multiple-reflection stop rule
+    (docs/model.md §8). `backend` is "auto", "cpu" or "gpu", as ``--backend``.
     """
     k = _real_array("kappa", kappa)
     l = _real_array("lam", lam)
@@ -200,13 +220,33 @@ def grid(
     )
 
 
+#: The SI inputs of `point` (the command line's flags, with underscores): SI units throughout.
+SI_KEYS: Tuple[str, ...] = (
+    "hammer_mass",
+    "impact_velocity",
+    "bit_modulus",
+    "bit_density",
+    "bit_area",
+    "rock_modulus",
+    "rock_density",
+    "rock_contact",
+    "rock_area",
+    "buttons",
+    "button_radius",
+    "rock_poisson",
+    "stiffness",
+    "bit_length_m",
+)
+
+
 def point(
-    kappa: float,
-    lam: float,
+    kappa: Optional[float] = None,
+    lam: Optional[float] = None,
     pulse: str = "exp",
     gamma: float = math.inf,
     bit_length: Optional[float] = None,
     *,
+    si: Optional[Dict[str, Any]] = None,
     solver: str = "auto",
     steps: Optional[int] = None,
     tol: Optional[float] = None,
@@ -215,21 +255,46 @@ def point(
 ) -> Dict[str, Any]:
     """Every output for one case: the dict that ``point --json`` prints, plus "waves".
 
-    "waves" holds the one-pass time histories at the interface as float64 arrays (units of
-    T* and F*): "t" (the incident wave's nodes), "f_i", "f_r" (reflected) and "f_t"
-    (transmitted, f_i + f_r); it is None with multiple reflections (`bit_length`).
+    The options are those of `evaluate`. The time-stepped solver's dict has "tol" (the
+    accuracy asked) and "accuracy" (its estimate); with `bit_length`, "passes", "stop" (why
+    the reflections stopped) and the energy balance. "waves" holds the one-pass time
+    histories at the interface as float64 arrays (units of T* and F*): "t" (the incident
+    wave's nodes), "f_i", "f_r" (reflected) and "f_t" (transmitted, f_i + f_r); it is None
+    with multiple reflections. What the command line warns about on stderr is issued as a
+    RuntimeWarning.
+
+    Instead of `kappa` and `lam`, `si` may give the SI inputs of ``point`` as a dict with the
+    keys of SI_KEYS (docs/model.md §9): all nine of hammer_mass, impact_velocity,
+    bit_modulus, bit_density, bit_area, rock_modulus, rock_density, stiffness and rock_area,
+    or rock_contact="half-space" with buttons, button_radius and rock_poisson in place of
+    rock_area (Lysmer's dashpots, §9.2); bit_length_m gives the bit's round trip. The dict
+    then has the SI outputs too (time_scale_s, peak_force_n, penetration_m, ...).
     """
-    return _ext.point(
-        float(kappa),
-        float(lam),
+    si_values: Dict[str, float] = {}
+    contact = None
+    for key, v in (si or {}).items():
+        if key not in SI_KEYS:
+            raise ValueError(f"si key {key!r}: unknown (one of {', '.join(SI_KEYS)})")
+        if key == "rock_contact":
+            contact = str(v)
+        else:
+            si_values[key] = float(_real_array(f"si[{key!r}]", v))
+    out, warns = _ext.point(
+        None if kappa is None else float(kappa),
+        None if lam is None else float(lam),
         *_model(pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol),
+        si_values,
+        contact,
     )
+    _warn(warns)
+    return out
 
 
 def ridge(
     lam: Union[str, float] = "0:1:21",
     kappa_min: float = 1e-6,
     kappa_max: float = 1e6,
+    objective: str = "eta",
     pulse: str = "exp",
     gamma: float = math.inf,
     bit_length: Optional[float] = None,
@@ -241,11 +306,13 @@ def ridge(
     residual_tol: float = 1e-6,
     backend: str = "auto",
 ) -> Dict[str, Any]:
-    """The kappa that maximises eta for each lambda, and the critical impedance ratio.
+    """The kappa that maximises the objective for each lambda, and the critical ratio.
 
-    `lam` is `LO:HI:N[:log]` or one number. Returns the dict of ``ridge --json``: "rows"
+    `lam` is `LO:HI:N[:log]` or one number; `objective` is "eta" or "eta_frag" (docs/
+    model.md §6). Returns the dict of ``ridge --objective OBJECTIVE --json``: for eta, "rows"
     (lambda, kappa_opt, eta_max, interior), "lambda_critical" (None for the time-stepped
-    solver), "kappa_max" and "model".
+    solver), "kappa_max", "model" and "gamma"; for eta_frag, rows with "eta_frag_max" and
+    "critical_ratio" (there is none: the optimum is interior for every lambda).
     """
     lt = _axis_text("lam", lam)
     if lt is None:
@@ -254,6 +321,7 @@ def ridge(
         lt,
         float(kappa_min),
         float(kappa_max),
+        str(objective),
         *_model(pulse, gamma, bit_length, solver, steps, tol, passes, residual_tol),
         str(backend),
     )
@@ -277,16 +345,32 @@ def _config(config: Config) -> Tuple[str, str]:
     raise TypeError(f"config: a path, TOML text or a dict, not {type(config).__name__}")
 
 
-def wob(config: Config, mc: Optional[int] = None, seed: int = 1) -> Dict[str, Any]:
+def wob(
+    config: Config,
+    mc: Optional[int] = None,
+    seed: int = 1,
+    *,
+    objective: Optional[str] = None,
+) -> Dict[str, Any]:
     """ROP against weight on bit for a drilling configuration, and the sweet spot.
 
     `config` is a path to a TOML file, TOML text, or a dict with the keys of the TOML files
     (docs/config.md); it needs a [wob] range. With `mc` samples of the uncertain inputs, the
-    P10/P50/P90 bands and the sweet-spot distribution are added. Returns the dict of
-    ``wob --json``.
+    P10/P50/P90 bands and the sweet-spot distribution are added. `objective` ("eta" or
+    "eta_frag", docs/model.md §6; default: the configuration's, else eta) is what ROP and the
+    sweet spot come from. Returns the dict of ``wob --json``; the command line's warnings
+    (no interior sweet spot, nothing uncertain) are issued as RuntimeWarning.
     """
     text, kind = _config(config)
-    return _ext.wob(text, kind, None if mc is None else _count("mc", mc), _count("seed", seed))
+    out, warns = _ext.wob(
+        text,
+        kind,
+        None if mc is None else _count("mc", mc),
+        _count("seed", seed),
+        _objective(objective),
+    )
+    _warn(warns)
+    return out
 
 
 def mc(
@@ -298,13 +382,16 @@ def mc(
     wob: Optional[float] = None,
     bootstrap: int = 200,
     backend: str = "auto",
+    objective: Optional[str] = None,
 ) -> Dict[str, Any]:
     """Monte Carlo over a configuration's uncertain inputs at one WOB (default: wob_ref).
 
-    Returns the dict of ``mc --json`` (mean, std and percentiles of eta, kappa, lambda,
-    energy, rop); with `sobol`, that of ``mc --sobol --json`` (first-order and total
-    indices of eta with `bootstrap` resamples for their 95% intervals). Sample i depends only
-    on (seed, i).
+    Returns the dict of ``mc --json`` (mean, std and percentiles of the objective's
+    efficiency, kappa, lambda, energy, rop); with `sobol`, that of ``mc --sobol --json``
+    (first-order and total indices with `bootstrap` resamples for their 95% intervals, None
+    with the reason in "undefined" when the output does not vary). `objective` is "eta" or
+    "eta_frag" (docs/model.md §6; default: the configuration's, else eta). Sample i depends
+    only on (seed, i).
     """
     text, kind = _config(config)
     return _ext.mc(
@@ -316,6 +403,7 @@ def mc(
         None if wob is None else float(wob),
         min(_count("bootstrap", bootstrap), 2**32 - 1),
         str(backend),
+        _objective(objective),
     )
 
 
@@ -343,7 +431,9 @@ def identify(
     shifted to the interface). The options are those of ``identify``. Returns the dict of
     ``identify --json``, where "waves" (the CLI's --waves file) holds the waves of the fit
     as float64 arrays: t, f_i, f_r (measured, at the fitted shift), f_r_model, residual and
-    lambda_eq16 (the paper's pointwise estimate, NaN where undefined).
+    lambda_eq16 (the paper's pointwise estimate, NaN where undefined). Warnings on the
+    record ("record_warnings") and a fit on the edge of its box ("at_box_edge") are also
+    issued as RuntimeWarning.
     """
     cols = []
     for name, x in (("t", t), ("f_i", f_i), ("f_r", f_r)):
@@ -351,7 +441,7 @@ def identify(
         if a.ndim != 1:
             raise ValueError(f"{name} shape {a.shape}: must be one-dimensional")
         cols.append(np.ascontiguousarray(a))
-    return _ext.identify(
+    out, warns = _ext.identify(
         *cols,
         str(kappa_axis),
         str(lam_axis),
@@ -366,6 +456,8 @@ def identify(
         None if window is None else (float(window[0]), float(window[1])),
         str(backend),
     )
+    _warn(warns)
+    return out
 
 
 def synth(

@@ -1,7 +1,7 @@
 """Type stubs of the compiled extension (python/rust/lib.rs). Use the package's functions
 (sweetspot.evaluate, ...): they broadcast, reshape and fill in the defaults."""
 
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -18,7 +18,7 @@ def evaluate(
     bit_length: Optional[float],
     solver: str,
     steps: Optional[int],
-    tol: float,
+    tol: Optional[float],
     passes: Optional[int],
     residual_tol: float,
     backend: str,
@@ -32,39 +32,44 @@ def grid(
     bit_length: Optional[float],
     solver: str,
     steps: Optional[int],
-    tol: float,
+    tol: Optional[float],
     passes: Optional[int],
     residual_tol: float,
     backend: str,
 ) -> Tuple[npt.NDArray[np.float32], int, int]: ...
 def axis_values(text: str, name: str, non_negative: bool) -> npt.NDArray[np.float64]: ...
 def point(
-    kappa: float,
-    lam: float,
+    kappa: Optional[float],
+    lam: Optional[float],
     pulse: str,
     gamma: float,
     bit_length: Optional[float],
     solver: str,
     steps: Optional[int],
-    tol: float,
+    tol: Optional[float],
     passes: Optional[int],
     residual_tol: float,
-) -> Dict[str, Any]: ...
+    si: Dict[str, float],
+    rock_contact: Optional[str],
+) -> Tuple[Dict[str, Any], List[str]]: ...
 def ridge(
     lam_axis: str,
     kappa_min: float,
     kappa_max: float,
+    objective: str,
     pulse: str,
     gamma: float,
     bit_length: Optional[float],
     solver: str,
     steps: Optional[int],
-    tol: float,
+    tol: Optional[float],
     passes: Optional[int],
     residual_tol: float,
     backend: str,
 ) -> Dict[str, Any]: ...
-def wob(config: str, kind: str, mc: Optional[int], seed: int) -> Dict[str, Any]: ...
+def wob(
+    config: str, kind: str, mc: Optional[int], seed: int, objective: Optional[str]
+) -> Tuple[Dict[str, Any], List[str]]: ...
 def mc(
     config: str,
     kind: str,
@@ -74,6 +79,7 @@ def mc(
     wob: Optional[float],
     bootstrap: int,
     backend: str,
+    objective: Optional[str],
 ) -> Dict[str, Any]: ...
 def identify(
     t: npt.NDArray[np.float64],
@@ -91,7 +97,7 @@ def identify(
     baseline: Optional[float],
     window: Optional[Tuple[float, float]],
     backend: str,
-) -> Dict[str, Any]: ...
+) -> Tuple[Dict[str, Any], List[str]]: ...
 def synth(
     kappa: float,
     lam: float,

@@ -152,7 +152,7 @@ def test_broadcasting_and_dtypes():
 def test_result_is_the_engine_buffer_not_a_copy():
     flat = sweetspot._sweetspot.evaluate(
         np.array([1.0, 2.0]), np.array([0.0, 0.0]), "eta", "exp", math.inf, None, "auto",
-        None, sweetspot._D["tol"], None, 1e-6, "cpu")
+        None, None, None, 1e-6, "cpu")
     # An array NumPy allocated would own its data; this one is a view of the Rust Vec.
     assert not flat.flags.owndata and flat.base is not None
     assert not isinstance(flat.base, np.ndarray)

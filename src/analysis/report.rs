@@ -10,15 +10,18 @@ use serde_json::{json, Value};
 use super::eq16::{eq16, Eq16};
 use super::identify::{fit, Fit, FitError, FitOptions};
 use super::record::Record;
-use super::ridge::{lambda_critical, ridge_with, RidgeRow};
+use super::ridge::{lambda_critical, ridge_of, RidgeRow};
 use super::sobol::{sobol_indices, SobolIndex};
 use super::stats::quantile_sorted;
 use super::sweetspot::maximise;
 use super::synth::{synth, SynthSpec};
 use crate::config::Config;
-use crate::engine::mc::{McSummary, MC_QUANTITIES};
+use crate::engine::mc::{mc_quantities, McSummary};
 use crate::engine::{check_host_memory, Engine, Model};
-use crate::model::{closed_form, reflections, transient, BitRing, Law, Physical, Steps, WobPoint};
+use crate::model::{
+    closed_form, reflections, transient, transient_to, BitRing, Ladder, Law, Objective, Physical,
+    RockContact, Steps, WobPoint,
+};
 use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 use crate::sample::Axis;
@@ -27,16 +30,35 @@ use crate::InputError;
 // ---------------------------------------------------------------------------------------
 // point
 
-/// Every output for one case (`point --json`): the closed form, the one-pass time-stepped
-/// solver with its step-error estimate, or the multiple-reflection solver (docs/model.md
-/// §4, §7, §8), and with SI inputs their values in SI units.
-pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model) -> Value {
+/// gamma in JSON, the same in every output: a number, or the string "inf" for rigid
+/// unloading (JSON has no infinity; serde would write null).
+pub fn gamma_json(gamma: f64) -> Value {
+    if gamma.is_finite() {
+        json!(gamma)
+    } else {
+        json!("inf")
+    }
+}
+
+/// One case's outputs (`point --json`) and the warnings the CLI prints on stderr, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointRun {
+    pub json: Value,
+    pub warnings: Vec<String>,
+}
+
+/// Every output for one case under `model` (without the SI part), its peak force and eta, and
+/// the solver's warnings: the closed form, the one-pass time-stepped solver with its accuracy
+/// estimate, or the multiple-reflection solver (docs/model.md §4, §7, §8). The explorer's
+/// pinned case uses the same function.
+pub fn point_case(kappa: f64, lambda: f64, model: &Model) -> (Value, f64, f64, Vec<String>) {
     let law = Law {
         kappa,
         lambda,
         gamma: model.gamma,
     };
-    let mut out;
+    let mut warnings = Vec::new();
+    let out;
     let (ft_max, eta) = if model.uses_closed_form() {
         let c = closed_form(kappa, lambda);
         out = json!({
@@ -48,6 +70,7 @@ pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model
             "eta_refl": c.eta_refl,
             "ft_max": c.ft_max,
             "tau_p": c.tau_p,
+            "gamma": gamma_json(f64::INFINITY),
             "solver": "closed",
         });
         (c.ft_max, c.eta)
@@ -55,10 +78,29 @@ pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model
         let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
         let mut ring = BitRing::new();
         let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
+        if r.stop == reflections::StopReason::Defect {
+            warnings.push(format!(
+                "warning: --bit-length {}: stopped after {} passes, the sampling defect ({}) above {} of the impact energy: the step is too coarse for this case (raise --steps)",
+                bit.tau_b,
+                r.passes.len(),
+                r.defect,
+                reflections::DEFECT_MAX
+            ));
+        }
+        if r.stop == reflections::StopReason::Cap {
+            warnings.push(format!(
+                "warning: --bit-length {}: stopped at the cost bound after {} passes ({} steps) before the stop rule held; {} of the impact energy is still in the bit and {} with the hammer",
+                bit.tau_b,
+                r.passes.len(),
+                r.steps,
+                r.residual,
+                r.rebound
+            ));
+        }
         out = json!({
             "kappa": kappa,
             "lambda": lambda,
-            "gamma": model.gamma,
+            "gamma": gamma_json(model.gamma),
             "pulse": model.pulse.spec(),
             "bit_round_trip": bit.tau_b,
             "eta": r.eta_total,
@@ -76,28 +118,40 @@ pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model
             "recontacts": r.recontacts,
             "steps_per_trip": r.steps_per_trip,
             "steps": r.steps,
+            "stop": r.stop.name(),
+            "round_trip_run": r.tau_b_run,
             "solver": "transient",
         });
         (r.ft_max, r.eta_total)
     } else {
-        let t = transient(&law, &model.pulse.incident(model.steps), None);
-        // Error estimate for automatic steps: the same run with 4x the tolerance (2x the
-        // steps' size; the error is O(h^2) or smaller, so the difference bounds it).
-        let estimate = match model.steps {
+        // Default: the step doubling per case (docs/model.md §7); `accuracy` is its estimate.
+        // --tol: one table, with the estimate from the same run at 4x the tolerance (2x the
+        // steps' size; the error is second order). --steps: no estimate.
+        let (t, estimate, tol) = match model.steps {
+            Steps::Accuracy { rel } => {
+                let a = transient_to(&law, &Ladder::new(&model.pulse, rel));
+                (a.t, Some(a.error), Some(rel))
+            }
             Steps::Auto { tol } => {
+                let t = transient(&law, &model.pulse.incident(model.steps), None);
                 let coarse = transient(
                     &law,
                     &model.pulse.incident(Steps::Auto { tol: 4.0 * tol }),
                     None,
                 );
-                Some((coarse.eta - t.eta).abs())
+                let e = Ladder::estimate(&coarse, &t);
+                (t, Some(e), None)
             }
-            Steps::Fixed(_) => None,
+            Steps::Fixed(_) => (
+                transient(&law, &model.pulse.incident(model.steps), None),
+                None,
+                None,
+            ),
         };
         out = json!({
             "kappa": kappa,
             "lambda": lambda,
-            "gamma": model.gamma,
+            "gamma": gamma_json(model.gamma),
             "pulse": model.pulse.spec(),
             "eta": t.eta,
             "eta_frag": t.eta_frag,
@@ -107,11 +161,20 @@ pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model
             "tau_p": t.tau_p,
             "incident": t.incident,
             "steps": t.steps,
-            "error_estimate": estimate,
+            "tol": tol,
+            "accuracy": estimate,
             "solver": "transient",
         });
         (t.ft_max, t.eta)
     };
+    (out, ft_max, eta, warnings)
+}
+
+/// Every output for one case (`point --json`), with SI inputs their values in SI units, and
+/// the warnings to print: the solver's, then one per quantity that is not finite (JSON null),
+/// `gamma` and `error_estimate` excepted.
+pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model) -> PointRun {
+    let (mut out, ft_max, eta, mut warnings) = point_case(kappa, lambda, model);
     if let Some(p) = physical {
         let s = p.scaled();
         let peak_force = ft_max * s.force_scale;
@@ -126,11 +189,262 @@ pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model
             // Spring law on loading: the penetration at the peak force.
             "penetration_m": peak_force / p.stiffness,
         });
+        if let RockContact::HalfSpace { .. } = p.rock {
+            // The column area with the buttons' impedance (docs/model.md §9.2).
+            out["rock_effective_area_m2"] = json!(p.rock.effective_area());
+        }
         if let (Some(o), Some(si)) = (out.as_object_mut(), si.as_object()) {
             o.extend(si.clone());
         }
     }
-    out
+    // A quantity that is not finite (JSON null) is said, never left out silently.
+    if let Some(obj) = out.as_object() {
+        for (key, v) in obj {
+            if v.is_null() && !matches!(key.as_str(), "gamma" | "error_estimate") {
+                warnings.push(format!("warning: {key} is not finite for this case (null in the JSON, left out of the table)"));
+            }
+        }
+    }
+    PointRun {
+        json: out,
+        warnings,
+    }
+}
+
+/// `--rock-contact`: the two mappings of model::RockContact (docs/model.md §9.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ContactKind {
+    Column,
+    HalfSpace,
+}
+
+/// The SI inputs of `point`, each optional as its flag is (docs/model.md §9).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SiInputs {
+    pub hammer_mass: Option<f64>,
+    pub impact_velocity: Option<f64>,
+    pub bit_modulus: Option<f64>,
+    pub bit_density: Option<f64>,
+    pub bit_area: Option<f64>,
+    pub rock_modulus: Option<f64>,
+    pub rock_density: Option<f64>,
+    pub rock_contact: Option<ContactKind>,
+    pub rock_area: Option<f64>,
+    pub buttons: Option<f64>,
+    pub button_radius: Option<f64>,
+    pub rock_poisson: Option<f64>,
+    pub stiffness: Option<f64>,
+    /// Bit length in m: the bit's round trip from c and T*.
+    pub bit_length_m: Option<f64>,
+}
+
+const SI_FLAGS: &str = "SI inputs need all nine of --hammer-mass --impact-velocity --bit-modulus --bit-density --bit-area --rock-modulus --rock-density --rock-area (or --rock-contact half-space --buttons --button-radius --rock-poisson) --stiffness";
+
+/// The case `point` evaluates: (kappa, lambda) as given or from the SI inputs, those inputs,
+/// and the bit's round trip from its length in m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointInputs {
+    pub kappa: f64,
+    pub lambda: f64,
+    pub physical: Option<Physical>,
+    pub tau_b: Option<f64>,
+}
+
+impl SiInputs {
+    /// The ranges the CLI's parsers enforce, for callers that fill the fields directly.
+    fn check(&self) -> Result<(), InputError> {
+        use crate::sample::axis::{check_value, Domain};
+        for (flag, v) in [
+            ("--hammer-mass", self.hammer_mass),
+            ("--impact-velocity", self.impact_velocity),
+            ("--bit-modulus", self.bit_modulus),
+            ("--bit-density", self.bit_density),
+            ("--bit-area", self.bit_area),
+            ("--rock-modulus", self.rock_modulus),
+            ("--rock-density", self.rock_density),
+            ("--rock-area", self.rock_area),
+            ("--buttons", self.buttons),
+            ("--button-radius", self.button_radius),
+            ("--stiffness", self.stiffness),
+            ("--bit-length-m", self.bit_length_m),
+        ] {
+            if let Some(v) = v {
+                check_value(flag, v, Domain::Positive)?;
+            }
+        }
+        if let Some(b) = self.buttons {
+            if b.fract() != 0.0 {
+                return Err(InputError::new(
+                    "--buttons",
+                    b,
+                    "must be a whole number of buttons, at least 1",
+                ));
+            }
+        }
+        if let Some(nu) = self.rock_poisson {
+            if !(nu > -1.0 && nu < 0.5) {
+                return Err(InputError::new(
+                    "--rock-poisson",
+                    nu,
+                    "must lie in (-1, 0.5) (Poisson's ratio of an isotropic solid)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The rock contact of the SI inputs (docs/model.md §9.2), `None` when no rock input was
+    /// given; each input belongs to one contact.
+    fn contact(&self) -> Result<Option<RockContact>, InputError> {
+        let half = [
+            ("--buttons", self.buttons),
+            ("--button-radius", self.button_radius),
+            ("--rock-poisson", self.rock_poisson),
+        ];
+        match self.rock_contact.unwrap_or(ContactKind::Column) {
+            ContactKind::Column => {
+                if let Some((flag, Some(v))) = half.iter().find(|(_, v)| v.is_some()) {
+                    return Err(InputError::new(
+                        *flag,
+                        v,
+                        "belongs to --rock-contact half-space (the column takes --rock-area)",
+                    ));
+                }
+                Ok(self.rock_area.map(|area| RockContact::Column { area }))
+            }
+            ContactKind::HalfSpace => {
+                if let Some(a) = self.rock_area {
+                    return Err(InputError::new(
+                        "--rock-area",
+                        a,
+                        "not used with --rock-contact half-space (--buttons, --button-radius and --rock-poisson set the effective area)",
+                    ));
+                }
+                if let Some((flag, _)) = half.iter().find(|(_, v)| v.is_none()) {
+                    return Err(InputError::new(
+                        *flag,
+                        "(missing)",
+                        "--rock-contact half-space needs --buttons, --button-radius and --rock-poisson",
+                    ));
+                }
+                let v = |i: usize| half[i].1.unwrap_or_default();
+                Ok(Some(RockContact::HalfSpace {
+                    buttons: v(0),
+                    button_radius: v(1),
+                    poisson: v(2),
+                }))
+            }
+        }
+    }
+
+    /// The SI inputs, when any was given: all nine are then required.
+    pub fn physical(&self) -> Result<Option<Physical>, InputError> {
+        self.check()?;
+        let fields = [
+            ("--hammer-mass", self.hammer_mass),
+            ("--impact-velocity", self.impact_velocity),
+            ("--bit-modulus", self.bit_modulus),
+            ("--bit-density", self.bit_density),
+            ("--bit-area", self.bit_area),
+            ("--rock-modulus", self.rock_modulus),
+            ("--rock-density", self.rock_density),
+            ("--stiffness", self.stiffness),
+        ];
+        let rock_given = self.rock_contact.is_some()
+            || [
+                self.rock_area,
+                self.buttons,
+                self.button_radius,
+                self.rock_poisson,
+            ]
+            .iter()
+            .any(Option::is_some);
+        if fields.iter().all(|(_, v)| v.is_none()) && !rock_given {
+            return Ok(None);
+        }
+        let rock = self.contact()?;
+        if let Some((flag, _)) = fields.iter().find(|(_, v)| v.is_none()) {
+            return Err(InputError::new(*flag, "(missing)", SI_FLAGS));
+        }
+        let Some(rock) = rock else {
+            return Err(InputError::new("--rock-area", "(missing)", SI_FLAGS));
+        };
+        let v = |i: usize| fields[i].1.unwrap_or_default();
+        Ok(Some(Physical {
+            hammer_mass: v(0),
+            impact_velocity: v(1),
+            bit_modulus: v(2),
+            bit_density: v(3),
+            bit_area: v(4),
+            rock_modulus: v(5),
+            rock_density: v(6),
+            rock,
+            stiffness: v(7),
+        }))
+    }
+}
+
+/// The case of `point` from --kappa/--lambda or from the SI inputs (not both), and the bit's
+/// round trip tau_b = 2 L_b/(c T*) from --bit-length-m (docs/model.md §8).
+pub fn point_inputs(
+    kappa: Option<f64>,
+    lambda: Option<f64>,
+    si: &SiInputs,
+) -> Result<PointInputs, InputError> {
+    use crate::sample::axis::{check_value, Domain};
+    if let Some(k) = kappa {
+        check_value("--kappa", k, Domain::Positive)?;
+    }
+    if let Some(l) = lambda {
+        check_value("--lambda", l, Domain::NonNegative)?;
+    }
+    let physical = si.physical()?;
+    let (kappa, lambda) = match (&physical, kappa, lambda) {
+        (Some(p), None, None) => {
+            let s = p.scaled();
+            (s.kappa, s.lambda)
+        }
+        (None, Some(k), Some(l)) => (k, l),
+        (None, None, _) => {
+            return Err(InputError::new(
+                "--kappa",
+                "(missing)",
+                "give --kappa and --lambda, or the nine SI inputs",
+            ))
+        }
+        (None, Some(_), None) => {
+            return Err(InputError::new(
+                "--lambda",
+                "(missing)",
+                "give --kappa and --lambda, or the nine SI inputs",
+            ))
+        }
+        (Some(_), _, _) => {
+            return Err(InputError::new(
+                "--kappa",
+                "(with SI inputs)",
+                "give either --kappa/--lambda or the SI inputs, not both",
+            ))
+        }
+    };
+    let scaled = physical.map(|p| p.scaled());
+    if si.bit_length_m.is_some() && scaled.is_none() {
+        return Err(InputError::new(
+            "--bit-length-m",
+            si.bit_length_m.unwrap_or(0.0),
+            "needs the SI inputs (for c and T*); give --bit-length in T* otherwise",
+        ));
+    }
+    let tau_b = match (si.bit_length_m, scaled) {
+        (Some(l), Some(s)) => Some(2.0 * l / (s.bar_speed * s.time_scale)),
+        _ => None,
+    };
+    Ok(PointInputs {
+        kappa,
+        lambda,
+        physical,
+        tau_b,
+    })
 }
 
 /// The waves of one pass at the interface, in units of T* and F* (docs/model.md §2, §7):
@@ -173,15 +487,20 @@ pub fn point_waves(kappa: f64, lambda: f64, model: &Model) -> Option<Waves> {
 /// Tolerance on the critical impedance ratio.
 const LAMBDA_TOL: f64 = 1e-6;
 
-/// The ridge over `lambdas` and the critical impedance ratio (`ridge --json`).
+/// What `ridge --objective eta_frag` reports in place of a critical ratio.
+pub const NO_CRITICAL_RATIO: &str = "none: eta_frag has an interior maximum for every lambda (closed form: kappa = 1/(1+lambda), docs/model.md §6)";
+
+/// The ridge of an objective over `lambdas` and eta's critical impedance ratio (`ridge --json`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RidgeRun {
     pub rows: Vec<RidgeRow>,
-    /// The critical ratio from the closed form's slope at kappa_max; None for the
-    /// time-stepped solver, whose step error is larger than that slope there.
+    /// The critical ratio from the closed form's slope at kappa_max; None for eta_frag (it has
+    /// none) and for the time-stepped solver, whose step error is larger than that slope there.
     pub lambda_critical: Option<f64>,
     pub kappa_max: f64,
     pub model: String,
+    pub gamma: f64,
+    pub objective: Objective,
 }
 
 /// The kappa search range of the ridge.
@@ -206,6 +525,15 @@ pub fn ridge_range(kappa_min: f64, kappa_max: f64) -> Result<(), InputError> {
     Ok(())
 }
 
+/// One row per lambda (the row and its evaluations): refuses what cannot fit, before any work.
+pub fn ridge_memory(rows: usize) -> crate::Result<()> {
+    check_host_memory(
+        &format!("--lambda with {rows} rows"),
+        (rows as u64).saturating_mul(256),
+    )?;
+    Ok(())
+}
+
 /// The ridge runs over lambda: one profile, not a sweep of its parameter.
 /// `pulse` is the profile as the user gave it.
 pub fn ridge_model(model: &Model, pulse: &str) -> Result<(), InputError> {
@@ -219,32 +547,52 @@ pub fn ridge_model(model: &Model, pulse: &str) -> Result<(), InputError> {
     Ok(())
 }
 
-/// The optimum kappa for each lambda of `lambdas` on [kappa_min, kappa_max] (docs/model.md
-/// §4); the range is checked first (errors name --kappa-min and --kappa-max).
+/// The optimum kappa of `objective` for each lambda of `lambdas` on [kappa_min, kappa_max]
+/// (docs/model.md §4, §6); the range is checked first (errors name --kappa-min and
+/// --kappa-max).
 pub fn ridge(
     engine: &dyn Engine,
     lambdas: Axis,
     kappa_min: f64,
     kappa_max: f64,
     model: &Model,
+    objective: Objective,
 ) -> crate::Result<RidgeRun> {
     ridge_range(kappa_min, kappa_max)?;
+    ridge_memory(lambdas.n)?;
     ridge_model(model, &model.pulse.spec())?;
-    let rows = ridge_with(engine, lambdas, kappa_min, kappa_max, model)?;
-    let lambda_critical = model
-        .uses_closed_form()
+    let rows = ridge_of(engine, lambdas, kappa_min, kappa_max, model, objective)?;
+    // The critical ratio is computed from the closed form's slope at kappa_max; the
+    // time-stepped solver's step error is larger than that slope there, so it is left out.
+    let lambda_critical = (model.uses_closed_form() && objective == Objective::Eta)
         .then(|| lambda_critical(kappa_max, LAMBDA_TOL));
     Ok(RidgeRun {
         rows,
         lambda_critical,
         kappa_max,
         model: model.describe(),
+        gamma: model.gamma,
+        objective,
     })
 }
 
 impl RidgeRun {
     pub fn json(&self) -> Value {
-        json!({ "rows": self.rows, "lambda_critical": self.lambda_critical, "kappa_max": self.kappa_max, "model": self.model })
+        let gamma = gamma_json(self.gamma);
+        match self.objective {
+            Objective::Eta => {
+                json!({ "rows": self.rows, "lambda_critical": self.lambda_critical, "kappa_max": self.kappa_max, "model": self.model, "gamma": gamma })
+            }
+            // No lambda_critical key: there is no such ratio (not a value left uncomputed).
+            Objective::EtaFrag => {
+                let rows: Vec<_> = self
+                    .rows
+                    .iter()
+                    .map(|r| json!({"lambda": r.lambda, "kappa_opt": r.kappa_opt, "eta_frag_max": r.eta_max, "interior": r.interior}))
+                    .collect();
+                json!({ "objective": "eta_frag", "rows": rows, "critical_ratio": NO_CRITICAL_RATIO, "kappa_max": self.kappa_max, "model": self.model, "gamma": gamma })
+            }
+        }
     }
 }
 
@@ -261,7 +609,7 @@ pub struct WobMc {
 }
 
 /// ROP against WOB for a configuration's nominal inputs, the sweet spot, and optionally the
-/// Monte Carlo over its uncertain inputs (`wob --json`, docs/model.md §10, §11).
+/// Monte Carlo over its uncertain inputs (`wob --json`, docs/model.md §6, §10, §11).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WobRun {
     pub axis: Axis,
@@ -273,6 +621,8 @@ pub struct WobRun {
     pub seed: u64,
     /// Whether the configuration has no uncertain input (the bands are then the nominal curve).
     pub nothing_uncertain: bool,
+    /// What counts as useful energy (docs/model.md §6): ROP and the sweet spot come from it.
+    pub objective: Objective,
 }
 
 /// P10, P50, P90 of sorted values.
@@ -296,75 +646,130 @@ pub fn wob_axis(config: &Config) -> Result<Axis, InputError> {
     })
 }
 
-/// The WOB sweep of `config` (which needs a [wob] range and the closed form), with `mc`
-/// samples of its uncertain inputs when given (sample i is the same rock at every WOB).
-pub fn wob(config: &Config, mc: Option<u64>, seed: u64) -> crate::Result<WobRun> {
+/// The nominal WOB sweep of `config` (which needs a [wob] range and the closed form) and its
+/// sweet spot, under `objective` (None: the configuration's, else eta); no Monte Carlo yet.
+pub fn wob_nominal(config: &Config, objective: Option<Objective>) -> crate::Result<WobRun> {
     let axis = wob_axis(config)?;
+    // One row per WOB point (the point and its value): refuse what cannot fit first.
+    check_host_memory(
+        &format!("{}: wob.range with {} points", config.file, axis.n),
+        (axis.n as u64).saturating_mul(std::mem::size_of::<WobPoint>() as u64 + 8),
+    )?;
     let space = config.space();
+    let objective = config.objective_or(objective);
     let wobs = axis.values();
     // The nominal case: every distribution at its mean.
-    let rows: Vec<WobPoint> = wobs.iter().map(|&w| space.point(&space.base, w)).collect();
-    let spot = maximise(|w| space.point(&space.base, w), axis.lo, axis.hi);
-    let mc = match mc {
-        None => None,
-        Some(n) => {
-            if n == 0 {
-                return Err(
-                    InputError::new("--mc", n, "must be a whole number of at least 1").into(),
-                );
-            }
-            check_host_memory(
-                &format!("--mc {n} over {} WOB points", wobs.len()),
-                n.saturating_mul(8 * (wobs.len() as u64 + 1)),
-            )?;
-            let key = seed_key(seed);
-            let per: Vec<(Vec<f64>, f64)> = (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    let mut v = space.base.clone();
-                    space.draw(key, i, 0, &mut v);
-                    let rops = wobs.iter().map(|&w| space.point(&v, w).rop).collect();
-                    (
-                        rops,
-                        maximise(|w| space.point(&v, w), axis.lo, axis.hi).point.wob,
-                    )
-                })
-                .collect();
-            let mut b = Vec::with_capacity(wobs.len());
-            let mut col = vec![0.0; per.len()];
-            for j in 0..wobs.len() {
-                for (c, p) in col.iter_mut().zip(&per) {
-                    *c = p.0[j];
-                }
-                col.sort_by(f64::total_cmp);
-                b.push(bands(&col));
-            }
-            let mut spots: Vec<f64> = per.iter().map(|p| p.1).collect();
-            spots.sort_by(f64::total_cmp);
-            Some(WobMc { n, bands: b, spots })
-        }
-    };
+    let point = |v: &[f64], w: f64| space.point(v, w, objective);
+    let rows: Vec<WobPoint> = wobs.iter().map(|&w| point(&space.base, w)).collect();
+    // Every row finite, or the command says where and why (never a silent NaN or 0).
+    if let Some(p) = rows.iter().find(|p| {
+        !(p.stiffness > 0.0
+            && [p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop]
+                .iter()
+                .all(|v| v.is_finite()))
+    }) {
+        return Err(InputError::new(
+            format!("{}: [interface]", config.file),
+            format!("wob = {} N", crate::error::num(p.wob)),
+            format!(
+                "gives K = {} N/m, kappa = {}, eta = {}, rop = {}: the stiffness law leaves the f64 range (K must be finite and above 0); change stiffness_ref or exponent, or narrow wob.range",
+                crate::error::num(p.stiffness),
+                crate::error::num(p.kappa),
+                crate::error::num(p.eta),
+                crate::error::num(p.rop)
+            ),
+        )
+        .into());
+    }
+    let spot = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
     Ok(WobRun {
         axis,
         rows,
         spot: spot.point,
         interior: spot.interior,
-        mc,
-        seed,
+        mc: None,
+        seed: 1,
         nothing_uncertain: space.uncertain.is_empty(),
+        objective,
     })
 }
 
-fn wob_row(p: &WobPoint) -> Value {
-    json!({"wob": p.wob, "stiffness": p.stiffness, "kappa": p.kappa, "lambda": p.lambda, "eta": p.eta, "energy": p.energy, "rop": p.rop})
+/// Adds to `run` the Monte Carlo of `n` samples of the uncertain inputs (sample i is the same
+/// rock at every WOB): P10/P50/P90 of ROP at each WOB and the sweet spot of every sample.
+pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Result<()> {
+    if n == 0 {
+        return Err(InputError::new("--mc", n, "must be a whole number of at least 1").into());
+    }
+    let wobs = run.axis.values();
+    check_host_memory(
+        &format!("--mc {n} over {} WOB points", wobs.len()),
+        n.saturating_mul(8 * (wobs.len() as u64 + 1)),
+    )?;
+    let space = config.space();
+    let (objective, axis) = (run.objective, run.axis);
+    let point = |v: &[f64], w: f64| space.point(v, w, objective);
+    let key = seed_key(seed);
+    let per: Vec<(Vec<f64>, f64)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let mut v = space.base.clone();
+            space.draw(key, i, 0, &mut v);
+            let rops = wobs.iter().map(|&w| point(&v, w).rop).collect();
+            (rops, maximise(|w| point(&v, w), axis.lo, axis.hi).point.wob)
+        })
+        .collect();
+    let mut b = Vec::with_capacity(wobs.len());
+    let mut col = vec![0.0; per.len()];
+    for j in 0..wobs.len() {
+        for (c, p) in col.iter_mut().zip(&per) {
+            *c = p.0[j];
+        }
+        col.sort_by(f64::total_cmp);
+        b.push(bands(&col));
+    }
+    let mut spots: Vec<f64> = per.iter().map(|p| p.1).collect();
+    spots.sort_by(f64::total_cmp);
+    run.mc = Some(WobMc { n, bands: b, spots });
+    run.seed = seed;
+    Ok(())
+}
+
+/// The WOB sweep of `config` with `mc` samples of its uncertain inputs when given
+/// (`wob_nominal`, then `wob_mc`).
+pub fn wob(
+    config: &Config,
+    objective: Option<Objective>,
+    mc: Option<u64>,
+    seed: u64,
+) -> crate::Result<WobRun> {
+    let mut run = wob_nominal(config, objective)?;
+    run.seed = seed;
+    if let Some(n) = mc {
+        wob_mc(config, &mut run, n, seed)?;
+    }
+    Ok(run)
+}
+
+fn wob_row(p: &WobPoint, objective: Objective) -> Value {
+    let mut r = json!({"wob": p.wob, "stiffness": p.stiffness, "kappa": p.kappa, "lambda": p.lambda, "eta": p.eta, "energy": p.energy, "rop": p.rop});
+    if objective != Objective::Eta {
+        r["eta_frag"] = json!(p.eta_frag);
+    }
+    r
 }
 
 impl WobRun {
     pub fn json(&self) -> Value {
         let s = &self.spot;
-        let sweet = json!({"wob": s.wob, "rop": s.rop, "eta": s.eta, "kappa": s.kappa});
-        let mut out =
-            json!({"rows": self.rows.iter().map(wob_row).collect::<Vec<_>>(), "sweet_spot": sweet});
+        let objective = self.objective;
+        let mut sweet = json!({"wob": s.wob, "rop": s.rop, "eta": s.eta, "kappa": s.kappa});
+        if objective != Objective::Eta {
+            sweet["eta_frag"] = json!(s.eta_frag);
+        }
+        let mut out = json!({"rows": self.rows.iter().map(|p| wob_row(p, objective)).collect::<Vec<_>>(), "sweet_spot": sweet});
+        if objective != Objective::Eta {
+            out["objective"] = json!(objective.name());
+        }
         if let Some(m) = &self.mc {
             let mean = m.spots.iter().sum::<f64>() / m.spots.len() as f64;
             let q = bands(&m.spots);
@@ -403,6 +808,8 @@ pub struct McMeta {
     pub seed: u64,
     pub n: u64,
     pub wob: f64,
+    /// The first quantity's efficiency (docs/model.md §6).
+    pub objective: Objective,
 }
 
 /// The run's JSON object (`mc --json`, the same from `merge` of its shards).
@@ -413,14 +820,17 @@ pub fn mc_json(meta: &McMeta, s: &McSummary) -> Value {
     out.insert("wob".into(), json!(meta.wob));
     out.insert("nonfinite".into(), json!(s.nonfinite));
     out.insert("uncertain".into(), json!(meta.keys));
-    for (q, name) in MC_QUANTITIES.iter().enumerate() {
+    if meta.objective != Objective::Eta {
+        out.insert("objective".into(), json!(meta.objective.name()));
+    }
+    for (q, name) in mc_quantities(meta.objective).iter().enumerate() {
         let st = s.stats(q);
         out.insert((*name).into(), json!({"mean": st.mean, "std": st.std, "p5": st.p5, "p10": st.p10, "p50": st.p50, "p90": st.p90, "p95": st.p95}));
     }
     Value::Object(out)
 }
 
-/// The Sobol indices of eta at one WOB (`mc --sobol`, docs/model.md §11).
+/// The Sobol indices of the objective's efficiency at one WOB (`mc --sobol`, docs/model.md §11).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SobolRun {
     pub keys: Vec<String>,
@@ -431,13 +841,17 @@ pub struct SobolRun {
     pub seed: u64,
     pub wob: f64,
     pub bootstrap: u32,
+    pub objective: Objective,
+    /// Why the indices are undefined (the output does not vary), if they are.
+    pub undefined: Option<String>,
     /// Model evaluations made.
     pub evaluations: usize,
 }
 
 /// Saltelli sampling of `space` at `wob`: row i has A from stream 0 and B from stream 1
-/// (sample/space.rs layout), and the indices by Jansen's estimators with `bootstrap`
-/// resamples for their 95% intervals.
+/// (sample/space.rs layout), and the indices of `objective`'s efficiency by Jansen's
+/// estimators with `bootstrap` resamples for their 95% intervals.
+#[allow(clippy::too_many_arguments)]
 pub fn sobol(
     file: &str,
     space: &Space,
@@ -445,6 +859,7 @@ pub fn sobol(
     n: u64,
     seed: u64,
     bootstrap: u32,
+    objective: Objective,
 ) -> crate::Result<SobolRun> {
     let d = space.uncertain.len();
     if d == 0 {
@@ -455,10 +870,14 @@ pub fn sobol(
         )
         .into());
     }
-    // f(A), f(B) and f(AB_j) for every row, plus a bootstrap index vector.
+    // f(A), f(B) and f(AB_j) for every row, plus the bootstrap's index vectors (all held
+    // at once by analysis::sobol).
+    let bytes = n
+        .saturating_mul(8 * (d as u64 + 3))
+        .saturating_add(n.saturating_mul(8 * u64::from(bootstrap)));
     check_host_memory(
-        &format!("--sobol with -n {n} and {d} uncertain inputs"),
-        n.saturating_mul(8 * (d as u64 + 3)),
+        &format!("--sobol with -n {n}, {d} uncertain inputs and --bootstrap {bootstrap}"),
+        bytes,
     )?;
     let key = seed_key(seed);
     let rows: Vec<(f64, f64, Vec<f64>)> = (0..n)
@@ -467,7 +886,10 @@ pub fn sobol(
             let (mut a, mut b) = (space.base.clone(), space.base.clone());
             space.draw(key, i, 0, &mut a);
             space.draw(key, i, 1, &mut b);
-            let eta = |v: &[f64]| space.point(v, wob).eta;
+            let eta = |v: &[f64]| {
+                let p = space.point(v, wob, objective);
+                objective.pick(p.eta, p.eta_frag)
+            };
             let fab = space
                 .uncertain
                 .iter()
@@ -487,6 +909,8 @@ pub fn sobol(
         .collect();
     drop(rows);
     let (mean, variance, indices) = sobol_indices(&fa, &fb, &fab, bootstrap, seed);
+    // Indices of an output that does not vary are undefined: null with the reason.
+    let undefined = super::sobol::undefined_reason(mean, variance);
     Ok(SobolRun {
         keys: space.uncertain_keys(),
         indices,
@@ -496,6 +920,8 @@ pub fn sobol(
         seed,
         wob,
         bootstrap,
+        objective,
+        undefined,
         evaluations: n as usize * (d + 2),
     })
 }
@@ -506,9 +932,12 @@ impl SobolRun {
             .keys
             .iter()
             .zip(&self.indices)
-            .map(|(k, i)| json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci}))
+            .map(|(k, i)| match &self.undefined {
+                Some(why) => json!({"key": k, "first": null, "first_ci": null, "total": null, "total_ci": null, "undefined": why}),
+                None => json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci, "first_above_total": i.first_above_total}),
+            })
             .collect();
-        json!({"quantity": "eta", "n": self.n, "seed": self.seed, "wob": self.wob, "bootstrap": self.bootstrap, "mean": self.mean, "variance": self.variance, "inputs": inputs})
+        json!({"quantity": self.objective.name(), "n": self.n, "seed": self.seed, "wob": self.wob, "bootstrap": self.bootstrap, "mean": self.mean, "variance": self.variance, "undefined": self.undefined, "inputs": inputs})
     }
 }
 
@@ -529,6 +958,23 @@ pub struct Identified {
     pub lambda_eq16: Vec<f64>,
     /// The compared time window, T*.
     pub window: (f64, f64),
+    /// What in the record points to a mistake in the data (analysis::record::RecordCheck).
+    pub record_warnings: Vec<String>,
+    /// The edges of the brute-force box the fit lies on (`kappa low`, `lambda high`, ...).
+    pub at_box_edge: Vec<String>,
+    /// The warnings the CLI prints on stderr for those edges.
+    pub edge_warnings: Vec<String>,
+}
+
+/// A record made ready for a fit: baseline and window applied, on a uniform step, time from 0,
+/// its amplitudes checked.
+pub struct Prepared {
+    pub rec: Record,
+    pub step: f64,
+    /// Whether the record had to be resampled to a uniform step.
+    pub resampled: bool,
+    /// What in the record points to a mistake in the data (the fit still runs).
+    pub warnings: Vec<String>,
 }
 
 /// Baseline removal and a time window before the fit, in units of T*, with the values as
@@ -583,15 +1029,9 @@ pub fn check_samples(flag: &str, n: u64) -> Result<u64, InputError> {
     Ok(n)
 }
 
-/// Fits `rec` on `engine` after `prep`; the paper's estimate uses `eq16_threshold`.
-pub fn identify(
-    engine: &dyn Engine,
-    mut rec: Record,
-    prep: &Preparation,
-    opts: &FitOptions,
-    eq16_threshold: f64,
-) -> crate::Result<Identified> {
-    check_fit_options(opts, eq16_threshold)?;
+/// Applies `prep` to `rec`, puts it on a uniform step from time 0 and checks its amplitudes;
+/// errors in the record name `input` (the file as the user gave it).
+pub fn prepare(mut rec: Record, prep: &Preparation, input: &str) -> Result<Prepared, InputError> {
     if let Some((b, given)) = prep.baseline {
         rec.remove_baseline(b)
             .map_err(|r| InputError::new("--baseline", given, r))?;
@@ -603,6 +1043,63 @@ pub fn identify(
     let (mut rec, h, resampled) = rec.uniform();
     let t_start = rec.t[0];
     rec.t.iter_mut().for_each(|t| *t -= t_start);
+    let checked = rec.check_amplitudes();
+    if let Some(e) = checked.errors.first() {
+        return Err(InputError::new("input", input, e.clone()));
+    }
+    Ok(Prepared {
+        rec,
+        step: h,
+        resampled,
+        warnings: checked.warnings,
+    })
+}
+
+/// Which edges of the brute-force box (`kappa low`, `lambda high`, ...) the fitted values
+/// lie on: within one grid step of a bound, or beyond it.
+fn box_edges(f: &Fit, kappa: &Axis, lambda: &Axis) -> Vec<String> {
+    let mut edges = Vec::new();
+    for (name, v, a) in [
+        ("kappa", f.kappa.value, kappa),
+        ("lambda", f.lambda.value, lambda),
+    ] {
+        if a.n < 2 || a.hi <= a.lo {
+            continue;
+        }
+        // Position in grid steps from lo (in log for a log axis).
+        let steps = a.position(v);
+        if steps < 1.0 {
+            edges.push(format!("{name} low"));
+        } else if steps > (a.n - 2) as f64 {
+            edges.push(format!("{name} high"));
+        }
+    }
+    edges
+}
+
+/// Fits a prepared record on `engine`; the paper's estimate uses `eq16_threshold`.
+pub fn identify_prepared(
+    engine: &dyn Engine,
+    prepared: Prepared,
+    opts: &FitOptions,
+    eq16_threshold: f64,
+) -> crate::Result<Identified> {
+    check_fit_options(opts, eq16_threshold)?;
+    // The brute force holds one misfit (and its case) per grid point.
+    let grid = (opts.kappa.n as u64).saturating_mul(opts.lambda.n as u64);
+    check_host_memory(
+        &format!(
+            "--kappa x --lambda brute-force grid of {} x {} cases",
+            opts.kappa.n, opts.lambda.n
+        ),
+        grid.saturating_mul(32),
+    )?;
+    let Prepared {
+        rec,
+        step: h,
+        resampled,
+        warnings,
+    } = prepared;
     let f = fit(engine, &rec, h, opts).map_err(|e| match e {
         FitError::Options(i) => crate::Error::Input(i),
         FitError::Engine(e) => crate::Error::Engine(e),
@@ -623,6 +1120,11 @@ pub fn identify(
         l16[k] = e16.pointwise[j];
     }
     let window = (rec.t[f.compare.0], rec.t[f.compare.1 - 1]);
+    let at_box_edge = box_edges(&f, &opts.kappa, &opts.lambda);
+    let edge_warnings = at_box_edge
+        .iter()
+        .map(|e| format!("warning: the fit lies on the {e} edge of its search box (--kappa {}, --lambda {}): widen it; the true value may lie beyond", opts.kappa.spec(), opts.lambda.spec()))
+        .collect();
     Ok(Identified {
         rec,
         step: h,
@@ -631,7 +1133,23 @@ pub fn identify(
         eq16: e16,
         lambda_eq16: l16,
         window,
+        record_warnings: warnings,
+        at_box_edge,
+        edge_warnings,
     })
+}
+
+/// Fits `rec` on `engine` after `prep` (`prepare`, then `identify_prepared`).
+pub fn identify(
+    engine: &dyn Engine,
+    rec: Record,
+    prep: &Preparation,
+    opts: &FitOptions,
+    eq16_threshold: f64,
+    input: &str,
+) -> crate::Result<Identified> {
+    let prepared = prepare(rec, prep, input)?;
+    identify_prepared(engine, prepared, opts, eq16_threshold)
 }
 
 /// The files and SI scales an identification report names.
@@ -733,6 +1251,8 @@ impl Identified {
         if let Some(fs) = ctx.force_scale {
             o.insert("force_scale_n".into(), json!(fs));
         }
+        o.insert("at_box_edge".into(), json!(self.at_box_edge));
+        o.insert("record_warnings".into(), json!(self.record_warnings));
         out
     }
 }
@@ -812,12 +1332,11 @@ impl Synthesised {
     /// `synth --json`; `output` is the file written, if any.
     pub fn json(&self, output: Option<&Path>) -> Value {
         let s = &self.spec;
-        let gamma = s.law.gamma;
         json!({
             "output": output,
             "kappa": s.law.kappa,
             "lambda": s.law.lambda,
-            "gamma": if gamma.is_finite() { json!(gamma) } else { json!("inf") },
+            "gamma": gamma_json(s.law.gamma),
             "pulse": s.pulse.spec(),
             "samples": s.samples,
             "step": s.duration / (s.samples - 1) as f64,

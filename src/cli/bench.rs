@@ -107,7 +107,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         match engine::select::open_gpu(args.adapter.as_deref()) {
             Ok((g, _)) => gpu = Some(g),
             Err(e) if args.engines == Engines::Gpu => return Err(e.into()),
-            Err(e) => eprintln!("bench: no GPU rows ({e})"),
+            Err(e) => errln!("bench: no GPU rows ({e})"),
         }
     }
     let all: Vec<&dyn Engine> = engines
@@ -196,7 +196,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             || engine::gpu::context::is_real_gpu(g.context().info.device_type)
     });
     if gpu.is_some() && gpu_transient.is_none() {
-        eprintln!("bench: no GPU rows of the time-stepped solver on a software adapter (--engines gpu times them)");
+        errln!("bench: no GPU rows of the time-stepped solver on a software adapter (--engines gpu times them)");
     }
     let all_transient: Vec<&dyn Engine> = engines
         .iter()
@@ -261,12 +261,52 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             }
         }
     }
+    // The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
+    // every profile, on the CPU engines (the GPU kernel runs one table for all cases).
+    let accuracy_rows: [(&str, Pulse); 5] = [
+        ("accuracy_exp", Pulse::Exp),
+        ("accuracy_rect", Pulse::Rect { duration: 1.0 }),
+        ("accuracy_texp", Pulse::Texp),
+        ("accuracy_halfsine", Pulse::HalfSine { duration: 2.0 }),
+        ("accuracy_stepped", Pulse::Stepped { ratio: 3.0 }),
+    ];
+    for (name, pulse) in accuracy_rows {
+        let model = Model {
+            pulse,
+            gamma: 3.0,
+            solver: SolverChoice::Transient,
+            steps: Steps::default(),
+            ..Model::default()
+        };
+        let batch = Batch::grid(
+            Axis::new(1e-2, 1e2, m, true),
+            Axis::new(0.0, 1.0, m, false),
+            Quantity::Eta,
+        )
+        .with_model(model);
+        for e in engines.iter().filter(|e| e.backend() == Backend::Cpu) {
+            let s = best_of(args.repeat, || {
+                std::hint::black_box(e.evaluate(&batch)?);
+                Ok(())
+            })?;
+            results.push(json!({
+                "kernel": name,
+                "measure": "end_to_end",
+                "backend": e.backend(),
+                "device": e.describe(),
+                "n": batch.len(),
+                "accuracy": crate::model::pulse::DEFAULT_ACCURACY,
+                "seconds": s,
+                "cases_per_s": batch.len() as f64 / s,
+            }));
+        }
+    }
     if args.json {
-        println!("{}", json!({ "results": results }));
+        outln!("{}", json!({ "results": results }));
     } else {
         for r in &results {
             if let Some(cs) = r["case_steps_per_s"].as_f64() {
-                println!(
+                outln!(
                     "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} case-steps/s   ({})",
                     r["kernel"].as_str().unwrap_or(""),
                     r["measure"].as_str().unwrap_or(""),
@@ -278,7 +318,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
                 );
                 continue;
             }
-            println!(
+            outln!(
                 "{:<12} {:<19} {:<4} n = {:>10}  {:>9.4} s  {:>8.1} M/s   ({})",
                 r["kernel"].as_str().unwrap_or(""),
                 r["measure"].as_str().unwrap_or(""),

@@ -238,6 +238,17 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         baseline: args.baseline.map(|b| (b / ts, b)),
         window: window.map(|(a, b)| ((a / ts, b / ts), args.window.clone().unwrap_or_default())),
     };
+    let prepared = report::prepare(rec, &prep, &file)?;
+    if prepared.resampled {
+        errln!(
+            "note: {file}: the time step is not uniform; resampled to {} samples at step {:.6e} T*",
+            prepared.rec.len(),
+            prepared.step
+        );
+    }
+    for w in &prepared.warnings {
+        errln!("warning: {file}: {w}");
+    }
     let opts = FitOptions {
         kappa: args.kappa,
         lambda: args.lambda,
@@ -250,57 +261,57 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     };
     // auto: a real GPU when there is one, else the CPU (a software adapter is slower).
     let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
-    let id = report::identify(engine.as_ref(), rec, &prep, &opts, args.eq16_threshold)?;
-    if id.resampled {
-        eprintln!(
-            "note: {file}: the time step is not uniform; resampled to {} samples at step {:.6e} T*",
-            id.rec.len(),
-            id.step
-        );
-    }
+    let id = report::identify_prepared(engine.as_ref(), prepared, &opts, args.eq16_threshold)?;
     let (rec, f, l16, window_t) = (&id.rec, &id.fit, &id.lambda_eq16, id.window);
-    if let Some(p) = &args.waves {
-        output::write_atomic(p, |w| {
-            writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
-            for k in 0..rec.len() {
-                writeln!(
-                    w,
-                    "{:e},{:e},{:e},{:e},{:e},{:e}",
-                    rec.t[k],
-                    rec.fi[k],
-                    f.measured[k],
-                    f.model[k],
-                    f.model[k] - f.measured[k],
-                    l16[k]
-                )?;
-            }
-            Ok(())
-        })?;
-    }
-    if let Some(p) = &args.plot {
-        let units = Units {
-            time_s: (args.time_unit == TimeUnit::Seconds).then_some(ts),
-            force_n: (args.force_unit == ForceUnit::Newton).then_some(fs),
-        };
-        let w = Waves {
-            t: &rec.t,
-            incident: &rec.fi,
-            measured: &f.measured,
-            model: &f.model,
-            window: window_t,
-        };
-        let scene = waves_scene(&w, units, (f.kappa.value, f.lambda.value));
-        export::write_scene(p, &scene)?;
-    }
-    if let Some(p) = &args.landscape {
-        let scene = landscape_scene(
-            &f.brute.grid.kappa,
-            &f.brute.grid.lambda,
-            &f.brute.map.misfit,
-            (f.kappa.value, f.lambda.value),
-            f.residual,
-        );
-        export::write_scene(p, &scene)?;
+    // One group: the waves, the plot and the landscape appear together (render::output).
+    output::group(|| {
+        if let Some(p) = &args.waves {
+            output::write_atomic(p, |w| {
+                writeln!(w, "t,f_i,f_r,f_r_model,residual,lambda_eq16")?;
+                for k in 0..rec.len() {
+                    writeln!(
+                        w,
+                        "{:e},{:e},{:e},{:e},{:e},{:e}",
+                        rec.t[k],
+                        rec.fi[k],
+                        f.measured[k],
+                        f.model[k],
+                        f.model[k] - f.measured[k],
+                        l16[k]
+                    )?;
+                }
+                Ok(())
+            })?;
+        }
+        if let Some(p) = &args.plot {
+            let units = Units {
+                time_s: (args.time_unit == TimeUnit::Seconds).then_some(ts),
+                force_n: (args.force_unit == ForceUnit::Newton).then_some(fs),
+            };
+            let w = Waves {
+                t: &rec.t,
+                incident: &rec.fi,
+                measured: &f.measured,
+                model: &f.model,
+                window: window_t,
+            };
+            let scene = waves_scene(&w, units, (f.kappa.value, f.lambda.value));
+            export::write_scene(p, &scene)?;
+        }
+        if let Some(p) = &args.landscape {
+            let scene = landscape_scene(
+                &f.brute.grid.kappa,
+                &f.brute.grid.lambda,
+                &f.brute.map.misfit,
+                (f.kappa.value, f.lambda.value),
+                f.residual,
+            );
+            export::write_scene(p, &scene)?;
+        }
+        Ok::<_, crate::Error>(())
+    })?;
+    for w in &id.edge_warnings {
+        errln!("{w}");
     }
     let ctx = report::IdentifyContext {
         input: Some(&args.input),
@@ -313,7 +324,7 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     };
     let out = id.json(&ctx, &engine.describe());
     if args.json {
-        println!("{out}");
+        outln!("{out}");
     } else {
         print_table(&out);
     }
@@ -357,11 +368,11 @@ fn print_table(out: &Value) {
     ];
     for &(key, label) in rows {
         if let Some(v) = out.get(key) {
-            println!("{key:<24}{:>34}   {label}", fmt(v));
+            outln!("{key:<24}{:>34}   {label}", fmt(v));
         }
     }
     let b = &out["brute_force"];
-    println!(
+    outln!(
         "brute force: {} cases on {} samples in {:.2} s ({}); refinement {} iterations, {:.3} s",
         b["cases"],
         b["coarse_samples"],

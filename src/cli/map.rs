@@ -12,6 +12,7 @@ use super::model_args::ModelArgs;
 use super::progress::{allowed, Progress};
 use crate::engine::tile::{self, MapInputs, MapTile};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
+use crate::error::sig;
 use crate::render::{self, output, Colormap};
 use crate::sample::Axis;
 
@@ -127,6 +128,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         allowed(args.json),
     );
     let values = engine.evaluate(&batch)?;
+    warn_capped(&batch);
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
@@ -143,22 +145,13 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             let px = engine.render_heatmap(&values, nk as usize, nl as usize, &lut, scale)?;
             output::write_png(o, &px, nk as u32, nl as u32)?;
         } else {
-            // The figure shows at most plot-size pixels of the grid: colour only those.
-            let (pw, ph) = mapfig::plot_size(nk as usize, nl as usize);
-            let shown = render::figure::fit_values(&values, nk as usize, nl as usize, pw, ph);
-            let (v, cols, rows) = match &shown {
-                Some((v, c, r)) => (v.as_slice(), *c, *r),
-                None => (values.as_slice(), nk as usize, nl as usize),
-            };
-            let px = engine.render_heatmap(v, cols, rows, &lut, scale)?;
             let grid = mapfig::Grid {
                 values: &values,
                 kappa: args.kappa,
                 lambda: args.lambda,
                 quantity: args.quantity,
             };
-            let image = mapfig::raster(px, cols, rows);
-            let scene = mapfig::map_scene(engine.as_ref(), &grid, image, &args.style, lut, scale)?;
+            let scene = mapfig::figure(engine.as_ref(), &grid, &args.style, lut, scale)?;
             render::export::write_scene(o, &scene)?;
         }
         Ok(Some(t.elapsed().as_secs_f64()))
@@ -175,9 +168,11 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         output::write_json(&meta, &MapMeta::of(&args, &batch, &describe).json(&stats))?;
         Ok(Some(meta))
     };
-    let (image, data) = rayon::join(write_image, write_data);
-    let render_s = image?;
-    let metadata_path = data?;
+    // One group: the image, the data and its sidecar appear together (render::output).
+    let (render_s, metadata_path) = output::group(|| {
+        let (image, data) = rayon::join(write_image, write_data);
+        Ok::<_, crate::Error>((image?, data?))
+    })?;
     spin.finish();
     let (k_at, l_at) = (
         args.kappa.value(stats.argmax % nk as usize),
@@ -188,7 +183,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         None => "lambda",
     };
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "image": args.output,
@@ -207,17 +202,19 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
             })
         );
     } else {
-        println!(
-            "{} over {nl} x {nk} ({row_name} x kappa): min {:.6}, max {:.6} at kappa = {k_at:.6}, {row_name} = {l_at:.6}",
+        outln!(
+            "{} over {nl} x {nk} ({row_name} x kappa): min {}, max {} at kappa = {}, {row_name} = {}",
             args.quantity.name(),
-            stats.min,
-            stats.max
+            sig(stats.min as f64),
+            sig(stats.max as f64),
+            sig(k_at),
+            sig(l_at)
         );
         for p in [&args.output, &args.data, &metadata_path]
             .into_iter()
             .flatten()
         {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())
@@ -244,6 +241,21 @@ impl Stats {
     }
 }
 
+/// Says on stderr how many cases of a multiple-reflection map stopped at the cost bound or
+/// the defect bound.
+fn warn_capped(batch: &Batch) {
+    let n = crate::engine::cpu::REFLECTIONS_CAPPED.swap(0, std::sync::atomic::Ordering::Relaxed);
+    if let (Some(b), true) = (batch.model.bit, n > 0) {
+        errln!(
+            "warning: --bit-length {}: {n} of {} cases stopped at the cost bound ({} steps) or the sampling-defect bound ({} of the impact energy) before the stop rule held; their values are off by up to the energy still in the bit and the hammer, or by that defect",
+            b.tau_b,
+            batch.len(),
+            crate::model::reflections::MAX_STEPS,
+            crate::model::reflections::DEFECT_MAX
+        );
+    }
+}
+
 /// What a map's metadata (FILE.json beside FILE.npy) says besides its min and max.
 pub(crate) struct MapMeta<'a> {
     pub(crate) quantity: Quantity,
@@ -254,6 +266,8 @@ pub(crate) struct MapMeta<'a> {
     /// The lambda axis, or the one lambda of a pulse sweep.
     pub(crate) lambda: serde_json::Value,
     pub(crate) model: String,
+    /// gamma as every JSON output writes it (see `args::gamma_json`).
+    pub(crate) gamma: serde_json::Value,
     pub(crate) engine: &'a str,
 }
 
@@ -277,6 +291,7 @@ impl MapMeta<'_> {
                 json!(args.lambda)
             },
             model: batch.model.describe(),
+            gamma: super::args::gamma_json(batch.model.gamma),
             engine,
         }
     }
@@ -294,6 +309,7 @@ impl MapMeta<'_> {
             "lambda": self.lambda,
             "axis_rule": "linear: lo + (hi - lo) i/(n - 1); log: exp(ln lo + (ln hi - ln lo) i/(n - 1))",
             "model": self.model,
+            "gamma": self.gamma,
             "engine": self.engine,
             "min": stats.min,
             "max": stats.max,
@@ -375,6 +391,7 @@ fn run_shard(
     let inputs = MapInputs::new(args.quantity, args.kappa, args.lambda, &model);
     let batch = Batch::list(list, args.quantity).with_model(model);
     let values = engine.evaluate(&batch)?;
+    warn_capped(&batch);
     let tile = MapTile::new(
         inputs,
         [shard.index, shard.count],
@@ -382,19 +399,22 @@ fn run_shard(
         &engine.describe(),
         &values,
     );
-    output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
     let meta_path = output::sibling(&data, "json");
-    output::write_json(
-        &meta_path,
-        &serde_json::to_value(&tile).expect("plain data"),
-    )?;
+    // One group: the tile's npy and its sidecar appear together (render::output).
+    output::group(|| {
+        output::write_npy(&data, &values, &[rows.end - rows.start, nk])?;
+        output::write_json(
+            &meta_path,
+            &serde_json::to_value(&tile).expect("plain data"),
+        )
+    })?;
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({"shard": [shard.index, shard.count], "row_range": [rows.start, rows.end], "data": data, "metadata": meta_path})
         );
     } else {
-        println!(
+        outln!(
             "shard {}/{}: lambda rows {}..{} of {nl}; wrote {} and {}",
             shard.index,
             shard.count,

@@ -9,8 +9,9 @@ use serde_json::{json, Value as Json};
 use super::args::{count, positive, shard, Shard};
 use crate::analysis::stats::{sketch_value, Histogram};
 use crate::config::Config;
-use crate::engine::mc::{McJob, McShard, McSummary, MC_QUANTITIES};
+use crate::engine::mc::{mc_quantities, McJob, McShard, McSummary};
 use crate::engine::{self, Backend};
+use crate::model::Objective;
 use crate::render::plot::{auto_range, line_plot_with, plot_left, Bars, Layers, LinePlot};
 use crate::render::plot::{Mark, PlotAxis};
 use crate::render::scene::{Rgba, Scene};
@@ -35,6 +36,9 @@ pub struct McArgs {
     /// Engine: auto takes a GPU when there is one, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// FILE.png or FILE.svg: histograms of eta and ROP (with --sobol: the indices as bars);
     /// FILE.json: the mergeable summary (for `sweetspot merge`).
     #[arg(
@@ -49,6 +53,11 @@ pub struct McArgs {
     /// First-order and total Sobol indices of eta (Saltelli sampling, Jansen estimators).
     #[arg(long, conflicts_with = "shard")]
     pub sobol: bool,
+    /// What counts as useful energy (docs/model.md §6): eta (fragmentation + radiation, the
+    /// paper's) or eta_frag (the interface's loop alone); the statistics, energy and ROP are of
+    /// it. Default: the configuration's `objective`, else eta.
+    #[arg(long, value_enum, value_name = "OBJECTIVE")]
+    pub objective: Option<Objective>,
     /// Bootstrap resamples for the Sobol confidence intervals (95%).
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(10..=10000))]
     pub bootstrap: u32,
@@ -82,20 +91,26 @@ pub fn run(args: McArgs) -> crate::Result<()> {
         }
     }
     let space = config.space();
+    let objective = config.objective_or(args.objective);
     if args.sobol {
-        return super::sobol::run(&args, &config, space, wob);
+        return super::sobol::run(&args, &config, space, wob, objective);
     }
-    let job = McJob::new(space, wob, args.seed, args.n);
+    let job = McJob::with_objective(space, wob, args.seed, args.n, objective);
     let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });
     let blocks = job.shard_blocks(shard.index - 1, shard.count);
     // auto: a real GPU (shaders/monte_carlo.wgsl) unless the job is small enough for the CPU
     // to finish before a device opens, or there is none; gpu: any adapter, lavapipe included.
     let samples = (blocks.end - blocks.start) * engine::mc::MC_BLOCK;
-    let engine = engine::select::select_for(args.backend, None, Some(samples), !args.json)?;
+    let engine = engine::select::select_for(
+        args.backend,
+        args.adapter.as_deref(),
+        Some(samples),
+        !args.json,
+    )?;
     let t0 = std::time::Instant::now();
     let summary = engine.monte_carlo(&job, blocks.clone())?;
     let secs = t0.elapsed().as_secs_f64();
-    eprintln!(
+    errln!(
         "mc: {} samples in {secs:.3} s ({:.1} M samples/s) on {}",
         summary.n + summary.nonfinite,
         (summary.n + summary.nonfinite) as f64 / secs / 1e6,
@@ -107,6 +122,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
         seed: args.seed,
         n: args.n,
         wob,
+        objective,
     };
     if let Some(o) = &args.output {
         if o.extension()
@@ -128,12 +144,12 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     if args.shard.is_some() && shard.count > 1 {
         // A part's statistics are not the run's: say so, and report the part.
         if args.json {
-            println!(
+            outln!(
                 "{}",
                 json!({"shard": [shard.index, shard.count], "samples": summary.n + summary.nonfinite, "output": args.output})
             );
         } else {
-            println!(
+            outln!(
                 "shard {}/{}: {} samples; merge the parts with `sweetspot merge`",
                 shard.index,
                 shard.count,
@@ -154,11 +170,18 @@ pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
 }
 
 pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBuf>) {
+    if s.nonfinite > 0 {
+        errln!(
+            "warning: {} of {} samples gave a non-finite output and are left out of the statistics (JSON: nonfinite)",
+            s.nonfinite,
+            s.n + s.nonfinite
+        );
+    }
     if as_json {
-        println!("{}", result_json(meta, s));
+        outln!("{}", result_json(meta, s));
         return;
     }
-    println!(
+    outln!(
         "{} samples at WOB = {} N, seed {} ({} uncertain: {})",
         meta.n,
         meta.wob,
@@ -167,25 +190,46 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
         meta.keys.join(", ")
     );
     if s.nonfinite > 0 {
-        println!(
+        outln!(
             "{} samples gave non-finite outputs and are left out",
             s.nonfinite
         );
     }
-    println!(
+    if meta.objective != Objective::Eta {
+        outln!(
+            "objective: {} (energy and ROP from it; docs/model.md §6)",
+            meta.objective.name()
+        );
+    }
+    outln!(
         "{:<8}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}{:>14}",
-        "", "mean", "std", "p5", "p10", "p50", "p90", "p95"
+        "",
+        "mean",
+        "std",
+        "p5",
+        "p10",
+        "p50",
+        "p90",
+        "p95"
     );
     let units = ["", "", "", " J", " m/h"];
-    for (q, name) in MC_QUANTITIES.iter().enumerate() {
+    for (q, name) in mc_quantities(meta.objective).iter().enumerate() {
         let st = s.stats(q);
-        println!(
+        outln!(
             "{:<8}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}{}",
-            name, st.mean, st.std, st.p5, st.p10, st.p50, st.p90, st.p95, units[q]
+            name,
+            st.mean,
+            st.std,
+            st.p5,
+            st.p10,
+            st.p50,
+            st.p90,
+            st.p95,
+            units[q]
         );
     }
     if let Some(p) = written {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
 }
 
@@ -366,11 +410,12 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
     stacked(vec![
         histogram_plot(
             format!(
-                "Transmission efficiency η over {} samples at WOB = {} kN",
+                "{} over {} samples at WOB = {} kN",
+                super::mapfig::capitalise(objective_label(meta.objective)),
                 s.n,
                 format_number(meta.wob / 1e3, 4)
             ),
-            "transmission efficiency η",
+            objective_label(meta.objective),
             &h,
             Rgba::rgb(174, 199, 232),
             marks(0, ""),
@@ -383,6 +428,11 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
             marks(4, " m/h"),
         ),
     ])
+}
+
+/// The axis label of an objective's efficiency.
+pub fn objective_label(objective: Objective) -> &'static str {
+    crate::render::figure::quantity_label(super::curve::objective_quantity(objective)).0
 }
 
 /// Writes `histogram_scene` as PNG or SVG.

@@ -50,8 +50,8 @@ fn read_part<T: serde::de::DeserializeOwned>(
     kind: &str,
     what: &str,
 ) -> Result<T, InputError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| bad(path, format!("cannot be read ({e})")))?;
+    let text = crate::inputs::read_to_string(path)
+        .map_err(|e| bad(path, format!("cannot be read ({e})")))?;
     let value: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(path, format!("is not {what} ({e})")))?;
     if value["kind"] != kind {
@@ -90,7 +90,7 @@ fn warn_engines<'a>(engines: impl Iterator<Item = &'a str>) {
     kinds.sort_unstable();
     kinds.dedup();
     if kinds.len() > 1 {
-        eprintln!(
+        errln!(
             "merge: warning: the parts come from different engines ({}); the merge is exact, but it matches an unsharded run on one engine only to rounding",
             kinds.join(", ")
         );
@@ -132,6 +132,7 @@ fn merge_mc(args: &MergeArgs) -> crate::Result<()> {
         seed: head.inputs.seed,
         n: head.inputs.n,
         wob: head.inputs.wob,
+        objective: head.inputs.objective,
     };
     if let Some(o) = &args.output {
         if o.extension()
@@ -149,7 +150,7 @@ fn merge_mc(args: &MergeArgs) -> crate::Result<()> {
 
 /// A tile's array: its shape and values (float32).
 fn read_tile_values(p: &Path) -> Result<(Vec<u64>, Vec<f32>), InputError> {
-    let file = std::fs::File::open(p).map_err(|e| bad(p, format!("cannot be read ({e})")))?;
+    let file = crate::inputs::open(p).map_err(|e| bad(p, format!("cannot be read ({e})")))?;
     let npy = npyz::NpyFile::new(std::io::BufReader::new(file))
         .map_err(|e| bad(p, format!("is not an npy file ({e})")))?;
     let shape = npy.shape().to_vec();
@@ -200,40 +201,48 @@ fn merge_tiles(args: &MergeArgs) -> crate::Result<()> {
         row_axis: la,
         lambda: serde_json::json!(la),
         model: head.model.clone(),
+        // The model serialises an infinite gamma as null (JSON has no inf).
+        gamma: super::args::gamma_json(
+            head.inputs.model["gamma"].as_f64().unwrap_or(f64::INFINITY),
+        ),
         engine: &head.engine,
     }
     .json(&stats);
-    if let Some(o) = &args.output {
-        let lut = args.colormap.lut();
-        let px = render::heatmap(
-            &values,
-            nk as usize,
-            nl as usize,
-            &lut,
-            ColorScale::fit(&values, false),
-        );
-        output::write_png(o, &px, nk as u32, nl as u32)?;
-    }
-    let mut meta_path = None;
-    if let Some(d) = &args.data {
-        output::write_npy(d, &values, &[nl, nk])?;
-        let m = output::sibling(d, "json");
-        output::write_json(&m, &meta)?;
-        meta_path = Some(m);
-    }
+    // One group: image, data and sidecar appear together (render::output).
+    let meta_path = output::group(|| {
+        if let Some(o) = &args.output {
+            let lut = args.colormap.lut();
+            let px = render::heatmap(
+                &values,
+                nk as usize,
+                nl as usize,
+                &lut,
+                ColorScale::fit(&values, false),
+            );
+            output::write_png(o, &px, nk as u32, nl as u32)?;
+        }
+        let mut meta_path = None;
+        if let Some(d) = &args.data {
+            output::write_npy(d, &values, &[nl, nk])?;
+            let m = output::sibling(d, "json");
+            output::write_json(&m, &meta)?;
+            meta_path = Some(m);
+        }
+        Ok::<_, crate::Error>(meta_path)
+    })?;
     let (k_at, l_at) = (
         ka.value(stats.argmax % nk as usize),
         la.value(stats.argmax / nk as usize),
     );
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({"image": args.output, "data": args.data, "metadata": meta_path, "shape": [nl, nk], "quantity": head.inputs.quantity.name(), "min": stats.min, "max": stats.max, "argmax": {"kappa": k_at, "lambda": l_at}, "tiles": tiles.len()})
         );
     } else {
-        println!("merged {} tiles into {nl} x {nk}: min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}", tiles.len(), stats.min, stats.max);
+        outln!("merged {} tiles into {nl} x {nk}: min {:.6}, max {:.6} at kappa = {k_at:.6}, lambda = {l_at:.6}", tiles.len(), stats.min, stats.max);
         for p in [&args.output, &args.data, &meta_path].into_iter().flatten() {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())

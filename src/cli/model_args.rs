@@ -4,7 +4,7 @@
 use clap::Args;
 
 use crate::engine::{Model, ModelOptions, SolverChoice};
-use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_TOL};
+use crate::model::pulse::{PulseSpec, TimeUnit, MAX_TOL};
 use crate::InputError;
 
 const HEADING: &str = "Model (impact profile, interface law, solver)";
@@ -28,20 +28,28 @@ pub struct ModelArgs {
     #[arg(long, value_enum, default_value = "auto", help_heading = HEADING)]
     pub solver: SolverChoice,
     /// Fixed number of steps over the pulse (with --bit-length: per round trip) instead of the
-    /// automatic choice.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000_000), help_heading = HEADING)]
+    /// default choice. Default: steps chosen per case so that eta and ft_max are within 1e-6
+    /// relative (absolute below 1e-2), by step doubling (docs/model.md §7).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), help_heading = HEADING)]
     pub steps: Option<u32>,
-    /// Automatic steps: largest interpolation defect of the incident wave per step,
-    /// relative to its peak.
-    #[arg(long, value_parser = tolerance, default_value_t = DEFAULT_TOL, help_heading = HEADING)]
-    pub tol: f64,
+    /// Node placement by the incident wave instead of the default accuracy: largest linear
+    /// interpolation defect per step, relative to the pulse's peak, in (0, 1e-2] (docs/model.md
+    /// §7).
+    #[arg(long, value_parser = tolerance_tol, help_heading = HEADING)]
+    pub tol: Option<f64>,
     /// Bit round trip tau_b = 2 L_b/(c T*), in T*: enables multiple reflections (rigid hammer).
+    /// Any positive value: above 100 it runs as 100 (the passes no longer overlap), below 1e-3
+    /// without --passes it is the mass-less-link limit; a run is at most 2^22 steps (about a
+    /// second). docs/model.md §8.
     #[arg(long, value_parser = super::args::positive, help_heading = HEADING)]
     pub bit_length: Option<f64>,
-    /// Round trips to simulate (default with --bit-length: until the bit is empty).
+    /// Round trips to simulate (default with --bit-length: until settled, i.e. until no more
+    /// than --residual-tol can still reach the rock, docs/model.md §8).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000), help_heading = HEADING)]
     pub passes: Option<u32>,
-    /// Stop when the energy left in the bit is below this fraction of the impact energy.
+    /// The stop rule's tolerance: stop once at most this fraction of the impact energy can
+    /// still reach the rock (energy left in bit, interface and hammer, or the hammer gone for
+    /// good, docs/model.md §8).
     #[arg(long, value_parser = tolerance, default_value_t = 1e-6, help_heading = HEADING)]
     pub residual_tol: f64,
 }
@@ -66,6 +74,15 @@ pub fn tolerance(s: &str) -> Result<f64, String> {
     let v = super::args::positive(s)?;
     if v > 0.1 {
         return Err("must be at most 0.1".into());
+    }
+    Ok(v)
+}
+
+/// A `--tol` in (0, 1e-2].
+pub fn tolerance_tol(s: &str) -> Result<f64, String> {
+    let v = super::args::positive(s)?;
+    if v > MAX_TOL {
+        return Err(format!("must be at most {MAX_TOL:e}"));
     }
     Ok(v)
 }
@@ -98,6 +115,11 @@ impl ModelArgs {
         si_time_scale: Option<f64>,
         tau_b: Option<f64>,
     ) -> Result<(Model, PulseSpec), InputError> {
-        self.options().model(si_time_scale, tau_b)
+        let options = self.options();
+        let (model, spec) = options.model(si_time_scale, tau_b)?;
+        if options.steps_unused(&model) {
+            errln!("warning: --steps has no effect: this case runs on the closed form (give --solver transient to step it)");
+        }
+        Ok((model, spec))
     }
 }

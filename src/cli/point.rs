@@ -4,7 +4,7 @@ use clap::Args;
 
 use super::args::{non_negative, positive};
 use super::model_args::ModelArgs;
-use crate::model::Physical;
+use crate::analysis::report::{self, SiInputs};
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -36,9 +36,28 @@ pub struct PointArgs {
     /// Rock density, kg/m^3.
     #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub rock_density: Option<f64>,
-    /// Effective radiating area of the rock, m^2.
+    /// How the rock radiates (docs/model.md §9.2): a column of --rock-area (the default), or
+    /// a half-space under --buttons rigid buttons of --button-radius, Poisson's ratio
+    /// --rock-poisson (Lysmer's dashpots).
+    #[arg(
+        long,
+        value_enum,
+        value_name = "CONTACT",
+        help_heading = "SI inputs (all nine, instead of --kappa/--lambda)"
+    )]
+    pub rock_contact: Option<ContactKind>,
+    /// Rock column's cross-section, m^2 (--rock-contact column).
     #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub rock_area: Option<f64>,
+    /// Number of buttons, a whole number >= 1 (--rock-contact half-space).
+    #[arg(long, allow_hyphen_values = true, value_parser = buttons, value_name = "N", help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub buttons: Option<f64>,
+    /// Radius of each button, m (--rock-contact half-space).
+    #[arg(long, allow_hyphen_values = true, value_parser = positive, value_name = "M", help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub button_radius: Option<f64>,
+    /// Poisson's ratio of the rock, in (-1, 0.5) (--rock-contact half-space).
+    #[arg(long, allow_hyphen_values = true, value_parser = poisson, value_name = "NU", help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
+    pub rock_poisson: Option<f64>,
     /// Interface loading pseudo-stiffness K, N/m.
     #[arg(long, allow_hyphen_values = true, value_parser = positive, help_heading = "SI inputs (all nine, instead of --kappa/--lambda)")]
     pub stiffness: Option<f64>,
@@ -53,93 +72,57 @@ pub struct PointArgs {
     pub json: bool,
 }
 
+/// `--rock-contact`: the two mappings of model::RockContact.
+pub use crate::analysis::report::ContactKind;
+
+/// A whole number of buttons, at least 1.
+pub fn buttons(s: &str) -> Result<f64, String> {
+    let v = positive(s)?;
+    if v.fract() != 0.0 {
+        return Err("must be a whole number of buttons, at least 1".into());
+    }
+    Ok(v)
+}
+
+/// Poisson's ratio of an isotropic solid, in (-1, 0.5).
+pub fn poisson(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| "is not a number".to_string())?;
+    if !(v > -1.0 && v < 0.5) {
+        return Err("must lie in (-1, 0.5) (Poisson's ratio of an isotropic solid)".into());
+    }
+    Ok(v)
+}
+
 impl PointArgs {
-    /// The SI inputs, when any was given: all nine are then required.
-    fn physical(&self) -> Result<Option<Physical>, InputError> {
-        let fields = [
-            ("--hammer-mass", self.hammer_mass),
-            ("--impact-velocity", self.impact_velocity),
-            ("--bit-modulus", self.bit_modulus),
-            ("--bit-density", self.bit_density),
-            ("--bit-area", self.bit_area),
-            ("--rock-modulus", self.rock_modulus),
-            ("--rock-density", self.rock_density),
-            ("--rock-area", self.rock_area),
-            ("--stiffness", self.stiffness),
-        ];
-        if fields.iter().all(|(_, v)| v.is_none()) {
-            return Ok(None);
+    /// The SI flags as the library's inputs.
+    fn si(&self) -> SiInputs {
+        SiInputs {
+            hammer_mass: self.hammer_mass,
+            impact_velocity: self.impact_velocity,
+            bit_modulus: self.bit_modulus,
+            bit_density: self.bit_density,
+            bit_area: self.bit_area,
+            rock_modulus: self.rock_modulus,
+            rock_density: self.rock_density,
+            rock_contact: self.rock_contact,
+            rock_area: self.rock_area,
+            buttons: self.buttons,
+            button_radius: self.button_radius,
+            rock_poisson: self.rock_poisson,
+            stiffness: self.stiffness,
+            bit_length_m: self.bit_length_m,
         }
-        if let Some((flag, _)) = fields.iter().find(|(_, v)| v.is_none()) {
-            return Err(InputError::new(
-                *flag,
-                "(missing)",
-                "SI inputs need all nine of --hammer-mass --impact-velocity --bit-modulus --bit-density --bit-area --rock-modulus --rock-density --rock-area --stiffness",
-            ));
-        }
-        let v = |i: usize| fields[i].1.unwrap_or_default();
-        Ok(Some(Physical {
-            hammer_mass: v(0),
-            impact_velocity: v(1),
-            bit_modulus: v(2),
-            bit_density: v(3),
-            bit_area: v(4),
-            rock_modulus: v(5),
-            rock_density: v(6),
-            rock_area: v(7),
-            stiffness: v(8),
-        }))
     }
 }
 
 pub fn run(args: PointArgs) -> crate::Result<()> {
-    let physical = args.physical()?;
-    let (kappa, lambda) = match (&physical, args.kappa, args.lambda) {
-        (Some(p), None, None) => {
-            let s = p.scaled();
-            (s.kappa, s.lambda)
-        }
-        (None, Some(k), Some(l)) => (k, l),
-        (None, None, _) => {
-            return Err(InputError::new(
-                "--kappa",
-                "(missing)",
-                "give --kappa and --lambda, or the nine SI inputs",
-            )
-            .into())
-        }
-        (None, Some(_), None) => {
-            return Err(InputError::new(
-                "--lambda",
-                "(missing)",
-                "give --kappa and --lambda, or the nine SI inputs",
-            )
-            .into())
-        }
-        (Some(_), _, _) => {
-            return Err(InputError::new(
-                "--kappa",
-                "(with SI inputs)",
-                "give either --kappa/--lambda or the SI inputs, not both",
-            )
-            .into())
-        }
-    };
+    let case = report::point_inputs(args.kappa, args.lambda, &args.si())?;
+    let (kappa, lambda, physical) = (case.kappa, case.lambda, case.physical);
     let scaled = physical.map(|p| p.scaled());
-    if args.bit_length_m.is_some() && scaled.is_none() {
-        return Err(InputError::new(
-            "--bit-length-m",
-            args.bit_length_m.unwrap_or(0.0),
-            "needs the SI inputs (for c and T*); give --bit-length in T* otherwise",
-        )
-        .into());
-    }
-    // tau_b = 2 L_b/(c T*) (docs/model.md §8).
-    let tau_b = match (args.bit_length_m, scaled) {
-        (Some(l), Some(s)) => Some(2.0 * l / (s.bar_speed * s.time_scale)),
-        _ => None,
-    };
-    let (model, spec) = args.model.model(scaled.map(|s| s.time_scale), tau_b)?;
+    let (model, spec) = args.model.model(scaled.map(|s| s.time_scale), case.tau_b)?;
     if spec.sweep.is_some() {
         return Err(InputError::new(
             "--pulse",
@@ -148,11 +131,14 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         )
         .into());
     }
-    let out = crate::analysis::report::point(kappa, lambda, physical.as_ref(), &model);
+    let run = report::point(kappa, lambda, physical.as_ref(), &model);
+    for w in &run.warnings {
+        errln!("{w}");
+    }
     if args.json {
-        println!("{out}");
+        outln!("{}", run.json);
     } else {
-        print_table(&out);
+        print_table(&run.json);
     }
     Ok(())
 }
@@ -172,7 +158,8 @@ fn print_table(out: &serde_json::Value) {
         ("residual", "still in the bit and the interface"),
         ("sampling_defect", "sampling defect of the waves in the bit"),
         ("bit_round_trip", "bit round trip tau_b / T*"),
-        ("error_estimate", "estimated error of eta (steps)"),
+        ("tol", "accuracy asked of eta and ft_max (relative)"),
+        ("accuracy", "estimated error of eta and ft_max (relative)"),
         ("time_scale_s", "T*, s"),
         ("force_scale_n", "F*, N"),
         ("bar_speed_m_per_s", "bar speed c, m/s"),
@@ -181,6 +168,7 @@ fn print_table(out: &serde_json::Value) {
         ("peak_force_n", "peak force, N"),
         ("peak_time_s", "peak time, s"),
         ("penetration_m", "penetration per blow, m"),
+        ("rock_effective_area_m2", "rock's effective area, m^2"),
     ];
     if let Some(passes) = out.get("passes").and_then(|v| v.as_array()) {
         let list: Vec<String> = passes
@@ -188,16 +176,16 @@ fn print_table(out: &serde_json::Value) {
             .filter_map(|v| v.as_f64())
             .map(|v| format!("{v:.6}"))
             .collect();
-        println!(
+        outln!(
             "{:<22}{:>22}   eta of each round trip:",
             "passes",
             list.len()
         );
-        println!("    {}", list.join(" "));
+        outln!("    {}", list.join(" "));
     }
     for &(key, label) in rows {
         if let Some(v) = out.get(key).and_then(|v| v.as_f64()) {
-            println!("{key:<22}{:>22}   {label}", format_number(v));
+            outln!("{key:<22}{:>22}   {label}", format_number(v));
         }
     }
 }

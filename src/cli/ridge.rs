@@ -1,11 +1,13 @@
-//! `sweetspot ridge`: the optimum kappa for each lambda and the critical impedance ratio.
+//! `sweetspot ridge`: the optimum kappa of the objective for each lambda and the critical
+//! impedance ratio (eta's; eta_frag has none, docs/model.md §6).
 
 use clap::Args;
 
 use super::args::{non_negative_axis, positive};
 use super::model_args::ModelArgs;
-use crate::analysis::report;
+use crate::analysis::report::{self, NO_CRITICAL_RATIO};
 use crate::engine::{self, Backend};
+use crate::model::Objective;
 use crate::sample::Axis;
 
 #[derive(Debug, Args)]
@@ -28,6 +30,11 @@ pub struct RidgeArgs {
     /// Overrides WGPU_ADAPTER_NAME.
     #[arg(long, value_name = "SUBSTRING")]
     pub adapter: Option<String>,
+    /// The efficiency maximised (docs/model.md §6): eta (fragmentation + radiation, the
+    /// paper's, with a critical impedance ratio) or eta_frag (the interface's loop alone, whose
+    /// optimum is interior for every lambda: no critical ratio).
+    #[arg(long, value_enum, default_value = "eta", value_name = "OBJECTIVE")]
+    pub objective: Objective,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print one JSON object on stdout.
@@ -37,6 +44,7 @@ pub struct RidgeArgs {
 
 pub fn run(args: RidgeArgs) -> crate::Result<()> {
     report::ridge_range(args.kappa_min, args.kappa_max)?;
+    report::ridge_memory(args.lambda.n)?;
     let (model, _) = args.model.model(None, None)?;
     report::ridge_model(&model, &args.model.pulse)?;
     let backend = match engine::gpu::cpu_only_model(&model) {
@@ -50,16 +58,20 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         args.kappa_min,
         args.kappa_max,
         &model,
+        args.objective,
     )?;
+    let max_name = format!("{}_max", args.objective.name());
     if args.json {
-        println!("{}", run.json());
+        outln!("{}", run.json());
     } else {
-        println!(
+        outln!(
             "{:>10} {:>16} {:>14}  interior",
-            "lambda", "kappa_opt", "eta_max"
+            "lambda",
+            "kappa_opt",
+            max_name
         );
         for r in &run.rows {
-            println!(
+            outln!(
                 "{:>10.6} {:>16.9e} {:>14.10}  {}",
                 r.lambda,
                 r.kappa_opt,
@@ -72,11 +84,14 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
             );
         }
         match run.lambda_critical {
-            Some(lc) => println!(
+            None if args.objective == Objective::EtaFrag => {
+                outln!("critical impedance ratio: {NO_CRITICAL_RATIO}")
+            }
+            Some(lc) => outln!(
                 "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
                 args.kappa_max
             ),
-            None => println!("model: {}", run.model),
+            None => outln!("model: {}", run.model),
         }
     }
     Ok(())

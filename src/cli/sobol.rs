@@ -4,6 +4,7 @@ use super::mc::McArgs;
 use crate::analysis::report;
 use crate::analysis::sobol::SobolIndex;
 use crate::config::Config;
+use crate::model::Objective;
 use crate::render::bars::{bar_chart, BarChart, BarGroup};
 use crate::render::export;
 use crate::render::plot::{auto_range, PlotAxis};
@@ -11,35 +12,70 @@ use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 use crate::sample::space::Space;
 
-pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Result<()> {
+pub fn run(
+    args: &McArgs,
+    config: &Config,
+    space: Space,
+    wob: f64,
+    objective: Objective,
+) -> crate::Result<()> {
     let t0 = std::time::Instant::now();
-    let run = report::sobol(&config.file, &space, wob, args.n, args.seed, args.bootstrap)?;
-    let (var, idx) = (run.variance, &run.indices);
+    let run = report::sobol(
+        &config.file,
+        &space,
+        wob,
+        args.n,
+        args.seed,
+        args.bootstrap,
+        objective,
+    )?;
+    let idx = &run.indices;
     let d = run.keys.len();
-    eprintln!(
+    errln!(
         "sobol: {} model evaluations in {:.3} s",
         run.evaluations,
         t0.elapsed().as_secs_f64()
     );
-    if var == 0.0 {
-        eprintln!(
-            "warning: eta does not vary over the inputs at this WOB; the indices are undefined"
-        );
-    }
     let keys = &run.keys;
-    if let Some(o) = &args.output {
+    let undefined = &run.undefined;
+    if let Some(why) = undefined {
+        errln!("warning: eta at WOB = {wob} N: {why}; the Sobol indices are undefined");
+        if let Some(o) = &args.output {
+            errln!(
+                "warning: --output {}: not written (no indices to draw)",
+                o.display()
+            );
+        }
+    }
+    for (k, i) in keys.iter().zip(idx) {
+        if undefined.is_none() && i.first_above_total {
+            errln!(
+                "warning: {k}: the first-order index {:.4} exceeds the total {:.4} beyond both 95% intervals (raise -n)",
+                i.first,
+                i.total
+            );
+        }
+    }
+    if let (Some(o), None) = (&args.output, undefined) {
         export::write_scene(o, &sobol_scene(keys, idx, wob, args.n, args.bootstrap))?;
     }
     if args.json {
-        println!("{}", run.json());
+        outln!("{}", run.json());
+    } else if let Some(why) = undefined {
+        outln!("Sobol indices of eta at WOB = {wob} N: undefined ({why})");
     } else {
-        println!("Sobol indices of eta at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", args.n, d + 2, args.bootstrap);
-        println!(
+        outln!("Sobol indices of {} at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", objective.name(), args.n, d + 2, args.bootstrap);
+        outln!(
             "{:<4}{:<36}{:>10}{:>22}{:>10}{:>22}",
-            "bar", "input", "first", "", "total", ""
+            "bar",
+            "input",
+            "first",
+            "",
+            "total",
+            ""
         );
         for (j, (k, i)) in keys.iter().zip(idx).enumerate() {
-            println!(
+            outln!(
                 "{:<4}{:<36}{:>10.4}   [{:>8.4}, {:>8.4}]{:>10.4}   [{:>8.4}, {:>8.4}]",
                 j + 1,
                 k,
@@ -52,7 +88,7 @@ pub fn run(args: &McArgs, config: &Config, space: Space, wob: f64) -> crate::Res
             );
         }
         if let Some(o) = &args.output {
-            println!(
+            outln!(
                 "wrote {} (bars: first order and total per input, 95% intervals as whiskers)",
                 o.display()
             );

@@ -82,9 +82,9 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
     })?;
     let sigma = args.noise * s.clean.incident_peak();
     if args.json {
-        println!("{}", s.json(Some(&args.output)));
+        outln!("{}", s.json(Some(&args.output)));
     } else {
-        println!(
+        outln!(
             "wrote {} ({} samples, step {:.6} T*, noise sigma {:.3e} F*)",
             args.output.display(),
             s.spec.samples,

@@ -9,7 +9,7 @@ use super::args::count;
 use crate::analysis::report::{self, bands};
 use crate::analysis::stats::Histogram;
 use crate::config::Config;
-use crate::model::WobPoint;
+use crate::model::{Objective, WobPoint};
 use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
@@ -29,6 +29,11 @@ pub struct WobArgs {
     /// Seed of the counter-based generator (with --mc).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// What counts as useful energy (docs/model.md §6): eta (fragmentation + radiation, the
+    /// paper's) or eta_frag (the interface's loop alone); the ROP and its sweet spot come from
+    /// it. Default: the configuration's `objective`, else eta.
+    #[arg(long, value_enum, value_name = "OBJECTIVE")]
+    pub objective: Option<Objective>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -40,18 +45,21 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     if let Some(o) = &args.output {
         output::check_output("--output", o, &export::FIGURE_EXTS)?;
     }
-    let run = report::wob(&config, args.mc, args.seed)?;
-    let spot = &run.spot;
+    let mut run = report::wob_nominal(&config, args.objective)?;
+    run.seed = args.seed;
     if !run.interior {
-        eprintln!(
+        errln!(
             "warning: ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
-            spot.wob
+            run.spot.wob
         );
     }
-    if run.mc.is_some() && run.nothing_uncertain {
-        eprintln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
+    if let Some(n) = args.mc {
+        if run.nothing_uncertain {
+            errln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
+        }
+        report::wob_mc(&config, &mut run, n, args.seed)?;
     }
-    let rows = &run.rows;
+    let (rows, spot, objective) = (&run.rows, &run.spot, run.objective);
     let mc = run.mc.as_ref();
     if let Some(o) = &args.output {
         let scene = wob_scene(
@@ -64,25 +72,42 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         export::write_scene(o, &scene)?;
     }
     if args.json {
-        println!("{}", run.json());
+        outln!("{}", run.json());
         return Ok(());
     }
-    println!(
+    let name = objective.name();
+    if objective != Objective::Eta {
+        outln!("objective: {name} (energy and ROP from it; docs/model.md §6)");
+    }
+    outln!(
         "{:>12}{:>14}{:>12}{:>10}{:>10}{:>12}{:>11}",
-        "wob (N)", "K (N/m)", "kappa", "lambda", "eta", "energy (J)", "rop (m/h)"
+        "wob (N)",
+        "K (N/m)",
+        "kappa",
+        "lambda",
+        name,
+        "energy (J)",
+        "rop (m/h)"
     );
+    let useful = |p: &WobPoint| objective.pick(p.eta, p.eta_frag);
     for p in rows {
-        println!(
-            "{:>12.1}{:>14.4e}{:>12.5}{:>10.5}{:>10.5}{:>12.3}{:>11.4}",
-            p.wob, p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop
+        outln!(
+            "{:>12.1}{:>14.4e}{:>12}{:>10}{:>10.5}{:>12}{:>11}",
+            p.wob,
+            p.stiffness,
+            cell(p.kappa, 5),
+            cell(p.lambda, 5),
+            useful(p),
+            cell(p.energy, 3),
+            cell(p.rop, 4)
         );
     }
     let s = spot;
-    println!(
-        "sweet spot: wob = {:.1} N, rop = {:.4} m/h, eta = {:.6}, kappa = {:.6}{}",
+    outln!(
+        "sweet spot: wob = {:.1} N, rop = {:.4} m/h, {name} = {:.6}, kappa = {:.6}{}",
         s.wob,
         s.rop,
-        s.eta,
+        useful(s),
         s.kappa,
         if run.interior {
             ""
@@ -92,13 +117,15 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     );
     if let Some(m) = mc {
         let (n, q) = (m.n, bands(&m.spots));
-        println!(
+        outln!(
             "sweet-spot wob over {n} samples: P10 {:.1} N, P50 {:.1} N, P90 {:.1} N",
-            q[0], q[1], q[2]
+            q[0],
+            q[1],
+            q[2]
         );
     }
     if let Some(o) = &args.output {
-        println!(
+        outln!(
             "wrote {} (ROP against WOB, sweet spot marked{})",
             o.display(),
             if mc.is_some() {
@@ -232,4 +259,13 @@ pub fn wob_scene(
         ..hist
     };
     super::mc::stacked(vec![(top, layers), (hist, hl)])
+}
+
+/// A table cell: `prec` decimals where that is short, else the exponent form.
+fn cell(v: f64, prec: usize) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.prec$}")
+    } else {
+        format!("{v:.3e}")
+    }
 }

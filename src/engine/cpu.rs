@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::lanes::{closed_form_row, Lambdas};
 use super::mc::{McJob, McSummary};
 use super::mc_block::{mc_block_dispatch, Worker};
-use super::transient_lanes::transient_cases;
+use super::transient_lanes::{transient_cases, transient_cases_to};
 use super::{Backend, Batch, Cases, Engine, EngineError};
 use crate::model::{self, Law};
 
@@ -71,11 +71,16 @@ pub fn closed_form_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
         Cases::Grid(g) => {
             // The kappa axis is shared by every row: compute its points once.
             let kappas = g.kappa.values();
+            let (klo, khi) = (g.kappa.lo.min(g.kappa.hi), g.kappa.hi.max(g.kappa.lo));
             out.par_chunks_mut(g.kappa.n)
                 .enumerate()
                 .for_each(|(row, line)| {
                     if go() {
-                        closed_form_row(q, &kappas, Lambdas::Row(g.lambda.value(row)), line);
+                        let l = g.lambda.value(row);
+                        closed_form_row(q, &kappas, Lambdas::Row(l), line);
+                        if !in_lanes_range(klo, l) || !in_lanes_range(khi, l) {
+                            beyond_lanes(q, kappas.iter().map(|&k| (k, l)), line);
+                        }
                     }
                 });
         }
@@ -89,7 +94,27 @@ pub fn closed_form_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                     let kappas: Vec<f64> = cases.iter().map(|c| c.kappa).collect();
                     let lambdas: Vec<f64> = cases.iter().map(|c| c.lambda).collect();
                     closed_form_row(q, &kappas, Lambdas::Each(&lambdas), o);
+                    beyond_lanes(q, cases.iter().map(|c| (c.kappa, c.lambda)), o);
                 });
+        }
+    }
+}
+
+/// Where the vector lanes hold: their one division multiplies a, a+1 and 1+lambda, which
+/// stays inside f64 for `a = kappa (1+lambda)` and `1+lambda` within 1e-150..1e150.
+const LANES_RANGE: (f64, f64) = (1e-150, 1e150);
+
+fn in_lanes_range(kappa: f64, lambda: f64) -> bool {
+    let r = LANES_RANGE.0..=LANES_RANGE.1;
+    r.contains(&(kappa * (1.0 + lambda))) && r.contains(&(1.0 + lambda))
+}
+
+/// Recomputes, with the scalar model::closed_form (its kappa -> 0 and kappa -> inf forms),
+/// the cases the lanes cannot hold.
+fn beyond_lanes(q: super::Quantity, cases: impl Iterator<Item = (f64, f64)>, out: &mut [f32]) {
+    for (o, (k, l)) in out.iter_mut().zip(cases) {
+        if !in_lanes_range(k, l) {
+            *o = q.of(&model::closed_form(k, l)) as f32;
         }
     }
 }
@@ -101,6 +126,18 @@ const LIST_CHUNK: usize = 4096;
 #[inline]
 pub fn closed_form_eta_batch(kappa: &[f64], lambda: &[f64], eta: &mut [f64]) {
     super::lanes::closed_form_eta_f64(kappa, lambda, eta);
+}
+
+/// The objective's efficiency (eta or eta_frag, docs/model.md §6) for each (kappa, lambda)
+/// pair, as `closed_form_eta_batch`.
+#[inline]
+pub fn closed_form_objective_batch(
+    objective: crate::model::Objective,
+    kappa: &[f64],
+    lambda: &[f64],
+    out: &mut [f64],
+) {
+    super::lanes::closed_form_objective_f64(objective, kappa, lambda, out);
 }
 
 /// Twin of shaders/monte_carlo.wgsl: the summary of blocks `blocks` of `job` (engine::mc).
@@ -177,9 +214,9 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
     // Cases `kappa_lambda(j)` for j in 0..out.len(), all on `inc`.
     let run = |out: &mut [f32],
                kappa_lambda: &dyn Fn(usize) -> (f64, f64),
-               inc: &model::Incident,
-               ring: &mut model::BitRing| match m.bit {
-        None => transient_cases(
+               table: &Table,
+               ring: &mut model::BitRing| match (m.bit, table) {
+        (None, Table::One(inc)) => transient_cases(
             out.len(),
             |j| {
                 let (k, l) = kappa_lambda(j);
@@ -188,11 +225,26 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
             inc,
             |j, t| out[j] = q.of_transient(t) as f32,
         ),
-        Some(b) => {
+        (None, Table::Ladder(ladder)) => transient_cases_to(
+            out.len(),
+            |j| {
+                let (k, l) = kappa_lambda(j);
+                law(k, l)
+            },
+            ladder,
+            |j, a| out[j] = q.of_transient(&a.t) as f32,
+        ),
+        (Some(b), _) => {
             let d = model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
             for (j, o) in out.iter_mut().enumerate() {
                 let (k, l) = kappa_lambda(j);
                 let r = model::reflections(&law(k, l), b.tau_b, d, b.stop, ring);
+                if matches!(
+                    r.stop,
+                    model::reflections::StopReason::Cap | model::reflections::StopReason::Defect
+                ) {
+                    REFLECTIONS_CAPPED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
                 *o = q.of_reflections(&r) as f32;
             }
         }
@@ -201,12 +253,12 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
         Cases::Grid(g) => {
             let kappas = g.kappa.values();
             // Rows: lambda values, or the pulse parameter (then lambda is fixed).
-            let incidents: Vec<model::Incident> = match &m.pulse_axis {
+            let incidents: Vec<Table> = match &m.pulse_axis {
                 Some(_) => (0..g.lambda.n)
                     .into_par_iter()
-                    .map(|r| m.pulse.with_parameter(g.lambda.value(r)).incident(m.steps))
+                    .map(|r| Table::new(&m.pulse.with_parameter(g.lambda.value(r)), m))
                     .collect(),
-                None => vec![m.pulse.incident(m.steps)],
+                None => vec![Table::new(&m.pulse, m)],
             };
             out.par_chunks_mut(g.kappa.n).enumerate().for_each_init(
                 model::BitRing::new,
@@ -229,7 +281,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
             );
         }
         Cases::List(list) => {
-            let inc = m.pulse.incident(m.steps);
+            let inc = Table::new(&m.pulse, m);
             out.par_chunks_mut(LIST_CHUNK_TRANSIENT)
                 .zip(list.par_chunks(LIST_CHUNK_TRANSIENT))
                 .for_each_init(model::BitRing::new, |ring, (o, cases)| {
@@ -238,6 +290,32 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                     }
                     run(o, &|j| (cases[j].kappa, cases[j].lambda), &inc, ring);
                 });
+        }
+    }
+}
+
+/// Cases whose multiple reflections stopped at the cost bound or the defect bound before the
+/// stop rule held (model::reflections::StopReason::Cap, Defect), counted for the commands to report; they read
+/// and reset it with `swap(0)`.
+pub static REFLECTIONS_CAPPED: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
+/// The incident wave of a batch: one node table for every case, or the nested tables of the
+/// per-case step doubling (`Steps::Accuracy`, one pass).
+enum Table {
+    One(model::Incident),
+    Ladder(model::Ladder),
+}
+
+impl Table {
+    fn new(pulse: &model::Pulse, m: &super::Model) -> Table {
+        match (m.steps, m.bit) {
+            (model::Steps::Accuracy { rel }, None) => Table::Ladder(model::Ladder::new(pulse, rel)),
+            // (Multiple reflections do not read the table.)
+            (_, Some(_)) => Table::One(model::Incident {
+                t: Vec::new(),
+                f: Vec::new(),
+            }),
+            (steps, None) => Table::One(pulse.incident(steps)),
         }
     }
 }
@@ -283,17 +361,29 @@ mod tests {
 
     #[test]
     fn transient_rows_in_chunks_are_the_single_case_solver() {
-        let batch = transient_batch();
-        let values = CpuEngine.evaluate(&batch).unwrap();
-        let inc = batch.model.pulse.incident(batch.model.steps);
-        for (i, &v) in values.iter().enumerate() {
-            let c = batch.cases.case(i);
-            let law = Law {
-                kappa: c.kappa,
-                lambda: c.lambda,
-                gamma: 2.0,
-            };
-            assert_eq!(v, model::transient(&law, &inc, None).eta as f32, "case {i}");
+        // The default per-case step doubling, and one fixed table for every case.
+        for steps in [model::Steps::default(), model::Steps::Fixed(200)] {
+            let mut batch = transient_batch();
+            batch.model.steps = steps;
+            let values = CpuEngine.evaluate(&batch).unwrap();
+            let pulse = &batch.model.pulse;
+            for (i, &v) in values.iter().enumerate() {
+                let c = batch.cases.case(i);
+                let law = Law {
+                    kappa: c.kappa,
+                    lambda: c.lambda,
+                    gamma: 2.0,
+                };
+                let want = match steps {
+                    model::Steps::Accuracy { rel } => {
+                        model::transient_to(&law, &model::Ladder::new(pulse, rel))
+                            .t
+                            .eta
+                    }
+                    _ => model::transient(&law, &pulse.incident(steps), None).eta,
+                };
+                assert_eq!(v, want as f32, "case {i}, {steps:?}");
+            }
         }
     }
 

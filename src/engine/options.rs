@@ -2,7 +2,7 @@
 //! binding's keyword arguments both end here), and the checked `Model` they give.
 
 use super::{Bit, Model, SolverChoice};
-use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_TOL};
+use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_ACCURACY, MAX_TOL};
 use crate::model::{Steps, Stop};
 use crate::InputError;
 
@@ -18,15 +18,16 @@ pub struct ModelOptions {
     /// Unloading over loading slope (>= 1, or infinity).
     pub gamma: f64,
     pub solver: SolverChoice,
-    /// Fixed steps over the pulse (per round trip with a bit) instead of the automatic choice.
+    /// Fixed steps over the pulse (per round trip with a bit) instead of the default accuracy.
     pub steps: Option<u32>,
-    /// Automatic steps' tolerance.
-    pub tol: f64,
+    /// Node placement by the incident wave's interpolation defect, in (0, 1e-2], instead of
+    /// the default accuracy (docs/model.md §7).
+    pub tol: Option<f64>,
     /// Bit round trip tau_b in T*: enables multiple reflections.
     pub bit_length: Option<f64>,
-    /// Round trips to simulate (default: until the bit is empty).
+    /// Round trips to simulate (default: until settled, docs/model.md §8).
     pub passes: Option<u32>,
-    /// Stop when the energy left in the bit is below this fraction of the impact energy.
+    /// The stop rule's tolerance (fraction of the impact energy that can still reach the rock).
     pub residual_tol: f64,
 }
 
@@ -39,7 +40,7 @@ impl Default for ModelOptions {
             gamma: f64::INFINITY,
             solver: SolverChoice::Auto,
             steps: None,
-            tol: DEFAULT_TOL,
+            tol: None,
             bit_length: None,
             passes: None,
             residual_tol: 1e-6,
@@ -47,13 +48,17 @@ impl Default for ModelOptions {
     }
 }
 
-/// The tolerance flags' range: (0, 0.1].
-fn check_tolerance(flag: &str, v: f64) -> Result<(), InputError> {
-    if !(v.is_finite() && v > 0.0 && v <= 0.1) {
-        return Err(InputError::new(flag, v, "must be in (0, 0.1]"));
+/// A tolerance in (0, `max`].
+fn check_tolerance(flag: &str, v: f64, max: f64) -> Result<(), InputError> {
+    if !(v.is_finite() && v > 0.0 && v <= max) {
+        return Err(InputError::new(flag, v, format!("must be in (0, {max:e}]")));
     }
     Ok(())
 }
+
+/// Bytes per node of a table held by the solver and its callers (time and force, and a
+/// reflected wave or a second level beside it).
+const BYTES_PER_NODE: f64 = 32.0;
 
 impl ModelOptions {
     /// The parsed profile (`time_scale` from the SI inputs when the option is absent).
@@ -63,6 +68,11 @@ impl ModelOptions {
             self.time_unit,
             self.time_scale.or(si_time_scale),
         )
+    }
+
+    /// Whether `steps` is given but the model runs on the closed form (the CLI warns).
+    pub fn steps_unused(&self, model: &Model) -> bool {
+        self.steps.is_some() && model.uses_closed_form()
     }
 
     /// The model for the engine; `tau_b` overrides `bit_length` (from SI inputs). Values the
@@ -80,11 +90,13 @@ impl ModelOptions {
                 "must be >= 1 (unloading is at least as stiff as loading) or inf",
             ));
         }
-        check_tolerance("--tol", self.tol)?;
-        check_tolerance("--residual-tol", self.residual_tol)?;
+        if let Some(t) = self.tol {
+            check_tolerance("--tol", t, MAX_TOL)?;
+        }
+        check_tolerance("--residual-tol", self.residual_tol, 0.1)?;
         if let Some(n) = self.steps {
-            if !(1..=10_000_000).contains(&n) {
-                return Err(InputError::new("--steps", n, "must be in 1..=10000000"));
+            if n == 0 {
+                return Err(InputError::new("--steps", n, "must be at least 1"));
             }
         }
         if let Some(n) = self.passes {
@@ -108,16 +120,48 @@ impl ModelOptions {
                 "needs the bit's round trip: give --bit-length (or the bit length in SI)",
             ));
         }
-        let steps = match self.steps {
-            Some(n) => Steps::Fixed(n as usize),
-            None => Steps::Auto { tol: self.tol },
+        let steps = match (self.steps, self.tol) {
+            (Some(n), Some(_)) => {
+                return Err(InputError::new(
+                    "--steps",
+                    n,
+                    "cannot be combined with --tol: give one of them",
+                ))
+            }
+            (Some(n), None) => Steps::Fixed(n as usize),
+            (None, Some(tol)) => Steps::Auto { tol },
+            (None, None) => Steps::Accuracy {
+                rel: DEFAULT_ACCURACY,
+            },
         };
+        // The table's memory against what this machine has free.
+        let (flag, value) = match (self.steps, self.tol) {
+            (Some(n), _) => ("--steps", n.to_string()),
+            (_, Some(t)) => ("--tol", format!("{t:e}")),
+            _ => ("", String::new()),
+        };
+        if !flag.is_empty() {
+            let bytes = BYTES_PER_NODE * spec.pulse.nodes_estimate(steps);
+            if let Some(avail) = super::available_memory() {
+                if bytes > avail as f64 {
+                    return Err(InputError::new(
+                        flag,
+                        value,
+                        format!(
+                            "needs about {:.3e} bytes for the node table, more than the {} bytes \
+                             available",
+                            bytes, avail
+                        ),
+                    ));
+                }
+            }
+        }
         let bit = tau_b.map(|tau_b| Bit {
             tau_b,
             steps_per_trip: self.steps.map(|n| n as usize),
             stop: match self.passes {
                 Some(n) => Stop::Passes(n as usize),
-                None => Stop::Residual(self.residual_tol),
+                None => Stop::Settled(self.residual_tol),
             },
         });
         let model = Model {
@@ -157,8 +201,28 @@ mod tests {
             }),
             "--gamma"
         );
-        assert_eq!(bad(ModelOptions { tol: 0.0, ..d() }), "--tol");
-        assert_eq!(bad(ModelOptions { tol: 0.2, ..d() }), "--tol");
+        assert_eq!(
+            bad(ModelOptions {
+                tol: Some(0.0),
+                ..d()
+            }),
+            "--tol"
+        );
+        assert_eq!(
+            bad(ModelOptions {
+                tol: Some(0.02),
+                ..d()
+            }),
+            "--tol"
+        );
+        assert_eq!(
+            bad(ModelOptions {
+                steps: Some(10),
+                tol: Some(1e-4),
+                ..d()
+            }),
+            "--steps"
+        );
         assert_eq!(
             bad(ModelOptions {
                 residual_tol: f64::NAN,

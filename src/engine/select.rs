@@ -52,6 +52,7 @@ fn name_filter(adapter: Option<&str>) -> Option<(&'static str, String)> {
 /// The best adapter of any type whose name contains `adapter` (or WGPU_ADAPTER_NAME), as a
 /// GPU engine, and why it was taken; an error that says how to get one when there is none.
 pub fn open_gpu(adapter: Option<&str>) -> Result<(GpuEngine, String), EngineError> {
+    context::check_backend_env()?;
     let mut found = context::adapters(false);
     context::sort(&mut found);
     let listed: Vec<String> = found
@@ -112,12 +113,12 @@ pub fn select_for(
 ) -> Result<Box<dyn Engine>, EngineError> {
     let say = |engine: &dyn Engine, why: &str| {
         if verbose {
-            eprintln!("engine: {} ({why})", engine.describe());
+            errln!("engine: {} ({why})", engine.describe());
         }
     };
     if backend == Backend::Cpu {
         if adapter.is_some() && verbose {
-            eprintln!("warning: --adapter is ignored with --backend cpu");
+            errln!("warning: --adapter is ignored with --backend cpu");
         }
         let e = CpuEngine;
         say(&e, "--backend cpu");
@@ -143,6 +144,7 @@ pub fn select_for(
             return Ok(Box::new(e));
         }
     }
+    context::check_backend_env()?;
     let mut found = context::adapters(false);
     context::sort(&mut found);
     let listed: Vec<String> = found
@@ -186,7 +188,7 @@ pub const SMALL_JOB_CASES_PER_THREAD: u64 = 2_500_000;
 pub fn cpu_only_work(backend: Backend, what: &str, verbose: bool) -> Backend {
     if backend == Backend::Auto {
         if verbose {
-            eprintln!("{what} has no GPU kernel yet; --backend auto takes the CPU engine");
+            errln!("{what} has no GPU kernel yet; --backend auto takes the CPU engine");
         }
         return Backend::Cpu;
     }
