@@ -87,6 +87,33 @@ impl Record {
         Ok(r)
     }
 
+    /// A record from its columns (time in units of T*, forces in F*), checked as a file is:
+    /// equal lengths, finite values, time increasing, enough samples, an incident wave.
+    pub fn from_columns(t: Vec<f64>, fi: Vec<f64>, fr: Vec<f64>) -> Result<Record, String> {
+        if fi.len() != t.len() || fr.len() != t.len() {
+            return Err(format!(
+                "t, f_i and f_r have {}, {} and {} samples: they must be equal",
+                t.len(),
+                fi.len(),
+                fr.len()
+            ));
+        }
+        for (k, ((&tk, &a), &b)) in t.iter().zip(&fi).zip(&fr).enumerate() {
+            if !(tk.is_finite() && a.is_finite() && b.is_finite()) {
+                return Err(format!("sample {k}: t, f_i and f_r must be finite"));
+            }
+            if k > 0 && tk <= t[k - 1] {
+                return Err(format!(
+                    "sample {k}: time {tk} does not increase (previous {})",
+                    t[k - 1]
+                ));
+            }
+        }
+        let r = Record { t, fi, fr };
+        r.check("")?;
+        Ok(r)
+    }
+
     /// Enough samples and a nonzero incident wave; `what` says after which step.
     fn check(&self, what: &str) -> Result<(), String> {
         if self.len() < MIN_SAMPLES {
@@ -262,6 +289,33 @@ mod tests {
             s += &format!("{},{},{}\n", k as f64 * 0.1, -1.0, 0.5);
         }
         s
+    }
+
+    #[test]
+    fn columns_are_checked_as_a_file_is() {
+        let text = body(20);
+        let from_text = Record::parse(&text, 1.0, 1.0).unwrap();
+        let cols = Record::from_columns(
+            from_text.t.clone(),
+            from_text.fi.clone(),
+            from_text.fr.clone(),
+        );
+        assert_eq!(cols.unwrap(), from_text);
+        let t: Vec<f64> = (0..20).map(|k| k as f64).collect();
+        let ones = vec![1.0; 20];
+        let err =
+            |t: Vec<f64>, fi: Vec<f64>, fr: Vec<f64>| Record::from_columns(t, fi, fr).unwrap_err();
+        assert!(err(t.clone(), ones.clone(), vec![0.0; 19]).contains("must be equal"));
+        let mut back = t.clone();
+        back[5] = 4.0;
+        assert!(err(back, ones.clone(), ones.clone()).contains("sample 5"));
+        let mut nan = ones.clone();
+        nan[3] = f64::NAN;
+        assert!(err(t.clone(), nan, ones.clone()).contains("finite"));
+        assert!(
+            err(t[..10].to_vec(), ones[..10].to_vec(), ones[..10].to_vec()).contains("at least")
+        );
+        assert!(err(t, vec![0.0; 20], ones).contains("zero everywhere"));
     }
 
     #[test]

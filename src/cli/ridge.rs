@@ -2,16 +2,13 @@
 //! impedance ratio (eta's; eta_frag has none, docs/model.md §6).
 
 use clap::Args;
-use serde_json::json;
 
 use super::args::{non_negative_axis, positive};
 use super::model_args::ModelArgs;
-use crate::analysis::lambda_critical;
-use crate::analysis::ridge::ridge_of;
+use crate::analysis::report::{self, NO_CRITICAL_RATIO};
 use crate::engine::{self, Backend};
 use crate::model::Objective;
 use crate::sample::Axis;
-use crate::InputError;
 
 #[derive(Debug, Args)]
 pub struct RidgeArgs {
@@ -45,46 +42,17 @@ pub struct RidgeArgs {
     pub json: bool,
 }
 
-/// What `ridge --objective eta_frag` reports in place of a critical ratio.
-pub const NO_CRITICAL_RATIO: &str = "none: eta_frag has an interior maximum for every lambda (closed form: kappa = 1/(1+lambda), docs/model.md §6)";
-
-/// Tolerance on the critical impedance ratio.
-const LAMBDA_TOL: f64 = 1e-6;
-
 pub fn run(args: RidgeArgs) -> crate::Result<()> {
-    if !(10.0..=1e8).contains(&args.kappa_max) {
-        return Err(
-            InputError::new("--kappa-max", args.kappa_max, "must be between 10 and 1e8 (beyond 1e8 the slope of eta at kappa_max falls below f64 rounding)").into(),
-        );
-    }
-    if args.kappa_min >= args.kappa_max / 10.0 {
-        return Err(InputError::new(
-            "--kappa-min",
-            args.kappa_min,
-            "must be below --kappa-max / 10",
-        )
-        .into());
-    }
-    // One row per lambda (the row and its evaluations): refuse what cannot fit first.
-    crate::engine::check_host_memory(
-        &format!("--lambda with {} rows", args.lambda.n),
-        (args.lambda.n as u64).saturating_mul(256),
-    )?;
-    let (model, spec) = args.model.model(None, None)?;
-    if spec.sweep.is_some() {
-        return Err(InputError::new(
-            "--pulse",
-            &args.model.pulse,
-            "ridge runs over lambda: give one value of the pulse parameter",
-        )
-        .into());
-    }
+    report::ridge_range(args.kappa_min, args.kappa_max)?;
+    report::ridge_memory(args.lambda.n)?;
+    let (model, _) = args.model.model(None, None)?;
+    report::ridge_model(&model, &args.model.pulse)?;
     let backend = match engine::gpu::cpu_only_model(&model) {
         None => args.backend,
         Some(what) => engine::select::cpu_only_work(args.backend, what, true),
     };
     let engine = engine::select_with(backend, args.adapter.as_deref(), true)?;
-    let rows = ridge_of(
+    let run = report::ridge(
         engine.as_ref(),
         args.lambda,
         args.kappa_min,
@@ -92,26 +60,9 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
         &model,
         args.objective,
     )?;
-    // The critical ratio is computed from the closed form's slope at kappa_max; the
-    // time-stepped solver's step error is larger than that slope there, so it is left out.
-    let lc = (model.uses_closed_form() && args.objective == Objective::Eta)
-        .then(|| lambda_critical(args.kappa_max, LAMBDA_TOL));
     let max_name = format!("{}_max", args.objective.name());
     if args.json {
-        let out = match args.objective {
-            Objective::Eta => {
-                json!({ "rows": rows, "lambda_critical": lc, "kappa_max": args.kappa_max, "model": model.describe(), "gamma": super::args::gamma_json(model.gamma) })
-            }
-            // No lambda_critical key: there is no such ratio (not a value left uncomputed).
-            Objective::EtaFrag => {
-                let rows: Vec<_> = rows
-                    .iter()
-                    .map(|r| json!({"lambda": r.lambda, "kappa_opt": r.kappa_opt, "eta_frag_max": r.eta_max, "interior": r.interior}))
-                    .collect();
-                json!({ "objective": "eta_frag", "rows": rows, "critical_ratio": NO_CRITICAL_RATIO, "kappa_max": args.kappa_max, "model": model.describe(), "gamma": super::args::gamma_json(model.gamma) })
-            }
-        };
-        outln!("{out}");
+        outln!("{}", run.json());
     } else {
         outln!(
             "{:>10} {:>16} {:>14}  interior",
@@ -119,7 +70,7 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
             "kappa_opt",
             max_name
         );
-        for r in &rows {
+        for r in &run.rows {
             outln!(
                 "{:>10.6} {:>16.9e} {:>14.10}  {}",
                 r.lambda,
@@ -132,7 +83,7 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
                 }
             );
         }
-        match lc {
+        match run.lambda_critical {
             None if args.objective == Objective::EtaFrag => {
                 outln!("critical impedance ratio: {NO_CRITICAL_RATIO}")
             }
@@ -140,7 +91,7 @@ pub fn run(args: RidgeArgs) -> crate::Result<()> {
                 "critical impedance ratio (no interior optimum below kappa = {:e} above it): {lc:.6}",
                 args.kappa_max
             ),
-            None => outln!("model: {}", model.describe()),
+            None => outln!("model: {}", run.model),
         }
     }
     Ok(())
