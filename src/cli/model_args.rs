@@ -3,9 +3,8 @@
 
 use clap::Args;
 
-use crate::engine::{Bit, Model, SolverChoice};
-use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_ACCURACY, MAX_TOL};
-use crate::model::{Steps, Stop};
+use crate::engine::{Model, ModelOptions, SolverChoice};
+use crate::model::pulse::{PulseSpec, TimeUnit, MAX_TOL};
 use crate::InputError;
 
 const HEADING: &str = "Model (impact profile, interface law, solver)";
@@ -88,18 +87,26 @@ pub fn tolerance_tol(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// Bytes per node of a table held by the solver and its callers (time and force, and a
-/// reflected wave or a second level beside it).
-const BYTES_PER_NODE: f64 = 32.0;
-
 impl ModelArgs {
+    /// The flags as the library's plain options.
+    pub fn options(&self) -> ModelOptions {
+        ModelOptions {
+            pulse: self.pulse.clone(),
+            time_unit: self.time_unit,
+            time_scale: self.time_scale,
+            gamma: self.gamma,
+            solver: self.solver,
+            steps: self.steps,
+            tol: self.tol,
+            bit_length: self.bit_length,
+            passes: self.passes,
+            residual_tol: self.residual_tol,
+        }
+    }
+
     /// The parsed profile (with `time_scale` from the SI inputs when the flag is absent).
     pub fn pulse_spec(&self, si_time_scale: Option<f64>) -> Result<PulseSpec, InputError> {
-        PulseSpec::parse(
-            &self.pulse,
-            self.time_unit,
-            self.time_scale.or(si_time_scale),
-        )
+        self.options().pulse_spec(si_time_scale)
     }
 
     /// The model for the engine; `tau_b` overrides --bit-length (from SI inputs).
@@ -108,70 +115,9 @@ impl ModelArgs {
         si_time_scale: Option<f64>,
         tau_b: Option<f64>,
     ) -> Result<(Model, PulseSpec), InputError> {
-        let spec = self.pulse_spec(si_time_scale)?;
-        let tau_b = tau_b.or(self.bit_length);
-        if self.passes.is_some() && tau_b.is_none() {
-            return Err(InputError::new(
-                "--passes",
-                self.passes.unwrap_or(0),
-                "needs the bit's round trip: give --bit-length (or the bit length in SI)",
-            ));
-        }
-        let steps = match (self.steps, self.tol) {
-            (Some(n), Some(_)) => {
-                return Err(InputError::new(
-                    "--steps",
-                    n,
-                    "cannot be combined with --tol: give one of them",
-                ))
-            }
-            (Some(n), None) => Steps::Fixed(n as usize),
-            (None, Some(tol)) => Steps::Auto { tol },
-            (None, None) => Steps::Accuracy {
-                rel: DEFAULT_ACCURACY,
-            },
-        };
-        // The table's memory against what this machine has free.
-        let (flag, value) = match (self.steps, self.tol) {
-            (Some(n), _) => ("--steps", n.to_string()),
-            (_, Some(t)) => ("--tol", format!("{t:e}")),
-            _ => ("", String::new()),
-        };
-        if !flag.is_empty() {
-            let bytes = BYTES_PER_NODE * spec.pulse.nodes_estimate(steps);
-            if let Some(avail) = crate::engine::available_memory() {
-                if bytes > avail as f64 {
-                    return Err(InputError::new(
-                        flag,
-                        value,
-                        format!(
-                            "needs about {:.3e} bytes for the node table, more than the {} bytes \
-                             available",
-                            bytes, avail
-                        ),
-                    ));
-                }
-            }
-        }
-        let bit = tau_b.map(|tau_b| Bit {
-            tau_b,
-            steps_per_trip: self.steps.map(|n| n as usize),
-            stop: match self.passes {
-                Some(n) => Stop::Passes(n as usize),
-                None => Stop::Settled(self.residual_tol),
-            },
-        });
-        let model = Model {
-            pulse: spec.pulse.clone(),
-            pulse_axis: spec.sweep,
-            lambda: 0.0,
-            gamma: self.gamma,
-            solver: self.solver,
-            steps,
-            bit,
-        };
-        model.check()?;
-        if self.steps.is_some() && model.uses_closed_form() {
+        let options = self.options();
+        let (model, spec) = options.model(si_time_scale, tau_b)?;
+        if options.steps_unused(&model) {
             errln!("warning: --steps has no effect: this case runs on the closed form (give --solver transient to step it)");
         }
         Ok((model, spec))

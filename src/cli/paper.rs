@@ -364,6 +364,7 @@ fn map(
         kappa,
         lambda,
         quantity: q,
+        model: &Model::default(),
     };
     let scene = mapfig::map_scene(
         e,
@@ -862,7 +863,7 @@ fn objective_figure(
         ),
     ];
     let j = json!({
-        "critical_ratio": super::ridge::NO_CRITICAL_RATIO,
+        "critical_ratio": crate::analysis::report::NO_CRITICAL_RATIO,
         "all_interior": all_interior,
         "kappa_opt_max_rel_error": dk,
         "max_rel_error": dm,
@@ -907,6 +908,7 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
             kappa,
             lambda,
             quantity: Quantity::Eta,
+            model: &Model::default(),
         };
         let model = p.model();
         // Each panel's own ridge, from its own model.
