@@ -306,9 +306,9 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         }
     }
     // Multiple reflections (docs/model.md §8) at the default accuracy: a round trip of 4 T*
-    // until settled, on a grid an eighth of the time-stepped rows' side (a case costs some
+    // until settled, on a grid a sixteenth of the time-stepped rows' side (a case costs some
     // hundred passes' worth of steps where the interface is soft).
-    let mr = (m / 8).max(2);
+    let mr = (m / 16).max(2);
     let model = Model {
         solver: SolverChoice::Transient,
         bit: Some(engine::Bit {
