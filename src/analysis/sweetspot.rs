@@ -70,6 +70,38 @@ pub fn maximise(f: impl Fn(f64) -> WobPoint, lo: f64, hi: f64) -> SweetSpot {
     }
 }
 
+/// The ROP curve of a configuration at its nominal inputs (every distribution at its mean):
+/// one [`WobPoint`] per WOB of `wobs` (N), on the solver the configuration needs (the closed
+/// form for the paper's case; the time-stepped solver for another profile, an elastic hammer or
+/// a finite gamma; multiple reflections with a bit length: docs/model.md §4, §7, §8), energy
+/// and ROP from `objective`. Every WOB must be positive and, for a table law, inside the
+/// table: a WOB that is not is refused, naming it.
+pub fn rop_curve(
+    config: &crate::config::Config,
+    wobs: &[f64],
+    objective: crate::model::Objective,
+) -> Result<Vec<WobPoint>, crate::InputError> {
+    for &w in wobs {
+        config.check_wob("wob", w)?;
+    }
+    let space = config.space();
+    Ok(wobs
+        .iter()
+        .map(|&w| space.point(&space.base, w, objective))
+        .collect())
+}
+
+/// The ROP curve of one sample `v` of a configuration's space (`Space::base` is the nominal
+/// one): [`rop_curve`] for a slot vector.
+pub fn rop_curve_of(
+    space: &crate::sample::space::Space,
+    v: &[f64],
+    wobs: &[f64],
+    objective: crate::model::Objective,
+) -> Vec<WobPoint> {
+    wobs.iter().map(|&w| space.point(v, w, objective)).collect()
+}
+
 /// The sweet spot of a rig with a stiffness law over [lo, hi].
 pub fn sweet_spot(rig: &Rig, law: &StiffnessLaw, lo: f64, hi: f64) -> SweetSpot {
     maximise(|w| wob_point(rig, law, w), lo, hi)

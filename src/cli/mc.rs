@@ -68,7 +68,6 @@ pub struct McArgs {
 
 pub fn run(args: McArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
-    config.closed_form_only()?;
     let wob = match args.wob {
         Some(w) => config.check_wob("--wob", w)?,
         None => config.wob_ref().ok_or_else(|| {
@@ -110,12 +109,24 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     // auto: a real GPU (shaders/monte_carlo.wgsl) unless the job is small enough for the CPU
     // to finish before a device opens, or there is none; gpu: any adapter, lavapipe included.
     let samples = (blocks.end - blocks.start) * engine::mc::MC_BLOCK;
-    let engine = engine::select::select_for(
-        args.backend,
-        args.adapter.as_deref(),
-        Some(samples),
-        !args.json,
-    )?;
+    let engine: Box<dyn engine::Engine> = match &job.space.physics {
+        // The GPU kernel (shaders/monte_carlo.wgsl) is the closed form: the solvers run here.
+        Some(ph) => {
+            if args.backend != Backend::Cpu {
+                errln!(
+                    "note: {} needs the time-stepped solver, which has no GPU Monte Carlo kernel: the samples run on the CPU engine",
+                    ph.why_cpu()
+                );
+            }
+            Box::new(engine::CpuEngine)
+        }
+        None => engine::select::select_for(
+            args.backend,
+            args.adapter.as_deref(),
+            Some(samples),
+            !args.json,
+        )?,
+    };
     let t0 = std::time::Instant::now();
     let summary = engine.monte_carlo(&job, blocks.clone())?;
     let secs = t0.elapsed().as_secs_f64();

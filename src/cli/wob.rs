@@ -63,7 +63,6 @@ fn bands(v: &[f64]) -> [f64; 3] {
 
 pub fn run(args: WobArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
-    config.closed_form_only()?;
     let axis = config.wob_range.as_ref().map(|r| r.value).ok_or_else(|| {
         InputError::new(
             format!("{}: wob.range", config.file),

@@ -65,6 +65,10 @@ pub struct Config {
     pub bit_length: Option<Param>,
     pub gamma: Option<Param>,
     pub pulse: Option<Located<String>>,
+    /// The solver this configuration needs beyond the closed form (docs/model.md §7, §8);
+    /// None for the paper's case (rigid hammer, `exp`, gamma = inf, one pass). Its slots are
+    /// at the end of `params`.
+    pub physics: Option<crate::sample::space::Physics>,
     /// How the rock radiates (`[rock] contact`, docs/model.md §9.2), at the nominal inputs;
     /// its effective area is the `rock.area` slot.
     pub rock_contact: crate::model::RockContact,
@@ -80,7 +84,18 @@ const HALF_SPACE_KEYS: [&str; 3] = ["buttons", "button_radius", "poisson"];
 
 /// Known keys of each section.
 const SECTIONS: &[(&str, &[&str])] = &[
-    ("hammer", &["mass", "impact_velocity", "frequency"]),
+    (
+        "hammer",
+        &[
+            "mass",
+            "impact_velocity",
+            "frequency",
+            "length",
+            "area",
+            "modulus",
+            "density",
+        ],
+    ),
     ("bit", &["modulus", "density", "area", "length"]),
     (
         "rock",
@@ -265,8 +280,31 @@ impl Config {
         };
         let p = Bound::POSITIVE;
         let (rock_area, rock_contact) = rock_area_param(&ctx, rock, rock_at)?;
+        let elastic = ["length", "area"].iter().any(|k| get(hammer, k).is_some());
+        let mass = if elastic {
+            if let Some((_, node)) = get(hammer, "mass") {
+                return Err(ctx.bad(
+                    "hammer.mass",
+                    node,
+                    "give either mass (a rigid hammer) or length and area (an elastic hammer, of mass density*area*length), not both",
+                ));
+            }
+            // Filled with the nominal rho_h A_h L_h below; Space::rig derives it per sample.
+            fixed("hammer.mass", f64::NAN)
+        } else {
+            for name in ["modulus", "density"] {
+                if let Some((_, node)) = get(hammer, name) {
+                    return Err(ctx.bad(
+                        &format!("hammer.{name}"),
+                        node,
+                        "belongs to an elastic hammer: give hammer.length and hammer.area with it (or remove it for a rigid hammer of the given mass)",
+                    ));
+                }
+            }
+            required(hammer, hammer_at, "hammer", "mass", p)?
+        };
         let mut params = vec![
-            required(hammer, hammer_at, "hammer", "mass", p)?,
+            mass,
             required(hammer, hammer_at, "hammer", "impact_velocity", p)?,
             required(hammer, hammer_at, "hammer", "frequency", p)?,
             required(bit, bit_at, "bit", "modulus", p)?,
@@ -448,8 +486,19 @@ impl Config {
                 },
             },
         };
+        let physics = physics_slots(
+            &ctx,
+            hammer,
+            hammer_at,
+            elastic,
+            &mut params,
+            &bit_length,
+            &gamma,
+            &pulse,
+        )?;
         Ok(Config {
             file: file.to_string(),
+            physics,
             params,
             law,
             hole_from_bit,
@@ -461,48 +510,6 @@ impl Config {
             rock_contact,
             objective,
         })
-    }
-
-    /// The one place that decides whether the closed form (rigid hammer `exp` pulse, one pass,
-    /// gamma = inf) can evaluate this configuration. Inputs that need the transient solver
-    /// (docs/model.md §3 gamma, §8 bit length, §2 other pulses) are refused here, naming the key.
-    pub fn closed_form_only(&self) -> Result<(), InputError> {
-        let refuse = |key: &str, line: usize, value: String, what: &str| {
-            Err(InputError::new(
-                format!("{}:{line}: {key}", self.file),
-                value,
-                format!("{what} needs the transient solver, which this build does not have (the closed form is for a rigid hammer, one pass, gamma = inf)"),
-            ))
-        };
-        if let Some(l) = &self.bit_length {
-            return refuse(
-                &l.key,
-                l.line,
-                show_value(&l.value),
-                "a bit length (multiple passes)",
-            );
-        }
-        if let Some(g) = &self.gamma {
-            if g.value != Value::Fixed(f64::INFINITY) {
-                return refuse(
-                    &g.key,
-                    g.line,
-                    show_value(&g.value),
-                    "a finite unloading slope gamma",
-                );
-            }
-        }
-        if let Some(p) = &self.pulse {
-            if p.value != "exp" {
-                return refuse(
-                    &p.key,
-                    p.line,
-                    format!("= {:?}", p.value),
-                    "an impact profile other than \"exp\"",
-                );
-            }
-        }
-        Ok(())
     }
 
     /// The sampling space: nominal values in the slots and the uncertain inputs.
@@ -522,6 +529,7 @@ impl Config {
             uncertain,
             law: self.law.clone(),
             hole_from_bit: self.hole_from_bit,
+            physics: self.physics.clone(),
         }
     }
 
@@ -556,6 +564,135 @@ impl Config {
         }
         Ok(w)
     }
+}
+
+/// The solver a configuration needs beyond the closed form (docs/model.md §7, §8), with its
+/// slots appended to `params`: a finite or uncertain `interface.gamma`, `bit.length`, a
+/// `[pulse] spec` other than `exp`, or an elastic hammer (`[hammer] length`, `area`, with
+/// `modulus` and `density` the bit's unless given). None for the paper's case.
+#[allow(clippy::too_many_arguments)]
+fn physics_slots(
+    ctx: &Ctx,
+    hammer: &Table,
+    hammer_at: usize,
+    elastic: bool,
+    params: &mut Vec<Param>,
+    bit_length: &Option<Param>,
+    gamma: &Option<Param>,
+    pulse: &Option<Located<String>>,
+) -> Result<Option<crate::sample::space::Physics>, InputError> {
+    use crate::model::{Pulse, PulseSpec};
+    use crate::sample::space::{HammerSlots, Physics, BIT_AREA, BIT_DENSITY, BIT_MODULUS};
+    let file = ctx.file;
+    let mut fixed_pulse = Pulse::Exp;
+    if let Some(spec) = pulse {
+        let at = |reason: String| {
+            InputError::new(
+                format!("{file}:{}: pulse.spec", spec.line),
+                format!("= {:?}", spec.value),
+                reason,
+            )
+        };
+        if elastic {
+            return Err(at("the elastic hammer ([hammer] length, area) makes the incident wave: remove [pulse] spec or the hammer's length and area".into()));
+        }
+        let parsed = PulseSpec::parse(&spec.value, crate::model::pulse::TimeUnit::TStar, None)
+            .map_err(|e| at(e.reason))?;
+        if parsed.sweep.is_some() {
+            return Err(at(
+                "a sweep of the profile's parameter is for `map`: give one value".into(),
+            ));
+        }
+        fixed_pulse = parsed.pulse;
+    }
+    let gamma_finite = gamma
+        .as_ref()
+        .filter(|g| g.value != Value::Fixed(f64::INFINITY));
+    if let (Some(l), true) = (bit_length, elastic || !fixed_pulse.is_rigid_hammer()) {
+        let why = if elastic {
+            "multiple reflections with an elastic hammer ([hammer] length, area) are not modelled: the reflections solver has a rigid hammer at the top of the bit (docs/model.md §8); remove bit.length, or give the hammer's mass"
+        } else {
+            "multiple reflections need the hammer that makes the pulse: the reflections solver has a rigid hammer at the top of the bit, whose wave is exp (docs/model.md §8); remove bit.length or [pulse] spec"
+        };
+        return Err(InputError::new(
+            format!("{file}:{}: {}", l.line, l.key),
+            show_value(&l.value),
+            why,
+        ));
+    }
+    if !elastic && fixed_pulse.is_rigid_hammer() && gamma_finite.is_none() && bit_length.is_none() {
+        return Ok(None);
+    }
+    let slot = |p: &Param, params: &mut Vec<Param>| {
+        params.push(p.clone());
+        params.len() - 1
+    };
+    let gamma_slot = gamma_finite.map(|g| slot(g, params));
+    let bit_slot = bit_length.as_ref().map(|l| slot(l, params));
+    let hammer_slots = if elastic {
+        let p = Bound::POSITIVE;
+        let need = |name: &str| -> Result<Param, InputError> {
+            let key = format!("hammer.{name}");
+            match get(hammer, name) {
+                Some((_, node)) => number_leaf(ctx, &key, node, p),
+                None => Err(ctx.err(
+                    hammer_at,
+                    &key,
+                    "(missing)",
+                    "required with an elastic hammer (give hammer.length and hammer.area, or hammer.mass alone)",
+                )),
+            }
+        };
+        let length = need("length")?;
+        let area = need("area")?;
+        let opt = |name: &str| {
+            get(hammer, name)
+                .map(|(_, node)| number_leaf(ctx, &format!("hammer.{name}"), node, p))
+                .transpose()
+        };
+        let modulus = opt("modulus")?;
+        let density = opt("density")?;
+        let h = HammerSlots {
+            length: slot(&length, params),
+            area: slot(&area, params),
+            modulus: modulus.map_or(BIT_MODULUS, |m| slot(&m, params)),
+            density: density.map_or(BIT_DENSITY, |d| slot(&d, params)),
+        };
+        // The nominal hammer: its mass in the mass slot, its impedance ratio in range.
+        let nominal: Vec<f64> = params.iter().map(|q| q.value.nominal()).collect();
+        let hm = crate::model::drilling::ElasticHammer {
+            length: nominal[h.length],
+            area: nominal[h.area],
+            modulus: nominal[h.modulus],
+            density: nominal[h.density],
+        };
+        params[crate::sample::space::HAMMER_MASS].value = Value::Fixed(hm.mass());
+        let z = hm.impedance_ratio(
+            nominal[BIT_MODULUS],
+            nominal[BIT_DENSITY],
+            nominal[BIT_AREA],
+        );
+        if !crate::model::pulse::PARAMETER_RANGE.contains(&z) {
+            return Err(InputError::new(
+                format!("{file}:{}: hammer.area", area.line),
+                format!("= {}", crate::error::num(hm.area)),
+                format!(
+                    "gives the hammer/bit impedance ratio Z_h/Z = {} (nominal), outside 1e-3..1e3 (docs/model.md §2)",
+                    crate::error::num(z)
+                ),
+            ));
+        }
+        Some(h)
+    } else {
+        None
+    };
+    Ok(Some(Physics {
+        pulse: fixed_pulse,
+        hammer: hammer_slots,
+        gamma: gamma_slot,
+        bit_length: bit_slot,
+        ladder: Default::default(),
+    }))
 }
 
 /// The top-level `objective = "eta" | "eta_frag"` (docs/model.md §6).

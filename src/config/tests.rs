@@ -46,7 +46,7 @@ fn examples_parse_and_evaluate_with_the_closed_form() {
             .join("examples")
             .join(name);
         let c = Config::load("--config", &path).unwrap();
-        c.closed_form_only().unwrap();
+        assert!(c.physics.is_none(), "{name} is the closed form's case");
         assert!(c.wob_range.is_some());
     }
 }
@@ -249,30 +249,128 @@ fn table_law_is_validated() {
 }
 
 #[test]
-fn transient_only_inputs_parse_but_are_refused_for_the_closed_form() {
-    for (old, new, key) in [
-        ("area = 3e-3", "area = 3e-3\nlength = 1.2", "bit.length"),
-        (
-            "exponent = 0.5",
-            "exponent = 0.5\ngamma = 5",
-            "interface.gamma",
-        ),
-        ("[wob]", "[pulse]\nspec = \"rect:2\"\n[wob]", "pulse.spec"),
+fn solver_inputs_become_physics_slots() {
+    use crate::sample::space::{BIT_DENSITY, BIT_MODULUS, HAMMER_MASS};
+    // Each needs the time-stepped or reflections solver: a Physics with its slot.
+    for (old, new) in [
+        ("area = 3e-3", "area = 3e-3\nlength = 1.2"),
+        ("exponent = 0.5", "exponent = 0.5\ngamma = 5"),
+        ("[wob]", "[pulse]\nspec = \"rect:2\"\n[wob]"),
     ] {
         let c = Config::parse("t.toml", &edit(old, new)).unwrap();
-        let e = c.closed_form_only().unwrap_err().to_string();
-        assert!(e.contains(key) && e.contains("transient solver"), "{e}");
+        let ph = c.physics.as_ref().expect("physics");
+        let n = c.params.len();
+        if new.contains("length") {
+            assert_eq!(ph.bit_length, Some(n - 1));
+            assert_eq!(c.params[n - 1].value, Value::Fixed(1.2));
+        }
+        if new.contains("gamma") {
+            assert_eq!(ph.gamma, Some(n - 1));
+        }
+        if new.contains("rect") {
+            assert_eq!(ph.pulse, crate::model::Pulse::Rect { duration: 2.0 });
+        }
     }
-    // gamma = inf is the paper's case and the closed form's.
+    // gamma = inf and the exp pulse are the paper's case and the closed form's.
     let c = Config::parse(
         "t.toml",
-        &edit("exponent = 0.5", "exponent = 0.5\ngamma = inf"),
+        &edit(
+            "exponent = 0.5",
+            "exponent = 0.5\ngamma = inf\n[pulse]\nspec = \"exp\"",
+        ),
     )
     .unwrap();
-    c.closed_form_only().unwrap();
+    assert!(c.physics.is_none());
+    assert_eq!(c.space(), Config::parse("t.toml", MINIMAL).unwrap().space());
     let e = err(&edit("exponent = 0.5", "exponent = 0.5\ngamma = 0.5"));
     assert!(
         e.contains("interface.gamma = 0.5: must be at least 1"),
+        "{e}"
+    );
+    // An elastic hammer: mass rho_h A_h L_h, modulus and density the bit's unless given.
+    let c = Config::parse("t.toml", &edit("mass = 10", "length = 0.5\narea = 2e-3")).unwrap();
+    let h = c.physics.as_ref().unwrap().hammer.unwrap();
+    assert_eq!((h.modulus, h.density), (BIT_MODULUS, BIT_DENSITY));
+    assert_eq!(
+        c.params[HAMMER_MASS].value,
+        Value::Fixed(7850.0 * 2e-3 * 0.5)
+    );
+    let c = Config::parse(
+        "t.toml",
+        &edit(
+            "mass = 10",
+            "length = 0.5\narea = 2e-3\nmodulus = 200e9\ndensity = 7800",
+        ),
+    )
+    .unwrap();
+    let v = c.space().base;
+    let h = c.physics.as_ref().unwrap().hammer.unwrap();
+    assert_eq!((v[h.modulus], v[h.density]), (200e9, 7800.0));
+}
+
+#[test]
+fn hammer_and_solver_mistakes_name_the_key() {
+    for (old, new, want) in [
+        (
+            "mass = 10",
+            "mass = 10\nlength = 0.5\narea = 2e-3",
+            "hammer.mass = 10: give either mass",
+        ),
+        (
+            "mass = 10",
+            "length = 0.5",
+            "hammer.area (missing): required with an elastic hammer",
+        ),
+        (
+            "mass = 10",
+            "area = 2e-3",
+            "hammer.length (missing): required with an elastic hammer",
+        ),
+        (
+            "mass = 10",
+            "mass = 10\nmodulus = 2e11",
+            "hammer.modulus = 2e11: belongs to an elastic hammer",
+        ),
+        (
+            "mass = 10",
+            "length = 0.5\narea = -1",
+            "hammer.area = -1: must be",
+        ),
+        (
+            "mass = 10",
+            "length = 0.5\narea = 1e3",
+            "hammer.area = 1000: gives the hammer/bit impedance ratio",
+        ),
+        (
+            "mass = 10",
+            "length = 0.5\narea = 2e-3\n[pulse]\nspec = \"rect:2\"",
+            "pulse.spec = \"rect:2\": the elastic hammer",
+        ),
+        (
+            "[wob]",
+            "[pulse]\nspec = \"rect:0\"\n[wob]",
+            "pulse.spec = \"rect:0\": the duration D",
+        ),
+        (
+            "[wob]",
+            "[pulse]\nspec = \"rect:1:2:4\"\n[wob]",
+            "pulse.spec = \"rect:1:2:4\": a sweep",
+        ),
+        (
+            "area = 3e-3",
+            "area = 3e-3\nlength = 1.2\n[pulse]\nspec = \"rect:2\"",
+            "bit.length = 1.2: multiple reflections need the hammer",
+        ),
+    ] {
+        let e = err(&edit(old, new));
+        assert!(e.contains(want), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+    let text = edit("mass = 10", "length = 0.5\narea = 2e-3")
+        .replace("area = 3e-3", "area = 3e-3\nlength = 1.2");
+    let e = err(&text);
+    assert!(
+        e.contains("bit.length = 1.2: multiple reflections with an elastic hammer"),
         "{e}"
     );
 }

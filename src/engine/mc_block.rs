@@ -190,6 +190,11 @@ fn mc_block(job: &McJob, b: u64, w: &mut Worker) {
 fn tile(job: &McJob, i0: u64, valid: usize, padded: usize, w: &mut Worker, sums: &mut BlockSums) {
     let n = padded;
     draw(job, i0, n, w);
+    if job.space.physics.is_some() {
+        solved(job, n, w);
+        quantities(job, valid, n, w, sums);
+        return;
+    }
     groups(job, n, w);
     // The closed form's objective (eta or eta_frag), batched (engine::lanes).
     super::cpu::closed_form_objective_batch(
@@ -199,6 +204,38 @@ fn tile(job: &McJob, i0: u64, valid: usize, padded: usize, w: &mut Worker, sums:
         &mut w.eta[..n],
     );
     quantities(job, valid, n, w, sums);
+}
+
+/// The samples of a tile on the solver the configuration needs beyond the closed form
+/// (sample::space::Physics: the time-stepped solver or multiple reflections), one sample at a
+/// time through `Space::point`, the samples of the tile in parallel. Fills the columns that
+/// `quantities` reads: the efficiency, kappa, lambda, the impact energy and the ROP factor.
+fn solved(job: &McJob, n: usize, w: &mut Worker) {
+    use rayon::prelude::*;
+    let space = &job.space;
+    let cols = &w.cols;
+    let points: Vec<(crate::model::WobPoint, f64, f64)> = (0..n)
+        .into_par_iter()
+        .map(|k| {
+            let mut v = space.base.clone();
+            for u in &space.uncertain {
+                v[u.slot] = cols[u.slot][k];
+            }
+            let rig = space.rig(&v);
+            (
+                space.point(&v, job.wob, job.objective),
+                rig.impact_energy(),
+                rig.rop_factor(),
+            )
+        })
+        .collect();
+    for (k, (p, energy, factor)) in points.into_iter().enumerate() {
+        w.eta[k] = job.objective.pick(p.eta, p.eta_frag);
+        w.kappa[k] = p.kappa;
+        w.lambda[k] = p.lambda;
+        w.energy[k] = energy;
+        w.factor[k] = factor;
+    }
 }
 
 /// The inputs (sample i depends only on (seed, i); space.rs describes the words): Philox words
@@ -257,6 +294,19 @@ impl Varying {
             HOLE_AREA
         };
         let any = |slots: &[usize]| space.uncertain.iter().any(|u| slots.contains(&u.slot));
+        if space.physics.is_some() {
+            // An elastic hammer's mass (so kappa and the energy) comes from slots of its own:
+            // every part is taken per sample.
+            let all = !space.uncertain.is_empty();
+            return Varying {
+                stiffness: all,
+                kappa: all,
+                area_ratio: all,
+                impedance_ratio: all,
+                energy: all,
+                factor: all,
+            };
+        }
         let stiffness = space.law_uncertain();
         Varying {
             stiffness,

@@ -219,6 +219,131 @@ pub fn rig_point(rig: &Rig, stiffness: f64, wob: f64, objective: Objective) -> W
     }
 }
 
+/// An elastic hammer (piston): a free bar of length `L_h`, cross-section `A_h`, modulus `E_h`
+/// and density `rho_h` striking the bit at `V0` (docs/model.md §2, §9.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElasticHammer {
+    pub length: f64,
+    pub area: f64,
+    pub modulus: f64,
+    pub density: f64,
+}
+
+impl ElasticHammer {
+    /// `m_h = rho_h A_h L_h`, kg.
+    pub fn mass(&self) -> f64 {
+        self.density * self.area * self.length
+    }
+
+    /// `Z_h = A_h sqrt(E_h rho_h)`, N s/m.
+    pub fn impedance(&self) -> f64 {
+        self.area * (self.modulus * self.density).sqrt()
+    }
+
+    /// `z = Z_h/Z` against a bit of modulus `E`, density `rho` and area `A`. The hammer's
+    /// incident wave is `stepped:z` (docs/model.md §2): steps of `2 L_h/c_h = 2/z` T*, the
+    /// first of amplitude `z/(1+z)` F*, each later one times `(z-1)/(z+1)`.
+    pub fn impedance_ratio(&self, bit_modulus: f64, bit_density: f64, bit_area: f64) -> f64 {
+        self.impedance() / (bit_area * (bit_modulus * bit_density).sqrt())
+    }
+}
+
+/// How one blow is solved (docs/model.md §4, §7, §8).
+#[derive(Clone, Copy)]
+pub enum Blow<'a> {
+    /// Rigid hammer (`exp`), `gamma = inf`, one pass: the closed form (§4).
+    Closed,
+    /// One pass of the time-stepped solver (§7), steps chosen per case on the ladder (a
+    /// piecewise-linear profile has one level and is exact).
+    Ladder {
+        ladder: &'a super::Ladder,
+        gamma: f64,
+    },
+    /// One pass over a piecewise-linear table (an elastic hammer's steps): exact.
+    Table {
+        incident: &'a super::Incident,
+        gamma: f64,
+    },
+    /// The rigid hammer on a bit of round trip `tau_b` (T*): multiple reflections until the
+    /// stop rule holds (§8).
+    Reflections { tau_b: f64, gamma: f64 },
+}
+
+/// Tolerance of the stop rule of multiple reflections in `wob` and `mc` (docs/model.md §8).
+pub const REFLECTIONS_TOL: f64 = 1e-6;
+
+/// `(eta, eta_frag)` of one blow at `kappa`, `lambda` (fractions of the impact energy).
+pub fn blow_efficiencies(kappa: f64, lambda: f64, blow: &Blow) -> (f64, f64) {
+    let law = |gamma: f64| super::Law {
+        kappa,
+        lambda,
+        gamma,
+    };
+    match *blow {
+        Blow::Closed => {
+            let c = super::closed_form(kappa, lambda);
+            (c.eta, c.eta_frag)
+        }
+        Blow::Ladder { ladder, gamma } => {
+            let a = super::transient_to(&law(gamma), ladder);
+            (a.t.eta, a.t.eta_frag)
+        }
+        Blow::Table { incident, gamma } => {
+            let t = super::transient(&law(gamma), incident, None);
+            (t.eta, t.eta_frag)
+        }
+        Blow::Reflections { tau_b, gamma } => {
+            thread_local! {
+                static RING: std::cell::RefCell<super::BitRing> =
+                    std::cell::RefCell::new(super::BitRing::new());
+            }
+            let d = super::reflections::steps_per_trip(tau_b, None);
+            let r = RING.with(|ring| {
+                super::reflections(
+                    &law(gamma),
+                    tau_b,
+                    d,
+                    super::Stop::Settled(REFLECTIONS_TOL),
+                    &mut ring.borrow_mut(),
+                )
+            });
+            (r.eta_total, r.eta_frag)
+        }
+    }
+}
+
+/// [`rig_point`] for any blow: the closed form is `rig_point` itself, bit for bit.
+pub fn rig_point_blow(
+    rig: &Rig,
+    stiffness: f64,
+    wob: f64,
+    objective: Objective,
+    blow: &Blow,
+) -> WobPoint {
+    if let Blow::Closed = blow {
+        return rig_point(rig, stiffness, wob, objective);
+    }
+    let g = rig.groups(stiffness);
+    let (eta, eta_frag) = blow_efficiencies(g.kappa, g.lambda, blow);
+    let useful = objective.pick(eta, eta_frag);
+    WobPoint {
+        wob,
+        stiffness,
+        kappa: g.kappa,
+        lambda: g.lambda,
+        eta,
+        eta_frag,
+        energy: useful * rig.impact_energy(),
+        rop: rig.rop(useful),
+    }
+}
+
+/// The bit's round trip in T*: `tau_b = 2 L_b/(c T*)` with `T* = m_h c/(E A)`, i.e.
+/// `2 rho A L_b/m_h`, twice the bit's mass over the hammer's (docs/model.md §9.1).
+pub fn bit_round_trip(rig: &Rig, bit_length: f64) -> f64 {
+    2.0 * rig.bit_density * rig.bit_area * bit_length / rig.hammer_mass
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

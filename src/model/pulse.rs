@@ -600,10 +600,13 @@ impl PulseSpec {
     }
 }
 
+/// The durations and area (impedance) ratios accepted.
+pub const PARAMETER_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1e3;
+
 /// Bounds that keep a profile's table finite: durations in [1e-3, 1e3] T*, area ratios in
 /// [1e-3, 1e3] (a stepped ratio r has 2/r-long steps, R^2k of the energy after k steps).
 fn check_parameter(name: &str, v: f64) -> Result<(), String> {
-    if !(1e-3..=1e3).contains(&v) {
+    if !PARAMETER_RANGE.contains(&v) {
         let what = if name == "stepped" { "R" } else { "D" };
         return Err(format!("{what} = {v} is outside 1e-3..1e3"));
     }

@@ -54,6 +54,149 @@ pub struct Space {
     pub law: LawShape,
     /// The hole area follows the bit area (no `rock.hole_area` given).
     pub hole_from_bit: bool,
+    /// What the closed form does not cover (another profile, an elastic hammer, finite gamma,
+    /// a bit length): None for the paper's case, which the closed form evaluates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physics: Option<Physics>,
+}
+
+/// The slots of an elastic hammer (docs/model.md §2): its modulus and density are the bit's
+/// slots where the configuration gives none.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct HammerSlots {
+    pub length: usize,
+    pub area: usize,
+    pub modulus: usize,
+    pub density: usize,
+}
+
+/// How a configuration's blow goes beyond the closed form (docs/model.md §7, §8): a fixed
+/// profile (`[pulse] spec`, `exp` by default) or an elastic hammer, and the slots of the
+/// unloading slope gamma and of the bit length when they are given.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Physics {
+    /// The incident profile when no elastic hammer is given.
+    pub pulse: crate::model::Pulse,
+    pub hammer: Option<HammerSlots>,
+    pub gamma: Option<usize>,
+    pub bit_length: Option<usize>,
+    /// The step-doubling tables of `pulse`, built on first use and shared by every sample.
+    #[serde(skip)]
+    pub ladder: LadderCache,
+}
+
+/// A shared [`crate::model::Ladder`] that takes no part in comparisons (it is a cache of
+/// `Physics::pulse`).
+#[derive(Clone, Default)]
+pub struct LadderCache(std::sync::Arc<std::sync::OnceLock<crate::model::Ladder>>);
+
+impl PartialEq for LadderCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for LadderCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("LadderCache")
+    }
+}
+
+impl Physics {
+    /// The elastic hammer of a slot vector.
+    pub fn hammer(&self, v: &[f64]) -> Option<crate::model::drilling::ElasticHammer> {
+        self.hammer.map(|h| crate::model::drilling::ElasticHammer {
+            length: v[h.length],
+            area: v[h.area],
+            modulus: v[h.modulus],
+            density: v[h.density],
+        })
+    }
+
+    /// gamma of a slot vector (`inf` when not given: the paper's rigid unloading).
+    pub fn gamma(&self, v: &[f64]) -> f64 {
+        self.gamma.map_or(f64::INFINITY, |s| v[s])
+    }
+
+    /// Everything `wob` reports at `wob` for a slot vector whose rig is `rig` and stiffness
+    /// `stiffness`: the blow on the solver it needs (model::drilling::Blow).
+    fn point(
+        &self,
+        rig: &Rig,
+        v: &[f64],
+        stiffness: f64,
+        wob: f64,
+        objective: Objective,
+    ) -> crate::model::WobPoint {
+        use crate::model::drilling::{bit_round_trip, rig_point_blow, Blow};
+        let gamma = self.gamma(v);
+        if let Some(h) = self.hammer(v) {
+            // The elastic hammer's stepped wave (docs/model.md §2), exact on the solver.
+            let z = h.impedance_ratio(rig.bit_modulus, rig.bit_density, rig.bit_area);
+            if !(crate::model::pulse::PARAMETER_RANGE.contains(&z)) {
+                // Outside the range whose tables stay finite: a non-finite sample, counted.
+                let mut p = rig_point_blow(rig, stiffness, wob, objective, &Blow::Closed);
+                p.eta = f64::NAN;
+                p.eta_frag = f64::NAN;
+                p.energy = f64::NAN;
+                p.rop = f64::NAN;
+                return p;
+            }
+            let inc =
+                crate::model::Pulse::Stepped { ratio: z }.incident(crate::model::Steps::default());
+            return rig_point_blow(
+                rig,
+                stiffness,
+                wob,
+                objective,
+                &Blow::Table {
+                    incident: &inc,
+                    gamma,
+                },
+            );
+        }
+        if let Some(s) = self.bit_length {
+            let tau_b = bit_round_trip(rig, v[s]);
+            return rig_point_blow(
+                rig,
+                stiffness,
+                wob,
+                objective,
+                &Blow::Reflections { tau_b, gamma },
+            );
+        }
+        if self.pulse.is_rigid_hammer() && gamma.is_infinite() {
+            return rig_point_blow(rig, stiffness, wob, objective, &Blow::Closed);
+        }
+        let ladder = self.ladder.0.get_or_init(|| {
+            crate::model::Ladder::new(&self.pulse, crate::model::pulse::DEFAULT_ACCURACY)
+        });
+        rig_point_blow(
+            rig,
+            stiffness,
+            wob,
+            objective,
+            &Blow::Ladder { ladder, gamma },
+        )
+    }
+
+    /// Why this blow has no GPU Monte Carlo kernel (shaders/monte_carlo.wgsl is the closed
+    /// form), in words.
+    pub fn why_cpu(&self) -> String {
+        let mut parts = Vec::new();
+        if self.hammer.is_some() {
+            parts.push("an elastic hammer".to_string());
+        } else if !self.pulse.is_rigid_hammer() {
+            parts.push(format!("the pulse {}", self.pulse.spec()));
+        }
+        if self.gamma.is_some() {
+            parts.push("interface.gamma".to_string());
+        }
+        if self.bit_length.is_some() {
+            parts.push("bit.length".to_string());
+        }
+        parts.join(", ")
+    }
 }
 
 impl Space {
@@ -75,8 +218,10 @@ impl Space {
     /// The rig of a slot vector.
     #[inline(always)]
     pub fn rig(&self, v: &[f64]) -> Rig {
+        // An elastic hammer's mass is rho_h A_h L_h (docs/model.md §9.1).
+        let hammer = self.physics.as_ref().and_then(|p| p.hammer(v));
         Rig {
-            hammer_mass: v[HAMMER_MASS],
+            hammer_mass: hammer.map_or(v[HAMMER_MASS], |h| h.mass()),
             impact_velocity: v[IMPACT_VELOCITY],
             frequency: v[FREQUENCY],
             bit_modulus: v[BIT_MODULUS],
@@ -131,12 +276,16 @@ impl Space {
 }
 
 impl Space {
-    /// Everything the `wob` command reports at `wob` for a slot vector (closed form), energy
+    /// Everything the `wob` command reports at `wob` for a slot vector (the closed form, or the
+    /// solver `physics` needs), energy
     /// and ROP from `objective`.
     pub fn point(&self, v: &[f64], wob: f64, objective: Objective) -> crate::model::WobPoint {
         let rig = self.rig(v);
         let stiffness = self.stiffness(v, wob);
-        crate::model::drilling::rig_point(&rig, stiffness, wob, objective)
+        match &self.physics {
+            None => crate::model::drilling::rig_point(&rig, stiffness, wob, objective),
+            Some(p) => p.point(&rig, v, stiffness, wob, objective),
+        }
     }
 
     /// Whether K depends on an uncertain input.

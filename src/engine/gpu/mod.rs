@@ -287,6 +287,12 @@ impl Engine for GpuEngine {
         job: &crate::engine::McJob,
         blocks: std::ops::Range<u64>,
     ) -> Result<crate::engine::McSummary, EngineError> {
+        if let Some(ph) = &job.space.physics {
+            return Err(EngineError::Unsupported(format!(
+                "a Monte Carlo of {} (the time-stepped solver) has no GPU kernel yet: run it with --backend cpu",
+                ph.why_cpu()
+            )));
+        }
         monte_carlo::run(
             &self.ctx,
             self.mc_kernel()?,
