@@ -253,8 +253,17 @@ fn bad_configurations_fail_with_one_line_naming_key_and_line() {
             "interface.exponent = \"0.7\": expected a number",
         ),
         (
-            good.replace("area = 4.5e-3", "area = 4.5e-3\nlength = 1.0"),
-            "bit.length = 1: a bit length",
+            good.replace("mass = 12.0", "mass = 12.0\nlength = 0.3\narea = 6e-3"),
+            "hammer.mass = 12.0: give either mass (a rigid hammer) or length and area",
+        ),
+        (
+            good.replace("mass = 12.0", "length = 0.3\narea = 6e-3")
+                .replace("area = 4.5e-3", "area = 4.5e-3\nlength = 1.0"),
+            "bit.length = 1: multiple reflections with an elastic hammer",
+        ),
+        (
+            good.replace("mass = 12.0", "length = 0.3"),
+            "hammer.area (missing): required with an elastic hammer",
         ),
     ];
     for (i, (text, want)) in cases.iter().enumerate() {

@@ -281,7 +281,11 @@ fn solver_inputs_become_physics_slots() {
     )
     .unwrap();
     assert!(c.physics.is_none());
-    assert_eq!(c.space(), Config::parse("t.toml", MINIMAL).unwrap().space());
+    // (NaN in the unused hole-area slot: compared as text.)
+    assert_eq!(
+        format!("{:?}", c.space()),
+        format!("{:?}", Config::parse("t.toml", MINIMAL).unwrap().space())
+    );
     let e = err(&edit("exponent = 0.5", "exponent = 0.5\ngamma = 0.5"));
     assert!(
         e.contains("interface.gamma = 0.5: must be at least 1"),
@@ -342,11 +346,6 @@ fn hammer_and_solver_mistakes_name_the_key() {
             "hammer.area = 1000: gives the hammer/bit impedance ratio",
         ),
         (
-            "mass = 10",
-            "length = 0.5\narea = 2e-3\n[pulse]\nspec = \"rect:2\"",
-            "pulse.spec = \"rect:2\": the elastic hammer",
-        ),
-        (
             "[wob]",
             "[pulse]\nspec = \"rect:0\"\n[wob]",
             "pulse.spec = \"rect:0\": the duration D",
@@ -366,8 +365,13 @@ fn hammer_and_solver_mistakes_name_the_key() {
         assert!(e.contains(want), "{e}");
         assert_eq!(e.lines().count(), 1, "{e}");
     }
-    let text = edit("mass = 10", "length = 0.5\narea = 2e-3")
-        .replace("area = 3e-3", "area = 3e-3\nlength = 1.2");
+    let piston = edit("mass = 10", "length = 0.5\narea = 2e-3");
+    let e = err(&piston.replace("[wob]", "[pulse]\nspec = \"rect:2\"\n[wob]"));
+    assert!(
+        e.contains("pulse.spec = \"rect:2\": the elastic hammer"),
+        "{e}"
+    );
+    let text = piston.replace("area = 3e-3", "area = 3e-3\nlength = 1.2");
     let e = err(&text);
     assert!(
         e.contains("bit.length = 1.2: multiple reflections with an elastic hammer"),

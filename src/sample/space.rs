@@ -142,18 +142,31 @@ impl Physics {
                 p.rop = f64::NAN;
                 return p;
             }
-            let inc =
-                crate::model::Pulse::Stepped { ratio: z }.incident(crate::model::Steps::default());
-            return rig_point_blow(
-                rig,
-                stiffness,
-                wob,
-                objective,
-                &Blow::Table {
-                    incident: &inc,
-                    gamma,
-                },
-            );
+            // One sample is evaluated at many WOBs in a row (`wob`'s curve and sweet spot):
+            // the table of the last z is kept per thread.
+            thread_local! {
+                static LAST: std::cell::RefCell<Option<(u64, crate::model::Incident)>> =
+                    const { std::cell::RefCell::new(None) };
+            }
+            return LAST.with(|last| {
+                let mut last = last.borrow_mut();
+                if last.as_ref().is_none_or(|(bits, _)| *bits != z.to_bits()) {
+                    let inc = crate::model::Pulse::Stepped { ratio: z }
+                        .incident(crate::model::Steps::default());
+                    *last = Some((z.to_bits(), inc));
+                }
+                let (_, inc) = last.as_ref().expect("just filled");
+                rig_point_blow(
+                    rig,
+                    stiffness,
+                    wob,
+                    objective,
+                    &Blow::Table {
+                        incident: inc,
+                        gamma,
+                    },
+                )
+            });
         }
         if let Some(s) = self.bit_length {
             let tau_b = bit_round_trip(rig, v[s]);
