@@ -325,3 +325,25 @@ fn wob_and_mc_run_the_piston_example() {
         "{err}"
     );
 }
+
+/// The rigid hammer is the elastic one's limit z -> inf at fixed mass (docs/model.md §2): the
+/// staircase's envelope `z/(1+z) R^(tau z/2)` tends to `exp(-tau)`, and eta on the solver to
+/// the closed form's, the gap shrinking like 1/z.
+#[test]
+fn a_stiff_short_hammer_is_the_rigid_hammer() {
+    for (kappa, lambda) in [(1.0, 0.2), (0.3, 0.05), (5.0, 0.4)] {
+        let cf = sweetspot::model::closed_form(kappa, lambda).eta;
+        let law = Law {
+            kappa,
+            lambda,
+            gamma: f64::INFINITY,
+        };
+        let gap = |z: f64| {
+            let inc = Pulse::Stepped { ratio: z }.incident(Steps::default());
+            (transient(&law, &inc, None).eta - cf).abs()
+        };
+        let (g10, g100, g1000) = (gap(10.0), gap(100.0), gap(1000.0));
+        assert!(g1000 < 2e-3, "{g1000}");
+        assert!(g100 / g1000 > 5.0 && g10 / g100 > 5.0, "{g10} {g100} {g1000}");
+    }
+}
