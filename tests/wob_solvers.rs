@@ -344,6 +344,9 @@ fn a_stiff_short_hammer_is_the_rigid_hammer() {
         };
         let (g10, g100, g1000) = (gap(10.0), gap(100.0), gap(1000.0));
         assert!(g1000 < 2e-3, "{g1000}");
-        assert!(g100 / g1000 > 5.0 && g10 / g100 > 5.0, "{g10} {g100} {g1000}");
+        assert!(
+            g100 / g1000 > 5.0 && g10 / g100 > 5.0,
+            "{g10} {g100} {g1000}"
+        );
     }
 }
