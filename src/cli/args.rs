@@ -76,12 +76,5 @@ pub fn shard(s: &str) -> Result<Shard, String> {
     Ok(Shard { index: i, count: n })
 }
 
-/// gamma in JSON, the same in every output: a number, or the string "inf" for rigid
-/// unloading (JSON has no infinity; serde would write null).
-pub fn gamma_json(gamma: f64) -> serde_json::Value {
-    if gamma.is_finite() {
-        serde_json::json!(gamma)
-    } else {
-        serde_json::json!("inf")
-    }
-}
+/// gamma in JSON, the same in every output (a number, or "inf").
+pub use crate::analysis::report::gamma_json;

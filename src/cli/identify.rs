@@ -8,14 +8,13 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use super::args::{non_negative, non_negative_axis, positive, positive_axis};
-use crate::analysis::eq16::{eq16, THRESHOLD};
-use crate::analysis::identify::{
-    fit, Fit, FitError, FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
-};
+use crate::analysis::eq16::THRESHOLD;
+use crate::analysis::identify::{FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL};
 use crate::analysis::record::Record;
+use crate::analysis::report;
 use crate::engine::{self, Backend};
 use crate::model::pulse::TimeUnit;
 use crate::render::figure::{self, ColorBar, MapLegend, MapPanel};
@@ -219,20 +218,6 @@ fn parse_window(s: &str) -> Result<(f64, f64), InputError> {
     Ok((a, b))
 }
 
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else if v > 0.0 {
-        json!("inf")
-    } else {
-        Value::Null
-    }
-}
-
-fn pair(v: [f64; 2]) -> Value {
-    json!([num(v[0]), num(v[1])])
-}
-
 pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     for (flag, p, exts) in [
         ("--waves", &args.waves, &["csv"][..]),
@@ -248,40 +233,22 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     let (ts, fs) = args.scales(&bar)?;
     let file = args.input.display().to_string();
     let in_err = |reason: String| InputError::new("input", &file, reason);
-    let mut rec = Record::read(&args.input, ts, fs).map_err(in_err)?;
-    if let Some(b) = args.baseline {
-        rec.remove_baseline(b / ts)
-            .map_err(|r| InputError::new("--baseline", b, r))?;
-    }
-    if let Some((a, b)) = window {
-        rec.window(a / ts, b / ts)
-            .map_err(|r| InputError::new("--window", args.window.as_deref().unwrap_or(""), r))?;
-    }
-    let (mut rec, h, resampled) = rec.uniform();
-    if resampled {
+    let rec = Record::read(&args.input, ts, fs).map_err(in_err)?;
+    let prep = report::Preparation {
+        baseline: args.baseline.map(|b| (b / ts, b)),
+        window: window.map(|(a, b)| ((a / ts, b / ts), args.window.clone().unwrap_or_default())),
+    };
+    let prepared = report::prepare(rec, &prep, &file)?;
+    if prepared.resampled {
         errln!(
-            "note: {file}: the time step is not uniform; resampled to {} samples at step {h:.6e} T*",
-            rec.len()
+            "note: {file}: the time step is not uniform; resampled to {} samples at step {:.6e} T*",
+            prepared.rec.len(),
+            prepared.step
         );
     }
-    let t_start = rec.t[0];
-    rec.t.iter_mut().for_each(|t| *t -= t_start);
-    let checked = rec.check_amplitudes();
-    if let Some(e) = checked.errors.first() {
-        return Err(InputError::new("input", &file, e.clone()).into());
-    }
-    for w in &checked.warnings {
+    for w in &prepared.warnings {
         errln!("warning: {file}: {w}");
     }
-    // The brute force holds one misfit (and its case) per grid point.
-    let grid = (args.kappa.n as u64).saturating_mul(args.lambda.n as u64);
-    crate::engine::check_host_memory(
-        &format!(
-            "--kappa x --lambda brute-force grid of {} x {} cases",
-            args.kappa.n, args.lambda.n
-        ),
-        grid.saturating_mul(32),
-    )?;
     let opts = FitOptions {
         kappa: args.kappa,
         lambda: args.lambda,
@@ -294,28 +261,8 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     };
     // auto: a real GPU when there is one, else the CPU (a software adapter is slower).
     let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
-    let f = fit(engine.as_ref(), &rec, h, &opts).map_err(|e| match e {
-        FitError::Options(i) => crate::Error::Input(i),
-        FitError::Engine(e) => crate::Error::Engine(e),
-    })?;
-
-    // The paper's estimate on the aligned waves (the measured reflected wave at the fitted
-    // shift), where both are defined.
-    let ok: Vec<usize> = (0..rec.len())
-        .filter(|&k| f.measured[k].is_finite())
-        .collect();
-    let aligned = Record {
-        t: ok.iter().map(|&k| rec.t[k]).collect(),
-        fi: ok.iter().map(|&k| rec.fi[k]).collect(),
-        fr: ok.iter().map(|&k| f.measured[k]).collect(),
-    };
-    let e16 = eq16(&aligned, args.eq16_threshold);
-    let mut l16 = vec![f64::NAN; rec.len()];
-    for (j, &k) in ok.iter().enumerate() {
-        l16[k] = e16.pointwise[j];
-    }
-
-    let window_t = (rec.t[f.compare.0], rec.t[f.compare.1 - 1]);
+    let id = report::identify_prepared(engine.as_ref(), prepared, &opts, args.eq16_threshold)?;
+    let (rec, f, l16, window_t) = (&id.rec, &id.fit, &id.lambda_eq16, id.window);
     // One group: the waves, the plot and the landscape appear together (render::output).
     output::group(|| {
         if let Some(p) = &args.waves {
@@ -363,117 +310,25 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         }
         Ok::<_, crate::Error>(())
     })?;
-    let edges = box_edges(&f, &args.kappa, &args.lambda);
-    for e in &edges {
-        errln!("warning: the fit lies on the {e} edge of its search box (--kappa {}, --lambda {}): widen it; the true value may lie beyond", args.kappa.spec(), args.lambda.spec());
+    for w in &id.edge_warnings {
+        errln!("{w}");
     }
-    let mut out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
-    out["at_box_edge"] = json!(edges);
-    out["record_warnings"] = json!(checked.warnings);
+    let ctx = report::IdentifyContext {
+        input: Some(&args.input),
+        waves: args.waves.as_deref(),
+        plot: args.plot.as_deref(),
+        landscape: args.landscape.as_deref(),
+        stiffness: bar.stiffness,
+        time_scale: bar.time_scale.or(args.time_scale),
+        force_scale: bar.force_scale.or(args.force_scale),
+    };
+    let out = id.json(&ctx, &engine.describe());
     if args.json {
         outln!("{out}");
     } else {
         print_table(&out);
     }
     Ok(())
-}
-
-/// Which edges of the brute-force box (`kappa low`, `lambda high`, ...) the fitted values
-/// lie on: within one grid step of a bound, or beyond it.
-fn box_edges(f: &Fit, kappa: &Axis, lambda: &Axis) -> Vec<String> {
-    let mut edges = Vec::new();
-    for (name, v, a) in [
-        ("kappa", f.kappa.value, kappa),
-        ("lambda", f.lambda.value, lambda),
-    ] {
-        if a.n < 2 || a.hi <= a.lo {
-            continue;
-        }
-        // Position in grid steps from lo (in log for a log axis).
-        let steps = a.position(v);
-        if steps < 1.0 {
-            edges.push(format!("{name} low"));
-        } else if steps > (a.n - 2) as f64 {
-            edges.push(format!("{name} high"));
-        }
-    }
-    edges
-}
-
-fn report(
-    args: &IdentifyArgs,
-    f: &Fit,
-    e16: &crate::analysis::eq16::Eq16,
-    bar: &Bar,
-    rec: &Record,
-    window: (f64, f64),
-    engine: &str,
-) -> Value {
-    let peak = rec.incident_peak();
-    let mut out = json!({
-        "kappa": f.kappa.value,
-        "kappa_ci": pair(f.kappa.ci),
-        "lambda": f.lambda.value,
-        "lambda_ci": pair(f.lambda.ci),
-        "gamma": num(f.gamma.value),
-        "gamma_fitted": f.gamma_fitted,
-        "residual": f.residual,
-        "residual_relative": f.residual / peak,
-        "samples": f.samples,
-        "fit_window": [window.0, window.1],
-        "lambda_eq16": e16.lambda,
-        "lambda_eq16_phase": e16.phase,
-        "lambda_eq16_samples": e16.samples,
-        "brute_force": {
-            "kappa": f.brute.kappa,
-            "lambda": f.brute.lambda,
-            "shift": f.brute.shift,
-            "cases": f.brute.grid.len(),
-            "coarse_samples": f.brute.samples,
-            "seconds": f.brute.seconds,
-            "engine": engine,
-        },
-        "refinement": {
-            "iterations": f.iterations,
-            "evaluations": f.evaluations,
-            "seconds": f.refine_seconds,
-        },
-        "input": args.input,
-        "waves": args.waves,
-        "plot": args.plot,
-        "landscape": args.landscape,
-    });
-    let o = out.as_object_mut().expect("object");
-    if f.gamma_fitted {
-        o.insert("gamma_ci".into(), pair(f.gamma.ci));
-    }
-    if f.shift_fitted {
-        o.insert("shift".into(), json!(f.shift.value));
-        o.insert("shift_ci".into(), pair(f.shift.ci));
-    }
-    if let Some((ea, c, m)) = bar.stiffness {
-        // K = kappa (E A)^2/(m_h c^2) (P 11).
-        let k = |kappa: f64| kappa * ea * ea / (m * c * c);
-        o.insert("stiffness_n_per_m".into(), json!(k(f.kappa.value)));
-        o.insert(
-            "stiffness_ci_n_per_m".into(),
-            pair([k(f.kappa.ci[0]), k(f.kappa.ci[1])]),
-        );
-        // Z_r = Z/lambda, Z = E A/c.
-        if f.lambda.value > 0.0 {
-            o.insert(
-                "rock_impedance_kg_per_s".into(),
-                json!(ea / c / f.lambda.value),
-            );
-        }
-    }
-    if let Some(t) = bar.time_scale.or(args.time_scale) {
-        o.insert("time_scale_s".into(), json!(t));
-    }
-    if let Some(fs) = bar.force_scale.or(args.force_scale) {
-        o.insert("force_scale_n".into(), json!(fs));
-    }
-    out
 }
 
 fn print_table(out: &Value) {

@@ -863,7 +863,7 @@ fn objective_figure(
         ),
     ];
     let j = json!({
-        "critical_ratio": super::ridge::NO_CRITICAL_RATIO,
+        "critical_ratio": crate::analysis::report::NO_CRITICAL_RATIO,
         "all_interior": all_interior,
         "kappa_opt_max_rel_error": dk,
         "max_rel_error": dm,

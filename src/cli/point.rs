@@ -1,15 +1,10 @@
 //! `sweetspot point`: every output for one case.
 
 use clap::Args;
-use serde_json::json;
 
 use super::args::{non_negative, positive};
 use super::model_args::ModelArgs;
-use crate::engine::Model;
-use crate::model::{
-    closed_form, reflections, transient, transient_to, BitRing, Ladder, Law, Physical, RockContact,
-    Steps,
-};
+use crate::analysis::report::{self, SiInputs};
 use crate::InputError;
 
 #[derive(Debug, Args)]
@@ -78,11 +73,7 @@ pub struct PointArgs {
 }
 
 /// `--rock-contact`: the two mappings of model::RockContact.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ContactKind {
-    Column,
-    HalfSpace,
-}
+pub use crate::analysis::report::ContactKind;
 
 /// A whole number of buttons, at least 1.
 pub fn buttons(s: &str) -> Result<f64, String> {
@@ -105,147 +96,33 @@ pub fn poisson(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-const SI_FLAGS: &str = "SI inputs need all nine of --hammer-mass --impact-velocity --bit-modulus --bit-density --bit-area --rock-modulus --rock-density --rock-area (or --rock-contact half-space --buttons --button-radius --rock-poisson) --stiffness";
-
 impl PointArgs {
-    /// The rock contact of the SI inputs (docs/model.md §9.2), `None` when no rock flag was
-    /// given; each flag belongs to one contact.
-    fn contact(&self) -> Result<Option<RockContact>, InputError> {
-        let half = [
-            ("--buttons", self.buttons),
-            ("--button-radius", self.button_radius),
-            ("--rock-poisson", self.rock_poisson),
-        ];
-        match self.rock_contact.unwrap_or(ContactKind::Column) {
-            ContactKind::Column => {
-                if let Some((flag, Some(v))) = half.iter().find(|(_, v)| v.is_some()) {
-                    return Err(InputError::new(
-                        *flag,
-                        v,
-                        "belongs to --rock-contact half-space (the column takes --rock-area)",
-                    ));
-                }
-                Ok(self.rock_area.map(|area| RockContact::Column { area }))
-            }
-            ContactKind::HalfSpace => {
-                if let Some(a) = self.rock_area {
-                    return Err(InputError::new(
-                        "--rock-area",
-                        a,
-                        "not used with --rock-contact half-space (--buttons, --button-radius and --rock-poisson set the effective area)",
-                    ));
-                }
-                if let Some((flag, _)) = half.iter().find(|(_, v)| v.is_none()) {
-                    return Err(InputError::new(
-                        *flag,
-                        "(missing)",
-                        "--rock-contact half-space needs --buttons, --button-radius and --rock-poisson",
-                    ));
-                }
-                let v = |i: usize| half[i].1.unwrap_or_default();
-                Ok(Some(RockContact::HalfSpace {
-                    buttons: v(0),
-                    button_radius: v(1),
-                    poisson: v(2),
-                }))
-            }
+    /// The SI flags as the library's inputs.
+    fn si(&self) -> SiInputs {
+        SiInputs {
+            hammer_mass: self.hammer_mass,
+            impact_velocity: self.impact_velocity,
+            bit_modulus: self.bit_modulus,
+            bit_density: self.bit_density,
+            bit_area: self.bit_area,
+            rock_modulus: self.rock_modulus,
+            rock_density: self.rock_density,
+            rock_contact: self.rock_contact,
+            rock_area: self.rock_area,
+            buttons: self.buttons,
+            button_radius: self.button_radius,
+            rock_poisson: self.rock_poisson,
+            stiffness: self.stiffness,
+            bit_length_m: self.bit_length_m,
         }
-    }
-
-    /// The SI inputs, when any was given: all nine are then required.
-    fn physical(&self) -> Result<Option<Physical>, InputError> {
-        let fields = [
-            ("--hammer-mass", self.hammer_mass),
-            ("--impact-velocity", self.impact_velocity),
-            ("--bit-modulus", self.bit_modulus),
-            ("--bit-density", self.bit_density),
-            ("--bit-area", self.bit_area),
-            ("--rock-modulus", self.rock_modulus),
-            ("--rock-density", self.rock_density),
-            ("--stiffness", self.stiffness),
-        ];
-        let rock_given = self.rock_contact.is_some()
-            || [
-                self.rock_area,
-                self.buttons,
-                self.button_radius,
-                self.rock_poisson,
-            ]
-            .iter()
-            .any(Option::is_some);
-        if fields.iter().all(|(_, v)| v.is_none()) && !rock_given {
-            return Ok(None);
-        }
-        let rock = self.contact()?;
-        if let Some((flag, _)) = fields.iter().find(|(_, v)| v.is_none()) {
-            return Err(InputError::new(*flag, "(missing)", SI_FLAGS));
-        }
-        let Some(rock) = rock else {
-            return Err(InputError::new("--rock-area", "(missing)", SI_FLAGS));
-        };
-        let v = |i: usize| fields[i].1.unwrap_or_default();
-        Ok(Some(Physical {
-            hammer_mass: v(0),
-            impact_velocity: v(1),
-            bit_modulus: v(2),
-            bit_density: v(3),
-            bit_area: v(4),
-            rock_modulus: v(5),
-            rock_density: v(6),
-            rock,
-            stiffness: v(7),
-        }))
     }
 }
 
 pub fn run(args: PointArgs) -> crate::Result<()> {
-    let physical = args.physical()?;
-    let (kappa, lambda) = match (&physical, args.kappa, args.lambda) {
-        (Some(p), None, None) => {
-            let s = p.scaled();
-            (s.kappa, s.lambda)
-        }
-        (None, Some(k), Some(l)) => (k, l),
-        (None, None, _) => {
-            return Err(InputError::new(
-                "--kappa",
-                "(missing)",
-                "give --kappa and --lambda, or the nine SI inputs",
-            )
-            .into())
-        }
-        (None, Some(_), None) => {
-            return Err(InputError::new(
-                "--lambda",
-                "(missing)",
-                "give --kappa and --lambda, or the nine SI inputs",
-            )
-            .into())
-        }
-        (Some(_), _, _) => {
-            return Err(InputError::new(
-                "--kappa",
-                "(with SI inputs)",
-                "give either --kappa/--lambda or the SI inputs, not both",
-            )
-            .into())
-        }
-    };
+    let case = report::point_inputs(args.kappa, args.lambda, &args.si())?;
+    let (kappa, lambda, physical) = (case.kappa, case.lambda, case.physical);
     let scaled = physical.map(|p| p.scaled());
-    if args.bit_length_m.is_some() && scaled.is_none() {
-        return Err(InputError::new(
-            "--bit-length-m",
-            args.bit_length_m.unwrap_or(0.0),
-            "needs the SI inputs (for c and T*); give --bit-length in T* otherwise",
-        )
-        .into());
-    }
-    // tau_b = 2 L_b/(c T*) (docs/model.md §8).
-    let tau_b = match (args.bit_length_m, scaled) {
-        (Some(l), Some(s)) => Some(2.0 * l / (s.bar_speed * s.time_scale)),
-        _ => None,
-    };
-    let (model, spec) = args.model.model(scaled.map(|s| s.time_scale), tau_b)?;
+    let (model, spec) = args.model.model(scaled.map(|s| s.time_scale), case.tau_b)?;
     if spec.sweep.is_some() {
         return Err(InputError::new(
             "--pulse",
@@ -254,164 +131,16 @@ pub fn run(args: PointArgs) -> crate::Result<()> {
         )
         .into());
     }
-    let (mut out, ft_max, eta) = case_json(kappa, lambda, &model);
-    if let Some(p) = physical {
-        let s = p.scaled();
-        let peak_force = ft_max * s.force_scale;
-        let si = json!({
-            "time_scale_s": s.time_scale,
-            "force_scale_n": s.force_scale,
-            "bar_speed_m_per_s": s.bar_speed,
-            "impact_energy_j": s.impact_energy,
-            "transmitted_energy_j": eta * s.impact_energy,
-            "peak_force_n": peak_force,
-            "peak_time_s": out["tau_p"].as_f64().unwrap_or(f64::NAN) * s.time_scale,
-            // Spring law on loading: the penetration at the peak force.
-            "penetration_m": peak_force / p.stiffness,
-        });
-        if let RockContact::HalfSpace { .. } = p.rock {
-            // The column area with the buttons' impedance (docs/model.md §9.2).
-            out["rock_effective_area_m2"] = json!(p.rock.effective_area());
-        }
-        out.as_object_mut()
-            .expect("object")
-            .extend(si.as_object().expect("object").clone());
-    }
-    // A quantity that is not finite (JSON null) is said, never left out silently. (gamma is
-    // null for its default, infinity; error_estimate where the steps are fixed.)
-    if let Some(obj) = out.as_object() {
-        for (key, v) in obj {
-            if v.is_null() && !matches!(key.as_str(), "gamma" | "error_estimate") {
-                errln!("warning: {key} is not finite for this case (null in the JSON, left out of the table)");
-            }
-        }
+    let run = report::point(kappa, lambda, physical.as_ref(), &model);
+    for w in &run.warnings {
+        errln!("{w}");
     }
     if args.json {
-        outln!("{out}");
+        outln!("{}", run.json);
     } else {
-        print_table(&out);
+        print_table(&run.json);
     }
     Ok(())
-}
-
-/// Every output for one case under `model` as `point --json` prints it (without the SI
-/// part), and its peak force and eta. The explorer's pinned case uses the same function.
-pub(crate) fn case_json(kappa: f64, lambda: f64, model: &Model) -> (serde_json::Value, f64, f64) {
-    let law = Law {
-        kappa,
-        lambda,
-        gamma: model.gamma,
-    };
-    let out;
-    let (ft_max, eta) = if model.uses_closed_form() {
-        let c = closed_form(kappa, lambda);
-        out = json!({
-            "kappa": kappa,
-            "lambda": lambda,
-            "eta": c.eta,
-            "eta_frag": c.eta_frag,
-            "eta_rad": c.eta_rad,
-            "eta_refl": c.eta_refl,
-            "ft_max": c.ft_max,
-            "tau_p": c.tau_p,
-            "gamma": super::args::gamma_json(f64::INFINITY),
-            "solver": "closed",
-        });
-        (c.ft_max, c.eta)
-    } else if let Some(bit) = model.bit {
-        let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
-        let mut ring = BitRing::new();
-        let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
-        if r.stop == reflections::StopReason::Defect {
-            errln!(
-                "warning: --bit-length {}: stopped after {} passes, the sampling defect ({}) above {} of the impact energy: the step is too coarse for this case (raise --steps)",
-                bit.tau_b,
-                r.passes.len(),
-                r.defect,
-                reflections::DEFECT_MAX
-            );
-        }
-        if r.stop == reflections::StopReason::Cap {
-            errln!(
-                "warning: --bit-length {}: stopped at the cost bound after {} passes ({} steps) before the stop rule held; {} of the impact energy is still in the bit and {} with the hammer",
-                bit.tau_b,
-                r.passes.len(),
-                r.steps,
-                r.residual,
-                r.rebound
-            );
-        }
-        out = json!({
-            "kappa": kappa,
-            "lambda": lambda,
-            "gamma": super::args::gamma_json(model.gamma),
-            "pulse": model.pulse.spec(),
-            "bit_round_trip": bit.tau_b,
-            "eta": r.eta_total,
-            "eta_frag": r.eta_frag,
-            "eta_rad": r.eta_rad,
-            "ft_max": r.ft_max,
-            "tau_p": r.tau_p,
-            "passes": r.passes,
-            "eta_total": r.eta_total,
-            "rebound": r.rebound,
-            "residual": r.residual,
-            "sampling_defect": r.defect,
-            "hammer_velocity": r.hammer_velocity,
-            "separations": r.separations,
-            "recontacts": r.recontacts,
-            "steps_per_trip": r.steps_per_trip,
-            "steps": r.steps,
-            "stop": r.stop.name(),
-            "round_trip_run": r.tau_b_run,
-            "solver": "transient",
-        });
-        (r.ft_max, r.eta_total)
-    } else {
-        // Default: the step doubling per case (docs/model.md §7); `accuracy` is its estimate.
-        // --tol: one table, with the estimate from the same run at 4x the tolerance (2x the
-        // steps' size; the error is second order). --steps: no estimate.
-        let (t, estimate, tol) = match model.steps {
-            Steps::Accuracy { rel } => {
-                let a = transient_to(&law, &Ladder::new(&model.pulse, rel));
-                (a.t, Some(a.error), Some(rel))
-            }
-            Steps::Auto { tol } => {
-                let t = transient(&law, &model.pulse.incident(model.steps), None);
-                let coarse = transient(
-                    &law,
-                    &model.pulse.incident(Steps::Auto { tol: 4.0 * tol }),
-                    None,
-                );
-                let e = Ladder::estimate(&coarse, &t);
-                (t, Some(e), None)
-            }
-            Steps::Fixed(_) => (
-                transient(&law, &model.pulse.incident(model.steps), None),
-                None,
-                None,
-            ),
-        };
-        out = json!({
-            "kappa": kappa,
-            "lambda": lambda,
-            "gamma": super::args::gamma_json(model.gamma),
-            "pulse": model.pulse.spec(),
-            "eta": t.eta,
-            "eta_frag": t.eta_frag,
-            "eta_rad": t.eta_rad,
-            "eta_refl": t.eta_refl,
-            "ft_max": t.ft_max,
-            "tau_p": t.tau_p,
-            "incident": t.incident,
-            "steps": t.steps,
-            "tol": tol,
-            "accuracy": estimate,
-            "solver": "transient",
-        });
-        (t.ft_max, t.eta)
-    };
-    (out, ft_max, eta)
 }
 
 fn print_table(out: &serde_json::Value) {

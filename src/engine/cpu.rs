@@ -2,6 +2,7 @@
 //! Each function here is the twin of the shader of the same name in shaders/.
 
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
@@ -26,24 +27,46 @@ impl Engine for CpuEngine {
     }
 
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
+        self.evaluate_until(batch, &AtomicBool::new(false))
+    }
+
+    fn evaluate_until(&self, batch: &Batch, cancel: &AtomicBool) -> Result<Vec<f32>, EngineError> {
         let mut out = super::output_buffer(batch.len());
         if batch.model.uses_closed_form() {
-            closed_form(batch, &mut out);
+            closed_form_until(batch, &mut out, cancel);
         } else {
-            transient(batch, &mut out);
+            transient_until(batch, &mut out, cancel);
         }
+        super::cancelled(cancel)?;
         Ok(out)
     }
 
     fn monte_carlo(&self, job: &McJob, blocks: Range<u64>) -> Result<McSummary, EngineError> {
         Ok(monte_carlo(job, blocks))
     }
+
+    fn monte_carlo_until(
+        &self,
+        job: &McJob,
+        blocks: Range<u64>,
+        cancel: &AtomicBool,
+    ) -> Result<McSummary, EngineError> {
+        let s = monte_carlo_until(super::lanes::best_isa(), job, blocks, cancel);
+        super::cancelled(cancel)?;
+        Ok(s)
+    }
 }
 
 /// Twin of shaders/closed_form.wgsl: the closed form of `batch.quantity` for every case,
 /// in f64 lanes (engine::lanes) rounded to f32.
 pub fn closed_form(batch: &Batch, out: &mut [f32]) {
+    closed_form_until(batch, out, &AtomicBool::new(false));
+}
+
+/// As `closed_form`, leaving the rows and chunks not yet begun untouched once `cancel` is set.
+pub fn closed_form_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
     let q = batch.quantity;
+    let go = || !cancel.load(Ordering::Relaxed);
     match &batch.cases {
         Cases::Grid(g) => {
             // The kappa axis is shared by every row: compute its points once.
@@ -52,10 +75,12 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
             out.par_chunks_mut(g.kappa.n)
                 .enumerate()
                 .for_each(|(row, line)| {
-                    let l = g.lambda.value(row);
-                    closed_form_row(q, &kappas, Lambdas::Row(l), line);
-                    if !in_lanes_range(klo, l) || !in_lanes_range(khi, l) {
-                        beyond_lanes(q, kappas.iter().map(|&k| (k, l)), line);
+                    if go() {
+                        let l = g.lambda.value(row);
+                        closed_form_row(q, &kappas, Lambdas::Row(l), line);
+                        if !in_lanes_range(klo, l) || !in_lanes_range(khi, l) {
+                            beyond_lanes(q, kappas.iter().map(|&k| (k, l)), line);
+                        }
                     }
                 });
         }
@@ -63,6 +88,9 @@ pub fn closed_form(batch: &Batch, out: &mut [f32]) {
             out.par_chunks_mut(LIST_CHUNK)
                 .zip(list.par_chunks(LIST_CHUNK))
                 .for_each(|(o, cases)| {
+                    if !go() {
+                        return;
+                    }
                     let kappas: Vec<f64> = cases.iter().map(|c| c.kappa).collect();
                     let lambdas: Vec<f64> = cases.iter().map(|c| c.lambda).collect();
                     closed_form_row(q, &kappas, Lambdas::Each(&lambdas), o);
@@ -122,6 +150,17 @@ pub fn monte_carlo(job: &McJob, blocks: Range<u64>) -> McSummary {
 /// As `monte_carlo` on a given instruction set (one of `lanes::Isa::available()`), for the
 /// tests that every path gives the same bits.
 pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -> McSummary {
+    monte_carlo_until(isa, job, blocks, &AtomicBool::new(false))
+}
+
+/// As `monte_carlo_on`, skipping the blocks not yet begun once `cancel` is set (the summary is
+/// then partial: the caller discards it).
+pub fn monte_carlo_until(
+    isa: super::lanes::Isa,
+    job: &McJob,
+    blocks: Range<u64>,
+    cancel: &AtomicBool,
+) -> McSummary {
     assert!(
         super::lanes::Isa::available().contains(&isa),
         "{isa:?} is not available on this CPU"
@@ -136,6 +175,9 @@ pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -
         .map(|p| {
             let mut w = Worker::new(job);
             for b in blocks.start + nb * p / parts..blocks.start + nb * (p + 1) / parts {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
                 mc_block_dispatch(isa, job, b, &mut w);
             }
             w.finish()
@@ -156,6 +198,12 @@ pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -
 /// (engine::transient_lanes, the same numbers as `model::transient` per case); with multiple
 /// reflections one by one, with a per-thread ring buffer reused across cases.
 pub fn transient(batch: &Batch, out: &mut [f32]) {
+    transient_until(batch, out, &AtomicBool::new(false));
+}
+
+/// As `transient`, leaving the rows and chunks not yet begun untouched once `cancel` is set.
+pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
+    let go = || !cancel.load(Ordering::Relaxed);
     let m = &batch.model;
     let q = batch.quantity;
     let law = |kappa: f64, lambda: f64| Law {
@@ -219,7 +267,16 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
                         Some(_) => (m.lambda, &incidents[row]),
                         None => (g.lambda.value(row), &incidents[0]),
                     };
-                    run(line, &|j| (kappas[j], lambda), inc, ring);
+                    // A row in chunks of a few lane groups, so that a cancel is seen within
+                    // a fraction of a row's time (each case's numbers do not depend on its
+                    // neighbours, so the chunks give the same values).
+                    for (c, part) in line.chunks_mut(LIST_CHUNK_TRANSIENT).enumerate() {
+                        if !go() {
+                            return;
+                        }
+                        let base = c * LIST_CHUNK_TRANSIENT;
+                        run(part, &|j| (kappas[base + j], lambda), inc, ring);
+                    }
                 },
             );
         }
@@ -228,6 +285,9 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
             out.par_chunks_mut(LIST_CHUNK_TRANSIENT)
                 .zip(list.par_chunks(LIST_CHUNK_TRANSIENT))
                 .for_each_init(model::BitRing::new, |ring, (o, cases)| {
+                    if !go() {
+                        return;
+                    }
                     run(o, &|j| (cases[j].kappa, cases[j].lambda), &inc, ring);
                 });
         }
@@ -262,3 +322,92 @@ impl Table {
 
 /// Cases per task for lists in the time-stepped solver (a few lane groups).
 const LIST_CHUNK_TRANSIENT: usize = 4 * super::transient_lanes::LANES;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::{Model, Quantity};
+    use crate::model::pulse::Pulse;
+    use crate::sample::Axis;
+
+    fn transient_batch() -> Batch {
+        // 200 columns: more than one chunk of a row (LIST_CHUNK_TRANSIENT).
+        Batch::grid(
+            Axis::new(0.1, 10.0, 200, true),
+            Axis::new(0.0, 1.0, 3, false),
+            Quantity::Eta,
+        )
+        .with_model(Model {
+            pulse: Pulse::Rect { duration: 1.0 },
+            gamma: 2.0,
+            ..Model::default()
+        })
+    }
+
+    #[test]
+    fn an_unset_cancel_flag_changes_nothing() {
+        let closed = Batch::grid(
+            Axis::new(1e-2, 1e2, 300, true),
+            Axis::new(0.0, 1.0, 7, false),
+            Quantity::EtaRad,
+        );
+        let flag = AtomicBool::new(false);
+        for batch in [closed, transient_batch()] {
+            let a = CpuEngine.evaluate(&batch).unwrap();
+            let b = CpuEngine.evaluate_until(&batch, &flag).unwrap();
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn transient_rows_in_chunks_are_the_single_case_solver() {
+        // The default per-case step doubling, and one fixed table for every case.
+        for steps in [model::Steps::default(), model::Steps::Fixed(200)] {
+            let mut batch = transient_batch();
+            batch.model.steps = steps;
+            let values = CpuEngine.evaluate(&batch).unwrap();
+            let pulse = &batch.model.pulse;
+            for (i, &v) in values.iter().enumerate() {
+                let c = batch.cases.case(i);
+                let law = Law {
+                    kappa: c.kappa,
+                    lambda: c.lambda,
+                    gamma: 2.0,
+                };
+                let want = match steps {
+                    model::Steps::Accuracy { rel } => {
+                        model::transient_to(&law, &model::Ladder::new(pulse, rel))
+                            .t
+                            .eta
+                    }
+                    _ => model::transient(&law, &pulse.incident(steps), None).eta,
+                };
+                assert_eq!(v, want as f32, "case {i}, {steps:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_set_cancel_flag_stops_before_any_row() {
+        let flag = AtomicBool::new(true);
+        let closed = Batch::grid(
+            Axis::new(1e-2, 1e2, 64, true),
+            Axis::new(0.0, 1.0, 8, false),
+            Quantity::Eta,
+        );
+        for batch in [closed, transient_batch()] {
+            assert!(matches!(
+                CpuEngine.evaluate_until(&batch, &flag),
+                Err(EngineError::Cancelled)
+            ));
+            // Nothing was computed: the buffer is as allocated.
+            let mut out = vec![0.0f32; batch.len()];
+            if batch.model.uses_closed_form() {
+                closed_form_until(&batch, &mut out, &flag);
+            } else {
+                transient_until(&batch, &mut out, &flag);
+            }
+            assert!(out.iter().all(|&v| v == 0.0));
+        }
+    }
+}
