@@ -589,7 +589,6 @@ fn mc<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let objective = parse_objective_opt(objective)?;
     let config = load_config(config, kind)?;
-    config.closed_form_only().map_err(py_err)?;
     let n = report::check_samples("n", n).map_err(py_err)?;
     let wob = report::mc_wob(&config, wob).map_err(py_err)?;
     let space = config.space();
@@ -612,6 +611,13 @@ fn mc<'py>(
     let b = parse_backend(backend)?;
     let job = McJob::with_objective(space, wob, seed, n, objective);
     let samples = job.blocks() * engine::mc::MC_BLOCK;
+    // Beyond the closed form (sample::space::Physics) the samples run on the CPU's solvers:
+    // the GPU Monte Carlo kernel is the closed form.
+    let b = if job.space.physics.is_some() {
+        engine::Backend::Cpu
+    } else {
+        b
+    };
     let engine = engine::select::select_for(b, None, Some(samples), false).map_err(py_err)?;
     let summary = interruptible(py, &cancel, || {
         engine.monte_carlo_until(&job, 0..job.blocks(), &cancel)

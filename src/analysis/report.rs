@@ -653,9 +653,9 @@ pub fn bands(v: &[f64]) -> [f64; 3] {
     ]
 }
 
-/// The WOB range of a configuration that the closed form describes.
+/// The WOB range of a configuration (any configuration runs: sample::space::Physics picks
+/// the solver).
 pub fn wob_axis(config: &Config) -> Result<Axis, InputError> {
-    config.closed_form_only()?;
     config.wob_range.as_ref().map(|r| r.value).ok_or_else(|| {
         InputError::new(
             format!("{}: wob.range", config.file),
@@ -665,7 +665,7 @@ pub fn wob_axis(config: &Config) -> Result<Axis, InputError> {
     })
 }
 
-/// The nominal WOB sweep of `config` (which needs a [wob] range and the closed form) and its
+/// The nominal WOB sweep of `config` (which needs a [wob] range) and its
 /// sweet spot, under `objective` (None: the configuration's, else eta); no Monte Carlo yet.
 pub fn wob_nominal(config: &Config, objective: Option<Objective>) -> crate::Result<WobRun> {
     let axis = wob_axis(config)?;
