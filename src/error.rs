@@ -69,6 +69,10 @@ pub enum Error {
     Engine(#[from] crate::engine::EngineError),
     #[error(transparent)]
     Output(#[from] crate::render::output::OutputError),
+    /// A question the data cannot answer (a fit whose parameters are not identifiable): the
+    /// report is printed, the answer withheld (exit code 1).
+    #[error("{0}")]
+    Unanswered(String),
 }
 
 impl Error {

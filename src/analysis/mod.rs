@@ -1,8 +1,10 @@
 //! What the numbers mean: the optimum ridge, the critical impedance ratio, the WOB sweet spot,
 //! Monte Carlo statistics, and identification of the interface from measured waves.
 
+pub mod calibrate;
 pub mod eq16;
 pub mod identify;
+pub mod lsq;
 pub mod record;
 pub mod ridge;
 pub mod sobol;

@@ -3,6 +3,7 @@
 mod adapters;
 mod args;
 mod bench;
+mod calibrate;
 mod curve;
 mod explore;
 pub mod identify;
@@ -64,6 +65,9 @@ pub enum Command {
     /// Fit kappa and lambda (and gamma) of the interface to measured incident and reflected waves.
     #[command(allow_negative_numbers = true)]
     Identify(identify::IdentifyArgs),
+    /// Fit a configuration's free keys to a rig's ROP log (wob_n,rop_m_per_h rows), with 95%
+    /// intervals, identifiability and the fitted sweet spot.
+    Calibrate(calibrate::CalibrateArgs),
     /// Write synthetic measured waves (t,f_i,f_r) for a known interface, with seeded noise.
     #[command(allow_negative_numbers = true)]
     Synth(synth::SynthArgs),
@@ -92,5 +96,6 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Adapters(a) => adapters::run(a),
         Command::Identify(a) => identify::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
     }
 }

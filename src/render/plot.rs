@@ -109,10 +109,20 @@ pub struct Mark {
     pub dashed: bool,
 }
 
+/// Measured points drawn as dots, named in the legend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dots {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: Rgba,
+}
+
 /// What a plot draws besides its series and reference lines.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Layers {
     pub bands: Vec<Band>,
+    /// Drawn over the series.
+    pub dots: Vec<Dots>,
     pub bars: Vec<Bars>,
     pub marks: Vec<Mark>,
     /// Colours of the series in order (empty: `series_color`).
@@ -128,6 +138,7 @@ pub struct Layers {
 enum Swatch {
     Line(Rgba, bool, f32),
     Marker(Rgba),
+    Dot(Rgba),
     Fill(Rgba),
 }
 
@@ -189,6 +200,9 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
         .collect();
     for b in &layers.bands {
         legend.push((Swatch::Fill(b.color), b.label.clone()));
+    }
+    for d in &layers.dots {
+        legend.push((Swatch::Dot(d.color), d.label.clone()));
     }
     for b in layers.bars.iter() {
         if let Some(l) = &b.label {
@@ -358,6 +372,14 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
             clip: Some(plot),
         });
     }
+    for d in &layers.dots {
+        let inside = |x: f64, y: f64| {
+            x.is_finite() && y.is_finite() && (!p.y.log || y > 0.0) && (!p.x.log || x > 0.0)
+        };
+        for &(x, y) in d.points.iter().filter(|(x, y)| inside(*x, *y)) {
+            dot(&mut scene, sx.px(x), sy.px(y), d.color);
+        }
+    }
     for (i, s) in p.series.iter().enumerate() {
         if let Some((x, y)) = s.marker {
             marker(&mut scene, sx.px(x), sy.px(y), color(i));
@@ -392,6 +414,7 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
                 clip: None,
             }),
             Swatch::Marker(c) => marker(&mut scene, lx + SWATCH / 2.0, cy, c),
+            Swatch::Dot(c) => dot(&mut scene, lx + SWATCH / 2.0, cy, c),
             Swatch::Fill(c) => {
                 let r = Rect::new(lx, cy - 6.0, SWATCH, 12.0);
                 scene.fill(r, c);
@@ -414,6 +437,17 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
 pub fn darker(c: Rgba) -> Rgba {
     let d = |v: u8| (v as f32 * 0.6) as u8;
     Rgba::rgb(d(c.0[0]), d(c.0[1]), d(c.0[2]))
+}
+
+/// A small filled circle with a dark rim (a measured point).
+fn dot(scene: &mut Scene, x: f32, y: f32, c: Rgba) {
+    scene.push(Item::Circle {
+        cx: x,
+        cy: y,
+        r: 3.2,
+        fill: Some(c),
+        stroke: Some((darker(c), 1.0)),
+    });
 }
 
 /// A filled circle in the series colour with a white rim.
