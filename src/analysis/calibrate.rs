@@ -39,6 +39,31 @@ pub const SEARCH_FACTOR: f64 = 1e6;
 /// Points of the fitted curve and its band on the figure and in the JSON.
 pub const CURVE_POINTS: usize = 160;
 
+/// A number for a message or a table: four significant digits, plain where that is short.
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e6).contains(&a) {
+        let d = (3 - a.log10().floor() as i32).max(0) as usize;
+        let t = format!("{v:.d$}");
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    } else {
+        let t = format!("{v:.3e}");
+        let (m, e) = t.split_once('e').unwrap_or((&t, "0"));
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        format!("{m}e{e}")
+    }
+}
+
 /// One averaged point of the log.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogPoint {
@@ -622,8 +647,8 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
             reasons.push(format!(
                 "{} move together: the data fix only a combination of them (condition number {} of the correlation form of J^T W J, above {})",
                 names.join(", "),
-                crate::error::num(condition),
-                crate::error::num(CONDITION_MAX)
+                short(condition),
+                short(CONDITION_MAX)
             ));
         } else {
             cov = lsq::inverse(&a).map(|inv| {
@@ -651,7 +676,7 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
         };
         if let (Some(c), false) = (ci, narrow) {
             let span = if k.log {
-                format!("spans a factor {}", crate::error::sig(c[1] / c[0]))
+                format!("spans a factor {}", short(c[1] / c[0]))
             } else {
                 format!(
                     "has a half-width {} of the value",
@@ -661,9 +686,9 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
             reasons.push(format!(
                 "{}: 95% interval {}..{} {span} (identifiable needs a factor {} at most)",
                 k.key,
-                crate::error::num(c[0]),
-                crate::error::num(c[1]),
-                crate::error::num(RATIO_MAX)
+                short(c[0]),
+                short(c[1]),
+                short(RATIO_MAX)
             ));
         }
         fits.push(KeyFit {
@@ -773,7 +798,7 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
         window_5pct: window(&f, at, (lo, hi), 0.05),
         wob_ci,
     };
-    if !reasons.is_empty() && spot.interior {
+    if !reasons.is_empty() {
         let side = if wobs[wobs.len() - 1] < spot.wob {
             Some("below")
         } else if wobs[0] > spot.wob {
@@ -783,8 +808,9 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
         };
         if let Some(side) = side {
             reasons.push(format!(
-                "every logged WOB lies {side} the fitted sweet spot ({} N): a log on both sides of it separates the stiffness law from the ROP scale",
-                crate::error::num((spot.wob * 1e3).round() / 1e3)
+                "every logged WOB lies {side} the fitted sweet spot ({} N{}): a log on both sides of it separates the stiffness law from the ROP scale",
+                short(spot.wob),
+                if spot.interior { "" } else { ", at the end of the range" }
             ));
         }
     }
@@ -794,7 +820,7 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
         input.log_name,
         log.rows,
         fits.iter()
-            .map(|k| format!("{} = {}", k.key, crate::error::num(k.value)))
+            .map(|k| format!("{} = {}", k.key, short(k.value)))
             .collect::<Vec<_>>()
             .join(", ")
     ));

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::analysis::calibrate::{
-    calibrate, default_keys, Calibration, CalibrationInput, RopLog, RATIO_MAX,
+    calibrate, default_keys, short, Calibration, CalibrationInput, RopLog, RATIO_MAX,
 };
 use crate::config::Config;
 use crate::model::Objective;
@@ -163,33 +163,33 @@ fn print_table(file: &str, log_name: &str, c: &Calibration) {
     );
     for k in &c.keys {
         let ci = k.ci.map_or("-".to_string(), |c| {
-            format!("{} .. {}", format_number(c[0], 4), format_number(c[1], 4))
+            format!("{} .. {}", short(c[0]), short(c[1]))
         });
         outln!(
             "{:<w$}  {:>12}  {:>12}  {:>27}  {}",
             k.key,
-            format_number(k.start, 5),
-            format_number(k.value, 5),
+            short(k.start),
+            short(k.value),
             ci,
             if k.identifiable { "yes" } else { "no" }
         );
     }
     outln!(
         "residual: s = {} m/h at unit weight, {} degrees of freedom (t = {}); condition number {} (identifiable: below 1e10 and intervals within a factor {RATIO_MAX})",
-        format_number(c.s, 4),
+        short(c.s),
         c.dof,
-        format_number(c.t95, 4),
-        format_number(c.condition, 3)
+        short(c.t95),
+        short(c.condition)
     );
     let s = &c.spot;
-    let kn = |v: f64| format_number(v / 1e3, 4);
+    let kn = |v: f64| short(v / 1e3);
     outln!(
         "sweet spot: wob = {} kN{}{}, rop = {} m/h; ROP within 1% over {}..{} kN, within 5% over {}..{} kN",
         kn(s.wob),
         s.wob_ci
             .map_or(String::new(), |ci| format!(" (95% {}..{} kN)", kn(ci[0]), kn(ci[1]))),
         if s.interior { "" } else { " (end of the range)" },
-        format_number(s.rop, 4),
+        short(s.rop),
         kn(s.window_1pct[0]),
         kn(s.window_1pct[1]),
         kn(s.window_5pct[0]),
