@@ -146,6 +146,15 @@ fn intervals_cover_the_truth_over_seeds() {
     for seed in 0..seeds {
         let c = fit(&log_text(2e3, 60e3, 30, 0.2, 1000 + seed), &DEFAULT);
         assert!(c.identifiable(), "seed {seed}: {:?}", c.reasons);
+        if seed < 3 {
+            eprintln!(
+                "spanning seed {seed}: {:?}",
+                c.keys
+                    .iter()
+                    .map(|k| k.ci.map(|c| c[1] / c[0]))
+                    .collect::<Vec<_>>()
+            );
+        }
         for (i, (k, t)) in c.keys.iter().zip(TRUTH).enumerate() {
             let ci = k.ci.unwrap();
             assert!(ci[0] < k.value && k.value < ci[1]);
@@ -159,6 +168,7 @@ fn intervals_cover_the_truth_over_seeds() {
             spot_covered += 1;
         }
     }
+    eprintln!("coverage over {seeds} seeds: {covered:?} (keys), {spot_covered} (sweet spot)");
     for (i, n) in covered.iter().enumerate() {
         assert!(
             *n >= 34,
@@ -196,6 +206,13 @@ fn a_one_sided_log_is_not_identifiable() {
     for seed in 0..5 {
         let c = fit(&log_text(2e3, 9e3, 20, 0.2, 77 + seed), &DEFAULT);
         assert!(!c.identifiable(), "seed {seed}: {:?}", c.keys);
+        eprintln!(
+            "one-sided seed {seed}: {:?}",
+            c.keys
+                .iter()
+                .map(|k| k.ci.map(|c| c[1] / c[0]))
+                .collect::<Vec<_>>()
+        );
         assert!(
             !c.keys[0].identifiable,
             "seed {seed}: stiffness_ref {:?}",

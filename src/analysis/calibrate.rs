@@ -33,7 +33,7 @@ use crate::InputError;
 pub const CONDITION_MAX: f64 = 1e10;
 /// ... or when its 95% interval spans more than this factor (`hi/lo`; for a key fitted on a
 /// linear scale, the same relative half-width `ln(RATIO_MAX)/2`).
-pub const RATIO_MAX: f64 = 2.0;
+pub const RATIO_MAX: f64 = 1.5;
 /// The search for a key on a log scale stays within this factor of its starting value.
 pub const SEARCH_FACTOR: f64 = 1e6;
 /// Points of the fitted curve and its band on the figure and in the JSON.

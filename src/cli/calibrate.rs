@@ -97,6 +97,15 @@ pub fn run(args: CalibrateArgs) -> crate::Result<()> {
             config.file
         );
     }
+    let (first, last) = (log.points[0].wob, log.points[log.points.len() - 1].wob);
+    if cal.spot.wob < first || cal.spot.wob > last {
+        errln!(
+            "warning: the fitted sweet spot ({} N) lies outside the logged WOBs ({}..{} N): it is an extrapolation of the model",
+            short(cal.spot.wob),
+            short(first),
+            short(last)
+        );
+    }
     let write_toml = cal.identifiable();
     output::group(|| -> crate::Result<()> {
         if let Some(o) = &args.plot {
