@@ -6,6 +6,7 @@ pub mod eq16;
 pub mod identify;
 pub mod lsq;
 pub mod record;
+pub mod report;
 pub mod ridge;
 pub mod sobol;
 pub mod stats;

@@ -4,21 +4,16 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use rayon::prelude::*;
-use serde_json::json;
 
 use super::args::count;
-use crate::analysis::stats::{quantile_sorted, Histogram};
-use crate::analysis::sweetspot::maximise;
+use crate::analysis::report::{self, bands};
+use crate::analysis::stats::Histogram;
 use crate::config::Config;
-use crate::engine::check_host_memory;
 use crate::model::{Objective, WobPoint};
 use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 use crate::render::{export, output};
-use crate::sample::rng::seed_key;
-use crate::InputError;
 
 #[derive(Debug, Args)]
 pub struct WobArgs {
@@ -44,139 +39,40 @@ pub struct WobArgs {
     pub json: bool,
 }
 
-fn row(p: &WobPoint, objective: Objective) -> serde_json::Value {
-    let mut r = json!({"wob": p.wob, "stiffness": p.stiffness, "kappa": p.kappa, "lambda": p.lambda, "eta": p.eta, "energy": p.energy, "rop": p.rop});
-    if objective != Objective::Eta {
-        r["eta_frag"] = json!(p.eta_frag);
-    }
-    r
-}
-
-/// P10, P50, P90 of sorted values.
-fn bands(v: &[f64]) -> [f64; 3] {
-    [
-        quantile_sorted(v, 0.1),
-        quantile_sorted(v, 0.5),
-        quantile_sorted(v, 0.9),
-    ]
-}
-
 pub fn run(args: WobArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
-    config.closed_form_only()?;
-    let axis = config.wob_range.as_ref().map(|r| r.value).ok_or_else(|| {
-        InputError::new(
-            format!("{}: wob.range", config.file),
-            "(missing)",
-            "the wob command needs a [wob] section with range = \"LO:HI:N\"",
-        )
-    })?;
+    report::wob_axis(&config)?;
     if let Some(o) = &args.output {
         output::check_output("--output", o, &export::FIGURE_EXTS)?;
     }
-    // One row per WOB point (the point and its value): refuse what cannot fit first.
-    check_host_memory(
-        &format!("{}: wob.range with {} points", config.file, axis.n),
-        (axis.n as u64).saturating_mul(std::mem::size_of::<WobPoint>() as u64 + 8),
-    )?;
-    let space = config.space();
-    let objective = config.objective_or(args.objective);
-    let wobs = axis.values();
-    // The nominal case: every distribution at its mean.
-    let point = |v: &[f64], w: f64| space.point(v, w, objective);
-    let rows: Vec<WobPoint> = wobs.iter().map(|&w| point(&space.base, w)).collect();
-    // Every row finite, or the command says where and why (never a silent NaN or 0).
-    if let Some(p) = rows.iter().find(|p| {
-        !(p.stiffness > 0.0
-            && [p.stiffness, p.kappa, p.lambda, p.eta, p.energy, p.rop]
-                .iter()
-                .all(|v| v.is_finite()))
-    }) {
-        return Err(InputError::new(
-            format!("{}: [interface]", config.file),
-            format!("wob = {} N", crate::error::num(p.wob)),
-            format!(
-                "gives K = {} N/m, kappa = {}, eta = {}, rop = {}: the stiffness law leaves the f64 range (K must be finite and above 0); change stiffness_ref or exponent, or narrow wob.range",
-                crate::error::num(p.stiffness),
-                crate::error::num(p.kappa),
-                crate::error::num(p.eta),
-                crate::error::num(p.rop)
-            ),
-        )
-        .into());
-    }
-    let spot = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
-    if !spot.interior {
+    let mut run = report::wob_nominal(&config, args.objective)?;
+    run.seed = args.seed;
+    if !run.interior {
         errln!(
             "warning: ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
-            spot.point.wob
+            run.spot.wob
         );
     }
-    // Monte Carlo: sample i of the inputs is the same rock at every WOB (common numbers).
-    let mc = match args.mc {
-        None => None,
-        Some(n) => {
-            if space.uncertain.is_empty() {
-                errln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
-            }
-            check_host_memory(
-                &format!("--mc {n} over {} WOB points", wobs.len()),
-                n.saturating_mul(8 * (wobs.len() as u64 + 1)),
-            )?;
-            let key = seed_key(args.seed);
-            let per: Vec<(Vec<f64>, f64)> = (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    let mut v = space.base.clone();
-                    space.draw(key, i, 0, &mut v);
-                    let rops = wobs.iter().map(|&w| point(&v, w).rop).collect();
-                    (rops, maximise(|w| point(&v, w), axis.lo, axis.hi).point.wob)
-                })
-                .collect();
-            let mut b = Vec::with_capacity(wobs.len());
-            let mut col = vec![0.0; per.len()];
-            for j in 0..wobs.len() {
-                for (c, p) in col.iter_mut().zip(&per) {
-                    *c = p.0[j];
-                }
-                col.sort_by(f64::total_cmp);
-                b.push(bands(&col));
-            }
-            let mut spots: Vec<f64> = per.iter().map(|p| p.1).collect();
-            spots.sort_by(f64::total_cmp);
-            Some((n, b, spots))
+    if let Some(n) = args.mc {
+        if run.nothing_uncertain {
+            errln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
         }
-    };
-
+        report::wob_mc(&config, &mut run, n, args.seed)?;
+    }
+    let (rows, spot, objective) = (&run.rows, &run.spot, run.objective);
+    let mc = run.mc.as_ref();
     if let Some(o) = &args.output {
         let scene = wob_scene(
             &config.file,
-            &axis,
-            &rows,
-            (&spot.point, spot.interior),
-            mc.as_ref().map(|m| (&m.1, &m.2)),
+            &run.axis,
+            rows,
+            (spot, run.interior),
+            mc.map(|m| (&m.bands, &m.spots)),
         );
         export::write_scene(o, &scene)?;
     }
-    let mut sweet = json!({"wob": spot.point.wob, "rop": spot.point.rop, "eta": spot.point.eta, "kappa": spot.point.kappa});
-    if objective != Objective::Eta {
-        sweet["eta_frag"] = json!(spot.point.eta_frag);
-    }
     if args.json {
-        let mut out = json!({"rows": rows.iter().map(|p| row(p, objective)).collect::<Vec<_>>(), "sweet_spot": sweet});
-        if objective != Objective::Eta {
-            out["objective"] = json!(objective.name());
-        }
-        if let Some((n, b, spots)) = &mc {
-            let mean = spots.iter().sum::<f64>() / spots.len() as f64;
-            let s = bands(spots);
-            out["mc"] = json!({
-                "n": n, "seed": args.seed,
-                "bands": wobs.iter().zip(b).map(|(w, q)| json!({"wob": w, "p10": q[0], "p50": q[1], "p90": q[2]})).collect::<Vec<_>>(),
-                "sweet_spot_wob": {"mean": mean, "p10": s[0], "p50": s[1], "p90": s[2]},
-            });
-        }
-        outln!("{out}");
+        outln!("{}", run.json());
         return Ok(());
     }
     let name = objective.name();
@@ -194,7 +90,7 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         "rop (m/h)"
     );
     let useful = |p: &WobPoint| objective.pick(p.eta, p.eta_frag);
-    for p in &rows {
+    for p in rows {
         outln!(
             "{:>12.1}{:>14.4e}{:>12}{:>10}{:>10.5}{:>12}{:>11}",
             p.wob,
@@ -206,21 +102,21 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
             cell(p.rop, 4)
         );
     }
-    let s = &spot.point;
+    let s = spot;
     outln!(
         "sweet spot: wob = {:.1} N, rop = {:.4} m/h, {name} = {:.6}, kappa = {:.6}{}",
         s.wob,
         s.rop,
         useful(s),
         s.kappa,
-        if spot.interior {
+        if run.interior {
             ""
         } else {
             " (end of the range)"
         }
     );
-    if let Some((n, _, spots)) = &mc {
-        let q = bands(spots);
+    if let Some(m) = mc {
+        let (n, q) = (m.n, bands(&m.spots));
         outln!(
             "sweet-spot wob over {n} samples: P10 {:.1} N, P50 {:.1} N, P90 {:.1} N",
             q[0],

@@ -374,7 +374,11 @@ fn contours(state: &State, q: &Query) -> Result<Reply, Reply> {
 /// One case: what `sweetspot point --json` prints, and its first pass's waves.
 fn point(q: &Query) -> Result<Reply, Reply> {
     let (args, model) = request::case(q)?;
-    let (mut out, _, _) = crate::cli::point::case_json(args.kappa, args.lambda, &model);
+    let (mut out, _, _, warnings) =
+        crate::analysis::report::point_case(args.kappa, args.lambda, &model);
+    for w in &warnings {
+        errln!("{w}");
+    }
     out["waves"] = json!(waves::first_pass(args.kappa, args.lambda, &model));
     Ok(Reply::json(&out))
 }
