@@ -746,3 +746,218 @@ fn messages_stay_short_and_small_options_behave() {
         stderr(&o)
     );
 }
+
+// ---- 2b. Monte Carlo's vector lanes and the GPU's f32 solver at the extremes ---------
+
+#[test]
+fn monte_carlo_lanes_at_extreme_kappa_are_the_scalar_closed_form() {
+    use sweetspot::engine::cpu::closed_form_objective_batch;
+    use sweetspot::model::{closed_form, Objective};
+    // Draws of kappa and lambda over the whole f64 range (the lanes hold a and 1+lambda
+    // within 1e-150..1e150; beyond, the scalar kappa -> 0 and kappa -> inf forms).
+    let kappas = [
+        1e-320, 1e-300, 1e-200, 1e-151, 1e-3, 1.0, 1e151, 1e200, 1e300, 1.7e308,
+    ];
+    let lambdas = [0.0, 0.3, 1.0, 1e160, 1e308];
+    let (mut k, mut l) = (Vec::new(), Vec::new());
+    for &a in &kappas {
+        for &b in &lambdas {
+            k.push(a);
+            l.push(b);
+        }
+    }
+    for objective in Objective::ALL {
+        let mut out = vec![f64::NAN; k.len()];
+        closed_form_objective_batch(objective, &k, &l, &mut out);
+        for i in 0..k.len() {
+            let c = closed_form(k[i], l[i]);
+            let want = objective.of(&c);
+            assert!(out[i].is_finite(), "{objective:?} kappa {} lambda {}", k[i], l[i]);
+            assert!((0.0..=1.0).contains(&out[i]));
+            // The lanes agree with the scalar form to a few ulps where both hold; the two
+            // are the same function beyond.
+            assert!(
+                (out[i] - want).abs() <= 1e-13 * want.abs().max(1e-300),
+                "{objective:?} kappa {} lambda {}: {} vs {}",
+                k[i],
+                l[i],
+                out[i],
+                want
+            );
+        }
+    }
+    // The limits themselves (docs/model.md §4.1): eta -> 4 kappa as kappa -> 0 and
+    // 4 lambda/(1+lambda)^2 as kappa -> inf.
+    let mut out = [0.0; 2];
+    closed_form_objective_batch(Objective::Eta, &[1e-200, 1e300], &[1.0, 1.0], &mut out);
+    assert!((out[0] / 4e-200 - 1.0).abs() < 1e-9, "{}", out[0]);
+    assert!((out[1] - 1.0).abs() < 1e-9, "{}", out[1]);
+}
+
+#[test]
+fn monte_carlo_draws_of_extreme_kappa_are_finite_or_counted() {
+    // The stiffness law scaled so that every draw has kappa near 1e-200 (then 1e300): the
+    // run's eta is the closed form's limit, and nothing is dropped silently.
+    let dir = tempfile::tempdir().unwrap();
+    for (stiffness, limit) in [("4e-191", 0.0f64), ("4e309", f64::NAN)] {
+        let cfg = example(
+            &[("stiffness_ref = 4e9", &format!("stiffness_ref = {stiffness}"))],
+            dir.path(),
+            "x.toml",
+        );
+        let o = run(&["mc", "--config", &cfg, "-n", "4096", "--json"]);
+        let e = stderr(&o);
+        if limit.is_nan() {
+            // K beyond f64: refused with the key, never a NaN statistic.
+            assert_eq!(o.status.code(), Some(2), "{e}");
+            assert!(e.contains("stiffness_ref"), "{e}");
+            continue;
+        }
+        assert!(o.status.success(), "{e}");
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let text = v.to_string();
+        assert!(!text.contains("null"), "{text}");
+        assert_eq!(v["nonfinite"], 0, "{text}");
+        let mean = v["eta"]["mean"].as_f64().unwrap_or(f64::NAN);
+        let kmean = v["kappa"]["mean"].as_f64().unwrap_or(f64::NAN);
+        assert!(kmean > 0.0 && kmean < 1e-190, "{text}");
+        // eta = 4 kappa (1 + O(kappa ln kappa)) sample by sample, so their means too.
+        assert!((mean / (4.0 * kmean) - 1.0).abs() < 1e-6, "{mean} {kmean}");
+    }
+}
+
+#[test]
+fn gpu_time_stepped_maps_outside_f32_run_on_the_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu_required = std::env::var("SWEETSPOT_REQUIRE_GPU").is_ok_and(|v| v == "1");
+    // The f32 solver's range is kappa and gamma kappa within 1e-12..1e12 (engine::gpu): a
+    // soft interface's forces (of order kappa) or a stiff one's penetrations (1/kappa)
+    // beyond it leave f32. Such maps run on the CPU, with a note, and equal its values.
+    // (gamma above 1e16 is rigid unloading to f64 precision and runs as inf.)
+    for (kappa, gamma) in [
+        ("1e-60:1e-40:16:log", "3"),
+        ("1e13:1e15:16:log", "3"),
+        ("1e-2:1:16", "1e14"),
+    ] {
+        let mut values = Vec::new();
+        for backend in ["cpu", "gpu"] {
+            let npy = dir.path().join(format!("{backend}.npy"));
+            let o = run(&[
+                "map",
+                "--kappa",
+                kappa,
+                "--lambda",
+                "0:1:4",
+                "--gamma",
+                gamma,
+                "--backend",
+                backend,
+                "--data",
+                npy.to_str().unwrap(),
+            ]);
+            let e = stderr(&o);
+            if backend == "gpu" && !o.status.success() && !gpu_required {
+                eprintln!("skipped: no GPU adapter ({e})");
+                continue;
+            }
+            assert!(o.status.success(), "{kappa} {backend}: {e}");
+            if backend == "gpu" {
+                assert!(e.contains("runs on the CPU"), "{kappa}: {e}");
+            }
+            let v = npy_values(&npy);
+            assert!(v.iter().all(|x| x.is_finite()), "{kappa} {backend}");
+            values.push(v);
+        }
+        if values.len() == 2 {
+            assert_eq!(values[0], values[1], "{kappa}");
+        }
+    }
+}
+
+// ---- 1b. synth's sample count is a count, checked against memory ---------------------
+
+#[test]
+fn synth_samples_accept_counts_and_the_memory_check_decides() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let out = out.to_str().unwrap();
+    let base = ["synth", "--kappa", "1", "--lambda", "0.3", "-o", out];
+    // 1e12 samples (as -n takes them) need about 64 TB: refused with both sizes, no file.
+    let mut args = base.to_vec();
+    args.extend(["--samples", "1e12"]);
+    let last = refused(&args, &["--samples 1000000000000", "needs about", "available"]);
+    assert!(last.matches("iB").count() >= 2, "{last}");
+    assert!(!Path::new(out).exists());
+    // Bad counts name the flag; 3e3 is a count.
+    for bad in ["0", "15", "1.5", "-3", "nan", "inf", "", "1e13"] {
+        let mut args = base.to_vec();
+        args.extend(["--samples", bad]);
+        refused(&args, &["--samples"]);
+    }
+    let mut args = base.to_vec();
+    args.extend(["--samples", "3e3"]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out).unwrap();
+    assert_eq!(text.lines().count(), 3001);
+}
+
+// ---- 3b. Bits of every length: short ones converge to the mass-less link --------------
+
+#[test]
+fn short_bits_converge_to_the_mass_less_link_for_every_gamma() {
+    use sweetspot::model::reflections::{
+        short_bit_limit, short_bit_threshold, steps_per_trip, StopReason, TAU_B_SHORT,
+    };
+    use sweetspot::model::{reflections, BitRing, Law, Stop};
+    let mut ring = BitRing::new();
+    let settled = Stop::Settled(1e-6);
+    for gamma in [1.0, 3.0, f64::INFINITY] {
+        // The hammer's rebound error against the link at tau_b = 0.2 and 0.05, per kappa.
+        let (mut far, mut near) = (Vec::new(), Vec::new());
+        for kappa in [0.3, 1.0, 3.0] {
+            let law = Law {
+                kappa,
+                lambda: 0.3,
+                gamma,
+            };
+            let what = format!("kappa {kappa} gamma {gamma}");
+            let lim = short_bit_limit(&law, 1e-6);
+            // The link keeps nothing: the rock's share and the hammer's make the whole, and
+            // the dissipated part is the interface's loop (docs/model.md §3) at the peak force.
+            assert!(
+                (lim.eta_total + lim.rebound - 1.0).abs() < 1e-9,
+                "{what}: {lim:?}"
+            );
+            assert_eq!(lim.residual, 0.0);
+            let loop_area = lim.ft_max * lim.ft_max / kappa * (1.0 - 1.0 / gamma);
+            assert!((lim.eta_frag - loop_area).abs() < 1e-9, "{what}: {lim:?}");
+            // Below the threshold the limit itself, for any round trip, at no cost.
+            let below = short_bit_threshold(gamma);
+            for tau_b in [1e-12, 1e-6, 0.5 * TAU_B_SHORT, 0.9 * below] {
+                let r = reflections(&law, tau_b, steps_per_trip(tau_b, None), settled, &mut ring);
+                assert_eq!(r.stop, StopReason::ShortBitLimit, "{what} {tau_b}");
+                assert_eq!(r.eta_total, lim.eta_total, "{what} {tau_b}");
+                assert_eq!(r.steps, 0);
+            }
+            // Above it the time-stepped runs settle, balance their energy, and never give
+            // the rock more than the link delivers.
+            for (tau_b, errs) in [(0.2, &mut far), (0.05, &mut near)] {
+                let r = reflections(&law, tau_b, steps_per_trip(tau_b, None), settled, &mut ring);
+                assert_eq!(r.stop, StopReason::Settled, "{what} {tau_b}: {r:?}");
+                let sum = r.eta_total + r.rebound + r.residual + r.defect;
+                assert!((sum - 1.0).abs() < 1e-9, "{what} {tau_b}: {r:?}");
+                assert!(r.eta_total <= lim.eta_total + 1e-5, "{what} {tau_b}: {r:?}");
+                errs.push((r.rebound - lim.rebound).abs());
+            }
+        }
+        // As the bit gets lighter (mass tau_b/2) the hammer's rebound approaches the link's:
+        // on average over kappa, and within a few percent of the impact energy at 0.05 for
+        // finite gamma (whose elastic interface lets the bit ring, docs/model.md §8), within
+        // 1e-5 for rigid unloading.
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        assert!(mean(&near) < mean(&far), "gamma {gamma}: {far:?} {near:?}");
+        let bound = if gamma.is_finite() { 0.03 } else { 1e-5 };
+        assert!(near.iter().all(|&e| e < bound), "gamma {gamma}: {near:?}");
+    }
+}

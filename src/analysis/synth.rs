@@ -83,12 +83,18 @@ pub fn synth(spec: &SynthSpec) -> (Record, Record) {
 
 /// `t,f_i,f_r` CSV text of a record, every number round-tripping exactly.
 pub fn to_csv(r: &Record) -> String {
-    let mut s = String::with_capacity(r.len() * 64);
-    s.push_str("t,f_i,f_r\n");
+    let mut s = Vec::with_capacity(r.len() * 64);
+    write_csv(r, &mut s).expect("writing to memory");
+    String::from_utf8(s).expect("ASCII")
+}
+
+/// The CSV of [`to_csv`], line by line into `w` (no copy of the whole text in memory).
+pub fn write_csv(r: &Record, w: &mut impl std::io::Write) -> std::io::Result<()> {
+    w.write_all(b"t,f_i,f_r\n")?;
     for k in 0..r.len() {
-        s.push_str(&format!("{:e},{:e},{:e}\n", r.t[k], r.fi[k], r.fr[k]));
+        writeln!(w, "{:e},{:e},{:e}", r.t[k], r.fi[k], r.fr[k])?;
     }
-    s
+    Ok(())
 }
 
 #[cfg(test)]

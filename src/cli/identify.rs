@@ -130,19 +130,9 @@ pub struct IdentifyArgs {
     pub json: bool,
 }
 
-/// gamma: a number >= 1 or inf.
+/// gamma: a number >= 1 or inf (above 1e16: inf), as every command reads it.
 fn gamma(s: &str) -> Result<f64, String> {
-    if matches!(s.trim(), "inf" | "infinity" | "Inf") {
-        return Ok(f64::INFINITY);
-    }
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| "is not a number (or inf)".to_string())?;
-    if v.is_nan() || v < 1.0 {
-        return Err("must be at least 1 (or inf)".into());
-    }
-    Ok(v)
+    super::model_args::gamma(s)
 }
 
 /// The bar's numbers from the SI inputs, when given: (T*, F*, EA, c, m_h).

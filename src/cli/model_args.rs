@@ -22,7 +22,8 @@ pub struct ModelArgs {
     /// T* in seconds, for --time-unit s (point takes it from the SI inputs when given).
     #[arg(long, value_parser = super::args::positive, help_heading = HEADING)]
     pub time_scale: Option<f64>,
-    /// Unloading/reloading slope over the loading slope, >= 1, or inf (no elastic recovery).
+    /// Unloading/reloading slope over the loading slope, >= 1, or inf (no elastic recovery);
+    /// above 1e16 it is rigid unloading to f64 precision and runs as inf (docs/model.md §3).
     #[arg(long, value_parser = gamma, default_value = "inf", help_heading = HEADING)]
     pub gamma: f64,
     /// closed (rigid hammer, gamma = inf, one pass), transient (time-stepped), or auto.
@@ -40,8 +41,8 @@ pub struct ModelArgs {
     pub tol: Option<f64>,
     /// Bit round trip tau_b = 2 L_b/(c T*), in T*: enables multiple reflections (rigid hammer).
     /// Any positive value: above 100 it runs as 100 (the passes no longer overlap), below 1e-3
-    /// without --passes it is the mass-less-link limit; a run is at most 2^22 steps (about a
-    /// second). docs/model.md §8.
+    /// (0.05 with finite --gamma) without --passes it is the mass-less-link limit; a run is at
+    /// most 2^22 steps (seconds). docs/model.md §8.
     #[arg(long, value_parser = super::args::positive, help_heading = HEADING)]
     pub bit_length: Option<f64>,
     /// Round trips to simulate (default with --bit-length: until settled, i.e. until no more
@@ -55,7 +56,8 @@ pub struct ModelArgs {
     pub residual_tol: f64,
 }
 
-/// `inf` or a finite number >= 1.
+/// `inf` or a finite number >= 1; above [`GAMMA_RIGID`](crate::model::interface::GAMMA_RIGID)
+/// (rigid unloading to f64 precision) it is inf.
 pub fn gamma(s: &str) -> Result<f64, String> {
     let t = s.trim();
     if matches!(t, "inf" | "infinity" | "Inf" | "INF") {
@@ -66,6 +68,9 @@ pub fn gamma(s: &str) -> Result<f64, String> {
         .map_err(|_| "is not a number (or inf)".to_string())?;
     if v.is_nan() || v < 1.0 {
         return Err("must be >= 1 (unloading is at least as stiff as loading) or inf".into());
+    }
+    if v > crate::model::interface::GAMMA_RIGID {
+        return Ok(f64::INFINITY);
     }
     Ok(v)
 }

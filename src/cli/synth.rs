@@ -1,7 +1,6 @@
 //! `sweetspot synth`: synthetic measured waves (t,f_i,f_r) for a known interface, with seeded
 //! noise, for tests and demonstrations of `identify`.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -34,9 +33,10 @@ pub struct SynthArgs {
     /// Seed of the noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Number of samples.
-    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u32).range(16..=100_000_000))]
-    pub samples: u32,
+    /// Number of samples, at least 16 (`2000` or `2e3`); the record must fit in the memory
+    /// available (checked before anything is computed).
+    #[arg(long, default_value = "2000", value_parser = super::args::count)]
+    pub samples: u64,
     /// Record length (T*).
     #[arg(long, value_parser = positive, default_value_t = 10.0)]
     pub duration: f64,
@@ -51,19 +51,17 @@ pub struct SynthArgs {
     pub json: bool,
 }
 
+/// Fewest samples of a record.
+const MIN_SAMPLES: u64 = 16;
+/// Memory per sample while a record is made: eight f64 columns (time, incident and
+/// reflected waves of the clean and the noisy record, and the solver's copy of the incident
+/// wave, analysis::synth).
+const BYTES_PER_SAMPLE: u64 = 8 * 8;
+
 pub fn run(args: SynthArgs) -> crate::Result<()> {
     output::check_output("--output", &args.output, &["csv"])?;
-    let gamma = match args.gamma.trim() {
-        "inf" | "infinity" => f64::INFINITY,
-        s => match s.parse::<f64>() {
-            Ok(v) if v >= 1.0 && v.is_finite() => v,
-            _ => {
-                return Err(
-                    InputError::new("--gamma", &args.gamma, "must be a number >= 1 or inf").into(),
-                )
-            }
-        },
-    };
+    let gamma = super::model_args::gamma(&args.gamma)
+        .map_err(|why| InputError::new("--gamma", &args.gamma, why))?;
     let spec = PulseSpec::parse(&args.pulse, TimeUnit::TStar, None)?;
     if spec.sweep.is_some() {
         return Err(InputError::new(
@@ -81,6 +79,20 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
         )
         .into());
     }
+    if args.samples < MIN_SAMPLES {
+        return Err(InputError::new(
+            "--samples",
+            args.samples,
+            format!("must be at least {MIN_SAMPLES}"),
+        )
+        .into());
+    }
+    // The record in memory: the clean and noisy waves and the solver's copy of the
+    // incident wave (`BYTES_PER_SAMPLE`); the CSV is streamed to the file.
+    crate::engine::check_host_memory(
+        &format!("--samples {}", args.samples),
+        args.samples.saturating_mul(BYTES_PER_SAMPLE),
+    )?;
     let s = SynthSpec {
         law: Law {
             kappa: args.kappa,
@@ -96,7 +108,7 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
     };
     let (clean, noisy) = synth(&s);
     output::write_atomic(&args.output, |w| {
-        w.write_all(crate::analysis::synth::to_csv(&noisy).as_bytes())
+        crate::analysis::synth::write_csv(&noisy, w)
     })?;
     let sigma = args.noise * clean.incident_peak();
     if args.json {

@@ -97,11 +97,13 @@ const LIST_CHUNK: usize = 4096;
 /// The vector-lane closed form (engine::lanes), in f64, on the best instruction set here.
 #[inline]
 pub fn closed_form_eta_batch(kappa: &[f64], lambda: &[f64], eta: &mut [f64]) {
-    super::lanes::closed_form_eta_f64(kappa, lambda, eta);
+    closed_form_objective_batch(crate::model::Objective::Eta, kappa, lambda, eta);
 }
 
 /// The objective's efficiency (eta or eta_frag, docs/model.md §6) for each (kappa, lambda)
-/// pair, as `closed_form_eta_batch`.
+/// pair, as `closed_form_eta_batch`: the vector lanes, and the scalar closed form (its
+/// kappa -> 0 and kappa -> inf forms, docs/model.md §4.1) for the pairs the lanes cannot hold,
+/// so that a Monte Carlo draw of kappa 1e-200 or 1e300 gets the value of `model::closed_form`.
 #[inline]
 pub fn closed_form_objective_batch(
     objective: crate::model::Objective,
@@ -110,6 +112,19 @@ pub fn closed_form_objective_batch(
     out: &mut [f64],
 ) {
     super::lanes::closed_form_objective_f64(objective, kappa, lambda, out);
+    // One pass that vectorises (no early exit) finds whether any pair is beyond the lanes.
+    let beyond = kappa
+        .iter()
+        .zip(lambda)
+        .fold(false, |any, (&k, &l)| any | !in_lanes_range(k, l));
+    if beyond {
+        for ((o, &k), &l) in out.iter_mut().zip(kappa).zip(lambda) {
+            if !in_lanes_range(k, l) {
+                let c = model::closed_form(k, l);
+                *o = objective.of(&c);
+            }
+        }
+    }
 }
 
 /// Twin of shaders/monte_carlo.wgsl: the summary of blocks `blocks` of `job` (engine::mc).

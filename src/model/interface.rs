@@ -66,6 +66,13 @@ impl Default for Contact {
     }
 }
 
+/// Above this a finite gamma is rigid unloading to f64 precision: the elastic phase changes
+/// every result by a relative amount of order `1/gamma` (the permanent penetration
+/// `p_max (1 - 1/gamma)`, the stored energy `f^2/(2 gamma kappa)`, an elastic phase of length
+/// `1/(gamma kappa (1+lambda))`), below f64's rounding, while `gamma kappa (1+lambda)` may
+/// overflow. Inputs above it are taken as gamma = inf (docs/model.md §3).
+pub const GAMMA_RIGID: f64 = 1e16;
+
 impl Law {
     /// `2/(1+lambda)`: `g = c f_i` is the force at which penetration stops.
     pub fn c(&self) -> f64 {

@@ -65,6 +65,20 @@ pub const TAU_B_LONG: f64 = 100.0;
 /// Round trips shorter than this, run until settled, take the short-bit limit
 /// ([`short_bit_limit`], docs/model.md §8): the bit is a mass-less link.
 pub const TAU_B_SHORT: f64 = 1e-3;
+/// The same with finite gamma, whose elastic interface reflects the bit's fast waves without
+/// loss: below this round trip a light bit chatters between hammer and interface (the
+/// separations grow about as tau_b^-3), the waves it rings with have more jumps than a step
+/// holds, and a time-stepped run no longer converges in its steps (docs/model.md §8).
+pub const TAU_B_SHORT_ELASTIC: f64 = 0.05;
+
+/// The round trip below which a run until settled returns [`short_bit_limit`].
+pub fn short_bit_threshold(gamma: f64) -> f64 {
+    if gamma.is_finite() {
+        TAU_B_SHORT_ELASTIC
+    } else {
+        TAU_B_SHORT
+    }
+}
 
 /// When to stop.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -88,7 +102,7 @@ pub enum StopReason {
     Cap,
     /// The sampling defect passed [`DEFECT_MAX`] before the rule held (runs until settled).
     Defect,
-    /// The short-bit limit was evaluated instead of the passes ([`TAU_B_SHORT`]).
+    /// The short-bit limit was evaluated instead of the passes ([`short_bit_threshold`]).
     ShortBitLimit,
 }
 
@@ -195,9 +209,11 @@ impl BitRing {
     }
 }
 
-/// Most pieces of one step of a wave; a jump beyond them is smeared over its piece (the
-/// energy defect accounts for it), which never happens with a handful of jumps per trip.
-const MAX_PIECES: usize = 8;
+/// Most pieces of one step of a wave. A jump beyond them first merges the step's pieces so
+/// far into one linear piece with the same impulse and energy ([`Pieces::merge`]): no energy
+/// is lost or made, and the cost of a step stays bounded when a light bit chatters (each
+/// re-contact adds a jump, and with finite gamma none of them ever dies out, docs/model.md §8).
+const MAX_PIECES: usize = 16;
 
 /// One step of a wave: linear pieces between jumps. Piece `i` runs over `[s[i], s[i+1]]`
 /// (`s[0] = 0`, `s[n] = h`) from `a[i]` (right limit) to `b[i]` (left limit).
@@ -222,15 +238,47 @@ impl Pieces {
         p
     }
 
-    /// A jump from `left` to `right` at `s` (inside the step).
+    /// A jump from `left` to `right` at `s` (inside the step). A jump at the time of the last
+    /// one (or at the step's start) is one jump to `right`; with all pieces in use, those so
+    /// far are merged first.
     fn jump(&mut self, s: f64, left: f64, right: f64) {
-        if self.n == MAX_PIECES || s <= self.s[self.n - 1] {
+        if s <= self.s[self.n - 1] {
+            self.a[self.n - 1] = right;
             return;
         }
         self.b[self.n - 1] = left;
+        if self.n == MAX_PIECES {
+            self.merge(s);
+        }
         self.s[self.n] = s;
         self.a[self.n] = right;
         self.n += 1;
+    }
+
+    /// The pieces over `[0, len]` (all of them, the last ending at `len` with its `b` set) as
+    /// one linear piece from `a` to `b` with the same `int f` (`len m`) and `int f^2` (`E`):
+    /// `a + b = 2 m` and `(a^2 + a b + b^2) len/3 = E` give `(a - b)^2 = 12 (E/len - m^2)`,
+    /// real by Cauchy-Schwarz. The sign of `a - b` follows the first moment `int s f`
+    /// (`len^2 (m/2 - (a - b)/12)` for a line).
+    fn merge(&mut self, len: f64) {
+        let (mut i0, mut i1, mut e) = (0.0, 0.0, 0.0);
+        for i in 0..self.n {
+            let (s0, a, b) = (self.s[i], self.a[i], self.b[i]);
+            // The last piece ends at `len` (its end is not set yet).
+            let s1 = if i + 1 == self.n { len } else { self.s[i + 1] };
+            let l = s1 - s0;
+            i0 += 0.5 * l * (a + b);
+            i1 += l * (s0 * 0.5 * (a + b) + l * (a + 2.0 * b) / 6.0);
+            e += lin2(l, a, b);
+        }
+        let m = i0 / len;
+        let spread = (12.0 * (e / len - m * m)).max(0.0).sqrt();
+        let want = 6.0 * m - 12.0 * i1 / (len * len);
+        let d = if want < 0.0 { -spread } else { spread };
+        self.n = 1;
+        self.a[0] = m + 0.5 * d;
+        self.b[0] = m - 0.5 * d;
+        self.s[1] = len;
     }
 
     /// Ends the step at `h` with the left limit `b`.
@@ -249,11 +297,11 @@ impl Pieces {
 
 /// Runs the hammer, bit and interface for `tau_b` with `d` steps per round trip. `ring` is
 /// the caller's scratch (reuse it across cases to avoid allocation). A round trip above
-/// [`TAU_B_LONG`] runs as that one; below [`TAU_B_SHORT`], run until settled, the result is
-/// the short-bit limit (docs/model.md §8).
+/// [`TAU_B_LONG`] runs as that one; below [`short_bit_threshold`], run until settled, the
+/// result is the short-bit limit (docs/model.md §8).
 pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRing) -> Reflections {
     if let Stop::Settled(tol) = stop {
-        if tau_b < TAU_B_SHORT {
+        if tau_b < short_bit_threshold(law.gamma) {
             return short_bit_limit(law, tol);
         }
     }

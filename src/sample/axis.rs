@@ -37,7 +37,8 @@ pub fn check_value(flag: &str, v: f64, domain: Domain) -> Result<f64, InputError
     match domain {
         Domain::Positive if v <= 0.0 => Err(InputError::new(flag, v, "must be greater than 0")),
         Domain::NonNegative if v < 0.0 => Err(InputError::new(flag, v, "must not be negative")),
-        _ => Ok(v),
+        // -0 is 0 (so that no output prints "-0").
+        _ => Ok(if v == 0.0 { 0.0 } else { v }),
     }
 }
 

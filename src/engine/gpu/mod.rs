@@ -225,20 +225,46 @@ impl GpuEngine {
 
 /// kappa where the f32 closed form (shaders/closed_form.wgsl) holds: with lambda up to
 /// [`F32_LAMBDA_MAX`], every product in it (a, (1+lambda)(a+1), (1+lambda)^2, 1/a^2) stays
-/// within 1e36 and above 1e-36, inside f32's normal range (1.2e-38..3.4e38).
+/// within 1e36 and above 1e-36, inside f32's normal range (1.2e-38..3.4e38). The f32
+/// time-stepped kernel (shaders/transient.wgsl) holds over the same range for both of its
+/// slopes, kappa and (finite gamma) gamma kappa: its forces are of order kappa for a soft
+/// interface and 1 for a stiff one, its penetrations of order 1/kappa, and every product it
+/// forms (rates k (1+lambda) h, energies k p^2 and f^2/k) stays inside f32's normal range.
 pub const F32_KAPPA: (f64, f64) = (1e-12, 1e12);
 /// See [`F32_KAPPA`].
 pub const F32_LAMBDA_MAX: f64 = 1e12;
 
-/// Which input of a closed-form batch leaves the f32 kernel's range, if any.
-fn outside_f32_kernel(batch: &Batch) -> Option<String> {
-    let kappa_ok = |k: f64| (F32_KAPPA.0..=F32_KAPPA.1).contains(&k);
+/// Which input of a batch leaves the range of the f32 kernels ([`F32_KAPPA`]), if any: kappa,
+/// lambda, and for the time-stepped kernel with finite gamma the elastic slope gamma kappa.
+pub fn outside_f32_kernel(batch: &Batch) -> Option<String> {
+    let in_range = |k: f64| (F32_KAPPA.0..=F32_KAPPA.1).contains(&k);
+    // The time-stepped kernel's elastic slope gamma kappa (the closed form has gamma = inf).
+    let gamma = batch.model.gamma;
+    let elastic = !batch.model.uses_closed_form() && gamma.is_finite();
+    let kappa_ok = |k: f64| in_range(k) && (!elastic || in_range(gamma * k));
     let lambda_ok = |l: f64| (0.0..=F32_LAMBDA_MAX).contains(&l);
     let short = crate::error::num;
+    let what = |k: f64| {
+        if elastic && in_range(k) {
+            format!("gamma kappa {}", short(gamma * k))
+        } else {
+            format!("kappa {}", short(k))
+        }
+    };
     match &batch.cases {
         crate::engine::Cases::Grid(g) => {
             if !kappa_ok(g.kappa.lo) || !kappa_ok(g.kappa.hi) {
-                return Some(format!("kappa {}:{}", short(g.kappa.lo), short(g.kappa.hi)));
+                let bad = if kappa_ok(g.kappa.lo) {
+                    g.kappa.hi
+                } else {
+                    g.kappa.lo
+                };
+                return Some(format!(
+                    "kappa {}:{} ({})",
+                    short(g.kappa.lo),
+                    short(g.kappa.hi),
+                    what(bad)
+                ));
             }
             if !lambda_ok(g.lambda.lo) || !lambda_ok(g.lambda.hi) {
                 return Some(format!(
@@ -254,9 +280,14 @@ fn outside_f32_kernel(batch: &Batch) -> Option<String> {
             .find(|c| !kappa_ok(c.kappa) || !lambda_ok(c.lambda))
             .map(|c| {
                 format!(
-                    "the case kappa {}, lambda {}",
+                    "the case kappa {}, lambda {} ({})",
                     short(c.kappa),
-                    short(c.lambda)
+                    short(c.lambda),
+                    if lambda_ok(c.lambda) {
+                        what(c.kappa)
+                    } else {
+                        format!("lambda {}", short(c.lambda))
+                    }
                 )
             }),
     }
@@ -310,10 +341,18 @@ impl Engine for GpuEngine {
     }
 
     fn evaluate(&self, batch: &Batch) -> Result<Vec<f32>, EngineError> {
-        if batch.model.uses_closed_form() {
+        // A batch the f32 kernels cannot hold runs on the CPU in f64 (the CPU-only models
+        // below are refused before any range matters).
+        if cpu_only_model(&batch.model).is_none() {
             if let Some(what) = outside_f32_kernel(batch) {
+                let kernel = if batch.model.uses_closed_form() {
+                    "closed form"
+                } else {
+                    "time-stepped solver"
+                };
                 errln!(
-                    "note: {what} leaves the range of the GPU's f32 closed form (kappa {}..{}, lambda <= {}): the batch runs on the CPU",
+                    "note: {what} leaves the range of the GPU's f32 {kernel} (kappa{} {}..{}, lambda <= {}): the batch runs on the CPU",
+                    if batch.model.uses_closed_form() { "" } else { " and gamma kappa" },
                     crate::error::num(F32_KAPPA.0),
                     crate::error::num(F32_KAPPA.1),
                     crate::error::num(F32_LAMBDA_MAX)
