@@ -772,7 +772,12 @@ fn monte_carlo_lanes_at_extreme_kappa_are_the_scalar_closed_form() {
         for i in 0..k.len() {
             let c = closed_form(k[i], l[i]);
             let want = objective.of(&c);
-            assert!(out[i].is_finite(), "{objective:?} kappa {} lambda {}", k[i], l[i]);
+            assert!(
+                out[i].is_finite(),
+                "{objective:?} kappa {} lambda {}",
+                k[i],
+                l[i]
+            );
             assert!((0.0..=1.0).contains(&out[i]));
             // The lanes agree with the scalar form to a few ulps where both hold; the two
             // are the same function beyond.
@@ -796,26 +801,32 @@ fn monte_carlo_lanes_at_extreme_kappa_are_the_scalar_closed_form() {
 
 #[test]
 fn monte_carlo_draws_of_extreme_kappa_are_finite_or_counted() {
-    // The stiffness law scaled so that every draw has kappa near 1e-200 (then 1e300): the
-    // run's eta is the closed form's limit, and nothing is dropped silently.
+    // The stiffness law scaled so that every draw has kappa near 1e-200: the run's eta is
+    // the closed form's limit. Scaled so that kappa overflows f64: every sample is counted
+    // as non-finite and said so, none averaged into a statistic.
     let dir = tempfile::tempdir().unwrap();
-    for (stiffness, limit) in [("4e-191", 0.0f64), ("4e309", f64::NAN)] {
+    for stiffness in ["4e-191", "1e308"] {
         let cfg = example(
-            &[("stiffness_ref = 4e9", &format!("stiffness_ref = {stiffness}"))],
+            &[(
+                "stiffness_ref = 4e9",
+                &format!("stiffness_ref = {stiffness}"),
+            )],
             dir.path(),
             "x.toml",
         );
         let o = run(&["mc", "--config", &cfg, "-n", "4096", "--json"]);
         let e = stderr(&o);
-        if limit.is_nan() {
-            // K beyond f64: refused with the key, never a NaN statistic.
-            assert_eq!(o.status.code(), Some(2), "{e}");
-            assert!(e.contains("stiffness_ref"), "{e}");
-            continue;
-        }
         assert!(o.status.success(), "{e}");
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         let text = v.to_string();
+        if stiffness == "1e308" {
+            assert_eq!(v["nonfinite"], 4096, "{text}");
+            assert!(
+                e.contains("4096 of 4096 samples gave a non-finite output"),
+                "{e}"
+            );
+            continue;
+        }
         assert!(!text.contains("null"), "{text}");
         assert_eq!(v["nonfinite"], 0, "{text}");
         let mean = v["eta"]["mean"].as_f64().unwrap_or(f64::NAN);
@@ -885,7 +896,10 @@ fn synth_samples_accept_counts_and_the_memory_check_decides() {
     // 1e12 samples (as -n takes them) need about 64 TB: refused with both sizes, no file.
     let mut args = base.to_vec();
     args.extend(["--samples", "1e12"]);
-    let last = refused(&args, &["--samples 1000000000000", "needs about", "available"]);
+    let last = refused(
+        &args,
+        &["--samples 1000000000000", "needs about", "available"],
+    );
     assert!(last.matches("iB").count() >= 2, "{last}");
     assert!(!Path::new(out).exists());
     // Bad counts name the flag; 3e3 is a count.
