@@ -1300,6 +1300,12 @@ pub fn synth_pulse(text: &str) -> Result<crate::model::Pulse, InputError> {
     Ok(spec.pulse)
 }
 
+/// Fewest samples of a synthetic record.
+pub const SYNTH_MIN_SAMPLES: usize = 16;
+/// Memory per sample while a record is made: eight f64 columns (time, incident and reflected
+/// waves of the clean and the noisy record, and the solver's copy of the incident wave).
+pub const SYNTH_BYTES_PER_SAMPLE: u64 = 8 * 8;
+
 /// Synthesises `spec` after checking it (errors name the flags of `synth`).
 pub fn synthesise(spec: SynthSpec) -> Result<Synthesised, InputError> {
     use crate::sample::axis::{check_value, Domain};
@@ -1312,13 +1318,20 @@ pub fn synthesise(spec: SynthSpec) -> Result<Synthesised, InputError> {
             "must be a number >= 1 or inf",
         ));
     }
-    if !(16..=100_000_000).contains(&spec.samples) {
+    if spec.samples < SYNTH_MIN_SAMPLES {
         return Err(InputError::new(
             "--samples",
             spec.samples,
-            "must be in 16..=100000000",
+            format!("must be at least {SYNTH_MIN_SAMPLES}"),
         ));
     }
+    // The record in memory: the clean and noisy waves and the solver's copy of the incident
+    // wave (`SYNTH_BYTES_PER_SAMPLE`); the CSV is streamed to its file.
+    crate::engine::check_host_memory(
+        &format!("--samples {}", spec.samples),
+        (spec.samples as u64).saturating_mul(SYNTH_BYTES_PER_SAMPLE),
+    )
+    .map_err(|e| InputError::new("--samples", spec.samples, e.to_string()))?;
     if !(spec.duration.is_finite() && spec.duration > 0.0) {
         return Err(InputError::new(
             "--duration",

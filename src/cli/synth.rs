@@ -1,7 +1,6 @@
 //! `sweetspot synth`: synthetic measured waves (t,f_i,f_r) for a known interface, with seeded
 //! noise, for tests and demonstrations of `identify`.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -33,9 +32,10 @@ pub struct SynthArgs {
     /// Seed of the noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Number of samples.
-    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u32).range(16..=100_000_000))]
-    pub samples: u32,
+    /// Number of samples, at least 16 (`2000` or `2e3`); the record must fit in the memory
+    /// available (checked before anything is computed).
+    #[arg(long, default_value = "2000", value_parser = super::args::count)]
+    pub samples: u64,
     /// Record length (T*).
     #[arg(long, value_parser = positive, default_value_t = 10.0)]
     pub duration: f64,
@@ -52,17 +52,8 @@ pub struct SynthArgs {
 
 pub fn run(args: SynthArgs) -> crate::Result<()> {
     output::check_output("--output", &args.output, &["csv"])?;
-    let gamma = match args.gamma.trim() {
-        "inf" | "infinity" => f64::INFINITY,
-        s => match s.parse::<f64>() {
-            Ok(v) if v >= 1.0 && v.is_finite() => v,
-            _ => {
-                return Err(
-                    InputError::new("--gamma", &args.gamma, "must be a number >= 1 or inf").into(),
-                )
-            }
-        },
-    };
+    let gamma = super::model_args::gamma(&args.gamma)
+        .map_err(|why| InputError::new("--gamma", &args.gamma, why))?;
     let pulse = report::synth_pulse(&args.pulse)?;
     let s = report::synthesise(SynthSpec {
         law: Law {
@@ -78,7 +69,7 @@ pub fn run(args: SynthArgs) -> crate::Result<()> {
         seed: args.seed,
     })?;
     output::write_atomic(&args.output, |w| {
-        w.write_all(crate::analysis::synth::to_csv(&s.noisy).as_bytes())
+        crate::analysis::synth::write_csv(&s.noisy, w)
     })?;
     let sigma = args.noise * s.clean.incident_peak();
     if args.json {
