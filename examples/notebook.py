@@ -45,6 +45,23 @@ for row in r["rows"]:
     print(f"  lambda {row['lambda']:.3f}: kappa_opt {row['kappa_opt']:.4f}, eta_max {row['eta_max']:.6f}")
 print(f"critical impedance ratio: {r['lambda_critical']:.6f}")
 
+# %% The other objective (docs/model.md §6): eta_frag alone peaks at kappa = 1/(1 + lambda).
+rf = sweetspot.ridge("0:2:5", objective="eta_frag")
+for row in rf["rows"]:
+    lam_r = row["lambda"]
+    print(f"  lambda {lam_r:.2f}: kappa_opt {row['kappa_opt']:.4f} (1/(1+lambda) = "
+          f"{1 / (1 + lam_r):.4f}), eta_frag_max {row['eta_frag_max']:.6f} "
+          f"(4/(e^2 (1+lambda)) = {4 / (math.e**2 * (1 + lam_r)):.6f})")
+
+# %% From SI inputs, the rock a half-space under eight buttons (docs/model.md §9.2).
+si = {"hammer_mass": 10.0, "impact_velocity": 8.0, "bit_modulus": 210e9, "bit_density": 7850.0,
+      "bit_area": 3e-3, "rock_modulus": 60e9, "rock_density": 2700.0, "stiffness": 2e9,
+      "rock_contact": "half-space", "buttons": 8, "button_radius": 6e-3, "rock_poisson": 0.25}
+q = sweetspot.point(si=si)
+print(f"SI point: kappa {q['kappa']:.4f}, lambda {q['lambda']:.4f}, eta {q['eta']:.4f}, "
+      f"peak force {q['peak_force_n'] / 1e3:.1f} kN, effective rock area "
+      f"{q['rock_effective_area_m2'] * 1e4:.2f} cm^2")
+
 # %% A drilling configuration: the WOB sweet spot and a Monte Carlo over the rock.
 config = pathlib.Path(__file__).with_name("dth_granite.toml")
 s = sweetspot.wob(config)["sweet_spot"]
