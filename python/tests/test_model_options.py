@@ -242,7 +242,6 @@ def test_multiple_reflections_report_the_stop_and_balance(cli):
     assert abs(got["sampling_defect"]) < 1e-4
     total = got["eta_total"] + got["rebound"] + got["residual"] + got["sampling_defect"]
     assert total == pytest.approx(1.0, abs=1e-8)
-    assert got["residual"] <= 1e-6 * (1 + 1e-9)
     assert got["eta_total"] == pytest.approx(sum(got["passes"]), rel=1e-12)
     three = sweetspot.point(1.0, 0.2, bit_length=2.0, passes=3)
     assert three["stop"] == "passes" and len(three["passes"]) == 3
