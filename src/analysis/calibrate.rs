@@ -321,7 +321,6 @@ pub fn rop_curve(
     wobs: &[f64],
     objective: Objective,
 ) -> Result<Vec<f64>, InputError> {
-    config.closed_form_only()?;
     let space = config.space();
     Ok(wobs
         .iter()
@@ -471,7 +470,6 @@ impl Model<'_> {
 
     fn spot(&self, phi: &[f64], (lo, hi): (f64, f64)) -> Option<super::SweetSpot> {
         let c = self.config(phi)?;
-        c.closed_form_only().ok()?;
         let space = c.space();
         Some(maximise(
             |w| space.point(&space.base, w, self.objective),
