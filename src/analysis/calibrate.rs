@@ -600,7 +600,9 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
     let dmax = (0..p).map(|i| a[i][i]).fold(0.0, f64::max);
     let mut reasons = Vec::new();
     let zero: Vec<bool> = (0..p)
-        .map(|i| !(a[i][i] > 1e-24 * dmax) || dmax == 0.0)
+        .map(|i| {
+            a[i][i].partial_cmp(&(1e-24 * dmax)) != Some(std::cmp::Ordering::Greater) || dmax == 0.0
+        })
         .collect();
     for (i, k) in keys.iter().enumerate() {
         if zero[i] {
