@@ -219,7 +219,14 @@ pub fn point(kappa: f64, lambda: f64, physical: Option<&Physical>, model: &Model
     // A quantity that is not finite (JSON null) is said, never left out silently.
     if let Some(obj) = out.as_object() {
         for (key, v) in obj {
-            if v.is_null() && !matches!(key.as_str(), "gamma" | "error_estimate") {
+            // `tol` and `accuracy` are null where they do not apply (fixed steps, a given
+            // interpolation tolerance): not a result.
+            if v.is_null()
+                && !matches!(
+                    key.as_str(),
+                    "gamma" | "error_estimate" | "tol" | "accuracy"
+                )
+            {
                 warnings.push(format!("warning: {key} is not finite for this case (null in the JSON, left out of the table)"));
             }
         }
