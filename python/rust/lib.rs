@@ -537,6 +537,71 @@ fn load_config(config: &str, kind: &str) -> PyResult<Config> {
     parsed.map_err(py_err)
 }
 
+/// A configuration and its TOML text (what `calibrate` writes back with fitted numbers).
+fn load_config_text(config: &str, kind: &str) -> PyResult<(Config, String)> {
+    let text = match kind {
+        "path" => std::fs::read_to_string(config).map_err(|e| {
+            py_err(InputError::new(
+                "config",
+                config,
+                format!("cannot be read ({e})"),
+            ))
+        })?,
+        "toml" => config.to_string(),
+        "json" => {
+            let v: Value = serde_json::from_str(config)
+                .map_err(|e| py_err(InputError::new("config", "(dict)", e.to_string())))?;
+            toml::to_string(&v).map_err(|e| {
+                py_err(InputError::new(
+                    "config",
+                    "(dict)",
+                    format!("cannot be written as TOML: {e}"),
+                ))
+            })?
+        }
+        _ => return Err(py_err(InputError::new("config", kind, "unknown kind"))),
+    };
+    let name = if kind == "path" { config } else { "config" };
+    let parsed = Config::parse(name, &text).map_err(py_err)?;
+    Ok((parsed, text))
+}
+
+/// The configuration's keys fitted to a ROP log (`calibrate --json`), and the fitted TOML
+/// (None where a key is not identifiable). `log` is the log's CSV text.
+#[pyfunction]
+#[pyo3(signature = (config, kind, log, fit, objective))]
+fn calibrate<'py>(
+    py: Python<'py>,
+    config: &str,
+    kind: &str,
+    log: &str,
+    fit: Option<Vec<String>>,
+    objective: Option<&str>,
+) -> PyResult<(Bound<'py, PyDict>, Option<String>)> {
+    use sweetspot::analysis::calibrate::{calibrate, default_keys, CalibrationInput, RopLog};
+    let objective = parse_objective_opt(objective)?;
+    let (config, text) = load_config_text(config, kind)?;
+    let log = RopLog::parse("log", log).map_err(py_err)?;
+    let keys = match fit {
+        Some(k) if !k.is_empty() => k.iter().map(|k| k.trim().to_string()).collect(),
+        _ => default_keys(&config).map_err(py_err)?,
+    };
+    let cal = py
+        .detach(|| {
+            calibrate(&CalibrationInput {
+                config: &config,
+                text: &text,
+                log: &log,
+                log_name: "log",
+                keys: &keys,
+                objective,
+            })
+        })
+        .map_err(py_err)?;
+    let fitted = cal.identifiable().then(|| cal.fitted_text.clone());
+    Ok((dict(py, &cal.json())?, fitted))
+}
+
 /// ROP against WOB and the sweet spot for a configuration (`wob --json`).
 #[pyfunction]
 #[pyo3(signature = (config, kind, mc, seed, objective))]
@@ -788,6 +853,7 @@ fn _sweetspot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(point, m)?)?;
     m.add_function(wrap_pyfunction!(ridge, m)?)?;
     m.add_function(wrap_pyfunction!(wob, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(mc, m)?)?;
     m.add_function(wrap_pyfunction!(identify, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;

@@ -36,6 +36,7 @@ __all__ = [
     "point",
     "ridge",
     "wob",
+    "calibrate",
     "mc",
     "identify",
     "synth",
@@ -343,6 +344,46 @@ def _config(config: Config) -> Tuple[str, str]:
             return config, "toml"
         return config, "path"
     raise TypeError(f"config: a path, TOML text or a dict, not {type(config).__name__}")
+
+
+def calibrate(
+    config: Config,
+    wob_n,
+    rop_m_per_h,
+    weight=None,
+    *,
+    fit: Optional[Sequence[str]] = None,
+    objective: Optional[str] = None,
+) -> Dict[str, Any]:
+    """The configuration's free keys fitted to a rig's ROP log (``calibrate --json``).
+
+    `wob_n` (N) and `rop_m_per_h` (m/h) are the logged rows, with an optional relative
+    `weight` (1/variance) per row; rows may come in any order and repeated WOBs are averaged,
+    as the command line does. `fit` names the free keys by their configuration path (default
+    for the power law: interface.stiffness_ref, interface.exponent, rock.specific_energy).
+    Returns the dict of ``calibrate --json`` (params, ci, identifiable, residual, sweet_spot,
+    ...) with ``fitted_toml``: the configuration's text with the fitted numbers, or None when a
+    key is not identifiable (docs/model.md §10.1). Bad rows raise ValueError naming the row.
+    """
+    w = np.asarray(wob_n, dtype=np.float64).ravel()
+    r = np.asarray(rop_m_per_h, dtype=np.float64).ravel()
+    if w.shape != r.shape:
+        raise ValueError(f"rop_m_per_h: {r.size} rows, wob_n has {w.size}")
+    cols = [w, r]
+    header = "wob_n,rop_m_per_h"
+    if weight is not None:
+        g = np.asarray(weight, dtype=np.float64).ravel()
+        if g.shape != w.shape:
+            raise ValueError(f"weight: {g.size} rows, wob_n has {w.size}")
+        cols.append(g)
+        header += ",weight"
+    lines = [header] + [",".join(repr(float(v)) for v in row) for row in zip(*cols)]
+    text, kind = _config(config)
+    out, fitted = _ext.calibrate(
+        text, kind, "\n".join(lines) + "\n", None if fit is None else list(fit), _objective(objective)
+    )
+    out["fitted_toml"] = fitted
+    return out
 
 
 def wob(

@@ -67,6 +67,9 @@ def ridge(
     residual_tol: float,
     backend: str,
 ) -> Dict[str, Any]: ...
+def calibrate(
+    config: str, kind: str, log: str, fit: Optional[List[str]], objective: Optional[str]
+) -> Tuple[Dict[str, Any], Optional[str]]: ...
 def wob(
     config: str, kind: str, mc: Optional[int], seed: int, objective: Optional[str]
 ) -> Tuple[Dict[str, Any], List[str]]: ...
