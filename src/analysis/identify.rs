@@ -19,6 +19,7 @@
 
 use std::time::Instant;
 
+use super::lsq::{dot, inverse, normal_matrix, solve};
 use super::record::{interp_uniform, Record};
 use crate::engine::misfit::{reflected_uniform, MisfitJob, MisfitMap, MAX_SHIFTS};
 use crate::engine::{Engine, EngineError, Grid};
@@ -215,61 +216,6 @@ impl Problem<'_> {
         }
         cols
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Solves `a x = b` (small, symmetric positive semi-definite) by Gaussian elimination with
-/// partial pivoting; None when singular.
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
-    let n = b.len();
-    let scale = (0..n).map(|i| a[i][i].abs()).fold(0.0, f64::max);
-    for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[p][c].abs() <= 1e-14 * scale || !a[p][c].is_finite() {
-            return None;
-        }
-        a.swap(c, p);
-        b.swap(c, p);
-        for r in 0..n {
-            if r != c {
-                let f = a[r][c] / a[c][c];
-                for k in c..n {
-                    a[r][k] -= f * a[c][k];
-                }
-                b[r] -= f * b[c];
-            }
-        }
-    }
-    Some((0..n).map(|i| b[i] / a[i][i]).collect())
-}
-
-/// The inverse of a small matrix, column by column.
-fn inverse(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
-    let n = a.len();
-    let mut inv = vec![vec![0.0; n]; n];
-    for c in 0..n {
-        let mut e = vec![0.0; n];
-        e[c] = 1.0;
-        let x = solve(a.to_vec(), e)?;
-        for r in 0..n {
-            inv[r][c] = x[r];
-        }
-    }
-    Some(inv)
-}
-
-fn normal_matrix(cols: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let n = cols.len();
-    let mut a = vec![vec![0.0; n]; n];
-    for i in 0..n {
-        for j in 0..n {
-            a[i][j] = dot(&cols[i], &cols[j]);
-        }
-    }
-    a
 }
 
 /// Levenberg-Marquardt from `p` (residuals `r`, sum of squares `ssr`) within `bounds`;
