@@ -382,3 +382,363 @@ fn drilling_figures_are_labelled_in_png_and_svg() {
         assert!(labels.iter().any(|l| l == want), "{want} in {labels:?}");
     }
 }
+
+/// The window's definition: every row inside `window_1pct` (5pct) has ROP at least 0.99
+/// (0.95) of the sweet spot's, every row outside less; the 1% window lies inside the 5% one.
+#[test]
+fn wob_windows_hold_the_rows_within_1_and_5_percent_of_the_maximum() {
+    let out = bin()
+        .args(["wob", "--config", &example("dth_granite.toml"), "--json"])
+        .assert()
+        .success();
+    let j = json_of(&out.get_output().stdout);
+    let s = &j["sweet_spot"];
+    let top = s["rop"].as_f64().unwrap();
+    let w = |k: &str| -> [f64; 2] {
+        let a = s[k].as_array().unwrap();
+        [a[0].as_f64().unwrap(), a[1].as_f64().unwrap()]
+    };
+    let (w1, w5) = (w("window_1pct"), w("window_5pct"));
+    assert!(w5[0] <= w1[0] && w1[0] < s["wob"].as_f64().unwrap());
+    assert!(s["wob"].as_f64().unwrap() < w1[1] && w1[1] <= w5[1]);
+    // dth_granite: ROP falls by less than 5% up to the top of the range, 40 kN.
+    assert_eq!(
+        s["window_5pct_at_range_end"],
+        serde_json::json!([false, true])
+    );
+    assert_eq!(
+        s["window_1pct_at_range_end"],
+        serde_json::json!([false, false])
+    );
+    assert_eq!(w5[1], 40e3);
+    for (win, frac) in [(w1, 0.01), (w5, 0.05)] {
+        for r in j["rows"].as_array().unwrap() {
+            let (x, rop) = (r["wob"].as_f64().unwrap(), r["rop"].as_f64().unwrap());
+            let inside = x >= win[0] && x <= win[1];
+            assert_eq!(
+                inside,
+                rop >= (1.0 - frac) * top,
+                "{frac}: wob {x}, rop {rop}"
+            );
+        }
+    }
+}
+
+/// A WOB range that ends below every sample's optimum (dth_granite's sweet spots lie near
+/// 13-25 kN): every sample is censored at the high end, every percentile is a lower bound,
+/// no interior mean.
+#[test]
+fn wob_mc_below_the_optimum_censors_every_sample_high() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("cut.toml");
+    let text = std::fs::read_to_string(example("dth_granite.toml"))
+        .unwrap()
+        .replace("range = \"2e3:40e3:60\"", "range = \"1e3:6e3:20\"");
+    std::fs::write(&cfg, text).unwrap();
+    let png = dir.path().join("cut.png");
+    let out = bin()
+        .args(["wob", "--mc", "300", "--json", "--config"])
+        .arg(&cfg)
+        .arg("-o")
+        .arg(&png)
+        .assert()
+        .success();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(
+        err.contains("0 of 300 samples lies at the low end")
+            && err.contains("of 300 at the high end"),
+        "{err}"
+    );
+    let j = json_of(&out.get_output().stdout);
+    let s = &j["mc"]["sweet_spot_wob"];
+    assert_eq!(s["censored_high"], 300);
+    assert_eq!(s["censored_low"], 0);
+    assert_eq!(s["interior"], 0);
+    assert!(s["interior_mean"].is_null());
+    for p in ["p10", "p50", "p90"] {
+        assert_eq!(s[p].as_f64().unwrap(), 6e3, "{p}");
+        assert_eq!(s[format!("{p}_bound")], "lower_bound");
+    }
+    // The same range shifted above the optimum: all censored low, upper bounds.
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("range = \"1e3:6e3:20\"", "range = \"60e3:200e3:20\"");
+    std::fs::write(&cfg, text).unwrap();
+    let out = bin()
+        .args(["wob", "--mc", "300", "--json", "--config"])
+        .arg(&cfg)
+        .assert()
+        .success();
+    let j = json_of(&out.get_output().stdout);
+    let s = &j["mc"]["sweet_spot_wob"];
+    assert_eq!(s["censored_low"], 300);
+    for p in ["p10", "p50", "p90"] {
+        assert_eq!(s[format!("{p}_bound")], "upper_bound");
+    }
+    assert!(image::open(&png).is_ok());
+}
+
+/// dth_granite with the uncertain inputs replaced as given.
+fn granite_with(dir: &std::path::Path, edits: &[(&str, &str)]) -> std::path::PathBuf {
+    let mut text = std::fs::read_to_string(example("dth_granite.toml")).unwrap();
+    for (a, b) in edits {
+        assert!(text.contains(a), "{a}");
+        text = text.replace(a, b);
+    }
+    let p = dir.join("edited.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn output<'a>(j: &'a Value, q: &str) -> &'a Value {
+    j["outputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["quantity"] == q)
+        .unwrap_or_else(|| panic!("no output {q}: {j}"))
+}
+
+fn index(o: &Value, key: &str) -> (f64, [f64; 2], f64, [f64; 2]) {
+    let i = o["inputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|i| i["key"] == key)
+        .unwrap();
+    let ci = |k: &str| [i[k][0].as_f64().unwrap(), i[k][1].as_f64().unwrap()];
+    (
+        i["first"].as_f64().unwrap(),
+        ci("first_ci"),
+        i["total"].as_f64().unwrap(),
+        ci("total_ci"),
+    )
+}
+
+/// Within 4 bootstrap standard errors (the 95% interval spans about 2 x 1.96) plus `slack`.
+fn near(est: f64, ci: [f64; 2], want: f64, slack: f64) -> bool {
+    (est - want).abs() <= 4.0 * (ci[1] - ci[0]) / 3.92 + slack
+}
+
+/// Only the hammer's velocity v ~ U(8, 10) and the specific energy SE ~ U(2e8, 3e8) vary, so
+/// eta is fixed: the energy per blow is proportional to v^2 (its index of v is 1, of SE
+/// exactly 0), ROP to v^2/SE, a product of independent factors g = v^2 and h = 1/SE with
+/// V = E[g^2] E[h^2] - E[g]^2 E[h]^2, S_v = Var(g) E[h]^2/V, S_SE = E[g]^2 Var(h)/V,
+/// ST_v = 1 - S_SE, ST_SE = 1 - S_v; neither moves the sweet spot (kappa and lambda do not
+/// depend on them), so the sweet-spot WOB's indices are undefined.
+#[test]
+fn sobol_indices_of_energy_and_rop_match_a_product_of_independent_factors() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = granite_with(
+        dir.path(),
+        &[
+            (
+                "impact_velocity = { dist = \"normal\", mean = 9.0, std = 0.3 }",
+                "impact_velocity = { dist = \"uniform\", lo = 8.0, hi = 10.0 }",
+            ),
+            (
+                "modulus = { dist = \"normal\", mean = 60e9, std = 6e9 }",
+                "modulus = 60e9",
+            ),
+            (
+                "density = { dist = \"triangular\", lo = 2600.0, mode = 2650.0, hi = 2700.0 }",
+                "density = 2650.0",
+            ),
+            (
+                "specific_energy = { dist = \"lognormal\", median = 2.5e8, sigma = 0.25 }",
+                "specific_energy = { dist = \"uniform\", lo = 2e8, hi = 3e8 }",
+            ),
+        ],
+    );
+    let out = bin()
+        .args([
+            "mc",
+            "-n",
+            "8000",
+            "--sobol",
+            "--bootstrap",
+            "100",
+            "--json",
+            "--config",
+        ])
+        .arg(&cfg)
+        .assert()
+        .success();
+    let j = json_of(&out.get_output().stdout);
+    let (a, b, c, d) = (8.0f64, 10.0f64, 2e8f64, 3e8f64);
+    let eg = (b.powi(3) - a.powi(3)) / (3.0 * (b - a));
+    let eg2 = (b.powi(5) - a.powi(5)) / (5.0 * (b - a));
+    let eh = (d / c).ln() / (d - c);
+    let eh2 = 1.0 / (c * d);
+    let v = eg2 * eh2 - eg * eg * eh * eh;
+    let s_v = (eg2 - eg * eg) * eh * eh / v;
+    let s_se = eg * eg * (eh2 - eh * eh) / v;
+    let rop = output(&j, "rop");
+    let (f, fci, t, tci) = index(rop, "hammer.impact_velocity");
+    assert!(
+        near(f, fci, s_v, 0.01) && near(t, tci, 1.0 - s_se, 0.01),
+        "v: {f} {t} vs {s_v}"
+    );
+    let (f, fci, t, tci) = index(rop, "rock.specific_energy");
+    assert!(
+        near(f, fci, s_se, 0.01) && near(t, tci, 1.0 - s_v, 0.01),
+        "SE: {f} {t} vs {s_se}"
+    );
+    let energy = output(&j, "energy");
+    let (f, fci, t, tci) = index(energy, "hammer.impact_velocity");
+    assert!(
+        near(f, fci, 1.0, 1e-9) && near(t, tci, 1.0, 1e-9),
+        "{f} {t}"
+    );
+    assert_eq!(index(energy, "rock.specific_energy").2, 0.0);
+    assert!(output(&j, "eta")["undefined"].is_string());
+    assert!(output(&j, "sweet_spot_wob")["undefined"].is_string());
+    // The top level keeps the efficiency's indices.
+    assert_eq!(j["quantity"], "eta");
+}
+
+/// With the rock's modulus the only uncertain input that changes kappa or lambda, the
+/// sweet-spot WOB depends on it alone: first-order and total index 1, the others 0 (the
+/// velocity and the specific energy scale ROP without moving its maximum).
+#[test]
+fn the_sweet_spot_wob_depends_on_the_one_input_that_moves_lambda() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = granite_with(
+        dir.path(),
+        &[(
+            "density = { dist = \"triangular\", lo = 2600.0, mode = 2650.0, hi = 2700.0 }",
+            "density = 2650.0",
+        )],
+    );
+    for at in ["wob", "sweet-spot"] {
+        let out = bin()
+            .args([
+                "mc",
+                "-n",
+                "3000",
+                "--sobol",
+                "--bootstrap",
+                "100",
+                "--json",
+                "--at",
+                at,
+                "--config",
+            ])
+            .arg(&cfg)
+            .assert()
+            .success();
+        let j = json_of(&out.get_output().stdout);
+        let w = output(&j, "sweet_spot_wob");
+        assert_eq!(w["censored_low"], 0);
+        assert_eq!(w["censored_high"], 0);
+        let (f, fci, t, tci) = index(w, "rock.modulus");
+        assert!(
+            near(f, fci, 1.0, 1e-3) && near(t, tci, 1.0, 1e-3),
+            "{f} {fci:?} {t} {tci:?}"
+        );
+        for k in ["hammer.impact_velocity", "rock.specific_energy"] {
+            let (f, fci, t, _) = index(w, k);
+            assert!(t.abs() < 1e-9, "{k}: total {t}");
+            assert!(near(f, fci, 0.0, 1e-3), "{k}: first {f} {fci:?}");
+        }
+        // At each sample's own sweet spot eta depends on the modulus alone too.
+        if at == "sweet-spot" {
+            assert_eq!(j["at"], "sweet-spot");
+            assert!(j["wob"].is_null());
+            let (_, _, t, _) = index(output(&j, "eta"), "hammer.impact_velocity");
+            assert!(t.abs() < 1e-9);
+        }
+    }
+}
+
+/// `mc --at sweet-spot` draws the samples `wob --mc` draws (same seed, same stream), so the
+/// sweet-spot WOBs are the same; each sample's ROP there is the largest over the range, at
+/// least its ROP at any fixed WOB in it, so the mean ROP is too.
+#[test]
+fn mc_at_the_sweet_spot_agrees_with_wob_mc_and_beats_a_fixed_wob() {
+    let cfg = example("dth_granite.toml");
+    let run = |args: &[&str]| {
+        let out = bin().args(args).assert().success();
+        json_of(&out.get_output().stdout)
+    };
+    let spot = run(&[
+        "mc",
+        "--config",
+        &cfg,
+        "-n",
+        "400",
+        "--seed",
+        "9",
+        "--at",
+        "sweet-spot",
+        "--json",
+    ]);
+    let wob = run(&[
+        "wob", "--config", &cfg, "--mc", "400", "--seed", "9", "--json",
+    ]);
+    assert_eq!(spot["sweet_spot_wob"], wob["mc"]["sweet_spot_wob"]);
+    for w in ["2000", "8000", "40000"] {
+        let fixed = run(&[
+            "mc", "--config", &cfg, "-n", "400", "--seed", "9", "--wob", w, "--json",
+        ]);
+        assert!(spot["rop"]["mean"].as_f64().unwrap() >= fixed["rop"]["mean"].as_f64().unwrap());
+    }
+}
+
+#[test]
+fn at_sweet_spot_refuses_what_it_cannot_do() {
+    let cfg = example("dth_granite.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let no_range = granite_with(dir.path(), &[("[wob]\nrange = \"2e3:40e3:60\"", "")]);
+    let no_range = no_range.to_str().unwrap();
+    for (args, want) in [
+        (
+            vec!["--config", &cfg, "--at", "sweet-spot", "--wob", "9000"],
+            "--wob",
+        ),
+        (
+            vec![
+                "--config",
+                &cfg,
+                "--at",
+                "sweet-spot",
+                "--shard",
+                "1/2",
+                "-o",
+                "x.json",
+            ],
+            "--shard",
+        ),
+        (
+            vec!["--config", &cfg, "--at", "sweet-spot", "-o", "x.json"],
+            "--output",
+        ),
+    ] {
+        let out = bin()
+            .arg("mc")
+            .args(&args)
+            .args(["-n", "100"])
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    for extra in [&[][..], &["--sobol"][..]] {
+        let out = bin()
+            .args([
+                "mc",
+                "--config",
+                no_range,
+                "-n",
+                "100",
+                "--at",
+                "sweet-spot",
+            ])
+            .args(extra)
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(err.contains("--at") && err.contains("[wob]"), "{err}");
+    }
+}

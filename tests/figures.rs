@@ -614,6 +614,7 @@ fn a_band_fills_between_its_curves_and_bars_up_to_their_heights() {
 
 #[test]
 fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
+    use sweetspot::analysis::sweetspot::{window, SpotSample};
     use sweetspot::cli::{mc, sobol, wob};
     use sweetspot::model::WobPoint;
     use sweetspot::render::scene::Rgba;
@@ -639,9 +640,39 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
             .iter()
             .map(|r| [0.7 * r.rop, r.rop, 1.4 * r.rop])
             .collect();
-        let spots: Vec<f64> = (0..500).map(|i| 12e3 + 20.0 * i as f64).collect();
-        for mcs in [None, Some((&bands, &spots))] {
-            let s = wob::wob_scene("x/dth_granite.toml", &axis, &rows, (&spot, true), mcs);
+        let plain = SpotSample {
+            sorted: (0..500).map(|i| 12e3 + 20.0 * i as f64).collect(),
+            censored_low: 0,
+            censored_high: 0,
+        };
+        // 30 samples censored at the low end and 40 at the high end besides 430 inside.
+        let mut sorted = vec![lo; 30];
+        sorted.extend((0..430).map(|i| 12e3 + 20.0 * i as f64));
+        sorted.extend(vec![hi; 40]);
+        let censored = SpotSample {
+            sorted,
+            censored_low: 30,
+            censored_high: 40,
+        };
+        let ws: Vec<f64> = rows.iter().map(|r| r.wob).collect();
+        let rs: Vec<f64> = rows.iter().map(|r| r.rop).collect();
+        let windows: Vec<_> = [0.01, 0.05]
+            .iter()
+            .map(|&f| window(&ws, &rs, f).unwrap())
+            .collect();
+        for (mcs, k) in [
+            (None, 0),
+            (Some((&bands, &plain)), 0),
+            (Some((&bands, &censored)), 1),
+        ] {
+            let s = wob::wob_scene(
+                "x/dth_granite.toml",
+                &axis,
+                &rows,
+                (&spot, true),
+                &windows,
+                mcs,
+            );
             let mut s2 = s.clone();
             s2.items
                 .retain(|i| !matches!(i, Item::Text(t) if t.text.starts_with("sweet spot ")));
@@ -653,7 +684,9 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
             if mcs.is_some() {
                 // Two plots stacked, their plot areas aligned.
                 let f = frame_rects(&s);
-                assert_eq!(f.len(), 2 + 1, "two frames and the band's legend swatch");
+                // Two frames, the swatches of the two windows and the P10-P90 band, and with
+                // censoring the censored bars' and the interior bars' swatches.
+                assert_eq!(f.len(), 2 + 3 + 2 * k, "frames and legend swatches");
                 let plots: Vec<&Rect> = f.iter().filter(|r| r.w > 100.0).collect();
                 assert_eq!(plots[0].x, plots[1].x);
                 assert_eq!(plots[0].w, plots[1].w);
@@ -720,7 +753,7 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
         .map(|j| format!("interface.some_rather_long_input_name_{j}"))
         .collect();
     for (keys, turned) in [(short, false), (long, true)] {
-        let s = sobol::sobol_scene(&keys, &idx(keys.len()), 8e3, 4000, 200);
+        let s = sobol::sobol_scene(&keys, &idx(keys.len()), "η", "WOB = 8000 N", 4000, 200);
         assert_clean(&s, None);
         for k in &keys {
             let t = find_text(&s, k, |_| true);

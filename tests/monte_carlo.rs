@@ -517,3 +517,42 @@ fn eta_frag_statistics_follow_the_samples_on_every_instruction_set() {
         );
     }
 }
+
+/// `McSummary::push` (one sample at a time, for `mc --at sweet-spot`) reduces what the block
+/// kernel reduces: the same count, kappa and lambda sketches, minima and maxima, and means
+/// within rounding (the kernel's eta comes from the vector lanes).
+#[test]
+fn pushing_samples_one_by_one_agrees_with_the_block_kernel() {
+    let text = BASE
+        .replace(
+            "modulus = 60e9",
+            "modulus = { dist = \"normal\", mean = 60e9, std = 8e9 }",
+        )
+        .replace(
+            "impact_velocity = 9.0",
+            "impact_velocity = { dist = \"normal\", mean = 9.0, std = 0.3 }",
+        );
+    let n = 4096 + 123;
+    let j = job(&text, n, 5);
+    let s = monte_carlo(&j, 0..j.blocks());
+    let mut p = j.empty_summary();
+    let mut v = j.space.base.clone();
+    for i in 0..n {
+        j.space.draw(j.key(), i, 0, &mut v);
+        let w = j.space.point(&v, j.wob, Objective::Eta);
+        p.push([w.eta, w.kappa, w.lambda, w.energy, w.rop]);
+    }
+    p.push([f64::NAN, 1.0, 1.0, 1.0, 1.0]);
+    assert_eq!((p.n, p.nonfinite), (n, 1));
+    for q in [1, 2] {
+        assert_eq!(p.quantities[q].sketch, s.quantities[q].sketch, "{q}");
+        assert_eq!(p.quantities[q].min, s.quantities[q].min);
+        assert_eq!(p.quantities[q].max, s.quantities[q].max);
+    }
+    for q in 0..5 {
+        let (a, b) = (p.stats(q), s.stats(q));
+        assert!((a.mean / b.mean - 1.0).abs() < 1e-12, "{q}: {a:?} vs {b:?}");
+        assert!((a.std / b.std - 1.0).abs() < 1e-8, "{q}: {a:?} vs {b:?}");
+    }
+    assert_eq!(p.eta_hist.counts.iter().sum::<u64>(), n);
+}

@@ -30,11 +30,22 @@ pub struct SobolIndex {
 /// within rounding of the mean (spread below 1e-12 of it, or zero) leaves V_j/V as noise
 /// over noise.
 pub fn undefined_reason(mean: f64, variance: f64) -> Option<String> {
+    undefined_below(mean, variance, 1e-12)
+}
+
+/// The sweet-spot WOB is resolved only to about sqrt(f64 epsilon) ~ 1.5e-8 relative: near a
+/// maximum ROP changes by rounding-sized amounts over that distance, so the optimiser cannot
+/// tell those WOBs apart. A spread below this fraction of the mean is that noise, not a
+/// dependence on the inputs.
+pub const SWEET_SPOT_RESOLUTION: f64 = 1e-6;
+
+/// As `undefined_reason`, with spreads below `rel` times the mean counted as none.
+pub fn undefined_below(mean: f64, variance: f64, rel: f64) -> Option<String> {
     let spread = variance.max(0.0).sqrt();
     if !variance.is_finite() {
         return Some(format!("the output's variance is not finite ({variance})"));
     }
-    if spread <= 1e-12 * mean.abs() || variance == 0.0 {
+    if spread <= rel * mean.abs() || variance == 0.0 {
         return Some(format!(
             "the output does not vary over the inputs (standard deviation {:e}, mean {:e})",
             spread, mean
@@ -116,6 +127,36 @@ pub fn sobol_indices(
         })
         .collect();
     (mean, v, out)
+}
+
+/// One row of a Saltelli design with several outputs: `a[k]` = output k at A_i, `b[k]` at
+/// B_i, `ab[j][k]` at AB_j,i.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SaltelliRow {
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub ab: Vec<Vec<f64>>,
+}
+
+/// `sobol_indices` of each of `outputs` outputs over one design (the same rows and bootstrap
+/// resamples for all): (mean, variance, indices per input) per output.
+pub fn sobol_outputs(
+    rows: &[SaltelliRow],
+    outputs: usize,
+    bootstrap: u32,
+    seed: u64,
+) -> Vec<(f64, f64, Vec<SobolIndex>)> {
+    let d = rows.first().map_or(0, |r| r.ab.len());
+    (0..outputs)
+        .map(|k| {
+            let fa: Vec<f64> = rows.iter().map(|r| r.a[k]).collect();
+            let fb: Vec<f64> = rows.iter().map(|r| r.b[k]).collect();
+            let fab: Vec<Vec<f64>> = (0..d)
+                .map(|j| rows.iter().map(|r| r.ab[j][k]).collect())
+                .collect();
+            sobol_indices(&fa, &fb, &fab, bootstrap, seed)
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -210,5 +251,35 @@ mod tests {
         assert!(undefined_reason(mean, v).is_none());
         // f = x0 only: S_0 = ST_0 = 1 exactly in the estimator's limit; not flagged.
         assert!(!idx[0].first_above_total);
+    }
+
+    #[test]
+    fn every_output_gets_its_own_indices() {
+        // Two additive outputs of x ~ U(-pi, pi)^3 (equal variances): f1 = x1 + 2 x2 has
+        // S = ST = (1/5, 4/5, 0), f2 = 3 x3 - x1 has S = ST = (1/10, 0, 9/10).
+        let n = 1 << 13;
+        let (f1a, f1b, f1ab) = saltelli(n, 3, |x| x[0] + 2.0 * x[1]);
+        let (f2a, f2b, f2ab) = saltelli(n, 3, |x| 3.0 * x[2] - x[0]);
+        let rows: Vec<SaltelliRow> = (0..n)
+            .map(|i| SaltelliRow {
+                a: vec![f1a[i], f2a[i]],
+                b: vec![f1b[i], f2b[i]],
+                ab: (0..3).map(|j| vec![f1ab[j][i], f2ab[j][i]]).collect(),
+            })
+            .collect();
+        let out = sobol_outputs(&rows, 2, 100, 3);
+        assert_eq!(out.len(), 2);
+        for (k, want) in [[0.2, 0.8, 0.0], [0.1, 0.0, 0.9]].iter().enumerate() {
+            let idx = &out[k].2;
+            for j in 0..3 {
+                close(idx[j].first, idx[j].first_ci, want[j]);
+                close(idx[j].total, idx[j].total_ci, want[j]);
+            }
+        }
+        // An input an output does not use has a total index of exactly 0.
+        assert_eq!(out[0].2[2].total, 0.0);
+        assert_eq!(out[1].2[1].total, 0.0);
+        // The same as each output alone.
+        assert_eq!(out[1], sobol_indices(&f2a, &f2b, &f2ab, 100, 3));
     }
 }

@@ -64,8 +64,16 @@ pub fn maximise(f: impl Fn(f64) -> WobPoint, lo: f64, hi: f64) -> SweetSpot {
         }
     }
     let interior = x > a + 2.0 * WOB_RTOL && x < b - 2.0 * WOB_RTOL;
+    // An end is the range's own end, not its round trip through ln and exp.
+    let w = if x == a {
+        lo
+    } else if x == b {
+        hi
+    } else {
+        x.exp().clamp(lo, hi)
+    };
     SweetSpot {
-        point: f(x.exp().clamp(lo, hi)),
+        point: f(w),
         interior,
     }
 }
@@ -160,7 +168,12 @@ pub fn window_of(f: impl Fn(f64) -> f64, lo: f64, hi: f64, spot: &SweetSpot, fra
     let mut pts: Vec<(f64, f64)> = if hi > lo {
         (0..SCAN_POINTS)
             .map(|i| {
-                let w = (a + (b - a) * i as f64 / (SCAN_POINTS - 1) as f64).exp();
+                // The ends exactly: a window that reaches one reports the range's own end.
+                let w = match i {
+                    0 => lo,
+                    i if i == SCAN_POINTS - 1 => hi,
+                    i => (a + (b - a) * i as f64 / (SCAN_POINTS - 1) as f64).exp(),
+                };
                 (w, f(w))
             })
             .collect()
@@ -245,6 +258,83 @@ pub fn censored_quantile(sorted: &[f64], low: usize, high: usize, p: f64) -> (f6
     };
     (q, bound)
 }
+
+/// The sweet-spot WOBs of a set of samples (a Monte Carlo), sorted, with those censored at
+/// either end of the range counted apart (docs/model.md §11).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpotSample {
+    /// Every sample's sweet-spot WOB, increasing: the `censored_low` first ones sit on the low
+    /// end, the `censored_high` last ones on the high end.
+    pub sorted: Vec<f64>,
+    pub censored_low: usize,
+    pub censored_high: usize,
+}
+
+/// The percentiles reported for a sweet-spot WOB sample.
+pub const SPOT_PERCENTILES: [(f64, &str); 3] = [(0.1, "p10"), (0.5, "p50"), (0.9, "p90")];
+
+impl SpotSample {
+    /// From the sweet spots found over [lo, hi].
+    pub fn new(spots: &[SweetSpot], lo: f64, hi: f64) -> SpotSample {
+        let mut sorted: Vec<f64> = spots.iter().map(|s| s.point.wob).collect();
+        sorted.sort_by(f64::total_cmp);
+        let count = |e: RangeEnd| spots.iter().filter(|s| s.end(lo, hi) == Some(e)).count();
+        SpotSample {
+            sorted,
+            censored_low: count(RangeEnd::Low),
+            censored_high: count(RangeEnd::High),
+        }
+    }
+
+    /// The optima inside the range.
+    pub fn interior(&self) -> &[f64] {
+        let n = self.sorted.len();
+        &self.sorted[self.censored_low.min(n)..n - self.censored_high.min(n)]
+    }
+
+    /// The mean of the interior optima (None when there are none).
+    pub fn interior_mean(&self) -> Option<f64> {
+        let v = self.interior();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// The p-quantile over all samples and whether it is exact or a bound.
+    pub fn quantile(&self, p: f64) -> (f64, Bound) {
+        censored_quantile(&self.sorted, self.censored_low, self.censored_high, p)
+    }
+
+    /// The JSON object: `n`, `interior`, `censored_low`, `censored_high`, `interior_mean`
+    /// (null when every sample is censored) and for each of p10, p50, p90 the value and
+    /// `pXX_bound` (`exact`, `upper_bound`: the true percentile is at most the value,
+    /// `lower_bound`: at least, `unbounded`: between a low and a high censored sample).
+    pub fn json(&self) -> serde_json::Value {
+        let mut o = serde_json::json!({
+            "n": self.sorted.len(),
+            "interior": self.interior().len(),
+            "censored_low": self.censored_low,
+            "censored_high": self.censored_high,
+            "interior_mean": self.interior_mean(),
+        });
+        for (p, name) in SPOT_PERCENTILES {
+            let (q, b) = self.quantile(p);
+            o[name] = serde_json::json!(q);
+            o[format!("{name}_bound")] = serde_json::json!(b.name());
+        }
+        o
+    }
+}
+
+/// The JSON of a window: `[lo, hi]` in N, and whether each edge is the end of the range
+/// (the window reaches it; the true edge lies at or beyond).
+pub fn window_json(w: &Window) -> (serde_json::Value, serde_json::Value) {
+    (
+        serde_json::json!([w.lo, w.hi]),
+        serde_json::json!([w.at_low, w.at_high]),
+    )
+}
+
+/// The windows reported: ROP within 1% and 5% of its maximum, with their JSON key stems.
+pub const WINDOWS: [(f64, &str); 2] = [(0.01, "window_1pct"), (0.05, "window_5pct")];
 
 #[cfg(test)]
 mod tests {

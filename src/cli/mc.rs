@@ -1,5 +1,6 @@
-//! `sweetspot mc`: Monte Carlo over the uncertain inputs of a configuration at one WOB, or
-//! (`--sobol`) the Sobol sensitivity indices of eta.
+//! `sweetspot mc`: Monte Carlo over the uncertain inputs of a configuration at one WOB or
+//! (`--at sweet-spot`) at each sample's sweet spot, or (`--sobol`) the Sobol sensitivity
+//! indices of every output.
 
 use std::path::PathBuf;
 
@@ -8,6 +9,7 @@ use serde_json::{json, Value as Json};
 
 use super::args::{count, positive, shard, Shard};
 use crate::analysis::stats::{sketch_value, Histogram};
+use crate::analysis::sweetspot::SpotSample;
 use crate::config::Config;
 use crate::engine::mc::{mc_quantities, McJob, McShard, McSummary};
 use crate::engine::{self, Backend};
@@ -39,7 +41,8 @@ pub struct McArgs {
     /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
     #[arg(long, value_name = "SUBSTRING")]
     pub adapter: Option<String>,
-    /// FILE.png or FILE.svg: histograms of eta and ROP (with --sobol: the indices as bars);
+    /// FILE.png or FILE.svg: histograms of eta and ROP (with --sobol: the indices as bars, one
+    /// chart per output);
     /// FILE.json: the mergeable summary (for `sweetspot merge`).
     #[arg(
         short = 'o',
@@ -50,7 +53,8 @@ pub struct McArgs {
     /// Run only shard I of N (1-based) of the samples; -o FILE.json keeps its summary.
     #[arg(long, value_parser = shard, value_name = "I/N")]
     pub shard: Option<Shard>,
-    /// First-order and total Sobol indices of eta (Saltelli sampling, Jansen estimators).
+    /// First-order and total Sobol indices (Saltelli sampling, Jansen estimators) of eta, the
+    /// energy per blow, the ROP and, with a [wob] range, the sweet-spot WOB.
     #[arg(long, conflicts_with = "shard")]
     pub sobol: bool,
     /// What counts as useful energy (docs/model.md §6): eta (fragmentation + radiation, the
@@ -61,17 +65,67 @@ pub struct McArgs {
     /// Bootstrap resamples for the Sobol confidence intervals (95%).
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(10..=10000))]
     pub bootstrap: u32,
+    /// Where each sample is evaluated: at one WOB (--wob, default interface.wob_ref) or at
+    /// its own sweet spot over the configuration's wob.range (docs/model.md §10, §11; CPU).
+    #[arg(long, value_enum, default_value = "wob", value_name = "WHERE")]
+    pub at: At,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Where `mc` evaluates each sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum At {
+    /// At one fixed WOB.
+    Wob,
+    /// At the sample's own sweet spot (the WOB of its largest ROP) over wob.range.
+    SweetSpot,
+}
+
+/// The configuration's WOB range, which `--at sweet-spot` needs.
+fn sweet_range(config: &Config) -> Result<crate::sample::Axis, InputError> {
+    config.wob_range.as_ref().map(|r| r.value).ok_or_else(|| {
+        InputError::new(
+            "--at",
+            "sweet-spot",
+            format!(
+                "{}: needs a [wob] section with range = \"LO:HI:N\" to search each sample's sweet spot in",
+                config.file
+            ),
+        )
+    })
+}
+
 pub fn run(args: McArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
     config.closed_form_only()?;
-    let wob = match args.wob {
-        Some(w) => config.check_wob("--wob", w)?,
-        None => config.wob_ref().ok_or_else(|| {
+    let at_spot = match args.at {
+        At::Wob => None,
+        At::SweetSpot => {
+            if let Some(w) = args.wob {
+                return Err(InputError::new(
+                    "--wob",
+                    w,
+                    "excludes --at sweet-spot (each sample runs at its own sweet spot)",
+                )
+                .into());
+            }
+            if let Some(s) = &args.shard {
+                return Err(InputError::new(
+                    "--shard",
+                    format!("{}/{}", s.index, s.count),
+                    "--at sweet-spot runs whole (its sweet-spot percentiles are exact, not mergeable)",
+                )
+                .into());
+            }
+            Some(sweet_range(&config)?)
+        }
+    };
+    let wob = match (args.wob, at_spot) {
+        (_, Some(_)) => f64::NAN,
+        (Some(w), None) => config.check_wob("--wob", w)?,
+        (None, None) => config.wob_ref().ok_or_else(|| {
             InputError::new(
                 "--wob",
                 "(missing)",
@@ -86,6 +140,18 @@ pub fn run(args: McArgs) -> crate::Result<()> {
             &["png", "svg", "json"]
         };
         output::check_output("--output", o, exts)?;
+        if at_spot.is_some()
+            && !args.sobol
+            && o.extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            return Err(InputError::new(
+                "--output",
+                o.display(),
+                "--at sweet-spot writes figures only (FILE.png or FILE.svg); its JSON is --json",
+            )
+            .into());
+        }
         if args.shard.is_some()
             && !o
                 .extension()
@@ -101,8 +167,20 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     }
     let space = config.space();
     let objective = config.objective_or(args.objective);
+    let range = config.wob_range.as_ref().map(|r| r.value);
     if args.sobol {
-        return super::sobol::run(&args, &config, space, wob, objective);
+        return super::sobol::run(
+            &args,
+            &config,
+            space,
+            wob,
+            at_spot.is_some(),
+            range,
+            objective,
+        );
+    }
+    if let Some(axis) = at_spot {
+        return run_at_sweet_spot(&args, &config, space, axis, objective);
     }
     let job = McJob::with_objective(space, wob, args.seed, args.n, objective);
     let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });
@@ -132,6 +210,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
         n: args.n,
         wob,
         objective,
+        spots: None,
     };
     if let Some(o) = &args.output {
         if o.extension()
@@ -180,6 +259,110 @@ pub struct Meta {
     pub wob: f64,
     /// The first quantity's efficiency (docs/model.md §6).
     pub objective: Objective,
+    /// With `--at sweet-spot`: each sample's sweet-spot WOB (then `wob` is not used).
+    pub spots: Option<SpotSample>,
+}
+
+/// `mc --at sweet-spot`: each sample at the WOB of its largest ROP over `axis` (the optimiser
+/// of analysis::sweetspot), on the CPU; the statistics are those of a fixed-WOB run, and the
+/// sweet-spot WOBs are kept whole for exact, censoring-aware percentiles.
+fn run_at_sweet_spot(
+    args: &McArgs,
+    config: &Config,
+    space: crate::sample::space::Space,
+    axis: crate::sample::Axis,
+    objective: Objective,
+) -> crate::Result<()> {
+    use crate::analysis::sweetspot::{maximise, RangeEnd};
+    use rayon::prelude::*;
+    if space.uncertain.is_empty() {
+        errln!("warning: --at sweet-spot: the configuration has no distributions; every sample is the nominal case");
+    }
+    crate::engine::check_host_memory(
+        &format!("-n {} with --at sweet-spot", args.n),
+        args.n.saturating_mul(9),
+    )?;
+    let t0 = std::time::Instant::now();
+    let point = |v: &[f64], w: f64| space.point(v, w, objective);
+    let nominal = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
+    // The nominal sweet spot as the job's WOB: the shift of its sums (against cancellation).
+    let job = McJob::with_objective(
+        space.clone(),
+        nominal.point.wob,
+        args.seed,
+        args.n,
+        objective,
+    );
+    let key = crate::sample::rng::seed_key(args.seed);
+    let chunk = 1024u64;
+    let chunks = args.n.div_ceil(chunk);
+    let (summary, wobs, low, high) = (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let mut s = job.empty_summary();
+            let mut wobs = Vec::new();
+            let (mut low, mut high) = (0usize, 0usize);
+            let mut v = space.base.clone();
+            for i in c * chunk..((c + 1) * chunk).min(args.n) {
+                space.draw(key, i, 0, &mut v);
+                let spot = maximise(|w| point(&v, w), axis.lo, axis.hi);
+                let p = spot.point;
+                s.push([
+                    objective.pick(p.eta, p.eta_frag),
+                    p.kappa,
+                    p.lambda,
+                    p.energy,
+                    p.rop,
+                ]);
+                match spot.end(axis.lo, axis.hi) {
+                    Some(RangeEnd::Low) => low += 1,
+                    Some(RangeEnd::High) => high += 1,
+                    None => {}
+                }
+                wobs.push(p.wob);
+            }
+            (s, wobs, low, high)
+        })
+        .reduce(
+            || (job.empty_summary(), Vec::new(), 0, 0),
+            |mut a, b| {
+                a.0.merge(&b.0);
+                a.1.extend(b.1);
+                (a.0, a.1, a.2 + b.2, a.3 + b.3)
+            },
+        );
+    let mut sorted = wobs;
+    sorted.sort_by(f64::total_cmp);
+    let spots = SpotSample {
+        sorted,
+        censored_low: low,
+        censored_high: high,
+    };
+    errln!(
+        "mc: {} samples, each at its sweet spot, in {:.3} s on the CPU",
+        args.n,
+        t0.elapsed().as_secs_f64()
+    );
+    if low + high > 0 {
+        errln!(
+            "warning: --at sweet-spot: the sweet spot of {low} of {} samples lies at the low end of wob.range and of {high} at the high end (censored: their outputs are at the range's end; percentiles of the sweet-spot WOB that use them are bounds)",
+            args.n
+        );
+    }
+    let meta = Meta {
+        file: config.file.clone(),
+        keys: job.space.uncertain_keys(),
+        seed: args.seed,
+        n: args.n,
+        wob: f64::NAN,
+        objective,
+        spots: Some(spots),
+    };
+    if let Some(o) = &args.output {
+        write_histograms(o, &summary, &meta)?;
+    }
+    report(&meta, &summary, args.json, args.output.as_ref());
+    Ok(())
 }
 
 /// The run's JSON object (the same from `mc` and from `merge` of its shards).
@@ -187,7 +370,15 @@ pub fn result_json(meta: &Meta, s: &McSummary) -> Json {
     let mut out = serde_json::Map::new();
     out.insert("n".into(), json!(meta.n));
     out.insert("seed".into(), json!(meta.seed));
-    out.insert("wob".into(), json!(meta.wob));
+    match &meta.spots {
+        None => {
+            out.insert("wob".into(), json!(meta.wob));
+        }
+        Some(spots) => {
+            out.insert("at".into(), json!("sweet-spot"));
+            out.insert("sweet_spot_wob".into(), spots.json());
+        }
+    }
     out.insert("nonfinite".into(), json!(s.nonfinite));
     out.insert("uncertain".into(), json!(meta.keys));
     if meta.objective != Objective::Eta {
@@ -212,10 +403,13 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
         outln!("{}", result_json(meta, s));
         return;
     }
+    let place = match &meta.spots {
+        None => format!("WOB = {} N", meta.wob),
+        Some(_) => "each sample's sweet spot".to_string(),
+    };
     outln!(
-        "{} samples at WOB = {} N, seed {} ({} uncertain: {})",
+        "{} samples at {place}, seed {} ({} uncertain: {})",
         meta.n,
-        meta.wob,
         meta.seed,
         meta.keys.len(),
         meta.keys.join(", ")
@@ -257,6 +451,24 @@ pub fn report(meta: &Meta, s: &McSummary, as_json: bool, written: Option<&PathBu
             st.p90,
             st.p95,
             units[q]
+        );
+    }
+    if let Some(spots) = &meta.spots {
+        use crate::analysis::sweetspot::{Bound, SPOT_PERCENTILES};
+        let says = |(v, b): (f64, Bound)| match b {
+            Bound::Exact => format!("{v:.1} N"),
+            Bound::Upper => format!("<= {v:.1} N"),
+            Bound::Lower => format!(">= {v:.1} N"),
+            Bound::None => format!("{v:.1} N (unbounded)"),
+        };
+        let q = SPOT_PERCENTILES.map(|(p, _)| says(spots.quantile(p)));
+        outln!(
+            "sweet-spot wob: P10 {}, P50 {}, P90 {}; censored: {} at the low end, {} at the high end of wob.range",
+            q[0],
+            q[1],
+            q[2],
+            spots.censored_low,
+            spots.censored_high
         );
     }
     if let Some(p) = written {
@@ -441,10 +653,13 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
     stacked(vec![
         histogram_plot(
             format!(
-                "{} over {} samples at WOB = {} kN",
+                "{} over {} samples at {}",
                 super::mapfig::capitalise(objective_label(meta.objective)),
                 s.n,
-                format_number(meta.wob / 1e3, 4)
+                match meta.spots {
+                    None => format!("WOB = {} kN", format_number(meta.wob / 1e3, 4)),
+                    Some(_) => "each sample's sweet spot".into(),
+                }
             ),
             objective_label(meta.objective),
             &h,

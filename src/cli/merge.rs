@@ -133,6 +133,7 @@ fn merge_mc(args: &MergeArgs) -> crate::Result<()> {
         n: head.inputs.n,
         wob: head.inputs.wob,
         objective: head.inputs.objective,
+        spots: None,
     };
     if let Some(o) = &args.output {
         if o.extension()

@@ -9,11 +9,14 @@ use serde_json::json;
 
 use super::args::count;
 use crate::analysis::stats::{quantile_sorted, Histogram};
-use crate::analysis::sweetspot::maximise;
+use crate::analysis::sweetspot::{
+    maximise, window_json, window_of, Bound, SpotSample, SweetSpot, Window, SPOT_PERCENTILES,
+    WINDOWS,
+};
 use crate::config::Config;
 use crate::engine::check_host_memory;
 use crate::model::{Objective, WobPoint};
-use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, RefLine, Series};
+use crate::render::plot::{auto_range, Band, Bars, Layers, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 use crate::render::{export, output};
@@ -106,6 +109,11 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         .into());
     }
     let spot = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
+    // The WOB intervals of ROP within 1% and 5% of the maximum (docs/model.md §10).
+    let windows: Vec<Window> = WINDOWS
+        .iter()
+        .map(|&(frac, _)| window_of(|w| point(&space.base, w).rop, axis.lo, axis.hi, &spot, frac))
+        .collect();
     if !spot.interior {
         errln!(
             "warning: ROP is largest at the end of wob.range ({} N): no interior sweet spot in this range",
@@ -124,13 +132,13 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
                 n.saturating_mul(8 * (wobs.len() as u64 + 1)),
             )?;
             let key = seed_key(args.seed);
-            let per: Vec<(Vec<f64>, f64)> = (0..n)
+            let per: Vec<(Vec<f64>, SweetSpot)> = (0..n)
                 .into_par_iter()
                 .map(|i| {
                     let mut v = space.base.clone();
                     space.draw(key, i, 0, &mut v);
                     let rops = wobs.iter().map(|&w| point(&v, w).rop).collect();
-                    (rops, maximise(|w| point(&v, w), axis.lo, axis.hi).point.wob)
+                    (rops, maximise(|w| point(&v, w), axis.lo, axis.hi))
                 })
                 .collect();
             let mut b = Vec::with_capacity(wobs.len());
@@ -142,8 +150,15 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
                 col.sort_by(f64::total_cmp);
                 b.push(bands(&col));
             }
-            let mut spots: Vec<f64> = per.iter().map(|p| p.1).collect();
-            spots.sort_by(f64::total_cmp);
+            let found: Vec<SweetSpot> = per.iter().map(|p| p.1).collect();
+            let spots = SpotSample::new(&found, axis.lo, axis.hi);
+            if spots.censored_low + spots.censored_high > 0 {
+                errln!(
+                    "warning: --mc: the sweet spot of {} of {n} samples lies at the low end of wob.range and of {} at the high end (their optimum is beyond the range: censored, counted apart; percentiles that use them are bounds)",
+                    spots.censored_low,
+                    spots.censored_high
+                );
+            }
             Some((n, b, spots))
         }
     };
@@ -154,6 +169,7 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
             &axis,
             &rows,
             (&spot.point, spot.interior),
+            &windows,
             mc.as_ref().map(|m| (&m.1, &m.2)),
         );
         export::write_scene(o, &scene)?;
@@ -162,18 +178,22 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
     if objective != Objective::Eta {
         sweet["eta_frag"] = json!(spot.point.eta_frag);
     }
+    sweet["interior"] = json!(spot.interior);
+    for ((_, key), w) in WINDOWS.iter().zip(&windows) {
+        let (range, ends) = window_json(w);
+        sweet[*key] = range;
+        sweet[format!("{key}_at_range_end")] = ends;
+    }
     if args.json {
         let mut out = json!({"rows": rows.iter().map(|p| row(p, objective)).collect::<Vec<_>>(), "sweet_spot": sweet});
         if objective != Objective::Eta {
             out["objective"] = json!(objective.name());
         }
         if let Some((n, b, spots)) = &mc {
-            let mean = spots.iter().sum::<f64>() / spots.len() as f64;
-            let s = bands(spots);
             out["mc"] = json!({
                 "n": n, "seed": args.seed,
                 "bands": wobs.iter().zip(b).map(|(w, q)| json!({"wob": w, "p10": q[0], "p50": q[1], "p90": q[2]})).collect::<Vec<_>>(),
-                "sweet_spot_wob": {"mean": mean, "p10": s[0], "p50": s[1], "p90": s[2]},
+                "sweet_spot_wob": spots.json(),
             });
         }
         outln!("{out}");
@@ -219,14 +239,42 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
             " (end of the range)"
         }
     );
-    if let Some((n, _, spots)) = &mc {
-        let q = bands(spots);
+    for ((frac, _), w) in WINDOWS.iter().zip(&windows) {
+        let ends = match (w.at_low, w.at_high) {
+            (false, false) => "",
+            (true, false) => " (reaches the low end of wob.range: its edge is there or below)",
+            (false, true) => " (reaches the high end of wob.range: its edge is there or above)",
+            (true, true) => " (the whole of wob.range: its edges are beyond it)",
+        };
         outln!(
-            "sweet-spot wob over {n} samples: P10 {:.1} N, P50 {:.1} N, P90 {:.1} N",
-            q[0],
-            q[1],
-            q[2]
+            "rop within {}% of its maximum: wob {:.1} N to {:.1} N{ends}",
+            frac * 100.0,
+            w.lo,
+            w.hi
         );
+    }
+    if let Some((n, _, spots)) = &mc {
+        let q = SPOT_PERCENTILES.map(|(p, _)| spots.quantile(p));
+        let says = |(v, b): (f64, Bound)| match b {
+            Bound::Exact => format!("{v:.1} N"),
+            Bound::Upper => format!("<= {v:.1} N"),
+            Bound::Lower => format!(">= {v:.1} N"),
+            Bound::None => format!("{v:.1} N (unbounded)"),
+        };
+        outln!(
+            "sweet-spot wob over {n} samples: P10 {}, P50 {}, P90 {}",
+            says(q[0]),
+            says(q[1]),
+            says(q[2])
+        );
+        if spots.censored_low + spots.censored_high > 0 {
+            outln!(
+                "censored: {} samples at the low end, {} at the high end of wob.range (optimum beyond the range); {} interior",
+                spots.censored_low,
+                spots.censored_high,
+                spots.interior().len()
+            );
+        }
     }
     if let Some(o) = &args.output {
         outln!(
@@ -253,7 +301,8 @@ pub fn wob_scene(
     axis: &crate::sample::Axis,
     rows: &[WobPoint],
     (spot, interior): (&WobPoint, bool),
-    mc: Option<(&Vec<[f64; 3]>, &Vec<f64>)>,
+    windows: &[Window],
+    mc: Option<(&Vec<[f64; 3]>, &SpotSample)>,
 ) -> Scene {
     let name = std::path::Path::new(file)
         .file_stem()
@@ -289,6 +338,29 @@ pub fn wob_scene(
         marker: Some((spot.wob / KN, spot.rop)),
     }];
     let mut layers = Layers::default();
+    // The windows as vertical bands over the plot's height, the wider one paler and behind.
+    let kn = |w: f64| format_number(w / KN, 3);
+    for (((frac, _), w), alpha) in WINDOWS.iter().zip(windows).zip([64, 32]).rev() {
+        let edge = |v: f64, at_end: bool, sign: &str| {
+            if at_end {
+                format!("{sign}{}", kn(v))
+            } else {
+                kn(v)
+            }
+        };
+        layers.bands.push(Band {
+            label: format!(
+                "within {}% of the largest ROP: {} to {} kN",
+                frac * 100.0,
+                edge(w.lo, w.at_low, "≤ "),
+                edge(w.hi, w.at_high, "≥ ")
+            ),
+            xs: vec![w.lo / KN, w.hi / KN],
+            lo: vec![ylo; 2],
+            hi: vec![yhi; 2],
+            color: Rgba::rgb(90, 90, 90).with_alpha(alpha),
+        });
+    }
     let p50 = Rgba::rgb(255, 127, 14);
     if let Some((b, _)) = mc {
         series.push(Series {
@@ -331,29 +403,81 @@ pub fn wob_scene(
     let bins = 40;
     let to = |w: f64| if log { w.ln() } else { w };
     let mut h = Histogram::new(to(axis.lo), to(axis.hi), bins);
-    for &s in spots.iter() {
+    for &s in spots.interior() {
         let i = h.bin(to(s));
         h.counts[i] += 1;
     }
+    // Censored samples on top of the end bins, in their own colour.
+    let mut all = h.counts.clone();
+    all[0] += spots.censored_low as u64;
+    all[bins - 1] += spots.censored_high as u64;
     let edges: Vec<f64> = h
         .edges()
         .into_iter()
         .map(|e| if log { e.exp() } else { e } / KN)
         .collect();
-    let mean = spots.iter().sum::<f64>() / spots.len().max(1) as f64;
-    let q = bands(spots);
+    let mean = spots.interior_mean().unwrap_or(f64::NAN);
+    let q = SPOT_PERCENTILES.map(|(p, _)| spots.quantile(p).0 / KN);
+    let censored = spots.censored_low + spots.censored_high;
     let (hist, mut hl) = super::mc::histogram_plot(
-        format!("Sweet-spot WOB over {} samples", spots.len()),
+        if censored > 0 {
+            format!(
+                "Sweet-spot WOB over {} samples ({} censored: optimum beyond the range)",
+                spots.sorted.len(),
+                censored
+            )
+        } else {
+            format!("Sweet-spot WOB over {} samples", spots.sorted.len())
+        },
         "sweet-spot weight on bit (kN)",
         &Histogram {
             lo: x.lo,
             hi: x.hi,
-            counts: h.counts.clone(),
+            counts: all.clone(),
         },
         Rgba::rgb(174, 199, 232),
-        super::mc::stat_marks(mean / KN, [q[0] / KN, q[1] / KN, q[2] / KN], " kN"),
+        super::mc::stat_marks(mean / KN, q, " kN"),
     );
-    hl.bars[0].edges = edges;
+    hl.bars[0].edges = edges.clone();
+    if censored > 0 {
+        // Drawn first (behind): the end bins' full height in the censored colour; the
+        // interior samples over them.
+        hl.bars[0].heights = h.counts.iter().map(|&c| c as f64).collect();
+        hl.bars[0].label = Some("interior optimum".into());
+        hl.bars.insert(
+            0,
+            Bars {
+                label: Some(format!(
+                    "censored: {} at the low end, {} at the high end",
+                    spots.censored_low, spots.censored_high
+                )),
+                edges,
+                heights: all.iter().map(|&c| c as f64).collect(),
+                color: Rgba::rgb(214, 39, 40).with_alpha(150),
+            },
+        );
+        // The mean is of the interior optima; percentiles using censored samples are bounds.
+        for m in hl.marks.iter_mut() {
+            if m.label.starts_with("mean") {
+                m.label = m.label.replacen("mean", "mean of interior", 1);
+            }
+        }
+        let marks = SPOT_PERCENTILES.map(|(p, _)| spots.quantile(p).1);
+        for m in hl.marks.iter_mut() {
+            for ((_, name), b) in SPOT_PERCENTILES.iter().zip(marks) {
+                let tag = name.to_uppercase();
+                if m.label.starts_with(&tag) {
+                    let say = match b {
+                        Bound::Exact => "",
+                        Bound::Upper => " (upper bound)",
+                        Bound::Lower => " (lower bound)",
+                        Bound::None => " (unbounded)",
+                    };
+                    m.label.push_str(say);
+                }
+            }
+        }
+    }
     let hist = LinePlot {
         x: PlotAxis {
             label: hist.x.label.clone(),

@@ -181,6 +181,27 @@ impl McSummary {
         self.eta_hist.merge(&o.eta_hist);
     }
 
+    /// Adds one sample's five quantities (the scalar path, for runs whose samples are not
+    /// evaluated in blocks, e.g. each at its own sweet spot): the same sums, sketches and eta
+    /// histogram as the block reduction; a sample with a non-finite quantity is counted apart.
+    pub fn push(&mut self, x: [f64; 5]) {
+        if !x.iter().all(|v| v.is_finite()) {
+            self.nonfinite += 1;
+            return;
+        }
+        self.n += 1;
+        for ((a, &v), &shift) in self.quantities.iter_mut().zip(&x).zip(&self.shift) {
+            let d = v - shift;
+            a.s1.add(d);
+            a.s2.add(d * d);
+            a.min = a.min.min(v);
+            a.max = a.max.max(v);
+            a.sketch.counts[crate::analysis::stats::sketch_bucket(v)] += 1;
+        }
+        let b = self.eta_hist.bin(x[0]);
+        self.eta_hist.counts[b] += 1;
+    }
+
     /// `merge` that refuses (naming the counter) when a count would overflow u64; `self` is
     /// unchanged then.
     pub fn checked_merge(&mut self, o: &McSummary) -> Result<(), &'static str> {
