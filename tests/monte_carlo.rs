@@ -552,7 +552,7 @@ fn pushing_samples_one_by_one_agrees_with_the_block_kernel() {
     for q in 0..5 {
         let (a, b) = (p.stats(q), s.stats(q));
         assert!((a.mean / b.mean - 1.0).abs() < 1e-12, "{q}: {a:?} vs {b:?}");
-        assert!((a.std / b.std - 1.0).abs() < 1e-8, "{q}: {a:?} vs {b:?}");
+        assert!((a.std - b.std).abs() <= 1e-8 * b.std, "{q}: {a:?} vs {b:?}");
     }
     assert_eq!(p.eta_hist.counts.iter().sum::<u64>(), n);
 }
