@@ -11,12 +11,17 @@ use super::eq16::{eq16, Eq16};
 use super::identify::{fit, Fit, FitError, FitOptions};
 use super::record::Record;
 use super::ridge::{lambda_critical, ridge_of, RidgeRow};
-use super::sobol::{sobol_indices, SobolIndex};
+use super::sobol::{
+    sobol_outputs, undefined_below, undefined_reason, SaltelliRow, SobolIndex,
+    SWEET_SPOT_RESOLUTION,
+};
 use super::stats::quantile_sorted;
-use super::sweetspot::maximise;
+use super::sweetspot::{
+    maximise, window_json, window_of, RangeEnd, SpotSample, SweetSpot, Window, WINDOWS,
+};
 use super::synth::{synth, SynthSpec};
 use crate::config::Config;
-use crate::engine::mc::{mc_quantities, McSummary};
+use crate::engine::mc::{mc_quantities, McJob, McSummary};
 use crate::engine::{check_host_memory, Engine, Model};
 use crate::model::{
     closed_form, reflections, transient, transient_to, BitRing, Ladder, Law, Objective, Physical,
@@ -625,13 +630,13 @@ impl RidgeRun {
 // ---------------------------------------------------------------------------------------
 // wob
 
-/// The Monte Carlo part of a WOB sweep: P10/P50/P90 of ROP at each WOB and the sorted
-/// sweet-spot WOB of every sample.
+/// The Monte Carlo part of a WOB sweep: P10/P50/P90 of ROP at each WOB and the sweet-spot
+/// WOB of every sample, those censored at an end of the range counted apart.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WobMc {
     pub n: u64,
     pub bands: Vec<[f64; 3]>,
-    pub spots: Vec<f64>,
+    pub spots: SpotSample,
 }
 
 /// ROP against WOB for a configuration's nominal inputs, the sweet spot, and optionally the
@@ -643,6 +648,8 @@ pub struct WobRun {
     pub spot: WobPoint,
     /// Whether the sweet spot lies inside the range (false: ROP is largest at its end).
     pub interior: bool,
+    /// The WOB intervals of ROP within 1% and 5% of its maximum (`WINDOWS`, docs/model.md §10).
+    pub windows: Vec<Window>,
     pub mc: Option<WobMc>,
     pub seed: u64,
     /// Whether the configuration has no uncertain input (the bands are then the nominal curve).
@@ -708,11 +715,17 @@ pub fn wob_nominal(config: &Config, objective: Option<Objective>) -> crate::Resu
         .into());
     }
     let spot = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
+    // The WOB intervals of ROP within 1% and 5% of the maximum (docs/model.md §10).
+    let windows: Vec<Window> = WINDOWS
+        .iter()
+        .map(|&(frac, _)| window_of(|w| point(&space.base, w).rop, axis.lo, axis.hi, &spot, frac))
+        .collect();
     Ok(WobRun {
         axis,
         rows,
         spot: spot.point,
         interior: spot.interior,
+        windows,
         mc: None,
         seed: 1,
         nothing_uncertain: space.uncertain.is_empty(),
@@ -735,13 +748,13 @@ pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Re
     let (objective, axis) = (run.objective, run.axis);
     let point = |v: &[f64], w: f64| space.point(v, w, objective);
     let key = seed_key(seed);
-    let per: Vec<(Vec<f64>, f64)> = (0..n)
+    let per: Vec<(Vec<f64>, SweetSpot)> = (0..n)
         .into_par_iter()
         .map(|i| {
             let mut v = space.base.clone();
             space.draw(key, i, 0, &mut v);
             let rops = wobs.iter().map(|&w| point(&v, w).rop).collect();
-            (rops, maximise(|w| point(&v, w), axis.lo, axis.hi).point.wob)
+            (rops, maximise(|w| point(&v, w), axis.lo, axis.hi))
         })
         .collect();
     let mut b = Vec::with_capacity(wobs.len());
@@ -753,8 +766,8 @@ pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Re
         col.sort_by(f64::total_cmp);
         b.push(bands(&col));
     }
-    let mut spots: Vec<f64> = per.iter().map(|p| p.1).collect();
-    spots.sort_by(f64::total_cmp);
+    let found: Vec<SweetSpot> = per.iter().map(|p| p.1).collect();
+    let spots = SpotSample::new(&found, axis.lo, axis.hi);
     run.mc = Some(WobMc { n, bands: b, spots });
     run.seed = seed;
     Ok(())
@@ -792,17 +805,21 @@ impl WobRun {
         if objective != Objective::Eta {
             sweet["eta_frag"] = json!(s.eta_frag);
         }
+        sweet["interior"] = json!(self.interior);
+        for ((_, key), w) in WINDOWS.iter().zip(&self.windows) {
+            let (range, ends) = window_json(w);
+            sweet[*key] = range;
+            sweet[format!("{key}_at_range_end")] = ends;
+        }
         let mut out = json!({"rows": self.rows.iter().map(|p| wob_row(p, objective)).collect::<Vec<_>>(), "sweet_spot": sweet});
         if objective != Objective::Eta {
             out["objective"] = json!(objective.name());
         }
         if let Some(m) = &self.mc {
-            let mean = m.spots.iter().sum::<f64>() / m.spots.len() as f64;
-            let q = bands(&m.spots);
             out["mc"] = json!({
                 "n": m.n, "seed": self.seed,
                 "bands": self.axis.values().iter().zip(&m.bands).map(|(w, q)| json!({"wob": w, "p10": q[0], "p50": q[1], "p90": q[2]})).collect::<Vec<_>>(),
-                "sweet_spot_wob": {"mean": mean, "p10": q[0], "p50": q[1], "p90": q[2]},
+                "sweet_spot_wob": m.spots.json(),
             });
         }
         out
@@ -836,6 +853,8 @@ pub struct McMeta {
     pub wob: f64,
     /// The first quantity's efficiency (docs/model.md §6).
     pub objective: Objective,
+    /// With `--at sweet-spot`: each sample's sweet-spot WOB (then `wob` is not used).
+    pub spots: Option<SpotSample>,
 }
 
 /// The run's JSON object (`mc --json`, the same from `merge` of its shards).
@@ -843,7 +862,15 @@ pub fn mc_json(meta: &McMeta, s: &McSummary) -> Value {
     let mut out = serde_json::Map::new();
     out.insert("n".into(), json!(meta.n));
     out.insert("seed".into(), json!(meta.seed));
-    out.insert("wob".into(), json!(meta.wob));
+    match &meta.spots {
+        None => {
+            out.insert("wob".into(), json!(meta.wob));
+        }
+        Some(spots) => {
+            out.insert("at".into(), json!("sweet-spot"));
+            out.insert("sweet_spot_wob".into(), spots.json());
+        }
+    }
     out.insert("nonfinite".into(), json!(s.nonfinite));
     out.insert("uncertain".into(), json!(meta.keys));
     if meta.objective != Objective::Eta {
@@ -856,32 +883,118 @@ pub fn mc_json(meta: &McMeta, s: &McSummary) -> Value {
     Value::Object(out)
 }
 
-/// The Sobol indices of the objective's efficiency at one WOB (`mc --sobol`, docs/model.md §11).
+/// `mc --at sweet-spot`: each of `n` samples of `space` at the WOB of its largest ROP over
+/// `axis` (the optimiser of analysis::sweetspot), on the CPU. The statistics are those of a
+/// fixed-WOB run; the sweet-spot WOBs are kept whole for exact, censoring-aware percentiles
+/// (docs/model.md §11).
+pub fn mc_at_sweet_spot(
+    space: &Space,
+    axis: Axis,
+    n: u64,
+    seed: u64,
+    objective: Objective,
+) -> crate::Result<(McSummary, SpotSample)> {
+    check_host_memory(
+        &format!("-n {} with --at sweet-spot", n),
+        n.saturating_mul(9),
+    )?;
+    let point = |v: &[f64], w: f64| space.point(v, w, objective);
+    let nominal = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
+    // The nominal sweet spot as the job's WOB: the shift of its sums (against cancellation).
+    let job = McJob::with_objective(space.clone(), nominal.point.wob, seed, n, objective);
+    let key = seed_key(seed);
+    let chunk = 1024u64;
+    let chunks = n.div_ceil(chunk);
+    let (summary, wobs, low, high) = (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let mut s = job.empty_summary();
+            let mut wobs = Vec::new();
+            let (mut low, mut high) = (0usize, 0usize);
+            let mut v = space.base.clone();
+            for i in c * chunk..((c + 1) * chunk).min(n) {
+                space.draw(key, i, 0, &mut v);
+                let spot = maximise(|w| point(&v, w), axis.lo, axis.hi);
+                let p = spot.point;
+                s.push([
+                    objective.pick(p.eta, p.eta_frag),
+                    p.kappa,
+                    p.lambda,
+                    p.energy,
+                    p.rop,
+                ]);
+                match spot.end(axis.lo, axis.hi) {
+                    Some(RangeEnd::Low) => low += 1,
+                    Some(RangeEnd::High) => high += 1,
+                    None => {}
+                }
+                wobs.push(p.wob);
+            }
+            (s, wobs, low, high)
+        })
+        .reduce(
+            || (job.empty_summary(), Vec::new(), 0, 0),
+            |mut a, b| {
+                a.0.merge(&b.0);
+                a.1.extend(b.1);
+                (a.0, a.1, a.2 + b.2, a.3 + b.3)
+            },
+        );
+    let mut sorted = wobs;
+    sorted.sort_by(f64::total_cmp);
+    let spots = SpotSample {
+        sorted,
+        censored_low: low,
+        censored_high: high,
+    };
+    Ok((summary, spots))
+}
+
+/// One output's Sobol indices (`mc --sobol`, docs/model.md §11).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SobolOutput {
+    /// The output: the objective's efficiency, `energy`, `rop` or `sweet_spot_wob`.
+    pub name: &'static str,
+    pub mean: f64,
+    pub variance: f64,
+    /// Why the indices are undefined (the output does not vary), if they are.
+    pub undefined: Option<String>,
+    pub indices: Vec<SobolIndex>,
+}
+
+/// The Sobol indices of every output at one WOB or at each sample's sweet spot
+/// (`mc --sobol`, docs/model.md §11).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SobolRun {
     pub keys: Vec<String>,
-    pub indices: Vec<SobolIndex>,
-    pub mean: f64,
-    pub variance: f64,
+    /// The efficiency first, then the energy per blow, the ROP and, with a [wob] range, the
+    /// sweet-spot WOB.
+    pub outputs: Vec<SobolOutput>,
+    /// A and B samples whose sweet spot lies at the low and at the high end of the range.
+    pub censored: [usize; 2],
     pub n: u64,
     pub seed: u64,
+    /// The WOB of every evaluation (not used when `at_spot`).
     pub wob: f64,
+    /// Each sample evaluated at its own sweet spot over the range.
+    pub at_spot: bool,
     pub bootstrap: u32,
     pub objective: Objective,
-    /// Why the indices are undefined (the output does not vary), if they are.
-    pub undefined: Option<String>,
-    /// Model evaluations made.
+    /// Model evaluations made (each with its sweet-spot search when there is a range).
     pub evaluations: usize,
 }
 
-/// Saltelli sampling of `space` at `wob`: row i has A from stream 0 and B from stream 1
-/// (sample/space.rs layout), and the indices of `objective`'s efficiency by Jansen's
-/// estimators with `bootstrap` resamples for their 95% intervals.
+/// Saltelli sampling of `space`: row i has A from stream 0 and B from stream 1 (sample/space.rs
+/// layout), evaluated at `wob` or, with `at_spot`, at each sample's sweet spot over `range`;
+/// the indices of every output by Jansen's estimators with `bootstrap` resamples for their
+/// 95% intervals.
 #[allow(clippy::too_many_arguments)]
 pub fn sobol(
     file: &str,
     space: &Space,
     wob: f64,
+    at_spot: bool,
+    range: Option<Axis>,
     n: u64,
     seed: u64,
     bootstrap: u32,
@@ -896,74 +1009,139 @@ pub fn sobol(
         )
         .into());
     }
-    // f(A), f(B) and f(AB_j) for every row, plus the bootstrap's index vectors (all held
-    // at once by analysis::sobol).
+    // The outputs: the efficiency, the energy per blow and the ROP (at `wob`, or at each
+    // sample's sweet spot), and with a [wob] range the sweet-spot WOB itself.
+    let mut names = vec![objective.name(), "energy", "rop"];
+    if range.is_some() {
+        names.push("sweet_spot_wob");
+    }
+    let k = names.len() as u64;
+    // f(A), f(B) and f(AB_j) of every output for every row, plus the bootstrap's index
+    // vectors (all held at once by analysis::sobol).
     let bytes = n
-        .saturating_mul(8 * (d as u64 + 3))
+        .saturating_mul(8 * k * (d as u64 + 3))
         .saturating_add(n.saturating_mul(8 * u64::from(bootstrap)));
     check_host_memory(
-        &format!("--sobol with -n {n}, {d} uncertain inputs and --bootstrap {bootstrap}"),
+        &format!(
+            "--sobol with -n {n}, {d} uncertain inputs, {k} outputs and --bootstrap {bootstrap}"
+        ),
         bytes,
     )?;
     let key = seed_key(seed);
-    let rows: Vec<(f64, f64, Vec<f64>)> = (0..n)
+    // The outputs of one input vector, and where its sweet spot lies (None: inside).
+    let eval = |v: &[f64]| -> (Vec<f64>, Option<RangeEnd>) {
+        let f = |w: f64| space.point(v, w, objective);
+        let spot = range.map(|r| maximise(f, r.lo, r.hi));
+        let p = match (&spot, at_spot) {
+            (Some(s), true) => s.point,
+            _ => f(wob),
+        };
+        let mut out = vec![objective.pick(p.eta, p.eta_frag), p.energy, p.rop];
+        let mut end = None;
+        if let (Some(s), Some(r)) = (spot, range) {
+            out.push(s.point.wob);
+            end = s.end(r.lo, r.hi);
+        }
+        (out, end)
+    };
+    type Row = (SaltelliRow, [Option<RangeEnd>; 2]);
+    let rows: Vec<Row> = (0..n)
         .into_par_iter()
         .map(|i| {
             let (mut a, mut b) = (space.base.clone(), space.base.clone());
             space.draw(key, i, 0, &mut a);
             space.draw(key, i, 1, &mut b);
-            let eta = |v: &[f64]| {
-                let p = space.point(v, wob, objective);
-                objective.pick(p.eta, p.eta_frag)
-            };
-            let fab = space
+            let ab = space
                 .uncertain
                 .iter()
                 .map(|u| {
                     let mut x = a.clone();
                     x[u.slot] = b[u.slot];
-                    eta(&x)
+                    eval(&x).0
                 })
                 .collect();
-            (eta(&a), eta(&b), fab)
+            let ((fa, ea), (fb, eb)) = (eval(&a), eval(&b));
+            (SaltelliRow { a: fa, b: fb, ab }, [ea, eb])
         })
         .collect();
-    let fa: Vec<f64> = rows.iter().map(|r| r.0).collect();
-    let fb: Vec<f64> = rows.iter().map(|r| r.1).collect();
-    let fab: Vec<Vec<f64>> = (0..d)
-        .map(|j| rows.iter().map(|r| r.2[j]).collect())
+    let count = |e: RangeEnd| {
+        rows.iter()
+            .flat_map(|r| r.1)
+            .filter(|&x| x == Some(e))
+            .count()
+    };
+    let censored = [count(RangeEnd::Low), count(RangeEnd::High)];
+    let design: Vec<SaltelliRow> = rows.into_iter().map(|r| r.0).collect();
+    let per = sobol_outputs(&design, names.len(), bootstrap, seed);
+    drop(design);
+    let outputs = names
+        .iter()
+        .zip(per)
+        .map(|(&name, (mean, variance, indices))| SobolOutput {
+            name,
+            mean,
+            variance,
+            // Indices of an output that does not vary are undefined: null with the reason.
+            undefined: if name == "sweet_spot_wob" {
+                undefined_below(mean, variance, SWEET_SPOT_RESOLUTION)
+            } else {
+                undefined_reason(mean, variance)
+            },
+            indices,
+        })
         .collect();
-    drop(rows);
-    let (mean, variance, indices) = sobol_indices(&fa, &fb, &fab, bootstrap, seed);
-    // Indices of an output that does not vary are undefined: null with the reason.
-    let undefined = super::sobol::undefined_reason(mean, variance);
     Ok(SobolRun {
         keys: space.uncertain_keys(),
-        indices,
-        mean,
-        variance,
+        outputs,
+        censored,
         n,
         seed,
         wob,
+        at_spot,
         bootstrap,
         objective,
-        undefined,
         evaluations: n as usize * (d + 2),
     })
 }
 
 impl SobolRun {
-    pub fn json(&self) -> Value {
-        let inputs: Vec<_> = self
-            .keys
+    fn inputs_json(&self, o: &SobolOutput) -> Vec<Value> {
+        self.keys
             .iter()
-            .zip(&self.indices)
-            .map(|(k, i)| match &self.undefined {
+            .zip(&o.indices)
+            .map(|(k, i)| match &o.undefined {
                 Some(why) => json!({"key": k, "first": null, "first_ci": null, "total": null, "total_ci": null, "undefined": why}),
                 None => json!({"key": k, "first": i.first, "first_ci": i.first_ci, "total": i.total, "total_ci": i.total_ci, "first_above_total": i.first_above_total}),
             })
+            .collect()
+    }
+
+    /// The first output's fields (the efficiency) at the top level, then every output in
+    /// `outputs`.
+    pub fn json(&self) -> Value {
+        let list: Vec<Value> = self
+            .outputs
+            .iter()
+            .map(|o| {
+                let mut e = json!({"quantity": o.name, "mean": o.mean, "variance": o.variance, "undefined": o.undefined, "inputs": self.inputs_json(o)});
+                if o.name == "sweet_spot_wob" {
+                    e["censored_low"] = json!(self.censored[0]);
+                    e["censored_high"] = json!(self.censored[1]);
+                }
+                e
+            })
             .collect();
-        json!({"quantity": self.objective.name(), "n": self.n, "seed": self.seed, "wob": self.wob, "bootstrap": self.bootstrap, "mean": self.mean, "variance": self.variance, "undefined": self.undefined, "inputs": inputs})
+        let first = &self.outputs[0];
+        let wob = if self.at_spot {
+            json!(null)
+        } else {
+            json!(self.wob)
+        };
+        let mut out = json!({"quantity": first.name, "n": self.n, "seed": self.seed, "wob": wob, "bootstrap": self.bootstrap, "mean": first.mean, "variance": first.variance, "undefined": first.undefined, "inputs": self.inputs_json(first), "outputs": list});
+        if self.at_spot {
+            out["at"] = json!("sweet-spot");
+        }
+        out
     }
 }
 

@@ -1,7 +1,8 @@
-//! `sweetspot mc --sobol`: Sobol indices of eta for each uncertain input (analysis::sobol).
+//! `sweetspot mc --sobol`: Sobol indices of every output (the efficiency, the energy per blow,
+//! the ROP and the sweet-spot WOB) for each uncertain input (analysis::sobol).
 
 use super::mc::McArgs;
-use crate::analysis::report;
+use crate::analysis::report::{self, SobolOutput};
 use crate::analysis::sobol::SobolIndex;
 use crate::config::Config;
 use crate::model::Objective;
@@ -11,12 +12,16 @@ use crate::render::plot::{auto_range, PlotAxis};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 use crate::sample::space::Space;
+use crate::sample::Axis;
 
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     args: &McArgs,
     config: &Config,
     space: Space,
     wob: f64,
+    at_spot: bool,
+    range: Option<Axis>,
     objective: Objective,
 ) -> crate::Result<()> {
     let t0 = std::time::Instant::now();
@@ -24,57 +29,106 @@ pub fn run(
         &config.file,
         &space,
         wob,
+        at_spot,
+        range,
         args.n,
         args.seed,
         args.bootstrap,
         objective,
     )?;
-    let idx = &run.indices;
-    let d = run.keys.len();
+    let (outputs, censored, d, n) = (&run.outputs, run.censored, run.keys.len(), args.n);
     errln!(
         "sobol: {} model evaluations in {:.3} s",
         run.evaluations,
         t0.elapsed().as_secs_f64()
     );
     let keys = &run.keys;
-    let undefined = &run.undefined;
-    if let Some(why) = undefined {
-        errln!("warning: eta at WOB = {wob} N: {why}; the Sobol indices are undefined");
-        if let Some(o) = &args.output {
+    let place = if at_spot {
+        "each sample's sweet spot".to_string()
+    } else {
+        format!("WOB = {wob} N")
+    };
+    let fig_place = if at_spot {
+        place.clone()
+    } else {
+        format!("WOB = {} kN", format_number(wob / 1e3, 4))
+    };
+    for o in outputs {
+        if let Some(why) = &o.undefined {
+            errln!(
+                "warning: {} at {place}: {why}; its Sobol indices are undefined",
+                o.name
+            );
+            continue;
+        }
+        for (key, i) in keys.iter().zip(&o.indices) {
+            if i.first_above_total {
+                errln!(
+                    "warning: {}: {key}: the first-order index {:.4} exceeds the total {:.4} beyond both 95% intervals (raise -n)",
+                    o.name,
+                    i.first,
+                    i.total
+                );
+            }
+        }
+    }
+    if censored[0] + censored[1] > 0 {
+        errln!(
+            "warning: the sweet spot of {} of the {} A and B samples lies at the low end of wob.range and of {} at the high end (censored: the sweet-spot WOB's indices are of its value clipped to the range)",
+            censored[0],
+            2 * n,
+            censored[1]
+        );
+    }
+    let drawn: Vec<&SobolOutput> = outputs.iter().filter(|o| o.undefined.is_none()).collect();
+    if let Some(o) = &args.output {
+        if drawn.is_empty() {
             errln!(
                 "warning: --output {}: not written (no indices to draw)",
                 o.display()
             );
+        } else {
+            let scenes: Vec<Scene> = drawn
+                .iter()
+                .map(|out| {
+                    sobol_scene(
+                        &keys,
+                        &out.indices,
+                        quantity_label(out.name),
+                        &fig_place,
+                        args.n,
+                        args.bootstrap,
+                    )
+                })
+                .collect();
+            export::write_scene(o, &Scene::stack(&scenes))?;
         }
-    }
-    for (k, i) in keys.iter().zip(idx) {
-        if undefined.is_none() && i.first_above_total {
-            errln!(
-                "warning: {k}: the first-order index {:.4} exceeds the total {:.4} beyond both 95% intervals (raise -n)",
-                i.first,
-                i.total
-            );
-        }
-    }
-    if let (Some(o), None) = (&args.output, undefined) {
-        export::write_scene(o, &sobol_scene(keys, idx, wob, args.n, args.bootstrap))?;
     }
     if args.json {
         outln!("{}", run.json());
-    } else if let Some(why) = undefined {
-        outln!("Sobol indices of eta at WOB = {wob} N: undefined ({why})");
-    } else {
-        outln!("Sobol indices of {} at WOB = {wob} N: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals", objective.name(), args.n, d + 2, args.bootstrap);
+        return Ok(());
+    }
+    outln!(
+        "Sobol indices at {place}: n = {} (x {} evaluations), {} bootstrap resamples, 95% intervals",
+        args.n,
+        d + 2,
+        args.bootstrap
+    );
+    for o in outputs {
+        if let Some(why) = &o.undefined {
+            outln!("{}: undefined ({why})", o.name);
+            continue;
+        }
         outln!(
-            "{:<4}{:<36}{:>10}{:>22}{:>10}{:>22}",
-            "bar",
-            "input",
+            "{:<4}{:<36}{:>10}{:>23}{:>10}{:>23}",
+            "#",
+            o.name,
             "first",
             "",
             "total",
             ""
         );
-        for (j, (k, i)) in keys.iter().zip(idx).enumerate() {
+        for (j, (k, i)) in keys.iter().zip(&o.indices).enumerate() {
             outln!(
                 "{:<4}{:<36}{:>10.4}   [{:>8.4}, {:>8.4}]{:>10.4}   [{:>8.4}, {:>8.4}]",
                 j + 1,
@@ -87,9 +141,18 @@ pub fn run(
                 i.total_ci[1]
             );
         }
-        if let Some(o) = &args.output {
+    }
+    if censored[0] + censored[1] > 0 {
+        outln!(
+            "sweet_spot_wob: {} of the A and B samples censored at the low end of wob.range, {} at the high end",
+            censored[0],
+            censored[1]
+        );
+    }
+    if let Some(o) = &args.output {
+        if !drawn.is_empty() {
             outln!(
-                "wrote {} (bars: first order and total per input, 95% intervals as whiskers)",
+                "wrote {} (one chart per output: first order and total per input, 95% intervals as whiskers)",
                 o.display()
             );
         }
@@ -97,9 +160,27 @@ pub fn run(
     Ok(())
 }
 
+/// How an output is named on a figure.
+fn quantity_label(name: &str) -> &'static str {
+    match name {
+        "eta" => "η",
+        "eta_frag" => "η_frag",
+        "energy" => "energy per blow",
+        "rop" => "ROP",
+        _ => "sweet-spot WOB",
+    }
+}
+
 /// The figure: first-order and total indices per input as bars, their bootstrap intervals as
 /// whiskers, the inputs named under the axis.
-pub fn sobol_scene(keys: &[String], idx: &[SobolIndex], wob: f64, n: u64, bootstrap: u32) -> Scene {
+pub fn sobol_scene(
+    keys: &[String],
+    idx: &[SobolIndex],
+    quantity: &str,
+    place: &str,
+    n: u64,
+    bootstrap: u32,
+) -> Scene {
     let (lo, hi) = auto_range(
         idx.iter().flat_map(|i| {
             [i.first, i.total]
@@ -112,8 +193,7 @@ pub fn sobol_scene(keys: &[String], idx: &[SobolIndex], wob: f64, n: u64, bootst
     );
     bar_chart(&BarChart {
         title: format!(
-            "Sobol indices of η at WOB = {} kN (n = {n}, {bootstrap} bootstrap resamples)",
-            format_number(wob / 1e3, 4)
+            "Sobol indices of {quantity} at {place} (n = {n}, {bootstrap} bootstrap resamples)"
         ),
         x_label: "uncertain input".into(),
         categories: keys.to_vec(),
@@ -132,7 +212,7 @@ pub fn sobol_scene(keys: &[String], idx: &[SobolIndex], wob: f64, n: u64, bootst
             },
         ],
         y: PlotAxis {
-            label: "Sobol index of η".into(),
+            label: format!("Sobol index of {quantity}"),
             lo,
             hi,
             log: false,

@@ -6,11 +6,12 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::args::count;
-use crate::analysis::report::{self, bands};
+use crate::analysis::report;
 use crate::analysis::stats::Histogram;
+use crate::analysis::sweetspot::{Bound, SpotSample, Window, SPOT_PERCENTILES, WINDOWS};
 use crate::config::Config;
 use crate::model::{Objective, WobPoint};
-use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, RefLine, Series};
+use crate::render::plot::{auto_range, Band, Bars, Layers, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 use crate::render::{export, output};
@@ -58,6 +59,18 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
             errln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
         }
         report::wob_mc(&config, &mut run, n, args.seed)?;
+        if let Some(spots) = run
+            .mc
+            .as_ref()
+            .map(|m| &m.spots)
+            .filter(|s| s.censored_low + s.censored_high > 0)
+        {
+            errln!(
+                "warning: --mc: the sweet spot of {} of {n} samples lies at the low end of wob.range and of {} at the high end (their optimum is beyond the range: censored, counted apart; percentiles that use them are bounds)",
+                spots.censored_low,
+                spots.censored_high
+            );
+        }
     }
     let (rows, spot, objective) = (&run.rows, &run.spot, run.objective);
     let mc = run.mc.as_ref();
@@ -67,6 +80,7 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
             &run.axis,
             rows,
             (spot, run.interior),
+            &run.windows,
             mc.map(|m| (&m.bands, &m.spots)),
         );
         export::write_scene(o, &scene)?;
@@ -115,14 +129,43 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
             " (end of the range)"
         }
     );
-    if let Some(m) = mc {
-        let (n, q) = (m.n, bands(&m.spots));
+    for ((frac, _), w) in WINDOWS.iter().zip(&run.windows) {
+        let ends = match (w.at_low, w.at_high) {
+            (false, false) => "",
+            (true, false) => " (reaches the low end of wob.range: its edge is there or below)",
+            (false, true) => " (reaches the high end of wob.range: its edge is there or above)",
+            (true, true) => " (the whole of wob.range: its edges are beyond it)",
+        };
         outln!(
-            "sweet-spot wob over {n} samples: P10 {:.1} N, P50 {:.1} N, P90 {:.1} N",
-            q[0],
-            q[1],
-            q[2]
+            "rop within {}% of its maximum: wob {:.1} N to {:.1} N{ends}",
+            frac * 100.0,
+            w.lo,
+            w.hi
         );
+    }
+    if let Some(m) = mc {
+        let (n, spots) = (m.n, &m.spots);
+        let q = SPOT_PERCENTILES.map(|(p, _)| spots.quantile(p));
+        let says = |(v, b): (f64, Bound)| match b {
+            Bound::Exact => format!("{v:.1} N"),
+            Bound::Upper => format!("<= {v:.1} N"),
+            Bound::Lower => format!(">= {v:.1} N"),
+            Bound::None => format!("{v:.1} N (unbounded)"),
+        };
+        outln!(
+            "sweet-spot wob over {n} samples: P10 {}, P50 {}, P90 {}",
+            says(q[0]),
+            says(q[1]),
+            says(q[2])
+        );
+        if spots.censored_low + spots.censored_high > 0 {
+            outln!(
+                "censored: {} samples at the low end, {} at the high end of wob.range (optimum beyond the range); {} interior",
+                spots.censored_low,
+                spots.censored_high,
+                spots.interior().len()
+            );
+        }
     }
     if let Some(o) = &args.output {
         outln!(
@@ -149,7 +192,8 @@ pub fn wob_scene(
     axis: &crate::sample::Axis,
     rows: &[WobPoint],
     (spot, interior): (&WobPoint, bool),
-    mc: Option<(&Vec<[f64; 3]>, &Vec<f64>)>,
+    windows: &[Window],
+    mc: Option<(&Vec<[f64; 3]>, &SpotSample)>,
 ) -> Scene {
     let name = std::path::Path::new(file)
         .file_stem()
@@ -185,6 +229,29 @@ pub fn wob_scene(
         marker: Some((spot.wob / KN, spot.rop)),
     }];
     let mut layers = Layers::default();
+    // The windows as vertical bands over the plot's height, the wider one paler and behind.
+    let kn = |w: f64| format_number(w / KN, 3);
+    for (((frac, _), w), alpha) in WINDOWS.iter().zip(windows).zip([64, 32]).rev() {
+        let edge = |v: f64, at_end: bool, sign: &str| {
+            if at_end {
+                format!("{sign}{}", kn(v))
+            } else {
+                kn(v)
+            }
+        };
+        layers.bands.push(Band {
+            label: format!(
+                "within {}% of the largest ROP: {} to {} kN",
+                frac * 100.0,
+                edge(w.lo, w.at_low, "≤ "),
+                edge(w.hi, w.at_high, "≥ ")
+            ),
+            xs: vec![w.lo / KN, w.hi / KN],
+            lo: vec![ylo; 2],
+            hi: vec![yhi; 2],
+            color: Rgba::rgb(90, 90, 90).with_alpha(alpha),
+        });
+    }
     let p50 = Rgba::rgb(255, 127, 14);
     if let Some((b, _)) = mc {
         series.push(Series {
@@ -227,29 +294,81 @@ pub fn wob_scene(
     let bins = 40;
     let to = |w: f64| if log { w.ln() } else { w };
     let mut h = Histogram::new(to(axis.lo), to(axis.hi), bins);
-    for &s in spots.iter() {
+    for &s in spots.interior() {
         let i = h.bin(to(s));
         h.counts[i] += 1;
     }
+    // Censored samples on top of the end bins, in their own colour.
+    let mut all = h.counts.clone();
+    all[0] += spots.censored_low as u64;
+    all[bins - 1] += spots.censored_high as u64;
     let edges: Vec<f64> = h
         .edges()
         .into_iter()
         .map(|e| if log { e.exp() } else { e } / KN)
         .collect();
-    let mean = spots.iter().sum::<f64>() / spots.len().max(1) as f64;
-    let q = bands(spots);
+    let mean = spots.interior_mean().unwrap_or(f64::NAN);
+    let q = SPOT_PERCENTILES.map(|(p, _)| spots.quantile(p).0 / KN);
+    let censored = spots.censored_low + spots.censored_high;
     let (hist, mut hl) = super::mc::histogram_plot(
-        format!("Sweet-spot WOB over {} samples", spots.len()),
+        if censored > 0 {
+            format!(
+                "Sweet-spot WOB over {} samples ({} censored: optimum beyond the range)",
+                spots.sorted.len(),
+                censored
+            )
+        } else {
+            format!("Sweet-spot WOB over {} samples", spots.sorted.len())
+        },
         "sweet-spot weight on bit (kN)",
         &Histogram {
             lo: x.lo,
             hi: x.hi,
-            counts: h.counts.clone(),
+            counts: all.clone(),
         },
         Rgba::rgb(174, 199, 232),
-        super::mc::stat_marks(mean / KN, [q[0] / KN, q[1] / KN, q[2] / KN], " kN"),
+        super::mc::stat_marks(mean / KN, q, " kN"),
     );
-    hl.bars[0].edges = edges;
+    hl.bars[0].edges = edges.clone();
+    if censored > 0 {
+        // Drawn first (behind): the end bins' full height in the censored colour; the
+        // interior samples over them.
+        hl.bars[0].heights = h.counts.iter().map(|&c| c as f64).collect();
+        hl.bars[0].label = Some("interior optimum".into());
+        hl.bars.insert(
+            0,
+            Bars {
+                label: Some(format!(
+                    "censored: {} at the low end, {} at the high end",
+                    spots.censored_low, spots.censored_high
+                )),
+                edges,
+                heights: all.iter().map(|&c| c as f64).collect(),
+                color: Rgba::rgb(214, 39, 40).with_alpha(150),
+            },
+        );
+        // The mean is of the interior optima; percentiles using censored samples are bounds.
+        for m in hl.marks.iter_mut() {
+            if m.label.starts_with("mean") {
+                m.label = m.label.replacen("mean", "mean of interior", 1);
+            }
+        }
+        let marks = SPOT_PERCENTILES.map(|(p, _)| spots.quantile(p).1);
+        for m in hl.marks.iter_mut() {
+            for ((_, name), b) in SPOT_PERCENTILES.iter().zip(marks) {
+                let tag = name.to_uppercase();
+                if m.label.starts_with(&tag) {
+                    let say = match b {
+                        Bound::Exact => "",
+                        Bound::Upper => " (upper bound)",
+                        Bound::Lower => " (lower bound)",
+                        Bound::None => " (unbounded)",
+                    };
+                    m.label.push_str(say);
+                }
+            }
+        }
+    }
     let hist = LinePlot {
         x: PlotAxis {
             label: hist.x.label.clone(),
