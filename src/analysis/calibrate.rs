@@ -21,7 +21,7 @@ use std::time::Instant;
 use serde_json::{json, Value as Json};
 
 use super::lsq::{self, levenberg_marquardt, student_t_quantile, symmetric_eigen};
-use super::sweetspot::maximise;
+use super::sweetspot::{maximise, window_of, Window};
 use crate::config::tree::{self, Kind, Node};
 use crate::config::Config;
 use crate::model::Objective;
@@ -328,40 +328,9 @@ pub fn rop_curve(
         .collect())
 }
 
-/// The WOB interval around the sweet spot `(w_star, rop_max)` where `rop(w) >= (1 - frac)
-/// rop_max`, within [lo, hi]: a scan in ln WOB from the sweet spot outward, then bisection on
-/// the crossing.
-fn window(
-    rop: &dyn Fn(f64) -> f64,
-    (w_star, rop_max): (f64, f64),
-    (lo, hi): (f64, f64),
-    frac: f64,
-) -> [f64; 2] {
-    let target = (1.0 - frac) * rop_max;
-    let edge = |end: f64| -> f64 {
-        const STEPS: usize = 256;
-        let (a, b) = (w_star.ln(), end.ln());
-        let mut inside = a;
-        for k in 1..=STEPS {
-            let x = a + (b - a) * k as f64 / STEPS as f64;
-            if rop(x.exp()) < target {
-                // Bisection between the last point inside and this one.
-                let (mut p, mut q) = (inside, x);
-                for _ in 0..60 {
-                    let m = 0.5 * (p + q);
-                    if rop(m.exp()) >= target {
-                        p = m;
-                    } else {
-                        q = m;
-                    }
-                }
-                return (0.5 * (p + q)).exp();
-            }
-            inside = x;
-        }
-        end
-    };
-    [edge(lo), edge(hi)]
+/// A window's edges as `[lo, hi]` (N).
+fn window_pair(w: Window) -> [f64; 2] {
+    [w.lo, w.hi]
 }
 
 /// The sweet spot of the fitted configuration.
@@ -794,8 +763,8 @@ pub fn calibrate(input: &CalibrationInput) -> Result<Calibration, InputError> {
         wob: at.0,
         rop: at.1,
         interior: spot0.interior,
-        window_1pct: window(&f, at, (lo, hi), 0.01),
-        window_5pct: window(&f, at, (lo, hi), 0.05),
+        window_1pct: window_pair(window_of(f, lo, hi, &spot0, 0.01)),
+        window_5pct: window_pair(window_of(f, lo, hi, &spot0, 0.05)),
         wob_ci,
     };
     if !reasons.is_empty() {
