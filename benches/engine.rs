@@ -23,14 +23,14 @@ fn closed_form(c: &mut Criterion) {
 
 /// Each instruction-set path of the lane kernel on one thread.
 fn closed_form_isa(c: &mut Criterion) {
-    use sweetspot::engine::lanes::{closed_form_row_on, Isa, Lambdas};
+    use sweetspot::engine::lanes::{closed_form_row_on, DetectedIsa, Lambdas};
     let kappas: Vec<f64> = (0..65536)
         .map(|i| 10f64.powf(-2.0 + 4.0 * i as f64 / 65535.0))
         .collect();
     let mut out = vec![0f32; kappas.len()];
     let mut g = c.benchmark_group("closed_form_row");
     g.throughput(Throughput::Elements(kappas.len() as u64));
-    for isa in Isa::available() {
+    for isa in DetectedIsa::available() {
         g.bench_function(format!("{isa:?}"), |b| {
             b.iter(|| closed_form_row_on(isa, Quantity::Eta, &kappas, Lambdas::Row(0.3), &mut out))
         });

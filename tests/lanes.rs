@@ -3,7 +3,7 @@
 
 use sweetspot::engine::lanes::{
     closed_form_eta_f64, closed_form_eta_f64_on, closed_form_lanes_f64,
-    closed_form_lanes_folded_f64, closed_form_row_on, Isa, Lambdas,
+    closed_form_lanes_folded_f64, closed_form_row_on, DetectedIsa, Lambdas,
 };
 use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, Quantity};
 use sweetspot::model::closed_form;
@@ -80,7 +80,7 @@ fn every_instruction_set_gives_the_model_values() {
     let kappas: Vec<f64> = (0..1001)
         .map(|i| 10f64.powf(-6.0 + 12.0 * i as f64 / 1000.0))
         .collect();
-    for isa in Isa::available() {
+    for isa in DetectedIsa::available() {
         for l in [0.0, 0.5, 7.0] {
             for q in Quantity::ALL {
                 let mut out = vec![0f32; kappas.len()];
@@ -116,7 +116,7 @@ fn eta_f64_entry_point_matches_the_model_on_every_instruction_set() {
             lambdas.push(l);
         }
     }
-    for isa in Isa::available() {
+    for isa in DetectedIsa::available() {
         let mut out = vec![f64::NAN; kappas.len()];
         closed_form_eta_f64_on(isa, &kappas, &lambdas, &mut out);
         for ((&k, &l), &v) in kappas.iter().zip(&lambdas).zip(&out) {

@@ -257,7 +257,7 @@ fn block_kernel_agrees_with_sample_by_sample_reduction() {
 #[test]
 fn every_instruction_set_gives_the_same_summary() {
     use sweetspot::engine::cpu::monte_carlo_on;
-    use sweetspot::engine::lanes::Isa;
+    use sweetspot::engine::lanes::DetectedIsa;
     let text = BASE
         .replace(
             "modulus = 60e9",
@@ -272,9 +272,9 @@ fn every_instruction_set_gives_the_same_summary() {
             "specific_energy = { dist = \"lognormal\", median = 2.5e8, sigma = 0.3 }",
         );
     let j = job(&text, 5 * 4096 + 333, 3);
-    let isas = Isa::available();
-    assert!(isas.contains(&Isa::Plain));
-    let want = monte_carlo_on(Isa::Plain, &j, 0..j.blocks());
+    let isas = DetectedIsa::available();
+    assert!(isas.contains(&DetectedIsa::plain()));
+    let want = monte_carlo_on(DetectedIsa::plain(), &j, 0..j.blocks());
     for isa in isas {
         let got = monte_carlo_on(isa, &j, 0..j.blocks());
         same(&want, &got);
@@ -478,7 +478,7 @@ fn eta_frag_statistics_follow_the_samples_on_every_instruction_set() {
     // Uncertain rock on a half-space: the block kernel's eta_frag, energy and ROP against the
     // scalar model sample by sample, and the same bits on every instruction-set path.
     use sweetspot::engine::cpu::monte_carlo_on;
-    use sweetspot::engine::lanes::Isa;
+    use sweetspot::engine::lanes::DetectedIsa;
     let text = half_space_base()
         .replace(
             "modulus = 60e9",
@@ -491,8 +491,8 @@ fn eta_frag_statistics_follow_the_samples_on_every_instruction_set() {
     let c = Config::parse("t.toml", &text).unwrap();
     let n = 2 * 4096 + 99;
     let j = McJob::with_objective(c.space(), 8e3, 9, n, Objective::EtaFrag);
-    let want = monte_carlo_on(Isa::Plain, &j, 0..j.blocks());
-    for isa in Isa::available() {
+    let want = monte_carlo_on(DetectedIsa::plain(), &j, 0..j.blocks());
+    for isa in DetectedIsa::available() {
         same(&want, &monte_carlo_on(isa, &j, 0..j.blocks()));
     }
     let space = &j.space;

@@ -5,7 +5,7 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
-use super::lanes::{closed_form_row, Lambdas};
+use super::lanes::{closed_form_row, DetectedIsa, Lambdas};
 use super::mc::{McJob, McSummary};
 use super::mc_block::{mc_block_dispatch, Worker};
 use super::transient_lanes::{transient_cases, transient_cases_to};
@@ -116,16 +116,12 @@ pub fn closed_form_objective_batch(
 /// Blocks run in parallel; each is generated, evaluated and reduced in vector passes over tiles
 /// of its samples (engine::mc_block), so memory is flat in the sample count.
 pub fn monte_carlo(job: &McJob, blocks: Range<u64>) -> McSummary {
-    monte_carlo_on(super::lanes::best_isa(), job, blocks)
+    monte_carlo_on(DetectedIsa::best(), job, blocks)
 }
 
-/// As `monte_carlo` on a given instruction set (one of `lanes::Isa::available()`), for the
+/// As `monte_carlo` on a given instruction set (one of `DetectedIsa::available()`), for the
 /// tests that every path gives the same bits.
-pub fn monte_carlo_on(isa: super::lanes::Isa, job: &McJob, blocks: Range<u64>) -> McSummary {
-    assert!(
-        super::lanes::Isa::available().contains(&isa),
-        "{isa:?} is not available on this CPU"
-    );
+pub fn monte_carlo_on(isa: DetectedIsa, job: &McJob, blocks: Range<u64>) -> McSummary {
     let blocks = blocks.start..blocks.end.min(job.blocks());
     let nb = blocks.end.saturating_sub(blocks.start);
     // Contiguous runs of blocks, a few per thread, each with one set of accumulators. How the

@@ -227,7 +227,7 @@ pub enum Lambdas<'a> {
     Each(&'a [f64]),
 }
 
-/// The instruction sets the row kernel is compiled for.
+/// The instruction sets the kernels are compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Isa {
     Avx512,
@@ -235,10 +235,26 @@ pub enum Isa {
     Plain,
 }
 
-impl Isa {
+/// An instruction set that this CPU was found to run: the proof a dispatcher needs before it
+/// calls code compiled with `#[target_feature]`. Its field is private, so safe code gets one
+/// only from `detect` (through `best` or `available`) or as `plain` (which needs no feature):
+///
+/// ```compile_fail
+/// use sweetspot::engine::lanes::{DetectedIsa, Isa};
+/// let forged = DetectedIsa(Isa::Avx512); // error: the field is private
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DetectedIsa(Isa);
+
+impl DetectedIsa {
+    /// The best instruction set of this CPU (what the kernels dispatch to).
+    pub fn best() -> DetectedIsa {
+        detect()
+    }
+
     /// Those this CPU can run, best first.
-    pub fn available() -> Vec<Isa> {
-        let best = isa();
+    pub fn available() -> Vec<DetectedIsa> {
+        let best = detect().0;
         [Isa::Avx512, Isa::Avx2, Isa::Plain]
             .into_iter()
             .filter(|i| match (best, i) {
@@ -247,60 +263,80 @@ impl Isa {
                 (Isa::Avx2, _) => true,
                 (Isa::Plain, i) => *i == Isa::Plain,
             })
+            .map(DetectedIsa)
             .collect()
+    }
+
+    /// The portable path, which every CPU runs.
+    pub fn plain() -> DetectedIsa {
+        DetectedIsa(Isa::Plain)
+    }
+
+    /// Which instruction set this is.
+    pub fn isa(self) -> Isa {
+        self.0
     }
 }
 
-/// The best instruction set of this CPU (what the kernels here dispatch to).
-pub fn best_isa() -> Isa {
-    isa()
-}
-
-fn isa() -> Isa {
+/// The one place a `DetectedIsa` other than `plain` is made: after the CPU said it has the
+/// features that the kernels of that instruction set are compiled with.
+fn detect() -> DetectedIsa {
     #[cfg(target_arch = "x86_64")]
     {
         if is_x86_feature_detected!("avx512f")
             && is_x86_feature_detected!("avx512dq")
             && is_x86_feature_detected!("fma")
         {
-            return Isa::Avx512;
+            return DetectedIsa(Isa::Avx512);
         }
         if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
-            return Isa::Avx2;
+            return DetectedIsa(Isa::Avx2);
         }
     }
-    Isa::Plain
+    DetectedIsa(Isa::Plain)
 }
 
-fn run<const Q: usize>(isa: Isa, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
-    // SAFETY: the target features were detected on this CPU by `isa()`.
-    unsafe {
-        match isa {
-            Isa::Avx512 => row_avx512::<Q>(kappas, lambdas, out),
-            Isa::Avx2 => row_avx2::<Q>(kappas, lambdas, out),
-            Isa::Plain => row_plain::<Q>(kappas, lambdas, out),
+/// `dispatch_isa!(isa, avx512: E1, avx2: E2, plain: E3)` evaluates the arm of the detected
+/// instruction set `isa` (a `DetectedIsa`): the only place where code compiled with
+/// `#[target_feature]` ("avx512f", "avx512dq", "fma" or "avx2", "fma" at most) is called.
+macro_rules! dispatch_isa {
+    ($isa:expr, avx512: $avx512:expr, avx2: $avx2:expr, plain: $plain:expr $(,)?) => {{
+        let isa: $crate::engine::lanes::DetectedIsa = $isa;
+        // SAFETY: a `DetectedIsa` other than `Plain` is made only by `lanes::detect`, after the
+        // CPU reported every feature that the arm's kernels are compiled with.
+        unsafe {
+            match isa.isa() {
+                $crate::engine::lanes::Isa::Avx512 => $avx512,
+                $crate::engine::lanes::Isa::Avx2 => $avx2,
+                $crate::engine::lanes::Isa::Plain => $plain,
+            }
         }
-    }
+    }};
+}
+pub(crate) use dispatch_isa;
+
+fn run<const Q: usize>(isa: DetectedIsa, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
+    dispatch_isa!(isa,
+        avx512: row_avx512::<Q>(kappas, lambdas, out),
+        avx2: row_avx2::<Q>(kappas, lambdas, out),
+        plain: row_plain::<Q>(kappas, lambdas, out),
+    )
 }
 
 /// `q` of the closed form for cases (kappas[i], lambda_i) into `out` (same length as kappas).
 pub fn closed_form_row(q: Quantity, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
-    closed_form_row_on(isa(), q, kappas, lambdas, out)
+    closed_form_row_on(DetectedIsa::best(), q, kappas, lambdas, out)
 }
 
-/// As `closed_form_row`, on a given instruction set (one of `Isa::available()`), for tests
-/// and benchmarks of each path.
+/// As `closed_form_row`, on a given instruction set (one of `DetectedIsa::available()`), for
+/// tests and benchmarks of each path.
 pub fn closed_form_row_on(
-    isa: Isa,
+    isa: DetectedIsa,
     q: Quantity,
     kappas: &[f64],
     lambdas: Lambdas,
     out: &mut [f32],
 ) {
-    assert!(
-        Isa::available().contains(&isa),
-        "{isa:?} is not available on this CPU"
-    );
     match q {
         Quantity::Eta => run::<0>(isa, kappas, lambdas, out),
         Quantity::EtaFrag => run::<1>(isa, kappas, lambdas, out),
@@ -314,7 +350,7 @@ pub fn closed_form_row_on(
 /// eta of the closed form, in f64, for the cases (kappas[i], lambdas[i]) into `out` (all three
 /// of the same length): the batch kernel of the Monte Carlo path.
 pub fn closed_form_eta_f64(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
-    closed_form_eta_f64_on(isa(), kappas, lambdas, out)
+    closed_form_eta_f64_on(DetectedIsa::best(), kappas, lambdas, out)
 }
 
 /// The objective's efficiency for the cases, on the best instruction set here.
@@ -324,38 +360,35 @@ pub fn closed_form_objective_f64(
     lambdas: &[f64],
     out: &mut [f64],
 ) {
-    closed_form_objective_f64_on(isa(), objective, kappas, lambdas, out)
+    closed_form_objective_f64_on(DetectedIsa::best(), objective, kappas, lambdas, out)
 }
 
-/// As `closed_form_eta_f64` on a given instruction set (one of `Isa::available()`).
-pub fn closed_form_eta_f64_on(isa: Isa, kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
+/// As `closed_form_eta_f64` on a given instruction set (one of `DetectedIsa::available()`).
+pub fn closed_form_eta_f64_on(isa: DetectedIsa, kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
     closed_form_objective_f64_on(isa, Objective::Eta, kappas, lambdas, out)
 }
 
 /// The objective's efficiency (eta or eta_frag, docs/model.md §6) in f64 for the cases
-/// (kappas[i], lambdas[i]), on a given instruction set (one of `Isa::available()`).
+/// (kappas[i], lambdas[i]), on a given instruction set (one of `DetectedIsa::available()`).
 pub fn closed_form_objective_f64_on(
-    isa: Isa,
+    isa: DetectedIsa,
     objective: Objective,
     kappas: &[f64],
     lambdas: &[f64],
     out: &mut [f64],
 ) {
-    assert!(
-        Isa::available().contains(&isa),
-        "{isa:?} is not available on this CPU"
-    );
     assert!(kappas.len() == out.len() && lambdas.len() == out.len());
-    // SAFETY: the target features were detected on this CPU by `isa()`.
-    unsafe {
-        match (isa, objective) {
-            (Isa::Avx512, Objective::Eta) => eta_avx512::<0>(kappas, lambdas, out),
-            (Isa::Avx2, Objective::Eta) => eta_avx2::<0>(kappas, lambdas, out),
-            (Isa::Plain, Objective::Eta) => eta_plain::<0>(kappas, lambdas, out),
-            (Isa::Avx512, Objective::EtaFrag) => eta_avx512::<1>(kappas, lambdas, out),
-            (Isa::Avx2, Objective::EtaFrag) => eta_avx2::<1>(kappas, lambdas, out),
-            (Isa::Plain, Objective::EtaFrag) => eta_plain::<1>(kappas, lambdas, out),
-        }
+    match objective {
+        Objective::Eta => dispatch_isa!(isa,
+            avx512: eta_avx512::<0>(kappas, lambdas, out),
+            avx2: eta_avx2::<0>(kappas, lambdas, out),
+            plain: eta_plain::<0>(kappas, lambdas, out),
+        ),
+        Objective::EtaFrag => dispatch_isa!(isa,
+            avx512: eta_avx512::<1>(kappas, lambdas, out),
+            avx2: eta_avx2::<1>(kappas, lambdas, out),
+            plain: eta_plain::<1>(kappas, lambdas, out),
+        ),
     }
 }
 

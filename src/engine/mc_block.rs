@@ -9,6 +9,7 @@
 //! change a bit; non-finite samples (and the padding of a last, short tile) are NaN in the
 //! quantity columns and add nothing, count in no bucket (they go to a spare one, dropped).
 
+use super::lanes::{dispatch_isa, DetectedIsa};
 use super::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
 use crate::analysis::stats::{sketch_bucket, SKETCH_BUCKETS};
 use crate::model::drilling::rop_from_energy;
@@ -140,17 +141,12 @@ mc_block_for!(mc_block_avx512, "avx512f", "avx512dq", "fma");
 mc_block_for!(mc_block_avx2, "avx2", "fma");
 
 /// Block `b` of `job` into the worker, on instruction set `isa` (detected on this CPU).
-pub fn mc_block_dispatch(isa: super::lanes::Isa, job: &McJob, b: u64, w: &mut Worker) {
-    use super::lanes::Isa;
-    debug_assert!(Isa::available().contains(&isa));
-    // SAFETY: `isa` was detected on this CPU (lanes::best_isa).
-    unsafe {
-        match isa {
-            Isa::Avx512 => mc_block_avx512(job, b, w),
-            Isa::Avx2 => mc_block_avx2(job, b, w),
-            Isa::Plain => mc_block(job, b, w),
-        }
-    }
+pub fn mc_block_dispatch(isa: DetectedIsa, job: &McJob, b: u64, w: &mut Worker) {
+    dispatch_isa!(isa,
+        avx512: mc_block_avx512(job, b, w),
+        avx2: mc_block_avx2(job, b, w),
+        plain: mc_block(job, b, w),
+    )
 }
 
 #[inline(always)]

@@ -26,7 +26,7 @@
 
 use rayon::prelude::*;
 
-use super::lanes::{best_isa, Isa};
+use super::lanes::{dispatch_isa, DetectedIsa};
 use super::Grid;
 use crate::model::interface::{Law, Regime};
 use crate::model::transient::{phis, Solver};
@@ -393,25 +393,21 @@ macro_rules! block_for {
 block_for!(block_avx512, "avx512f", "avx512dq");
 block_for!(block_avx2, "avx2");
 
-fn misfit_block_on(isa: Isa, laws: &[Law], job: &MisfitJob, out: &mut [(f64, u32)]) {
-    // SAFETY: `isa` was detected on this CPU (lanes::best_isa).
-    unsafe {
-        match isa {
-            Isa::Avx512 => block_avx512(laws, job, out),
-            Isa::Avx2 => block_avx2(laws, job, out),
-            Isa::Plain => misfit_block(laws, job, out),
-        }
-    }
+fn misfit_block_on(isa: DetectedIsa, laws: &[Law], job: &MisfitJob, out: &mut [(f64, u32)]) {
+    dispatch_isa!(isa,
+        avx512: block_avx512(laws, job, out),
+        avx2: block_avx2(laws, job, out),
+        plain: misfit_block(laws, job, out),
+    )
 }
 
 /// CPU twin of shaders/misfit.wgsl: every case of `job.grid`, in batch order (kappa fastest).
 pub fn misfit(job: &MisfitJob) -> MisfitMap {
-    misfit_on(best_isa(), job)
+    misfit_on(DetectedIsa::best(), job)
 }
 
-/// As [`misfit`], on a given instruction set (one of `Isa::available()`), for tests.
-pub fn misfit_on(isa: Isa, job: &MisfitJob) -> MisfitMap {
-    assert!(Isa::available().contains(&isa), "{isa:?} is not available");
+/// As [`misfit`], on a given instruction set (one of `DetectedIsa::available()`), for tests.
+pub fn misfit_on(isa: DetectedIsa, job: &MisfitJob) -> MisfitMap {
     let g = job.grid;
     let kappas = g.kappa.values();
     let mut misfit = vec![0f32; g.len()];
@@ -533,7 +529,7 @@ mod tests {
                 shifts: 3,
                 compare: (5, n - 5),
             };
-            for isa in Isa::available() {
+            for isa in DetectedIsa::available() {
                 let m = misfit_on(isa, &job);
                 for i in 0..job.grid.len() {
                     let c = crate::engine::Cases::Grid(job.grid).case(i);

@@ -29,7 +29,7 @@ use crate::model::transient::{
     finish, phi4_series, Accurate, Ladder, PhiCache, Solver, Tally, Transient, THIRD,
 };
 
-use super::lanes::Isa;
+use super::lanes::{dispatch_isa, DetectedIsa};
 
 /// Cases advanced together (four AVX-512 vectors of f64: enough independent chains to hide
 /// the latency of the per-step sums and of the phi series).
@@ -449,27 +449,20 @@ lanes_kernel!(lanes_plain,);
 
 /// `model::transient(&laws[j], inc, None)` for each `j`, on the best instruction set here.
 pub fn transient_lanes<const L: usize>(laws: &[Law; L], inc: &Incident) -> [Transient; L] {
-    transient_lanes_on(super::lanes::best_isa(), laws, inc)
+    transient_lanes_on(DetectedIsa::best(), laws, inc)
 }
 
-/// As `transient_lanes`, on a given instruction set (one of `Isa::available()`).
+/// As `transient_lanes`, on a given instruction set (one of `DetectedIsa::available()`).
 pub fn transient_lanes_on<const L: usize>(
-    isa: Isa,
+    isa: DetectedIsa,
     laws: &[Law; L],
     inc: &Incident,
 ) -> [Transient; L] {
-    assert!(
-        Isa::available().contains(&isa),
-        "{isa:?} is not available on this CPU"
-    );
-    // SAFETY: `isa` is one this CPU runs (checked above).
-    unsafe {
-        match isa {
-            Isa::Avx512 => lanes_avx512(laws, inc),
-            Isa::Avx2 => lanes_avx2(laws, inc),
-            Isa::Plain => lanes_plain(laws, inc),
-        }
-    }
+    dispatch_isa!(isa,
+        avx512: lanes_avx512(laws, inc),
+        avx2: lanes_avx2(laws, inc),
+        plain: lanes_plain(laws, inc),
+    )
 }
 
 /// Cases `j0 .. j0 + m` (`m <= L`) in one group of `L` (padded with the last case).
@@ -605,7 +598,7 @@ mod tests {
             t: vec![0.0, 0.3, 1.1, 1.7, 2.5, 3.0, 3.6, 4.5],
             f: vec![-0.2, -1.0, -0.7, 0.4, 0.3, -0.9, -0.5, 0.0],
         });
-        for isa in Isa::available() {
+        for isa in DetectedIsa::available() {
             for inc in &incs {
                 for gamma in [f64::INFINITY, 3.0, 1.0, 1e3] {
                     for lambda in [0.0, 0.5] {
