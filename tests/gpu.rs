@@ -7,7 +7,8 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use sweetspot::engine::gpu::{layout, pipelines, DispatchLimits, GpuEngine, GpuOptions};
+use sweetspot::engine::gpu::pipelines::Kernel;
+use sweetspot::engine::gpu::{layout, DispatchLimits, GpuEngine, GpuOptions};
 use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, EngineError, Quantity};
 use sweetspot::model;
 use sweetspot::render::{self, colormap::lut_index, ColorScale, Colormap};
@@ -25,30 +26,37 @@ fn parse(name: &str, src: &str) -> naga::Module {
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)))
 }
 
-/// Files a kernel module includes between common.wgsl and its own (pipelines.rs).
-const SOLVER_KERNELS: &[&str] = &["transient", "misfit"];
+/// The module source of kernel `k` read from shaders/ as the engine compiles it: its files
+/// (common.wgsl, solver.wgsl for the kernels that step the solver, its own) each followed by
+/// a newline.
+fn kernel_src(k: Kernel) -> String {
+    k.files()
+        .iter()
+        .map(|f| std::fs::read_to_string(shader_dir().join(format!("{f}.wgsl"))).unwrap() + "\n")
+        .collect()
+}
 
-/// The module source of kernel `name`, as the engine compiles it: common.wgsl, solver.wgsl
-/// for the kernels that step the solver, then the kernel's own file.
-fn kernel_src(name: &str) -> String {
-    let read = |f: &str| std::fs::read_to_string(shader_dir().join(format!("{f}.wgsl"))).unwrap();
-    let common = read("common");
-    if name == "common" {
-        return common;
-    }
-    if SOLVER_KERNELS.contains(&name) {
-        format!("{common}\n{}\n{}", read("solver"), read(name))
-    } else if name == "monte_carlo" {
-        // Monte Carlo reuses the closed form's functions.
-        format!("{common}\n{}\n{}", read("closed_form"), read(name))
-    } else {
-        format!("{common}\n{}", read(name))
-    }
+fn kernel_named(name: &str) -> Kernel {
+    *Kernel::ALL
+        .iter()
+        .find(|k| k.name() == name)
+        .unwrap_or_else(|| panic!("no kernel {name}"))
+}
+
+fn validate(name: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
+    let module = parse(name, src);
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    (module, info)
 }
 
 /// Every .wgsl file in shaders/ parses and validates (kernels after common.wgsl and, for the
-/// solver's users, solver.wgsl, as the engine compiles them), and every kernel file is one
-/// the engine builds.
+/// solver's users, solver.wgsl, as the engine compiles them), every kernel file is one the
+/// engine builds, and the embedded sources are those of the files.
 #[test]
 fn every_wgsl_file_validates_with_naga() {
     let mut seen = Vec::new();
@@ -59,34 +67,162 @@ fn every_wgsl_file_validates_with_naga() {
         }
         let name = path.file_stem().unwrap().to_str().unwrap().to_string();
         if name == "solver" {
-            // A library: validated inside each of SOLVER_KERNELS.
+            // A library: validated inside the kernels that include it.
             continue;
         }
-        let src = kernel_src(&name);
-        let module = parse(&name, &src);
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::empty(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
-        if name != "common" {
-            let built = pipelines::KERNELS.iter().find(|(n, _)| *n == name);
-            let built =
-                built.unwrap_or_else(|| panic!("shaders/{name}.wgsl is not built by the engine"));
-            assert_eq!(built.1, src, "{name}: the embedded source is stale");
-            seen.push(name);
+        if name == "common" {
+            let src = std::fs::read_to_string(&path).unwrap();
+            validate(&name, &src);
+            continue;
+        }
+        let k = kernel_named(&name);
+        let src = kernel_src(k);
+        validate(&name, &src);
+        assert_eq!(k.source(), src, "{name}: the embedded source is stale");
+        seen.push(k);
+    }
+    assert_eq!(seen.len(), Kernel::ALL.len(), "a kernel without its file");
+}
+
+/// Every kernel names a CPU twin of its own name's function (the kernel and twin share a name:
+/// `engine::cpu::closed_form` for shaders/closed_form.wgsl, `render::heatmap::heatmap` for
+/// the heatmap pass).
+#[test]
+fn every_kernel_has_a_twin_of_its_name() {
+    for k in Kernel::ALL {
+        let twin = k.cpu_twin();
+        assert!(
+            twin.rsplit("::").next() == Some(k.name()),
+            "{k:?}: twin {twin} is not of the name {}",
+            k.name()
+        );
+    }
+}
+
+/// Every entry of each kernel's bind-group layout against the bindings that naga reflects
+/// from its WGSL: the same binding numbers as the resources its entry points use (no more, no
+/// fewer), uniform against `var<uniform>`, read-only storage against `var<storage, read>`,
+/// read-write against `read_write`, the minimum binding size the WGSL type's size (one element
+/// of a runtime-sized array), textures of the sample type of the WGSL's, and the visibility
+/// the stages of the entry points that use it.
+#[test]
+fn every_layout_entry_matches_the_wgsl_bindings() {
+    use naga::valid::GlobalUse;
+    for k in Kernel::ALL {
+        let name = k.name();
+        let (module, info) = validate(name, k.source());
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        // binding -> (variable, stages of the entry points that use it)
+        let mut used: std::collections::BTreeMap<u32, (&naga::GlobalVariable, wgpu::ShaderStages)> =
+            Default::default();
+        for (i, ep) in module.entry_points.iter().enumerate() {
+            let stage = match ep.stage {
+                naga::ShaderStage::Compute => wgpu::ShaderStages::COMPUTE,
+                naga::ShaderStage::Vertex => wgpu::ShaderStages::VERTEX,
+                naga::ShaderStage::Fragment => wgpu::ShaderStages::FRAGMENT,
+                other => panic!("{name}: stage {other:?}"),
+            };
+            let fi = info.get_entry_point(i);
+            for (h, var) in module.global_variables.iter() {
+                if fi[h] == GlobalUse::empty() {
+                    continue;
+                }
+                let Some(rb) = &var.binding else { continue };
+                assert_eq!(rb.group, 0, "{name}: {:?} not in group 0", var.name);
+                used.entry(rb.binding)
+                    .or_insert((var, wgpu::ShaderStages::NONE))
+                    .1 |= stage;
+            }
+        }
+        let entries = k.layout_entries();
+        let bound: Vec<u32> = entries.iter().map(|e| e.binding).collect();
+        let want: Vec<u32> = used.keys().copied().collect();
+        let mut sorted = bound.clone();
+        sorted.sort();
+        assert_eq!(sorted, want, "{name}: layout bindings against the WGSL's");
+        for e in &entries {
+            let (var, stages) = used[&e.binding];
+            let what = format!("{name} binding {} ({:?})", e.binding, var.name);
+            assert_eq!(e.visibility, stages, "{what}: visibility");
+            assert!(e.count.is_none(), "{what}: not an array of bindings");
+            let ty = &module.types[var.ty].inner;
+            match (e.ty, var.space) {
+                (
+                    wgpu::BindingType::Buffer {
+                        ty,
+                        min_binding_size,
+                        ..
+                    },
+                    space,
+                ) => {
+                    match (ty, space) {
+                        (wgpu::BufferBindingType::Uniform, naga::AddressSpace::Uniform) => {}
+                        (
+                            wgpu::BufferBindingType::Storage { read_only },
+                            naga::AddressSpace::Storage { access },
+                        ) => assert_eq!(
+                            read_only,
+                            !access.contains(naga::StorageAccess::STORE),
+                            "{what}: read-only"
+                        ),
+                        (t, s) => panic!("{what}: layout {t:?}, WGSL {s:?}"),
+                    }
+                    let size = match ty {
+                        naga::TypeInner::Array {
+                            size: naga::ArraySize::Dynamic,
+                            stride,
+                            ..
+                        } => *stride,
+                        _ => layouter[var.ty].size,
+                    };
+                    assert_eq!(
+                        min_binding_size.map(|s| s.get()),
+                        Some(size as u64),
+                        "{what}: minimum binding size"
+                    );
+                }
+                (
+                    wgpu::BindingType::Texture {
+                        sample_type,
+                        view_dimension,
+                        multisampled,
+                    },
+                    naga::AddressSpace::Handle,
+                ) => {
+                    let naga::TypeInner::Image {
+                        dim: naga::ImageDimension::D2,
+                        arrayed: false,
+                        class: naga::ImageClass::Sampled { kind, multi },
+                    } = ty
+                    else {
+                        panic!("{what}: WGSL {ty:?} is not a sampled 2D texture");
+                    };
+                    assert_eq!(view_dimension, wgpu::TextureViewDimension::D2, "{what}");
+                    assert_eq!(multisampled, *multi, "{what}: multisampled");
+                    let kind_ok = match sample_type {
+                        wgpu::TextureSampleType::Float { .. } => *kind == naga::ScalarKind::Float,
+                        wgpu::TextureSampleType::Uint => *kind == naga::ScalarKind::Uint,
+                        wgpu::TextureSampleType::Sint => *kind == naga::ScalarKind::Sint,
+                        wgpu::TextureSampleType::Depth => false,
+                    };
+                    assert!(
+                        kind_ok,
+                        "{what}: sample type {sample_type:?} against {kind:?}"
+                    );
+                }
+                (t, s) => panic!("{what}: layout {t:?}, WGSL {s:?}"),
+            }
         }
     }
-    assert_eq!(seen.len(), pipelines::KERNELS.len());
 }
 
 /// The Rust twins of the WGSL structs have the same size and field offsets as naga computes.
 #[test]
 fn rust_and_wgsl_struct_layouts_agree() {
-    let modules: Vec<naga::Module> = ["heatmap", "transient", "misfit"]
+    let modules: Vec<naga::Module> = [Kernel::Heatmap, Kernel::Transient, Kernel::Misfit]
         .iter()
-        .map(|k| parse(k, &kernel_src(k)))
+        .map(|k| parse(k.name(), k.source()))
         .collect();
     for (name, size, fields) in layout::layouts() {
         let ty = modules

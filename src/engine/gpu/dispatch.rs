@@ -3,6 +3,7 @@
 //! The transient kernel runs each chunk as a sequence of segments of the node table (one
 //! dispatch each, its state kept on the device in between; shaders/transient.wgsl says why).
 
+use super::buffers::{buffer, buffer_init};
 use super::chunk::{chunks, dispatch_size, DispatchLimits};
 use super::context::Context;
 use super::layout::{Params, TransientParams, TRANSIENT_STATE_WORDS};
@@ -52,14 +53,7 @@ impl Slot {
         readback: bool,
         extra: Option<&TransientInputs>,
     ) -> Slot {
-        let buf = |label, size: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let buf = |label, size, usage| buffer(device, label, size, usage);
         use wgpu::BufferUsages as U;
         let params = buf(
             "params",
@@ -142,14 +136,7 @@ impl Timer {
             ty: wgpu::QueryType::Timestamp,
             count: 2,
         });
-        let b = |usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("timestamps"),
-                size: 16,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let b = |usage| buffer(device, "timestamps", 16, usage);
         use wgpu::BufferUsages as U;
         Timer {
             set,
@@ -211,32 +198,29 @@ pub fn transient(
     let align = ctx.limits.min_uniform_buffer_offset_alignment.max(1) as u64;
     let stride = (std::mem::size_of::<TransientParams>() as u64).div_ceil(align) * align;
     let inputs = ctx.scoped("transient inputs", || {
-        use wgpu::util::DeviceExt;
         let mut table = vec![0u8; segments.len() * stride as usize];
         for (i, sp) in segments.iter().enumerate() {
             let at = i * stride as usize;
             table[at..at + std::mem::size_of::<TransientParams>()]
                 .copy_from_slice(bytemuck::bytes_of(sp));
         }
-        let params = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("transient segments"),
-                contents: &table,
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+        let params = buffer_init(
+            &ctx.device,
+            "transient segments",
+            &table,
+            wgpu::BufferUsages::UNIFORM,
+        );
         let data: Vec<[f32; 2]> = if nodes.is_empty() {
             vec![[0.0; 2]]
         } else {
             nodes.clone()
         };
-        let nodes = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("incident nodes"),
-                contents: bytemuck::cast_slice(&data),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
+        let nodes = buffer_init(
+            &ctx.device,
+            "incident nodes",
+            bytemuck::cast_slice(&data),
+            wgpu::BufferUsages::STORAGE,
+        );
         Ok(TransientInputs {
             params,
             segments: segments.len() as u32,

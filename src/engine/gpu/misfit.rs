@@ -3,8 +3,7 @@
 //! state between segments, up to 34 vec4, bounds a chunk), each chunk as segments of the
 //! node table (one dispatch each, as the transient kernel), then (misfit, shift) read back.
 
-use wgpu::util::DeviceExt;
-
+use super::buffers::{buffer, buffer_init};
 use super::chunk::{chunks, dispatch_size, DispatchLimits};
 use super::context::Context;
 use super::layout::{MisfitParams, Params};
@@ -73,26 +72,13 @@ pub fn misfit(
                 .copy_from_slice(bytemuck::bytes_of(sp));
         }
         use wgpu::BufferUsages as U;
-        let init = |label, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
+        let init = |label, contents: &[u8], usage| buffer_init(device, label, contents, usage);
         let seg_params = init("misfit segments", &table, U::UNIFORM);
         let inc: Vec<f32> = job.incident.iter().map(|&v| v as f32).collect();
         let tgt: Vec<f32> = job.targets[..ns * n].iter().map(|&v| v as f32).collect();
         let inc = init("incident", bytemuck::cast_slice(&inc), U::STORAGE);
         let tgt = init("targets", bytemuck::cast_slice(&tgt), U::STORAGE);
-        let buf = |label, size: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let buf = |label, size, usage| buffer(device, label, size, usage);
         let params = buf(
             "params",
             std::mem::size_of::<Params>() as u64,

@@ -10,6 +10,7 @@
 //! - `layout`: the Rust twins of the WGSL structs.
 //! - `monte_carlo`: the Monte Carlo kernel's host side (shaders/monte_carlo.wgsl).
 
+pub mod buffers;
 pub mod chunk;
 pub mod context;
 pub mod dispatch;

@@ -10,11 +10,11 @@
 //! can wrap (every 2^32 - 1 samples at most). How the blocks are cut into chunks does not
 //! change a single bit of the result.
 
-use std::num::NonZeroU64;
 use std::ops::Range;
 
 use bytemuck::{Pod, Zeroable};
 
+use super::buffers::{buffer, buffer_init};
 use super::context::Context;
 use super::{DispatchLimits, GpuEngine};
 use crate::analysis::stats::{sketch_bucket, SKETCH_BUCKETS};
@@ -293,79 +293,16 @@ const HIST_BYTES: u64 = ETA_BINS as u64 * 4;
 
 impl McKernel {
     pub fn new(device: &wgpu::Device) -> McKernel {
-        let entry =
-            |binding: u32, ty: wgpu::BufferBindingType, min: u64| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty,
-                    has_dynamic_offset: false,
-                    min_binding_size: NonZeroU64::new(min),
-                },
-                count: None,
-            };
-        use wgpu::BufferBindingType as B;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("monte_carlo"),
-            entries: &[
-                entry(8, B::Uniform, std::mem::size_of::<McParams>() as u64),
-                entry(9, B::Storage { read_only: true }, 32),
-                entry(10, B::Storage { read_only: true }, 4),
-                entry(11, B::Storage { read_only: false }, 4),
-                entry(12, B::Storage { read_only: false }, 4),
-                entry(13, B::Storage { read_only: false }, 4),
-            ],
-        });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("monte_carlo"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = super::pipelines::module(device, "monte_carlo");
-        let pipe = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let kernel = super::pipelines::Kernel::MonteCarlo;
+        let (layout, pl) = kernel.layouts(device);
+        let module = kernel.module(device);
+        let pipe = |entry: &str| kernel.compute_pipeline(device, &pl, &module, entry, entry);
         McKernel {
             main: pipe("mc_main"),
             draws: pipe("mc_draws"),
             layout,
         }
     }
-}
-
-fn buffer(
-    device: &wgpu::Device,
-    label: &str,
-    size: u64,
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size,
-        usage,
-        mapped_at_creation: false,
-    })
-}
-
-fn init(
-    device: &wgpu::Device,
-    label: &str,
-    data: &[u8],
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    use wgpu::util::DeviceExt;
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents: data,
-        usage,
-    })
 }
 
 /// The job's constant buffers and the shared counters.
@@ -385,13 +322,13 @@ impl JobBuffers {
             setup.inputs.clone()
         };
         JobBuffers {
-            inputs: init(
+            inputs: buffer_init(
                 device,
                 "mc inputs",
                 bytemuck::cast_slice(&inputs),
                 U::STORAGE,
             ),
-            base: init(
+            base: buffer_init(
                 device,
                 "mc base",
                 bytemuck::cast_slice(&setup.base),
@@ -695,7 +632,7 @@ impl GpuEngine {
                 groups_x: gx,
                 ..setup.params
             };
-            let params = init(device, "mc params", bytemuck::bytes_of(&p), U::UNIFORM);
+            let params = buffer_init(device, "mc params", bytemuck::bytes_of(&p), U::UNIFORM);
             let bytes = count.max(1) as u64 * BLOCK_WORDS as u64 * 4;
             let out = buffer(device, "mc draws", bytes, U::STORAGE | U::COPY_SRC);
             let staging = buffer(device, "mc staging", bytes, U::MAP_READ | U::COPY_DST);

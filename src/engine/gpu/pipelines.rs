@@ -1,70 +1,204 @@
-//! Shader modules, explicit bind-group layouts and the pipelines built from them.
-//! Each kernel is compiled from shaders/common.wgsl (then shaders/solver.wgsl for the kernels
-//! that step the solver) followed by its own file, all embedded
-//! at build time (`include_wgsl!`-style, so a shader edit rebuilds the binary).
+//! The kernels (`Kernel`): shader modules, explicit bind-group layouts and the pipelines
+//! built from them. Each kernel is compiled from shaders/common.wgsl (then shaders/solver.wgsl
+//! for the kernels that step the solver) followed by its own file, all embedded at build time
+//! (`include_str!`, so a shader edit rebuilds the binary).
 
 use std::borrow::Cow;
 use std::num::NonZeroU64;
 
 use super::layout::{HeatParams, MisfitParams, Params, TransientParams};
+use super::monte_carlo::McParams;
 
-/// The WGSL of a kernel: common.wgsl then shaders/NAME.wgsl; with `solver`, the
-/// time-stepped solver (shaders/solver.wgsl) in between.
-macro_rules! kernel_source {
-    ($name:literal) => {
-        concat!(
-            include_str!("../../../shaders/common.wgsl"),
-            "\n",
-            include_str!(concat!("../../../shaders/", $name, ".wgsl"))
-        )
-    };
-    ($name:literal, solver) => {
-        concat!(
-            include_str!("../../../shaders/common.wgsl"),
-            "\n",
-            include_str!("../../../shaders/solver.wgsl"),
-            "\n",
-            include_str!(concat!("../../../shaders/", $name, ".wgsl"))
-        )
+/// The WGSL of a kernel: its files of shaders/ one after the other, embedded at build time.
+macro_rules! wgsl {
+    ($($file:literal),+) => {
+        concat!($(include_str!(concat!("../../../shaders/", $file, ".wgsl")), "\n"),+)
     };
 }
 
-/// Every kernel and its full source (the naga test validates exactly these strings).
-pub const KERNELS: &[(&str, &str)] = &[
-    ("closed_form", kernel_source!("closed_form")),
-    ("heatmap", kernel_source!("heatmap")),
-    ("transient", kernel_source!("transient", solver)),
-    ("misfit", kernel_source!("misfit", solver)),
-    // Monte Carlo reuses the closed form's functions (its bindings stay unused).
-    (
-        "monte_carlo",
-        concat!(
-            kernel_source!("closed_form"),
-            "\n",
-            include_str!("../../../shaders/monte_carlo.wgsl")
-        ),
-    ),
-];
-
-pub(super) fn module(device: &wgpu::Device, name: &'static str) -> wgpu::ShaderModule {
-    let src = KERNELS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, s)| *s)
-        .unwrap_or_default();
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(name),
-        source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(src)),
-    })
+/// The name of a kernel's CPU twin, by its path: a twin renamed or removed fails to compile.
+macro_rules! twin {
+    ($($part:ident)::+) => {{
+        let _ = crate::$($part)::+;
+        stringify!($($part)::+)
+    }};
 }
 
-fn uniform_entry(binding: u32, vis: wgpu::ShaderStages, size: usize) -> wgpu::BindGroupLayoutEntry {
+/// Every GPU kernel. Each gives its WGSL source, its bind-group layout and the name of its
+/// CPU twin; the matches below are exhaustive, so a kernel added without them (a twin
+/// included) does not compile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// shaders/closed_form.wgsl: the closed form of one quantity per case.
+    ClosedForm,
+    /// shaders/heatmap.wgsl: the colour map's render pass.
+    Heatmap,
+    /// shaders/transient.wgsl: the time-stepped solver, one pass.
+    Transient,
+    /// shaders/misfit.wgsl: the identification's misfit over a grid.
+    Misfit,
+    /// shaders/monte_carlo.wgsl: draw, evaluate and reduce Monte Carlo blocks.
+    MonteCarlo,
+}
+
+impl Kernel {
+    /// Every kernel.
+    pub const ALL: [Kernel; 5] = [
+        Kernel::ClosedForm,
+        Kernel::Heatmap,
+        Kernel::Transient,
+        Kernel::Misfit,
+        Kernel::MonteCarlo,
+    ];
+
+    /// The kernel's own file in shaders/ (without `.wgsl`), also the label of its objects.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::ClosedForm => "closed_form",
+            Kernel::Heatmap => "heatmap",
+            Kernel::Transient => "transient",
+            Kernel::Misfit => "misfit",
+            Kernel::MonteCarlo => "monte_carlo",
+        }
+    }
+
+    /// The files of shaders/ its module is compiled from, in order: common.wgsl, the
+    /// time-stepped solver (solver.wgsl) for the kernels that step it, then its own file
+    /// (Monte Carlo reuses the closed form's functions; their bindings stay unused).
+    pub fn files(self) -> &'static [&'static str] {
+        match self {
+            Kernel::ClosedForm => &["common", "closed_form"],
+            Kernel::Heatmap => &["common", "heatmap"],
+            Kernel::Transient => &["common", "solver", "transient"],
+            Kernel::Misfit => &["common", "solver", "misfit"],
+            Kernel::MonteCarlo => &["common", "closed_form", "monte_carlo"],
+        }
+    }
+
+    /// The module's WGSL source: `files()` each followed by a newline.
+    pub fn source(self) -> &'static str {
+        match self {
+            Kernel::ClosedForm => wgsl!("common", "closed_form"),
+            Kernel::Heatmap => wgsl!("common", "heatmap"),
+            Kernel::Transient => wgsl!("common", "solver", "transient"),
+            Kernel::Misfit => wgsl!("common", "solver", "misfit"),
+            Kernel::MonteCarlo => wgsl!("common", "closed_form", "monte_carlo"),
+        }
+    }
+
+    /// The CPU function of the same algorithm that the tests cross-check it against.
+    pub fn cpu_twin(self) -> &'static str {
+        match self {
+            Kernel::ClosedForm => twin!(engine::cpu::closed_form),
+            Kernel::Heatmap => twin!(render::heatmap::heatmap),
+            Kernel::Transient => twin!(engine::cpu::transient),
+            Kernel::Misfit => twin!(engine::misfit::misfit),
+            Kernel::MonteCarlo => twin!(engine::cpu::monte_carlo),
+        }
+    }
+
+    /// Its bind group 0, entry by entry (tests/gpu.rs checks each against the bindings of
+    /// the WGSL).
+    pub fn layout_entries(self) -> Vec<wgpu::BindGroupLayoutEntry> {
+        use wgpu::ShaderStages as S;
+        let params = uniform_entry(0, S::COMPUTE, size_of::<Params>(), false);
+        match self {
+            Kernel::ClosedForm => vec![
+                params,
+                storage_entry(1, true, 8),
+                storage_entry(2, false, 4),
+            ],
+            Kernel::Transient => vec![
+                params,
+                storage_entry(1, true, 8),
+                storage_entry(2, false, 4),
+                // One TransientParams per segment, at a dynamic offset.
+                uniform_entry(3, S::COMPUTE, size_of::<TransientParams>(), true),
+                storage_entry(4, true, 8),
+                storage_entry(5, false, 16),
+            ],
+            Kernel::Misfit => vec![
+                params,
+                // One MisfitParams per segment, at a dynamic offset.
+                uniform_entry(1, S::COMPUTE, size_of::<MisfitParams>(), true),
+                storage_entry(2, true, 4),
+                storage_entry(3, true, 4),
+                storage_entry(4, false, 16),
+                storage_entry(5, false, 8),
+            ],
+            Kernel::Heatmap => vec![
+                uniform_entry(0, S::FRAGMENT, size_of::<HeatParams>(), false),
+                texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
+                texture_entry(2, wgpu::TextureSampleType::Uint),
+            ],
+            Kernel::MonteCarlo => vec![
+                uniform_entry(8, S::COMPUTE, size_of::<McParams>(), false),
+                storage_entry(9, true, 32),
+                storage_entry(10, true, 4),
+                storage_entry(11, false, 4),
+                storage_entry(12, false, 4),
+                storage_entry(13, false, 4),
+            ],
+        }
+    }
+
+    /// The compiled module.
+    pub(super) fn module(self, device: &wgpu::Device) -> wgpu::ShaderModule {
+        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(self.name()),
+            source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(self.source())),
+        })
+    }
+
+    /// Its bind-group layout and a pipeline layout of that one group.
+    pub(super) fn layouts(
+        self,
+        device: &wgpu::Device,
+    ) -> (wgpu::BindGroupLayout, wgpu::PipelineLayout) {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(self.name()),
+            entries: &self.layout_entries(),
+        });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(self.name()),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        (layout, pl)
+    }
+
+    /// A compute pipeline of entry point `entry` (labelled `label`).
+    pub(super) fn compute_pipeline(
+        self,
+        device: &wgpu::Device,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        label: &str,
+        entry: &str,
+    ) -> wgpu::ComputePipeline {
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(label),
+            layout: Some(layout),
+            module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    }
+}
+
+fn uniform_entry(
+    binding: u32,
+    vis: wgpu::ShaderStages,
+    size: usize,
+    has_dynamic_offset: bool,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: vis,
         ty: wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
+            has_dynamic_offset,
             min_binding_size: NonZeroU64::new(size as u64),
         },
         count: None,
@@ -110,59 +244,18 @@ pub type TransientPipeline = ClosedFormPipeline;
 
 impl ClosedFormPipeline {
     pub fn new(device: &wgpu::Device) -> Self {
-        Self::build(device, "closed_form")
+        Self::build(device, Kernel::ClosedForm)
     }
 
     /// shaders/transient.wgsl.
     pub fn transient(device: &wgpu::Device) -> Self {
-        Self::build(device, "transient")
+        Self::build(device, Kernel::Transient)
     }
 
-    fn build(device: &wgpu::Device, name: &'static str) -> Self {
-        let mut entries = vec![
-            uniform_entry(
-                0,
-                wgpu::ShaderStages::COMPUTE,
-                std::mem::size_of::<Params>(),
-            ),
-            storage_entry(1, true, 8),
-            storage_entry(2, false, 4),
-        ];
-        if name == "transient" {
-            // One TransientParams per segment, at a dynamic offset.
-            let mut seg = uniform_entry(
-                3,
-                wgpu::ShaderStages::COMPUTE,
-                std::mem::size_of::<TransientParams>(),
-            );
-            if let wgpu::BindingType::Buffer {
-                has_dynamic_offset, ..
-            } = &mut seg.ty
-            {
-                *has_dynamic_offset = true;
-            }
-            entries.push(seg);
-            entries.push(storage_entry(4, true, 8));
-            entries.push(storage_entry(5, false, 16));
-        }
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(name),
-            entries: &entries,
-        });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(name),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = module(device, name);
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(name),
-            layout: Some(&pl),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+    fn build(device: &wgpu::Device, kernel: Kernel) -> Self {
+        let (layout, pl) = kernel.layouts(device);
+        let module = kernel.module(device);
+        let pipeline = kernel.compute_pipeline(device, &pl, &module, kernel.name(), "main");
         ClosedFormPipeline { layout, pipeline }
     }
 }
@@ -177,47 +270,10 @@ pub struct MisfitPipeline {
 
 impl MisfitPipeline {
     pub fn new(device: &wgpu::Device) -> Self {
-        let mut seg = uniform_entry(
-            1,
-            wgpu::ShaderStages::COMPUTE,
-            std::mem::size_of::<MisfitParams>(),
-        );
-        if let wgpu::BindingType::Buffer {
-            has_dynamic_offset, ..
-        } = &mut seg.ty
-        {
-            *has_dynamic_offset = true;
-        }
-        let entries = [
-            uniform_entry(
-                0,
-                wgpu::ShaderStages::COMPUTE,
-                std::mem::size_of::<Params>(),
-            ),
-            seg,
-            storage_entry(2, true, 4),
-            storage_entry(3, true, 4),
-            storage_entry(4, false, 16),
-            storage_entry(5, false, 8),
-        ];
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("misfit"),
-            entries: &entries,
-        });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("misfit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = module(device, "misfit");
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("misfit"),
-            layout: Some(&pl),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let kernel = Kernel::Misfit;
+        let (layout, pl) = kernel.layouts(device);
+        let module = kernel.module(device);
+        let pipeline = kernel.compute_pipeline(device, &pl, &module, kernel.name(), "main");
         MisfitPipeline { layout, pipeline }
     }
 }
@@ -235,24 +291,8 @@ pub struct HeatmapPipeline {
 
 impl HeatmapPipeline {
     pub fn new(device: &wgpu::Device) -> Self {
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("heatmap"),
-            entries: &[
-                uniform_entry(
-                    0,
-                    wgpu::ShaderStages::FRAGMENT,
-                    std::mem::size_of::<HeatParams>(),
-                ),
-                texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
-                texture_entry(2, wgpu::TextureSampleType::Uint),
-            ],
-        });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("heatmap"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = module(device, "heatmap");
+        let (layout, pl) = Kernel::Heatmap.layouts(device);
+        let module = Kernel::Heatmap.module(device);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("heatmap"),
             layout: Some(&pl),

@@ -2,6 +2,7 @@
 //! R32Float texture, coloured through the LUT texture into an RGBA8 target, copied out with
 //! 256-byte aligned rows. CPU twin: render::heatmap.
 
+use super::buffers::buffer;
 use super::chunk::{tile_size, DispatchLimits};
 use super::context::Context;
 use super::layout::HeatParams;
@@ -83,12 +84,12 @@ pub fn heatmap(
             lut_tex.size(),
         );
         let lut_view = lut_tex.create_view(&Default::default());
-        let params = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("heat params"),
-            size: std::mem::size_of::<HeatParams>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let params = buffer(
+            device,
+            "heat params",
+            std::mem::size_of::<HeatParams>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
         for y0 in (0..rows).step_by(th as usize) {
             let h = (th as usize).min(rows - y0);
             for x0 in (0..cols).step_by(tw as usize) {
@@ -187,12 +188,12 @@ fn tile(
     let row_bytes = w * 4;
     let padded = row_bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as usize)
         * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as usize;
-    let readback = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("image readback"),
-        size: (padded * h) as u64,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
+    let readback = buffer(
+        device,
+        "image readback",
+        (padded * h) as u64,
+        wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+    );
     let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("heatmap"),
     });
