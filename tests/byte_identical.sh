@@ -6,6 +6,9 @@
 #   tests/byte_identical.sh check REF_BIN NEW_BIN
 #                                               both of the above in temporary folders
 #
+# The binary's file name shows in --help: give both binaries the name `sweetspot` (each in
+# its own folder).
+#
 # Every command's stdout (JSON and text), stderr and exit code, and every file it writes
 # (PNG, SVG, NPY, CSV, JSON sidecars, paper's folder, shards and their merge) are kept,
 # with the wall-clock times in stdout and stderr masked.
