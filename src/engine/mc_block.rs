@@ -188,7 +188,7 @@ fn tile(job: &McJob, i0: u64, valid: usize, padded: usize, w: &mut Worker, sums:
     draw(job, i0, n, w);
     groups(job, n, w);
     // The closed form's objective (eta or eta_frag), batched (engine::lanes).
-    super::cpu::closed_form_objective_batch(
+    super::lanes::closed_form_objective_f64(
         job.objective,
         &w.kappa[..n],
         &w.lambda[..n],
