@@ -13,6 +13,7 @@ pub mod error;
 pub mod explore;
 pub mod inputs;
 pub mod model;
+pub mod numeric;
 pub mod render;
 pub mod sample;
 

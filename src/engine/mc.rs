@@ -12,7 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::stats::{ExactSum, Histogram, Sketch};
+use crate::numeric::reduce::{ExactSum, Histogram, Sketch};
 use crate::model::Objective;
 use crate::sample::rng::seed_key;
 use crate::sample::space::Space;

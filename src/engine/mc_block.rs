@@ -11,7 +11,7 @@
 
 use super::lanes::{dispatch_isa, DetectedIsa};
 use super::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
-use crate::analysis::stats::{sketch_bucket, SKETCH_BUCKETS};
+use crate::numeric::reduce::{sketch_bucket, SKETCH_BUCKETS};
 use crate::model::drilling::rop_from_energy;
 use crate::sample::rng::sample_words;
 

@@ -233,7 +233,7 @@ impl Dist {
                 floor,
             } => (mean + std * normal_quantile(fa + u * (1.0 - fa))).max(floor),
             Dist::Lognormal { median, sigma } => {
-                median * crate::engine::lanes::exp_lane(sigma * normal_quantile(u))
+                median * crate::numeric::lane::exp_lane(sigma * normal_quantile(u))
             }
             Dist::Triangular { lo, mode, hi } => {
                 let t = TriangularParts::of(lo, mode, hi);
@@ -274,7 +274,7 @@ impl Dist {
             Dist::Lognormal { median, sigma } => {
                 normal_quantiles_into(words, out, s, |u| u);
                 for o in out.iter_mut() {
-                    *o = median * crate::engine::lanes::exp_lane(sigma * *o);
+                    *o = median * crate::numeric::lane::exp_lane(sigma * *o);
                 }
             }
             Dist::Uniform { lo, hi } => {
@@ -481,7 +481,7 @@ fn acklam_tail(p: f64) -> f64 {
     let lower = p < 0.5;
     let pt = if lower { p } else { 1.0 - p };
     let sign = if lower { 1.0 } else { -1.0 };
-    let q = (-2.0 * crate::engine::lanes::ln_lane(pt)).sqrt();
+    let q = (-2.0 * crate::numeric::lane::ln_lane(pt)).sqrt();
     sign * horner(c, q) / horner(d, q).mul_add(q, 1.0)
 }
 
