@@ -7,7 +7,7 @@
 //! `(S2 - S1^2/n)/(n-1)` does not cancel catastrophically) are accumulated in f64 in eight
 //! interleaved lanes (sample `k` of the block in lane `k mod 8`, each lane in index order, so
 //! that the CPU sums a vector register at a time: engine::mc_block); each lane's sums then go
-//! into exact accumulators (analysis::stats::ExactSum), and counts are integers. Every merge is therefore exact: the summary of a set of blocks is the same for any
+//! into exact accumulators (numeric::reduce::ExactSum), and counts are integers. Every merge is therefore exact: the summary of a set of blocks is the same for any
 //! thread count, chunking, device split or shard split.
 
 use serde::{Deserialize, Serialize};

@@ -459,7 +459,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
         (sums.lo[j], sums.hi[j]) = (lo, hi);
         count(counts, bucket, same);
     }
-    // The eta histogram (analysis::stats::Histogram::bin, bit for bit).
+    // The eta histogram (numeric::reduce::Histogram::bin, bit for bit).
     let h = &w.summary.eta_hist;
     let bins = h.counts.len();
     let (hlo, width, nb) = (h.lo, h.hi - h.lo, bins as f64);

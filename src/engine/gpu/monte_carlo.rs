@@ -163,7 +163,7 @@ pub fn layouts() -> Vec<super::layout::StructLayout> {
     ]
 }
 
-/// `analysis::stats::sketch_bucket` of an f32 from its own bits: the formula of
+/// `numeric::reduce::sketch_bucket` of an f32 from its own bits: the formula of
 /// shaders/monte_carlo.wgsl `sketch_bucket`, kept here to test it against the f64 one.
 pub fn sketch_bucket_f32(x: f32) -> usize {
     const LO: u32 = (127 - 48) << 8;
