@@ -4,7 +4,7 @@
 //! a row of cases into AVX2/AVX-512 code. Accuracy: a few ulps of f64 before the result is
 //! rounded to f32 (tests/lanes.rs compares it with model::closed_form over the whole range).
 
-use crate::engine::Quantity;
+use crate::model::Quantity;
 use crate::model::Objective;
 use crate::numeric::lane::{exp_neg, ln_mantissa, LN2_HI, LN2_LO};
 pub use crate::numeric::lane::{exp_lane, ln_lane};

@@ -12,7 +12,7 @@ use super::colormap::LUT_SIZE;
 use super::heatmap::ColorScale;
 use super::scene::{Anchor, Item, Raster, Rect, Rgba, Scene, Text, VAlign};
 use super::text::format_number;
-use crate::engine::Quantity;
+use crate::model::Quantity;
 use crate::sample::Axis;
 
 /// Axis labels of the (kappa, lambda) plane.
