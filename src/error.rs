@@ -1,4 +1,5 @@
-//! The errors main reports: each area has its own type; this one says which exit code.
+//! The error of a value the user gave (`InputError`), and how numbers are written in messages:
+//! a leaf below every layer. What a command fails with, and its exit code, is `cli::error`.
 
 use thiserror::Error;
 
@@ -59,36 +60,6 @@ pub fn short(text: &str) -> String {
     }
     text.to_string()
 }
-
-/// Everything a command can fail with.
-#[derive(Debug, Error)]
-pub enum Error {
-    #[error(transparent)]
-    Input(#[from] InputError),
-    #[error(transparent)]
-    Engine(#[from] crate::engine::EngineError),
-    #[error(transparent)]
-    Output(#[from] crate::render::output::OutputError),
-}
-
-impl Error {
-    /// 2 for bad input, 1 for a failure at run time (DESIGN.md).
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            Error::Input(_) => 2,
-            Error::Engine(e) if e.is_input() => 2,
-            Error::Output(e) if e.is_input() => 2,
-            _ => 1,
-        }
-    }
-
-    /// A write to a closed stdout (`| head`), which ends a command quietly.
-    pub fn is_broken_pipe(&self) -> bool {
-        matches!(self, Error::Output(e) if e.is_broken_pipe())
-    }
-}
-
-pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 #[cfg(test)]
 mod tests {

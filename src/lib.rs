@@ -17,4 +17,5 @@ pub mod numeric;
 pub mod render;
 pub mod sample;
 
-pub use error::{Error, InputError, Result};
+pub use cli::error::{Error, Result};
+pub use error::InputError;

@@ -4,6 +4,7 @@ mod adapters;
 mod args;
 mod bench;
 mod curve;
+pub mod error;
 mod explore;
 pub mod identify;
 mod map;
