@@ -46,7 +46,11 @@ fn rs_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// The module path of a file: src/engine/gpu/mod.rs -> [engine, gpu].
 fn module_of(rel: &str) -> Vec<String> {
-    let mut p: Vec<String> = rel.trim_end_matches(".rs").split('/').map(String::from).collect();
+    let mut p: Vec<String> = rel
+        .trim_end_matches(".rs")
+        .split('/')
+        .map(String::from)
+        .collect();
     if p.last().is_some_and(|l| l == "mod") {
         p.pop();
     }
@@ -164,7 +168,12 @@ fn edges() -> BTreeMap<String, BTreeSet<String>> {
     rs_files(&src(), &mut files);
     let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for f in files {
-        let rel = f.strip_prefix(src()).unwrap().to_str().unwrap().replace('\\', "/");
+        let rel = f
+            .strip_prefix(src())
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .replace('\\', "/");
         if rel == "main.rs" {
             continue;
         }
@@ -226,7 +235,11 @@ fn no_import_runs_up_the_layers() {
             }
         }
     }
-    assert!(bad.is_empty(), "imports against the layers:\n{}", bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "imports against the layers:\n{}",
+        bad.join("\n")
+    );
 }
 
 #[test]
@@ -291,7 +304,11 @@ fn no_circle_among_files() {
         }
     }
     let circles: Vec<String> = s.circles.iter().map(|c| c.join(" <-> ")).collect();
-    assert!(circles.is_empty(), "circles of imports:\n{}", circles.join("\n"));
+    assert!(
+        circles.is_empty(),
+        "circles of imports:\n{}",
+        circles.join("\n")
+    );
 }
 
 /// The checker sees what it should: an upward edge and a circle in made-up code.
@@ -309,5 +326,8 @@ fn the_path_reader_finds_use_groups_and_super() {
     .collect();
     assert_eq!(out, want);
     assert_eq!(code_only("a // crate::x\n\"crate::y\" b"), "a \n\"\" b");
-    assert_eq!(resolve(&["engine".into(), "cpu".into(), "monte_carlo".into()]).as_deref(), Some("engine/cpu.rs"));
+    assert_eq!(
+        resolve(&["engine".into(), "cpu".into(), "monte_carlo".into()]).as_deref(),
+        Some("engine/cpu.rs")
+    );
 }

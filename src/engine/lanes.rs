@@ -4,10 +4,10 @@
 //! a row of cases into AVX2/AVX-512 code. Accuracy: a few ulps of f64 before the result is
 //! rounded to f32 (tests/lanes.rs compares it with model::closed_form over the whole range).
 
-use crate::model::Quantity;
 use crate::model::Objective;
-use crate::numeric::lane::{exp_neg, ln_mantissa, LN2_HI, LN2_LO};
+use crate::model::Quantity;
 pub use crate::numeric::lane::{exp_lane, ln_lane};
+use crate::numeric::lane::{exp_neg, ln_mantissa, LN2_HI, LN2_LO};
 
 /// Every output of the closed form, in the order of `Quantity::ALL`. `FOLD`: 1/(1+lambda) is
 /// taken from the case's one division too (for cases that each have their own lambda; a grid

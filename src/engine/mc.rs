@@ -12,8 +12,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::numeric::reduce::{ExactSum, Histogram, Sketch};
 use crate::model::Objective;
+use crate::numeric::reduce::{ExactSum, Histogram, Sketch};
 use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 

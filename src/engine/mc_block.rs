@@ -11,8 +11,8 @@
 
 use super::lanes::{dispatch_isa, DetectedIsa};
 use super::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
-use crate::numeric::reduce::{sketch_bucket, SKETCH_BUCKETS};
 use crate::model::drilling::rop_from_energy;
+use crate::numeric::reduce::{sketch_bucket, SKETCH_BUCKETS};
 use crate::sample::rng::sample_words;
 
 /// Lanes of the sums (one AVX-512 register of f64).

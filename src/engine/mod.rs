@@ -7,6 +7,7 @@
 pub mod batch;
 pub mod cpu;
 pub mod gpu;
+pub mod heatmap;
 pub mod lanes;
 pub mod mc;
 pub mod mc_block;
@@ -90,9 +91,9 @@ pub trait Engine: Send + Sync {
         cols: usize,
         rows: usize,
         lut: &[[u8; 4]],
-        scale: crate::render::ColorScale,
+        scale: heatmap::ColorScale,
     ) -> Result<Vec<u8>, EngineError> {
-        Ok(crate::render::heatmap(values, cols, rows, lut, scale))
+        Ok(heatmap::heatmap(values, cols, rows, lut, scale))
     }
     /// Monte Carlo: the summary of blocks `blocks` of `job`, generated and reduced where they
     /// are evaluated (engine::mc: block layout, exact merges).

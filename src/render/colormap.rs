@@ -1,6 +1,8 @@
 //! Perceptually uniform colormaps (from `colorous`) as 256-entry lookup tables: the same table
 //! feeds the CPU renderer and the GPU's lookup texture.
 
+pub use crate::engine::heatmap::{lut_index, LUT_SIZE, NAN_COLOR};
+
 /// A colormap by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -11,9 +13,6 @@ pub enum Colormap {
     /// Diverging red-white-blue, for signed quantities.
     Rdbu,
 }
-
-/// Number of entries of a lookup table.
-pub const LUT_SIZE: usize = 256;
 
 impl Colormap {
     fn gradient(self) -> colorous::Gradient {
@@ -36,13 +35,3 @@ impl Colormap {
             .collect()
     }
 }
-
-/// Index into a table for a normalised value `t` (clamped to [0, 1]): `min(floor(256 t), 255)`.
-/// shaders/heatmap.wgsl uses the same rule.
-pub fn lut_index(t: f32) -> usize {
-    let t = t.clamp(0.0, 1.0);
-    ((t * LUT_SIZE as f32) as usize).min(LUT_SIZE - 1)
-}
-
-/// The colour of cells that hold no number.
-pub const NAN_COLOR: [u8; 4] = [128, 128, 128, 255];

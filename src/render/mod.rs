@@ -8,7 +8,7 @@ pub mod contour;
 pub mod export;
 pub mod extremes;
 pub mod figure;
-pub mod heatmap;
+pub use crate::engine::heatmap;
 pub mod output;
 pub mod plot;
 pub mod raster;

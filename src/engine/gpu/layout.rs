@@ -3,8 +3,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::engine::heatmap::ColorScale;
 use crate::engine::Grid;
-use crate::render::ColorScale;
 use crate::sample::Axis;
 
 /// Invocations per workgroup of the compute kernels (`@workgroup_size(64)`).

@@ -26,7 +26,7 @@ pub use chunk::DispatchLimits;
 pub use context::Context;
 
 use super::{check_host_memory, Backend, Batch, Engine, EngineError};
-use crate::render::ColorScale;
+use crate::engine::heatmap::ColorScale;
 
 /// Cases per chunk unless the limits demand fewer: 4 Mi cases (16 MiB of f32) keeps the
 /// per-chunk cost (a submit and a map, tens of microseconds) small against the chunk's

@@ -17,9 +17,9 @@ use bytemuck::{Pod, Zeroable};
 use super::buffers::{buffer, buffer_init};
 use super::context::Context;
 use super::{DispatchLimits, GpuEngine};
-use crate::numeric::reduce::{sketch_bucket, SKETCH_BUCKETS};
 use crate::engine::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
 use crate::engine::EngineError;
+use crate::numeric::reduce::{sketch_bucket, SKETCH_BUCKETS};
 use crate::sample::dist::Dist;
 use crate::sample::space::{LawShape, TABLE_K};
 

@@ -90,7 +90,7 @@ impl Kernel {
     pub fn cpu_twin(self) -> &'static str {
         match self {
             Kernel::ClosedForm => twin!(engine::cpu::closed_form),
-            Kernel::Heatmap => twin!(render::heatmap::heatmap),
+            Kernel::Heatmap => twin!(engine::heatmap::heatmap),
             Kernel::Transient => twin!(engine::cpu::transient),
             Kernel::Misfit => twin!(engine::misfit::misfit),
             Kernel::MonteCarlo => twin!(engine::cpu::monte_carlo),

@@ -7,9 +7,8 @@ use super::chunk::{tile_size, DispatchLimits};
 use super::context::Context;
 use super::layout::HeatParams;
 use super::pipelines::{HeatmapPipeline, IMAGE_FORMAT, VALUE_FORMAT};
+use crate::engine::heatmap::{ColorScale, NAN_COLOR};
 use crate::engine::EngineError;
-use crate::render::colormap::NAN_COLOR;
-use crate::render::ColorScale;
 
 /// Pixels per tile at most (a 4096 x 4096 map is one tile; larger ones are cut in bands).
 pub const TILE_PIXELS: u64 = 1 << 24;

@@ -1,9 +1,23 @@
 //! The heatmap raster: one pixel per grid cell, lambda up, kappa right.
-//! CPU twin of the GPU render pass of shaders/heatmap.wgsl.
+//! CPU twin of the GPU render pass of shaders/heatmap.wgsl (engine::gpu::render), with the
+//! colour scale and lookup rule both share; render::colormap makes the tables.
 
 use rayon::prelude::*;
 
-use super::colormap::{lut_index, NAN_COLOR};
+use crate::numeric::extremes::finite_range;
+
+/// Number of entries of a lookup table.
+pub const LUT_SIZE: usize = 256;
+
+/// Index into a table for a normalised value `t` (clamped to [0, 1]): `min(floor(256 t), 255)`.
+/// shaders/heatmap.wgsl uses the same rule.
+pub fn lut_index(t: f32) -> usize {
+    let t = t.clamp(0.0, 1.0);
+    ((t * LUT_SIZE as f32) as usize).min(LUT_SIZE - 1)
+}
+
+/// The colour of cells that hold no number.
+pub const NAN_COLOR: [u8; 4] = [128, 128, 128, 255];
 
 /// How values map to [0, 1] before the lookup.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +69,7 @@ impl ColorScale {
     /// The finite min and max of `values` (positive ones for a log scale; 0..1 when there is
     /// none).
     pub fn fit(values: &[f32], log: bool) -> ColorScale {
-        let (lo, hi) = super::extremes::finite_range(values, log);
+        let (lo, hi) = finite_range(values, log);
         if lo > hi {
             let lo = if log { 1e-3 } else { 0.0 };
             return ColorScale { lo, hi: 1.0, log };
