@@ -19,8 +19,6 @@ use std::path::{Path, PathBuf};
 const KNOWN: &[&str] = &[
     // --pulse parsing (PulseSpec, TimeUnit, the CSV reader) is to move into sample/.
     "model/pulse.rs -> sample/axis.rs",
-    // sobol.rs takes mc's arguments; mc dispatches --sobol to it.
-    "cli/mc.rs <-> cli/sobol.rs",
 ];
 
 fn check(found: Vec<String>, what: &str) {

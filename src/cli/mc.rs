@@ -102,7 +102,14 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     let space = config.space();
     let objective = config.objective_or(args.objective);
     if args.sobol {
-        return super::sobol::run(&args, &config, space, wob, objective);
+        let sobol = super::sobol::SobolArgs {
+            n: args.n,
+            seed: args.seed,
+            bootstrap: args.bootstrap,
+            output: &args.output,
+            json: args.json,
+        };
+        return super::sobol::run(&sobol, &config, space, wob, objective);
     }
     let job = McJob::with_objective(space, wob, args.seed, args.n, objective);
     let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });

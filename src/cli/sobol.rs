@@ -3,7 +3,6 @@
 use rayon::prelude::*;
 use serde_json::json;
 
-use super::mc::McArgs;
 use crate::analysis::sobol::sobol_indices;
 use crate::analysis::sobol::SobolIndex;
 use crate::config::Config;
@@ -18,8 +17,19 @@ use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 use crate::InputError;
 
+/// What `mc --sobol` takes of `mc`'s arguments.
+pub struct SobolArgs<'a> {
+    /// The base sample count.
+    pub n: u64,
+    pub seed: u64,
+    /// Bootstrap resamples for the intervals.
+    pub bootstrap: u32,
+    pub output: &'a Option<std::path::PathBuf>,
+    pub json: bool,
+}
+
 pub fn run(
-    args: &McArgs,
+    args: &SobolArgs,
     config: &Config,
     space: Space,
     wob: f64,
