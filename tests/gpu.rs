@@ -146,7 +146,7 @@ fn every_layout_entry_matches_the_wgsl_bindings() {
             let what = format!("{name} binding {} ({:?})", e.binding, var.name);
             assert_eq!(e.visibility, stages, "{what}: visibility");
             assert!(e.count.is_none(), "{what}: not an array of bindings");
-            let ty = &module.types[var.ty].inner;
+            let inner = &module.types[var.ty].inner;
             match (e.ty, var.space) {
                 (
                     wgpu::BindingType::Buffer {
@@ -168,7 +168,7 @@ fn every_layout_entry_matches_the_wgsl_bindings() {
                         ),
                         (t, s) => panic!("{what}: layout {t:?}, WGSL {s:?}"),
                     }
-                    let size = match ty {
+                    let size = match inner {
                         naga::TypeInner::Array {
                             size: naga::ArraySize::Dynamic,
                             stride,
@@ -194,9 +194,9 @@ fn every_layout_entry_matches_the_wgsl_bindings() {
                         dim: naga::ImageDimension::D2,
                         arrayed: false,
                         class: naga::ImageClass::Sampled { kind, multi },
-                    } = ty
+                    } = inner
                     else {
-                        panic!("{what}: WGSL {ty:?} is not a sampled 2D texture");
+                        panic!("{what}: WGSL {inner:?} is not a sampled 2D texture");
                     };
                     assert_eq!(view_dimension, wgpu::TextureViewDimension::D2, "{what}");
                     assert_eq!(multisampled, *multi, "{what}: multisampled");

@@ -16,10 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Edges (`from -> to`) and circles (files joined by ` <-> `, sorted) not yet removed.
-const KNOWN: &[&str] = &[
-    // --pulse parsing (PulseSpec, TimeUnit, the CSV reader) is to move into sample/.
-    "model/pulse.rs -> sample/axis.rs",
-];
+const KNOWN: &[&str] = &[];
 
 fn check(found: Vec<String>, what: &str) {
     let bad: Vec<&String> = found

@@ -65,7 +65,8 @@ impl Record {
         };
         for (no, line) in lines {
             let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            let get = |j: usize, what: &str| crate::model::pulse::csv_number(&fields, j, what, no);
+            let get =
+                |j: usize, what: &str| crate::sample::pulse_spec::csv_number(&fields, j, what, no);
             let t = get(idx[0], "t")? / time_scale;
             let fi = get(idx[1], "f_i")? / force_scale;
             let fr = get(idx[2], "f_r")? / force_scale;

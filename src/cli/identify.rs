@@ -17,12 +17,12 @@ use crate::analysis::identify::{
 };
 use crate::analysis::record::Record;
 use crate::engine::{self, Backend};
-use crate::model::pulse::TimeUnit;
 use crate::render::figure::{self, ColorBar, MapLegend, MapPanel};
 use crate::render::plot::{auto_range, Band, Layers, LinePlot, PlotAxis, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 use crate::render::{export, heatmap, output, ColorScale, Colormap};
+use crate::sample::pulse_spec::TimeUnit;
 use crate::sample::Axis;
 use crate::InputError;
 

@@ -4,8 +4,9 @@
 use clap::Args;
 
 use crate::engine::{Bit, Model, SolverChoice};
-use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_ACCURACY, MAX_TOL};
+use crate::model::pulse::{DEFAULT_ACCURACY, MAX_TOL};
 use crate::model::{Steps, Stop};
+use crate::sample::pulse_spec::{PulseSpec, TimeUnit};
 use crate::InputError;
 
 const HEADING: &str = "Model (impact profile, interface law, solver)";

@@ -9,9 +9,9 @@ use serde_json::json;
 
 use super::args::{non_negative, positive};
 use crate::analysis::synth::{synth, SynthSpec};
-use crate::model::pulse::{PulseSpec, TimeUnit};
 use crate::model::Law;
 use crate::render::output;
+use crate::sample::pulse_spec::{PulseSpec, TimeUnit};
 use crate::InputError;
 
 #[derive(Debug, Args)]

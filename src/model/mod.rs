@@ -17,7 +17,7 @@ pub use drilling::{Rig, StiffnessLaw, WobPoint};
 pub use groups::{Physical, Scaled};
 pub use interface::{Contact, Law, Regime};
 pub use objective::Objective;
-pub use pulse::{Incident, Pulse, PulseSpec, Steps};
+pub use pulse::{Incident, Pulse, Steps};
 pub use quantity::Quantity;
 pub use reflections::{reflections, BitRing, Reflections, Stop};
 pub use rock::RockContact;

@@ -3,6 +3,7 @@
 
 pub mod axis;
 pub mod dist;
+pub mod pulse_spec;
 pub mod rng;
 pub mod space;
 
