@@ -100,7 +100,7 @@ fn every_kernel_has_a_twin_of_its_name() {
 }
 
 /// Every entry of each kernel's bind-group layout against the bindings that naga reflects
-/// from its WGSL: the same binding numbers as the resources its entry points use (no more, no
+/// from its WGSL: the same binding numbers as the resources its pipelines' entry points use (no more, no
 /// fewer), uniform against `var<uniform>`, read-only storage against `var<storage, read>`,
 /// read-write against `read_write`, the minimum binding size the WGSL type's size (one element
 /// of a runtime-sized array), textures of the sample type of the WGSL's, and the visibility
@@ -116,7 +116,16 @@ fn every_layout_entry_matches_the_wgsl_bindings() {
         // binding -> (variable, stages of the entry points that use it)
         let mut used: std::collections::BTreeMap<u32, (&naga::GlobalVariable, wgpu::ShaderStages)> =
             Default::default();
+        for want in k.entry_points() {
+            assert!(
+                module.entry_points.iter().any(|ep| ep.name == *want),
+                "{name}: no entry point {want}"
+            );
+        }
         for (i, ep) in module.entry_points.iter().enumerate() {
+            if !k.entry_points().contains(&ep.name.as_str()) {
+                continue;
+            }
             let stage = match ep.stage {
                 naga::ShaderStage::Compute => wgpu::ShaderStages::COMPUTE,
                 naga::ShaderStage::Vertex => wgpu::ShaderStages::VERTEX,

@@ -8,30 +8,9 @@
 //!   figures <- cli (leaves such as `error`, `numeric` and `process` sit below all; `config`
 //!   reads into sample's types, `explore` is a front end beside `cli`);
 //! - no circle among files.
-//!
-//! `KNOWN` lists what is left to move, each with where it goes; the tests fail on anything
-//! else, and on an entry of `KNOWN` that is gone (so that the list only shrinks).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-
-/// Edges (`from -> to`) and circles (files joined by ` <-> `, sorted) not yet removed.
-const KNOWN: &[&str] = &[];
-
-fn check(found: Vec<String>, what: &str) {
-    let bad: Vec<&String> = found
-        .iter()
-        .filter(|f| !KNOWN.contains(&f.as_str()))
-        .collect();
-    assert!(
-        bad.is_empty(),
-        "{what}:\n{}",
-        bad.iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>()
-            .join("\n")
-    );
-}
 
 fn src() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src")

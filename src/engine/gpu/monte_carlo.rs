@@ -16,6 +16,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::buffers::{buffer, buffer_init};
 use super::context::Context;
+pub use super::layout::McParams;
 use super::{DispatchLimits, GpuEngine};
 use crate::engine::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
 use crate::engine::EngineError;
@@ -42,31 +43,6 @@ const LAW_TABLE: u32 = 2;
 
 const OBJECTIVE_ETA: u32 = 0;
 const OBJECTIVE_ETA_FRAG: u32 = 1;
-
-/// WGSL `McParams`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
-pub struct McParams {
-    pub shift_a: [f32; 4],
-    pub win_a: [u32; 4],
-    pub shift_e: f32,
-    pub win_e: u32,
-    pub key_lo: u32,
-    pub key_hi: u32,
-    pub first_block: u32,
-    pub n_blocks: u32,
-    pub n_lo: u32,
-    pub n_hi: u32,
-    pub groups_x: u32,
-    pub n_inputs: u32,
-    pub law: u32,
-    pub hole_from_bit: u32,
-    pub stiffness: f32,
-    pub wob: f32,
-    pub table_t: f32,
-    /// 0: eta, 1: eta_frag (model::Objective).
-    pub objective: u32,
-}
 
 /// WGSL `McInput`: an uncertain input's effective slot and its law's parameters.
 #[repr(C)]

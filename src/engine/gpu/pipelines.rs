@@ -6,8 +6,7 @@
 use std::borrow::Cow;
 use std::num::NonZeroU64;
 
-use super::layout::{HeatParams, MisfitParams, Params, TransientParams};
-use super::monte_carlo::McParams;
+use super::layout::{HeatParams, McParams, MisfitParams, Params, TransientParams};
 
 /// The WGSL of a kernel: its files of shaders/ one after the other, embedded at build time.
 macro_rules! wgsl {
@@ -18,9 +17,9 @@ macro_rules! wgsl {
 
 /// The name of a kernel's CPU twin, by its path: a twin renamed or removed fails to compile.
 macro_rules! twin {
-    ($($part:ident)::+) => {{
-        let _ = crate::$($part)::+;
-        stringify!($($part)::+)
+    ($first:ident $(:: $rest:ident)*) => {{
+        let _ = crate::$first$(::$rest)*;
+        concat!(stringify!($first) $(, "::", stringify!($rest))*)
     }};
 }
 
@@ -72,6 +71,16 @@ impl Kernel {
             Kernel::Transient => &["common", "solver", "transient"],
             Kernel::Misfit => &["common", "solver", "misfit"],
             Kernel::MonteCarlo => &["common", "closed_form", "monte_carlo"],
+        }
+    }
+
+    /// The entry points its pipelines are built from (a module may hold others: Monte Carlo's
+    /// includes the closed form's `main`, which its layout does not serve).
+    pub fn entry_points(self) -> &'static [&'static str] {
+        match self {
+            Kernel::ClosedForm | Kernel::Transient | Kernel::Misfit => &["main"],
+            Kernel::Heatmap => &["vs_main", "fs_main"],
+            Kernel::MonteCarlo => &["mc_main", "mc_draws"],
         }
     }
 
