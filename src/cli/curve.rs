@@ -193,7 +193,7 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
     let quantity = args.quantity();
     let specs = curve_specs(&args);
     let kappas = args.kappa.values();
-    let bar = Progress::new(Some(specs.len() as u64), "curves", allowed(args.json));
+    let progress = Progress::new(Some(specs.len() as u64), "curves", allowed(args.json));
     let mut curves = Vec::new();
     for s in &specs {
         let cases = kappas
@@ -213,9 +213,9 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
             &values,
         )?;
         curves.push((s, values, opt));
-        bar.inc();
+        progress.inc();
     }
-    bar.finish();
+    progress.finish();
 
     // One group: the figure and the data appear together (render::output).
     output::group(|| {

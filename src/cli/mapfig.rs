@@ -273,7 +273,11 @@ pub fn panel(
 }
 
 /// The colorbar and legend labels for `q`.
-pub fn bar_and_legend(q: Quantity, lut: Vec<[u8; 4]>, scale: ColorScale) -> (ColorBar, MapLegend) {
+pub fn colorbar_and_legend(
+    q: Quantity,
+    lut: Vec<[u8; 4]>,
+    scale: ColorScale,
+) -> (ColorBar, MapLegend) {
     let (long, short) = figure::quantity_label(q);
     (
         ColorBar {
@@ -309,12 +313,12 @@ pub fn map_scene(
     let (long, _) = figure::quantity_label(g.quantity);
     let title = style.title.clone().unwrap_or_else(|| capitalise(long));
     let p = panel(engine, g, image, style, title)?;
-    let (bar, mut legend) = bar_and_legend(g.quantity, lut, scale);
+    let (colorbar, mut legend) = colorbar_and_legend(g.quantity, lut, scale);
     if let (true, Some(m)) = (maximum_on_edge(g), p.maximum) {
         legend.marker = Some(edge_marker_text(&legend.quantity_symbol, m));
     }
     let (pw, ph) = plot_size(g.kappa.n, g.lambda.n);
-    Ok(figure::map_figure(&[p], &bar, &legend, None, pw, ph))
+    Ok(figure::map_figure(&[p], &colorbar, &legend, None, pw, ph))
 }
 
 /// First letter upper-case.

@@ -231,11 +231,11 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
     let engine = engine::select(args.backend, true)?;
     let e = engine.as_ref();
     let nk = args.resolution as usize;
-    let bar = Progress::new(Some(FIGURES.len() as u64 + 2), "paper", allowed(args.json));
-    bar.message("ridge");
+    let progress = Progress::new(Some(FIGURES.len() as u64 + 2), "paper", allowed(args.json));
+    progress.message("ridge");
     let rows = crate::analysis::ridge(e, Axis::new(0.0, 1.0, 201, false), 1e-6, args.kappa_max)?;
     let marks = claims::ridge_marks(e, args.kappa_max)?;
-    bar.inc();
+    progress.inc();
     let ctx = Ctx {
         engine: e,
         dir,
@@ -249,13 +249,13 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
     let mut figs: Vec<(&str, String)> = Vec::new();
     let mut rows: Vec<(Claim, Option<&str>)> = Vec::new();
     for f in FIGURES {
-        bar.message(f.file.trim_end_matches(".png"));
+        progress.message(f.file.trim_end_matches(".png"));
         let d = (f.draw)(&ctx, f.file)?;
         rows.extend(d.claims.into_iter().map(|c| (c, Some(f.file))));
         figs.push((f.file, d.caption));
-        bar.inc();
+        progress.inc();
     }
-    bar.message("report");
+    progress.message("report");
     rows.push((claims::fe_lambda(&claims::TABLE1), None));
     // Rows in the order of the brief's list of claims (the paper's order), figures linked.
     let order = [
@@ -287,8 +287,8 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
         engine: &engine.describe(),
     };
     write_reports(dir, &report)?;
-    bar.inc();
-    bar.finish();
+    progress.inc();
+    progress.finish();
 
     let checks_hold = checks.iter().all(|c| c.holds);
     if args.json {
@@ -936,13 +936,13 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         }
         panels.push(panel);
     }
-    let (bar, mut legend) = mapfig::bar_and_legend(Quantity::Eta, lut, scale);
+    let (colorbar, mut legend) = mapfig::colorbar_and_legend(Quantity::Eta, lut, scale);
     legend.ridge = "optimum κ^{*}(λ) of η for the panel's profile".into();
     legend.marker = Some("interior maximum of η".into());
     let (pw, ph) = (400, 250);
     let scene = figure::map_figure_grid(
         &panels,
-        &bar,
+        &colorbar,
         &legend,
         Some("Transmission efficiency η by impact profile"),
         pw,

@@ -17,14 +17,14 @@ pub fn allowed(json: bool) -> bool {
 
 /// A bar (or spinner, for work of unknown length) that appears after `DELAY`.
 pub struct Progress {
-    bar: ProgressBar,
+    indicator: ProgressBar,
     stop: Option<(mpsc::Sender<()>, std::thread::JoinHandle<()>)>,
 }
 
 impl Progress {
     /// Steps of known number (`len`), or a spinner when `len` is None.
     pub fn new(len: Option<u64>, message: &str, allowed: bool) -> Progress {
-        let bar = match len {
+        let indicator = match len {
             Some(n) => ProgressBar::with_draw_target(Some(n), ProgressDrawTarget::hidden())
                 .with_style(
                     ProgressStyle::with_template("{msg:30} [{bar:30}] {pos}/{len} {elapsed}")
@@ -35,12 +35,15 @@ impl Progress {
                 ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("template"),
             ),
         };
-        bar.set_message(message.to_string());
+        indicator.set_message(message.to_string());
         if !allowed {
-            return Progress { bar, stop: None };
+            return Progress {
+                indicator,
+                stop: None,
+            };
         }
         let (tx, rx) = mpsc::channel::<()>();
-        let shown = bar.clone();
+        let shown = indicator.clone();
         let handle = std::thread::spawn(move || {
             if rx.recv_timeout(DELAY) == Err(mpsc::RecvTimeoutError::Timeout) {
                 shown.set_draw_target(ProgressDrawTarget::stderr());
@@ -48,17 +51,17 @@ impl Progress {
             }
         });
         Progress {
-            bar,
+            indicator,
             stop: Some((tx, handle)),
         }
     }
 
     pub fn inc(&self) {
-        self.bar.inc(1);
+        self.indicator.inc(1);
     }
 
     pub fn message(&self, m: &str) {
-        self.bar.set_message(m.to_string());
+        self.indicator.set_message(m.to_string());
     }
 
     /// Removes the bar from the terminal.
@@ -71,7 +74,7 @@ impl Progress {
             let _ = tx.send(());
             let _ = h.join();
         }
-        self.bar.finish_and_clear();
+        self.indicator.finish_and_clear();
     }
 }
 

@@ -182,20 +182,20 @@ pub fn fit_values(
 /// The figure of `panels` side by side, of plot size `pw x ph` each, sharing `bar`.
 pub fn map_figure(
     panels: &[MapPanel],
-    bar: &ColorBar,
+    colorbar: &ColorBar,
     legend: &MapLegend,
     title: Option<&str>,
     pw: u32,
     ph: u32,
 ) -> Scene {
-    map_figure_grid(panels, bar, legend, title, pw, ph, panels.len())
+    map_figure_grid(panels, colorbar, legend, title, pw, ph, panels.len())
 }
 
 /// The figure of `panels` in rows of at most `cols`, of plot size `pw x ph` each, sharing
 /// `bar` (which spans all rows).
 pub fn map_figure_grid(
     panels: &[MapPanel],
-    bar: &ColorBar,
+    colorbar: &ColorBar,
     legend: &MapLegend,
     title: Option<&str>,
     pw: u32,
@@ -238,20 +238,20 @@ pub fn map_figure_grid(
     let bar_h = ph + (nrows - 1) as f32 * row_pitch;
     // Colorbar ticks, top = high.
     let cscale = Scale {
-        lo: bar.scale.lo as f64,
-        hi: bar.scale.hi as f64,
-        log: bar.scale.log,
+        lo: colorbar.scale.lo as f64,
+        hi: colorbar.scale.hi as f64,
+        log: colorbar.scale.log,
         p0: bar_h,
         p1: 0.0,
     };
     let ct = axes::choose(&cscale, Side::Right);
     let ctick_w = axes::label_extent(&cscale, &ct, Side::Right);
     let bar_label = {
-        let long = Text::new(0.0, 0.0, bar.label.0.clone(), LABEL_SIZE).vertical();
+        let long = Text::new(0.0, 0.0, colorbar.label.0.clone(), LABEL_SIZE).vertical();
         if long.bounds().h <= bar_h {
-            bar.label.0.clone()
+            colorbar.label.0.clone()
         } else {
-            bar.label.1.clone()
+            colorbar.label.1.clone()
         }
     };
     let title_h = Text::new(0.0, 0.0, "Tη", TITLE_SIZE).bounds().h;
@@ -420,7 +420,7 @@ pub fn map_figure_grid(
 
     // Colorbar: a 1 x 256 raster of the table, top = high.
     let bar_rect = Rect::new(bar_x.round(), top.round(), BAR_W, bar_h);
-    let lut_px: Vec<u8> = bar.lut.iter().rev().flat_map(|c| *c).collect();
+    let lut_px: Vec<u8> = colorbar.lut.iter().rev().flat_map(|c| *c).collect();
     scene.push(Item::Image {
         rect: bar_rect,
         raster: Raster {
