@@ -192,7 +192,7 @@ pub fn map_figure(
 }
 
 /// The figure of `panels` in rows of at most `cols`, of plot size `pw x ph` each, sharing
-/// `bar` (which spans all rows).
+/// `colorbar` (which spans all rows).
 pub fn map_figure_grid(
     panels: &[MapPanel],
     colorbar: &ColorBar,
@@ -267,49 +267,7 @@ pub fn map_figure_grid(
     let top = PAD + if has_title { title_h + LABEL_GAP } else { 0.0 } + ptitle_h;
 
     // Legend entries, flowed into rows below the x label.
-    let mut entries: Vec<(LegendMark, String)> = Vec::new();
-    if panels.iter().any(|p| !p.ridge.is_empty()) {
-        entries.push((LegendMark::Ridge, legend.ridge.clone()));
-    }
-    if panels.iter().any(|p| !p.contours.is_empty()) {
-        let levels: Vec<String> = panels[0]
-            .contours
-            .iter()
-            .map(|(l, _)| format_number(*l, 3))
-            .collect();
-        entries.push((
-            LegendMark::Contour,
-            format!(
-                "contours of {} at {}",
-                legend.quantity_symbol,
-                levels.join(", ")
-            ),
-        ));
-    }
-    if panels.len() == 1 {
-        if let Some((k, l, v)) = panels[0].maximum {
-            entries.push((
-                LegendMark::Max,
-                legend.marker.clone().unwrap_or_else(|| {
-                    format!(
-                        "maximum {} = {} at κ = {}, λ = {}",
-                        legend.quantity_symbol,
-                        format_number(v, 4),
-                        format_number(k, 3),
-                        format_number(l, 3)
-                    )
-                }),
-            ));
-        }
-    } else if panels.iter().any(|p| p.maximum.is_some()) {
-        entries.push((
-            LegendMark::Max,
-            legend
-                .marker
-                .clone()
-                .unwrap_or_else(|| format!("maximum of {} in each panel", legend.quantity_symbol)),
-        ));
-    }
+    let entries = legend_entries(panels, legend);
     let legend_rows = flow(&entries, width - 2.0 * PAD);
     let row_h = Text::new(0.0, 0.0, "Tη", TICK_SIZE).bounds().h.max(14.0) + GAP;
     let bottom = TICK_LEN
@@ -344,51 +302,7 @@ pub fn map_figure_grid(
             rect: plot,
             raster: fit_raster(&p.raster, pw as u32, ph as u32),
         });
-        let mut labels: Vec<Rect> = Vec::new();
-        for (level, lines) in &p.contours {
-            for line in lines {
-                let pts: Vec<(f32, f32)> =
-                    line.iter().map(|&(k, l)| (sx.px(k), sy.px(l))).collect();
-                // Every piece long enough to carry it gets the level's value at its middle.
-                let len: f32 = pts
-                    .windows(2)
-                    .map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt())
-                    .sum();
-                let mid = pts.get(pts.len() / 2).copied();
-                scene.push(Item::Line {
-                    points: pts,
-                    color: CONTOUR,
-                    width: 1.3,
-                    dash: None,
-                    clip: Some(plot),
-                });
-                if let (true, Some((x, y))) = (len > 90.0, mid) {
-                    let r =
-                        contour_label(&mut scene, x, y, &format_number(*level, 3), plot, &labels);
-                    labels.extend(r);
-                }
-            }
-        }
-        for line in &p.ridge {
-            let pts: Vec<(f32, f32)> = line.iter().map(|&(k, l)| (sx.px(k), sy.px(l))).collect();
-            scene.push(Item::Line {
-                points: pts.clone(),
-                color: RIDGE,
-                width: 3.5,
-                dash: None,
-                clip: Some(plot),
-            });
-            scene.push(Item::Line {
-                points: pts,
-                color: RIDGE_DASH,
-                width: 2.0,
-                dash: Some((7.0, 4.0)),
-                clip: Some(plot),
-            });
-        }
-        if let Some((k, l, _)) = p.maximum {
-            max_marker(&mut scene, sx.px(k), sy.px(l));
-        }
+        draw_overlays(&mut scene, p, plot, &sx, &sy);
         axes::frame(&mut scene, plot);
         axes::draw(&mut scene, &sx, &xt[i], Side::Bottom, plot.bottom());
         axes::draw(&mut scene, &sy, &yt[i], Side::Left, plot.x);
@@ -484,6 +398,103 @@ pub fn map_figure_grid(
         y += row_h;
     }
     scene
+}
+
+/// The legend's entries of a map figure: the ridge, the contour levels and the maximum, for
+/// those the panels draw.
+fn legend_entries(panels: &[MapPanel], legend: &MapLegend) -> Vec<(LegendMark, String)> {
+    let mut entries: Vec<(LegendMark, String)> = Vec::new();
+    if panels.iter().any(|p| !p.ridge.is_empty()) {
+        entries.push((LegendMark::Ridge, legend.ridge.clone()));
+    }
+    if panels.iter().any(|p| !p.contours.is_empty()) {
+        let levels: Vec<String> = panels[0]
+            .contours
+            .iter()
+            .map(|(l, _)| format_number(*l, 3))
+            .collect();
+        entries.push((
+            LegendMark::Contour,
+            format!(
+                "contours of {} at {}",
+                legend.quantity_symbol,
+                levels.join(", ")
+            ),
+        ));
+    }
+    if panels.len() == 1 {
+        if let Some((k, l, v)) = panels[0].maximum {
+            entries.push((
+                LegendMark::Max,
+                legend.marker.clone().unwrap_or_else(|| {
+                    format!(
+                        "maximum {} = {} at κ = {}, λ = {}",
+                        legend.quantity_symbol,
+                        format_number(v, 4),
+                        format_number(k, 3),
+                        format_number(l, 3)
+                    )
+                }),
+            ));
+        }
+    } else if panels.iter().any(|p| p.maximum.is_some()) {
+        entries.push((
+            LegendMark::Max,
+            legend
+                .marker
+                .clone()
+                .unwrap_or_else(|| format!("maximum of {} in each panel", legend.quantity_symbol)),
+        ));
+    }
+    entries
+}
+
+/// The contours (each long piece labelled with its level), the ridge and the maximum of one
+/// panel over its plot rectangle.
+fn draw_overlays(scene: &mut Scene, p: &MapPanel, plot: Rect, sx: &Scale, sy: &Scale) {
+    let mut labels: Vec<Rect> = Vec::new();
+    for (level, lines) in &p.contours {
+        for line in lines {
+            let pts: Vec<(f32, f32)> = line.iter().map(|&(k, l)| (sx.px(k), sy.px(l))).collect();
+            // Every piece long enough to carry it gets the level's value at its middle.
+            let len: f32 = pts
+                .windows(2)
+                .map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt())
+                .sum();
+            let mid = pts.get(pts.len() / 2).copied();
+            scene.push(Item::Line {
+                points: pts,
+                color: CONTOUR,
+                width: 1.3,
+                dash: None,
+                clip: Some(plot),
+            });
+            if let (true, Some((x, y))) = (len > 90.0, mid) {
+                let r = contour_label(scene, x, y, &format_number(*level, 3), plot, &labels);
+                labels.extend(r);
+            }
+        }
+    }
+    for line in &p.ridge {
+        let pts: Vec<(f32, f32)> = line.iter().map(|&(k, l)| (sx.px(k), sy.px(l))).collect();
+        scene.push(Item::Line {
+            points: pts.clone(),
+            color: RIDGE,
+            width: 3.5,
+            dash: None,
+            clip: Some(plot),
+        });
+        scene.push(Item::Line {
+            points: pts,
+            color: RIDGE_DASH,
+            width: 2.0,
+            dash: Some((7.0, 4.0)),
+            clip: Some(plot),
+        });
+    }
+    if let Some((k, l, _)) = p.maximum {
+        max_marker(scene, sx.px(k), sy.px(l));
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
