@@ -184,7 +184,7 @@ fn warning_list<'py>(py: Python<'py>, w: &[String]) -> PyResult<Bound<'py, PyLis
 }
 
 impl ModelKw {
-    fn model(&self) -> PyResult<(Model, sweetspot::model::PulseSpec)> {
+    fn model(&self) -> PyResult<(Model, sweetspot::sample::pulse_spec::PulseSpec)> {
         self.model_with(None, None)
     }
 
@@ -193,7 +193,7 @@ impl ModelKw {
         &self,
         si_time_scale: Option<f64>,
         tau_b: Option<f64>,
-    ) -> PyResult<(Model, sweetspot::model::PulseSpec)> {
+    ) -> PyResult<(Model, sweetspot::sample::pulse_spec::PulseSpec)> {
         let opts = ModelOptions {
             pulse: self.pulse.clone(),
             gamma: self.gamma,

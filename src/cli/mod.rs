@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod calibrate;
 mod curve;
+pub mod error;
 mod explore;
 pub mod identify;
 mod map;

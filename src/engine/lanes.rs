@@ -4,115 +4,10 @@
 //! a row of cases into AVX2/AVX-512 code. Accuracy: a few ulps of f64 before the result is
 //! rounded to f32 (tests/lanes.rs compares it with model::closed_form over the whole range).
 
-use crate::engine::Quantity;
 use crate::model::Objective;
-
-// ln 2 split as in fdlibm: the high part has 32 trailing zero bits, so n * LN2_HI is exact.
-const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-
-/// ln(m) for m in [sqrt(1/2), sqrt(2)] from s = (m-1)/(m+1) (given as `s`):
-/// ln(m) = 2 atanh(s) = 2 (s + s^3/3 + ... + s^17/17); |s| <= 0.1716, the next term is < 2e-16.
-#[inline(always)]
-fn ln_mantissa(s: f64) -> f64 {
-    let z = s * s;
-    // Horner with fused multiply-adds; two halves in z^2 (Estrin) to shorten the chain.
-    let z2 = z * z;
-    let even = (1.0 / 17.0f64)
-        .mul_add(z2, 1.0 / 13.0)
-        .mul_add(z2, 1.0 / 9.0)
-        .mul_add(z2, 1.0 / 5.0)
-        .mul_add(z2, 1.0);
-    let odd = (1.0 / 15.0f64)
-        .mul_add(z2, 1.0 / 11.0)
-        .mul_add(z2, 1.0 / 7.0)
-        .mul_add(z2, 1.0 / 3.0);
-    let p = odd.mul_add(z, even);
-    2.0 * s * p
-}
-
-/// 2^(e - 1023) for an integer-valued biased exponent `e` in [1, 2046], built in the exponent
-/// bits without a float-to-int conversion (those do not vectorise): `e + 2^52` holds `e` in its
-/// low mantissa bits, which the shift moves into the exponent field (the rest shifts out).
-#[inline(always)]
-fn pow2_biased(e: f64) -> f64 {
-    f64::from_bits((e + 4_503_599_627_370_496.0).to_bits() << 52)
-}
-
-/// exp(-t) for t in [0, 700]: -t = -n ln2 + r with |r| <= ln2/2, exp(r) by its Taylor series
-/// to r^13 (remainder below 1e-17), times 2^-n built in the exponent bits.
-#[inline(always)]
-fn exp_neg(t: f64) -> f64 {
-    let t = t.min(700.0);
-    let n = (t * std::f64::consts::LOG2_E).round();
-    let r = n.mul_add(LN2_HI, -t) + n * LN2_LO;
-    // exp(r) = sum r^k/k!, k <= 13, as even and odd halves in r^2 (Estrin) with fused
-    // multiply-adds, so the dependency chain is half as long.
-    let r2 = r * r;
-    let even = (1.0 / 479_001_600.0f64) // 1/12!
-        .mul_add(r2, 1.0 / 3_628_800.0)
-        .mul_add(r2, 1.0 / 40_320.0)
-        .mul_add(r2, 1.0 / 720.0)
-        .mul_add(r2, 1.0 / 24.0)
-        .mul_add(r2, 0.5)
-        .mul_add(r2, 1.0);
-    let odd = (1.0 / 6_227_020_800.0f64) // 1/13!
-        .mul_add(r2, 1.0 / 39_916_800.0)
-        .mul_add(r2, 1.0 / 362_880.0)
-        .mul_add(r2, 1.0 / 5_040.0)
-        .mul_add(r2, 1.0 / 120.0)
-        .mul_add(r2, 1.0 / 6.0)
-        .mul_add(r2, 1.0);
-    let p = odd.mul_add(r, even);
-    // 2^-n: n in [0, 1010], so 1023 - n is a normal exponent.
-    let scale = pow2_biased(1023.0 - n);
-    p * scale
-}
-
-/// ln(x) for positive normal x, branch-free (vectorises): x = 2^e m with m in
-/// [sqrt(1/2), sqrt(2)), ln x = e ln2 + 2 atanh((m-1)/(m+1)) (`ln_mantissa`). Within a few ulps
-/// of the correctly rounded value (tests/lanes.rs).
-#[inline(always)]
-pub fn ln_lane(x: f64) -> f64 {
-    let bits = x.to_bits();
-    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    let mut e =
-        f64::from_bits((bits >> 52) | 0x4330_0000_0000_0000) - 4_503_599_627_370_496.0 - 1023.0;
-    let big = m > std::f64::consts::SQRT_2;
-    m = if big { 0.5 * m } else { m };
-    e = if big { e + 1.0 } else { e };
-    e * LN2_HI + (ln_mantissa((m - 1.0) / (m + 1.0)) + e * LN2_LO)
-}
-
-/// exp(x) for x in [-700, 700] (clamped), branch-free (vectorises): exp(x) = exp_neg(-x)
-/// written for either sign, 2^n built in the exponent bits. Within a few ulps (tests/lanes.rs).
-#[inline(always)]
-pub fn exp_lane(x: f64) -> f64 {
-    let x = x.clamp(-700.0, 700.0);
-    let n = (x * std::f64::consts::LOG2_E).round();
-    let r = n.mul_add(-LN2_HI, x) - n * LN2_LO;
-    let r2 = r * r;
-    let even = (1.0 / 479_001_600.0f64)
-        .mul_add(r2, 1.0 / 3_628_800.0)
-        .mul_add(r2, 1.0 / 40_320.0)
-        .mul_add(r2, 1.0 / 720.0)
-        .mul_add(r2, 1.0 / 24.0)
-        .mul_add(r2, 0.5)
-        .mul_add(r2, 1.0);
-    let odd = (1.0 / 6_227_020_800.0f64)
-        .mul_add(r2, 1.0 / 39_916_800.0)
-        .mul_add(r2, 1.0 / 362_880.0)
-        .mul_add(r2, 1.0 / 5_040.0)
-        .mul_add(r2, 1.0 / 120.0)
-        .mul_add(r2, 1.0 / 6.0)
-        .mul_add(r2, 1.0);
-    let p = odd.mul_add(r, even);
-    // 2^n, n in [-1010, 1010]: split in two factors so each exponent stays normal.
-    let h = (0.5 * n).trunc();
-    let s1 = pow2_biased(1023.0 + h);
-    let s2 = pow2_biased(1023.0 + (n - h));
-    p * s1 * s2
-}
+use crate::model::Quantity;
+pub use crate::numeric::lane::{exp_lane, ln_lane};
+use crate::numeric::lane::{exp_neg, ln_mantissa, LN2_HI, LN2_LO};
 
 /// Every output of the closed form, in the order of `Quantity::ALL`. `FOLD`: 1/(1+lambda) is
 /// taken from the case's one division too (for cases that each have their own lambda; a grid
@@ -227,7 +122,7 @@ pub enum Lambdas<'a> {
     Each(&'a [f64]),
 }
 
-/// The instruction sets the row kernel is compiled for.
+/// The instruction sets the kernels are compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Isa {
     Avx512,
@@ -235,10 +130,26 @@ pub enum Isa {
     Plain,
 }
 
-impl Isa {
+/// An instruction set that this CPU was found to run: the proof a dispatcher needs before it
+/// calls code compiled with `#[target_feature]`. Its field is private, so safe code gets one
+/// only from `detect` (through `best` or `available`) or as `plain` (which needs no feature):
+///
+/// ```compile_fail
+/// use sweetspot::engine::lanes::{DetectedIsa, Isa};
+/// let forged = DetectedIsa(Isa::Avx512); // error: the field is private
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DetectedIsa(Isa);
+
+impl DetectedIsa {
+    /// The best instruction set of this CPU (what the kernels dispatch to).
+    pub fn best() -> DetectedIsa {
+        detect()
+    }
+
     /// Those this CPU can run, best first.
-    pub fn available() -> Vec<Isa> {
-        let best = isa();
+    pub fn available() -> Vec<DetectedIsa> {
+        let best = detect().0;
         [Isa::Avx512, Isa::Avx2, Isa::Plain]
             .into_iter()
             .filter(|i| match (best, i) {
@@ -247,60 +158,80 @@ impl Isa {
                 (Isa::Avx2, _) => true,
                 (Isa::Plain, i) => *i == Isa::Plain,
             })
+            .map(DetectedIsa)
             .collect()
+    }
+
+    /// The portable path, which every CPU runs.
+    pub fn plain() -> DetectedIsa {
+        DetectedIsa(Isa::Plain)
+    }
+
+    /// Which instruction set this is.
+    pub fn isa(self) -> Isa {
+        self.0
     }
 }
 
-/// The best instruction set of this CPU (what the kernels here dispatch to).
-pub fn best_isa() -> Isa {
-    isa()
-}
-
-fn isa() -> Isa {
+/// The one place a `DetectedIsa` other than `plain` is made: after the CPU said it has the
+/// features that the kernels of that instruction set are compiled with.
+fn detect() -> DetectedIsa {
     #[cfg(target_arch = "x86_64")]
     {
         if is_x86_feature_detected!("avx512f")
             && is_x86_feature_detected!("avx512dq")
             && is_x86_feature_detected!("fma")
         {
-            return Isa::Avx512;
+            return DetectedIsa(Isa::Avx512);
         }
         if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
-            return Isa::Avx2;
+            return DetectedIsa(Isa::Avx2);
         }
     }
-    Isa::Plain
+    DetectedIsa(Isa::Plain)
 }
 
-fn run<const Q: usize>(isa: Isa, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
-    // SAFETY: the target features were detected on this CPU by `isa()`.
-    unsafe {
-        match isa {
-            Isa::Avx512 => row_avx512::<Q>(kappas, lambdas, out),
-            Isa::Avx2 => row_avx2::<Q>(kappas, lambdas, out),
-            Isa::Plain => row_plain::<Q>(kappas, lambdas, out),
+/// `dispatch_isa!(isa, avx512: E1, avx2: E2, plain: E3)` evaluates the arm of the detected
+/// instruction set `isa` (a `DetectedIsa`): the only place where code compiled with
+/// `#[target_feature]` ("avx512f", "avx512dq", "fma" or "avx2", "fma" at most) is called.
+macro_rules! dispatch_isa {
+    ($isa:expr, avx512: $avx512:expr, avx2: $avx2:expr, plain: $plain:expr $(,)?) => {{
+        let isa: $crate::engine::lanes::DetectedIsa = $isa;
+        // SAFETY: a `DetectedIsa` other than `Plain` is made only by `lanes::detect`, after the
+        // CPU reported every feature that the arm's kernels are compiled with.
+        unsafe {
+            match isa.isa() {
+                $crate::engine::lanes::Isa::Avx512 => $avx512,
+                $crate::engine::lanes::Isa::Avx2 => $avx2,
+                $crate::engine::lanes::Isa::Plain => $plain,
+            }
         }
-    }
+    }};
+}
+pub(crate) use dispatch_isa;
+
+fn run<const Q: usize>(isa: DetectedIsa, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
+    dispatch_isa!(isa,
+        avx512: row_avx512::<Q>(kappas, lambdas, out),
+        avx2: row_avx2::<Q>(kappas, lambdas, out),
+        plain: row_plain::<Q>(kappas, lambdas, out),
+    )
 }
 
 /// `q` of the closed form for cases (kappas[i], lambda_i) into `out` (same length as kappas).
 pub fn closed_form_row(q: Quantity, kappas: &[f64], lambdas: Lambdas, out: &mut [f32]) {
-    closed_form_row_on(isa(), q, kappas, lambdas, out)
+    closed_form_row_on(DetectedIsa::best(), q, kappas, lambdas, out)
 }
 
-/// As `closed_form_row`, on a given instruction set (one of `Isa::available()`), for tests
-/// and benchmarks of each path.
+/// As `closed_form_row`, on a given instruction set (one of `DetectedIsa::available()`), for
+/// tests and benchmarks of each path.
 pub fn closed_form_row_on(
-    isa: Isa,
+    isa: DetectedIsa,
     q: Quantity,
     kappas: &[f64],
     lambdas: Lambdas,
     out: &mut [f32],
 ) {
-    assert!(
-        Isa::available().contains(&isa),
-        "{isa:?} is not available on this CPU"
-    );
     match q {
         Quantity::Eta => run::<0>(isa, kappas, lambdas, out),
         Quantity::EtaFrag => run::<1>(isa, kappas, lambdas, out),
@@ -314,7 +245,7 @@ pub fn closed_form_row_on(
 /// eta of the closed form, in f64, for the cases (kappas[i], lambdas[i]) into `out` (all three
 /// of the same length): the batch kernel of the Monte Carlo path.
 pub fn closed_form_eta_f64(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
-    closed_form_eta_f64_on(isa(), kappas, lambdas, out)
+    closed_form_eta_f64_on(DetectedIsa::best(), kappas, lambdas, out)
 }
 
 /// The objective's efficiency for the cases, on the best instruction set here.
@@ -324,38 +255,35 @@ pub fn closed_form_objective_f64(
     lambdas: &[f64],
     out: &mut [f64],
 ) {
-    closed_form_objective_f64_on(isa(), objective, kappas, lambdas, out)
+    closed_form_objective_f64_on(DetectedIsa::best(), objective, kappas, lambdas, out)
 }
 
-/// As `closed_form_eta_f64` on a given instruction set (one of `Isa::available()`).
-pub fn closed_form_eta_f64_on(isa: Isa, kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
+/// As `closed_form_eta_f64` on a given instruction set (one of `DetectedIsa::available()`).
+pub fn closed_form_eta_f64_on(isa: DetectedIsa, kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
     closed_form_objective_f64_on(isa, Objective::Eta, kappas, lambdas, out)
 }
 
 /// The objective's efficiency (eta or eta_frag, docs/model.md §6) in f64 for the cases
-/// (kappas[i], lambdas[i]), on a given instruction set (one of `Isa::available()`).
+/// (kappas[i], lambdas[i]), on a given instruction set (one of `DetectedIsa::available()`).
 pub fn closed_form_objective_f64_on(
-    isa: Isa,
+    isa: DetectedIsa,
     objective: Objective,
     kappas: &[f64],
     lambdas: &[f64],
     out: &mut [f64],
 ) {
-    assert!(
-        Isa::available().contains(&isa),
-        "{isa:?} is not available on this CPU"
-    );
     assert!(kappas.len() == out.len() && lambdas.len() == out.len());
-    // SAFETY: the target features were detected on this CPU by `isa()`.
-    unsafe {
-        match (isa, objective) {
-            (Isa::Avx512, Objective::Eta) => eta_avx512::<0>(kappas, lambdas, out),
-            (Isa::Avx2, Objective::Eta) => eta_avx2::<0>(kappas, lambdas, out),
-            (Isa::Plain, Objective::Eta) => eta_plain::<0>(kappas, lambdas, out),
-            (Isa::Avx512, Objective::EtaFrag) => eta_avx512::<1>(kappas, lambdas, out),
-            (Isa::Avx2, Objective::EtaFrag) => eta_avx2::<1>(kappas, lambdas, out),
-            (Isa::Plain, Objective::EtaFrag) => eta_plain::<1>(kappas, lambdas, out),
-        }
+    match objective {
+        Objective::Eta => dispatch_isa!(isa,
+            avx512: eta_avx512::<0>(kappas, lambdas, out),
+            avx2: eta_avx2::<0>(kappas, lambdas, out),
+            plain: eta_plain::<0>(kappas, lambdas, out),
+        ),
+        Objective::EtaFrag => dispatch_isa!(isa,
+            avx512: eta_avx512::<1>(kappas, lambdas, out),
+            avx2: eta_avx2::<1>(kappas, lambdas, out),
+            plain: eta_plain::<1>(kappas, lambdas, out),
+        ),
     }
 }
 

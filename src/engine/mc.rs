@@ -7,13 +7,13 @@
 //! `(S2 - S1^2/n)/(n-1)` does not cancel catastrophically) are accumulated in f64 in eight
 //! interleaved lanes (sample `k` of the block in lane `k mod 8`, each lane in index order, so
 //! that the CPU sums a vector register at a time: engine::mc_block); each lane's sums then go
-//! into exact accumulators (analysis::stats::ExactSum), and counts are integers. Every merge is therefore exact: the summary of a set of blocks is the same for any
+//! into exact accumulators (numeric::reduce::ExactSum), and counts are integers. Every merge is therefore exact: the summary of a set of blocks is the same for any
 //! thread count, chunking, device split or shard split.
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::stats::{ExactSum, Histogram, Sketch};
 use crate::model::Objective;
+use crate::numeric::reduce::{ExactSum, Histogram, Sketch};
 use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 
@@ -196,7 +196,7 @@ impl McSummary {
             a.s2.add(d * d);
             a.min = a.min.min(v);
             a.max = a.max.max(v);
-            a.sketch.counts[crate::analysis::stats::sketch_bucket(v)] += 1;
+            a.sketch.counts[crate::numeric::reduce::sketch_bucket(v)] += 1;
         }
         let b = self.eta_hist.bin(x[0]);
         self.eta_hist.counts[b] += 1;

@@ -10,16 +10,17 @@
 //! can wrap (every 2^32 - 1 samples at most). How the blocks are cut into chunks does not
 //! change a single bit of the result.
 
-use std::num::NonZeroU64;
 use std::ops::Range;
 
 use bytemuck::{Pod, Zeroable};
 
+use super::buffers::{buffer, buffer_init};
 use super::context::Context;
+pub use super::layout::McParams;
 use super::{DispatchLimits, GpuEngine};
-use crate::analysis::stats::{sketch_bucket, SKETCH_BUCKETS};
 use crate::engine::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
 use crate::engine::EngineError;
+use crate::numeric::reduce::{sketch_bucket, SKETCH_BUCKETS};
 use crate::sample::dist::Dist;
 use crate::sample::space::{LawShape, TABLE_K};
 
@@ -42,31 +43,6 @@ const LAW_TABLE: u32 = 2;
 
 const OBJECTIVE_ETA: u32 = 0;
 const OBJECTIVE_ETA_FRAG: u32 = 1;
-
-/// WGSL `McParams`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
-pub struct McParams {
-    pub shift_a: [f32; 4],
-    pub win_a: [u32; 4],
-    pub shift_e: f32,
-    pub win_e: u32,
-    pub key_lo: u32,
-    pub key_hi: u32,
-    pub first_block: u32,
-    pub n_blocks: u32,
-    pub n_lo: u32,
-    pub n_hi: u32,
-    pub groups_x: u32,
-    pub n_inputs: u32,
-    pub law: u32,
-    pub hole_from_bit: u32,
-    pub stiffness: f32,
-    pub wob: f32,
-    pub table_t: f32,
-    /// 0: eta, 1: eta_frag (model::Objective).
-    pub objective: u32,
-}
 
 /// WGSL `McInput`: an uncertain input's effective slot and its law's parameters.
 #[repr(C)]
@@ -163,7 +139,7 @@ pub fn layouts() -> Vec<super::layout::StructLayout> {
     ]
 }
 
-/// `analysis::stats::sketch_bucket` of an f32 from its own bits: the formula of
+/// `numeric::reduce::sketch_bucket` of an f32 from its own bits: the formula of
 /// shaders/monte_carlo.wgsl `sketch_bucket`, kept here to test it against the f64 one.
 pub fn sketch_bucket_f32(x: f32) -> usize {
     const LO: u32 = (127 - 48) << 8;
@@ -293,79 +269,16 @@ const HIST_BYTES: u64 = ETA_BINS as u64 * 4;
 
 impl McKernel {
     pub fn new(device: &wgpu::Device) -> McKernel {
-        let entry =
-            |binding: u32, ty: wgpu::BufferBindingType, min: u64| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty,
-                    has_dynamic_offset: false,
-                    min_binding_size: NonZeroU64::new(min),
-                },
-                count: None,
-            };
-        use wgpu::BufferBindingType as B;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("monte_carlo"),
-            entries: &[
-                entry(8, B::Uniform, std::mem::size_of::<McParams>() as u64),
-                entry(9, B::Storage { read_only: true }, 32),
-                entry(10, B::Storage { read_only: true }, 4),
-                entry(11, B::Storage { read_only: false }, 4),
-                entry(12, B::Storage { read_only: false }, 4),
-                entry(13, B::Storage { read_only: false }, 4),
-            ],
-        });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("monte_carlo"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let module = super::pipelines::module(device, "monte_carlo");
-        let pipe = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let kernel = super::pipelines::Kernel::MonteCarlo;
+        let (layout, pl) = kernel.layouts(device);
+        let module = kernel.module(device);
+        let pipe = |entry: &str| kernel.compute_pipeline(device, &pl, &module, entry, entry);
         McKernel {
             main: pipe("mc_main"),
             draws: pipe("mc_draws"),
             layout,
         }
     }
-}
-
-fn buffer(
-    device: &wgpu::Device,
-    label: &str,
-    size: u64,
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size,
-        usage,
-        mapped_at_creation: false,
-    })
-}
-
-fn init(
-    device: &wgpu::Device,
-    label: &str,
-    data: &[u8],
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    use wgpu::util::DeviceExt;
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents: data,
-        usage,
-    })
 }
 
 /// The job's constant buffers and the shared counters.
@@ -385,13 +298,13 @@ impl JobBuffers {
             setup.inputs.clone()
         };
         JobBuffers {
-            inputs: init(
+            inputs: buffer_init(
                 device,
                 "mc inputs",
                 bytemuck::cast_slice(&inputs),
                 U::STORAGE,
             ),
-            base: init(
+            base: buffer_init(
                 device,
                 "mc base",
                 bytemuck::cast_slice(&setup.base),
@@ -695,7 +608,7 @@ impl GpuEngine {
                 groups_x: gx,
                 ..setup.params
             };
-            let params = init(device, "mc params", bytemuck::bytes_of(&p), U::UNIFORM);
+            let params = buffer_init(device, "mc params", bytemuck::bytes_of(&p), U::UNIFORM);
             let bytes = count.max(1) as u64 * BLOCK_WORDS as u64 * 4;
             let out = buffer(device, "mc draws", bytes, U::STORAGE | U::COPY_SRC);
             let staging = buffer(device, "mc staging", bytes, U::MAP_READ | U::COPY_DST);
