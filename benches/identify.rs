@@ -4,7 +4,9 @@
 
 use std::time::Instant;
 
-use sweetspot::analysis::identify::{fit, FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL};
+use sweetspot::analysis::identify::{
+    fit, FitOptions, IncidentModel, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
+};
 use sweetspot::analysis::synth::{synth, SynthSpec};
 use sweetspot::engine::CpuEngine;
 use sweetspot::model::{Law, Pulse};
@@ -20,6 +22,7 @@ fn main() {
         align_steps: ALIGN_STEPS,
         coarse: COARSE_SAMPLES,
         trim: TRIM_LEVEL,
+        incident: IncidentModel::Joint,
     };
     for (name, pulse, duration) in [
         ("exp, 10 T*", Pulse::Exp, 10.0),

@@ -1,6 +1,6 @@
 //! Identification recovers the interface from synthetic measured waves (docs/model.md §12).
 
-use sweetspot::analysis::identify::{fit, FitOptions, TRIM_LEVEL};
+use sweetspot::analysis::identify::{fit, FitOptions, IncidentModel, TRIM_LEVEL};
 use sweetspot::analysis::synth::{synth, SynthSpec};
 use sweetspot::engine::CpuEngine;
 use sweetspot::model::{Law, Pulse};
@@ -48,6 +48,7 @@ fn options() -> FitOptions {
         align_steps: 17,
         coarse: 96,
         trim: TRIM_LEVEL,
+        incident: IncidentModel::Joint,
     }
 }
 

@@ -19,6 +19,7 @@
 
 use std::time::Instant;
 
+use super::eiv::{self, Inner};
 use super::record::{interp_uniform, Record};
 use crate::engine::misfit::{reflected_uniform, MisfitJob, MisfitMap, MAX_SHIFTS};
 use crate::engine::{Engine, EngineError, Grid};
@@ -56,6 +57,32 @@ pub struct FitOptions {
     pub coarse: usize,
     /// Level of [`signal_range`] (0: fit the whole record).
     pub trim: f64,
+    /// How the incident wave drives the model.
+    pub incident: IncidentModel,
+}
+
+/// How the incident wave that drives the model is taken (docs/model.md §12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IncidentModel {
+    /// Estimated jointly with the interface (errors in variables), weighted by the ratio of
+    /// the two channels' noise levels; the measured wave itself when its noise is
+    /// negligible.
+    #[default]
+    Joint,
+    /// The measured wave as it is (output error: its noise is taken as signal).
+    Measured,
+}
+
+/// Incident noise below this fraction of the reflected one is taken as none.
+const NEGLIGIBLE_NOISE: f64 = 1e-3;
+
+/// The noise levels of the record (units of F*, [`eiv::noise_sd`]) and how the fit used them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    pub incident: f64,
+    pub reflected: f64,
+    /// Whether the incident wave was estimated jointly.
+    pub joint: bool,
 }
 
 /// The brute force's answer and its landscape.
@@ -104,6 +131,10 @@ pub struct Fit {
     pub model: Vec<f64>,
     pub measured: Vec<f64>,
     pub compare: (usize, usize),
+    /// The incident wave that drove the model (the joint estimate, or the measured wave),
+    /// NaN outside the fitted part.
+    pub incident: Vec<f64>,
+    pub noise: Noise,
 }
 
 /// Errors of the fit that come from the options meeting the record.
@@ -172,24 +203,55 @@ struct Problem<'a> {
     hi: usize,
     evaluations: usize,
     model: Vec<f64>,
+    /// `1/rho^2` of the joint estimate of the incident wave, None: the measured one.
+    joint: Option<f64>,
+    /// The incident wave of the last evaluation.
+    incident: Vec<f64>,
 }
 
 impl Problem<'_> {
+    /// The measured reflected wave at node `k`, read at the shift `s`.
+    fn target(&self, k: usize, s: f64) -> f64 {
+        if s == 0.0 {
+            self.rec.fr[k]
+        } else {
+            interp_uniform(&self.rec.fr, self.h, k as f64 * self.h + s)
+        }
+    }
+
+    /// The reflected wave's residuals on the compared nodes, then (joint estimate) the
+    /// incident wave's, weighted by `1/rho` (module eiv).
     fn residuals(&mut self, p: &[f64]) -> Vec<f64> {
         self.evaluations += 1;
         let law = self.layout.law(p, self.gamma);
-        reflected_uniform(law, self.h, &self.rec.fi, &mut self.model);
         let s = self.layout.shift.map_or(0.0, |i| p[i]);
-        (self.lo..self.hi)
-            .map(|k| {
-                let y = if s == 0.0 {
-                    self.rec.fr[k]
-                } else {
-                    interp_uniform(&self.rec.fr, self.h, k as f64 * self.h + s)
-                };
-                self.model[k] - y
-            })
-            .collect()
+        let Some(w) = self.joint else {
+            reflected_uniform(law, self.h, &self.rec.fi, &mut self.model);
+            return (self.lo..self.hi)
+                .map(|k| self.model[k] - self.target(k, s))
+                .collect();
+        };
+        let n = self.rec.len();
+        let yr: Vec<f64> = (0..n).map(|k| self.target(k, s)).collect();
+        let inner = Inner {
+            yi: &self.rec.fi,
+            yr: &yr,
+            compare: (self.lo, self.hi),
+            w,
+        };
+        let (x, model) = inner.solve(law, self.h);
+        let sw = w.sqrt();
+        let r = (self.lo..self.hi)
+            .map(|k| model[k] - yr[k])
+            .chain((0..n).map(|k| sw * (x[k] - self.rec.fi[k])))
+            .collect();
+        self.model = model;
+        self.incident = x;
+        r
+    }
+
+    fn residual_count(&self) -> usize {
+        self.hi - self.lo + if self.joint.is_some() { self.rec.len() } else { 0 }
     }
 
     /// Jacobian by central differences (one-sided at a bound), column-major.
@@ -207,7 +269,7 @@ impl Problem<'_> {
             b[i] = (p[i] + d).min(bounds[i].1);
             let span = b[i] - a[i];
             if span <= 0.0 {
-                cols.push(vec![0.0; self.hi - self.lo]);
+                cols.push(vec![0.0; self.residual_count()]);
                 continue;
             }
             let (ra, rb) = (self.residuals(&a), self.residuals(&b));
@@ -469,6 +531,14 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
     });
     let layout = Layout { theta, shift };
     let bounds = layout.bounds(opts.align);
+    // The channels' noise levels, on the whole record.
+    let (si, sr) = (eiv::noise_sd(&full.fi), eiv::noise_sd(&full.fr));
+    let joint = opts.incident == IncidentModel::Joint && si > NEGLIGIBLE_NOISE * sr && si > 0.0;
+    let noise = Noise {
+        incident: si,
+        reflected: sr,
+        joint,
+    };
     let mut prob = Problem {
         rec,
         h,
@@ -478,6 +548,8 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
         hi,
         evaluations: 0,
         model: vec![0.0; n],
+        joint: joint.then(|| (sr.max(NEGLIGIBLE_NOISE * si) / si).powi(2)),
+        incident: rec.fi.clone(),
     };
     let mut p = vec![brute.kappa.ln(), brute.lambda];
     if theta.is_some() {
@@ -586,11 +658,12 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
     };
     let s = shift_est.value;
     // Both waves on the whole record: the model where it was fitted, NaN elsewhere.
-    let mut sub = vec![0.0; n];
-    reflected_uniform(law, h, &rec.fi, &mut sub);
+    prob.residuals(&p);
     let nf = full.len();
     let mut model = vec![f64::NAN; nf];
-    model[start..end].copy_from_slice(&sub);
+    model[start..end].copy_from_slice(&prob.model);
+    let mut incident = vec![f64::NAN; nf];
+    incident[start..end].copy_from_slice(&prob.incident);
     let measured: Vec<f64> = (0..nf)
         .map(|k| {
             let x = k as f64 * h + s;
@@ -618,5 +691,7 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
         model,
         measured,
         compare: (start + lo, start + hi),
+        incident,
+        noise,
     })
 }

@@ -1,6 +1,7 @@
 //! What the numbers mean: the optimum ridge, the critical impedance ratio, the WOB sweet spot,
 //! Monte Carlo statistics, and identification of the interface from measured waves.
 
+pub mod eiv;
 pub mod eq16;
 pub mod identify;
 pub mod record;

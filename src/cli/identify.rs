@@ -13,7 +13,7 @@ use serde_json::{json, Value};
 use super::args::{non_negative, non_negative_axis, positive, positive_axis};
 use crate::analysis::eq16::{eq16, THRESHOLD};
 use crate::analysis::identify::{
-    fit, Fit, FitError, FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
+    fit, Fit, FitError, FitOptions, IncidentModel, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
 };
 use crate::analysis::record::Record;
 use crate::engine::{self, Backend};
@@ -35,6 +35,24 @@ pub enum ForceUnit {
     /// Newtons: divided by F* (from --force-scale or the SI inputs).
     #[value(name = "N", alias = "n")]
     Newton,
+}
+
+/// `--incident`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Incident {
+    /// Estimated jointly with the interface (errors in variables).
+    Joint,
+    /// The measured wave as it is.
+    Measured,
+}
+
+impl From<Incident> for IncidentModel {
+    fn from(i: Incident) -> Self {
+        match i {
+            Incident::Joint => IncidentModel::Joint,
+            Incident::Measured => IncidentModel::Measured,
+        }
+    }
 }
 
 const SI: &str = "SI bit and hammer (for the scales T* and F*)";
@@ -103,6 +121,11 @@ pub struct IdentifyArgs {
     /// 0 fits the whole record.
     #[arg(long, value_parser = non_negative, default_value_t = TRIM_LEVEL)]
     pub trim: f64,
+    /// The incident wave that drives the model: joint estimates it with kappa and lambda,
+    /// weighted by the two waves' noise levels (estimated from the record), so that its noise
+    /// does not bias the fit; measured takes it as it is (docs/model.md §12).
+    #[arg(long, value_enum, default_value = "joint")]
+    pub incident: Incident,
     /// Loading-phase threshold of the paper's estimate, relative to the peaks.
     #[arg(long, value_parser = non_negative, default_value_t = THRESHOLD)]
     pub eq16_threshold: f64,
@@ -291,6 +314,7 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         align_steps: args.align_steps as usize,
         coarse: args.coarse as usize,
         trim: args.trim,
+        incident: args.incident.into(),
     };
     // auto: a real GPU when there is one, else the CPU (a software adapter is slower).
     let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
