@@ -13,9 +13,50 @@
 //! quotient away from a vanishing denominator).
 
 use super::record::Record;
+use crate::engine::misfit::reflected_uniform;
+use crate::model::Law;
 
 /// Default threshold of the loading phase, relative to the peaks.
 pub const THRESHOLD: f64 = 0.1;
+
+/// Relative error of (P 16) up to which its large-kappa condition counts as met.
+pub const LAG_TOLERANCE: f64 = 0.1;
+
+/// Whether (P 16)'s large-kappa condition holds for an interface (docs/model.md §12): the
+/// estimate on the noise-free waves of the model at the interface's kappa and lambda (the
+/// lag of the interface is then its only error) against lambda itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Condition {
+    /// (P 16) on the model's waves.
+    pub lambda_model: Option<f64>,
+    /// `(lambda_model - lambda)/lambda` (None for lambda = 0 or an empty loading phase).
+    pub lag: Option<f64>,
+    /// `|lambda_model - lambda| <= LAG_TOLERANCE lambda`.
+    pub holds: bool,
+}
+
+/// [`Condition`] for `law`, the model driven by `incident` at the nodes `k h`.
+pub fn condition(law: Law, h: f64, incident: &[f64], threshold: f64) -> Condition {
+    let n = incident.len();
+    let mut fr = vec![0.0; n];
+    reflected_uniform(law, h, incident, &mut fr);
+    let rec = Record {
+        t: (0..n).map(|k| k as f64 * h).collect(),
+        fi: incident.to_vec(),
+        fr,
+    };
+    let lambda_model = eq16(&rec, threshold).lambda;
+    let lag = lambda_model
+        .filter(|_| law.lambda > 0.0)
+        .map(|l| (l - law.lambda) / law.lambda);
+    let holds = lambda_model
+        .is_some_and(|l| (l - law.lambda).abs() <= LAG_TOLERANCE * law.lambda);
+    Condition {
+        lambda_model,
+        lag,
+        holds,
+    }
+}
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Eq16 {
@@ -107,6 +148,25 @@ mod tests {
             let [a, b] = e.phase.unwrap();
             assert!(a > 0.0 && a < 0.2 && (b - 1.0).abs() < 0.05, "{a} {b}");
         }
+    }
+
+    #[test]
+    fn the_condition_holds_for_a_stiff_interface_only() {
+        // texp load: the lag of (P 16) is about 2.36/(kappa lambda) relative (docs/model.md §12),
+        // so at lambda = 0.13 within 10% for kappa above about 200 and far outside at 10.
+        let h = 8.0 / 3999.0;
+        let at = |kappa: f64| {
+            let r = record(kappa, 0.13, Pulse::Texp);
+            let law = Law {
+                kappa,
+                lambda: 0.13,
+                gamma: f64::INFINITY,
+            };
+            condition(law, h, &r.fi, THRESHOLD)
+        };
+        let (soft, stiff) = (at(10.0), at(2000.0));
+        assert!(!soft.holds && soft.lag.unwrap() > 0.5, "{soft:?}");
+        assert!(stiff.holds && stiff.lag.unwrap().abs() < 0.02, "{stiff:?}");
     }
 
     #[test]

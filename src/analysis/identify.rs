@@ -137,6 +137,25 @@ pub struct Fit {
     pub noise: Noise,
 }
 
+impl Fit {
+    /// (P 16)'s large-kappa condition at the fitted interface (docs/model.md §12), the model
+    /// driven by the incident wave of the fit.
+    pub fn eq16_condition(&self, h: f64, threshold: f64) -> super::eq16::Condition {
+        let x: Vec<f64> = self
+            .incident
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+        let law = Law {
+            kappa: self.kappa.value,
+            lambda: self.lambda.value,
+            gamma: self.gamma.value,
+        };
+        super::eq16::condition(law, h, &x, threshold)
+    }
+}
+
 /// Errors of the fit that come from the options meeting the record.
 #[derive(Debug, thiserror::Error)]
 pub enum FitError {

@@ -393,6 +393,16 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
     }
     let mut out = report(&args, &f, &e16, &bar, &rec, window_t, &engine.describe());
     out["at_box_edge"] = json!(edges);
+    // Added fields (docs/model.md §12): (P 16)'s large-kappa condition at the fit, and the
+    // noise levels behind the incident wave's joint estimate.
+    let cond = f.eq16_condition(h, args.eq16_threshold);
+    out["lambda_eq16_valid"] = json!(cond.holds);
+    out["lambda_eq16_lag"] = cond.lag.map_or(Value::Null, num);
+    out["noise"] = json!({
+        "incident": f.noise.incident,
+        "reflected": f.noise.reflected,
+        "incident_model": if f.noise.joint { "joint" } else { "measured" },
+    });
     out["record_warnings"] = json!(checked.warnings);
     if args.json {
         outln!("{out}");
@@ -531,6 +541,8 @@ fn print_table(out: &Value) {
         ("fit_window", "fitted window, T*"),
         ("lambda_eq16", "paper's estimate (P 16), loading phase RMS"),
         ("lambda_eq16_phase", "  loading phase, T*"),
+        ("lambda_eq16_valid", "  large-kappa condition holds at the fit"),
+        ("lambda_eq16_lag", "  its relative error at the fit"),
         ("stiffness_n_per_m", "interface stiffness K, N/m"),
         ("stiffness_ci_n_per_m", "  95% interval"),
         ("rock_impedance_kg_per_s", "rock impedance Z_r, kg/s"),
