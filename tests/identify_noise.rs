@@ -98,7 +98,7 @@ fn noise_on_both_waves_leaves_no_bias_and_intervals_cover_the_truth() {
             rows.push(row(kappa, lambda, 1000 * (3 * i + j + 1) as u64));
         }
     }
-    println!("| kappa | lambda | mean err kappa | mean err lambda | RMS err kappa | RMS err lambda | kappa_ci covers | lambda_ci covers |");
+    println!("| kappa | lambda | mean error kappa | mean error lambda | RMS error kappa | RMS error lambda | kappa_ci holds | lambda_ci holds |");
     println!("|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(

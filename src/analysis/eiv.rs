@@ -330,11 +330,17 @@ mod tests {
             // The model is positively homogeneous in the incident wave (docs/model.md §1), so
             // J x = f_r (Euler), wherever the model is differentiable at x.
             let peak = m.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
-            let off = (0..n).filter(|&k| (jx[k] - m[k]).abs() > 1e-5 * peak).count();
+            let off = (0..n)
+                .filter(|&k| (jx[k] - m[k]).abs() > 1e-5 * peak)
+                .count();
             assert!(off <= n / 50, "{law:?}: {off} nodes off");
             // <J v, w> = <v, J^T w> for arbitrary v, w.
-            let v: Vec<f64> = (0..n).map(|k| ((k * 7919) % 101) as f64 / 50.0 - 1.0).collect();
-            let w: Vec<f64> = (0..n).map(|k| ((k * 104729) % 97) as f64 / 48.0 - 1.0).collect();
+            let v: Vec<f64> = (0..n)
+                .map(|k| ((k * 7919) % 101) as f64 / 50.0 - 1.0)
+                .collect();
+            let w: Vec<f64> = (0..n)
+                .map(|k| ((k * 104729) % 97) as f64 / 48.0 - 1.0)
+                .collect();
             let (mut jv, mut jtw) = (vec![0.0; n], vec![0.0; n]);
             lin.apply(&v, &mut jv);
             lin.adjoint(&w, &mut jtw);
@@ -404,7 +410,9 @@ mod tests {
         inner.masked(&m, &mut r);
         let mut g = vec![0.0; n];
         lin.adjoint(&r, &mut g);
-        let gn = (0..n).map(|k| (g[k] + x[k] - yi[k]).abs()).fold(0.0, f64::max);
+        let gn = (0..n)
+            .map(|k| (g[k] + x[k] - yi[k]).abs())
+            .fold(0.0, f64::max);
         assert!(gn < 1e-6, "{gn}");
         let stiff = Inner { w: 1e8, ..inner };
         // (The weight is the only change.)

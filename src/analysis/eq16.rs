@@ -49,8 +49,7 @@ pub fn condition(law: Law, h: f64, incident: &[f64], threshold: f64) -> Conditio
     let lag = lambda_model
         .filter(|_| law.lambda > 0.0)
         .map(|l| (l - law.lambda) / law.lambda);
-    let holds = lambda_model
-        .is_some_and(|l| (l - law.lambda).abs() <= LAG_TOLERANCE * law.lambda);
+    let holds = lambda_model.is_some_and(|l| (l - law.lambda).abs() <= LAG_TOLERANCE * law.lambda);
     Condition {
         lambda_model,
         lag,

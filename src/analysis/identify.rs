@@ -270,7 +270,12 @@ impl Problem<'_> {
     }
 
     fn residual_count(&self) -> usize {
-        self.hi - self.lo + if self.joint.is_some() { self.rec.len() } else { 0 }
+        self.hi - self.lo
+            + if self.joint.is_some() {
+                self.rec.len()
+            } else {
+                0
+            }
     }
 
     /// Jacobian by central differences (one-sided at a bound), column-major.

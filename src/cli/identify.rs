@@ -541,7 +541,10 @@ fn print_table(out: &Value) {
         ("fit_window", "fitted window, T*"),
         ("lambda_eq16", "paper's estimate (P 16), loading phase RMS"),
         ("lambda_eq16_phase", "  loading phase, T*"),
-        ("lambda_eq16_valid", "  large-kappa condition holds at the fit"),
+        (
+            "lambda_eq16_valid",
+            "  large-kappa condition holds at the fit",
+        ),
         ("lambda_eq16_lag", "  its relative error at the fit"),
         ("stiffness_n_per_m", "interface stiffness K, N/m"),
         ("stiffness_ci_n_per_m", "  95% interval"),
