@@ -439,38 +439,23 @@ fn the_ridge_follows_the_objective_and_the_model() {
         assert!(pts.len() >= 10, "{solver}: {} points", pts.len());
         for (k, l) in pts {
             let want = 1.0 / (1.0 + l);
-            assert!(
-                (k / want - 1.0).abs() < 1e-5,
-                "{solver}: kappa {k} at lambda {l}"
-            );
+            assert!((k / want - 1.0).abs() < 1e-5, "{solver}: kappa {k} at lambda {l}");
         }
     }
     // eta's own ridge (the paper's objective) parts from it as lambda grows: both peak at
     // kappa = 1 at lambda = 0, and at lambda = 0.3 eta's kappa* is 4.9 against 1/1.3 (§6).
     let eta = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.3:2");
-    let frag = ridge_points(
-        s.port,
-        "kappa=0.05:20:2:log&lambda=0:0.3:2&objective=eta_frag",
-    );
+    let frag = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.3:2&objective=eta_frag");
     let (ke, le) = *eta.last().unwrap();
     let (kf, lf) = *frag.last().unwrap();
     assert_eq!((le, lf), (0.3, 0.3));
-    assert!(
-        ke > 4.0 && (kf * 1.3 - 1.0).abs() < 1e-5,
-        "eta {ke}, eta_frag {kf}"
-    );
+    assert!(ke > 4.0 && (kf * 1.3 - 1.0).abs() < 1e-5, "eta {ke}, eta_frag {kf}");
     // Another impact profile has its own ridge: a half-sine's differs from the exp pulse's.
-    let half = ridge_points(
-        s.port,
-        "kappa=0.05:20:2:log&lambda=0:0.5:2&pulse=halfsine:2",
-    );
+    let half = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.5:2&pulse=halfsine:2");
     let exp = ridge_points(s.port, "kappa=0.05:20:2:log&lambda=0:0.5:2");
     assert!(!half.is_empty());
     let (k, l) = half[0];
     let (ke, le) = exp[0];
     assert_eq!(l, le);
-    assert!(
-        (k / ke - 1.0).abs() > 1e-3,
-        "halfsine {k} vs exp {ke} at lambda {l}"
-    );
+    assert!((k / ke - 1.0).abs() > 1e-3, "halfsine {k} vs exp {ke} at lambda {l}");
 }

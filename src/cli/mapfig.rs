@@ -222,14 +222,7 @@ pub fn model_ridge_lines(
     if model.uses_closed_form() {
         ridge_lines_of(engine, kappa, lambda, model, objective, RIDGE_ROWS)
     } else {
-        ridge_lines_of(
-            &CpuEngine,
-            kappa,
-            lambda,
-            model,
-            objective,
-            STEPPED_RIDGE_ROWS,
-        )
+        ridge_lines_of(&CpuEngine, kappa, lambda, model, objective, STEPPED_RIDGE_ROWS)
     }
 }
 
