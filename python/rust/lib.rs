@@ -17,7 +17,7 @@ use pyo3::types::{PyDict, PyList};
 use pyo3::IntoPyObjectExt;
 use serde_json::Value;
 
-use sweetspot::analysis::identify::FitOptions;
+use sweetspot::analysis::identify::{FitOptions, IncidentModel};
 use sweetspot::analysis::record::Record;
 use sweetspot::analysis::report;
 use sweetspot::analysis::synth::SynthSpec;
@@ -716,7 +716,7 @@ fn mc<'py>(
 /// Fits kappa, lambda (and gamma, a shift) to measured waves (`identify --json`), with the
 /// waves of the fit.
 #[pyfunction]
-#[pyo3(signature = (t, f_i, f_r, kappa_axis, lam_axis, gamma, fit_gamma, align, align_steps, coarse, trim, eq16_threshold, baseline, window, backend))]
+#[pyo3(signature = (t, f_i, f_r, kappa_axis, lam_axis, gamma, fit_gamma, align, align_steps, coarse, trim, eq16_threshold, baseline, window, backend, incident))]
 #[allow(clippy::too_many_arguments)]
 fn identify<'py>(
     py: Python<'py>,
@@ -735,7 +735,20 @@ fn identify<'py>(
     baseline: Option<f64>,
     window: Option<(f64, f64)>,
     backend: &str,
+    incident: &str,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
+    // The incident wave that drives the model (docs/model.md §12), as `--incident`.
+    let incident = match incident {
+        "joint" => IncidentModel::Joint,
+        "measured" => IncidentModel::Measured,
+        other => {
+            return Err(py_err(InputError::new(
+                "incident",
+                other,
+                "must be 'joint' or 'measured'",
+            )))
+        }
+    };
     let (t, f_i, f_r) = (
         t.as_slice()?.to_vec(),
         f_i.as_slice()?.to_vec(),
@@ -768,6 +781,7 @@ fn identify<'py>(
         align_steps,
         coarse,
         trim,
+        incident,
     };
     let engine = engine::select_with(parse_backend(backend)?, None, false).map_err(py_err)?;
     let cancel = AtomicBool::new(false);

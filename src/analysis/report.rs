@@ -1168,6 +1168,8 @@ pub struct Identified {
     pub at_box_edge: Vec<String>,
     /// The warnings the CLI prints on stderr for those edges.
     pub edge_warnings: Vec<String>,
+    /// (P 16)'s large-kappa condition at the fit (docs/model.md §12).
+    pub eq16_condition: super::eq16::Condition,
 }
 
 /// A record made ready for a fit: baseline and window applied, on a uniform step, time from 0,
@@ -1329,10 +1331,12 @@ pub fn identify_prepared(
         .iter()
         .map(|e| format!("warning: the fit lies on the {e} edge of its search box (--kappa {}, --lambda {}): widen it; the true value may lie beyond", opts.kappa.spec(), opts.lambda.spec()))
         .collect();
+    let eq16_condition = f.eq16_condition(h, eq16_threshold);
     Ok(Identified {
         rec,
         step: h,
         resampled,
+        eq16_condition,
         fit: f,
         eq16: e16,
         lambda_eq16: l16,
@@ -1456,6 +1460,20 @@ impl Identified {
             o.insert("force_scale_n".into(), json!(fs));
         }
         o.insert("at_box_edge".into(), json!(self.at_box_edge));
+        // (P 16)'s large-kappa condition at the fit, and the noise levels behind the incident
+        // wave's joint estimate (docs/model.md §12).
+        let cond = &self.eq16_condition;
+        o.insert("lambda_eq16_valid".into(), json!(cond.holds));
+        o.insert("lambda_eq16_lag".into(), cond.lag.map_or(Value::Null, num));
+        let noise = &self.fit.noise;
+        o.insert(
+            "noise".into(),
+            json!({
+                "incident": noise.incident,
+                "reflected": noise.reflected,
+                "incident_model": if noise.joint { "joint" } else { "measured" },
+            }),
+        );
         o.insert("record_warnings".into(), json!(self.record_warnings));
         out
     }
