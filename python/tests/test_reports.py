@@ -181,3 +181,19 @@ def test_identify_bad_input():
         sweetspot.identify(t, np.ones(50), np.zeros(50), align_steps=1)
     with pytest.raises(ValueError, match="window"):
         sweetspot.identify(t, np.ones(50), np.zeros(50), window=(1.0, 0.5))
+    with pytest.raises(ValueError, match="incident"):
+        sweetspot.identify(t, np.ones(50), np.zeros(50), incident="denoised")
+
+
+def test_identify_incident_measured_is_the_cli_json(cli, tmp_path):
+    out = tmp_path / "w.csv"
+    cli("synth", "--kappa", "2", "--lambda", "0.3", "--samples", "600", "--noise", "0.01",
+        "-o", out, "--json")
+    want = cli("identify", out, "--kappa", "0.1:10:48:log", "--lambda", "0:1:48",
+               "--incident", "measured", "--backend", "cpu", "--json")
+    rec = np.loadtxt(out, delimiter=",", skiprows=1)
+    got = sweetspot.identify(rec[:, 0], rec[:, 1], rec[:, 2], kappa_axis="0.1:10:48:log",
+                             lam_axis="0:1:48", backend="cpu", incident="measured")
+    assert got["noise"]["incident_model"] == "measured"
+    assert got["kappa"] == want["kappa"] and got["lambda"] == want["lambda"]
+    assert got["noise"] == want["noise"]
