@@ -182,6 +182,86 @@ fn the_map_is_the_closed_form_on_the_axes_points() {
 }
 
 #[test]
+fn the_image_is_each_values_colour_index_on_the_maps_scale() {
+    let s = start(&[]);
+    for view in [
+        "kappa=0.01:100:97:log&lambda=0:1:61&quantity=eta",
+        "kappa=0.01:100:97:log&lambda=0.01:1:61:log&quantity=ft_max&log_color=1",
+        "kappa=0.1:10:40&lambda=0:1:30&quantity=eta&range=0.5:0.7",
+    ] {
+        let map = get(s.port, &format!("/api/map?{view}"));
+        let img = get(s.port, &format!("/api/image?{view}"));
+        assert_eq!(img.status, 200, "{view}: {}", img.text());
+        for h in ["X-Shape", "X-Scale", "X-Range", "X-Engine", "X-Solver"] {
+            assert_eq!(img.header(h), map.header(h), "{view}: {h}");
+        }
+        assert_eq!(img.header("X-Nan").as_deref(), Some("0"));
+        assert!(img
+            .header("Server-Timing")
+            .unwrap()
+            .contains("compute;dur="));
+        let v = f32s(&map.body);
+        assert_eq!(img.body.len(), v.len(), "{view}: a byte per cell");
+        let scale: Vec<f64> = img
+            .header("X-Scale")
+            .unwrap()
+            .split(' ')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let (lo, hi, log) = (scale[0], scale[1], scale[2] == 1.0);
+        // 256 equal bins of the scale (of ln v on a log scale), clamped at both ends: bin
+        // floor(256 t), t = (v - lo)/(hi - lo). A value within f32 rounding of a bin's edge
+        // may fall on either side.
+        let (mut first, mut last) = (false, false);
+        for (k, (&x, &i)) in v.iter().zip(&img.body).enumerate() {
+            let t = if log {
+                ((x as f64).max(lo).ln() - lo.ln()) / (hi.ln() - lo.ln())
+            } else {
+                (x as f64 - lo) / (hi - lo)
+            };
+            let bin = (256.0 * t.clamp(0.0, 1.0)).floor().min(255.0);
+            let edge = (256.0 * t - (256.0 * t).round()).abs() < 1e-3;
+            assert!(
+                i as f64 == bin || (edge && (i as f64 - bin).abs() <= 1.0),
+                "{view}: cell {k}, value {x}: index {i}, bin {bin}"
+            );
+            first |= i == 0;
+            last |= i == 255;
+        }
+        // A fitted scale runs from the smallest value to the largest: both end bins are used.
+        assert!(view.contains("range=") || (first && last), "{view}");
+    }
+}
+
+#[test]
+fn a_newer_request_cancels_multiple_reflection_work() {
+    let s = start(&[]);
+    let port = s.port;
+    // Multiple reflections run time-stepped in row chunks too; this view is minutes of work
+    // on one core unless it stops at the next chunk boundary.
+    let slow = std::thread::spawn(move || {
+        let t = Instant::now();
+        let r = get(
+            port,
+            "/api/image?kappa=0.1:10:128:log&lambda=0:1:512&bit_length=2&client=c1&gen=1",
+        );
+        (r.status, t.elapsed())
+    });
+    std::thread::sleep(Duration::from_millis(400));
+    let newer = get(
+        port,
+        "/api/image?kappa=0.1:10:4:log&lambda=0:1:4&bit_length=2&client=c1&gen=2",
+    );
+    assert_eq!(newer.status, 200, "{}", newer.text());
+    assert_eq!(newer.header("X-Solver").as_deref(), Some("time-stepped"));
+    let (status, took) = slow.join().unwrap();
+    assert_eq!(
+        status, 409,
+        "the older request is cancelled (after {took:?})"
+    );
+}
+
+#[test]
 fn bad_parameters_are_400_with_a_one_line_message_naming_the_key() {
     let s = start(&[]);
     for (query, needle) in [

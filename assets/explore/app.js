@@ -1,6 +1,7 @@
-// sweetspot explore: the page. It asks the server for the values of the view (f32), colours
-// them with the project's colormaps (the server's lookup tables, the same index rule as
-// src/render/colormap.rs), and draws axes, colorbar, ridge and contours. The whole state lives
+// sweetspot explore: the page. It asks the server for the view as colour-table indices (one
+// byte per cell, the index rule of src/render/heatmap.rs), colours them with the project's
+// colormaps (the server's lookup tables), and draws axes, colorbar, ridge and contours. The
+// exact values (f32) are asked for only when the pointer reads them out. The whole state lives
 // in the address bar: the query string is the API's own (the same keys as the command line).
 "use strict";
 
@@ -160,7 +161,7 @@ function fmt(v) {
 const app = {
   state: stateFromUrl(),
   luts: null,
-  data: null, // { values, nk, nl, kappa, lambda, scale, engine, solver, quantity }
+  data: null, // { index, nan, values (once read out), nk, nl, kappa, lambda, scale, ... }
   ridge: [],
   contours: [],
   gen: 0,
@@ -172,6 +173,8 @@ const app = {
   lastTiming: null,
   ridgeKey: null,
   point: null,
+  hover: null, // the pointer's place on the map canvas, while it is over it
+  levelsDrawn: [], // the images drawn for the newest request: "NKxNL" (+ " coarse")
 };
 window.explore = app;
 app.plotRect = () => plotRect();
@@ -220,30 +223,21 @@ function setStatus(text) {
   $("status").textContent = text;
 }
 
-// ColorScale::normalise and lut_index of src/render: t = (v - lo)/(hi - lo) (log: of ln
-// max(v, lo)), index min(floor(256 t), 255), NaN grey.
+// The server's colour-table index of each cell through the colormap's table; NaN cells (the
+// bits of d.nan) grey, as src/render/heatmap.rs draws them.
 function colourImage(d) {
   const lut = packedLut(app.state.colormap);
-  const { lo, hi, log } = d.scale;
-  const off = log ? Math.log(lo) : lo;
-  const width = log ? Math.log(hi) - off : hi - lo;
-  const inv = width > 0 ? 1 / width : 0;
   const img = new ImageData(d.nk, d.nl);
   const px = new Uint32Array(img.data.buffer);
-  const nan = packRgb([128, 128, 128]);
-  const { values, nk, nl } = d;
+  const { index, nan, nk, nl } = d;
   for (let r = 0; r < nl; r++) {
     const src = r * nk, dst = (nl - 1 - r) * nk; // row 0 (lambda lo) at the bottom
-    for (let c = 0; c < nk; c++) {
-      const v = values[src + c];
-      if (v !== v) {
-        px[dst + c] = nan;
-        continue;
-      }
-      let t = inv === 0 ? 0.5 : ((log ? Math.log(v > lo ? v : lo) : v) - off) * inv;
-      t = t < 0 ? 0 : t > 1 ? 1 : t;
-      const k = Math.floor(t * 256);
-      px[dst + c] = lut[k > 255 ? 255 : k];
+    for (let c = 0; c < nk; c++) px[dst + c] = lut[index[src + c]];
+  }
+  if (nan) {
+    const grey = packRgb([128, 128, 128]);
+    for (let k = 0; k < nk * nl; k++) {
+      if ((nan[k >> 3] >> (k & 7)) & 1) px[(nl - 1 - Math.floor(k / nk)) * nk + (k % nk)] = grey;
     }
   }
   const off2 = d.image || document.createElement("canvas");
@@ -477,12 +471,14 @@ async function refresh() {
   const tag = `client=${app.client}&gen=${gen}`;
   const opts = { signal: abort.signal };
   const full = viewQuery(s);
+  app.levelsDrawn = [];
   try {
     for (const f of levels(s)) {
       const nk = Math.max(2, Math.round(s.nk * f)), nl = Math.max(2, Math.round(s.nl * f));
       const t0 = performance.now();
       setStatus(f < 1 ? `computing ${nk} × ${nl} (coarse)…` : `computing ${nk} × ${nl}…`);
-      const resp = await fetch(`/api/map?${viewQuery(s, nk, nl)}&${tag}`, opts);
+      const query = viewQuery(s, nk, nl).toString();
+      const resp = await fetch(`/api/image?${query}&${tag}`, opts);
       if (gen !== app.gen) return;
       if (!resp.ok) {
         const msg = await errorText(resp);
@@ -492,13 +488,16 @@ async function refresh() {
         }
         return;
       }
+      const t1 = performance.now();
       const buf = await resp.arrayBuffer();
       if (gen !== app.gen) return;
-      const t1 = performance.now();
+      const t2 = performance.now();
       const [rows, cols] = resp.headers.get("X-Shape").split(" ").map(Number);
       const [lo, hi, lg] = resp.headers.get("X-Scale").split(" ");
       const d = {
-        values: new Float32Array(buf), nk: cols, nl: rows,
+        index: new Uint8Array(buf, 0, rows * cols),
+        nan: Number(resp.headers.get("X-Nan")) > 0 ? new Uint8Array(buf, rows * cols) : null,
+        values: null, query, valuesGen: null, nk: cols, nl: rows,
         kappa: { lo: Number(s.kappa_lo), hi: Number(s.kappa_hi), n: cols, log: s.kappa_log },
         lambda: { lo: Number(s.lambda_lo), hi: Number(s.lambda_hi), n: rows, log: s.lambda_log },
         scale: { lo: Number(lo), hi: Number(hi), log: lg === "1" },
@@ -508,19 +507,18 @@ async function refresh() {
       if (f === 1) app.contours = [];
       if (app.data && app.data.image) d.image = app.data.image;
       colourImage(d);
-      const t2 = performance.now();
+      const t3 = performance.now();
       app.data = d;
       showError(null);
       draw();
-      const t3 = performance.now();
-      const ms = t3 - t0;
+      app.levelsDrawn.push(`${cols}x${rows}${f < 1 ? " coarse" : ""}`);
+      const t4 = performance.now();
+      const ms = t4 - t0;
       if (f === 1) {
         app.lastDrawMs = ms;
-        app.lastTiming = {
-          server_compute: 1000 * Number(resp.headers.get("X-Seconds")), fetch: t1 - t0,
-          colour: t2 - t1, draw: t3 - t2, total: ms,
-        };
+        app.lastTiming = { ...stages(resp, t0), headers: t1 - t0, body: t2 - t1, colour: t3 - t2, draw: t4 - t3, total: ms };
       }
+      if (app.hover) readout(nodeAt(...app.hover));
       if (f === levels(s)[0]) loadRidge(s, gen, opts);
       setStatus(`${QUANTITY[d.quantity]} over ${cols} × ${rows} · ${d.solver} · ${d.engine} · ` +
         `${f < 1 ? "coarse, refining" : "drawn"} in ${ms.toFixed(0)} ms`);
@@ -541,6 +539,41 @@ async function refresh() {
       setStatus("no server");
     }
   }
+}
+
+// Where a request's time went: the server's stages (its Server-Timing header: computation and
+// colour indices, ms) and, from the browser's resource timing, the wait for the first byte
+// (that computation included) and the body's arrival.
+function stages(resp, t0) {
+  const out = {};
+  for (const part of (resp.headers.get("Server-Timing") || "").split(",")) {
+    const m = part.trim().match(/^(\w+);dur=([\d.]+)/);
+    if (m) out[`server_${m[1]}`] = Number(m[2]);
+  }
+  const e = performance.getEntriesByName(resp.url).pop();
+  if (e && e.responseEnd > 0) {
+    out.first_byte = e.responseStart - t0;
+    out.download = e.responseEnd - e.responseStart;
+  }
+  performance.clearResourceTimings();
+  return out;
+}
+
+// The exact values of the drawn view (f32, what `map --data` writes), for the readout: asked
+// for when the pointer first moves over a view (the server keeps the grid it coloured), at
+// most once per generation of requests; the readout updates when they arrive.
+function wantValues(d) {
+  if (d.values || d.valuesGen === app.gen) return;
+  d.valuesGen = app.gen;
+  const signal = app.abort ? app.abort.signal : undefined;
+  fetch(`/api/map?${d.query}&client=${app.client}&gen=${app.gen}`, { signal })
+    .then((r) => (r.ok ? r.arrayBuffer() : null))
+    .then((buf) => {
+      if (!buf || buf.byteLength !== 4 * d.nk * d.nl) return;
+      d.values = new Float32Array(buf);
+      if (app.data === d && app.hover) readout(nodeAt(...app.hover));
+    })
+    .catch(() => {});
 }
 
 let timer = null;
@@ -694,7 +727,9 @@ function nodeAt(mx, my) {
   const j = Math.round(frac(k, d.kappa.lo, d.kappa.hi, d.kappa.log) * (d.nk - 1));
   const i = Math.round(frac(l, d.lambda.lo, d.lambda.hi, d.lambda.log) * (d.nl - 1));
   if (!(j >= 0 && j < d.nk && i >= 0 && i < d.nl)) return null;
-  return { i, j, kappa: axisValue(d.kappa, j), lambda: axisValue(d.lambda, i), value: d.values[i * d.nk + j] };
+  if (!d.values) wantValues(d);
+  const value = d.values ? d.values[i * d.nk + j] : undefined;
+  return { i, j, kappa: axisValue(d.kappa, j), lambda: axisValue(d.lambda, i), value };
 }
 
 function readout(node) {
@@ -702,13 +737,17 @@ function readout(node) {
   if (!node) {
     el.textContent = "move over the map";
     delete el.dataset.kappa;
+    delete el.dataset.lambda;
+    delete el.dataset.value;
     return;
   }
   el.dataset.kappa = String(node.kappa);
   el.dataset.lambda = String(node.lambda);
-  el.dataset.value = String(node.value);
+  if (node.value === undefined) delete el.dataset.value;
+  else el.dataset.value = String(node.value);
+  const value = node.value === undefined ? "…" : node.value.toPrecision(7);
   el.textContent = `κ = ${node.kappa.toPrecision(6)}   λ = ${node.lambda.toPrecision(6)}   ` +
-    `${QUANTITY[app.data.quantity]} = ${node.value.toPrecision(7)}${app.data.coarse ? "  (coarse)" : ""}`;
+    `${QUANTITY[app.data.quantity]} = ${value}${app.data.coarse ? "  (coarse)" : ""}`;
 }
 
 function mouse(e) {
@@ -738,6 +777,7 @@ canvas.addEventListener("pointerdown", (e) => {
 });
 canvas.addEventListener("pointermove", (e) => {
   const [x, y] = mouse(e);
+  app.hover = [x, y];
   if (drag) {
     const dx = x - drag.x, dy = y - drag.y;
     if (Math.abs(dx) + Math.abs(dy) > 3) drag.moved = true;
@@ -767,7 +807,10 @@ canvas.addEventListener("pointerup", (e) => {
     }
   }
 });
-canvas.addEventListener("pointerleave", () => readout(null));
+canvas.addEventListener("pointerleave", () => {
+  app.hover = null;
+  readout(null);
+});
 canvas.addEventListener("wheel", (e) => {
   e.preventDefault();
   const [x, y] = mouse(e);

@@ -269,6 +269,7 @@ pub fn answer(state: &State, path: &str, query: &str) -> Reply {
             }))),
             "/api/lut" => Ok(luts()),
             "/api/map" => map(state, &q),
+            "/api/image" => image(state, &q),
             "/api/ridge" => ridge(state, &q),
             "/api/contours" => contours(state, &q),
             "/api/point" => point(&q),
@@ -291,15 +292,56 @@ fn luts() -> Reply {
 }
 
 /// The view's values as little-endian f32 (row i is lambda[i], column j kappa[j]), with the
-/// shape, the colour scale and the engine in headers.
+/// shape, the colour scale and the engine in headers. The page asks for these only to read
+/// values out (hover); it draws from `/api/image`.
 fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
     let view = request::view(q)?;
     let ticket = state.admit(q)?;
     let c = state.grid(&view, ticket.as_ref())?;
     let scale = view.args.style.scale(&c.values).map_err(BadRequest::from)?;
     let body = le_bytes(&c.values);
+    Ok(view_headers(
+        Reply::new("application/octet-stream", body),
+        &view,
+        &c,
+        scale,
+    ))
+}
+
+/// The view as colour-table indices, one byte per cell in the values' order (row i is
+/// lambda[i]): the index `map -o` colours the cell with (render::heatmap's rule), so the page
+/// draws the same image from a quarter of `/api/map`'s bytes and recolours it with another
+/// colormap without asking again. When some values are NaN (drawn grey), `X-Nan` counts them
+/// and a bit mask of them (render::heatmap::nan_mask) follows the indices.
+fn image(state: &State, q: &Query) -> Result<Reply, Reply> {
+    let view = request::view(q)?;
+    let ticket = state.admit(q)?;
+    let c = state.grid(&view, ticket.as_ref())?;
+    let t0 = Instant::now();
+    let scale = view.args.style.scale(&c.values).map_err(BadRequest::from)?;
+    let mut body = render::heatmap::lut_indices(&c.values, scale);
+    let nan = render::heatmap::nan_mask(&c.values);
+    let nans = c.values.iter().filter(|v| v.is_nan()).count();
+    if let Some(mask) = nan {
+        body.extend_from_slice(&mask);
+    }
+    let colour = t0.elapsed().as_secs_f64();
+    let reply = Reply::new("application/octet-stream", body).header("X-Nan", nans);
+    Ok(view_headers(reply, &view, &c, scale).header(
+        "Server-Timing",
+        format!(
+            "compute;dur={:.3}, colour;dur={:.3}",
+            1e3 * c.seconds,
+            1e3 * colour
+        ),
+    ))
+}
+
+/// The headers `/api/map` and `/api/image` share: shape, colour scale, finite range, engine,
+/// solver and the computation's seconds (0 for a grid from the cache).
+fn view_headers(reply: Reply, view: &View, c: &Computed, scale: render::ColorScale) -> Reply {
     let (min, max) = render::extremes::finite_range(&c.values, false);
-    Ok(Reply::new("application/octet-stream", body)
+    reply
         .header(
             "X-Shape",
             format!("{} {}", view.args.lambda.n, view.args.kappa.n),
@@ -309,7 +351,7 @@ fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
             format!("{} {} {}", scale.lo, scale.hi, scale.log as u8),
         )
         .header("X-Range", format!("{min} {max}"))
-        .header("X-Engine", c.engine)
+        .header("X-Engine", &c.engine)
         .header(
             "X-Solver",
             if view.model.uses_closed_form() {
@@ -318,7 +360,7 @@ fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
                 "time-stepped"
             },
         )
-        .header("X-Seconds", format!("{:.6}", c.seconds)))
+        .header("X-Seconds", format!("{:.6}", c.seconds))
 }
 
 /// Values as little-endian f32 bytes.

@@ -104,3 +104,106 @@ pub fn heatmap(
         });
     px
 }
+
+/// The lookup-table index of every value, in the values' own order: `heatmap`'s rule
+/// (normalise, then `lut_index`) without the table, so that `heatmap` colours a value with
+/// `lut[index]`. This is what the explorer sends to the page (a byte per cell instead of four).
+/// NaN cells get index 0; `nan_mask` tells them apart.
+pub fn lut_indices(values: &[f32], scale: ColorScale) -> Vec<u8> {
+    let coef = scale.coefficients();
+    let mut out = vec![0u8; values.len()];
+    out.par_chunks_mut(4096)
+        .zip(values.par_chunks(4096))
+        .for_each(|(dst, src)| {
+            for (d, &v) in dst.iter_mut().zip(src) {
+                let t = scale.normalise_with(coef, v);
+                // lut_index < LUT_SIZE = 256: the index fits a byte.
+                *d = if t.is_nan() { 0 } else { lut_index(t) as u8 };
+            }
+        });
+    out
+}
+
+/// Which values are NaN, as bits (value k is bit `k % 8` of byte `k / 8`); None when none is.
+pub fn nan_mask(values: &[f32]) -> Option<Vec<u8>> {
+    if !values.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    let mut mask = vec![0u8; values.len().div_ceil(8)];
+    for (k, v) in values.iter().enumerate() {
+        if v.is_nan() {
+            mask[k / 8] |= 1 << (k % 8);
+        }
+    }
+    Some(mask)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::Colormap;
+
+    #[test]
+    fn indices_split_the_scale_into_256_equal_bins() {
+        // Bin k holds lo + (k, k+1)/256 (hi - lo); its centre maps to k, lo to 0 and hi (and
+        // beyond) to 255, below lo to 0.
+        let s = ColorScale {
+            lo: 2.0,
+            hi: 6.0,
+            log: false,
+        };
+        let centres: Vec<f32> = (0..256)
+            .map(|k| 2.0 + 4.0 * (k as f32 + 0.5) / 256.0)
+            .collect();
+        let idx = lut_indices(&centres, s);
+        assert!(idx.iter().enumerate().all(|(k, &i)| i as usize == k));
+        assert_eq!(lut_indices(&[2.0, 6.0, 1.0, 9.0], s), [0, 255, 0, 255]);
+        // Log scale: the bins are equal in ln v; 10^(-3 + 4 (k + 0.5)/256) is bin k of 1e-3..10.
+        let s = ColorScale {
+            lo: 1e-3,
+            hi: 10.0,
+            log: true,
+        };
+        for k in [0usize, 1, 127, 128, 254, 255] {
+            let v = 10f32.powf(-3.0 + 4.0 * (k as f32 + 0.5) / 256.0);
+            assert_eq!(lut_indices(&[v], s)[0] as usize, k, "{v}");
+        }
+        // An empty range puts everything in the middle bin (t = 0.5).
+        let flat = ColorScale {
+            lo: 1.0,
+            hi: 1.0,
+            log: false,
+        };
+        assert_eq!(lut_indices(&[1.0, 5.0], flat), [128, 128]);
+    }
+
+    #[test]
+    fn heatmap_colours_each_value_with_the_table_entry_of_its_index() {
+        let (cols, rows) = (37, 11);
+        let mut values: Vec<f32> = (0..cols * rows)
+            .map(|k| ((k as f32) * 0.37).sin() * 3.0 + (k % 5) as f32)
+            .collect();
+        values[17] = f32::NAN;
+        values[200] = f32::INFINITY;
+        values[201] = f32::NEG_INFINITY;
+        let lut = Colormap::Magma.lut();
+        for log in [false, true] {
+            let s = ColorScale::fit(&values, log);
+            let px = heatmap(&values, cols, rows, &lut, s);
+            let idx = lut_indices(&values, s);
+            let mask = nan_mask(&values).expect("one NaN");
+            for r in 0..rows {
+                for c in 0..cols {
+                    let k = r * cols + c;
+                    // heatmap's rows run top first; the values' row 0 is the bottom one.
+                    let p = &px[4 * ((rows - 1 - r) * cols + c)..][..4];
+                    let nan = mask[k / 8] >> (k % 8) & 1 == 1;
+                    assert_eq!(nan, values[k].is_nan(), "{k}");
+                    let want = if nan { NAN_COLOR } else { lut[idx[k] as usize] };
+                    assert_eq!(p, want, "log {log}, cell {k}, value {}", values[k]);
+                }
+            }
+        }
+        assert_eq!(nan_mask(&[1.0, 2.0]), None);
+    }
+}

@@ -94,7 +94,8 @@ try {
   const first = await plotColours(page);
   check(first.distinct > 40, `the map is drawn (${first.distinct} distinct colours in the plot)`);
   const ms = [], parts = [];
-  for (let k = 0; k < 7; k++) {
+  const REDRAWS = 21;
+  for (let k = 0; k < REDRAWS; k++) {
     const n = await page.evaluate(() => window.explore.drawCount);
     // Each redraw is a new view (lambda's upper end moves), so the server computes it: no
     // cached grid.
@@ -107,12 +108,17 @@ try {
   await page.fill("#lambda_hi", "1");
   await page.dispatchEvent("#lambda_hi", "change");
   await waitDrawn(page, await page.evaluate(() => window.explore.drawCount));
-  const median = (key) => parts.map((p) => p[key]).sort((a, b) => a - b)[3];
-  console.log(`  median parts (ms): server compute ${median("server_compute").toFixed(1)}, fetch ${median("fetch").toFixed(1)}, ` +
-    `colour ${median("colour").toFixed(1)}, draw ${median("draw").toFixed(1)}`);
+  const mid = (REDRAWS - 1) / 2;
+  const median = (key) => parts.map((p) => p[key]).sort((a, b) => a - b)[mid];
+  const keys = ["server_compute", "server_colour", "first_byte", "download", "headers", "body", "colour", "draw"];
+  const medians = Object.fromEntries(keys.map((k) => [k, median(k)]));
+  console.log(`  median parts (ms): ${keys.map((k) => `${k} ${Number(medians[k]).toFixed(1)}`).join(", ")}`);
   ms.sort((a, b) => a - b);
-  timings.closed_form_512x512_ms = { median: ms[3], min: ms[0], max: ms[6], parts };
-  console.log(`512 x 512 closed form, request to drawn image: median ${ms[3].toFixed(1)} ms (min ${ms[0].toFixed(1)}, max ${ms[6].toFixed(1)})`);
+  timings.closed_form_512x512_ms = { redraws: REDRAWS, median: ms[mid], min: ms[0], max: ms[REDRAWS - 1], medians, parts };
+  console.log(`512 x 512 closed form, request to drawn image over ${REDRAWS} redraws: median ${ms[mid].toFixed(1)} ms ` +
+    `(min ${ms[0].toFixed(1)}, max ${ms[REDRAWS - 1].toFixed(1)})`);
+  // Said, not checked: a shared or busy machine's timings are not the page's correctness.
+  console.log(`  the 50 ms target is ${ms[mid] < 50 ? "met" : "missed"}`);
   await page.screenshot({ path: join(out, "map.png") });
 
   // 2. A control change redraws it.
@@ -156,6 +162,8 @@ try {
   const pr = await page.evaluate(() => window.explore.plotRect());
   const at = (fx, fy) => [box.x + pr.x + fx * pr.w, box.y + pr.y + fy * pr.h];
   await page.mouse.move(...at(0.37, 0.41));
+  // The exact values are asked for on the first hover; the readout shows them on arrival.
+  await until(page, () => document.getElementById("readout").dataset.value !== undefined);
   const ro = await page.evaluate(() => ({ ...document.getElementById("readout").dataset }));
   const pt = JSON.parse(execFileSync(bin, ["point", "--kappa", ro.kappa, "--lambda", ro.lambda, "--json"]));
   const v = Number(ro.value);
@@ -198,7 +206,22 @@ try {
   const zoomed = await page.evaluate(() => window.explore.state);
   check(Number(zoomed.kappa_hi) / Number(zoomed.kappa_lo) < 1e4, `the wheel zooms in (kappa ${zoomed.kappa_lo} to ${zoomed.kappa_hi})`);
 
-  // 7. A bad value shows the server's message.
+  // 7. Multiple reflections (time-stepped): a coarse image first, then the full one.
+  n = await page.evaluate(() => window.explore.drawCount);
+  await page.fill("#bit_length", "2");
+  await page.selectOption("#n", "64"); // its change event reads both
+  await waitDrawn(page, n);
+  const drawn = await page.evaluate(() => window.explore.levelsDrawn);
+  const solver = await page.evaluate(() => window.explore.data.solver);
+  check(JSON.stringify(drawn) === JSON.stringify(["32x32 coarse", "64x64"]) && solver === "time-stepped",
+    `a multiple-reflection view is drawn coarse first, then refined (${drawn.join(", ")}; ${solver})`);
+  await page.screenshot({ path: join(out, "reflections.png") });
+  n = await page.evaluate(() => window.explore.drawCount);
+  await page.fill("#bit_length", "");
+  await page.selectOption("#n", "512");
+  await waitDrawn(page, n);
+
+  // 8. A bad value shows the server's message.
   await page.fill("#gamma", "0.5");
   await page.dispatchEvent("#gamma", "change");
   await page.waitForSelector("#error:not([hidden])");
@@ -210,7 +233,7 @@ try {
   await page.dispatchEvent("#gamma", "change");
   await page.waitForSelector("#error", { state: "hidden" });
 
-  // 8. The export is the annotated figure as a PNG.
+  // 9. The export is the annotated figure as a PNG.
   const href = await page.getAttribute("#export_png", "href");
   const png = await page.evaluate(async (h) => {
     const r = await fetch(h);
