@@ -227,7 +227,10 @@ function setStatus(text) {
 // bits of d.nan) grey, as src/render/heatmap.rs draws them.
 function colourImage(d) {
   const lut = packedLut(app.state.colormap);
-  const img = new ImageData(d.nk, d.nl);
+  // The previous view's pixels and canvas are reused when the shape is the same (a new
+  // ImageData, or a canvas given a width, is a fresh allocation).
+  const old = d.image;
+  const img = old && old.pixels && old.width === d.nk && old.height === d.nl ? old.pixels : new ImageData(d.nk, d.nl);
   const px = new Uint32Array(img.data.buffer);
   const { index, nan, nk, nl } = d;
   for (let r = 0; r < nl; r++) {
@@ -240,10 +243,11 @@ function colourImage(d) {
       if ((nan[k >> 3] >> (k & 7)) & 1) px[(nl - 1 - Math.floor(k / nk)) * nk + (k % nk)] = grey;
     }
   }
-  const off2 = d.image || document.createElement("canvas");
-  off2.width = nk;
-  off2.height = nl;
+  const off2 = old || document.createElement("canvas");
+  if (off2.width !== nk) off2.width = nk;
+  if (off2.height !== nl) off2.height = nl;
   off2.getContext("2d").putImageData(img, 0, 0);
+  off2.pixels = img;
   d.image = off2;
 }
 
@@ -390,15 +394,28 @@ function drawAxes(r, p) {
   ctx.fillText(d ? `${QUANTITY[d.quantity]} — ${d.solver}` : "", p.x, p.y - 6);
 }
 
-function drawColorbar(d, p) {
-  const lut = app.luts[app.state.colormap] || app.luts.viridis;
-  const x = p.x + p.w + 24, w = 18;
-  for (let i = 0; i < p.h; i++) {
-    const t = 1 - (i + 0.5) / p.h;
-    const c = lut[Math.min(Math.floor(t * 256), 255)];
-    ctx.fillStyle = `rgb(${c[0]},${c[1]},${c[2]})`;
-    ctx.fillRect(x, p.y + i, w, 1.5);
+// The colormap's 256 colours as a 1 x 256 image (top entry first), made once per colormap.
+const barImages = {};
+function barImage(name) {
+  if (!barImages[name]) {
+    const lut = packedLut(name);
+    const img = new ImageData(1, 256);
+    const px = new Uint32Array(img.data.buffer);
+    for (let i = 0; i < 256; i++) px[i] = lut[255 - i];
+    const c = document.createElement("canvas");
+    c.width = 1;
+    c.height = 256;
+    c.getContext("2d").putImageData(img, 0, 0);
+    barImages[name] = c;
   }
+  return barImages[name];
+}
+
+function drawColorbar(d, p) {
+  const x = p.x + p.w + 24, w = 18;
+  // Entry k fills the k-th of 256 equal parts of the bar, bottom up (nearest, not blended).
+  ctx.imageSmoothingEnabled = false;
+  ctx.drawImage(barImage(app.luts[app.state.colormap] ? app.state.colormap : "viridis"), x, p.y, w, p.h);
   ctx.strokeStyle = "#333";
   ctx.strokeRect(x + 0.5, p.y + 0.5, w, p.h);
   const { lo, hi, log } = d.scale;

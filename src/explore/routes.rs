@@ -320,9 +320,9 @@ fn image(state: &State, q: &Query) -> Result<Reply, Reply> {
     let t0 = Instant::now();
     let scale = view.args.style.scale(&c.values).map_err(BadRequest::from)?;
     let mut body = render::heatmap::lut_indices(&c.values, scale);
-    let nan = render::heatmap::nan_mask(&c.values);
-    let nans = c.values.iter().filter(|v| v.is_nan()).count();
-    if let Some(mask) = nan {
+    let mut nans = 0;
+    if let Some(mask) = render::heatmap::nan_mask(&c.values) {
+        nans = mask.iter().map(|b| b.count_ones()).sum();
         body.extend_from_slice(&mask);
     }
     let colour = t0.elapsed().as_secs_f64();

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::colormap::{lut_index, NAN_COLOR};
+use super::colormap::{lut_index, LUT_SIZE, NAN_COLOR};
 
 /// How values map to [0, 1] before the lookup.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,23 +110,39 @@ pub fn heatmap(
 /// `lut[index]`. This is what the explorer sends to the page (a byte per cell instead of four).
 /// NaN cells get index 0; `nan_mask` tells them apart.
 pub fn lut_indices(values: &[f32], scale: ColorScale) -> Vec<u8> {
-    let coef = scale.coefficients();
-    let mut out = vec![0u8; values.len()];
-    out.par_chunks_mut(4096)
-        .zip(values.par_chunks(4096))
-        .for_each(|(dst, src)| {
-            for (d, &v) in dst.iter_mut().zip(src) {
-                let t = scale.normalise_with(coef, v);
-                // lut_index < LUT_SIZE = 256: the index fits a byte.
-                *d = if t.is_nan() { 0 } else { lut_index(t) as u8 };
-            }
-        });
-    out
+    let (offset, inv) = scale.coefficients();
+    if inv == 0.0 {
+        // An empty range: t = 0.5 for every number.
+        return values
+            .iter()
+            .map(|v| if v.is_nan() { 0 } else { lut_index(0.5) as u8 })
+            .collect();
+    }
+    // lut_index(t) = min(floor(256 clamp(t, 0, 1)), 255) = floor(clamp(256 t, 0, 255)) (256 t is
+    // exact), and a float-to-integer cast truncates (the floor of a non-negative number) and
+    // takes NaN to 0: no branch per value, so the linear loop vectorises (262144 values in a
+    // fraction of a millisecond on one core, less than waking other threads would take).
+    let index = |t: f32| (t * LUT_SIZE as f32).clamp(0.0, (LUT_SIZE - 1) as f32) as u8;
+    if scale.log {
+        // A logarithm per value: chunks in parallel.
+        let mut out = vec![0u8; values.len()];
+        out.par_chunks_mut(1 << 16)
+            .zip(values.par_chunks(1 << 16))
+            .for_each(|(dst, src)| {
+                for (d, &v) in dst.iter_mut().zip(src) {
+                    *d = index((v.max(scale.lo).ln() - offset) * inv);
+                }
+            });
+        out
+    } else {
+        values.iter().map(|&v| index((v - offset) * inv)).collect()
+    }
 }
 
 /// Which values are NaN, as bits (value k is bit `k % 8` of byte `k / 8`); None when none is.
 pub fn nan_mask(values: &[f32]) -> Option<Vec<u8>> {
-    if !values.iter().any(|v| v.is_nan()) {
+    // A fold without an early exit vectorises; NaNs are rare.
+    if !values.iter().fold(false, |any, v| any | v.is_nan()) {
         return None;
     }
     let mut mask = vec![0u8; values.len().div_ceil(8)];
