@@ -868,6 +868,7 @@ function readControls(changed) {
 }
 
 $("controls").addEventListener("change", (e) => {
+  const model = modelQuery(app.state, new URLSearchParams()).toString();
   readControls(e.target.id);
   syncControls();
   if (e.target.id === "colormap" && app.data) {
@@ -878,7 +879,8 @@ $("controls").addEventListener("change", (e) => {
     return;
   }
   schedule(0);
-  if (app.state.pin && ["pulse", "param", "gamma", "bit_length", "passes"].includes(e.target.id)) loadPoint();
+  // The pinned case follows the model (whichever control's change event read it).
+  if (app.state.pin && modelQuery(app.state, new URLSearchParams()).toString() !== model) loadPoint();
 });
 $("controls").addEventListener("submit", (e) => e.preventDefault());
 $("unpin").addEventListener("click", () => {

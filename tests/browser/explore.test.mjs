@@ -209,15 +209,20 @@ try {
   // 7. Multiple reflections (time-stepped): a coarse image first, then the full one.
   n = await page.evaluate(() => window.explore.drawCount);
   await page.fill("#bit_length", "2");
-  await page.selectOption("#n", "64"); // its change event reads both
+  await page.fill("#passes", "3");
+  await page.selectOption("#n", "64"); // its change event reads all three
   await waitDrawn(page, n);
   const drawn = await page.evaluate(() => window.explore.levelsDrawn);
   const solver = await page.evaluate(() => window.explore.data.solver);
   check(JSON.stringify(drawn) === JSON.stringify(["32x32 coarse", "64x64"]) && solver === "time-stepped",
     `a multiple-reflection view is drawn coarse first, then refined (${drawn.join(", ")}; ${solver})`);
+  await until(page, () => window.explore.point && Array.isArray(window.explore.point.passes));
+  const passes = await page.evaluate(() => window.explore.point.passes.length);
+  check(passes >= 1 && passes <= 3, `and the pinned case follows the model (${passes} passes of at most 3)`);
   await page.screenshot({ path: join(out, "reflections.png") });
   n = await page.evaluate(() => window.explore.drawCount);
   await page.fill("#bit_length", "");
+  await page.fill("#passes", "");
   await page.selectOption("#n", "512");
   await waitDrawn(page, n);
 
