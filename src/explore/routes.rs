@@ -312,10 +312,13 @@ fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
 /// lambda[i]): the index `map -o` colours the cell with (render::heatmap's rule), so the page
 /// draws the same image from a quarter of `/api/map`'s bytes and recolours it with another
 /// colormap without asking again. When some values are NaN (drawn grey), `X-Nan` counts them
-/// and a bit mask of them (render::heatmap::nan_mask) follows the indices.
+/// and a bit mask of them (render::heatmap::nan_mask) follows the indices. `Server-Timing`
+/// gives the stages in ms: parse (the query checked), compute (0 from the cache), colour.
 fn image(state: &State, q: &Query) -> Result<Reply, Reply> {
+    let start = Instant::now();
     let view = request::view(q)?;
     let ticket = state.admit(q)?;
+    let parse = start.elapsed().as_secs_f64();
     let c = state.grid(&view, ticket.as_ref())?;
     let t0 = Instant::now();
     let scale = view.args.style.scale(&c.values).map_err(BadRequest::from)?;
@@ -330,7 +333,8 @@ fn image(state: &State, q: &Query) -> Result<Reply, Reply> {
     Ok(view_headers(reply, &view, &c, scale).header(
         "Server-Timing",
         format!(
-            "compute;dur={:.3}, colour;dur={:.3}",
+            "parse;dur={:.3}, compute;dur={:.3}, colour;dur={:.3}",
+            1e3 * parse,
             1e3 * c.seconds,
             1e3 * colour
         ),

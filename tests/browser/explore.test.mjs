@@ -110,7 +110,7 @@ try {
   await waitDrawn(page, await page.evaluate(() => window.explore.drawCount));
   const mid = (REDRAWS - 1) / 2;
   const median = (key) => parts.map((p) => p[key]).sort((a, b) => a - b)[mid];
-  const keys = ["server_compute", "server_colour", "first_byte", "download", "headers", "body", "colour", "draw"];
+  const keys = ["server_parse", "server_compute", "server_colour", "first_byte", "download", "headers", "body", "colour", "draw"];
   const medians = Object.fromEntries(keys.map((k) => [k, median(k)]));
   console.log(`  median parts (ms): ${keys.map((k) => `${k} ${Number(medians[k]).toFixed(1)}`).join(", ")}`);
   ms.sort((a, b) => a - b);
