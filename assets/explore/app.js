@@ -558,9 +558,9 @@ async function refresh() {
   }
 }
 
-// Where a request's time went: the server's stages (its Server-Timing header: computation and
-// colour indices, ms) and, from the browser's resource timing, the wait for the first byte
-// (that computation included) and the body's arrival.
+// Where a request's time went: the server's stages (its Server-Timing header: the query's
+// check, the computation and the colour indices, ms) and, from the browser's resource timing,
+// the wait for the first byte (those stages included) and the body's arrival.
 function stages(resp, t0) {
   const out = {};
   for (const part of (resp.headers.get("Server-Timing") || "").split(",")) {
