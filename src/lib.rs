@@ -13,7 +13,9 @@ pub mod error;
 pub mod explore;
 pub mod inputs;
 pub mod model;
+pub mod numeric;
 pub mod render;
 pub mod sample;
 
-pub use error::{Error, InputError, Result};
+pub use cli::error::{Error, Result};
+pub use error::InputError;

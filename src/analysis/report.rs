@@ -1474,7 +1474,11 @@ pub struct Synthesised {
 
 /// The profile of a synthetic record: one profile, not a sweep.
 pub fn synth_pulse(text: &str) -> Result<crate::model::Pulse, InputError> {
-    let spec = crate::model::PulseSpec::parse(text, crate::model::pulse::TimeUnit::TStar, None)?;
+    let spec = crate::sample::pulse_spec::PulseSpec::parse(
+        text,
+        crate::sample::pulse_spec::TimeUnit::TStar,
+        None,
+    )?;
     if spec.sweep.is_some() {
         return Err(InputError::new(
             "--pulse",

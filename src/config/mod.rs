@@ -581,7 +581,8 @@ fn physics_slots(
     gamma: &Option<Param>,
     pulse: &Option<Located<String>>,
 ) -> Result<Option<crate::sample::space::Physics>, InputError> {
-    use crate::model::{Pulse, PulseSpec};
+    use crate::model::Pulse;
+    use crate::sample::pulse_spec::PulseSpec;
     use crate::sample::space::{HammerSlots, Physics, BIT_AREA, BIT_DENSITY, BIT_MODULUS};
     let file = ctx.file;
     let mut fixed_pulse = Pulse::Exp;
@@ -596,8 +597,12 @@ fn physics_slots(
         if elastic {
             return Err(at("the elastic hammer ([hammer] length, area) makes the incident wave: remove [pulse] spec or the hammer's length and area".into()));
         }
-        let parsed = PulseSpec::parse(&spec.value, crate::model::pulse::TimeUnit::TStar, None)
-            .map_err(|e| at(e.reason))?;
+        let parsed = PulseSpec::parse(
+            &spec.value,
+            crate::sample::pulse_spec::TimeUnit::TStar,
+            None,
+        )
+        .map_err(|e| at(e.reason))?;
         if parsed.sweep.is_some() {
             return Err(at(
                 "a sweep of the profile's parameter is for `map`: give one value".into(),

@@ -10,6 +10,7 @@
 //! - `layout`: the Rust twins of the WGSL structs.
 //! - `monte_carlo`: the Monte Carlo kernel's host side (shaders/monte_carlo.wgsl).
 
+pub mod buffers;
 pub mod chunk;
 pub mod context;
 pub mod dispatch;
@@ -25,7 +26,7 @@ pub use chunk::DispatchLimits;
 pub use context::Context;
 
 use super::{check_host_memory, Backend, Batch, Engine, EngineError};
-use crate::render::ColorScale;
+use crate::engine::heatmap::ColorScale;
 
 /// Cases per chunk unless the limits demand fewer: 4 Mi cases (16 MiB of f32) keeps the
 /// per-chunk cost (a submit and a map, tens of microseconds) small against the chunk's
