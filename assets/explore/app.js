@@ -631,7 +631,7 @@ async function loadPoint() {
     ["κ", p.kappa], ["λ", p.lambda], ["η transmitted", p.eta], ["η_frag interface", p.eta_frag],
     ["η_rad radiated", p.eta_rad], ["η_refl reflected", p.eta_refl], ["|f_t,max| / F*", p.ft_max],
     ["τ_p / T*", p.tau_p], ["rebound", p.rebound], ["left in the bit", p.residual],
-    ["passes", Array.isArray(p.passes) ? p.passes.length : undefined], ["solver", p.solver],
+    ["passes", Array.isArray(p.passes) ? String(p.passes.length) : undefined], ["solver", p.solver],
   ];
   const table = document.createElement("table");
   for (const [name, v] of rows) {
