@@ -100,6 +100,7 @@ def identify(
     baseline: Optional[float],
     window: Optional[Tuple[float, float]],
     backend: str,
+    incident: str,
 ) -> Tuple[Dict[str, Any], List[str]]: ...
 def synth(
     kappa: float,

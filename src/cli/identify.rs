@@ -12,7 +12,9 @@ use serde_json::Value;
 
 use super::args::{non_negative, non_negative_axis, positive, positive_axis};
 use crate::analysis::eq16::THRESHOLD;
-use crate::analysis::identify::{FitOptions, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL};
+use crate::analysis::identify::{
+    FitOptions, IncidentModel, ALIGN_STEPS, COARSE_SAMPLES, TRIM_LEVEL,
+};
 use crate::analysis::record::Record;
 use crate::analysis::report;
 use crate::engine::{self, Backend};
@@ -34,6 +36,24 @@ pub enum ForceUnit {
     /// Newtons: divided by F* (from --force-scale or the SI inputs).
     #[value(name = "N", alias = "n")]
     Newton,
+}
+
+/// `--incident`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Incident {
+    /// Estimated jointly with the interface (errors in variables).
+    Joint,
+    /// The measured wave as it is.
+    Measured,
+}
+
+impl From<Incident> for IncidentModel {
+    fn from(i: Incident) -> Self {
+        match i {
+            Incident::Joint => IncidentModel::Joint,
+            Incident::Measured => IncidentModel::Measured,
+        }
+    }
 }
 
 const SI: &str = "SI bit and hammer (for the scales T* and F*)";
@@ -102,6 +122,11 @@ pub struct IdentifyArgs {
     /// 0 fits the whole record.
     #[arg(long, value_parser = non_negative, default_value_t = TRIM_LEVEL)]
     pub trim: f64,
+    /// The incident wave that drives the model: joint estimates it with kappa and lambda,
+    /// weighted by the two waves' noise levels (estimated from the record), so that its noise
+    /// does not bias the fit; measured takes it as it is (docs/model.md §12).
+    #[arg(long, value_enum, default_value = "joint")]
+    pub incident: Incident,
     /// Loading-phase threshold of the paper's estimate, relative to the peaks.
     #[arg(long, value_parser = non_negative, default_value_t = THRESHOLD)]
     pub eq16_threshold: f64,
@@ -248,6 +273,7 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
         align_steps: args.align_steps as usize,
         coarse: args.coarse as usize,
         trim: args.trim,
+        incident: args.incident.into(),
     };
     // auto: a real GPU when there is one, else the CPU (a software adapter is slower).
     let engine = engine::select_with(args.backend, args.adapter.as_deref(), true)?;
@@ -352,6 +378,11 @@ fn print_table(out: &Value) {
         ("fit_window", "fitted window, T*"),
         ("lambda_eq16", "paper's estimate (P 16), loading phase RMS"),
         ("lambda_eq16_phase", "  loading phase, T*"),
+        (
+            "lambda_eq16_valid",
+            "  large-kappa condition holds at the fit",
+        ),
+        ("lambda_eq16_lag", "  its relative error at the fit"),
         ("stiffness_n_per_m", "interface stiffness K, N/m"),
         ("stiffness_ci_n_per_m", "  95% interval"),
         ("rock_impedance_kg_per_s", "rock impedance Z_r, kg/s"),
