@@ -100,14 +100,7 @@ pub fn closed_form_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
     }
 }
 
-/// Where the vector lanes hold: their one division multiplies a, a+1 and 1+lambda, which
-/// stays inside f64 for `a = kappa (1+lambda)` and `1+lambda` within 1e-150..1e150.
-const LANES_RANGE: (f64, f64) = (1e-150, 1e150);
-
-fn in_lanes_range(kappa: f64, lambda: f64) -> bool {
-    let r = LANES_RANGE.0..=LANES_RANGE.1;
-    r.contains(&(kappa * (1.0 + lambda))) && r.contains(&(1.0 + lambda))
-}
+use super::lanes::in_lanes_range;
 
 /// Recomputes, with the scalar model::closed_form (its kappa -> 0 and kappa -> inf forms),
 /// the cases the lanes cannot hold.
@@ -139,20 +132,7 @@ pub fn closed_form_objective_batch(
     lambda: &[f64],
     out: &mut [f64],
 ) {
-    super::lanes::closed_form_objective_f64(objective, kappa, lambda, out);
-    // One pass that vectorises (no early exit) finds whether any pair is beyond the lanes.
-    let beyond = kappa
-        .iter()
-        .zip(lambda)
-        .fold(false, |any, (&k, &l)| any | !in_lanes_range(k, l));
-    if beyond {
-        for ((o, &k), &l) in out.iter_mut().zip(kappa).zip(lambda) {
-            if !in_lanes_range(k, l) {
-                let c = model::closed_form(k, l);
-                *o = objective.of(&c);
-            }
-        }
-    }
+    super::lanes::closed_form_objective_any_range(objective, kappa, lambda, out);
 }
 
 /// Twin of shaders/monte_carlo.wgsl: the summary of blocks `blocks` of `job` (engine::mc).

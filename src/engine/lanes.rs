@@ -248,6 +248,41 @@ pub fn closed_form_eta_f64(kappas: &[f64], lambdas: &[f64], out: &mut [f64]) {
     closed_form_eta_f64_on(DetectedIsa::best(), kappas, lambdas, out)
 }
 
+/// Where the vector lanes hold: their one division multiplies a, a+1 and 1+lambda, which
+/// stays inside f64 for `a = kappa (1+lambda)` and `1+lambda` within 1e-150..1e150.
+const LANES_RANGE: (f64, f64) = (1e-150, 1e150);
+
+pub fn in_lanes_range(kappa: f64, lambda: f64) -> bool {
+    let r = LANES_RANGE.0..=LANES_RANGE.1;
+    r.contains(&(kappa * (1.0 + lambda))) && r.contains(&(1.0 + lambda))
+}
+
+/// The objective's efficiency for each (kappa, lambda) pair: the vector lanes
+/// (`closed_form_objective_f64`), then the scalar closed form (its kappa -> 0 and kappa -> inf
+/// forms, docs/model.md §4.1) for the pairs the lanes cannot hold, so that a Monte Carlo draw
+/// of kappa 1e-200 or 1e300 gets the value of `model::closed_form`.
+pub fn closed_form_objective_any_range(
+    objective: crate::model::Objective,
+    kappa: &[f64],
+    lambda: &[f64],
+    out: &mut [f64],
+) {
+    closed_form_objective_f64(objective, kappa, lambda, out);
+    // One pass that vectorises (no early exit) finds whether any pair is beyond the lanes.
+    let beyond = kappa
+        .iter()
+        .zip(lambda)
+        .fold(false, |any, (&k, &l)| any | !in_lanes_range(k, l));
+    if beyond {
+        for ((o, &k), &l) in out.iter_mut().zip(kappa).zip(lambda) {
+            if !in_lanes_range(k, l) {
+                let c = crate::model::closed_form(k, l);
+                *o = objective.of(&c);
+            }
+        }
+    }
+}
+
 /// The objective's efficiency for the cases, on the best instruction set here.
 pub fn closed_form_objective_f64(
     objective: Objective,

@@ -193,7 +193,7 @@ fn tile(job: &McJob, i0: u64, valid: usize, padded: usize, w: &mut Worker, sums:
     }
     groups(job, n, w);
     // The closed form's objective (eta or eta_frag), batched (engine::lanes).
-    super::lanes::closed_form_objective_f64(
+    super::lanes::closed_form_objective_any_range(
         job.objective,
         &w.kappa[..n],
         &w.lambda[..n],
