@@ -119,3 +119,82 @@ fn the_default_steps_reach_the_stated_accuracy() {
         assert!(a.r.steps_per_trip <= 2048, "{case}: {}", a.r.steps_per_trip);
     }
 }
+
+/// Stiff interfaces (docs/model.md §8, the first level of the step control): at each front
+/// of the incident wave the reflected one starts with a layer `e^(-A s)`, `A = kappa (1 +
+/// lambda)`, that a coarser step than `1/A` stores with more energy than the interface
+/// emitted, and the next pass delivers that energy to the rock. Over a grid of `kappa` and
+/// `lambda` up to `kappa = 100, lambda = 1` (where a result of `eta = 1.000004` was once
+/// returned), no run gives more than the impact energy: after every pass at the first
+/// level's step the balance closes, each pass delivers at most what was held at its start
+/// (hammer and bit), to the defect of that step; and the default step control's answer is at
+/// most `1 + tol`, its balance closes, the energy its defect creates is within its reported accuracy, and it lies within
+/// its reported accuracy (plus the tolerance) of a converged reference: the same solver at
+/// 16 and 32 times the first level's steps, extrapolated alike.
+#[test]
+fn no_pass_creates_energy_at_a_stiff_interface() {
+    use sweetspot::model::reflections::{first_level_steps, reflections_to};
+    let mut ring = BitRing::new();
+    let tau_b = 4.0;
+    let tol = 1e-6;
+    for kappa in [0.3, 3.0, 30.0, 100.0] {
+        for lambda in [0.0, 0.5, 1.0] {
+            let l = law(kappa, lambda, INF);
+            let case = format!("kappa {kappa} lambda {lambda}");
+            let d = first_level_steps(&l, tau_b);
+            assert!(
+                kappa * (1.0 + lambda) * tau_b / d as f64 <= 1.0,
+                "{case}: first level {d} steps per trip"
+            );
+            // Pass by pass at the first level's step.
+            let (mut held_before, mut defect_before) = (1.0, 0.0);
+            for n in 1..=4 {
+                let r = reflections(&l, tau_b, d, Stop::Passes(n), &mut ring);
+                let held = r.rebound + r.residual;
+                assert!(
+                    (r.eta_total + held + r.defect - 1.0).abs() < 1e-9,
+                    "{case}, {n} passes: balance {} + {held} + {}",
+                    r.eta_total,
+                    r.defect
+                );
+                if r.passes.len() == n {
+                    let pass = r.passes[n - 1];
+                    let created = (r.defect - defect_before).abs();
+                    assert!(
+                        pass <= held_before + created + 1e-12,
+                        "{case}: pass {n} delivers {pass} of {held_before} held"
+                    );
+                }
+                assert!(
+                    r.eta_total <= 1.0 + r.defect.abs() + 1e-12,
+                    "{case}, {n} passes: eta_total {} (defect {})",
+                    r.eta_total,
+                    r.defect
+                );
+                (held_before, defect_before) = (held, r.defect);
+            }
+            // The default step control, against the reference.
+            let a = reflections_to(&l, tau_b, Stop::Settled(tol), &mut ring, tol);
+            assert!(a.r.eta_total <= 1.0 + tol, "{case}: eta {}", a.r.eta_total);
+            let total = a.r.eta_total + a.r.rebound + a.r.residual + a.r.defect;
+            assert!((total - 1.0).abs() < 1e-9, "{case}: balance {total}");
+            // No energy created in the bit beyond the error the run reports (a positive
+            // defect is energy lost).
+            assert!(
+                a.r.defect >= -(a.accuracy + tol),
+                "{case}: defect {} (accuracy {})",
+                a.r.defect,
+                a.accuracy
+            );
+            let c = reflections(&l, tau_b, 16 * d, Stop::Settled(tol), &mut ring);
+            let f = reflections(&l, tau_b, 32 * d, Stop::Settled(tol), &mut ring);
+            let reference = f.eta_total + (f.eta_total - c.eta_total) / 3.0;
+            assert!(
+                (a.r.eta_total - reference).abs() <= a.accuracy + tol,
+                "{case}: {} against {reference} (accuracy {})",
+                a.r.eta_total,
+                a.accuracy
+            );
+        }
+    }
+}

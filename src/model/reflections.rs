@@ -296,6 +296,13 @@ impl Pieces {
         self.b[self.n - 1] = b;
     }
 
+    /// `int f` over the step.
+    fn impulse(&self) -> f64 {
+        (0..self.n)
+            .map(|i| 0.5 * (self.s[i + 1] - self.s[i]) * (self.a[i] + self.b[i]))
+            .sum()
+    }
+
     /// `int f^2` over the step, exact for the pieces.
     fn energy(&self) -> f64 {
         (0..self.n)
@@ -341,6 +348,9 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                          // One step of the up-going wave at the top, the down-going one it makes there, and the
                          // reflected one at the interface: scratch reused every step.
     let (mut up, mut down, mut fr) = (Pieces::new(), Pieces::new(), Pieces::new());
+    // Energy and impulse of the waves in the bit, `int f_u^2` and `int f_u` over the next
+    // round trip, kept step by step: a cheap filter before the stop rule scans the bit.
+    let (mut held_e, mut held_i) = (0.0f64, 0.0f64);
     for pass in 0..max_passes {
         if k + d > MAX_STEPS {
             break;
@@ -358,6 +368,9 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                 up.jump(j.s, j.left, j.right);
             }
             up.end(h, if k >= d { ring.ends[2 * slot + 1] } else { 0.0 });
+            if k >= d {
+                (held_e, held_i) = (held_e - up.energy(), held_i - up.impulse());
+            }
             // The hammer: the down-going wave with its jumps (module doc).
             let emitted = hammer_wave(&mut hammer, h, &up, &e_phi, &mut down);
             defect += emitted - down.energy();
@@ -392,7 +405,9 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
             }
             let last = fr.b[fr.n - 1];
             fr.end(h, last);
-            defect += (bri.tally.reflected() - refl0) - fr.energy();
+            let stored = fr.energy();
+            defect += (bri.tally.reflected() - refl0) - stored;
+            (held_e, held_i) = (held_e + stored, held_i + fr.impulse());
             ring.ends[2 * slot] = fr.a[0];
             ring.ends[2 * slot + 1] = fr.b[fr.n - 1];
             for i in 1..fr.n {
@@ -418,7 +433,10 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                 reason = StopReason::Passes;
                 break;
             }
-            Stop::Settled(tol) if settled(law, &hammer, &bri.contact, ring, k, d, h, tol) => {
+            Stop::Settled(tol)
+                if may_settle(&hammer, held_e, held_i, h * d as f64, tol)
+                    && settled(law, &hammer, &bri.contact, ring, k, d, h, tol) =>
+            {
                 reason = StopReason::Settled;
                 break;
             }
@@ -521,23 +539,27 @@ pub fn reflections_to(
             };
         }
     }
-    let tau = run_round_trip(tau_b);
-    let d0 = ((tau / LADDER_STEP).ceil() as usize).clamp(MIN_STEPS_PER_TRIP, MAX_STEPS_PER_TRIP);
+    let d0 = first_level_steps(law, tau_b);
     let mut coarse: Option<Reflections> = None;
     let mut extra: Option<Reflections> = None;
     let mut accuracy = f64::INFINITY;
     let mut levels = 0;
     let mut last = None;
-    for j in 0..=LADDER_LEVELS {
+    // The halvings are counted from the first level the defect bound did not stop.
+    let mut first = 0;
+    let mut j = 0;
+    while j <= first + LADDER_LEVELS {
         let d = d0 << j;
         if d > MAX_STEPS_PER_TRIP {
             break;
         }
         let fine = reflections(law, tau_b, d, stop, ring);
-        levels = j + 1;
+        j += 1;
+        levels = j;
         if fine.stop == StopReason::Defect {
             (coarse, extra) = (None, None);
             last = Some(fine);
+            first = j;
             continue;
         }
         let e = coarse.as_ref().map(|c| extrapolate(c, &fine));
@@ -559,11 +581,44 @@ pub fn reflections_to(
         extra = e;
         coarse = Some(fine);
     }
+    // One extrapolation only (the finest levels allowed): its correction is the estimate.
+    if !accuracy.is_finite() {
+        if let (Some(e), Some(c)) = (&extra, &coarse) {
+            accuracy = rel_difference(e, c);
+        }
+    }
     AccurateReflections {
         r: last.expect("at least one level runs"),
         accuracy,
         levels,
     }
+}
+
+/// Fastest rate of the interface, `k (1 + lambda)` with `k` the larger of `kappa` and
+/// `gamma kappa` (rigid unloading: `kappa`; docs/model.md §7).
+fn interface_rate(law: &Law) -> f64 {
+    let k = if law.gamma.is_finite() {
+        law.kappa * law.gamma.max(1.0)
+    } else {
+        law.kappa
+    };
+    k * (1.0 + law.lambda)
+}
+
+/// Steps per round trip of the first level of [`reflections_to`]: `h <= LADDER_STEP`, at
+/// least [`MIN_STEPS_PER_TRIP`], and `h <= 1/A` with `A` the interface's fastest rate
+/// ([`interface_rate`]). A coarser step cannot follow the interface at a front of the
+/// incident wave: the reflected wave starts there with a layer `e^(-A s)` thinner than a
+/// step, its stored line carries more energy than the interface emitted (`O(h^2)` with a
+/// constant that grows as `A^2`: a sampling defect of -0.016 of the impact energy at
+/// `kappa = 100, lambda = 1, tau_b = 4` with 128 steps per trip, -5e-4 with 1024), and the
+/// levels are not yet in the range where the extrapolation removes it (docs/model.md §8).
+pub fn first_level_steps(law: &Law, tau_b: f64) -> usize {
+    let tau = run_round_trip(tau_b);
+    let by_step = (tau / LADDER_STEP).ceil();
+    let by_rate = (tau * interface_rate(law)).ceil();
+    let d = by_step.max(by_rate).min(MAX_STEPS_PER_TRIP as f64);
+    (d as usize).clamp(MIN_STEPS_PER_TRIP, MAX_STEPS_PER_TRIP)
 }
 
 /// The up-going steps not yet absorbed at the top, `k - d .. k`, with their jumps, in the
@@ -628,6 +683,16 @@ fn settled(
     }
     let tau_b = h * d as f64;
     (2.0 * e < tol && hammer_gone(hm, e, tau_b)) || free_flight(law, hm, bri, ring, k, d, h)
+}
+
+/// A necessary condition of [`settled`] from the bit's energy `e` and impulse `u` kept step
+/// by step (the hammer's and interface's parts exact; `e` and `u` drift by rounding only,
+/// far below the margins): rules 1 and 2 need `e < tol/2`, rule 3 needs a separated hammer
+/// and `v_h tau_b/2 <= u <= 0` (the drifts of [`free_flight`], `2 u` its `U(tau_b)`). Where it fails, the scan of the bit in [`settled`] is skipped;
+/// where it holds, [`settled`] decides from the stored waves as before.
+fn may_settle(hm: &Hammer, e: f64, u: f64, tau_b: f64, tol: f64) -> bool {
+    let slack = 1e-9 * (1.0 + e.abs() + u.abs());
+    2.0 * e < 2.0 * tol + slack || (!hm.contact && u <= slack && 2.0 * u - hm.v * tau_b >= -slack)
 }
 
 /// Whether a separated hammer can never come back onto the bit, with energy `e` (waves and
