@@ -667,8 +667,21 @@ fn mc<'py>(
                 "must be in 10..=10000",
             )));
         }
+        // Every output, the sweet-spot WOB too when the configuration has a [wob] range (as
+        // `mc --sobol`).
+        let range = config.wob_range.as_ref().map(|r| r.value);
         let run = interruptible(py, &cancel, || {
-            report::sobol(&config.file, &space, wob, n, seed, bootstrap, objective)
+            report::sobol(
+                &config.file,
+                &space,
+                wob,
+                false,
+                range,
+                n,
+                seed,
+                bootstrap,
+                objective,
+            )
         })?
         .map_err(py_err)?;
         return dict(py, &run.json());
@@ -695,6 +708,7 @@ fn mc<'py>(
         n,
         wob,
         objective,
+        spots: None,
     };
     dict(py, &report::mc_json(&meta, &summary))
 }
