@@ -92,7 +92,7 @@ pub fn run(
                 .iter()
                 .map(|out| {
                     sobol_scene(
-                        &keys,
+                        keys,
                         &out.indices,
                         quantity_label(out.name),
                         &fig_place,
