@@ -124,8 +124,8 @@ fn the_default_steps_reach_the_stated_accuracy() {
 /// of the incident wave the reflected one starts with a layer `e^(-A s)`, `A = kappa (1 +
 /// lambda)`, that a coarser step than `1/A` stores with more energy than the interface
 /// emitted, and the next pass delivers that energy to the rock. Over a grid of `kappa` and
-/// `lambda` up to `kappa = 100, lambda = 1` (where a result of `eta = 1.000004` was once
-/// returned), no run gives more than the impact energy: after every pass at the first
+/// `lambda` up to `kappa = 100, lambda = 1` (where a ladder from 128 steps per trip, the
+/// finest levels all it had left, returns `eta = 1.000004`), no run gives more than the impact energy: after every pass at the first
 /// level's step the balance closes, each pass delivers at most what was held at its start
 /// (hammer and bit), to the defect of that step; and the default step control's answer is at
 /// most `1 + tol`, its balance closes, the energy its defect creates is within its reported accuracy, and it lies within
