@@ -160,8 +160,15 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     let objective = config.objective_or(args.objective);
     let range = config.wob_range.as_ref().map(|r| r.value);
     if args.sobol {
+        let sobol = super::sobol::SobolArgs {
+            n: args.n,
+            seed: args.seed,
+            bootstrap: args.bootstrap,
+            output: &args.output,
+            json: args.json,
+        };
         return super::sobol::run(
-            &args,
+            &sobol,
             &config,
             space,
             wob,

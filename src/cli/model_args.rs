@@ -4,7 +4,8 @@
 use clap::Args;
 
 use crate::engine::{Model, ModelOptions, SolverChoice};
-use crate::model::pulse::{PulseSpec, TimeUnit, MAX_TOL};
+use crate::model::pulse::MAX_TOL;
+use crate::sample::pulse_spec::{PulseSpec, TimeUnit};
 use crate::InputError;
 
 const HEADING: &str = "Model (impact profile, interface law, solver)";

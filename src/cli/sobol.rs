@@ -1,7 +1,6 @@
 //! `sweetspot mc --sobol`: Sobol indices of every output (the efficiency, the energy per blow,
 //! the ROP and the sweet-spot WOB) for each uncertain input (analysis::sobol).
 
-use super::mc::McArgs;
 use crate::analysis::report::{self, SobolOutput};
 use crate::analysis::sobol::SobolIndex;
 use crate::config::Config;
@@ -14,9 +13,20 @@ use crate::render::text::format_number;
 use crate::sample::space::Space;
 use crate::sample::Axis;
 
+/// What `mc --sobol` takes of `mc`'s arguments.
+pub struct SobolArgs<'a> {
+    /// The base sample count.
+    pub n: u64,
+    pub seed: u64,
+    /// Bootstrap resamples for the intervals.
+    pub bootstrap: u32,
+    pub output: &'a Option<std::path::PathBuf>,
+    pub json: bool,
+}
+
 #[allow(clippy::too_many_arguments)]
 pub fn run(
-    args: &McArgs,
+    args: &SobolArgs,
     config: &Config,
     space: Space,
     wob: f64,

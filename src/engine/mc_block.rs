@@ -9,9 +9,10 @@
 //! change a bit; non-finite samples (and the padding of a last, short tile) are NaN in the
 //! quantity columns and add nothing, count in no bucket (they go to a spare one, dropped).
 
+use super::lanes::{dispatch_isa, DetectedIsa};
 use super::mc::{McJob, McSummary, ETA_BINS, MC_BLOCK};
-use crate::analysis::stats::{sketch_bucket, SKETCH_BUCKETS};
 use crate::model::drilling::rop_from_energy;
+use crate::numeric::reduce::{sketch_bucket, SKETCH_BUCKETS};
 use crate::sample::rng::sample_words;
 
 /// Lanes of the sums (one AVX-512 register of f64).
@@ -140,17 +141,12 @@ mc_block_for!(mc_block_avx512, "avx512f", "avx512dq", "fma");
 mc_block_for!(mc_block_avx2, "avx2", "fma");
 
 /// Block `b` of `job` into the worker, on instruction set `isa` (detected on this CPU).
-pub fn mc_block_dispatch(isa: super::lanes::Isa, job: &McJob, b: u64, w: &mut Worker) {
-    use super::lanes::Isa;
-    debug_assert!(Isa::available().contains(&isa));
-    // SAFETY: `isa` was detected on this CPU (lanes::best_isa).
-    unsafe {
-        match isa {
-            Isa::Avx512 => mc_block_avx512(job, b, w),
-            Isa::Avx2 => mc_block_avx2(job, b, w),
-            Isa::Plain => mc_block(job, b, w),
-        }
-    }
+pub fn mc_block_dispatch(isa: DetectedIsa, job: &McJob, b: u64, w: &mut Worker) {
+    dispatch_isa!(isa,
+        avx512: mc_block_avx512(job, b, w),
+        avx2: mc_block_avx2(job, b, w),
+        plain: mc_block(job, b, w),
+    )
 }
 
 #[inline(always)]
@@ -197,7 +193,7 @@ fn tile(job: &McJob, i0: u64, valid: usize, padded: usize, w: &mut Worker, sums:
     }
     groups(job, n, w);
     // The closed form's objective (eta or eta_frag), batched (engine::lanes).
-    super::cpu::closed_form_objective_batch(
+    super::lanes::closed_form_objective_f64(
         job.objective,
         &w.kappa[..n],
         &w.lambda[..n],
@@ -513,7 +509,7 @@ fn quantities(job: &McJob, valid: usize, n: usize, w: &mut Worker, sums: &mut Bl
         (sums.lo[j], sums.hi[j]) = (lo, hi);
         count(counts, bucket, same);
     }
-    // The eta histogram (analysis::stats::Histogram::bin, bit for bit).
+    // The eta histogram (numeric::reduce::Histogram::bin, bit for bit).
     let h = &w.summary.eta_hist;
     let bins = h.counts.len();
     let (hlo, width, nb) = (h.lo, h.hi - h.lo, bins as f64);

@@ -2,8 +2,9 @@
 //! binding's keyword arguments both end here), and the checked `Model` they give.
 
 use super::{Bit, Model, SolverChoice};
-use crate::model::pulse::{PulseSpec, TimeUnit, DEFAULT_ACCURACY, MAX_TOL};
+use crate::model::pulse::{DEFAULT_ACCURACY, MAX_TOL};
 use crate::model::{Steps, Stop};
+use crate::sample::pulse_spec::{PulseSpec, TimeUnit};
 use crate::InputError;
 
 /// Impact profile, interface law, solver, steps and multiple reflections (docs/model.md §2,
