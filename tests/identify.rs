@@ -48,7 +48,7 @@ fn options() -> FitOptions {
         align_steps: 17,
         coarse: 96,
         trim: TRIM_LEVEL,
-        incident: IncidentModel::Joint,
+        incident: IncidentModel::Measured,
     }
 }
 
@@ -71,16 +71,11 @@ fn recovers_kappa_and_lambda_within_3_percent_under_2_percent_noise() {
             assert!((f.kappa.value / kappa - 1.0).abs() < 0.03, "{what}");
             let tol = if lambda > 0.0 { 0.03 * lambda } else { 0.015 };
             assert!((f.lambda.value - lambda).abs() < tol, "{what}");
-            // The residual is the noise (peak = sqrt(0.5/15)). The joint fit estimates the
-            // incident wave, so its minimum S is sigma_r^2 times a chi-square with |C| - p
-            // degrees of freedom (docs/model.md §12): the RMS over the |C| compared nodes is
-            // sigma to within the sampling of the noise levels that set the weights (each
-            // from a median of second differences, a few percent); 15% allowed. (The model
-            // driven by the measured incident wave would give between sigma and sigma
-            // sqrt(1 + 1).)
+            // The residual is the noise: model driven by the noisy incident against the noisy
+            // reflected wave, so between sigma and sigma sqrt(1 + 1) (peak = sqrt(0.5/15)).
             let sigma = 0.02 * (0.5f64 / 15.0).sqrt();
             assert!(
-                f.residual > 0.85 * sigma && f.residual < 1.15 * sigma,
+                f.residual > 0.95 * sigma && f.residual < 1.5 * sigma,
                 "{what}: {} (sigma {sigma})",
                 f.residual
             );

@@ -122,10 +122,11 @@ pub struct IdentifyArgs {
     /// 0 fits the whole record.
     #[arg(long, value_parser = non_negative, default_value_t = TRIM_LEVEL)]
     pub trim: f64,
-    /// The incident wave that drives the model: joint estimates it with kappa and lambda,
-    /// weighted by the two waves' noise levels (estimated from the record), so that its noise
-    /// does not bias the fit; measured takes it as it is (docs/model.md §12).
-    #[arg(long, value_enum, default_value = "joint")]
+    /// The incident wave that drives the model: measured takes it as it is; joint estimates
+    /// it with kappa and lambda, weighted by the two waves' noise levels (estimated from the
+    /// record). Joint does not yet remove the bias that noise on the incident wave gives
+    /// lambda (measured in docs/model.md §12), so it is not the default.
+    #[arg(long, value_enum, default_value = "measured")]
     pub incident: Incident,
     /// Loading-phase threshold of the paper's estimate, relative to the peaks.
     #[arg(long, value_parser = non_negative, default_value_t = THRESHOLD)]
