@@ -11,6 +11,7 @@ pub mod config;
 pub mod engine;
 pub mod error;
 pub mod explore;
+pub mod figures;
 pub mod inputs;
 pub mod model;
 pub mod numeric;
