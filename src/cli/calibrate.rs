@@ -320,5 +320,5 @@ pub fn scene(file: &str, log_name: &str, c: &Calibration) -> Scene {
         colors: vec![Rgba::rgb(31, 119, 180)],
         ..Layers::default()
     };
-    crate::cli::mc::stacked(vec![(plot, layers)])
+    crate::figures::mc::stacked(vec![(plot, layers)])
 }

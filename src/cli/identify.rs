@@ -550,7 +550,7 @@ pub fn waves_scene(w: &Waves, units: Units, (kappa, lambda): (f64, f64)) -> Scen
         widths: vec![1.0],
         ..Layers::default()
     };
-    super::mc::stacked(vec![(top, top_layers), (bottom, bottom_layers)])
+    crate::figures::mc::stacked(vec![(top, top_layers), (bottom, bottom_layers)])
 }
 
 /// The figure of `--landscape`: the brute force's misfit over (kappa, lambda) on a log colour

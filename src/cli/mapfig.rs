@@ -374,13 +374,7 @@ pub fn map_scene(
 }
 
 /// First letter upper-case.
-pub fn capitalise(s: &str) -> String {
-    let mut c = s.chars();
-    match c.next() {
-        Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
-        None => String::new(),
-    }
-}
+pub use crate::figures::capitalise;
 
 /// The annotated figure of a computed grid, as `map -o` draws it: the heatmap coloured on
 /// `engine` at the plot's resolution, framed with axes, colorbar, ridge and contours.

@@ -846,7 +846,7 @@ fn objective_figure(
         width: 720,
         height: 300,
     };
-    let scene = super::mc::stacked(vec![
+    let scene = crate::figures::mc::stacked(vec![
         (top, Default::default()),
         (bottom, Default::default()),
     ]);
