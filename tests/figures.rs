@@ -615,8 +615,7 @@ fn a_band_fills_between_its_curves_and_bars_up_to_their_heights() {
 #[test]
 fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
     use sweetspot::analysis::sweetspot::{window, SpotSample};
-    use sweetspot::cli::{mc, wob};
-    use sweetspot::figures::sobol;
+    use sweetspot::figures::{mc, sobol, wob};
     use sweetspot::model::WobPoint;
     use sweetspot::render::scene::Rgba;
     // A ROP hump with its maximum inside the range, on a linear and a log WOB axis.
