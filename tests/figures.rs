@@ -764,7 +764,7 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
 
 #[test]
 fn identify_figures_keep_their_text_clear_and_inside() {
-    use sweetspot::cli::identify::{landscape_scene, waves_scene, Units, Waves};
+    use sweetspot::figures::identify::{landscape_scene, waves_scene, Units, Waves};
     // Waves of a rect pulse and an exponential reflection with NaN ends (the shifted record).
     let n = 400;
     let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.025).collect();

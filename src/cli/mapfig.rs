@@ -1,8 +1,6 @@
 //! Flags of annotated maps (shared by `map` and `paper`) and the glue that turns a computed
 //! grid and its heatmap raster into a figure: colour scale, ridge, contours, maximum.
 
-use std::sync::Arc;
-
 use clap::Args;
 
 use crate::analysis::ridge::ridge_of;
@@ -14,6 +12,8 @@ use crate::render::scene::{Raster, Scene};
 use crate::render::ColorScale;
 use crate::sample::Axis;
 use crate::InputError;
+
+pub use crate::figures::map::{plot_size, raster};
 
 /// Contour levels (`0.3,0.5,0.6`).
 #[derive(Debug, Clone, PartialEq)]
@@ -283,15 +283,6 @@ pub fn contour_lines(g: &Grid, levels: &[f64]) -> Vec<Contour> {
         .collect()
 }
 
-/// The raster of a heatmap as a figure's image.
-pub fn raster(rgba: Vec<u8>, cols: usize, rows: usize) -> Raster {
-    Raster {
-        width: cols as u32,
-        height: rows as u32,
-        rgba: Arc::new(rgba),
-    }
-}
-
 /// One annotated panel of `g`, its heatmap `image` framed (ridge computed on `engine`).
 pub fn panel(
     engine: &dyn Engine,
@@ -339,14 +330,6 @@ pub fn colorbar_and_legend(
             quantity_symbol: short.to_string(),
             marker: None,
         },
-    )
-}
-
-/// Plot-area size for a grid of `cols x rows` cases.
-pub fn plot_size(cols: usize, rows: usize) -> (u32, u32) {
-    (
-        figure::plot_len(cols, 480, 1200),
-        figure::plot_len(rows, 300, 800),
     )
 }
 

@@ -1,6 +1,8 @@
 //! Figure scenes built from results passed in as data: the cli commands compute, then call
 //! these to draw (render draws the scenes).
 
+pub mod identify;
+pub mod map;
 pub mod mc;
 pub mod sobol;
 pub mod wob;
