@@ -615,7 +615,7 @@ fn a_band_fills_between_its_curves_and_bars_up_to_their_heights() {
 #[test]
 fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
     use sweetspot::analysis::sweetspot::{window, SpotSample};
-    use sweetspot::cli::{mc, sobol, wob};
+    use sweetspot::figures::{mc, sobol, wob};
     use sweetspot::model::WobPoint;
     use sweetspot::render::scene::Rgba;
     // A ROP hump with its maximum inside the range, on a linear and a log WOB axis.
@@ -764,7 +764,7 @@ fn wob_mc_and_sobol_figures_keep_their_text_clear_and_inside() {
 
 #[test]
 fn identify_figures_keep_their_text_clear_and_inside() {
-    use sweetspot::cli::identify::{landscape_scene, waves_scene, Units, Waves};
+    use sweetspot::figures::identify::{landscape_scene, waves_scene, Units, Waves};
     // Waves of a rect pulse and an exponential reflection with NaN ends (the shifted record).
     let n = 400;
     let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.025).collect();
