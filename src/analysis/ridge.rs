@@ -212,10 +212,7 @@ pub fn ridge_of(
     objective: Objective,
 ) -> Result<Vec<RidgeRow>, EngineError> {
     let kappa_axis = Axis::new(kappa_min, kappa_max, COARSE_POINTS, true);
-    let quantity = match objective {
-        Objective::Eta => Quantity::Eta,
-        Objective::EtaFrag => Quantity::EtaFrag,
-    };
+    let quantity = Quantity::of_objective(objective);
     let batch = Batch::grid(kappa_axis, lambdas, quantity).with_model(model.clone());
     let scan = engine.evaluate(&batch)?;
     let kappas = kappa_axis.values();

@@ -76,10 +76,7 @@ impl CurveArgs {
 
 /// The engine's quantity of an objective's efficiency.
 pub fn objective_quantity(objective: Objective) -> Quantity {
-    match objective {
-        Objective::Eta => Quantity::Eta,
-        Objective::EtaFrag => Quantity::EtaFrag,
-    }
+    Quantity::of_objective(objective)
 }
 
 /// One curve to draw: its label and the cases along kappa.

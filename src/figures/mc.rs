@@ -212,11 +212,7 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
 
 /// The axis label of an objective's efficiency.
 pub fn objective_label(objective: Objective) -> &'static str {
-    let quantity = match objective {
-        Objective::Eta => Quantity::Eta,
-        Objective::EtaFrag => Quantity::EtaFrag,
-    };
-    crate::render::figure::quantity_label(quantity).0
+    crate::render::figure::quantity_label(Quantity::of_objective(objective)).0
 }
 
 #[cfg(test)]

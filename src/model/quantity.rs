@@ -31,6 +31,14 @@ pub enum Quantity {
 }
 
 impl Quantity {
+    /// The efficiency an objective counts as useful (docs/model.md §6).
+    pub fn of_objective(objective: super::Objective) -> Quantity {
+        match objective {
+            super::Objective::Eta => Quantity::Eta,
+            super::Objective::EtaFrag => Quantity::EtaFrag,
+        }
+    }
+
     pub const ALL: [Quantity; 6] = [
         Quantity::Eta,
         Quantity::EtaFrag,
