@@ -636,9 +636,10 @@ fn wob<'py>(
     Ok((dict(py, &run.json())?, warning_list(py, &warnings)?))
 }
 
-/// Monte Carlo statistics at one WOB (`mc --json`), or the Sobol indices (`mc --sobol --json`).
+/// Monte Carlo statistics at one WOB or at each sample's sweet spot (`mc [--at sweet-spot]
+/// --json`), or the Sobol indices (`mc --sobol --json`).
 #[pyfunction]
-#[pyo3(signature = (config, kind, n, seed, sobol, wob, bootstrap, backend, objective))]
+#[pyo3(signature = (config, kind, n, seed, sobol, wob, bootstrap, backend, objective, at))]
 #[allow(clippy::too_many_arguments)]
 fn mc<'py>(
     py: Python<'py>,
@@ -651,11 +652,34 @@ fn mc<'py>(
     bootstrap: u32,
     backend: &str,
     objective: Option<&str>,
+    at: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let objective = parse_objective_opt(objective)?;
     let config = load_config(config, kind)?;
     let n = report::check_samples("n", n).map_err(py_err)?;
-    let wob = report::mc_wob(&config, wob).map_err(py_err)?;
+    // As `mc --at`: "sweet-spot" searches each sample's sweet spot over the [wob] range.
+    let at_spot = match (at, wob) {
+        ("wob", _) => None,
+        ("sweet-spot", Some(w)) => {
+            return Err(py_err(InputError::new(
+                "wob",
+                w,
+                "excludes at=\"sweet-spot\" (each sample runs at its own sweet spot)",
+            )))
+        }
+        ("sweet-spot", None) => Some(report::sweet_range(&config, "at").map_err(py_err)?),
+        (other, _) => {
+            return Err(py_err(InputError::new(
+                "at",
+                other,
+                "must be \"wob\" or \"sweet-spot\"",
+            )))
+        }
+    };
+    let wob = match at_spot {
+        Some(_) => f64::NAN,
+        None => report::mc_wob(&config, wob).map_err(py_err)?,
+    };
     let space = config.space();
     let objective = config.objective_or(objective);
     let cancel = AtomicBool::new(false);
@@ -675,7 +699,7 @@ fn mc<'py>(
                 &config.file,
                 &space,
                 wob,
-                false,
+                at_spot.is_some(),
                 range,
                 n,
                 seed,
@@ -687,6 +711,22 @@ fn mc<'py>(
         return dict(py, &run.json());
     }
     let b = parse_backend(backend)?;
+    if let Some(axis) = at_spot {
+        let (summary, spots) = interruptible(py, &cancel, || {
+            report::mc_at_sweet_spot(&space, axis, n, seed, objective)
+        })?
+        .map_err(py_err)?;
+        let meta = report::McMeta {
+            file: config.file.clone(),
+            keys: space.uncertain_keys(),
+            seed,
+            n,
+            wob,
+            objective,
+            spots: Some(spots),
+        };
+        return dict(py, &report::mc_json(&meta, &summary));
+    }
     let job = McJob::with_objective(space, wob, seed, n, objective);
     let samples = job.blocks() * engine::mc::MC_BLOCK;
     // Beyond the closed form (sample::space::Physics) the samples run on the CPU's solvers:

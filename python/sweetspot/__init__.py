@@ -424,8 +424,15 @@ def mc(
     bootstrap: int = 200,
     backend: str = "auto",
     objective: Optional[str] = None,
+    at: str = "wob",
 ) -> Dict[str, Any]:
     """Monte Carlo over a configuration's uncertain inputs at one WOB (default: wob_ref).
+
+    With ``at="sweet-spot"`` (``mc --at sweet-spot``) each sample runs at its own sweet spot,
+    searched over the configuration's [wob] range (so `wob` must be left out), and the dict
+    gains "sweet_spot_wob": the percentiles of those WOBs with the samples censored at either
+    end of the range counted apart (their percentiles are bounds); with `sobol` as well, the
+    indices are those of the outputs at each sample's sweet spot.
 
     Returns the dict of ``mc --json`` (mean, std and percentiles of the objective's
     efficiency, kappa, lambda, energy, rop); with `sobol`, that of ``mc --sobol --json``
@@ -445,6 +452,7 @@ def mc(
         min(_count("bootstrap", bootstrap), 2**32 - 1),
         str(backend),
         _objective(objective),
+        str(at),
     )
 
 

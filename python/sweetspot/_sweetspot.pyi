@@ -83,6 +83,7 @@ def mc(
     bootstrap: int,
     backend: str,
     objective: Optional[str],
+    at: str,
 ) -> Dict[str, Any]: ...
 def identify(
     t: npt.NDArray[np.float64],

@@ -197,3 +197,47 @@ def test_identify_incident_measured_is_the_cli_json(cli, tmp_path):
     assert got["noise"]["incident_model"] == "measured"
     assert got["kappa"] == want["kappa"] and got["lambda"] == want["lambda"]
     assert got["noise"] == want["noise"]
+
+
+def test_mc_at_sweet_spot_is_the_cli_json(cli, granite):
+    want = cli("mc", "--config", granite, "-n", "500", "--seed", "5", "--at", "sweet-spot",
+               "--json")
+    got = sweetspot.mc(granite, 500, seed=5, at="sweet-spot")
+    assert got == want
+    s = got["sweet_spot_wob"]
+    lo, hi = 2e3, 40e3
+    assert s["n"] == 500 and s["interior"] + s["censored_low"] + s["censored_high"] == 500
+    assert lo <= s["p10"] <= s["p50"] <= s["p90"] <= hi
+    want = cli("mc", "--config", granite, "-n", "200", "--at", "sweet-spot", "--sobol",
+               "--bootstrap", "20", "--json")
+    assert sweetspot.mc(granite, 200, sobol=True, bootstrap=20, at="sweet-spot") == want
+
+
+def test_mc_at_sweet_spot_ignores_what_only_scales_rop(granite):
+    # ROP(W) = f E_blow eta(kappa(W), lambda) / (e_s A_hole): the impact velocity and the
+    # specific energy scale it by a factor that does not depend on W, so with the rock's
+    # constants fixed every sample has the nominal sweet spot, whatever their draws.
+    cfg = tomllib.loads(granite.read_text())
+    cfg["rock"]["modulus"] = 60e9
+    cfg["rock"]["density"] = 2650.0
+    nominal = sweetspot.wob(cfg)["sweet_spot"]["wob"]
+    # The optimiser places a flat maximum to about sqrt(eps) (docs/model.md §10): 1e-7.
+    s = sweetspot.mc(cfg, 300, seed=2, at="sweet-spot")["sweet_spot_wob"]
+    assert s["censored_low"] == 0 and s["censored_high"] == 0
+    for p in ("p10", "p50", "p90", "interior_mean"):
+        assert s[p] == pytest.approx(nominal, rel=1e-7)
+    # The rock's modulus moves lambda, and with it the sweet spot: the check can fail.
+    cfg["rock"]["modulus"] = {"dist": "normal", "mean": 60e9, "std": 6e9}
+    s = sweetspot.mc(cfg, 300, seed=2, at="sweet-spot")["sweet_spot_wob"]
+    assert s["p90"] > s["p10"] * (1 + 1e-3)
+
+
+def test_mc_at_sweet_spot_errors(granite):
+    with pytest.raises(ValueError, match="wob 9000"):
+        sweetspot.mc(granite, 100, wob=9e3, at="sweet-spot")
+    with pytest.raises(ValueError, match="at middle"):
+        sweetspot.mc(granite, 100, at="middle")
+    cfg = tomllib.loads(granite.read_text())
+    del cfg["wob"]
+    with pytest.raises(ValueError, match="at sweet-spot.*range"):
+        sweetspot.mc(cfg, 100, at="sweet-spot")

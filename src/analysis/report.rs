@@ -844,6 +844,21 @@ pub fn mc_wob(config: &Config, wob: Option<f64>) -> Result<f64, InputError> {
     }
 }
 
+/// The configuration's WOB range, which a Monte Carlo run at each sample's sweet spot needs
+/// (`key` names the option that asked for it: `--at` or `at`).
+pub fn sweet_range(config: &Config, key: &str) -> Result<crate::sample::Axis, InputError> {
+    config.wob_range.as_ref().map(|r| r.value).ok_or_else(|| {
+        InputError::new(
+            key,
+            "sweet-spot",
+            format!(
+                "{}: needs a [wob] section with range = \"LO:HI:N\" to search each sample's sweet spot in",
+                config.file
+            ),
+        )
+    })
+}
+
 /// What a Monte Carlo report names besides the statistics.
 pub struct McMeta {
     pub file: String,

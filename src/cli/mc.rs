@@ -78,20 +78,6 @@ pub enum At {
     SweetSpot,
 }
 
-/// The configuration's WOB range, which `--at sweet-spot` needs.
-fn sweet_range(config: &Config) -> Result<crate::sample::Axis, InputError> {
-    config.wob_range.as_ref().map(|r| r.value).ok_or_else(|| {
-        InputError::new(
-            "--at",
-            "sweet-spot",
-            format!(
-                "{}: needs a [wob] section with range = \"LO:HI:N\" to search each sample's sweet spot in",
-                config.file
-            ),
-        )
-    })
-}
-
 pub fn run(args: McArgs) -> crate::Result<()> {
     let config = Config::load("--config", &args.config)?;
     let at_spot = match args.at {
@@ -113,7 +99,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
                 )
                 .into());
             }
-            Some(sweet_range(&config)?)
+            Some(crate::analysis::report::sweet_range(&config, "--at")?)
         }
     };
     let wob = match at_spot {
