@@ -751,3 +751,40 @@ fn at_sweet_spot_refuses_what_it_cannot_do() {
         assert!(err.contains("--at") && err.contains("[wob]"), "{err}");
     }
 }
+
+#[test]
+fn work_without_a_gpu_kernel_says_it_runs_on_the_cpu() {
+    // --backend gpu asks for the GPU: where the work has no kernel the user is told, and the
+    // numbers are those of the CPU run.
+    let cfg = example("dth_granite.toml");
+    for extra in [
+        &["--sobol", "--bootstrap", "10"][..],
+        &["--at", "sweet-spot"][..],
+    ] {
+        let run = |backend: &str| {
+            bin()
+                .args([
+                    "mc",
+                    "--config",
+                    &cfg,
+                    "-n",
+                    "200",
+                    "--json",
+                    "--backend",
+                    backend,
+                ])
+                .args(extra)
+                .assert()
+                .success()
+                .get_output()
+                .clone()
+        };
+        let (gpu, cpu) = (run("gpu"), run("cpu"));
+        let note = String::from_utf8_lossy(&gpu.stderr).to_string();
+        assert!(
+            note.contains("runs on the CPU engine (no GPU kernel for it)"),
+            "{extra:?}: {note}"
+        );
+        assert_eq!(json_of(&gpu.stdout), json_of(&cpu.stdout), "{extra:?}");
+    }
+}

@@ -141,6 +141,18 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     let space = config.space();
     let objective = config.objective_or(args.objective);
     let range = config.wob_range.as_ref().map(|r| r.value);
+    if args.backend == Backend::Gpu && (args.sobol || at_spot.is_some()) {
+        // The GPU Monte Carlo kernel evaluates samples at one WOB; the Saltelli design and the
+        // per-sample sweet-spot search run on the CPU.
+        errln!(
+            "note: --backend gpu: {} runs on the CPU engine (no GPU kernel for it)",
+            if args.sobol {
+                "--sobol"
+            } else {
+                "--at sweet-spot"
+            }
+        );
+    }
     if args.sobol {
         let sobol = super::sobol::SobolArgs {
             n: args.n,

@@ -46,7 +46,7 @@ pub fn run(
     )?;
     let (outputs, censored, d, n) = (&run.outputs, run.censored, run.keys.len(), args.n);
     errln!(
-        "sobol: {} model evaluations in {:.3} s",
+        "sobol: {} model evaluations in {:.3} s on the CPU",
         run.evaluations,
         t0.elapsed().as_secs_f64()
     );
