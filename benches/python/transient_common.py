@@ -24,6 +24,28 @@ def incident(n):
     return t, f * math.sqrt(0.5 / e), EXP_END / n
 
 
+# Supports of the smooth profiles (docs/model.md §2): exp and texp are cut where their
+# amplitude is negligible (4e-18 and below), halfsine:D ends at D.
+SUPPORT = {"exp": EXP_END, "texp": 46.0, "halfsine:2": 2.0}
+
+
+def profile(name, n):
+    """Node times, forces (normalised to energy 1/2 on the piecewise-linear table) and the
+    step h of `name` on n equal steps over its support."""
+    end = SUPPORT[name]
+    t = np.linspace(0.0, end, n + 1)
+    if name == "exp":
+        f = -np.exp(-t)
+    elif name == "texp":
+        f = -t * np.exp(-t)
+    else:
+        f = -np.sin(math.pi * t / end)
+        f[-1] = 0.0
+    a, b = f[:-1], f[1:]
+    e = np.sum((t[1:] - t[:-1]) * (a * a + a * b + b * b) / 3.0)
+    return t, f * math.sqrt(0.5 / e), end / n
+
+
 def grid(m):
     kappa = np.exp(np.linspace(math.log(1e-2), math.log(1e2), m))
     lam = np.linspace(0.0, 1.0, m)

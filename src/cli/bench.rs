@@ -263,15 +263,21 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
     }
     // The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
     // every profile, on the CPU engines (the GPU kernel runs one table for all cases).
-    // `accuracy_exp_rigid` is the rigid hammer with rigid unloading on the time-stepped
-    // solver, the case of the Numba twin (benches/python/equal_accuracy.py).
-    let accuracy_rows: [(&str, Pulse, f64); 6] = [
+    // The `_rigid` rows are the smooth profiles with rigid unloading on the time-stepped
+    // solver, the cases of the Numba twin (benches/python/equal_accuracy.py).
+    let accuracy_rows: [(&str, Pulse, f64); 8] = [
         ("accuracy_exp", Pulse::Exp, 3.0),
         ("accuracy_rect", Pulse::Rect { duration: 1.0 }, 3.0),
         ("accuracy_texp", Pulse::Texp, 3.0),
         ("accuracy_halfsine", Pulse::HalfSine { duration: 2.0 }, 3.0),
         ("accuracy_stepped", Pulse::Stepped { ratio: 3.0 }, 3.0),
         ("accuracy_exp_rigid", Pulse::Exp, f64::INFINITY),
+        ("accuracy_texp_rigid", Pulse::Texp, f64::INFINITY),
+        (
+            "accuracy_halfsine_rigid",
+            Pulse::HalfSine { duration: 2.0 },
+            f64::INFINITY,
+        ),
     ];
     for (name, pulse, gamma) in accuracy_rows {
         let model = Model {

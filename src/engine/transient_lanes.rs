@@ -503,55 +503,98 @@ pub fn transient_cases(
     }
 }
 
-/// Cases `j0 .. j0 + m` at the accuracy of `ladder`: levels 0 and 1 in lock-step, then each
-/// case whose estimate does not meet the accuracy continues alone (`Ladder::refine`).
-fn group_to<const L: usize>(
-    j0: usize,
-    m: usize,
-    law_of: &impl Fn(usize) -> Law,
-    ladder: &Ladder,
-    put: &mut impl FnMut(usize, &Accurate),
-) {
-    let laws: [Law; L] = std::array::from_fn(|j| law_of(j0 + j.min(m - 1)));
-    let coarse = transient_lanes(&laws, ladder.level(0));
-    if ladder.len() == 1 {
-        for (j, t) in coarse.iter().enumerate().take(m) {
-            let a = Accurate {
-                t: *t,
-                error: 0.0,
-                level: 0,
-            };
-            put(j0 + j, &a);
-        }
-        return;
-    }
-    let fine = transient_lanes(&laws, ladder.level(1));
-    for j in 0..m {
-        let a = ladder.refine(&laws[j], coarse[j], fine[j], 1);
-        put(j0 + j, &a);
-    }
-}
-
-/// As [`transient_cases`] at the accuracy of `ladder` (`model::transient_to` per case, the
-/// first two levels in lock-step).
+/// As [`transient_cases`] at the accuracy of `ladder`: `model::transient_to` per case, every
+/// level in lock-step. All cases run levels 0 and 1; at each further level the cases whose
+/// estimate does not yet meet the accuracy run together again, packed into groups of `LANES`,
+/// so that the fine levels of the stiff cases (the bulk of the work) are vector code too.
+/// Per case the levels, the extrapolations and the stopping test are `Ladder::refine`'s, so
+/// each result is `transient_to`'s to the bit; `put` is called once per case, in the order
+/// in which the cases finish.
 pub fn transient_cases_to(
     n: usize,
     law_of: impl Fn(usize) -> Law,
     ladder: &Ladder,
     mut put: impl FnMut(usize, &Accurate),
 ) {
-    let mut j0 = 0;
-    while j0 < n {
-        let m = n - j0;
-        if m >= LANES {
-            group_to::<LANES>(j0, LANES, &law_of, ladder, &mut put);
-            j0 += LANES;
-        } else {
-            let m = m.min(TAIL_LANES);
-            group_to::<TAIL_LANES>(j0, m, &law_of, ladder, &mut put);
-            j0 += m;
+    let laws: Vec<Law> = (0..n).map(law_of).collect();
+    // One level for the cases `js`, in lock-step groups.
+    let level_of = |js: &[usize], inc: &Incident| {
+        let mut out = vec![None; js.len()];
+        transient_cases(js.len(), |i| laws[js[i]], inc, |i, t| out[i] = Some(*t));
+        out.into_iter()
+            .map(|t| t.expect("transient_cases puts every case"))
+            .collect::<Vec<Transient>>()
+    };
+    let all: Vec<usize> = (0..n).collect();
+    let coarse = level_of(&all, ladder.level(0));
+    if ladder.len() == 1 {
+        for (&j, t) in all.iter().zip(&coarse) {
+            let a = Accurate {
+                t: *t,
+                error: 0.0,
+                level: 0,
+            };
+            put(j, &a);
         }
+        return;
     }
+    let fine = level_of(&all, ladder.level(1));
+    let mut pending: Vec<Pending> = all
+        .iter()
+        .zip(coarse.iter().zip(&fine))
+        .map(|(&j, (c, f))| Pending {
+            j,
+            last: *f,
+            r: Ladder::extrapolate(c, f),
+            error: f64::INFINITY,
+        })
+        .collect();
+    let mut level = 1;
+    while !pending.is_empty() && level + 1 < ladder.len() {
+        level += 1;
+        let js: Vec<usize> = pending.iter().map(|p| p.j).collect();
+        let next = level_of(&js, ladder.level(level));
+        let mut still = Vec::with_capacity(pending.len());
+        for (p, t) in pending.into_iter().zip(next) {
+            let r = Ladder::extrapolate(&p.last, &t);
+            let error = Ladder::difference(&p.r, &r);
+            if error <= ladder.rel {
+                let a = Accurate {
+                    t: r,
+                    error,
+                    level: level as u32,
+                };
+                put(p.j, &a);
+            } else {
+                still.push(Pending {
+                    j: p.j,
+                    last: t,
+                    r,
+                    error,
+                });
+            }
+        }
+        pending = still;
+    }
+    // The levels ran out: the last extrapolation and its estimate, as `Ladder::refine`.
+    for p in pending {
+        let a = Accurate {
+            t: p.r,
+            error: p.error,
+            level: level as u32,
+        };
+        put(p.j, &a);
+    }
+}
+
+/// A case of [`transient_cases_to`] still stepping: its last plain result, its last
+/// extrapolation and that extrapolation's estimate.
+#[derive(Clone, Copy)]
+struct Pending {
+    j: usize,
+    last: Transient,
+    r: Transient,
+    error: f64,
 }
 
 #[cfg(test)]
