@@ -26,7 +26,8 @@
 use crate::model::interface::{near, Contact, Law, Regime};
 use crate::model::pulse::Incident;
 use crate::model::transient::{
-    finish, phi4_series, Accurate, Ladder, PhiCache, Solver, Tally, Transient, THIRD,
+    finish, phi4_series, Accurate, Advance, Ladder, PhiCache, Refining, Solver, Tally, Transient,
+    THIRD,
 };
 
 use super::lanes::{dispatch_isa, DetectedIsa};
@@ -539,62 +540,28 @@ pub fn transient_cases_to(
         return;
     }
     let fine = level_of(&all, ladder.level(1));
-    let mut pending: Vec<Pending> = all
+    let mut pending: Vec<(usize, Refining)> = all
         .iter()
         .zip(coarse.iter().zip(&fine))
-        .map(|(&j, (c, f))| Pending {
-            j,
-            last: *f,
-            r: Ladder::extrapolate(c, f),
-            error: f64::INFINITY,
-        })
+        .map(|(&j, (c, f))| (j, Ladder::start(c, f)))
         .collect();
     let mut level = 1;
     while !pending.is_empty() && level + 1 < ladder.len() {
         level += 1;
-        let js: Vec<usize> = pending.iter().map(|p| p.j).collect();
+        let js: Vec<usize> = pending.iter().map(|p| p.0).collect();
         let next = level_of(&js, ladder.level(level));
         let mut still = Vec::with_capacity(pending.len());
-        for (p, t) in pending.into_iter().zip(next) {
-            let r = Ladder::extrapolate(&p.last, &t);
-            let error = Ladder::difference(&p.r, &r);
-            if error <= ladder.rel {
-                let a = Accurate {
-                    t: r,
-                    error,
-                    level: level as u32,
-                };
-                put(p.j, &a);
-            } else {
-                still.push(Pending {
-                    j: p.j,
-                    last: t,
-                    r,
-                    error,
-                });
+        for ((j, state), t) in pending.into_iter().zip(next) {
+            match ladder.advance(state, t, level as u32) {
+                Advance::Done(a) => put(j, &a),
+                Advance::More(s) => still.push((j, s)),
             }
         }
         pending = still;
     }
-    // The levels ran out: the last extrapolation and its estimate, as `Ladder::refine`.
-    for p in pending {
-        let a = Accurate {
-            t: p.r,
-            error: p.error,
-            level: level as u32,
-        };
-        put(p.j, &a);
+    for (j, state) in pending {
+        put(j, &state.give_up(level as u32));
     }
-}
-
-/// A case of [`transient_cases_to`] still stepping: its last plain result, its last
-/// extrapolation and that extrapolation's estimate.
-#[derive(Clone, Copy)]
-struct Pending {
-    j: usize,
-    last: Transient,
-    r: Transient,
-    error: f64,
 }
 
 #[cfg(test)]

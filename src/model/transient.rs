@@ -730,31 +730,72 @@ impl Ladder {
     }
 
     /// Continues the doubling of one case from its results at levels `j - 1` and `j`
-    /// (`j >= 1`): the answer at level `j` is the extrapolation `R_j` of levels `j - 1, j`,
-    /// its error estimate `|R_j - R_(j-1)|` (R converges at third order or better, so this
-    /// overstates its error several times); levels are added until the estimate is at most
-    /// `rel` or the levels run out.
+    /// (`j >= 1`), level by level ([`Ladder::start`], [`Ladder::advance`]) until the accuracy
+    /// is met or the levels run out.
     pub fn refine(&self, law: &Law, coarse: Transient, fine: Transient, j: usize) -> Accurate {
         let mut j = j;
-        let mut last = fine;
-        let mut r_prev = Ladder::extrapolate(&coarse, &fine);
-        let mut r = r_prev;
-        let mut error = f64::INFINITY;
+        let mut state = Ladder::start(&coarse, &fine);
         while j + 1 < self.len() {
             j += 1;
             let next = transient(law, self.level(j), None);
-            r = Ladder::extrapolate(&last, &next);
-            error = Ladder::difference(&r_prev, &r);
-            if error <= self.rel {
-                break;
+            match self.advance(state, next, j as u32) {
+                Advance::Done(a) => return a,
+                Advance::More(s) => state = s,
             }
-            last = next;
-            r_prev = r;
         }
-        Accurate {
-            t: r,
+        state.give_up(j as u32)
+    }
+
+    /// The state of a case after its levels 0 and 1.
+    pub fn start(coarse: &Transient, fine: &Transient) -> Refining {
+        Refining {
+            last: *fine,
+            r: Ladder::extrapolate(coarse, fine),
+            error: f64::INFINITY,
+        }
+    }
+
+    /// One more level (`next`, the result on level `level >= 2`): with
+    /// `R_j = e_j + (e_j - e_(j-1))/3`, the answer `R_j` where `|R_j - R_(j-1)| <= rel` (that
+    /// difference its estimate), else the state for the next level (docs/model.md §7).
+    pub fn advance(&self, s: Refining, next: Transient, level: u32) -> Advance {
+        let r = Ladder::extrapolate(&s.last, &next);
+        let error = Ladder::difference(&s.r, &r);
+        if error <= self.rel {
+            return Advance::Done(Accurate { t: r, error, level });
+        }
+        Advance::More(Refining {
+            last: next,
+            r,
             error,
-            level: j as u32,
+        })
+    }
+}
+
+/// What one more level of a [`Ladder`] gives: the answer, or the state for the next level.
+#[derive(Debug, Clone, Copy)]
+pub enum Advance {
+    Done(Accurate),
+    More(Refining),
+}
+
+/// A case of a [`Ladder`] between levels: its last plain result, its last extrapolation and
+/// that extrapolation's estimate.
+#[derive(Debug, Clone, Copy)]
+pub struct Refining {
+    last: Transient,
+    r: Transient,
+    error: f64,
+}
+
+impl Refining {
+    /// The answer where the levels ran out at `level`: the last extrapolation and its
+    /// estimate (above the accuracy asked).
+    pub fn give_up(self, level: u32) -> Accurate {
+        Accurate {
+            t: self.r,
+            error: self.error,
+            level,
         }
     }
 }
