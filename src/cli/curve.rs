@@ -237,7 +237,7 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
                 title: args
                     .title
                     .clone()
-                    .unwrap_or_else(|| super::mapfig::capitalise(long) + " against κ"),
+                    .unwrap_or_else(|| crate::figures::capitalise(long) + " against κ"),
                 x: PlotAxis {
                     label: KAPPA_LABEL.into(),
                     lo: args.kappa.lo,

@@ -7,12 +7,13 @@ use clap::Args;
 use serde_json::json;
 
 use super::args::{non_negative_axis, positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
-use super::mapfig::{self, MapStyle};
+use super::mapfig::MapStyle;
 use super::model_args::ModelArgs;
 use super::progress::{allowed, Progress};
 use crate::engine::tile::{self, MapInputs, MapTile};
 use crate::engine::{self, check_host_memory, Backend, Batch, Quantity};
 use crate::error::sig;
+use crate::figures::{self, map::MapFigureStyle};
 use crate::render::{self, output, Colormap};
 use crate::sample::Axis;
 
@@ -120,7 +121,8 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     let closed_form_cases = batch.model.uses_closed_form().then_some(cases);
     let engine =
         engine::select::select_for(backend, args.adapter.as_deref(), closed_form_cases, true)?;
-    args.style.check()?;
+    let style = MapFigureStyle::from(&args.style);
+    style.check()?;
     let t0 = Instant::now();
     let spin = Progress::new(
         None,
@@ -139,20 +141,20 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         };
         let t = Instant::now();
         spin.message("drawing the map");
-        let scale = args.style.scale(&values)?;
+        let scale = style.scale(&values)?;
         let lut = args.colormap.lut();
-        if args.style.bare {
+        if style.bare {
             let px = engine.render_heatmap(&values, nk as usize, nl as usize, &lut, scale)?;
             output::write_png(o, &px, nk as u32, nl as u32)?;
         } else {
-            let grid = mapfig::Grid {
+            let grid = figures::map::Grid {
                 values: &values,
                 kappa: args.kappa,
                 lambda: args.lambda,
                 quantity: args.quantity,
                 model: &batch.model,
             };
-            let scene = mapfig::figure(engine.as_ref(), &grid, &args.style, lut, scale)?;
+            let scene = figures::map::figure(engine.as_ref(), &grid, &style, lut, scale)?;
             render::export::write_scene(o, &scene)?;
         }
         Ok(Some(t.elapsed().as_secs_f64()))

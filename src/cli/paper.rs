@@ -10,12 +10,12 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use serde_json::json;
 
-use super::mapfig::{self, Levels, MapStyle};
 use super::progress::{allowed, Progress};
 use crate::analysis::claims::{self, Check, Claim, RidgeLine, RidgeMarks, Verdict};
 use crate::analysis::{lambda_critical, RidgeRow};
 use crate::engine::{self, Backend, Batch, Engine, Quantity};
 use crate::engine::{CpuEngine, Model};
+use crate::figures::{self, map::MapFigureStyle};
 use crate::model::{Pulse, Steps};
 use crate::render::figure::{self, KAPPA_LABEL};
 use crate::render::plot::{auto_range, line_plot, LinePlot, PlotAxis, RefLine, Series};
@@ -352,24 +352,24 @@ fn map(
     kappa: Axis,
     lambda: Axis,
     q: Quantity,
-    style: &MapStyle,
+    style: &MapFigureStyle,
 ) -> crate::Result<()> {
     let e = ctx.engine;
     let values = e.evaluate(&Batch::grid(kappa, lambda, q))?;
     let scale = style.scale(&values)?;
     let lut = ctx.colormap.lut();
     let px = render::heatmap(&values, kappa.n, lambda.n, &lut, scale);
-    let g = mapfig::Grid {
+    let g = figures::map::Grid {
         values: &values,
         kappa,
         lambda,
         quantity: q,
         model: &Model::default(),
     };
-    let scene = mapfig::map_scene(
+    let scene = figures::map::map_scene(
         e,
         &g,
-        mapfig::raster(px, kappa.n, lambda.n),
+        figures::map::raster(px, kappa.n, lambda.n),
         style,
         lut,
         scale,
@@ -394,9 +394,9 @@ fn kappa_axis_of(a: &Axis) -> PlotAxis {
 }
 
 fn fig_ft_max(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
-    let style = MapStyle {
-        contours: Some(Levels(vec![0.5, 1.0, 1.5, 1.9])),
-        no_ridge: true,
+    let style = MapFigureStyle {
+        contours: Some(vec![0.5, 1.0, 1.5, 1.9]),
+        ridge: None,
         title: Some("Peak transmitted force |f_{t,max}| / F^{*}".into()),
         ..Default::default()
     };
@@ -461,8 +461,8 @@ fn fig_eta_lambda0(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
 }
 
 fn fig_eta_map(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
-    let style = MapStyle {
-        contours: Some(Levels(vec![0.3, 0.5, 0.6, 0.8])),
+    let style = MapFigureStyle {
+        contours: Some(vec![0.3, 0.5, 0.6, 0.8]),
         ..Default::default()
     };
     map(
@@ -489,8 +489,8 @@ fn fig_eta_map(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
 }
 
 fn fig_eta_small_lambda(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
-    let style = MapStyle {
-        contours: Some(Levels(vec![0.3, 0.4, 0.5, 0.55])),
+    let style = MapFigureStyle {
+        contours: Some(vec![0.3, 0.4, 0.5, 0.55]),
         title: Some("Transmission efficiency η at small λ".into()),
         ..Default::default()
     };
@@ -897,13 +897,13 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         .map(|p| on_engine(p, &p.batch(kappa, lambda, Quantity::Eta)))
         .collect::<Result<_, _>>()?;
     let all: Vec<f32> = maps.iter().flatten().copied().collect();
-    let style = MapStyle::default();
+    let style = MapFigureStyle::default();
     let scale = style.scale(&all)?;
     let lut = ctx.colormap.lut();
     let mut panels = Vec::new();
     let mut edge = false;
     for (p, v) in profiles.iter().zip(&maps) {
-        let g = mapfig::Grid {
+        let g = figures::map::Grid {
             values: v,
             kappa,
             lambda,
@@ -917,28 +917,33 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         } else {
             &CpuEngine
         };
-        let ridge =
-            mapfig::ridge_lines_with(ridge_engine, &kappa, &lambda, &model, PROFILE_RIDGE_ROWS)?;
+        let ridge = figures::map::ridge_lines_with(
+            ridge_engine,
+            &kappa,
+            &lambda,
+            &model,
+            PROFILE_RIDGE_ROWS,
+        )?;
         let px = render::heatmap(v, kappa.n, lambda.n, &lut, scale);
-        let mut panel = mapfig::panel(
+        let mut panel = figures::map::panel(
             e,
             &g,
-            mapfig::raster(px, kappa.n, lambda.n),
-            &MapStyle {
-                no_ridge: true,
-                ..MapStyle::default()
+            figures::map::raster(px, kappa.n, lambda.n),
+            &MapFigureStyle {
+                ridge: None,
+                ..MapFigureStyle::default()
             },
             p.label.into(),
         )?;
         panel.ridge = ridge;
         // A largest value on the edge of the range is no maximum: no marker.
-        if mapfig::maximum_on_edge(&g) {
+        if figures::map::maximum_on_edge(&g) {
             panel.maximum = None;
             edge = true;
         }
         panels.push(panel);
     }
-    let (colorbar, mut legend) = mapfig::colorbar_and_legend(Quantity::Eta, lut, scale);
+    let (colorbar, mut legend) = figures::map::colorbar_and_legend(Quantity::Eta, lut, scale);
     legend.ridge = "optimum κ^{*}(λ) of η for the panel's profile".into();
     legend.marker = Some("interior maximum of η".into());
     let (pw, ph) = (400, 250);

@@ -247,7 +247,7 @@ pub fn view(q: &Query) -> Result<View, BadRequest> {
             .into());
         }
     }
-    args.style.check()?;
+    crate::figures::map::MapFigureStyle::from(&args.style).check()?;
     let v = View { args, model };
     if !v.model.uses_closed_form() && v.cases() > MAX_STEPPED_CASES {
         return Err(InputError::new(

@@ -12,8 +12,8 @@ use serde_json::json;
 
 use super::request::{self, BadRequest, Query, View};
 use super::waves;
-use crate::cli::mapfig;
 use crate::engine::{self, Backend, Batch, CasePoint, CpuEngine, Engine, EngineError};
+use crate::figures::{self, map::MapFigureStyle};
 use crate::render::{self, Colormap};
 
 /// The page and its script and style, built into the binary.
@@ -298,7 +298,9 @@ fn map(state: &State, q: &Query) -> Result<Reply, Reply> {
     let view = request::view(q)?;
     let ticket = state.admit(q)?;
     let c = state.grid(&view, ticket.as_ref())?;
-    let scale = view.args.style.scale(&c.values).map_err(BadRequest::from)?;
+    let scale = MapFigureStyle::from(&view.args.style)
+        .scale(&c.values)
+        .map_err(BadRequest::from)?;
     let body = le_bytes(&c.values);
     Ok(view_headers(
         Reply::new("application/octet-stream", body),
@@ -321,7 +323,9 @@ fn image(state: &State, q: &Query) -> Result<Reply, Reply> {
     let parse = start.elapsed().as_secs_f64();
     let c = state.grid(&view, ticket.as_ref())?;
     let t0 = Instant::now();
-    let scale = view.args.style.scale(&c.values).map_err(BadRequest::from)?;
+    let scale = MapFigureStyle::from(&view.args.style)
+        .scale(&c.values)
+        .map_err(BadRequest::from)?;
     let mut body = render::heatmap::lut_indices(&c.values, scale);
     let mut nans = 0;
     if let Some(mask) = render::heatmap::nan_mask(&c.values) {
@@ -380,17 +384,16 @@ fn le_bytes(values: &[f32]) -> Vec<u8> {
 fn ridge(state: &State, q: &Query) -> Result<Reply, Reply> {
     let view = request::view(q)?;
     state.admit(q)?;
-    let lines = if view.args.style.no_ridge {
-        Vec::new()
-    } else {
-        mapfig::model_ridge_lines(
+    let lines = match MapFigureStyle::from(&view.args.style).ridge {
+        None => Vec::new(),
+        Some(objective) => figures::map::model_ridge_lines(
             state.cpu.as_ref(),
             &view.args.kappa,
             &view.args.lambda,
             &view.model,
-            view.args.style.objective,
+            objective,
         )
-        .map_err(engine_error)?
+        .map_err(engine_error)?,
     };
     Ok(Reply::json(&json!({ "lines": lines })))
 }
@@ -399,18 +402,18 @@ fn ridge(state: &State, q: &Query) -> Result<Reply, Reply> {
 fn contours(state: &State, q: &Query) -> Result<Reply, Reply> {
     let view = request::view(q)?;
     let ticket = state.admit(q)?;
-    let Some(levels) = view.args.style.contours.clone() else {
+    let Some(levels) = MapFigureStyle::from(&view.args.style).contours else {
         return Ok(Reply::json(&json!({ "contours": [] })));
     };
     let c = state.grid(&view, ticket.as_ref())?;
-    let grid = mapfig::Grid {
+    let grid = figures::map::Grid {
         values: &c.values,
         kappa: view.args.kappa,
         lambda: view.args.lambda,
         quantity: view.args.quantity,
         model: &view.model,
     };
-    let list: Vec<serde_json::Value> = mapfig::contour_lines(&grid, &levels.0)
+    let list: Vec<serde_json::Value> = figures::map::contour_lines(&grid, &levels)
         .into_iter()
         .map(|(level, lines)| json!({ "level": level, "lines": lines }))
         .collect();
@@ -450,20 +453,20 @@ fn export(state: &State, q: &Query) -> Result<Reply, Reply> {
             Reply::new("application/octet-stream", body).header("Content-Disposition", disposition)
         );
     }
-    let style = &view.args.style;
+    let style = MapFigureStyle::from(&view.args.style);
     let scale = style.scale(&c.values).map_err(BadRequest::from)?;
     let engine = state.engine(&view)?;
-    let grid = mapfig::Grid {
+    let grid = figures::map::Grid {
         values: &c.values,
         kappa: view.args.kappa,
         lambda: view.args.lambda,
         quantity: view.args.quantity,
         model: &view.model,
     };
-    let scene = mapfig::figure(
+    let scene = figures::map::figure(
         engine.as_ref(),
         &grid,
-        style,
+        &style,
         view.args.colormap.lut(),
         scale,
     )

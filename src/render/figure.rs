@@ -12,6 +12,7 @@ use super::colormap::LUT_SIZE;
 use super::heatmap::ColorScale;
 use super::scene::{Anchor, Item, Raster, Rect, Rgba, Scene, Text, VAlign};
 use super::text::format_number;
+use super::ticks::Tick;
 use crate::model::Quantity;
 use crate::sample::Axis;
 
@@ -107,7 +108,8 @@ pub struct MapLegend {
 const RIDGE: Rgba = Rgba::rgb(255, 255, 255);
 const RIDGE_DASH: Rgba = Rgba::rgb(215, 25, 28);
 const CONTOUR: Rgba = Rgba([255, 255, 255, 220]);
-const BAR_W: f32 = 20.0;
+/// Width of the colorbar.
+const COLORBAR_W: f32 = 20.0;
 
 /// Pixel size of the plot side for `n` cells: whole multiples of n up to about `min`, n itself
 /// up to `max`, `max` above (nearest-neighbour downsampling).
@@ -179,7 +181,7 @@ pub fn fit_values(
     Some((out, nw, nh))
 }
 
-/// The figure of `panels` side by side, of plot size `pw x ph` each, sharing `bar`.
+/// The figure of `panels` side by side, of plot size `pw x ph` each, sharing `colorbar`.
 pub fn map_figure(
     panels: &[MapPanel],
     colorbar: &ColorBar,
@@ -202,128 +204,215 @@ pub fn map_figure_grid(
     ph: u32,
     cols: usize,
 ) -> Scene {
-    let (pw, ph) = (pw as f32, ph as f32);
-    let cols = cols.clamp(1, panels.len().max(1));
-    let nrows = panels.len().div_ceil(cols).max(1);
-    // Ticks per panel in local plot coordinates (x from 0, y from 0 at the top).
-    let xs: Vec<Scale> = panels
-        .iter()
-        .map(|p| axis_scale(&p.kappa, pw, false))
-        .collect();
-    let ys: Vec<Scale> = panels
-        .iter()
-        .map(|p| axis_scale(&p.lambda, ph, true))
-        .collect();
-    let xt: Vec<_> = xs.iter().map(|s| axes::choose(s, Side::Bottom)).collect();
-    let yt: Vec<_> = ys.iter().map(|s| axes::choose(s, Side::Left)).collect();
-    let ytick_w = ys
-        .iter()
-        .zip(&yt)
-        .map(|(s, t)| axes::label_extent(s, t, Side::Left))
-        .fold(0.0, f32::max);
-    let xtick_h = xs
-        .iter()
-        .zip(&xt)
-        .map(|(s, t)| axes::label_extent(s, t, Side::Bottom))
-        .fold(0.0, f32::max);
-    let label_h = Text::new(0.0, 0.0, "κλ", LABEL_SIZE).bounds().h;
-    let ptitle_h = if panels.len() > 1 {
-        Text::new(0.0, 0.0, "Tη", LABEL_SIZE).bounds().h + GAP
-    } else {
-        0.0
-    };
-    // Below each plot: its ticks and the kappa label; rows are this far apart.
-    let xaxis_h = TICK_LEN + GAP + xtick_h + LABEL_GAP + label_h;
-    let row_pitch = ph + xaxis_h + 2.0 * LABEL_GAP + ptitle_h;
-    let bar_h = ph + (nrows - 1) as f32 * row_pitch;
-    // Colorbar ticks, top = high.
-    let cscale = Scale {
-        lo: colorbar.scale.lo as f64,
-        hi: colorbar.scale.hi as f64,
-        log: colorbar.scale.log,
-        p0: bar_h,
-        p1: 0.0,
-    };
-    let ct = axes::choose(&cscale, Side::Right);
-    let ctick_w = axes::label_extent(&cscale, &ct, Side::Right);
-    let bar_label = {
-        let long = Text::new(0.0, 0.0, colorbar.label.0.clone(), LABEL_SIZE).vertical();
-        if long.bounds().h <= bar_h {
-            colorbar.label.0.clone()
-        } else {
-            colorbar.label.1.clone()
-        }
-    };
-    let title_h = Text::new(0.0, 0.0, "Tη", TITLE_SIZE).bounds().h;
-
-    // Horizontal layout: left margin, panels with gaps, colorbar, its labels.
-    let left = PAD + label_h + LABEL_GAP + ytick_w + TICK_LEN + GAP;
-    let between = ytick_w + TICK_LEN + GAP + 2.0 * PAD;
-    let panels_w = pw * cols as f32 + between * (cols as f32 - 1.0);
-    let bar_x = left + panels_w + 2.0 * PAD;
-    let right_w = 2.0 * PAD + BAR_W + TICK_LEN + GAP + ctick_w + LABEL_GAP + label_h + PAD;
-    let width = (left + panels_w + right_w).ceil();
-    let has_title = title.is_some() && panels.len() > 1 || panels.len() == 1;
-    let top = PAD + if has_title { title_h + LABEL_GAP } else { 0.0 } + ptitle_h;
-
-    // Legend entries, flowed into rows below the x label.
     let entries = legend_entries(panels, legend);
-    let legend_rows = flow(&entries, width - 2.0 * PAD);
-    let row_h = Text::new(0.0, 0.0, "Tη", TICK_SIZE).bounds().h.max(14.0) + GAP;
-    let bottom = TICK_LEN
-        + GAP
-        + xtick_h
-        + LABEL_GAP
-        + label_h
-        + if legend_rows.is_empty() {
-            0.0
-        } else {
-            LABEL_GAP + row_h * legend_rows.len() as f32
-        }
-        + PAD;
-    let height = (top + bar_h + bottom).ceil();
-    let mut scene = Scene::new(width as u32, height as u32);
-
-    if has_title {
-        let t = if panels.len() == 1 {
-            title.unwrap_or(&panels[0].title).to_string()
-        } else {
-            title.unwrap_or_default().to_string()
-        };
-        scene.text(Text::new(width / 2.0, PAD, t, TITLE_SIZE).anchor(Anchor::Middle, VAlign::Top));
+    let l = MapLayout::new(panels, colorbar, &entries, title, pw, ph, cols);
+    let mut scene = Scene::new(l.width as u32, l.height as u32);
+    if l.has_title {
+        draw_title(&mut scene, &l, panels, title);
     }
+    draw_panels(&mut scene, &l, panels);
+    draw_colorbar(&mut scene, &l, colorbar);
+    draw_legend(&mut scene, &l, &entries);
+    scene
+}
+
+/// Where the parts of a map figure go: the panels' scales and ticks, the margins, the
+/// colorbar's scale and label, the legend's rows and the figure's size.
+struct MapLayout {
+    pw: f32,
+    ph: f32,
+    cols: usize,
+    nrows: usize,
+    /// Each panel's scales and ticks in local plot coordinates (x from 0, y from 0 at the top).
+    xs: Vec<Scale>,
+    ys: Vec<Scale>,
+    xt: Vec<Vec<Tick>>,
+    yt: Vec<Vec<Tick>>,
+    xtick_h: f32,
+    /// Below each plot: its ticks and the kappa label.
+    xaxis_h: f32,
+    /// Distance between the tops of two rows of panels.
+    row_pitch: f32,
+    /// The colorbar's height (all rows), its scale (top = high), ticks and tick-label width.
+    colorbar_h: f32,
+    cscale: Scale,
+    ct: Vec<Tick>,
+    ctick_w: f32,
+    /// The colorbar's label: the long one when it fits, else the short one.
+    colorbar_label: String,
+    left: f32,
+    between: f32,
+    colorbar_x: f32,
+    width: f32,
+    has_title: bool,
+    top: f32,
+    /// Legend entries flowed into rows: (entry index, entry width).
+    legend_rows: Vec<Vec<(usize, f32)>>,
+    row_h: f32,
+    height: f32,
+}
+
+impl MapLayout {
+    fn new(
+        panels: &[MapPanel],
+        colorbar: &ColorBar,
+        entries: &[(LegendMark, String)],
+        title: Option<&str>,
+        pw: u32,
+        ph: u32,
+        cols: usize,
+    ) -> MapLayout {
+        let (pw, ph) = (pw as f32, ph as f32);
+        let cols = cols.clamp(1, panels.len().max(1));
+        let nrows = panels.len().div_ceil(cols).max(1);
+        let xs: Vec<Scale> = panels
+            .iter()
+            .map(|p| axis_scale(&p.kappa, pw, false))
+            .collect();
+        let ys: Vec<Scale> = panels
+            .iter()
+            .map(|p| axis_scale(&p.lambda, ph, true))
+            .collect();
+        let xt: Vec<_> = xs.iter().map(|s| axes::choose(s, Side::Bottom)).collect();
+        let yt: Vec<_> = ys.iter().map(|s| axes::choose(s, Side::Left)).collect();
+        let ytick_w = ys
+            .iter()
+            .zip(&yt)
+            .map(|(s, t)| axes::label_extent(s, t, Side::Left))
+            .fold(0.0, f32::max);
+        let xtick_h = xs
+            .iter()
+            .zip(&xt)
+            .map(|(s, t)| axes::label_extent(s, t, Side::Bottom))
+            .fold(0.0, f32::max);
+        let label_h = Text::new(0.0, 0.0, "κλ", LABEL_SIZE).bounds().h;
+        let ptitle_h = if panels.len() > 1 {
+            Text::new(0.0, 0.0, "Tη", LABEL_SIZE).bounds().h + GAP
+        } else {
+            0.0
+        };
+        let xaxis_h = TICK_LEN + GAP + xtick_h + LABEL_GAP + label_h;
+        let row_pitch = ph + xaxis_h + 2.0 * LABEL_GAP + ptitle_h;
+        let colorbar_h = ph + (nrows - 1) as f32 * row_pitch;
+        let cscale = Scale {
+            lo: colorbar.scale.lo as f64,
+            hi: colorbar.scale.hi as f64,
+            log: colorbar.scale.log,
+            p0: colorbar_h,
+            p1: 0.0,
+        };
+        let ct = axes::choose(&cscale, Side::Right);
+        let ctick_w = axes::label_extent(&cscale, &ct, Side::Right);
+        let colorbar_label = {
+            let long = Text::new(0.0, 0.0, colorbar.label.0.clone(), LABEL_SIZE).vertical();
+            if long.bounds().h <= colorbar_h {
+                colorbar.label.0.clone()
+            } else {
+                colorbar.label.1.clone()
+            }
+        };
+        let title_h = Text::new(0.0, 0.0, "Tη", TITLE_SIZE).bounds().h;
+
+        // Horizontal layout: left margin, panels with gaps, colorbar, its labels.
+        let left = PAD + label_h + LABEL_GAP + ytick_w + TICK_LEN + GAP;
+        let between = ytick_w + TICK_LEN + GAP + 2.0 * PAD;
+        let panels_w = pw * cols as f32 + between * (cols as f32 - 1.0);
+        let colorbar_x = left + panels_w + 2.0 * PAD;
+        let right_w = 2.0 * PAD + COLORBAR_W + TICK_LEN + GAP + ctick_w + LABEL_GAP + label_h + PAD;
+        let width = (left + panels_w + right_w).ceil();
+        let has_title = title.is_some() && panels.len() > 1 || panels.len() == 1;
+        let top = PAD + if has_title { title_h + LABEL_GAP } else { 0.0 } + ptitle_h;
+
+        // Legend entries, flowed into rows below the x label.
+        let legend_rows = flow(entries, width - 2.0 * PAD);
+        let row_h = Text::new(0.0, 0.0, "Tη", TICK_SIZE).bounds().h.max(14.0) + GAP;
+        let bottom = TICK_LEN
+            + GAP
+            + xtick_h
+            + LABEL_GAP
+            + label_h
+            + if legend_rows.is_empty() {
+                0.0
+            } else {
+                LABEL_GAP + row_h * legend_rows.len() as f32
+            }
+            + PAD;
+        let height = (top + colorbar_h + bottom).ceil();
+        MapLayout {
+            pw,
+            ph,
+            cols,
+            nrows,
+            xs,
+            ys,
+            xt,
+            yt,
+            xtick_h,
+            xaxis_h,
+            row_pitch,
+            colorbar_h,
+            cscale,
+            ct,
+            ctick_w,
+            colorbar_label,
+            left,
+            between,
+            colorbar_x,
+            width,
+            has_title,
+            top,
+            legend_rows,
+            row_h,
+            height,
+        }
+    }
+}
+
+/// The figure's title: the given one, else a single panel's own.
+fn draw_title(scene: &mut Scene, l: &MapLayout, panels: &[MapPanel], title: Option<&str>) {
+    let t = if panels.len() == 1 {
+        title.unwrap_or(&panels[0].title).to_string()
+    } else {
+        title.unwrap_or_default().to_string()
+    };
+    scene.text(Text::new(l.width / 2.0, PAD, t, TITLE_SIZE).anchor(Anchor::Middle, VAlign::Top));
+}
+
+/// Each panel (heatmap, overlays, frame, axes, its title when there are several, the kappa
+/// label), then the lambda label left of the first panel of each row.
+fn draw_panels(scene: &mut Scene, l: &MapLayout, panels: &[MapPanel]) {
+    let (pw, ph) = (l.pw, l.ph);
     for (i, p) in panels.iter().enumerate() {
-        let (r, c) = (i / cols, i % cols);
-        let px = (left + c as f32 * (pw + between)).round();
-        let py = (top + r as f32 * row_pitch).round();
+        let (r, c) = (i / l.cols, i % l.cols);
+        let px = (l.left + c as f32 * (pw + l.between)).round();
+        let py = (l.top + r as f32 * l.row_pitch).round();
         let plot = Rect::new(px, py, pw, ph);
-        let (sx, sy) = (xs[i].shifted(px), ys[i].shifted(py));
+        let (sx, sy) = (l.xs[i].shifted(px), l.ys[i].shifted(py));
         scene.push(Item::Image {
             rect: plot,
             raster: fit_raster(&p.raster, pw as u32, ph as u32),
         });
-        draw_overlays(&mut scene, p, plot, &sx, &sy);
-        axes::frame(&mut scene, plot);
-        axes::draw(&mut scene, &sx, &xt[i], Side::Bottom, plot.bottom());
-        axes::draw(&mut scene, &sy, &yt[i], Side::Left, plot.x);
+        draw_overlays(scene, p, plot, &sx, &sy);
+        axes::frame(scene, plot);
+        axes::draw(scene, &sx, &l.xt[i], Side::Bottom, plot.bottom());
+        axes::draw(scene, &sy, &l.yt[i], Side::Left, plot.x);
         if panels.len() > 1 {
             scene.text(
                 Text::new(px + pw / 2.0, py - GAP, p.title.clone(), LABEL_SIZE)
                     .anchor(Anchor::Middle, VAlign::Bottom),
             );
         }
-        let xl_y = plot.bottom() + TICK_LEN + GAP + xtick_h + LABEL_GAP;
+        let xl_y = plot.bottom() + TICK_LEN + GAP + l.xtick_h + LABEL_GAP;
         scene.text(
             Text::new(px + pw / 2.0, xl_y, KAPPA_LABEL, LABEL_SIZE)
                 .anchor(Anchor::Middle, VAlign::Top),
         );
     }
-    // The lambda label, left of the first panel of each row.
-    for r in 0..nrows {
+    for r in 0..l.nrows {
         scene.text(
             Text::new(
                 PAD,
-                top + r as f32 * row_pitch + ph / 2.0,
+                l.top + r as f32 * l.row_pitch + ph / 2.0,
                 LAMBDA_LABEL,
                 LABEL_SIZE,
             )
@@ -331,44 +420,54 @@ pub fn map_figure_grid(
             .vertical(),
         );
     }
+}
 
-    // Colorbar: a 1 x 256 raster of the table, top = high.
-    let bar_rect = Rect::new(bar_x.round(), top.round(), BAR_W, bar_h);
+/// The colorbar: a 1 x 256 raster of the table (top = high), framed, its ticks and label.
+fn draw_colorbar(scene: &mut Scene, l: &MapLayout, colorbar: &ColorBar) {
+    let rect = Rect::new(
+        l.colorbar_x.round(),
+        l.top.round(),
+        COLORBAR_W,
+        l.colorbar_h,
+    );
     let lut_px: Vec<u8> = colorbar.lut.iter().rev().flat_map(|c| *c).collect();
     scene.push(Item::Image {
-        rect: bar_rect,
+        rect,
         raster: Raster {
             width: 1,
             height: LUT_SIZE as u32,
             rgba: Arc::new(lut_px),
         },
     });
-    axes::frame(&mut scene, bar_rect);
+    axes::frame(scene, rect);
     axes::draw(
-        &mut scene,
-        &cscale.shifted(bar_rect.y),
-        &ct,
+        scene,
+        &l.cscale.shifted(rect.y),
+        &l.ct,
         Side::Right,
-        bar_rect.right(),
+        rect.right(),
     );
     scene.text(
         Text::new(
-            bar_rect.right() + TICK_LEN + GAP + ctick_w + LABEL_GAP,
-            bar_rect.y + bar_h / 2.0,
-            bar_label,
+            rect.right() + TICK_LEN + GAP + l.ctick_w + LABEL_GAP,
+            rect.y + l.colorbar_h / 2.0,
+            l.colorbar_label.clone(),
             LABEL_SIZE,
         )
         .anchor(Anchor::Middle, VAlign::Top)
         .vertical(),
     );
+}
 
-    // Legend rows.
-    let mut y = top + bar_h + xaxis_h + LABEL_GAP;
-    for row in legend_rows {
+/// The legend's rows, each centred, below the kappa labels of the last row.
+fn draw_legend(scene: &mut Scene, l: &MapLayout, entries: &[(LegendMark, String)]) {
+    let row_h = l.row_h;
+    let mut y = l.top + l.colorbar_h + l.xaxis_h + LABEL_GAP;
+    for row in &l.legend_rows {
         let total: f32 =
             row.iter().map(|&(_, w)| w).sum::<f32>() + ENTRY_GAP * (row.len() as f32 - 1.0);
-        let mut x = (width - total) / 2.0;
-        for (i, w) in row {
+        let mut x = (l.width - total) / 2.0;
+        for &(i, w) in row {
             let (mark, text) = &entries[i];
             let cy = y + row_h / 2.0 - GAP / 2.0;
             match mark {
@@ -387,7 +486,7 @@ pub fn map_figure_grid(
                     scene.fill(Rect::new(x, cy - 7.0, SWATCH, 14.0), Rgba::rgb(90, 90, 90));
                     scene.line(vec![(x + 3.0, cy), (x + SWATCH - 3.0, cy)], CONTOUR, 1.3);
                 }
-                LegendMark::Max => max_marker(&mut scene, x + SWATCH / 2.0, cy),
+                LegendMark::Max => max_marker(scene, x + SWATCH / 2.0, cy),
             }
             scene.text(
                 Text::new(x + SWATCH + GAP, cy, text.clone(), TICK_SIZE)
@@ -397,7 +496,6 @@ pub fn map_figure_grid(
         }
         y += row_h;
     }
-    scene
 }
 
 /// The legend's entries of a map figure: the ridge, the contour levels and the maximum, for
