@@ -172,6 +172,361 @@ fn get<'t>(table: &'t Table, name: &str) -> Option<&'t (Spanned<String>, Node)> 
     table.iter().find(|(k, _)| k.get_ref() == name)
 }
 
+/// A section of the file: its entries, its name and where its header is.
+#[derive(Clone, Copy)]
+struct Section<'t> {
+    table: &'t Table,
+    name: &'static str,
+    at: usize,
+}
+
+impl Section<'_> {
+    /// A required number or distribution of the section.
+    fn required(&self, ctx: &Ctx, name: &str, bound: Bound) -> Result<Param, InputError> {
+        let reason = format!("required in [{}]", self.name);
+        self.required_because(ctx, name, bound, &reason)
+    }
+
+    /// A required number or distribution, its absence explained by `reason`.
+    fn required_because(
+        &self,
+        ctx: &Ctx,
+        name: &str,
+        bound: Bound,
+        reason: &str,
+    ) -> Result<Param, InputError> {
+        let key = format!("{}.{name}", self.name);
+        match get(self.table, name) {
+            Some((_, node)) => number_leaf(ctx, &key, node, bound),
+            None => Err(ctx.err(self.at, &key, "(missing)", reason)),
+        }
+    }
+
+    /// An optional number or distribution of the section.
+    fn optional(&self, ctx: &Ctx, name: &str, bound: Bound) -> Result<Option<Param>, InputError> {
+        get(self.table, name)
+            .map(|(_, node)| number_leaf(ctx, &format!("{}.{name}", self.name), node, bound))
+            .transpose()
+    }
+}
+
+/// A number fixed by the program, not read from the file (line 0).
+fn fixed(key: &str, v: f64) -> Param {
+    Param {
+        key: key.into(),
+        line: 0,
+        value: Value::Fixed(v),
+    }
+}
+
+/// The file as a tree, its syntax errors named by line.
+fn syntax_tree(ctx: &Ctx) -> Result<Node, InputError> {
+    tree::parse(ctx.text).map_err(|(msg, at)| {
+        let msg: Vec<&str> = msg
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
+        InputError::new(
+            format!("{}:{}:", ctx.file, ctx.line(at)),
+            "TOML syntax",
+            msg.join("; "),
+        )
+    })
+}
+
+/// Sections of known names, each a table of known keys.
+fn check_sections(ctx: &Ctx, top: &Table) -> Result<(), InputError> {
+    for (k, node) in top.iter() {
+        if TOP_KEYS.contains(&k.get_ref().as_str()) {
+            continue;
+        }
+        let Some((_, keys)) = SECTIONS.iter().find(|(s, _)| s == k.get_ref()) else {
+            let names: Vec<&str> = SECTIONS.iter().map(|s| s.0).collect();
+            return Err(ctx.err(
+                k.span().start,
+                k.get_ref(),
+                "",
+                format!(
+                    "unknown section (known: {}; top-level keys: {})",
+                    names.join(", "),
+                    TOP_KEYS.join(", ")
+                ),
+            ));
+        };
+        let Kind::Table(entries) = &node.kind else {
+            return Err(ctx.bad(
+                k.get_ref(),
+                node,
+                format!(
+                    "expected a section [{}], found {}",
+                    k.get_ref(),
+                    node.kind.describe()
+                ),
+            ));
+        };
+        for (e, _) in entries {
+            if !keys.contains(&e.get_ref().as_str()) {
+                return Err(ctx.err(
+                    e.span().start,
+                    &format!("{}.{}", k.get_ref(), e.get_ref()),
+                    "",
+                    format!(
+                        "unknown key (known in [{}]: {})",
+                        k.get_ref(),
+                        keys.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The section `name` (checked to be a table by [`check_sections`]).
+fn section<'t>(top: &'t Table, name: &'static str) -> Option<Section<'t>> {
+    get(top, name).map(|(k, node)| match &node.kind {
+        Kind::Table(t) => Section {
+            table: t.as_slice(),
+            name,
+            at: k.span().start,
+        },
+        _ => unreachable!("checked by check_sections"),
+    })
+}
+
+/// The section `name`, which must be there.
+fn required_section<'t>(
+    ctx: &Ctx,
+    top: &'t Table,
+    name: &'static str,
+) -> Result<Section<'t>, InputError> {
+    section(top, name).ok_or_else(|| {
+        InputError::new(
+            format!("{}: [{name}]", ctx.file),
+            "(missing)",
+            "required section",
+        )
+    })
+}
+
+/// The hammer's mass slot and whether the hammer is elastic (`length` or `area` given): a
+/// rigid hammer gives `mass`; an elastic one gives its shape, its mass derived later.
+fn hammer_mass(ctx: &Ctx, hammer: &Section) -> Result<(Param, bool), InputError> {
+    let elastic = ["length", "area"]
+        .iter()
+        .any(|k| get(hammer.table, k).is_some());
+    if elastic {
+        if let Some((_, node)) = get(hammer.table, "mass") {
+            return Err(ctx.bad(
+                "hammer.mass",
+                node,
+                "give either mass (a rigid hammer) or length and area (an elastic hammer, of mass density*area*length), not both",
+            ));
+        }
+        // Filled with the nominal rho_h A_h L_h by physics_slots; Space::rig derives it per
+        // sample.
+        return Ok((fixed("hammer.mass", f64::NAN), true));
+    }
+    for name in ["modulus", "density"] {
+        if let Some((_, node)) = get(hammer.table, name) {
+            return Err(ctx.bad(
+                &format!("hammer.{name}"),
+                node,
+                "belongs to an elastic hammer: give hammer.length and hammer.area with it (or remove it for a rigid hammer of the given mass)",
+            ));
+        }
+    }
+    Ok((hammer.required(ctx, "mass", Bound::POSITIVE)?, false))
+}
+
+/// The interface law `interface.law` names, its slots appended to `params`; and whether
+/// `interface.wob_ref` was given (always for the power law).
+fn interface_law(
+    ctx: &Ctx,
+    iface: &Section,
+    params: &mut Vec<Param>,
+) -> Result<(LawShape, bool), InputError> {
+    let law_name = match get(iface.table, "law") {
+        Some((_, node)) => match &node.kind {
+            Kind::Str(s) => (s.as_str(), node),
+            _ => {
+                return Err(ctx.bad(
+                    "interface.law",
+                    node,
+                    format!(
+                        "expected \"power\" or \"table\", found {}",
+                        node.kind.describe()
+                    ),
+                ))
+            }
+        },
+        None => {
+            return Err(ctx.err(
+                iface.at,
+                "interface.law",
+                "(missing)",
+                "required in [interface] (\"power\" or \"table\")",
+            ))
+        }
+    };
+    match law_name.0 {
+        "power" => power_law(ctx, iface, params),
+        "table" => table_law(ctx, iface, params),
+        other => Err(ctx.bad(
+            "interface.law",
+            law_name.1,
+            format!("unknown law {other:?} (\"power\" or \"table\")"),
+        )),
+    }
+}
+
+/// An error when the interface gives `name`, which `law` does not take.
+fn not_for(ctx: &Ctx, iface: &Section, name: &str, law: &str) -> Result<(), InputError> {
+    match get(iface.table, name) {
+        Some((k, _)) => Err(ctx.err(
+            k.span().start,
+            &format!("interface.{name}"),
+            "",
+            format!("is not a key of law = \"{law}\""),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// `law = "power"`: K = K_ref (W/W_ref)^n, all three given.
+fn power_law(
+    ctx: &Ctx,
+    iface: &Section,
+    params: &mut Vec<Param>,
+) -> Result<(LawShape, bool), InputError> {
+    let p = Bound::POSITIVE;
+    not_for(ctx, iface, "points", "power")?;
+    params.push(iface.required(ctx, "stiffness_ref", p)?);
+    params.push(iface.required(ctx, "wob_ref", p)?);
+    params.push(iface.required(ctx, "exponent", p)?);
+    Ok((LawShape::Power, true))
+}
+
+/// `law = "table"`: K(W) through the points `[[wob, K], ...]`, an optional `wob_ref` (a
+/// number inside the table's range).
+fn table_law(
+    ctx: &Ctx,
+    iface: &Section,
+    params: &mut Vec<Param>,
+) -> Result<(LawShape, bool), InputError> {
+    let file = ctx.file;
+    not_for(ctx, iface, "stiffness_ref", "table")?;
+    not_for(ctx, iface, "exponent", "table")?;
+    params.push(fixed("interface.stiffness_ref", f64::NAN));
+    let wob_ref = iface.optional(ctx, "wob_ref", Bound::POSITIVE)?;
+    let has = wob_ref.is_some();
+    params.push(wob_ref.unwrap_or_else(|| fixed("interface.wob_ref", f64::NAN)));
+    params.push(fixed("interface.exponent", f64::NAN));
+    let Some((_, points)) = get(iface.table, "points") else {
+        return Err(ctx.err(
+            iface.at,
+            "interface.points",
+            "(missing)",
+            "required with law = \"table\": [[wob, K], ...]",
+        ));
+    };
+    let (wob, ks) = table_points(ctx, points)?;
+    if let Some(w) = params.get(space::WOB_REF).filter(|_| has) {
+        let v = w.value.nominal();
+        if v < wob[0] || v > wob[wob.len() - 1] {
+            return Err(InputError::new(
+                format!("{file}:{}: interface.wob_ref", w.line),
+                format!("= {v}"),
+                format!(
+                    "lies outside the table's WOB range {}..{}",
+                    wob[0],
+                    wob[wob.len() - 1]
+                ),
+            ));
+        }
+        if matches!(w.value, Value::Dist(_)) {
+            return Err(InputError::new(
+                format!("{file}:{}: interface.wob_ref", w.line),
+                "(a distribution)",
+                "must be a number with law = \"table\"",
+            ));
+        }
+    }
+    params.extend(ks);
+    Ok((LawShape::Table { wob }, has))
+}
+
+/// `[wob] range = "LO:HI:N"`, inside the table's range for a table law.
+fn wob_range(ctx: &Ctx, top: &Table, law: &LawShape) -> Result<Option<Located<Axis>>, InputError> {
+    let Some(wob) = section(top, "wob") else {
+        return Ok(None);
+    };
+    let Some((_, node)) = get(wob.table, "range") else {
+        return Err(ctx.err(
+            wob.at,
+            "wob.range",
+            "(missing)",
+            "required in [wob]: \"LO:HI:N\" in N",
+        ));
+    };
+    let Kind::Str(s) = &node.kind else {
+        return Err(ctx.bad(
+            "wob.range",
+            node,
+            format!(
+                "expected a string \"LO:HI:N\", found {}",
+                node.kind.describe()
+            ),
+        ));
+    };
+    let axis = Axis::parse("wob.range", s, Domain::Positive)
+        .map_err(|e| ctx.bad("wob.range", node, e.reason))?;
+    if let LawShape::Table { wob } = law {
+        if axis.lo < wob[0] || axis.hi > wob[wob.len() - 1] {
+            return Err(ctx.bad(
+                "wob.range",
+                node,
+                format!(
+                    "leaves the table's WOB range {}..{}",
+                    wob[0],
+                    wob[wob.len() - 1]
+                ),
+            ));
+        }
+    }
+    Ok(Some(Located {
+        value: axis,
+        key: "wob.range".into(),
+        line: ctx.line(node.span.start),
+    }))
+}
+
+/// `[pulse] spec`, as written (physics_slots parses it).
+fn pulse_spec(ctx: &Ctx, top: &Table) -> Result<Option<Located<String>>, InputError> {
+    let Some(pulse) = section(top, "pulse") else {
+        return Ok(None);
+    };
+    let Some((_, node)) = get(pulse.table, "spec") else {
+        return Ok(None);
+    };
+    match &node.kind {
+        Kind::Str(s) => Ok(Some(Located {
+            value: s.clone(),
+            key: "pulse.spec".into(),
+            line: ctx.line(node.span.start),
+        })),
+        _ => Err(ctx.bad(
+            "pulse.spec",
+            node,
+            format!(
+                "expected a string such as \"exp\", found {}",
+                node.kind.describe()
+            ),
+        )),
+    }
+}
+
 impl Config {
     /// Reads and parses a configuration file; `flag` names the option that gave the path.
     pub fn load(flag: &str, path: &Path) -> Result<Config, InputError> {
@@ -180,316 +535,50 @@ impl Config {
         Config::parse(&path.display().to_string(), &text)
     }
 
-    /// Parses configuration text; `file` names it in messages.
+    /// Parses configuration text; `file` names it in messages. The checks run in the order
+    /// of the steps below, so that the first error of a file is always the same one.
     pub fn parse(file: &str, text: &str) -> Result<Config, InputError> {
         let ctx = Ctx { text, file };
-        let root = tree::parse(text).map_err(|(msg, at)| {
-            let msg: Vec<&str> = msg
-                .lines()
-                .map(str::trim)
-                .filter(|l| !l.is_empty())
-                .collect();
-            InputError::new(
-                format!("{file}:{}:", ctx.line(at)),
-                "TOML syntax",
-                msg.join("; "),
-            )
-        })?;
+        let root = syntax_tree(&ctx)?;
         let Kind::Table(top) = &root.kind else {
             return Err(InputError::new(file, "", "not a TOML table"));
         };
-        // Sections: known names, tables, known keys.
-        for (k, node) in top.iter() {
-            if TOP_KEYS.contains(&k.get_ref().as_str()) {
-                continue;
-            }
-            let Some((_, keys)) = SECTIONS.iter().find(|(s, _)| s == k.get_ref()) else {
-                let names: Vec<&str> = SECTIONS.iter().map(|s| s.0).collect();
-                return Err(ctx.err(
-                    k.span().start,
-                    k.get_ref(),
-                    "",
-                    format!(
-                        "unknown section (known: {}; top-level keys: {})",
-                        names.join(", "),
-                        TOP_KEYS.join(", ")
-                    ),
-                ));
-            };
-            let Kind::Table(entries) = &node.kind else {
-                return Err(ctx.bad(
-                    k.get_ref(),
-                    node,
-                    format!(
-                        "expected a section [{}], found {}",
-                        k.get_ref(),
-                        node.kind.describe()
-                    ),
-                ));
-            };
-            for (e, _) in entries {
-                if !keys.contains(&e.get_ref().as_str()) {
-                    return Err(ctx.err(
-                        e.span().start,
-                        &format!("{}.{}", k.get_ref(), e.get_ref()),
-                        "",
-                        format!(
-                            "unknown key (known in [{}]: {})",
-                            k.get_ref(),
-                            keys.join(", ")
-                        ),
-                    ));
-                }
-            }
-        }
-        let section = |name: &str, required: bool| -> Result<Option<(&Table, usize)>, InputError> {
-            match get(top, name) {
-                Some((k, node)) => match &node.kind {
-                    Kind::Table(t) => Ok(Some((t.as_slice(), k.span().start))),
-                    _ => unreachable!("checked above"),
-                },
-                None if required => Err(InputError::new(
-                    format!("{file}: [{name}]"),
-                    "(missing)",
-                    "required section",
-                )),
-                None => Ok(None),
-            }
-        };
-        let (hammer, hammer_at) = section("hammer", true)?.expect("required");
-        let (bit, bit_at) = section("bit", true)?.expect("required");
-        let (rock, rock_at) = section("rock", true)?.expect("required");
-        let (iface, iface_at) = section("interface", true)?.expect("required");
+        check_sections(&ctx, top)?;
+        let hammer = required_section(&ctx, top, "hammer")?;
+        let bit = required_section(&ctx, top, "bit")?;
+        let rock = required_section(&ctx, top, "rock")?;
+        let iface = required_section(&ctx, top, "interface")?;
 
-        let required = |t: &Table, at: usize, sec: &str, name: &str, bound: Bound| {
-            let key = format!("{sec}.{name}");
-            match get(t, name) {
-                Some((_, node)) => number_leaf(&ctx, &key, node, bound),
-                None => Err(ctx.err(at, &key, "(missing)", format!("required in [{sec}]"))),
-            }
-        };
-        let optional = |t: &Table, sec: &str, name: &str, bound: Bound| {
-            get(t, name)
-                .map(|(_, node)| number_leaf(&ctx, &format!("{sec}.{name}"), node, bound))
-                .transpose()
-        };
-        let fixed = |key: &str, v: f64| Param {
-            key: key.into(),
-            line: 0,
-            value: Value::Fixed(v),
-        };
+        // The closed form's slots, in sample::space's order.
         let p = Bound::POSITIVE;
-        let (rock_area, rock_contact) = rock_area_param(&ctx, rock, rock_at)?;
-        let elastic = ["length", "area"].iter().any(|k| get(hammer, k).is_some());
-        let mass = if elastic {
-            if let Some((_, node)) = get(hammer, "mass") {
-                return Err(ctx.bad(
-                    "hammer.mass",
-                    node,
-                    "give either mass (a rigid hammer) or length and area (an elastic hammer, of mass density*area*length), not both",
-                ));
-            }
-            // Filled with the nominal rho_h A_h L_h below; Space::rig derives it per sample.
-            fixed("hammer.mass", f64::NAN)
-        } else {
-            for name in ["modulus", "density"] {
-                if let Some((_, node)) = get(hammer, name) {
-                    return Err(ctx.bad(
-                        &format!("hammer.{name}"),
-                        node,
-                        "belongs to an elastic hammer: give hammer.length and hammer.area with it (or remove it for a rigid hammer of the given mass)",
-                    ));
-                }
-            }
-            required(hammer, hammer_at, "hammer", "mass", p)?
-        };
+        let (rock_area, rock_contact) = rock_area_param(&ctx, rock.table, rock.at)?;
+        let (mass, elastic) = hammer_mass(&ctx, &hammer)?;
         let mut params = vec![
             mass,
-            required(hammer, hammer_at, "hammer", "impact_velocity", p)?,
-            required(hammer, hammer_at, "hammer", "frequency", p)?,
-            required(bit, bit_at, "bit", "modulus", p)?,
-            required(bit, bit_at, "bit", "density", p)?,
-            required(bit, bit_at, "bit", "area", p)?,
-            required(rock, rock_at, "rock", "modulus", p)?,
-            required(rock, rock_at, "rock", "density", p)?,
+            hammer.required(&ctx, "impact_velocity", p)?,
+            hammer.required(&ctx, "frequency", p)?,
+            bit.required(&ctx, "modulus", p)?,
+            bit.required(&ctx, "density", p)?,
+            bit.required(&ctx, "area", p)?,
+            rock.required(&ctx, "modulus", p)?,
+            rock.required(&ctx, "density", p)?,
             rock_area,
-            required(rock, rock_at, "rock", "specific_energy", p)?,
-            optional(rock, "rock", "threshold", Bound::NON_NEGATIVE)?
+            rock.required(&ctx, "specific_energy", p)?,
+            rock.optional(&ctx, "threshold", Bound::NON_NEGATIVE)?
                 .unwrap_or_else(|| fixed("rock.threshold", 0.0)),
         ];
         let objective = objective_key(&ctx, top)?;
-        let hole = optional(rock, "rock", "hole_area", p)?;
+        let hole = rock.optional(&ctx, "hole_area", p)?;
         let hole_from_bit = hole.is_none();
         params.push(hole.unwrap_or_else(|| fixed("rock.hole_area", f64::NAN)));
-        let bit_length = optional(bit, "bit", "length", p)?;
-        let gamma = optional(iface, "interface", "gamma", Bound::AT_LEAST_ONE)?;
-
-        // The interface law.
-        let law_name = match get(iface, "law") {
-            Some((_, node)) => match &node.kind {
-                Kind::Str(s) => (s.as_str(), node),
-                _ => {
-                    return Err(ctx.bad(
-                        "interface.law",
-                        node,
-                        format!(
-                            "expected \"power\" or \"table\", found {}",
-                            node.kind.describe()
-                        ),
-                    ))
-                }
-            },
-            None => {
-                return Err(ctx.err(
-                    iface_at,
-                    "interface.law",
-                    "(missing)",
-                    "required in [interface] (\"power\" or \"table\")",
-                ))
-            }
-        };
-        let not_for = |name: &str, law: &str| -> Result<(), InputError> {
-            match get(iface, name) {
-                Some((k, _)) => Err(ctx.err(
-                    k.span().start,
-                    &format!("interface.{name}"),
-                    "",
-                    format!("is not a key of law = \"{law}\""),
-                )),
-                None => Ok(()),
-            }
-        };
-        let (law, has_wob_ref) = match law_name.0 {
-            "power" => {
-                not_for("points", "power")?;
-                params.push(required(iface, iface_at, "interface", "stiffness_ref", p)?);
-                params.push(required(iface, iface_at, "interface", "wob_ref", p)?);
-                params.push(required(iface, iface_at, "interface", "exponent", p)?);
-                (LawShape::Power, true)
-            }
-            "table" => {
-                not_for("stiffness_ref", "table")?;
-                not_for("exponent", "table")?;
-                params.push(fixed("interface.stiffness_ref", f64::NAN));
-                let wob_ref = optional(iface, "interface", "wob_ref", p)?;
-                let has = wob_ref.is_some();
-                params.push(wob_ref.unwrap_or_else(|| fixed("interface.wob_ref", f64::NAN)));
-                params.push(fixed("interface.exponent", f64::NAN));
-                let Some((_, points)) = get(iface, "points") else {
-                    return Err(ctx.err(
-                        iface_at,
-                        "interface.points",
-                        "(missing)",
-                        "required with law = \"table\": [[wob, K], ...]",
-                    ));
-                };
-                let (wob, ks) = table_points(&ctx, points)?;
-                if let Some(w) = params.get(space::WOB_REF).filter(|_| has) {
-                    let v = w.value.nominal();
-                    if v < wob[0] || v > wob[wob.len() - 1] {
-                        return Err(InputError::new(
-                            format!("{file}:{}: interface.wob_ref", w.line),
-                            format!("= {v}"),
-                            format!(
-                                "lies outside the table's WOB range {}..{}",
-                                wob[0],
-                                wob[wob.len() - 1]
-                            ),
-                        ));
-                    }
-                    if matches!(w.value, Value::Dist(_)) {
-                        return Err(InputError::new(
-                            format!("{file}:{}: interface.wob_ref", w.line),
-                            "(a distribution)",
-                            "must be a number with law = \"table\"",
-                        ));
-                    }
-                }
-                params.extend(ks);
-                (LawShape::Table { wob }, has)
-            }
-            other => {
-                return Err(ctx.bad(
-                    "interface.law",
-                    law_name.1,
-                    format!("unknown law {other:?} (\"power\" or \"table\")"),
-                ))
-            }
-        };
-
-        // [wob] range.
-        let wob_range = match section("wob", false)? {
-            None => None,
-            Some((t, at)) => match get(t, "range") {
-                None => {
-                    return Err(ctx.err(
-                        at,
-                        "wob.range",
-                        "(missing)",
-                        "required in [wob]: \"LO:HI:N\" in N",
-                    ))
-                }
-                Some((_, node)) => {
-                    let Kind::Str(s) = &node.kind else {
-                        return Err(ctx.bad(
-                            "wob.range",
-                            node,
-                            format!(
-                                "expected a string \"LO:HI:N\", found {}",
-                                node.kind.describe()
-                            ),
-                        ));
-                    };
-                    let axis = Axis::parse("wob.range", s, Domain::Positive)
-                        .map_err(|e| ctx.bad("wob.range", node, e.reason))?;
-                    if let LawShape::Table { wob } = &law {
-                        if axis.lo < wob[0] || axis.hi > wob[wob.len() - 1] {
-                            return Err(ctx.bad(
-                                "wob.range",
-                                node,
-                                format!(
-                                    "leaves the table's WOB range {}..{}",
-                                    wob[0],
-                                    wob[wob.len() - 1]
-                                ),
-                            ));
-                        }
-                    }
-                    Some(Located {
-                        value: axis,
-                        key: "wob.range".into(),
-                        line: ctx.line(node.span.start),
-                    })
-                }
-            },
-        };
-        let pulse = match section("pulse", false)? {
-            None => None,
-            Some((t, _)) => match get(t, "spec") {
-                None => None,
-                Some((_, node)) => match &node.kind {
-                    Kind::Str(s) => Some(Located {
-                        value: s.clone(),
-                        key: "pulse.spec".into(),
-                        line: ctx.line(node.span.start),
-                    }),
-                    _ => {
-                        return Err(ctx.bad(
-                            "pulse.spec",
-                            node,
-                            format!(
-                                "expected a string such as \"exp\", found {}",
-                                node.kind.describe()
-                            ),
-                        ))
-                    }
-                },
-            },
-        };
+        let bit_length = bit.optional(&ctx, "length", p)?;
+        let gamma = iface.optional(&ctx, "gamma", Bound::AT_LEAST_ONE)?;
+        let (law, has_wob_ref) = interface_law(&ctx, &iface, &mut params)?;
+        let wob_range = wob_range(&ctx, top, &law)?;
+        let pulse = pulse_spec(&ctx, top)?;
         let physics = physics_slots(
             &ctx,
-            hammer,
-            hammer_at,
+            &hammer,
             elastic,
             &mut params,
             &bit_length,
@@ -570,11 +659,9 @@ impl Config {
 /// slots appended to `params`: a finite or uncertain `interface.gamma`, `bit.length`, a
 /// `[pulse] spec` other than `exp`, or an elastic hammer (`[hammer] length`, `area`, with
 /// `modulus` and `density` the bit's unless given). None for the paper's case.
-#[allow(clippy::too_many_arguments)]
 fn physics_slots(
     ctx: &Ctx,
-    hammer: &Table,
-    hammer_at: usize,
+    hammer: &Section,
     elastic: bool,
     params: &mut Vec<Param>,
     bit_length: &Option<Param>,
@@ -636,27 +723,18 @@ fn physics_slots(
     let bit_slot = bit_length.as_ref().map(|l| slot(l, params));
     let hammer_slots = if elastic {
         let p = Bound::POSITIVE;
-        let need = |name: &str| -> Result<Param, InputError> {
-            let key = format!("hammer.{name}");
-            match get(hammer, name) {
-                Some((_, node)) => number_leaf(ctx, &key, node, p),
-                None => Err(ctx.err(
-                    hammer_at,
-                    &key,
-                    "(missing)",
-                    "required with an elastic hammer (give hammer.length and hammer.area, or hammer.mass alone)",
-                )),
-            }
+        let need = |name: &str| {
+            hammer.required_because(
+                ctx,
+                name,
+                p,
+                "required with an elastic hammer (give hammer.length and hammer.area, or hammer.mass alone)",
+            )
         };
         let length = need("length")?;
         let area = need("area")?;
-        let opt = |name: &str| {
-            get(hammer, name)
-                .map(|(_, node)| number_leaf(ctx, &format!("hammer.{name}"), node, p))
-                .transpose()
-        };
-        let modulus = opt("modulus")?;
-        let density = opt("density")?;
+        let modulus = hammer.optional(ctx, "modulus", p)?;
+        let density = hammer.optional(ctx, "density", p)?;
         let h = HammerSlots {
             length: slot(&length, params),
             area: slot(&area, params),
