@@ -400,93 +400,64 @@ pub fn signal_range(rec: &Record, level: f64, half: usize) -> (usize, usize) {
     (first.saturating_sub(lead), (last + 1 + tail).min(n))
 }
 
+/// The candidate shifts of the reflected wave: `count` of them evenly over
+/// [-align, align] (one, zero, without alignment).
+#[derive(Debug, Clone, Copy)]
+struct Shifts {
+    count: usize,
+    align: f64,
+}
+
+impl Shifts {
+    fn new(opts: &FitOptions) -> Shifts {
+        let count = if opts.align > 0.0 {
+            opts.align_steps.clamp(2, MAX_SHIFTS)
+        } else {
+            1
+        };
+        Shifts {
+            count,
+            align: opts.align,
+        }
+    }
+
+    fn at(&self, j: usize) -> f64 {
+        if self.count == 1 {
+            0.0
+        } else {
+            -self.align + 2.0 * self.align * j as f64 / (self.count - 1) as f64
+        }
+    }
+
+    /// The distance between neighbouring candidates (0 for one).
+    fn spacing(&self) -> f64 {
+        if self.count > 1 {
+            2.0 * self.align / (self.count - 1) as f64
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The decimation of the coarse record for `n` nodes: about `opts.coarse` nodes remain.
+fn decimation(opts: &FitOptions, n: usize) -> usize {
+    (n - 1).div_ceil(opts.coarse.max(2) - 1).max(1)
+}
+
 /// Brute force then refinement (module doc). `rec` must be uniform with step `h`; its times
 /// are read as `k h` from its first sample.
 pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Result<Fit, FitError> {
-    let bad = |flag: &str, value: String, reason: String| {
-        FitError::Options(crate::InputError::new(flag, value, reason))
-    };
-    let decimation = |n: usize| (n - 1).div_ceil(opts.coarse.max(2) - 1).max(1);
-    let (start, end) = signal_range(full, opts.trim, decimation(full.len()) / 2);
+    let (start, end) = signal_range(full, opts.trim, decimation(opts, full.len()) / 2);
     let rec = Record {
         t: full.t[start..end].to_vec(),
         fi: full.fi[start..end].to_vec(),
         fr: full.fr[start..end].to_vec(),
     };
-    let rec = &rec;
-    let n = rec.len();
-    // Nodes whose shifted reading stays inside the record.
-    let margin = (opts.align / h).ceil() as usize;
-    let (lo, hi) = (margin, n.saturating_sub(margin));
-    if hi <= lo + super::record::MIN_SAMPLES {
-        return Err(bad(
-            "--align",
-            opts.align.to_string(),
-            format!(
-                "leaves fewer than {} samples to compare in the {n} samples that hold the waves",
-                super::record::MIN_SAMPLES
-            ),
-        ));
-    }
-    let shifts = if opts.align > 0.0 {
-        opts.align_steps.clamp(2, MAX_SHIFTS)
-    } else {
-        1
-    };
-    let shift_of = |j: usize| {
-        if shifts == 1 {
-            0.0
-        } else {
-            -opts.align + 2.0 * opts.align * j as f64 / (shifts - 1) as f64
-        }
-    };
+    let (lo, hi) = compared_nodes(rec.len(), h, opts.align)?;
+    let shifts = Shifts::new(opts);
 
     // 1. Brute force on a coarse, box-averaged copy.
-    let t0 = Instant::now();
-    let m = decimation(n);
-    let half = m / 2;
-    let (fi_s, fr_s) = (box_filter(&rec.fi, half), box_filter(&rec.fr, half));
-    let nc = (n - 1) / m + 1;
-    let hc = m as f64 * h;
-    let fi_c: Vec<f64> = (0..nc).map(|j| fi_s[j * m]).collect();
-    let mut targets = vec![0.0; shifts * nc];
-    for j in 0..shifts {
-        for k in 0..nc {
-            targets[j * nc + k] = interp_uniform(&fr_s, h, k as f64 * hc + shift_of(j));
-        }
-    }
-    let margin_c = (opts.align / hc).ceil() as usize;
-    let compare_c = (margin_c.min(nc), nc.saturating_sub(margin_c));
-    let grid = Grid {
-        kappa: opts.kappa,
-        lambda: opts.lambda,
-    };
-    let job = MisfitJob {
-        grid,
-        gamma: opts.gamma,
-        h: hc,
-        incident: &fi_c,
-        targets: &targets,
-        shifts,
-        compare: compare_c,
-    };
-    let map = engine.misfit(&job)?;
-    let best = (0..map.misfit.len())
-        .filter(|&i| map.misfit[i].is_finite())
-        .min_by(|&a, &b| map.misfit[a].total_cmp(&map.misfit[b]))
-        .unwrap_or(0);
-    let case = crate::engine::Cases::Grid(grid).case(best);
-    let brute = Brute {
-        grid,
-        kappa: case.kappa,
-        lambda: case.lambda,
-        shift: shift_of(map.shift[best] as usize),
-        map,
-        samples: nc,
-        span: (nc - 1) as f64 * hc,
-        h: hc,
-        seconds: t0.elapsed().as_secs_f64(),
-    };
+    let brute = brute_force(engine, &rec, h, opts, shifts)?;
 
     // 2. Refinement on the full record.
     let t1 = Instant::now();
@@ -500,132 +471,27 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
         len - 1
     });
     let layout = Layout { theta, shift };
-    let bounds = layout.bounds(opts.align);
-    // The channels' noise levels, on the whole record.
-    let (si, sr) = (eiv::noise_sd(&full.fi), eiv::noise_sd(&full.fr));
-    let joint = opts.incident == IncidentModel::Joint && si > NEGLIGIBLE_NOISE * sr && si > 0.0;
-    let noise = Noise {
-        incident: si,
-        reflected: sr,
-        joint,
-    };
+    let noise = noise_of(full, opts.incident);
     let mut prob = Problem {
-        rec,
+        rec: &rec,
         h,
         gamma: opts.gamma,
         layout,
         lo,
         hi,
         evaluations: 0,
-        model: vec![0.0; n],
-        joint: joint.then(|| (sr.max(NEGLIGIBLE_NOISE * si) / si).powi(2)),
+        model: vec![0.0; rec.len()],
+        joint: noise.joint.then(|| {
+            let (si, sr) = (noise.incident, noise.reflected);
+            (sr.max(NEGLIGIBLE_NOISE * si) / si).powi(2)
+        }),
         incident: rec.fi.clone(),
     };
-    let mut p = vec![brute.kappa.ln(), brute.lambda];
-    if theta.is_some() {
-        p.push(if opts.gamma.is_finite() {
-            1.0 / opts.gamma
-        } else {
-            0.0
-        });
-    }
-    if shift.is_some() {
-        p.push(brute.shift);
-    }
-    let clamp = |p: &mut [f64]| {
-        for (v, b) in p.iter_mut().zip(&bounds) {
-            *v = v.clamp(b.0, b.1);
-        }
-    };
-    clamp(&mut p);
-    let mut r = prob.residuals(&p);
-    let mut ssr = dot(&r, &r);
-    if let Some(i) = theta {
-        // The brute force held gamma fixed: start from the best of a scan over 1/gamma.
-        for th in [0.0, 0.01, 0.03, 0.1, 0.2, 0.35, 0.5, 0.7, 0.85, 1.0] {
-            let mut q = p.clone();
-            q[i] = th;
-            let rq = prob.residuals(&q);
-            let sq = dot(&rq, &rq);
-            if sq < ssr {
-                (p, r, ssr) = (q, rq, sq);
-            }
-        }
-    }
-    let free = vec![false; len];
-    let mut iterations = 0;
-    if let Some(i) = shift {
-        // The misfit is only piecewise smooth in the shift (the measured wave is linear
-        // between samples), so the shift is first scanned in quarter steps around the brute
-        // force's choice, (kappa, lambda[, gamma]) fitted at each, before the joint fit.
-        let spacing = if shifts > 1 {
-            2.0 * opts.align / (shifts - 1) as f64
-        } else {
-            0.0
-        };
-        let mut hold = free.clone();
-        hold[i] = true;
-        let start = p.clone();
-        let mut best = (p.clone(), r.clone(), ssr);
-        let n_scan = ((3.0 * spacing) / (0.25 * h)).ceil() as i64;
-        for j in -n_scan / 2..=n_scan / 2 {
-            let mut q = start.clone();
-            q[i] = (start[i] + j as f64 * 0.25 * h).clamp(bounds[i].0, bounds[i].1);
-            let mut rq = prob.residuals(&q);
-            let mut sq = dot(&rq, &rq);
-            iterations += levenberg_marquardt(&mut prob, &mut q, &mut rq, &mut sq, &bounds, &hold);
-            if sq < best.2 {
-                best = (q, rq, sq);
-            }
-        }
-        (p, r, ssr) = best;
-    }
-    iterations += levenberg_marquardt(&mut prob, &mut p, &mut r, &mut ssr, &bounds, &free);
+    let (p, ssr, iterations) = refine(&mut prob, opts, &brute, shifts);
 
     // 3. Covariance at the optimum.
-    let cols = prob.jacobian(&p, &bounds);
-    let a = normal_matrix(&cols);
     let samples = hi - lo;
-    let dof = samples.saturating_sub(len).max(1);
-    let s2 = ssr / dof as f64;
-    let sd: Vec<f64> = match inverse(&a) {
-        Some(inv) => (0..len).map(|i| (s2 * inv[i][i]).max(0.0).sqrt()).collect(),
-        None => vec![f64::INFINITY; len],
-    };
-    let kappa = Estimate {
-        value: p[0].exp(),
-        ci: [(p[0] - Z95 * sd[0]).exp(), (p[0] + Z95 * sd[0]).exp()],
-    };
-    let lambda = Estimate {
-        value: p[1],
-        ci: [(p[1] - Z95 * sd[1]).max(0.0), p[1] + Z95 * sd[1]],
-    };
-    let law = layout.law(&p, opts.gamma);
-    let gamma = match theta {
-        Some(i) => {
-            let (a, b) = (p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]);
-            // gamma = 1/theta, decreasing: the interval's ends swap; theta <= 0 is gamma = inf.
-            let inv = |x: f64| if x > 0.0 { 1.0 / x } else { f64::INFINITY };
-            Estimate {
-                value: law.gamma,
-                ci: [inv(b.min(1.0)), inv(a)],
-            }
-        }
-        None => Estimate {
-            value: law.gamma,
-            ci: [law.gamma, law.gamma],
-        },
-    };
-    let shift_est = match shift {
-        Some(i) => Estimate {
-            value: p[i],
-            ci: [p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]],
-        },
-        None => Estimate {
-            value: 0.0,
-            ci: [0.0, 0.0],
-        },
-    };
+    let (kappa, lambda, gamma, shift_est) = estimates(&mut prob, &p, ssr, samples, opts);
     let s = shift_est.value;
     // Both waves on the whole record: the model where it was fitted, NaN elsewhere.
     prob.residuals(&p);
@@ -634,16 +500,6 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
     model[start..end].copy_from_slice(&prob.model);
     let mut incident = vec![f64::NAN; nf];
     incident[start..end].copy_from_slice(&prob.incident);
-    let measured: Vec<f64> = (0..nf)
-        .map(|k| {
-            let x = k as f64 * h + s;
-            if x < -1e-9 * h || x > (nf - 1) as f64 * h * (1.0 + 1e-12) {
-                f64::NAN
-            } else {
-                interp_uniform(&full.fr, h, x)
-            }
-        })
-        .collect();
     Ok(Fit {
         kappa,
         lambda,
@@ -659,9 +515,237 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
         brute,
         refine_seconds: t1.elapsed().as_secs_f64(),
         model,
-        measured,
+        measured: shifted_measured(full, h, s),
         compare: (start + lo, start + hi),
         incident,
         noise,
     })
+}
+
+/// The nodes `lo..hi` of an `n`-node record whose reading at any shift up to `align` stays
+/// inside it; too few of them is an error of `--align`.
+fn compared_nodes(n: usize, h: f64, align: f64) -> Result<(usize, usize), FitError> {
+    let margin = (align / h).ceil() as usize;
+    let (lo, hi) = (margin, n.saturating_sub(margin));
+    if hi <= lo + super::record::MIN_SAMPLES {
+        return Err(FitError::Options(crate::InputError::new(
+            "--align",
+            align.to_string(),
+            format!(
+                "leaves fewer than {} samples to compare in the {n} samples that hold the waves",
+                super::record::MIN_SAMPLES
+            ),
+        )));
+    }
+    Ok((lo, hi))
+}
+
+/// Step 1: the misfit of every (kappa, lambda) of the options' grid and every candidate
+/// shift, on the engine, over a coarse box-averaged copy of `rec`; its best case.
+fn brute_force(
+    engine: &dyn Engine,
+    rec: &Record,
+    h: f64,
+    opts: &FitOptions,
+    shifts: Shifts,
+) -> Result<Brute, FitError> {
+    let t0 = Instant::now();
+    let n = rec.len();
+    let m = decimation(opts, n);
+    let half = m / 2;
+    let (fi_s, fr_s) = (box_filter(&rec.fi, half), box_filter(&rec.fr, half));
+    let nc = (n - 1) / m + 1;
+    let hc = m as f64 * h;
+    let fi_c: Vec<f64> = (0..nc).map(|j| fi_s[j * m]).collect();
+    let mut targets = vec![0.0; shifts.count * nc];
+    for j in 0..shifts.count {
+        for k in 0..nc {
+            targets[j * nc + k] = interp_uniform(&fr_s, h, k as f64 * hc + shifts.at(j));
+        }
+    }
+    let margin_c = (opts.align / hc).ceil() as usize;
+    let compare_c = (margin_c.min(nc), nc.saturating_sub(margin_c));
+    let grid = Grid {
+        kappa: opts.kappa,
+        lambda: opts.lambda,
+    };
+    let job = MisfitJob {
+        grid,
+        gamma: opts.gamma,
+        h: hc,
+        incident: &fi_c,
+        targets: &targets,
+        shifts: shifts.count,
+        compare: compare_c,
+    };
+    let map = engine.misfit(&job)?;
+    let best = (0..map.misfit.len())
+        .filter(|&i| map.misfit[i].is_finite())
+        .min_by(|&a, &b| map.misfit[a].total_cmp(&map.misfit[b]))
+        .unwrap_or(0);
+    let case = crate::engine::Cases::Grid(grid).case(best);
+    Ok(Brute {
+        grid,
+        kappa: case.kappa,
+        lambda: case.lambda,
+        shift: shifts.at(map.shift[best] as usize),
+        map,
+        samples: nc,
+        span: (nc - 1) as f64 * hc,
+        h: hc,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The channels' noise levels on the whole record, and whether the incident wave is
+/// estimated jointly (asked for, and its noise not negligible).
+fn noise_of(full: &Record, model: IncidentModel) -> Noise {
+    let (si, sr) = (eiv::noise_sd(&full.fi), eiv::noise_sd(&full.fr));
+    let joint = model == IncidentModel::Joint && si > NEGLIGIBLE_NOISE * sr && si > 0.0;
+    Noise {
+        incident: si,
+        reflected: sr,
+        joint,
+    }
+}
+
+/// Step 2: Levenberg-Marquardt from the brute force's answer (after a scan over 1/gamma when
+/// gamma is fitted, and a scan of the shift when alignment is searched): the parameters, their
+/// sum of squared residuals and the iterations taken.
+fn refine(
+    prob: &mut Problem,
+    opts: &FitOptions,
+    brute: &Brute,
+    shifts: Shifts,
+) -> (Vec<f64>, f64, usize) {
+    let (theta, shift) = (prob.layout.theta, prob.layout.shift);
+    let h = prob.h;
+    let bounds = prob.layout.bounds(opts.align);
+    let mut p = vec![brute.kappa.ln(), brute.lambda];
+    if theta.is_some() {
+        p.push(if opts.gamma.is_finite() {
+            1.0 / opts.gamma
+        } else {
+            0.0
+        });
+    }
+    if shift.is_some() {
+        p.push(brute.shift);
+    }
+    for (v, b) in p.iter_mut().zip(&bounds) {
+        *v = v.clamp(b.0, b.1);
+    }
+    let mut r = prob.residuals(&p);
+    let mut ssr = dot(&r, &r);
+    if let Some(i) = theta {
+        // The brute force held gamma fixed: start from the best of a scan over 1/gamma.
+        for th in [0.0, 0.01, 0.03, 0.1, 0.2, 0.35, 0.5, 0.7, 0.85, 1.0] {
+            let mut q = p.clone();
+            q[i] = th;
+            let rq = prob.residuals(&q);
+            let sq = dot(&rq, &rq);
+            if sq < ssr {
+                (p, r, ssr) = (q, rq, sq);
+            }
+        }
+    }
+    let free = vec![false; p.len()];
+    let mut iterations = 0;
+    if let Some(i) = shift {
+        // The misfit is only piecewise smooth in the shift (the measured wave is linear
+        // between samples), so the shift is first scanned in quarter steps around the brute
+        // force's choice, (kappa, lambda[, gamma]) fitted at each, before the joint fit.
+        let spacing = shifts.spacing();
+        let mut hold = free.clone();
+        hold[i] = true;
+        let start = p.clone();
+        let mut best = (p.clone(), r.clone(), ssr);
+        let n_scan = ((3.0 * spacing) / (0.25 * h)).ceil() as i64;
+        for j in -n_scan / 2..=n_scan / 2 {
+            let mut q = start.clone();
+            q[i] = (start[i] + j as f64 * 0.25 * h).clamp(bounds[i].0, bounds[i].1);
+            let mut rq = prob.residuals(&q);
+            let mut sq = dot(&rq, &rq);
+            iterations += levenberg_marquardt(prob, &mut q, &mut rq, &mut sq, &bounds, &hold);
+            if sq < best.2 {
+                best = (q, rq, sq);
+            }
+        }
+        (p, r, ssr) = best;
+    }
+    iterations += levenberg_marquardt(prob, &mut p, &mut r, &mut ssr, &bounds, &free);
+    (p, ssr, iterations)
+}
+
+/// Step 3: the estimates and their 95% intervals from the Gauss-Newton covariance at the
+/// optimum `p` (kappa, lambda, gamma, shift).
+fn estimates(
+    prob: &mut Problem,
+    p: &[f64],
+    ssr: f64,
+    samples: usize,
+    opts: &FitOptions,
+) -> (Estimate, Estimate, Estimate, Estimate) {
+    let layout = prob.layout;
+    let len = p.len();
+    let bounds = layout.bounds(opts.align);
+    let cols = prob.jacobian(p, &bounds);
+    let a = normal_matrix(&cols);
+    let dof = samples.saturating_sub(len).max(1);
+    let s2 = ssr / dof as f64;
+    let sd: Vec<f64> = match inverse(&a) {
+        Some(inv) => (0..len).map(|i| (s2 * inv[i][i]).max(0.0).sqrt()).collect(),
+        None => vec![f64::INFINITY; len],
+    };
+    let kappa = Estimate {
+        value: p[0].exp(),
+        ci: [(p[0] - Z95 * sd[0]).exp(), (p[0] + Z95 * sd[0]).exp()],
+    };
+    let lambda = Estimate {
+        value: p[1],
+        ci: [(p[1] - Z95 * sd[1]).max(0.0), p[1] + Z95 * sd[1]],
+    };
+    let law = layout.law(p, opts.gamma);
+    let gamma = match layout.theta {
+        Some(i) => {
+            let (a, b) = (p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]);
+            // gamma = 1/theta, decreasing: the interval's ends swap; theta <= 0 is gamma = inf.
+            let inv = |x: f64| if x > 0.0 { 1.0 / x } else { f64::INFINITY };
+            Estimate {
+                value: law.gamma,
+                ci: [inv(b.min(1.0)), inv(a)],
+            }
+        }
+        None => Estimate {
+            value: law.gamma,
+            ci: [law.gamma, law.gamma],
+        },
+    };
+    let shift = match layout.shift {
+        Some(i) => Estimate {
+            value: p[i],
+            ci: [p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]],
+        },
+        None => Estimate {
+            value: 0.0,
+            ci: [0.0, 0.0],
+        },
+    };
+    (kappa, lambda, gamma, shift)
+}
+
+/// The measured reflected wave at every node of the record read at the shift `s` (NaN where
+/// that reads outside the record).
+fn shifted_measured(full: &Record, h: f64, s: f64) -> Vec<f64> {
+    let nf = full.len();
+    (0..nf)
+        .map(|k| {
+            let x = k as f64 * h + s;
+            if x < -1e-9 * h || x > (nf - 1) as f64 * h * (1.0 + 1e-12) {
+                f64::NAN
+            } else {
+                interp_uniform(&full.fr, h, x)
+            }
+        })
+        .collect()
 }

@@ -27,7 +27,7 @@ pub struct BenchArgs {
     /// Steps per case of the time-stepped rows (uniform over the pulse).
     #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
     pub transient_steps: u32,
-    /// Timed repetitions (the best is reported).
+    /// BenchEngines repetitions (the best is reported).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeat: u32,
     /// Samples of the Monte Carlo row (closed form at one WOB, four uncertain inputs).
@@ -91,50 +91,109 @@ fn map_once(
     Ok(())
 }
 
-pub fn run(args: BenchArgs) -> crate::Result<()> {
-    let n = args.side as usize;
-    let batch = Batch::grid(
-        Axis::new(1e-2, 1e2, n, true),
-        Axis::new(0.0, 1.0, n, false),
-        Quantity::Eta,
-    );
-    let mut engines: Vec<Box<dyn Engine>> = Vec::new();
-    let mut gpu: Option<GpuEngine> = None;
-    if args.engines != Engines::Gpu {
-        engines.push(Box::new(CpuEngine));
-    }
-    if args.engines != Engines::Cpu {
-        match engine::select::open_gpu(args.adapter.as_deref()) {
-            Ok((g, _)) => gpu = Some(g),
-            Err(e) if args.engines == Engines::Gpu => return Err(e.into()),
-            Err(e) => errln!("bench: no GPU rows ({e})"),
+/// The engines a run times: the CPU engine unless `--engines gpu`, a GPU adapter unless
+/// `--engines cpu` (its absence an error only with `--engines gpu`).
+struct BenchEngines {
+    cpu: Vec<Box<dyn Engine>>,
+    gpu: Option<GpuEngine>,
+}
+
+impl BenchEngines {
+    fn open(args: &BenchArgs) -> crate::Result<BenchEngines> {
+        let mut cpu: Vec<Box<dyn Engine>> = Vec::new();
+        let mut gpu: Option<GpuEngine> = None;
+        if args.engines != Engines::Gpu {
+            cpu.push(Box::new(CpuEngine));
         }
-    }
-    let all: Vec<&dyn Engine> = engines
-        .iter()
-        .map(|e| e.as_ref())
-        .chain(gpu.as_ref().map(|g| g as &dyn Engine))
-        .collect();
-    let mut results = Vec::new();
-    for &e in &all {
-        let s = best_of(args.repeat, || {
-            std::hint::black_box(e.evaluate(&batch)?);
-            Ok(())
-        })?;
-        results.push(row("closed_form", "end_to_end", e, batch.len(), s));
-    }
-    if let Some(g) = &gpu {
-        // The device work alone: kernels and chunk submits, no copy back to the host.
-        let s = best_of(args.repeat, || Ok(g.run_only(&batch)?))?;
-        results.push(row("closed_form", "device_no_readback", g, batch.len(), s));
-        let mut best = f64::INFINITY;
-        for _ in 0..args.repeat {
-            match g.kernel_seconds(&batch)? {
-                Some(k) => best = best.min(k),
-                None => break,
+        if args.engines != Engines::Cpu {
+            match engine::select::open_gpu(args.adapter.as_deref()) {
+                Ok((g, _)) => gpu = Some(g),
+                Err(e) if args.engines == Engines::Gpu => return Err(e.into()),
+                Err(e) => errln!("bench: no GPU rows ({e})"),
             }
         }
-        if best.is_finite() {
+        Ok(BenchEngines { cpu, gpu })
+    }
+
+    /// Every engine, the CPU first.
+    fn all(&self) -> Vec<&dyn Engine> {
+        self.cpu
+            .iter()
+            .map(|e| e.as_ref())
+            .chain(self.gpu.as_ref().map(|g| g as &dyn Engine))
+            .collect()
+    }
+
+    /// The CPU engines alone.
+    fn cpu_only(&self) -> impl Iterator<Item = &dyn Engine> {
+        self.cpu
+            .iter()
+            .map(|e| e.as_ref())
+            .filter(|e| e.backend() == Backend::Cpu)
+    }
+}
+
+/// The best of `repeat` kernel timestamps of `batch` on `g` (None where the adapter has no
+/// timestamps).
+fn best_kernel_seconds(g: &GpuEngine, batch: &Batch, repeat: u32) -> crate::Result<Option<f64>> {
+    let mut best = f64::INFINITY;
+    for _ in 0..repeat {
+        match g.kernel_seconds(batch)? {
+            Some(k) => best = best.min(k),
+            None => break,
+        }
+    }
+    Ok(best.is_finite().then_some(best))
+}
+
+/// The best time of evaluating `batch` on `e`.
+fn time_evaluate(e: &dyn Engine, batch: &Batch, repeat: u32) -> crate::Result<f64> {
+    best_of(repeat, || {
+        std::hint::black_box(e.evaluate(batch)?);
+        Ok(())
+    })
+}
+
+/// The (kappa, lambda) square of `side` points of eta.
+fn square(side: usize) -> Batch {
+    Batch::grid(
+        Axis::new(1e-2, 1e2, side, true),
+        Axis::new(0.0, 1.0, side, false),
+        Quantity::Eta,
+    )
+}
+
+pub fn run(args: BenchArgs) -> crate::Result<()> {
+    let engines = BenchEngines::open(&args)?;
+    let mut results = Vec::new();
+    closed_form_rows(&args, &engines, &mut results)?;
+    if args.map_side > 0 {
+        map_rows(&args, &engines, &mut results)?;
+    }
+    mc_rows(&args, &engines, &mut results)?;
+    transient_rows(&args, &engines, &mut results)?;
+    accuracy_rows(&args, &engines, &mut results)?;
+    reflection_rows(&args, &engines, &mut results)?;
+    print(&args, &results);
+    Ok(())
+}
+
+/// The closed form end to end on every engine; on the GPU also the device work alone
+/// (kernels and chunk submits, no copy back to the host) and the kernel timestamps.
+fn closed_form_rows(
+    args: &BenchArgs,
+    engines: &BenchEngines,
+    results: &mut Vec<Value>,
+) -> crate::Result<()> {
+    let batch = square(args.side as usize);
+    for e in engines.all() {
+        let s = time_evaluate(e, &batch, args.repeat)?;
+        results.push(row("closed_form", "end_to_end", e, batch.len(), s));
+    }
+    if let Some(g) = &engines.gpu {
+        let s = best_of(args.repeat, || Ok(g.run_only(&batch)?))?;
+        results.push(row("closed_form", "device_no_readback", g, batch.len(), s));
+        if let Some(best) = best_kernel_seconds(g, &batch, args.repeat)? {
             results.push(row(
                 "closed_form",
                 "kernel_timestamps",
@@ -144,32 +203,41 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             ));
         }
     }
-    if args.map_side > 0 {
-        let side = args.map_side as usize;
-        let map = Batch::grid(
-            Axis::new(1e-2, 1e2, side, true),
-            Axis::new(0.0, 1.0, side, false),
-            Quantity::Eta,
-        );
-        let dir = tempfile::tempdir().map_err(|e| output::OutputError::Io {
-            path: "a temporary folder".into(),
-            source: e,
-        })?;
-        let png = dir.path().join("map.png");
-        for &e in &all {
-            // Fewer repetitions: each one is a whole command's work.
-            let s = best_of(args.repeat.min(3), || map_once(e, &map, side, &png))?;
-            results.push(row("map_png", "end_to_end", e, map.len(), s));
-        }
+    Ok(())
+}
+
+/// `map` end to end (compute, render, PNG) on every engine.
+fn map_rows(
+    args: &BenchArgs,
+    engines: &BenchEngines,
+    results: &mut Vec<Value>,
+) -> crate::Result<()> {
+    let side = args.map_side as usize;
+    let map = square(side);
+    let dir = tempfile::tempdir().map_err(|e| output::OutputError::Io {
+        path: "a temporary folder".into(),
+        source: e,
+    })?;
+    let png = dir.path().join("map.png");
+    for e in engines.all() {
+        // Fewer repetitions: each one is a whole command's work.
+        let s = best_of(args.repeat.min(3), || map_once(e, &map, side, &png))?;
+        results.push(row("map_png", "end_to_end", e, map.len(), s));
     }
-    // Monte Carlo: generation (Philox, inversion), closed form and reduction, all included
-    // (on the GPU: the kernel, the per-block sums added on the host and the counters read).
+    Ok(())
+}
+
+/// Monte Carlo: generation (Philox, inversion), closed form and reduction, all included (on
+/// the GPU: the kernel, the per-block sums added on the host and the counters read).
+fn mc_rows(
+    args: &BenchArgs,
+    engines: &BenchEngines,
+    results: &mut Vec<Value>,
+) -> crate::Result<()> {
     let job = mc_bench_job(args.mc_samples);
     let mc_engines = engines
-        .iter()
-        .map(|e| e.as_ref())
-        .filter(|e| e.backend() == Backend::Cpu)
-        .chain(gpu.as_ref().map(|g| g as &dyn Engine));
+        .cpu_only()
+        .chain(engines.gpu.as_ref().map(|g| g as &dyn Engine));
     for e in mc_engines {
         let s = best_of(args.repeat, || {
             std::hint::black_box(e.monte_carlo(&job, 0..job.blocks())?);
@@ -185,20 +253,30 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             "samples_per_s": job.n as f64 / s,
         }));
     }
-    // The time-stepped solver: the rigid hammer with gamma = inf (the row compared with
-    // benches/python), then a finite gamma and a general pulse.
+    Ok(())
+}
+
+/// The time-stepped solver at fixed steps: the rigid hammer with gamma = inf (the row
+/// compared with benches/python), then a finite gamma and a general pulse, on the CPU engine
+/// and the GPU one (shaders/transient.wgsl) on the same batch.
+fn transient_rows(
+    args: &BenchArgs,
+    engines: &BenchEngines,
+    results: &mut Vec<Value>,
+) -> crate::Result<()> {
     let m = args.transient_side as usize;
     let steps = args.transient_steps as usize;
     // On a software adapter (lavapipe: ~1e7 case-steps/s, a tenth of the CPU engine) the GPU
     // rows of the time-stepped solver take minutes at the default sizes: only when asked for.
-    let gpu_transient = gpu.as_ref().filter(|g| {
+    let gpu_transient = engines.gpu.as_ref().filter(|g| {
         args.engines == Engines::Gpu
             || engine::gpu::context::is_real_gpu(g.context().info.device_type)
     });
-    if gpu.is_some() && gpu_transient.is_none() {
+    if engines.gpu.is_some() && gpu_transient.is_none() {
         errln!("bench: no GPU rows of the time-stepped solver on a software adapter (--engines gpu times them)");
     }
     let all_transient: Vec<&dyn Engine> = engines
+        .cpu
         .iter()
         .map(|e| e.as_ref())
         .chain(gpu_transient.map(|g| g as &dyn Engine))
@@ -220,12 +298,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             steps: Steps::Fixed(steps),
             ..Model::default()
         };
-        let batch = Batch::grid(
-            Axis::new(1e-2, 1e2, m, true),
-            Axis::new(0.0, 1.0, m, false),
-            Quantity::Eta,
-        )
-        .with_model(model);
+        let batch = square(m).with_model(model);
         let case_steps = (batch.len() * steps) as f64;
         let mut timed = |e: &dyn Engine, measure: &str, s: f64| {
             results.push(json!({
@@ -240,32 +313,30 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
                 "case_steps_per_s": case_steps / s,
             }));
         };
-        // The CPU engine and the GPU one (shaders/transient.wgsl) on the same batch.
         for &e in &all_transient {
-            let s = best_of(args.repeat, || {
-                std::hint::black_box(e.evaluate(&batch)?);
-                Ok(())
-            })?;
+            let s = time_evaluate(e, &batch, args.repeat)?;
             timed(e, "end_to_end", s);
         }
         if let Some(g) = gpu_transient {
-            let mut best = f64::INFINITY;
-            for _ in 0..args.repeat {
-                match g.kernel_seconds(&batch)? {
-                    Some(k) => best = best.min(k),
-                    None => break,
-                }
-            }
-            if best.is_finite() {
+            if let Some(best) = best_kernel_seconds(g, &batch, args.repeat)? {
                 timed(g, "kernel_timestamps", best);
             }
         }
     }
-    // The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
-    // every profile, on the CPU engines (the GPU kernel runs one table for all cases).
-    // `accuracy_exp_rigid` is the rigid hammer with rigid unloading on the time-stepped
-    // solver, the case of the Numba twin (benches/python/equal_accuracy.py).
-    let accuracy_rows: [(&str, Pulse, f64); 6] = [
+    Ok(())
+}
+
+/// The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
+/// every profile, on the CPU engines (the GPU kernel runs one table for all cases).
+/// `accuracy_exp_rigid` is the rigid hammer with rigid unloading on the time-stepped solver,
+/// the case of the Numba twin (benches/python/equal_accuracy.py).
+fn accuracy_rows(
+    args: &BenchArgs,
+    engines: &BenchEngines,
+    results: &mut Vec<Value>,
+) -> crate::Result<()> {
+    let m = args.transient_side as usize;
+    let rows: [(&str, Pulse, f64); 6] = [
         ("accuracy_exp", Pulse::Exp, 3.0),
         ("accuracy_rect", Pulse::Rect { duration: 1.0 }, 3.0),
         ("accuracy_texp", Pulse::Texp, 3.0),
@@ -273,7 +344,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         ("accuracy_stepped", Pulse::Stepped { ratio: 3.0 }, 3.0),
         ("accuracy_exp_rigid", Pulse::Exp, f64::INFINITY),
     ];
-    for (name, pulse, gamma) in accuracy_rows {
+    for (name, pulse, gamma) in rows {
         let model = Model {
             pulse,
             gamma,
@@ -281,17 +352,9 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             steps: Steps::default(),
             ..Model::default()
         };
-        let batch = Batch::grid(
-            Axis::new(1e-2, 1e2, m, true),
-            Axis::new(0.0, 1.0, m, false),
-            Quantity::Eta,
-        )
-        .with_model(model);
-        for e in engines.iter().filter(|e| e.backend() == Backend::Cpu) {
-            let s = best_of(args.repeat, || {
-                std::hint::black_box(e.evaluate(&batch)?);
-                Ok(())
-            })?;
+        let batch = square(m).with_model(model);
+        for e in engines.cpu_only() {
+            let s = time_evaluate(e, &batch, args.repeat)?;
             results.push(json!({
                 "kernel": name,
                 "measure": "end_to_end",
@@ -305,10 +368,18 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             }));
         }
     }
-    // Multiple reflections (docs/model.md §8) at the default accuracy: a round trip of 4 T*
-    // until settled, on a grid a sixteenth of the time-stepped rows' side (a case costs some
-    // hundred passes' worth of steps where the interface is soft).
-    let mr = (m / 16).max(2);
+    Ok(())
+}
+
+/// Multiple reflections (docs/model.md §8) at the default accuracy: a round trip of 4 T*
+/// until settled, on a grid a sixteenth of the time-stepped rows' side (a case costs some
+/// hundred passes' worth of steps where the interface is soft).
+fn reflection_rows(
+    args: &BenchArgs,
+    engines: &BenchEngines,
+    results: &mut Vec<Value>,
+) -> crate::Result<()> {
+    let mr = (args.transient_side as usize / 16).max(2);
     let model = Model {
         solver: SolverChoice::Transient,
         bit: Some(engine::Bit {
@@ -318,17 +389,9 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         }),
         ..Model::default()
     };
-    let batch = Batch::grid(
-        Axis::new(1e-2, 1e2, mr, true),
-        Axis::new(0.0, 1.0, mr, false),
-        Quantity::Eta,
-    )
-    .with_model(model);
-    for e in engines.iter().filter(|e| e.backend() == Backend::Cpu) {
-        let s = best_of(args.repeat, || {
-            std::hint::black_box(e.evaluate(&batch)?);
-            Ok(())
-        })?;
+    let batch = square(mr).with_model(model);
+    for e in engines.cpu_only() {
+        let s = time_evaluate(e, &batch, args.repeat)?;
         results.push(json!({
             "kernel": "reflections_tau4",
             "measure": "end_to_end",
@@ -340,54 +403,58 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
             "cases_per_s": batch.len() as f64 / s,
         }));
     }
+    Ok(())
+}
+
+/// The results: one JSON object with `--json`, else a line each.
+fn print(args: &BenchArgs, results: &[Value]) {
     if args.json {
         outln!("{}", json!({ "results": results }));
-    } else {
-        for r in &results {
-            if let Some(cs) = r["case_steps_per_s"].as_f64() {
-                outln!(
-                    "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} case-steps/s   ({})",
-                    r["kernel"].as_str().unwrap_or(""),
-                    r["measure"].as_str().unwrap_or(""),
-                    r["backend"].as_str().unwrap_or(""),
-                    r["n"],
-                    r["seconds"].as_f64().unwrap_or(0.0),
-                    cs,
-                    r["device"].as_str().unwrap_or("")
-                );
-                continue;
-            }
-            if let Some(acc) = r["accuracy"].as_f64() {
-                outln!(
-                    "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} cases/s at accuracy {:e}   ({})",
-                    r["kernel"].as_str().unwrap_or(""),
-                    r["measure"].as_str().unwrap_or(""),
-                    r["backend"].as_str().unwrap_or(""),
-                    r["n"],
-                    r["seconds"].as_f64().unwrap_or(0.0),
-                    r["cases_per_s"].as_f64().unwrap_or(0.0),
-                    acc,
-                    r["device"].as_str().unwrap_or("")
-                );
-                continue;
-            }
+        return;
+    }
+    for r in results {
+        if let Some(cs) = r["case_steps_per_s"].as_f64() {
             outln!(
-                "{:<12} {:<19} {:<4} n = {:>10}  {:>9.4} s  {:>8.1} M/s   ({})",
+                "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} case-steps/s   ({})",
                 r["kernel"].as_str().unwrap_or(""),
                 r["measure"].as_str().unwrap_or(""),
                 r["backend"].as_str().unwrap_or(""),
                 r["n"],
                 r["seconds"].as_f64().unwrap_or(0.0),
-                r["cases_per_s"]
-                    .as_f64()
-                    .or(r["samples_per_s"].as_f64())
-                    .unwrap_or(0.0)
-                    / 1e6,
+                cs,
                 r["device"].as_str().unwrap_or("")
             );
+            continue;
         }
+        if let Some(acc) = r["accuracy"].as_f64() {
+            outln!(
+                "{:<18} {:<17} {:<4} n = {:>8}  {:>9.4} s  {:>8.3e} cases/s at accuracy {:e}   ({})",
+                r["kernel"].as_str().unwrap_or(""),
+                r["measure"].as_str().unwrap_or(""),
+                r["backend"].as_str().unwrap_or(""),
+                r["n"],
+                r["seconds"].as_f64().unwrap_or(0.0),
+                r["cases_per_s"].as_f64().unwrap_or(0.0),
+                acc,
+                r["device"].as_str().unwrap_or("")
+            );
+            continue;
+        }
+        outln!(
+            "{:<12} {:<19} {:<4} n = {:>10}  {:>9.4} s  {:>8.1} M/s   ({})",
+            r["kernel"].as_str().unwrap_or(""),
+            r["measure"].as_str().unwrap_or(""),
+            r["backend"].as_str().unwrap_or(""),
+            r["n"],
+            r["seconds"].as_f64().unwrap_or(0.0),
+            r["cases_per_s"]
+                .as_f64()
+                .or(r["samples_per_s"].as_f64())
+                .unwrap_or(0.0)
+                / 1e6,
+            r["device"].as_str().unwrap_or("")
+        );
     }
-    Ok(())
 }
 
 /// The benchmark's Monte Carlo: a DTH hammer in granite with four uncertain inputs (normal,
