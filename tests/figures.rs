@@ -545,7 +545,7 @@ fn unit_plot(title: &str) -> LinePlot {
 
 #[test]
 fn a_band_fills_between_its_curves_and_bars_up_to_their_heights() {
-    use sweetspot::render::plot::{line_plot_with, Band, Bars, Layers};
+    use sweetspot::render::plot::{line_plot_with, Band, Bins, Layers};
     use sweetspot::render::scene::Rgba;
     // A band from y = 0.25 to 0.75 over the whole x range, half transparent green: inside, the
     // green channel of white stays 255 and red goes to 255 (1 - a) by source-over blending
@@ -579,12 +579,12 @@ fn a_band_fills_between_its_curves_and_bars_up_to_their_heights() {
     for y in [0.13, 0.23, 0.77, 0.87] {
         assert_eq!(at(0.37, y)[0], 255, "outside at {y}");
     }
-    // Bars over [0,1], [1,2], [2,3] of heights 1, 3, 2 on a y axis 0..4.
+    // Bins over [0,1], [1,2], [2,3] of heights 1, 3, 2 on a y axis 0..4.
     let mut p = unit_plot("bars");
     p.x.hi = 3.0;
     p.y.hi = 4.0;
     let layers = Layers {
-        bars: vec![Bars {
+        bins: vec![Bins {
             label: None,
             edges: vec![0.0, 1.0, 2.0, 3.0],
             heights: vec![1.0, 3.0, 2.0],

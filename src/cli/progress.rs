@@ -15,7 +15,7 @@ pub fn allowed(json: bool) -> bool {
     !json && std::io::stderr().is_terminal()
 }
 
-/// A bar (or spinner, for work of unknown length) that appears after `DELAY`.
+/// A progress bar (or spinner, for work of unknown length) that appears after `DELAY`.
 pub struct Progress {
     indicator: ProgressBar,
     stop: Option<(mpsc::Sender<()>, std::thread::JoinHandle<()>)>,
@@ -64,7 +64,7 @@ impl Progress {
         self.indicator.set_message(m.to_string());
     }
 
-    /// Removes the bar from the terminal.
+    /// Removes the progress bar from the terminal.
     pub fn finish(mut self) {
         self.close();
     }

@@ -177,7 +177,7 @@ pub fn landscape_scene(
         contours: Vec::new(),
         maximum: Some((k, l, residual)),
     };
-    let bar = ColorBar {
+    let colorbar = ColorBar {
         lut,
         scale,
         label: ("misfit".into(), "misfit".into()),
@@ -193,5 +193,5 @@ pub fn landscape_scene(
         )),
     };
     let (pw, ph) = super::map::plot_size(kappa.n, lambda.n);
-    figure::map_figure(&[panel], &bar, &legend, None, pw, ph)
+    figure::map_figure(&[panel], &colorbar, &legend, None, pw, ph)
 }

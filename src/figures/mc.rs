@@ -5,7 +5,7 @@ use crate::analysis::report::McMeta as Meta;
 use crate::analysis::stats::{sketch_value, Histogram};
 use crate::engine::mc::McSummary;
 use crate::model::{Objective, Quantity};
-use crate::render::plot::{auto_range, line_plot_with, plot_left, Bars, Layers, LinePlot};
+use crate::render::plot::{auto_range, line_plot_with, plot_left, Bins, Layers, LinePlot};
 use crate::render::plot::{Mark, PlotAxis};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
@@ -124,7 +124,7 @@ pub fn histogram_plot(
         height: 300,
     };
     let layers = Layers {
-        bars: vec![Bars {
+        bins: vec![Bins {
             label: None,
             edges: h.edges(),
             heights: h.counts.iter().map(|&c| c as f64).collect(),

@@ -1,7 +1,7 @@
 //! The figure of `mc --sobol`: first-order and total Sobol indices per uncertain input.
 
 use crate::analysis::sobol::SobolIndex;
-use crate::render::bars::{bar_chart, BarChart, BarGroup};
+use crate::render::bar_chart::{bar_chart, BarChart, BarGroup};
 use crate::render::plot::{auto_range, PlotAxis};
 use crate::render::scene::{Rgba, Scene};
 

@@ -4,7 +4,7 @@
 use crate::analysis::stats::Histogram;
 use crate::analysis::sweetspot::{Bound, SpotSample, Window, SPOT_PERCENTILES, WINDOWS};
 use crate::model::WobPoint;
-use crate::render::plot::{auto_range, Band, Bars, Layers, LinePlot, PlotAxis, RefLine, Series};
+use crate::render::plot::{auto_range, Band, Bins, Layers, LinePlot, PlotAxis, RefLine, Series};
 use crate::render::scene::{Rgba, Scene};
 use crate::render::text::format_number;
 
@@ -156,15 +156,15 @@ pub fn wob_scene(
         Rgba::rgb(174, 199, 232),
         crate::figures::mc::stat_marks(mean / KN, q, " kN"),
     );
-    hl.bars[0].edges = edges.clone();
+    hl.bins[0].edges = edges.clone();
     if censored > 0 {
         // Drawn first (behind): the end bins' full height in the censored colour; the
         // interior samples over them.
-        hl.bars[0].heights = h.counts.iter().map(|&c| c as f64).collect();
-        hl.bars[0].label = Some("interior optimum".into());
-        hl.bars.insert(
+        hl.bins[0].heights = h.counts.iter().map(|&c| c as f64).collect();
+        hl.bins[0].label = Some("interior optimum".into());
+        hl.bins.insert(
             0,
-            Bars {
+            Bins {
                 label: Some(format!(
                     "censored: {} at the low end, {} at the high end",
                     spots.censored_low, spots.censored_high

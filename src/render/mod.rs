@@ -2,7 +2,7 @@
 //! NPY, CSV and JSON.
 
 pub mod axes;
-pub mod bars;
+pub mod bar_chart;
 pub mod colormap;
 pub mod contour;
 pub mod export;

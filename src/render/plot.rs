@@ -1,5 +1,5 @@
 //! Line plots: one or more series against a linear or log x axis, a legend on the right,
-//! markers (optima) and labelled reference lines; with `Layers`, shaded bands, histogram bars
+//! markers (optima) and labelled reference lines; with `Layers`, shaded bands, histogram bins
 //! and vertical marks named in the legend.
 
 use super::axes::{
@@ -89,10 +89,10 @@ pub struct Band {
     pub color: Rgba,
 }
 
-/// Histogram bars from 0: `edges` has one more entry than `heights`. Drawn as one filled
-/// outline (no seams between neighbouring bars).
+/// A histogram's bins, filled from 0: `edges` has one more entry than `heights`. Drawn as one
+/// filled outline (no seams between neighbouring bins).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Bars {
+pub struct Bins {
     /// Legend entry; None: none.
     pub label: Option<String>,
     pub edges: Vec<f64>,
@@ -123,7 +123,7 @@ pub struct Layers {
     pub bands: Vec<Band>,
     /// Drawn over the series.
     pub dots: Vec<Dots>,
-    pub bars: Vec<Bars>,
+    pub bins: Vec<Bins>,
     pub marks: Vec<Mark>,
     /// Colours of the series in order (empty: `series_color`).
     pub colors: Vec<Rgba>,
@@ -204,7 +204,7 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
     for d in &layers.dots {
         legend.push((Swatch::Dot(d.color), d.label.clone()));
     }
-    for b in layers.bars.iter() {
+    for b in layers.bins.iter() {
         if let Some(l) = &b.label {
             legend.push((Swatch::Fill(b.color), l.clone()));
         }
@@ -257,8 +257,8 @@ pub fn line_plot_with(p: &LinePlot, layers: &Layers) -> Scene {
         let y = sy.px(t.value);
         scene.line(vec![(plot.x, y), (plot.right(), y)], grid, 1.0);
     }
-    for b in &layers.bars {
-        // The outline of the bars: up and across each bin, back along the base.
+    for b in &layers.bins {
+        // The outline of the bins: up and across each bin, back along the base.
         let base = sy.px(if p.y.log { p.y.lo } else { 0.0 });
         let mut pts = Vec::with_capacity(2 * b.heights.len() + 2);
         for (i, &h) in b.heights.iter().enumerate() {
