@@ -246,18 +246,54 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
         rows,
         marks,
     };
-    let mut figs: Vec<(&str, String)> = Vec::new();
-    let mut rows: Vec<(Claim, Option<&str>)> = Vec::new();
+    let (figs, mut rows) = draw_figures(&ctx, &progress)?;
+    progress.message("report");
+    rows.push((claims::fe_lambda(&claims::TABLE1), None));
+    sort_claims(&mut rows);
+    let checks = vec![claims::energy_balance(e)?];
+    let table = claims::ridge_table(e, &TABLE_LAMBDAS, args.kappa_max)?;
+    let report = Report {
+        claims: &rows,
+        checks: &checks,
+        table: &table,
+        marks: &ctx.marks,
+        figs: &figs,
+        engine: &engine.describe(),
+    };
+    write_reports(dir, &report)?;
+    progress.inc();
+    progress.finish();
+    print_summary(args, &report);
+    if !checks.iter().all(|c| c.holds) {
+        errln!("paper: a self-check of the model failed (see the report)");
+    }
+    Ok(())
+}
+
+/// Every figure of [`FIGURES`] in order: their captions, and the claims each illustrates
+/// linked to its file.
+#[allow(clippy::type_complexity)]
+fn draw_figures(
+    ctx: &Ctx,
+    progress: &Progress,
+) -> crate::Result<(
+    Vec<(&'static str, String)>,
+    Vec<(Claim, Option<&'static str>)>,
+)> {
+    let mut figs = Vec::new();
+    let mut rows = Vec::new();
     for f in FIGURES {
         progress.message(f.file.trim_end_matches(".png"));
-        let d = (f.draw)(&ctx, f.file)?;
+        let d = (f.draw)(ctx, f.file)?;
         rows.extend(d.claims.into_iter().map(|c| (c, Some(f.file))));
         figs.push((f.file, d.caption));
         progress.inc();
     }
-    progress.message("report");
-    rows.push((claims::fe_lambda(&claims::TABLE1), None));
-    // Rows in the order of the brief's list of claims (the paper's order), figures linked.
+    Ok((figs, rows))
+}
+
+/// Rows in the order of the brief's list of claims (the paper's order).
+fn sort_claims(rows: &mut [(Claim, Option<&str>)]) {
     let order = [
         "lambda0-optimum",
         "lambda0-limits",
@@ -276,27 +312,19 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
             .position(|id| *id == c.id)
             .unwrap_or(order.len())
     });
-    let checks = vec![claims::energy_balance(e)?];
-    let table = claims::ridge_table(e, &TABLE_LAMBDAS, args.kappa_max)?;
-    let report = Report {
-        claims: &rows,
-        checks: &checks,
-        table: &table,
-        marks: &ctx.marks,
-        figs: &figs,
-        engine: &engine.describe(),
-    };
-    write_reports(dir, &report)?;
-    progress.inc();
-    progress.finish();
+}
 
-    let checks_hold = checks.iter().all(|c| c.holds);
+/// What the run prints on stdout: one JSON object with `--json`, else a line per claim and
+/// self-check and the files written.
+fn print_summary(args: &PaperArgs, r: &Report) {
+    let dir = args.output.as_path();
+    let checks_hold = r.checks.iter().all(|c| c.holds);
     if args.json {
         outln!(
             "{}",
             json!({
                 "folder": dir,
-                "claims": rows.iter().map(|(c, f)| json!({
+                "claims": r.claims.iter().map(|(c, f)| json!({
                     "id": c.id,
                     "claim": c.claim,
                     "paper": c.paper,
@@ -306,22 +334,22 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
                     "values": c.values.iter().map(|(n, v)| (n.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
                     "figure": f,
                 })).collect::<Vec<_>>(),
-                "checks": checks,
+                "checks": r.checks,
                 "checks_hold": checks_hold,
                 "kappa_max": args.kappa_max,
-                "lambda_critical": ctx.marks.lambda_c,
-                "ridge_marks": ctx.marks,
-                "figures": figs.iter().map(|f| f.0).collect::<Vec<_>>(),
+                "lambda_critical": r.marks.lambda_c,
+                "ridge_marks": r.marks,
+                "figures": r.figs.iter().map(|f| f.0).collect::<Vec<_>>(),
                 "reports": ["report.md", "report.html"],
                 "profiles": profiles().iter().map(|p| p.name).collect::<Vec<_>>(),
-                "engine": engine.describe(),
+                "engine": r.engine,
             })
         );
     } else {
-        for (c, _) in &rows {
+        for (c, _) in r.claims {
             outln!("{:<18} {}: {}", c.verdict.label(), c.id, c.ours);
         }
-        for c in &checks {
+        for c in r.checks {
             outln!(
                 "{:<18} {}: {}",
                 if c.holds {
@@ -335,14 +363,10 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
         }
         outln!(
             "wrote {} figures, report.md and report.html to {}",
-            figs.len(),
+            r.figs.len(),
             dir.display()
         );
     }
-    if !checks_hold {
-        errln!("paper: a self-check of the model failed (see the report)");
-    }
-    Ok(())
 }
 
 /// Computes one map and writes its annotated figure.
