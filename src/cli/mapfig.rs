@@ -50,7 +50,7 @@ pub fn color_range(s: &str) -> Result<(f64, f64), String> {
 }
 
 /// How an annotated map is drawn.
-#[derive(Debug, Clone, Args, Default)]
+#[derive(Debug, Clone, Args)]
 pub struct MapStyle {
     /// Write the plain grid (PNG, one pixel per case) without axes or annotations.
     #[arg(long)]
@@ -86,5 +86,62 @@ impl From<&MapStyle> for MapFigureStyle {
             ridge: (!s.no_ridge).then_some(s.objective),
             title: s.title.clone(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    #[command(no_binary_name = true, allow_negative_numbers = true)]
+    struct Flags {
+        #[command(flatten)]
+        style: MapStyle,
+    }
+
+    fn style(args: &[&str]) -> MapFigureStyle {
+        MapFigureStyle::from(&Flags::try_parse_from(args).expect("flags parse").style)
+    }
+
+    #[test]
+    fn no_flags_are_the_library_default_style() {
+        assert_eq!(style(&[]), MapFigureStyle::default());
+    }
+
+    #[test]
+    fn each_flag_lands_in_its_field() {
+        let s = style(&[
+            "--bare",
+            "--contours",
+            "0.3,0.5",
+            "--range",
+            "-1:2",
+            "--log-color",
+            "--objective",
+            "eta_frag",
+            "--title",
+            "T",
+        ]);
+        assert_eq!(
+            s,
+            MapFigureStyle {
+                bare: true,
+                contours: Some(vec![0.3, 0.5]),
+                range: Some((-1.0, 2.0)),
+                log_color: true,
+                ridge: Some(Objective::EtaFrag),
+                title: Some("T".into()),
+            }
+        );
+        // No ridge wins over the objective.
+        assert_eq!(
+            style(&["--no-ridge", "--objective", "eta_frag"]).ridge,
+            None
+        );
+        // The library's check names the same flags: a log scale from LO <= 0 is refused.
+        let e = s.check().expect_err("LO = -1 with --log-color");
+        assert!(e.to_string().contains("--range"), "{e}");
     }
 }
