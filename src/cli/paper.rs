@@ -10,12 +10,12 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use serde_json::json;
 
-use super::mapfig::{self, Levels, MapStyle};
 use super::progress::{allowed, Progress};
 use crate::analysis::claims::{self, Check, Claim, RidgeLine, RidgeMarks, Verdict};
 use crate::analysis::{lambda_critical, RidgeRow};
 use crate::engine::{self, Backend, Batch, Engine, Quantity};
 use crate::engine::{CpuEngine, Model};
+use crate::figures::{self, map::MapFigureStyle};
 use crate::model::{Pulse, Steps};
 use crate::render::figure::{self, KAPPA_LABEL};
 use crate::render::plot::{auto_range, line_plot, LinePlot, PlotAxis, RefLine, Series};
@@ -246,18 +246,54 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
         rows,
         marks,
     };
-    let mut figs: Vec<(&str, String)> = Vec::new();
-    let mut rows: Vec<(Claim, Option<&str>)> = Vec::new();
+    let (figs, mut rows) = draw_figures(&ctx, &progress)?;
+    progress.message("report");
+    rows.push((claims::fe_lambda(&claims::TABLE1), None));
+    sort_claims(&mut rows);
+    let checks = vec![claims::energy_balance(e)?];
+    let table = claims::ridge_table(e, &TABLE_LAMBDAS, args.kappa_max)?;
+    let report = Report {
+        claims: &rows,
+        checks: &checks,
+        table: &table,
+        marks: &ctx.marks,
+        figs: &figs,
+        engine: &engine.describe(),
+    };
+    write_reports(dir, &report)?;
+    progress.inc();
+    progress.finish();
+    print_summary(args, &report);
+    if !checks.iter().all(|c| c.holds) {
+        errln!("paper: a self-check of the model failed (see the report)");
+    }
+    Ok(())
+}
+
+/// Every figure of [`FIGURES`] in order: their captions, and the claims each illustrates
+/// linked to its file.
+#[allow(clippy::type_complexity)]
+fn draw_figures(
+    ctx: &Ctx,
+    progress: &Progress,
+) -> crate::Result<(
+    Vec<(&'static str, String)>,
+    Vec<(Claim, Option<&'static str>)>,
+)> {
+    let mut figs = Vec::new();
+    let mut rows = Vec::new();
     for f in FIGURES {
         progress.message(f.file.trim_end_matches(".png"));
-        let d = (f.draw)(&ctx, f.file)?;
+        let d = (f.draw)(ctx, f.file)?;
         rows.extend(d.claims.into_iter().map(|c| (c, Some(f.file))));
         figs.push((f.file, d.caption));
         progress.inc();
     }
-    progress.message("report");
-    rows.push((claims::fe_lambda(&claims::TABLE1), None));
-    // Rows in the order of the brief's list of claims (the paper's order), figures linked.
+    Ok((figs, rows))
+}
+
+/// Rows in the order of the brief's list of claims (the paper's order).
+fn sort_claims(rows: &mut [(Claim, Option<&str>)]) {
     let order = [
         "lambda0-optimum",
         "lambda0-limits",
@@ -276,27 +312,19 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
             .position(|id| *id == c.id)
             .unwrap_or(order.len())
     });
-    let checks = vec![claims::energy_balance(e)?];
-    let table = claims::ridge_table(e, &TABLE_LAMBDAS, args.kappa_max)?;
-    let report = Report {
-        claims: &rows,
-        checks: &checks,
-        table: &table,
-        marks: &ctx.marks,
-        figs: &figs,
-        engine: &engine.describe(),
-    };
-    write_reports(dir, &report)?;
-    progress.inc();
-    progress.finish();
+}
 
-    let checks_hold = checks.iter().all(|c| c.holds);
+/// What the run prints on stdout: one JSON object with `--json`, else a line per claim and
+/// self-check and the files written.
+fn print_summary(args: &PaperArgs, r: &Report) {
+    let dir = args.output.as_path();
+    let checks_hold = r.checks.iter().all(|c| c.holds);
     if args.json {
         outln!(
             "{}",
             json!({
                 "folder": dir,
-                "claims": rows.iter().map(|(c, f)| json!({
+                "claims": r.claims.iter().map(|(c, f)| json!({
                     "id": c.id,
                     "claim": c.claim,
                     "paper": c.paper,
@@ -306,22 +334,22 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
                     "values": c.values.iter().map(|(n, v)| (n.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
                     "figure": f,
                 })).collect::<Vec<_>>(),
-                "checks": checks,
+                "checks": r.checks,
                 "checks_hold": checks_hold,
                 "kappa_max": args.kappa_max,
-                "lambda_critical": ctx.marks.lambda_c,
-                "ridge_marks": ctx.marks,
-                "figures": figs.iter().map(|f| f.0).collect::<Vec<_>>(),
+                "lambda_critical": r.marks.lambda_c,
+                "ridge_marks": r.marks,
+                "figures": r.figs.iter().map(|f| f.0).collect::<Vec<_>>(),
                 "reports": ["report.md", "report.html"],
                 "profiles": profiles().iter().map(|p| p.name).collect::<Vec<_>>(),
-                "engine": engine.describe(),
+                "engine": r.engine,
             })
         );
     } else {
-        for (c, _) in &rows {
+        for (c, _) in r.claims {
             outln!("{:<18} {}: {}", c.verdict.label(), c.id, c.ours);
         }
-        for c in &checks {
+        for c in r.checks {
             outln!(
                 "{:<18} {}: {}",
                 if c.holds {
@@ -335,14 +363,10 @@ fn write_all(args: &PaperArgs) -> crate::Result<()> {
         }
         outln!(
             "wrote {} figures, report.md and report.html to {}",
-            figs.len(),
+            r.figs.len(),
             dir.display()
         );
     }
-    if !checks_hold {
-        errln!("paper: a self-check of the model failed (see the report)");
-    }
-    Ok(())
 }
 
 /// Computes one map and writes its annotated figure.
@@ -352,24 +376,24 @@ fn map(
     kappa: Axis,
     lambda: Axis,
     q: Quantity,
-    style: &MapStyle,
+    style: &MapFigureStyle,
 ) -> crate::Result<()> {
     let e = ctx.engine;
     let values = e.evaluate(&Batch::grid(kappa, lambda, q))?;
     let scale = style.scale(&values)?;
     let lut = ctx.colormap.lut();
     let px = render::heatmap(&values, kappa.n, lambda.n, &lut, scale);
-    let g = mapfig::Grid {
+    let g = figures::map::Grid {
         values: &values,
         kappa,
         lambda,
         quantity: q,
         model: &Model::default(),
     };
-    let scene = mapfig::map_scene(
+    let scene = figures::map::map_scene(
         e,
         &g,
-        mapfig::raster(px, kappa.n, lambda.n),
+        figures::map::raster(px, kappa.n, lambda.n),
         style,
         lut,
         scale,
@@ -394,9 +418,9 @@ fn kappa_axis_of(a: &Axis) -> PlotAxis {
 }
 
 fn fig_ft_max(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
-    let style = MapStyle {
-        contours: Some(Levels(vec![0.5, 1.0, 1.5, 1.9])),
-        no_ridge: true,
+    let style = MapFigureStyle {
+        contours: Some(vec![0.5, 1.0, 1.5, 1.9]),
+        ridge: None,
         title: Some("Peak transmitted force |f_{t,max}| / F^{*}".into()),
         ..Default::default()
     };
@@ -461,8 +485,8 @@ fn fig_eta_lambda0(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
 }
 
 fn fig_eta_map(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
-    let style = MapStyle {
-        contours: Some(Levels(vec![0.3, 0.5, 0.6, 0.8])),
+    let style = MapFigureStyle {
+        contours: Some(vec![0.3, 0.5, 0.6, 0.8]),
         ..Default::default()
     };
     map(
@@ -489,8 +513,8 @@ fn fig_eta_map(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
 }
 
 fn fig_eta_small_lambda(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
-    let style = MapStyle {
-        contours: Some(Levels(vec![0.3, 0.4, 0.5, 0.55])),
+    let style = MapFigureStyle {
+        contours: Some(vec![0.3, 0.4, 0.5, 0.55]),
         title: Some("Transmission efficiency η at small λ".into()),
         ..Default::default()
     };
@@ -897,13 +921,13 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         .map(|p| on_engine(p, &p.batch(kappa, lambda, Quantity::Eta)))
         .collect::<Result<_, _>>()?;
     let all: Vec<f32> = maps.iter().flatten().copied().collect();
-    let style = MapStyle::default();
+    let style = MapFigureStyle::default();
     let scale = style.scale(&all)?;
     let lut = ctx.colormap.lut();
     let mut panels = Vec::new();
     let mut edge = false;
     for (p, v) in profiles.iter().zip(&maps) {
-        let g = mapfig::Grid {
+        let g = figures::map::Grid {
             values: v,
             kappa,
             lambda,
@@ -917,28 +941,33 @@ fn fig_profiles(ctx: &Ctx, file: &str) -> crate::Result<Drawn> {
         } else {
             &CpuEngine
         };
-        let ridge =
-            mapfig::ridge_lines_with(ridge_engine, &kappa, &lambda, &model, PROFILE_RIDGE_ROWS)?;
+        let ridge = figures::map::ridge_lines_with(
+            ridge_engine,
+            &kappa,
+            &lambda,
+            &model,
+            PROFILE_RIDGE_ROWS,
+        )?;
         let px = render::heatmap(v, kappa.n, lambda.n, &lut, scale);
-        let mut panel = mapfig::panel(
+        let mut panel = figures::map::panel(
             e,
             &g,
-            mapfig::raster(px, kappa.n, lambda.n),
-            &MapStyle {
-                no_ridge: true,
-                ..MapStyle::default()
+            figures::map::raster(px, kappa.n, lambda.n),
+            &MapFigureStyle {
+                ridge: None,
+                ..MapFigureStyle::default()
             },
             p.label.into(),
         )?;
         panel.ridge = ridge;
         // A largest value on the edge of the range is no maximum: no marker.
-        if mapfig::maximum_on_edge(&g) {
+        if figures::map::maximum_on_edge(&g) {
             panel.maximum = None;
             edge = true;
         }
         panels.push(panel);
     }
-    let (colorbar, mut legend) = mapfig::colorbar_and_legend(Quantity::Eta, lut, scale);
+    let (colorbar, mut legend) = figures::map::colorbar_and_legend(Quantity::Eta, lut, scale);
     legend.ridge = "optimum κ^{*}(λ) of η for the panel's profile".into();
     legend.marker = Some("interior maximum of η".into());
     let (pw, ph) = (400, 250);
