@@ -3,7 +3,8 @@
 //! has none: its maximum is interior for every lambda).
 //!
 //! A coarse log scan in kappa runs on the engine; each row is then refined in f64 on the model
-//! by golden-section search in ln(kappa) on the bracket around the scan's maximum.
+//! by golden-section search in ln(kappa) on the bracket around the scan's maximum, groups of
+//! rows in lock-step so that the time-stepped solver runs them in its vector lanes.
 
 use crate::engine::{Batch, Engine, EngineError, Model, Quantity};
 use crate::model::{closed_form, Incident, Law, Objective, Steps};
@@ -58,6 +59,35 @@ impl Stepping {
     }
 }
 
+/// The objective at many cases `(kappa, lambda)` under `model`: `model_objective` of each, the
+/// single-pass time-stepped cases in lock-step lanes (engine::transient_lanes, the same numbers
+/// to the bit).
+pub fn model_objectives(
+    model: &Model,
+    stepping: &Stepping,
+    objective: Objective,
+    cases: &[(f64, f64)],
+) -> Vec<f64> {
+    if model.uses_closed_form() || model.bit.is_some() {
+        return cases
+            .iter()
+            .map(|&(k, l)| model_objective(model, stepping, objective, k, l))
+            .collect();
+    }
+    let mut out = vec![f64::NAN; cases.len()];
+    crate::engine::transient_lanes::transient_cases(
+        cases.len(),
+        |i| Law {
+            kappa: cases[i].0,
+            lambda: cases[i].1,
+            gamma: model.gamma,
+        },
+        &stepping.0,
+        |i, t| out[i] = objective.pick(t.eta, t.eta_frag),
+    );
+    out
+}
+
 /// eta of one case under `model`, in f64 (the refinement's objective).
 pub fn model_eta(model: &Model, stepping: &Stepping, kappa: f64, lambda: f64) -> f64 {
     model_objective(model, stepping, Objective::Eta, kappa, lambda)
@@ -104,34 +134,94 @@ fn slope(kappa: f64, lambda: f64) -> f64 {
     eta(kappa * h.exp(), lambda) - eta(kappa * (-h).exp(), lambda)
 }
 
-/// Golden-section search for the maximum of eta(lambda) on [lo, hi] in ln(kappa).
-fn golden_max(eta: &dyn Fn(f64, f64) -> f64, lambda: f64, lo: f64, hi: f64) -> f64 {
+/// Golden-section search in ln(kappa) for the maximum of each row `(lambda, lo, hi)`, all
+/// rows in lock-step: each iteration evaluates the one new point of every row still open in
+/// one call of `eval` (the cases `(kappa, lambda)`, in row order). Per row the arithmetic is
+/// the textbook search's: the same points, comparisons and end test.
+fn golden_max_rows(eval: &dyn Fn(&[(f64, f64)]) -> Vec<f64>, rows: &[(f64, f64, f64)]) -> Vec<f64> {
     let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut a, mut b) = (lo.ln(), hi.ln());
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (eta(c.exp(), lambda), eta(d.exp(), lambda));
-    // |ln(b) - ln(a)| < rtol/4 puts the midpoint within rtol of the maximiser.
-    while b - a > KAPPA_RTOL / 4.0 {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = eta(c.exp(), lambda);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = eta(d.exp(), lambda);
+    struct Bracket {
+        lambda: f64,
+        a: f64,
+        b: f64,
+        c: f64,
+        d: f64,
+        fc: f64,
+        fd: f64,
+    }
+    let mut br: Vec<Bracket> = rows
+        .iter()
+        .map(|&(lambda, lo, hi)| {
+            let (a, b) = (lo.ln(), hi.ln());
+            Bracket {
+                lambda,
+                a,
+                b,
+                c: b - g * (b - a),
+                d: a + g * (b - a),
+                fc: 0.0,
+                fd: 0.0,
+            }
+        })
+        .collect();
+    let first: Vec<(f64, f64)> = br
+        .iter()
+        .flat_map(|r| [(r.c.exp(), r.lambda), (r.d.exp(), r.lambda)])
+        .collect();
+    let f = eval(&first);
+    for (i, r) in br.iter_mut().enumerate() {
+        (r.fc, r.fd) = (f[2 * i], f[2 * i + 1]);
+    }
+    loop {
+        // |ln(b) - ln(a)| < rtol/4 puts the midpoint within rtol of the maximiser.
+        let open: Vec<usize> = (0..br.len())
+            .filter(|&i| br[i].b - br[i].a > KAPPA_RTOL / 4.0)
+            .collect();
+        if open.is_empty() {
+            break;
+        }
+        let mut cases = Vec::with_capacity(open.len());
+        // Per open row: whether its new point is c (else d).
+        let mut new_c = Vec::with_capacity(open.len());
+        for &i in &open {
+            let r = &mut br[i];
+            new_c.push(r.fc > r.fd);
+            if r.fc > r.fd {
+                r.b = r.d;
+                r.d = r.c;
+                r.fd = r.fc;
+                r.c = r.b - g * (r.b - r.a);
+                cases.push((r.c.exp(), r.lambda));
+            } else {
+                r.a = r.c;
+                r.c = r.d;
+                r.fc = r.fd;
+                r.d = r.a + g * (r.b - r.a);
+                cases.push((r.d.exp(), r.lambda));
+            }
+        }
+        let f = eval(&cases);
+        for ((&i, v), is_c) in open.iter().zip(f).zip(new_c) {
+            if is_c {
+                br[i].fc = v;
+            } else {
+                br[i].fd = v;
+            }
         }
     }
-    (0.5 * (a + b)).exp()
+    br.iter().map(|r| (0.5 * (r.a + r.b)).exp()).collect()
 }
 
-/// Refines one row from its coarse scan `scan` over `kappas`.
-fn refine(eta: &dyn Fn(f64, f64) -> f64, lambda: f64, kappas: &[f64], scan: &[f32]) -> RidgeRow {
+/// A row before its golden-section search: the answer already (the maximum at the range's
+/// upper end), or the bracket `[kappas[j - 1], kappas[j + 1]]` around the scan's maximum, with
+/// the end's row to compare the interior maximum with.
+enum Bracketed {
+    Done(RidgeRow),
+    Search { j: usize, edge: RidgeRow },
+}
+
+/// Brackets one row from its coarse scan `scan` over `kappas`.
+fn bracket(eta: &dyn Fn(f64, f64) -> f64, lambda: f64, kappas: &[f64], scan: &[f32]) -> Bracketed {
     let n = kappas.len();
     let kappa_max = kappas[n - 1];
     let edge = RidgeRow {
@@ -142,7 +232,7 @@ fn refine(eta: &dyn Fn(f64, f64) -> f64, lambda: f64, kappas: &[f64], scan: &[f3
     };
     let h: f64 = 1e-3;
     if eta(kappa_max * h.exp(), lambda) - eta(kappa_max * (-h).exp(), lambda) >= 0.0 {
-        return edge;
+        return Bracketed::Done(edge);
     }
     // The f32 scan can misplace a very flat peak; an f64 rescan of the row is cheap.
     let mut j = argmax(scan.iter().map(|&v| v as f64));
@@ -155,18 +245,71 @@ fn refine(eta: &dyn Fn(f64, f64) -> f64, lambda: f64, kappas: &[f64], scan: &[f3
     if !bracketed(j) {
         j = argmax(kappas.iter().map(|&k| eta(k, lambda)));
     }
-    let j = j.clamp(1, n - 2);
-    let kappa_opt = golden_max(eta, lambda, kappas[j - 1], kappas[j + 1]);
-    let eta_max = eta(kappa_opt, lambda);
-    if eta_max < edge.eta_max {
-        return edge;
+    Bracketed::Search {
+        j: j.clamp(1, n - 2),
+        edge,
     }
-    RidgeRow {
-        lambda,
-        kappa_opt,
-        eta_max,
-        interior: true,
+}
+
+/// Rows searched together by the lock-step golden section (a lane group).
+const SEARCH_ROWS: usize = crate::engine::transient_lanes::TAIL_LANES;
+
+/// Refines every row from its coarse scan (rows of `COARSE_POINTS` values of `scan` over
+/// `kappas`): brackets row by row, then golden-section search in ln(kappa) on groups of rows
+/// in lock-step (`eval_many`), then the interior maximum against the range's end.
+fn refine_rows(
+    eta: &(dyn Fn(f64, f64) -> f64 + Sync),
+    eval_many: &(dyn Fn(&[(f64, f64)]) -> Vec<f64> + Sync),
+    lambdas: Axis,
+    kappas: &[f64],
+    scan: &[f32],
+) -> Vec<RidgeRow> {
+    use rayon::prelude::*;
+    let brackets: Vec<Bracketed> = scan
+        .par_chunks(COARSE_POINTS)
+        .enumerate()
+        .map(|(i, row)| bracket(eta, lambdas.value(i), kappas, row))
+        .collect();
+    // The rows to search, as (row, lambda, lo, hi).
+    let open: Vec<(usize, f64, f64, f64)> = brackets
+        .iter()
+        .enumerate()
+        .filter_map(|(i, b)| match b {
+            Bracketed::Search { j, edge } => Some((i, edge.lambda, kappas[j - 1], kappas[j + 1])),
+            Bracketed::Done(_) => None,
+        })
+        .collect();
+    let found: Vec<f64> = open
+        .par_chunks(SEARCH_ROWS)
+        .flat_map_iter(|group| {
+            let rows: Vec<(f64, f64, f64)> =
+                group.iter().map(|&(_, l, lo, hi)| (l, lo, hi)).collect();
+            golden_max_rows(eval_many, &rows)
+        })
+        .collect();
+    let mut kappa_of = vec![f64::NAN; brackets.len()];
+    for (&(i, ..), k) in open.iter().zip(found) {
+        kappa_of[i] = k;
     }
+    brackets
+        .into_par_iter()
+        .zip(kappa_of)
+        .map(|(b, kappa_opt)| match b {
+            Bracketed::Done(row) => row,
+            Bracketed::Search { edge, .. } => {
+                let eta_max = eta(kappa_opt, edge.lambda);
+                if eta_max < edge.eta_max {
+                    return edge;
+                }
+                RidgeRow {
+                    lambda: edge.lambda,
+                    kappa_opt,
+                    eta_max,
+                    interior: true,
+                }
+            }
+        })
+        .collect()
 }
 
 fn argmax(values: impl Iterator<Item = f64>) -> usize {
@@ -217,14 +360,9 @@ pub fn ridge_of(
     let scan = engine.evaluate(&batch)?;
     let kappas = kappa_axis.values();
     let stepping = Stepping::of(model);
-    let objective = |k: f64, l: f64| model_objective(model, &stepping, objective, k, l);
-    // Rows are independent: refined in parallel, collected in order.
-    use rayon::prelude::*;
-    Ok(scan
-        .par_chunks(COARSE_POINTS)
-        .enumerate()
-        .map(|(i, row)| refine(&objective, lambdas.value(i), &kappas, row))
-        .collect())
+    let one = |k: f64, l: f64| model_objective(model, &stepping, objective, k, l);
+    let many = |cases: &[(f64, f64)]| model_objectives(model, &stepping, objective, cases);
+    Ok(refine_rows(&one, &many, lambdas, &kappas, &scan))
 }
 
 /// The impedance ratio above which eta has no interior maximum below `kappa_max`: bisection on
@@ -246,4 +384,54 @@ pub fn lambda_critical(kappa_max: f64, tol: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Pulse;
+
+    #[test]
+    fn lock_step_golden_search_finds_each_row_s_maximiser() {
+        // f(kappa) = -(ln kappa - ln k0)^2 with k0 = 1 + lambda: the maximiser is k0 exactly,
+        // and rows whose brackets differ run different numbers of iterations together.
+        let f = |k: f64, l: f64| -(k.ln() - (1.0 + l).ln()).powi(2);
+        let many = |cases: &[(f64, f64)]| cases.iter().map(|&(k, l)| f(k, l)).collect();
+        let rows: Vec<(f64, f64, f64)> = (0..11)
+            .map(|i| {
+                let l = 0.1 * i as f64;
+                (l, (1.0 + l) / (1.5 + 0.2 * i as f64), (1.0 + l) * 1.3)
+            })
+            .collect();
+        let got = golden_max_rows(&many, &rows);
+        for (&(l, ..), k) in rows.iter().zip(got) {
+            assert!((k / (1.0 + l) - 1.0).abs() < KAPPA_RTOL, "lambda {l}: {k}");
+        }
+    }
+
+    #[test]
+    fn lanes_evaluate_the_refinement_s_objective_to_the_bit() {
+        for (pulse, gamma) in [
+            (Pulse::HalfSine { duration: 2.0 }, f64::INFINITY),
+            (Pulse::Texp, 3.0),
+        ] {
+            let model = Model {
+                pulse: pulse.clone(),
+                gamma,
+                solver: crate::engine::SolverChoice::Transient,
+                ..Model::default()
+            };
+            let stepping = Stepping::of(&model);
+            let cases: Vec<(f64, f64)> = (0..13)
+                .map(|i| (1e-2 * 10f64.powf(0.4 * i as f64), 0.08 * i as f64))
+                .collect();
+            for objective in [Objective::Eta, Objective::EtaFrag] {
+                let many = model_objectives(&model, &stepping, objective, &cases);
+                for (&(k, l), v) in cases.iter().zip(many) {
+                    let one = model_objective(&model, &stepping, objective, k, l);
+                    assert_eq!(v.to_bits(), one.to_bits(), "{pulse:?} kappa {k} lambda {l}");
+                }
+            }
+        }
+    }
 }
