@@ -134,11 +134,14 @@ fn slope(kappa: f64, lambda: f64) -> f64 {
     eta(kappa * h.exp(), lambda) - eta(kappa * (-h).exp(), lambda)
 }
 
+/// The objective at many cases `(kappa, lambda)`, in their order.
+type EvalMany<'a> = dyn Fn(&[(f64, f64)]) -> Vec<f64> + Sync + 'a;
+
 /// Golden-section search in ln(kappa) for the maximum of each row `(lambda, lo, hi)`, all
 /// rows in lock-step: each iteration evaluates the one new point of every row still open in
 /// one call of `eval` (the cases `(kappa, lambda)`, in row order). Per row the arithmetic is
 /// the textbook search's: the same points, comparisons and end test.
-fn golden_max_rows(eval: &dyn Fn(&[(f64, f64)]) -> Vec<f64>, rows: &[(f64, f64, f64)]) -> Vec<f64> {
+fn golden_max_rows(eval: &EvalMany<'_>, rows: &[(f64, f64, f64)]) -> Vec<f64> {
     let g = (5f64.sqrt() - 1.0) / 2.0;
     struct Bracket {
         lambda: f64,
@@ -259,7 +262,7 @@ const SEARCH_ROWS: usize = crate::engine::transient_lanes::TAIL_LANES;
 /// in lock-step (`eval_many`), then the interior maximum against the range's end.
 fn refine_rows(
     eta: &(dyn Fn(f64, f64) -> f64 + Sync),
-    eval_many: &(dyn Fn(&[(f64, f64)]) -> Vec<f64> + Sync),
+    eval_many: &EvalMany<'_>,
     lambdas: Axis,
     kappas: &[f64],
     scan: &[f32],
