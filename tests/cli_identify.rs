@@ -261,6 +261,12 @@ fn bad_files_and_flags_give_one_line_and_exit_2() {
             "not finite",
         ),
         (
+            // A reflected wave whose squared residuals leave f32 (and, far enough, f64).
+            "loud.csv",
+            good.replacen("\n0.2,-1,0.2", "\n0.2,-1,1e20", 1),
+            "reflected peak is 1e20",
+        ),
+        (
             "short.csv",
             good.lines().take(6).collect::<Vec<_>>().join("\n"),
             "at least 16",

@@ -1110,6 +1110,40 @@ fn misfit_matches_cpu_twin() {
     eprintln!("misfit: worst relative difference {worst:.2e}");
 }
 
+/// Records beyond the f32 kernel's range (sums of squares near 1e37 at 2^57, an incident peak
+/// of 2^-50 below F32_FORCE_MIN): the GPU engine runs them on the f64 twin, so the map is
+/// the CPU's bit for bit and every misfit is finite and positive (never inf, NaN or zero).
+#[test]
+fn misfit_beyond_f32_is_the_cpu_twin_s() {
+    let Some(gpu) = gpu() else { return };
+    let (h, inc) = misfit_record();
+    let n = inc.len();
+    let targets = misfit_targets(h, &inc, f64::INFINITY, 3);
+    for e in [57, -50] {
+        let s = 2f64.powi(e);
+        let (i, t): (Vec<f64>, Vec<f64>) = (
+            inc.iter().map(|v| v * s).collect(),
+            targets.iter().map(|v| v * s).collect(),
+        );
+        let job = MisfitJob {
+            grid: misfit_grid(),
+            gamma: f64::INFINITY,
+            h,
+            incident: &i,
+            targets: &t,
+            shifts: 3,
+            compare: (3, n - 3),
+        };
+        assert!(sweetspot::engine::gpu::outside_f32_misfit(&job).is_some());
+        let (got, want) = (gpu.misfit(&job).unwrap(), CpuEngine.misfit(&job).unwrap());
+        assert_eq!(got, want, "2^{e}");
+        assert!(
+            got.misfit.iter().all(|m| m.is_finite() && *m > 0.0),
+            "2^{e}"
+        );
+    }
+}
+
 /// MAX_SHIFTS shifts on a 600-node record (three segments of 256 steps on a software
 /// adapter; the loop budget of misfit.wgsl's header at its largest): within MISFIT_RTOL.
 #[test]

@@ -473,8 +473,24 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
     let map = engine.misfit(&job)?;
     let best = (0..map.misfit.len())
         .filter(|&i| map.misfit[i].is_finite())
-        .min_by(|&a, &b| map.misfit[a].total_cmp(&map.misfit[b]))
-        .unwrap_or(0);
+        .min_by(|&a, &b| map.misfit[a].total_cmp(&map.misfit[b]));
+    // No case with a finite misfit: the squared residuals overflow the map's f32 (or the
+    // record holds non-finite values); a refinement from an arbitrary case would be silent.
+    let Some(best) = best else {
+        let peak = |f: &[f64]| f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        return Err(bad(
+            "input",
+            format!(
+                "incident peak {}, reflected peak {}",
+                crate::error::num(peak(&fi_c)),
+                crate::error::num(peak(&targets))
+            ),
+            format!(
+                "no case of the brute force has a finite misfit (squared residuals beyond {:e}): give the force scale (--force-unit N --force-scale NEWTONS)",
+                f32::MAX
+            ),
+        ));
+    };
     let case = crate::engine::Cases::Grid(grid).case(best);
     let brute = Brute {
         grid,

@@ -222,6 +222,13 @@ impl Record {
                 AMPLITUDE.1
             ));
         }
+        if !(pr <= AMPLITUDE.1) {
+            c.errors.push(format!(
+                "the reflected peak is {} F*, above {:e} F* where the fit holds (squared residuals in f32 and f64): give the force scale (--force-unit N --force-scale NEWTONS)",
+                crate::error::num(pr),
+                AMPLITUDE.1
+            ));
+        }
         if si > 0.0 {
             c.warnings.push(format!(
                 "the incident peak is positive (+{} F*): compression is negative here, so the sign looks flipped (the fit expects f_i < 0 in compression)",
@@ -425,5 +432,15 @@ mod tests {
         for a in [1e15, 1e-15, 0.0] {
             assert_eq!(wave(a, 0.0).check_amplitudes().errors.len(), 1, "{a}");
         }
+        // A reflected wave whose squares overflow the misfit, at a representable incident one.
+        let c = wave(1.0, 1e15).check_amplitudes();
+        assert!(
+            c.errors.len() == 1 && c.errors[0].contains("reflected peak"),
+            "{c:?}"
+        );
+        assert!(wave(1.0, 0.9 * AMPLITUDE.1)
+            .check_amplitudes()
+            .errors
+            .is_empty());
     }
 }

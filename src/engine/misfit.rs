@@ -598,4 +598,61 @@ mod tests {
         let (v, _) = misfit_case(law, &only);
         assert!((v - 100.0 * 0.01).abs() < 1e-12);
     }
+
+    #[test]
+    fn the_misfit_scales_with_the_square_of_the_amplitude() {
+        // The interface law is linear in force and penetration on each branch, and every
+        // regime switch is a sign or a ratio: the model's wave for the incident wave s f_i is
+        // s f_r, so every misfit scales as s^2 and the least case and shift do not move.
+        // Huge (2^57: sums near 1e37) and tiny (2^-40) records, against the unit record.
+        let h = 0.05;
+        let f = wave(120, h);
+        let n = f.len();
+        let grid = Grid {
+            kappa: Axis::new(0.2, 20.0, 12, true),
+            lambda: Axis::new(0.0, 0.8, 6, false),
+        };
+        for gamma in [f64::INFINITY, 2.0] {
+            let law = Law {
+                kappa: 1.7,
+                lambda: 0.3,
+                gamma,
+            };
+            let mut fr = vec![0.0; n];
+            reflected_uniform(law, h, &f, &mut fr);
+            let mut targets = vec![0.0; 2 * n];
+            for k in 0..n {
+                targets[k] = 0.9 * fr[k];
+                targets[n + k] = fr[(k + 1).min(n - 1)];
+            }
+            let base = MisfitJob {
+                grid,
+                gamma,
+                h,
+                incident: &f,
+                targets: &targets,
+                shifts: 2,
+                compare: (2, n - 2),
+            };
+            let m1 = misfit(&base);
+            let argmin = |m: &[f32]| (0..m.len()).min_by(|&a, &b| m[a].total_cmp(&m[b]));
+            for e in [57, -40] {
+                let s = 2f64.powi(e);
+                let fs: Vec<f64> = f.iter().map(|v| v * s).collect();
+                let ts: Vec<f64> = targets.iter().map(|v| v * s).collect();
+                let ms = misfit(&MisfitJob {
+                    incident: &fs,
+                    targets: &ts,
+                    ..base
+                });
+                assert_eq!(argmin(&ms.misfit), argmin(&m1.misfit), "2^{e}");
+                for i in 0..m1.misfit.len() {
+                    let (a, b) = (ms.misfit[i] as f64 / (s * s), m1.misfit[i] as f64);
+                    assert!(a.is_finite() && a > 0.0, "2^{e} case {i}: {a}");
+                    assert!((a - b).abs() <= 1e-6 * b, "2^{e} case {i}: {a} vs {b}");
+                    assert_eq!(ms.shift[i], m1.shift[i], "2^{e} case {i}");
+                }
+            }
+        }
+    }
 }

@@ -294,6 +294,90 @@ pub fn outside_f32_kernel(batch: &Batch) -> Option<String> {
     }
 }
 
+/// Largest sum of squared residuals the f32 misfit kernel accumulates: 1e36 leaves room below
+/// f32's 3.4e38 for the Kahan sums' partial terms.
+pub const F32_MISFIT_SUM_MAX: f64 = 1e36;
+/// Smallest incident peak the f32 misfit kernel takes: residuals 1e-6 of it still square to
+/// 1e-36, inside f32's normal range (1.2e-38).
+pub const F32_FORCE_MIN: f64 = 1e-12;
+
+/// Which input of a misfit job leaves the range of the f32 kernel (shaders/misfit.wgsl), if
+/// any: the grid's kappa, lambda and gamma kappa as [`outside_f32_kernel`]; the node spacing
+/// and the rates `kappa (1 + lambda) h` it forms; the incident peak `P_i` (at least
+/// [`F32_FORCE_MIN`]); and the sum of squares, bounded by `N (3 P_i + P_t)^2` over the `N`
+/// compared nodes (the model's `|f_r| = |f_t - f_i| <= 3 P_i`, since `|f_t| <= 2 |f_i|/(1 +
+/// lambda)`; `P_t` the targets' peak), at most [`F32_MISFIT_SUM_MAX`]; the penetrations, of
+/// order `P_i / kappa`, inside 1e-36..1e36.
+pub fn outside_f32_misfit(job: &crate::engine::MisfitJob) -> Option<String> {
+    // Three digits: the note says which bound, not the value to the last bit.
+    let short = |v: f64| crate::error::num(format!("{v:.2e}").parse().unwrap_or(v));
+    let g = &job.grid;
+    let in_range = |k: f64| (F32_KAPPA.0..=F32_KAPPA.1).contains(&k);
+    let elastic = job.gamma.is_finite();
+    for k in [g.kappa.lo, g.kappa.hi] {
+        if !in_range(k) {
+            return Some(format!("kappa {}", short(k)));
+        }
+        if elastic && !in_range(job.gamma * k) {
+            return Some(format!("gamma kappa {}", short(job.gamma * k)));
+        }
+    }
+    for l in [g.lambda.lo, g.lambda.hi] {
+        if !(0.0..=F32_LAMBDA_MAX).contains(&l) {
+            return Some(format!("lambda {}", short(l)));
+        }
+    }
+    let slope_max = g.kappa.lo.max(g.kappa.hi) * if elastic { job.gamma.max(1.0) } else { 1.0 };
+    let slope_min = g.kappa.lo.min(g.kappa.hi);
+    let rate_max = slope_max * (1.0 + g.lambda.lo.max(g.lambda.hi)) * job.h;
+    let rate_min = slope_min * job.h;
+    if !(job.h.is_finite() && rate_min >= 1e-36 && rate_max <= 1e36) {
+        return Some(format!(
+            "the node spacing {} (rates kappa (1 + lambda) h {}..{})",
+            short(job.h),
+            short(rate_min),
+            short(rate_max)
+        ));
+    }
+    let peak = |f: &[f64]| {
+        f.iter().fold(0.0f64, |m, v| {
+            if v.abs() > m || v.is_nan() {
+                v.abs()
+            } else {
+                m
+            }
+        })
+    };
+    let ns = job.shifts.clamp(1, crate::engine::misfit::MAX_SHIFTS);
+    let n = job.incident.len();
+    let p_i = peak(job.incident);
+    let p_t = peak(&job.targets[..(ns * n).min(job.targets.len())]);
+    if !(p_i >= F32_FORCE_MIN && p_i.is_finite()) {
+        return Some(format!("the incident peak {}", short(p_i)));
+    }
+    let compared = job.compare.1.min(n).saturating_sub(job.compare.0).max(1) as f64;
+    let r = 3.0 * p_i + p_t;
+    let sum = compared * r * r;
+    if !(sum <= F32_MISFIT_SUM_MAX) {
+        return Some(format!(
+            "the squared residuals' sum (up to {} for the incident peak {} and the reflected {})",
+            short(sum),
+            short(p_i),
+            short(p_t)
+        ));
+    }
+    let (pen_max, pen_min) = (3.0 * p_i / slope_min, p_i / slope_max);
+    if !(pen_max <= 1e36 && pen_min >= 1e-36) {
+        return Some(format!(
+            "the penetrations, {}..{} for the incident peak {}",
+            short(pen_min),
+            short(pen_max),
+            short(p_i)
+        ));
+    }
+    None
+}
+
 impl Engine for GpuEngine {
     fn backend(&self) -> Backend {
         Backend::Gpu
@@ -304,6 +388,18 @@ impl Engine for GpuEngine {
         &self,
         job: &crate::engine::MisfitJob,
     ) -> Result<crate::engine::MisfitMap, EngineError> {
+        // A record or grid the f32 kernel cannot hold runs on the CPU twin in f64.
+        if let Some(what) = outside_f32_misfit(job) {
+            errln!(
+                "note: {what} leaves the range of the GPU's f32 misfit (kappa and gamma kappa {}..{}, lambda <= {}, incident peak >= {}, squared residuals' sum <= {}): the brute force runs on the CPU",
+                crate::error::num(F32_KAPPA.0),
+                crate::error::num(F32_KAPPA.1),
+                crate::error::num(F32_LAMBDA_MAX),
+                crate::error::num(F32_FORCE_MIN),
+                crate::error::num(F32_MISFIT_SUM_MAX)
+            );
+            return super::CpuEngine.misfit(job);
+        }
         misfit::misfit(
             &self.ctx,
             &self.misfit,
@@ -400,5 +496,81 @@ impl Engine for GpuEngine {
             lut,
             scale,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::{Grid, MisfitJob};
+    use crate::sample::Axis;
+
+    #[test]
+    fn misfit_jobs_beyond_f32_are_named() {
+        let n = 64;
+        let inc: Vec<f64> = (0..n).map(|k| -(-(k as f64) * 0.1).exp()).collect();
+        let tgt: Vec<f64> = inc.iter().map(|v| -0.5 * v).collect();
+        let grid = Grid {
+            kappa: Axis::new(0.1, 10.0, 8, true),
+            lambda: Axis::new(0.0, 1.0, 4, false),
+        };
+        let job = MisfitJob {
+            grid,
+            gamma: f64::INFINITY,
+            h: 0.1,
+            incident: &inc,
+            targets: &tgt,
+            shifts: 1,
+            compare: (0, n),
+        };
+        assert_eq!(outside_f32_misfit(&job), None);
+        // The bound itself: N (3 P_i + P_t)^2 at P_i = 1, P_t = 0.5 is 64 x 12.25 = 784.
+        let scaled = |s: f64, t: f64| -> (Vec<f64>, Vec<f64>) {
+            (
+                inc.iter().map(|v| v * s).collect(),
+                tgt.iter().map(|v| v * t).collect(),
+            )
+        };
+        let edge = (F32_MISFIT_SUM_MAX / 784.0).sqrt();
+        for (s, t, ok, what) in [
+            (0.99 * edge, 0.99 * edge, true, ""),
+            (1.01 * edge, 1.01 * edge, false, "squared residuals"),
+            (1.0, 1e20, false, "squared residuals"),
+            (2f64.powi(-50), 2f64.powi(-50), false, "incident peak"),
+            (1.0, f64::INFINITY, false, "squared residuals"),
+            (f64::NAN, 1.0, false, "incident peak"),
+        ] {
+            let (i, t) = scaled(s, t);
+            let got = outside_f32_misfit(&MisfitJob {
+                incident: &i,
+                targets: &t,
+                ..job
+            });
+            assert_eq!(got.is_none(), ok, "{s} {got:?}");
+            if let Some(g) = got {
+                assert!(g.contains(what), "{g}");
+            }
+        }
+        // The grid and the derived constants: kappa, gamma kappa, lambda, the rates a h.
+        let with = |kappa: Axis, lambda: Axis, gamma: f64, h: f64| {
+            outside_f32_misfit(&MisfitJob {
+                grid: Grid { kappa, lambda },
+                gamma,
+                h,
+                ..job
+            })
+        };
+        let (k, l) = (grid.kappa, grid.lambda);
+        assert!(with(Axis::new(1e-20, 1.0, 4, true), l, f64::INFINITY, 0.1)
+            .unwrap()
+            .contains("kappa 1e-20"));
+        assert!(with(k, l, 1e12, 0.1).unwrap().contains("gamma kappa"));
+        assert!(with(k, Axis::new(0.0, 1e13, 4, false), f64::INFINITY, 0.1)
+            .unwrap()
+            .contains("lambda"));
+        assert!(with(k, l, f64::INFINITY, 1e-40)
+            .unwrap()
+            .contains("node spacing"));
+        assert_eq!(with(k, l, 3.0, 0.1), None);
     }
 }
