@@ -800,6 +800,73 @@ fn monte_carlo_lanes_at_extreme_kappa_are_the_scalar_closed_form() {
 }
 
 #[test]
+fn stiffness_laws_whose_draws_overflow_are_refused_before_sampling() {
+    // exponent lognormal (median 0.7, sigma 20): draws up to ~1e55, so K = 4e9 (wob/8e3)^p
+    // is inf for some at any WOB above wob_ref and 0 for some below it. Decided from the
+    // supports: exit 2, one line naming the key, no sample drawn.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example(
+        &[(
+            "exponent = 0.7",
+            "exponent = { dist = \"lognormal\", median = 0.7, sigma = 20 }",
+        )],
+        dir.path(),
+        "x.toml",
+    );
+    let key = "interface.exponent";
+    refused(
+        &["mc", "--config", &cfg, "--wob", "2e4", "-n", "64"],
+        &[key, "must stay below"],
+    );
+    refused(
+        &["mc", "--config", &cfg, "--wob", "2e3", "-n", "64"],
+        &[key, "K reaches 0"],
+    );
+    refused(
+        &["mc", "--config", &cfg, "--at", "sweet-spot", "-n", "64"],
+        &[key],
+    );
+    // wob refuses it on its nominal curve already (the lognormal's mean exponent is e^200).
+    refused(
+        &["wob", "--config", &cfg, "--mc", "64"],
+        &["interface", "K "],
+    );
+    // At wob_ref the law is stiffness_ref for every draw: the run goes, nothing non-finite.
+    let o = run(&["mc", "--config", &cfg, "-n", "256", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["nonfinite"], 0);
+}
+
+#[test]
+fn monte_carlo_figures_say_how_many_samples_were_left_out() {
+    // kappa overflows f64 for every draw (stiffness_ref 1e308: not a distribution, counted
+    // rather than refused): the histogram's title says the samples were left out.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example(
+        &[("stiffness_ref = 4e9", "stiffness_ref = 1e308")],
+        dir.path(),
+        "x.toml",
+    );
+    let svg = dir.path().join("h.svg");
+    let o = run(&[
+        "mc",
+        "--config",
+        &cfg,
+        "-n",
+        "512",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.contains("512 non-finite left out"),
+        "title lacks the count"
+    );
+}
+
+#[test]
 fn monte_carlo_draws_of_extreme_kappa_are_finite_or_counted() {
     // The stiffness law scaled so that every draw has kappa near 1e-200: the run's eta is
     // the closed form's limit. Scaled so that kappa overflows f64: every sample is counted

@@ -740,6 +740,8 @@ pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Re
         return Err(InputError::new("--mc", n, "must be a whole number of at least 1").into());
     }
     let wobs = run.axis.values();
+    // K is monotone in the WOB for every draw: the range's ends bound it.
+    config.check_stiffness_draws(&[run.axis.lo, run.axis.hi])?;
     check_host_memory(
         &format!("--mc {n} over {} WOB points", wobs.len()),
         n.saturating_mul(8 * (wobs.len() as u64 + 1)),
@@ -832,7 +834,7 @@ impl WobRun {
 /// The WOB of a Monte Carlo run: `wob` checked against the configuration, or its
 /// interface.wob_ref.
 pub fn mc_wob(config: &Config, wob: Option<f64>) -> Result<f64, InputError> {
-    match wob {
+    let w = match wob {
         Some(w) => config.check_wob("--wob", w),
         None => config.wob_ref().ok_or_else(|| {
             InputError::new(
@@ -841,7 +843,9 @@ pub fn mc_wob(config: &Config, wob: Option<f64>) -> Result<f64, InputError> {
                 "law = \"table\" without interface.wob_ref: give --wob",
             )
         }),
-    }
+    }?;
+    config.check_stiffness_draws(&[w])?;
+    Ok(w)
 }
 
 /// What a Monte Carlo report names besides the statistics.

@@ -113,7 +113,10 @@ pub fn run(args: McArgs) -> crate::Result<()> {
                 )
                 .into());
             }
-            Some(sweet_range(&config)?)
+            let range = sweet_range(&config)?;
+            // K is monotone in the WOB for every draw: the range's ends bound it.
+            config.check_stiffness_draws(&[range.lo, range.hi])?;
+            Some(range)
         }
     };
     let wob = match at_spot {

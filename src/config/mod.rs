@@ -546,6 +546,69 @@ impl Config {
             .then(|| self.params[space::WOB_REF].value.nominal())
     }
 
+    /// Refuses a stiffness law whose K, over every draw of its inputs at the WOBs `wobs`,
+    /// leaves f64's positive range (inf or 0: a lognormal or wide exponent): decided from the
+    /// supports of the distributions (`Space::stiffness_range`), so no sample is non-finite
+    /// for this reason. Names the law's uncertain input (the exponent first) and, for the
+    /// exponent, the largest draw that would stay finite at those WOBs.
+    pub fn check_stiffness_draws(&self, wobs: &[f64]) -> Result<(), InputError> {
+        let space = self.space();
+        let num = crate::error::num;
+        for &wob in wobs {
+            let (lo, hi) = space.stiffness_range(wob);
+            if lo > 0.0 && hi.is_finite() {
+                continue;
+            }
+            let slot = match self.law {
+                LawShape::Power => [space::EXPONENT, space::STIFFNESS_REF, space::WOB_REF]
+                    .into_iter()
+                    .find(|&s| matches!(self.params[s].value, Value::Dist(_))),
+                LawShape::Table { .. } => (space::TABLE_K..self.params.len())
+                    .find(|&s| matches!(self.params[s].value, Value::Dist(_))),
+            };
+            let p = &self.params[slot.unwrap_or(space::STIFFNESS_REF)];
+            let (a, b) = space.slot_range(slot.unwrap_or(space::STIFFNESS_REF));
+            let value = match p.value {
+                Value::Dist(d) => format!("= {} with draws {}..{}", d.name(), num(a), num(b)),
+                _ => format!("= {}", num(a)),
+            };
+            let mut reason = format!(
+                "K reaches {}..{} N/m at WOB {} N over the draws, outside f64's {}..{}",
+                num(lo),
+                num(hi),
+                num(wob),
+                num(f64::MIN_POSITIVE),
+                num(f64::MAX)
+            );
+            if slot == Some(space::EXPONENT) {
+                // ln K = ln K_ref + p ln(wob/wob_ref) must stay inside ln of that range.
+                let (k, w) = (
+                    space.slot_range(space::STIFFNESS_REF),
+                    space.slot_range(space::WOB_REF),
+                );
+                let up = (wob / w.0).ln();
+                let down = (wob / w.1).ln();
+                let mut most = f64::INFINITY;
+                if up > 0.0 {
+                    most = most.min((f64::MAX.ln() - k.1.ln()) / up);
+                }
+                if down < 0.0 {
+                    most = most.min((k.0.ln() - f64::MIN_POSITIVE.ln()) / -down);
+                }
+                reason += &format!(
+                    ": at this WOB the exponent's draws must stay below {}",
+                    num(most)
+                );
+            }
+            return Err(InputError::new(
+                format!("{}:{}: {}", self.file, p.line, p.key),
+                value,
+                reason,
+            ));
+        }
+        Ok(())
+    }
+
     /// Checks a WOB given on the command line against the law.
     pub fn check_wob(&self, flag: &str, wob: f64) -> Result<f64, InputError> {
         let w = crate::sample::axis::check_value(flag, wob, Domain::Positive)?;

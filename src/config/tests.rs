@@ -509,3 +509,44 @@ fn objective_is_a_top_level_key() {
     let e = err(&format!("objective = 1\n{MINIMAL}"));
     assert!(e.contains("objective = 1: expected"), "{e}");
 }
+
+#[test]
+fn stiffness_draws_that_overflow_are_refused_with_the_exponent_s_bound() {
+    // K = 2e9 (wob/1e4)^p with p lognormal (median 0.5, sigma 20): draws of p reach about
+    // 0.5 e^(6.4 x 20) ~ 1e55, so K = 2e9 x 5^p overflows at wob = 5e4 for the largest.
+    let c = Config::parse(
+        "t.toml",
+        &edit(
+            "exponent = 0.5",
+            "exponent = { dist = \"lognormal\", median = 0.5, sigma = 20 }",
+        ),
+    )
+    .unwrap();
+    let e = c.check_stiffness_draws(&[5e4]).unwrap_err().to_string();
+    assert!(
+        e.contains("interface.exponent") && e.contains("lognormal"),
+        "{e}"
+    );
+    assert!(e.contains("inf") && e.contains("must stay below"), "{e}");
+    // The bound it gives: 2e9 x 5^p = f64::MAX at p = ln(MAX / 2e9) / ln 5.
+    let most = (f64::MAX / 2e9).ln() / 5f64.ln();
+    assert!(e.contains(&crate::error::num(most)), "{e} {most}");
+    assert!((2e9 * 5f64.powf(0.999 * most)).is_finite());
+    assert!((2e9 * 5f64.powf(1.001 * most)).is_infinite());
+    // At wob = wob_ref the law is K_ref for every exponent; below it, the small draws of p
+    // keep K finite and the large ones send it to 0.
+    assert!(c.check_stiffness_draws(&[1e4]).is_ok());
+    let e = c.check_stiffness_draws(&[2e3]).unwrap_err().to_string();
+    assert!(e.contains("K reaches 0.."), "{e}");
+    // A bounded exponent, and the plain configuration, pass everywhere on the range.
+    for text in [
+        edit(
+            "exponent = 0.5",
+            "exponent = { dist = \"uniform\", lo = 0.1, hi = 2 }",
+        ),
+        MINIMAL.to_string(),
+    ] {
+        let c = Config::parse("t.toml", &text).unwrap();
+        assert!(c.check_stiffness_draws(&[1e3, 5e4]).is_ok());
+    }
+}

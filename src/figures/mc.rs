@@ -69,6 +69,16 @@ fn rebin(
     h
 }
 
+/// What a figure's title adds for samples left out of the statistics: `" (3 non-finite left
+/// out)"`, nothing when every sample was finite.
+pub fn nonfinite_note(nonfinite: u64) -> String {
+    if nonfinite == 0 {
+        String::new()
+    } else {
+        format!(" ({nonfinite} non-finite left out)")
+    }
+}
+
 /// Mean, P10, P50 and P90 of a quantity as legend-named vertical lines (`unit` after the
 /// numbers), the non-finite ones left out.
 pub fn stat_marks(mean: f64, p: [f64; 3], unit: &str) -> Vec<Mark> {
@@ -187,13 +197,14 @@ pub fn histogram_scene(s: &McSummary, meta: &Meta) -> Scene {
     stacked(vec![
         histogram_plot(
             format!(
-                "{} over {} samples at {}",
+                "{} over {} samples at {}{}",
                 super::capitalise(objective_label(meta.objective)),
                 s.n,
                 match meta.spots {
                     None => format!("WOB = {} kN", format_number(meta.wob / 1e3, 4)),
                     Some(_) => "each sample's sweet spot".into(),
-                }
+                },
+                nonfinite_note(s.nonfinite)
             ),
             objective_label(meta.objective),
             &h,

@@ -221,6 +221,17 @@ impl Dist {
         Ok(Dist::Triangular { lo, mode, hi })
     }
 
+    /// The least and the largest value a draw can take: the quantiles of the generator's
+    /// smallest and largest uniform numbers (`rng::unit_open` of 0 and of `u32::MAX`; the
+    /// quantile increases with `u`).
+    pub fn support(&self) -> (f64, f64) {
+        use crate::sample::rng::unit_open;
+        (
+            self.quantile(unit_open(0)),
+            self.quantile(unit_open(u32::MAX)),
+        )
+    }
+
     /// The value at probability `u` in (0, 1) (the inverse CDF).
     #[inline(always)]
     pub fn quantile(&self, u: f64) -> f64 {

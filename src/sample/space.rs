@@ -267,6 +267,47 @@ impl Space {
         }
     }
 
+    /// The least and the largest value slot `slot` takes over the draws: its distribution's
+    /// support, or its fixed value twice.
+    pub fn slot_range(&self, slot: usize) -> (f64, f64) {
+        match self.uncertain.iter().find(|u| u.slot == slot) {
+            Some(u) => u.dist.support(),
+            None => (self.base[slot], self.base[slot]),
+        }
+    }
+
+    /// The least and the largest K at `wob` over every draw of the law's inputs. The power law
+    /// `K = K_ref (wob/wob_ref)^p` is monotone in each input with the others held, so both
+    /// extremes lie at corners of the box of supports (ln K = ln K_ref + p ln(wob/wob_ref)); a
+    /// table interpolates between its K, so its extremes are theirs.
+    pub fn stiffness_range(&self, wob: f64) -> (f64, f64) {
+        match &self.law {
+            LawShape::Power => {
+                let (k, w, p) = (
+                    self.slot_range(STIFFNESS_REF),
+                    self.slot_range(WOB_REF),
+                    self.slot_range(EXPONENT),
+                );
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for kr in [k.0, k.1] {
+                    for wr in [w.0, w.1] {
+                        for e in [p.0, p.1] {
+                            let v = kr * (wob / wr).powf(e);
+                            lo = lo.min(v);
+                            hi = hi.max(v);
+                        }
+                    }
+                }
+                (lo, hi)
+            }
+            LawShape::Table { wob: w } => (0..w.len())
+                .map(|k| self.slot_range(TABLE_K + k))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (l, h)| {
+                    (a.min(l), b.max(h))
+                }),
+        }
+    }
+
     /// The stiffness law of a slot vector.
     pub fn law(&self, v: &[f64]) -> StiffnessLaw {
         match &self.law {
