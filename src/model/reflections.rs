@@ -1020,6 +1020,13 @@ fn hammer_step(
             if sep {
                 hm.contact = false;
                 hm.separations += 1;
+                // f_d turns from u - v_h (slope about u') to -u (slope -u') here: a kink of
+                // the down-going wave, so a node of it (continuous, f_d = -u), and each side is
+                // stored as its own line. Stored as one chord, a steep up-going piece that the
+                // hammer leaves halfway carried up to 10% more energy than the hammer emitted.
+                if off + s + len < step {
+                    down.jump(off + s + len, -u_end, -u_end);
+                }
             }
             s += len;
         } else {
