@@ -198,3 +198,83 @@ fn no_pass_creates_energy_at_a_stiff_interface() {
         }
     }
 }
+
+/// A light bit on an elastic interface chatters against the hammer (thousands of
+/// separations, several inside one step), and each separation inside a step is a kink of
+/// the down-going wave. At tau_b = 0.004 and 0.01 (64 to 256 steps per trip, passes 1 to
+/// past the blow's end) the balance closes, the sampling defect stays far below the stop
+/// rule's bound, falls under every halving of the step and to at most half of itself over
+/// two (it is first order here: each of the separations, whose number grows as the step
+/// shrinks, leaves a defect of O(h^2)), and eta_total agrees across the levels. (Stored as one chord per piece, the kinks gave defects of -0.12 to -0.08 that
+/// hardly fell with the step, and eta_total 0.943, 0.933, 0.932 at 64, 128, 256 steps.)
+#[test]
+fn a_chattering_light_bit_converges_in_the_step() {
+    use sweetspot::model::reflections::DEFECT_MAX;
+    let mut ring = BitRing::new();
+    for (kappa, gamma) in [(1.0, 3.0), (1.0, 1.0), (3.0, 3.0)] {
+        let l = law(kappa, 0.3, gamma);
+        for tau_b in [0.004, 0.01] {
+            let past = (6.4 / tau_b) as usize;
+            for n in [1, 10, 50, past] {
+                let runs: Vec<_> = [64, 128, 256]
+                    .iter()
+                    .map(|&d| reflections(&l, tau_b, d, Stop::Passes(n), &mut ring))
+                    .collect();
+                let what = format!("kappa {kappa} gamma {gamma} tau_b {tau_b} passes {n}");
+                for r in &runs {
+                    let sum = r.eta_total + r.rebound + r.residual + r.defect;
+                    assert!((sum - 1.0).abs() < 1e-9, "{what}: {r:?}");
+                    assert!(r.defect.abs() < 0.1 * DEFECT_MAX, "{what}: {r:?}");
+                }
+                let (c, f) = (runs[0].defect.abs(), runs[2].defect.abs());
+                assert!(
+                    f <= 0.5 * c + 1e-12,
+                    "{what}: defect {c:e} then {f:e} at 4x the steps"
+                );
+                for w in runs.windows(2) {
+                    let (c, f) = (w[0].defect.abs(), w[1].defect.abs());
+                    assert!(f < c + 1e-12, "{what}: defect {c:e} then {f:e}");
+                    let de = (w[0].eta_total - w[1].eta_total).abs();
+                    assert!(
+                        de < 1e-3,
+                        "{what}: eta_total {} then {}",
+                        w[0].eta_total,
+                        w[1].eta_total
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// With finite gamma a short bit keeps some energy ringing when it leaves the rock and the
+/// hammer for good (the residual), so the rock gets less than the mass-less link gives
+/// (docs/model.md §8). The shortfall is that ringing, not a defect of the step: as tau_b
+/// goes from 0.05 to 0.00625 it shrinks to at most 0.6 of itself for every case, the rock
+/// never gets more than the link, and the hammer's rebound approaches the link's.
+#[test]
+fn short_elastic_bits_tend_to_the_link_as_the_ringing_dies_out() {
+    use sweetspot::model::reflections::short_bit_limit;
+    let mut ring = BitRing::new();
+    for (kappa, gamma) in [(0.3, 1.0), (3.0, 1.0), (0.3, 3.0), (1.0, 3.0), (3.0, 3.0)] {
+        let l = law(kappa, 0.3, gamma);
+        let link = short_bit_limit(&l, 1e-6);
+        let what = format!("kappa {kappa} gamma {gamma}");
+        let mut gaps = Vec::new();
+        for tau_b in [0.05, 0.025, 0.0125, 0.00625] {
+            // Eight T*: the blow is over and the hammer gone well before.
+            let n = (8.0 / tau_b) as usize;
+            let r = reflections(&l, tau_b, 64, Stop::Passes(n), &mut ring);
+            let gap = link.eta_total - r.eta_total;
+            assert!(gap > -1e-5, "{what} {tau_b}: {r:?}");
+            // The balance: what the link gives the rock and this run does not is the ringing
+            // left in the bit and the rebound's excess (both link terms sum to 1).
+            let sum = r.eta_total + r.rebound + r.residual + r.defect;
+            assert!((sum - 1.0).abs() < 1e-9, "{what} {tau_b}: {r:?}");
+            gaps.push((tau_b, gap, r.rebound - link.rebound));
+        }
+        let (first, last) = (gaps[0], gaps[gaps.len() - 1]);
+        assert!(last.1 < 0.6 * first.1, "{what}: {gaps:?}");
+        assert!(last.2.abs() < first.2.abs().max(5e-3), "{what}: {gaps:?}");
+    }
+}

@@ -992,13 +992,15 @@ fn hammer_step(
         }
         let last = sub + 1 == super::transient::MAX_SUBSTEPS;
         let u = u0 + du * s;
+        // Tensile at once (an up-going jump): the hammer leaves here and this same sub-step
+        // runs separated, so that no sub-step is spent on the switch alone and the last one
+        // always takes the rest of the step.
+        if hm.contact && 2.0 * u - hm.v > 0.0 {
+            hm.contact = false;
+            hm.separations += 1;
+        }
         if hm.contact {
             let f0 = 2.0 * u - hm.v;
-            if f0 > 0.0 {
-                hm.contact = false;
-                hm.separations += 1;
-                continue;
-            }
             // f(s) = f0 + (2u' - f0)(1 - e^-s); separation where it reaches 0 (2u' > f0).
             let drive = 2.0 * du - f0;
             let mut len = rem;
