@@ -224,6 +224,27 @@ mod tests {
     }
 
     #[test]
+    fn first_order_indices_never_exceed_total_ones_beyond_their_intervals() {
+        // S_j <= ST_j for the true indices (V_j is part of the variance that x_j's total
+        // effect holds): on Ishigami's function (x3 with S_3 = 0 < ST_3) and an additive one
+        // (S_j = ST_j, x3 exactly 0) no first-order interval lies above the total one.
+        let (a, b) = (7.0, 0.1);
+        let ishigami =
+            |x: &[f64]| x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin();
+        for (n, f) in [
+            (1 << 12, &ishigami as &dyn Fn(&[f64]) -> f64),
+            (1 << 12, &|x: &[f64]| x[0] + 2.0 * x[1]),
+        ] {
+            let (fa, fb, fab) = saltelli(n, 3, f);
+            let (_, _, idx) = sobol_indices(&fa, &fb, &fab, 100, 3);
+            for (j, i) in idx.iter().enumerate() {
+                assert!(i.first_ci[0] <= i.total_ci[1], "{j}: {i:?}");
+                assert!(!i.first_above_total, "{j}: {i:?}");
+            }
+        }
+    }
+
+    #[test]
     fn additive_function_has_equal_first_and_total_indices() {
         // f = x1 + 2 x2 (+ 0 x3): S_j = ST_j = c_j^2/(sum c^2) = 1/5, 4/5, 0; exact for x3
         // (f(AB_3) = f(A) row by row, so both sums of squares vanish).
