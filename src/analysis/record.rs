@@ -222,7 +222,7 @@ impl Record {
                 AMPLITUDE.1
             ));
         }
-        if !(pr <= AMPLITUDE.1) {
+        if pr > AMPLITUDE.1 || pr.is_nan() {
             c.errors.push(format!(
                 "the reflected peak is {} F*, above {:e} F* where the fit holds (squared residuals in f32 and f64): give the force scale (--force-unit N --force-scale NEWTONS)",
                 crate::error::num(pr),

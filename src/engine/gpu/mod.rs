@@ -358,7 +358,7 @@ pub fn outside_f32_misfit(job: &crate::engine::MisfitJob) -> Option<String> {
     let compared = job.compare.1.min(n).saturating_sub(job.compare.0).max(1) as f64;
     let r = 3.0 * p_i + p_t;
     let sum = compared * r * r;
-    if !(sum <= F32_MISFIT_SUM_MAX) {
+    if sum > F32_MISFIT_SUM_MAX || sum.is_nan() {
         return Some(format!(
             "the squared residuals' sum (up to {} for the incident peak {} and the reflected {})",
             short(sum),
