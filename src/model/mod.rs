@@ -19,6 +19,6 @@ pub use interface::{Contact, Law, Regime};
 pub use objective::Objective;
 pub use pulse::{Incident, Pulse, Steps};
 pub use quantity::Quantity;
-pub use reflections::{reflections, BitRing, Reflections, Stop};
+pub use reflections::{reflections, reflections_with, BitRing, Reflections, Stop, Top};
 pub use rock::RockContact;
 pub use transient::{reflected_wave, transient, transient_to, Accurate, Ladder, Transient};

@@ -41,6 +41,25 @@ use std::collections::VecDeque;
 use super::interface::{Contact, Law, Regime};
 use super::transient::{phis, Solver};
 
+mod bar;
+
+/// What strikes the top of the bit (docs/model.md §8), its mass the unit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Top {
+    /// The rigid hammer (the paper's), whose wave on a long bit is `exp`.
+    Rigid,
+    /// An elastic hammer: a uniform bar of impedance `z = Z_h/Z` times the bit's, round trip
+    /// `2/z` T*, whose wave on a long bit is `stepped:z` (docs/model.md §2).
+    Bar { z: f64 },
+}
+
+/// The top boundary while it runs.
+enum TopState {
+    Mass(Hammer),
+    Bar(bar::Bar),
+}
+
 /// Default step: `tau_b/D <= DEFAULT_STEP` T*, at least [`MIN_STEPS_PER_TRIP`] steps per
 /// round trip.
 pub const DEFAULT_STEP: f64 = 2e-3;
@@ -138,9 +157,11 @@ pub struct Reflections {
     pub passes: Vec<f64>,
     /// Their sum.
     pub eta_total: f64,
-    /// Hammer kinetic energy at the end.
+    /// Hammer energy at the end: its kinetic energy; an elastic hammer's, the energy of its
+    /// waves (its rigid motion included).
     pub rebound: f64,
-    /// Hammer velocity at the end (negative: moving away from the bit).
+    /// Hammer velocity at the end (negative: moving away from the bit); an elastic hammer's
+    /// mean velocity (its momentum).
     pub hammer_velocity: f64,
     /// Whether the hammer is on the bit at the end.
     pub hammer_contact: bool,
@@ -201,6 +222,8 @@ pub struct BitRing {
     ends: Vec<f64>,
     /// The jumps inside steps, oldest first (emitted and absorbed in time order).
     jumps: VecDeque<Jump>,
+    /// An elastic hammer's wave, nodes in time order ([`bar`]).
+    bar: VecDeque<bar::Node>,
 }
 
 impl BitRing {
@@ -316,25 +339,47 @@ impl Pieces {
 /// [`TAU_B_LONG`] runs as that one; below [`short_bit_threshold`], run until settled, the
 /// result is the short-bit limit (docs/model.md §8).
 pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRing) -> Reflections {
-    if let Stop::Settled(tol) = stop {
-        if tau_b < short_bit_threshold(law.gamma) {
-            return short_bit_limit(law, tol);
+    reflections_with(law, Top::Rigid, tau_b, d, stop, ring)
+}
+
+/// [`reflections`] with the hammer `top` at the top of the bit. An elastic hammer has no
+/// short-bit limit (the passes are run), runs a long bit as [`TAU_B_LONG`] plus its own round
+/// trip, and takes at least one step per its round trip (docs/model.md §8).
+pub fn reflections_with(
+    law: &Law,
+    top: Top,
+    tau_b: f64,
+    d: usize,
+    stop: Stop,
+    ring: &mut BitRing,
+) -> Reflections {
+    let (tau_b, d, mut top) = match top {
+        Top::Rigid => {
+            if let Stop::Settled(tol) = stop {
+                if tau_b < short_bit_threshold(law.gamma) {
+                    return short_bit_limit(law, tol);
+                }
+            }
+            let hammer = Hammer {
+                v: 1.0,
+                gap: 0.0,
+                contact: true,
+                separations: 0,
+                recontacts: 0,
+            };
+            (run_round_trip(tau_b), d.max(1), TopState::Mass(hammer))
         }
-    }
-    let tau_b = run_round_trip(tau_b);
-    let d = d.max(1);
+        Top::Bar { z } => {
+            let b = bar::Bar::new(z, &mut ring.bar);
+            let tau_b = bar::round_trip(tau_b, b.tau_h);
+            (tau_b, bar::steps_for(d, tau_b, b.tau_h), TopState::Bar(b))
+        }
+    };
     let h = tau_b / d as f64;
     ring.ends.clear();
     ring.ends.resize(2 * d, 0.0);
     ring.jumps.clear();
     let mut bri = Solver::new();
-    let mut hammer = Hammer {
-        v: 1.0,
-        gap: 0.0,
-        contact: true,
-        separations: 0,
-        recontacts: 0,
-    };
     let mut defect = 0.0;
     let mut passes = Vec::new();
     let (mut rad_prev, mut frag_prev) = (0.0, 0.0);
@@ -348,6 +393,8 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                          // One step of the up-going wave at the top, the down-going one it makes there, and the
                          // reflected one at the interface: scratch reused every step.
     let (mut up, mut down, mut fr) = (Pieces::new(), Pieces::new(), Pieces::new());
+    // An elastic hammer's wave at the joint, down and up: scratch too.
+    let (mut gd, mut gu) = (Pieces::new(), Pieces::new());
     // Energy and impulse of the waves in the bit, `int f_u^2` and `int f_u` over the next
     // round trip, kept step by step: a cheap filter before the stop rule scans the bit.
     let (mut held_e, mut held_i) = (0.0f64, 0.0f64);
@@ -372,8 +419,15 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                 (held_e, held_i) = (held_e - up.energy(), held_i - up.impulse());
             }
             // The hammer: the down-going wave with its jumps (module doc).
-            let emitted = hammer_wave(&mut hammer, h, &up, &e_phi, &mut down);
-            defect += emitted - down.energy();
+            match &mut top {
+                TopState::Mass(hammer) => {
+                    let emitted = hammer_wave(hammer, h, &up, &e_phi, &mut down);
+                    defect += emitted - down.energy();
+                }
+                TopState::Bar(b) => {
+                    defect += b.step(&mut ring.bar, k, h, &up, &mut gd, &mut gu, &mut down);
+                }
+            }
             // The interface, piece by piece of f_i = f_d: f_r with the same jumps.
             let refl0 = bri.tally.reflected();
             fr.reset(0.0);
@@ -434,8 +488,17 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
                 break;
             }
             Stop::Settled(tol)
-                if may_settle(&hammer, held_e, held_i, h * d as f64, tol)
-                    && settled(law, &hammer, &bri.contact, ring, k, d, h, tol) =>
+                if top_settled(
+                    &top,
+                    law,
+                    (held_e, held_i),
+                    &bri.contact,
+                    ring,
+                    k,
+                    d,
+                    h,
+                    tol,
+                ) =>
             {
                 reason = StopReason::Settled;
                 break;
@@ -445,10 +508,17 @@ pub fn reflections(law: &Law, tau_b: f64, d: usize, stop: Stop, ring: &mut BitRi
     }
     let rad = bri.tally.radiated(law);
     let frag = law.dissipated(bri.contact.p_max);
+    let (rebound, hammer) = match &top {
+        TopState::Mass(hammer) => (hammer.v * hammer.v, *hammer),
+        TopState::Bar(b) => {
+            let st = b.state(&ring.bar, k as f64 * h);
+            (2.0 * st.energy, b.as_mass(&st))
+        }
+    };
     Reflections {
         eta_total: passes.iter().sum(),
         passes,
-        rebound: hammer.v * hammer.v,
+        rebound,
         hammer_velocity: hammer.v,
         hammer_contact: hammer.contact,
         separations: hammer.separations,
@@ -530,7 +600,20 @@ pub fn reflections_to(
     ring: &mut BitRing,
     rel: f64,
 ) -> AccurateReflections {
-    if let Stop::Settled(tol) = stop {
+    reflections_to_with(law, Top::Rigid, tau_b, stop, ring, rel)
+}
+
+/// [`reflections_to`] with the hammer `top`; an elastic hammer's first level has at least
+/// one step per its round trip ([`reflections_with`]).
+pub fn reflections_to_with(
+    law: &Law,
+    top: Top,
+    tau_b: f64,
+    stop: Stop,
+    ring: &mut BitRing,
+    rel: f64,
+) -> AccurateReflections {
+    if let (Stop::Settled(tol), Top::Rigid) = (stop, top) {
         if tau_b < TAU_B_SHORT {
             return AccurateReflections {
                 r: short_bit_limit(law, tol),
@@ -539,7 +622,13 @@ pub fn reflections_to(
             };
         }
     }
-    let d0 = first_level_steps(law, tau_b);
+    let d0 = match top {
+        Top::Rigid => first_level_steps(law, tau_b),
+        Top::Bar { z } => {
+            let run = bar::round_trip(tau_b, 2.0 / z);
+            bar::steps_for(first_level_steps(law, run), run, 2.0 / z)
+        }
+    };
     let mut coarse: Option<Reflections> = None;
     let mut extra: Option<Reflections> = None;
     let mut accuracy = f64::INFINITY;
@@ -553,7 +642,7 @@ pub fn reflections_to(
         if d > MAX_STEPS_PER_TRIP {
             break;
         }
-        let fine = reflections(law, tau_b, d, stop, ring);
+        let fine = reflections_with(law, top, tau_b, d, stop, ring);
         j += 1;
         levels = j;
         if fine.stop == StopReason::Defect {
@@ -667,6 +756,7 @@ fn bit_energy(ring: &BitRing, k: usize, d: usize, h: f64) -> f64 {
 fn settled(
     law: &Law,
     hm: &Hammer,
+    hammer_energy: f64,
     bri: &Contact,
     ring: &BitRing,
     k: usize,
@@ -675,7 +765,7 @@ fn settled(
     tol: f64,
 ) -> bool {
     let e = bit_energy(ring, k, d, h) + law.stored(bri.f);
-    if 2.0 * (e + 0.5 * hm.v * hm.v) < tol {
+    if 2.0 * (e + hammer_energy) < tol {
         return true;
     }
     if hm.contact {
@@ -683,6 +773,42 @@ fn settled(
     }
     let tau_b = h * d as f64;
     (2.0 * e < tol && hammer_gone(hm, e, tau_b)) || free_flight(law, hm, bri, ring, k, d, h)
+}
+
+/// The stop rule for either hammer. A rigid one: [`may_settle`] and [`settled`]. An elastic
+/// one: the same with its energy in rule 1 and, off the bit, a mass coasting at its mean
+/// velocity whose gap is its own less the reach of its bottom end beyond the mean motion
+/// ([`bar::Bar::as_mass`]): free, its waves are periodic over its round trip, so the end is
+/// never further down than that (docs/model.md §8); with no room left, rule 1 alone.
+#[allow(clippy::too_many_arguments)]
+fn top_settled(
+    top: &TopState,
+    law: &Law,
+    (held_e, held_i): (f64, f64),
+    bri: &Contact,
+    ring: &BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+    tol: f64,
+) -> bool {
+    match top {
+        TopState::Mass(hm) => {
+            may_settle(hm, held_e, held_i, h * d as f64, tol)
+                && settled(law, hm, 0.5 * hm.v * hm.v, bri, ring, k, d, h, tol)
+        }
+        TopState::Bar(b) => {
+            let st = b.state(&ring.bar, k as f64 * h);
+            let hm = b.as_mass(&st);
+            if !hm.contact && !(hm.gap > 0.0) {
+                // No room for rules 2 and 3: rule 1 alone.
+                let e = bit_energy(ring, k, d, h) + law.stored(bri.f);
+                return 2.0 * (e + st.energy) < tol;
+            }
+            may_settle(&hm, held_e, held_i, h * d as f64, tol)
+                && settled(law, &hm, st.energy, bri, ring, k, d, h, tol)
+        }
+    }
 }
 
 /// A necessary condition of [`settled`] from the bit's energy `e` and impulse `u` kept step
