@@ -417,8 +417,28 @@ fn for_each(nodes: &VecDeque<Node>, t: f64, mut piece: impl FnMut(f64, f64, f64)
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Pieces, MAX_STEPS_PER_TRIP};
+    use super::super::{
+        reflections, reflections_with, steps_per_trip, BitRing, Pieces, Reflections, Stop, Top,
+        MAX_STEPS_PER_TRIP,
+    };
     use super::*;
+    use crate::model::interface::Law;
+    use crate::model::pulse::{Pulse, Steps};
+    use crate::model::transient::transient;
+
+    const INF: f64 = f64::INFINITY;
+
+    fn law(kappa: f64, lambda: f64, gamma: f64) -> Law {
+        Law {
+            kappa,
+            lambda,
+            gamma,
+        }
+    }
+
+    fn balance(r: &Reflections) -> f64 {
+        r.eta_total + r.rebound + r.residual + r.defect - 1.0
+    }
 
     /// The stepped:z staircase of docs/model.md §2 at `t` (inside a step): `-z/(1+z) R^k` on
     /// `[2k/z, 2(k+1)/z]`, `R = (z-1)/(z+1)`; for `z <= 1` the first step only.
@@ -519,5 +539,160 @@ mod tests {
         let d = steps_for(64, tau_b, 2.0);
         assert!(d >= 1 && 2.0 / (tau_b / d as f64) <= MAX_STEPS_PER_TRIP as f64 * 1.000001);
         assert_eq!(round_trip(1e9, 2.0), 102.0);
+    }
+
+    #[test]
+    fn energy_balances_with_an_elastic_hammer() {
+        // eta_total (interface) + rebound (the hammer's waves) + residual (bit and interface)
+        // + defect (the summed sampling differences) = 1, each computed on its own; hammers
+        // heavier and lighter than the bit's impedance, steps that do and do not divide the
+        // hammer's round trip, a fixed number of passes and runs until settled.
+        let mut ring = BitRing::new();
+        for (kappa, lambda, gamma) in [(1.0, 0.0, INF), (0.2, 0.3, INF), (5.0, 0.1, 3.0)] {
+            for z in [0.3, 1.0, 2.0, 7.3, 50.0] {
+                for tau_b in [0.7, 3.0, 12.0] {
+                    let l = law(kappa, lambda, gamma);
+                    let what =
+                        format!("kappa {kappa} lambda {lambda} gamma {gamma} z {z} tau_b {tau_b}");
+                    let d = steps_per_trip(tau_b, None);
+                    let r =
+                        reflections_with(&l, Top::Bar { z }, tau_b, d, Stop::Passes(6), &mut ring);
+                    assert!(balance(&r).abs() < 1e-9, "{what}: {r:?}");
+                    assert!(r.passes.iter().all(|&e| e >= -1e-12), "{what}");
+                    assert!(r.defect.abs() < 1e-3, "{what}: {r:?}");
+                    let r = reflections_with(
+                        &l,
+                        Top::Bar { z },
+                        tau_b,
+                        d,
+                        Stop::Settled(1e-6),
+                        &mut ring,
+                    );
+                    assert!(balance(&r).abs() < 1e-9, "{what}: {r:?}");
+                    assert!(r.eta_total <= 1.0 + 1e-6, "{what}: {r:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_first_pass_on_a_long_bit_is_the_single_pass_of_the_stepped_wave() {
+        // Until the reflected wave returns the hammer sends stepped:z (docs/model.md §2), so
+        // pass 1 on a long bit is the single pass over that wave; at z = 1 it is the
+        // rectangle rect:2 normalised to the impact energy (amplitude 1/2). Same interface
+        // solver on both sides, its steps set by the runs: both second order.
+        let mut ring = BitRing::new();
+        let tau_b = 30.0;
+        for (kappa, lambda, gamma) in [(1.0, 0.0, INF), (0.3, 0.5, INF), (2.0, 0.2, 3.0)] {
+            let l = law(kappa, lambda, gamma);
+            for z in [1.0, 3.0, 0.5] {
+                let r = reflections_with(
+                    &l,
+                    Top::Bar { z },
+                    tau_b,
+                    30_000,
+                    Stop::Passes(1),
+                    &mut ring,
+                );
+                let single = transient(
+                    &l,
+                    &Pulse::Stepped { ratio: z }.incident(Steps::Fixed(20_000)),
+                    None,
+                );
+                eprintln!("z {z} kappa {kappa} lambda {lambda} gamma {gamma}: pass 1 {:.9} single pass {:.9}", r.passes[0], single.eta);
+                assert!(
+                    (r.passes[0] - single.eta).abs() < 1e-6,
+                    "z {z}: {} {}",
+                    r.passes[0],
+                    single.eta
+                );
+                if z == 1.0 {
+                    let rect = transient(
+                        &l,
+                        &Pulse::Rect { duration: 2.0 }.incident(Steps::Fixed(20_000)),
+                        None,
+                    );
+                    assert!(
+                        (r.passes[0] - rect.eta).abs() < 1e-6,
+                        "{} {}",
+                        r.passes[0],
+                        rect.eta
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_stiff_heavy_hammer_tends_to_the_rigid_one() {
+        // z -> inf at fixed mass: the staircase tends to exp (docs/model.md §2) and the bar to
+        // the rigid mass, over all the passes. Steps of 1e-3 divide every round trip here.
+        let mut ring = BitRing::new();
+        for (l, tau_b) in [
+            (law(1.0, 0.3, INF), 4.0),
+            (law(2.0, 0.2, 3.0), 2.5),
+            (law(0.5, 1.0, INF), 3.0),
+        ] {
+            let d = (tau_b / 1e-3) as usize;
+            let rigid = reflections(&l, tau_b, d, Stop::Passes(8), &mut ring);
+            let mut last = f64::INFINITY;
+            for z in [12.5, 50.0, 200.0, 1000.0] {
+                let r = reflections_with(&l, Top::Bar { z }, tau_b, d, Stop::Passes(8), &mut ring);
+                let diff = (r.eta_total - rigid.eta_total)
+                    .abs()
+                    .max((r.rebound - rigid.rebound).abs());
+                eprintln!("{l:?} tau_b {tau_b} z {z}: eta {:.6} rigid {:.6} rebound {:.6} rigid {:.6} diff {diff:.3e}", r.eta_total, rigid.eta_total, r.rebound, rigid.rebound);
+                assert!(diff < last, "z {z}: {diff} after {last}");
+                last = diff;
+            }
+            assert!(last < 1e-2, "{last}");
+        }
+    }
+
+    #[test]
+    fn the_defect_and_the_efficiency_converge_at_second_order() {
+        // The defect (energy emitted less energy of the stored pieces, bit and hammer) is
+        // O(h^2), and so is the error of eta_total: 4x smaller per halving of the step
+        // (>= 3.5x asserted; eta by the differences of successive runs). For the defect this
+        // holds where the hammer's round trip is a whole number of steps (z = 2, 3 on
+        // tau_b = 4: its wave is never resampled) and the interface is elastic. Where it is
+        // not (z = 7.3) the hammer's wave is resampled each round trip by a fraction of a step
+        // that changes with the step, and the defect is O(h^2) in size only (within 100x the
+        // finest at the coarsest, 4^3 for exact ratios of 4: -4.9e-3, -2.4e-3, -4.8e-4,
+        // -2.0e-4 at gamma = 3), as is that of rigid unloading, whose locked contact leaves a
+        // defect that changes sign (-3.8e-6, 1.6e-5, 9.4e-6, 2.1e-6 at z = 2); eta converges
+        // at second order in every case.
+        let mut ring = BitRing::new();
+        let ds = [120, 240, 480, 960];
+        for (l, z) in [
+            (law(2.0, 0.2, 3.0), 2.0),
+            (law(5.0, 0.5, 1.5), 3.0),
+            (law(1.0, 0.3, INF), 2.0),
+            (law(1.0, 0.3, INF), 7.3),
+            (law(2.0, 0.2, 3.0), 7.3),
+        ] {
+            let runs: Vec<Reflections> = ds
+                .iter()
+                .map(|&d| reflections_with(&l, Top::Bar { z }, 4.0, d, Stop::Passes(4), &mut ring))
+                .collect();
+            let defects: Vec<f64> = runs.iter().map(|r| r.defect).collect();
+            let etas: Vec<f64> = runs.iter().map(|r| r.eta_total).collect();
+            eprintln!("{l:?} z {z}: defects {defects:?} etas {etas:?}");
+            assert!(runs.iter().all(|r| balance(r).abs() < 1e-9));
+            let finest = defects[3].abs();
+            assert!(
+                defects.iter().all(|d| d.abs() <= 100.0 * finest.max(1e-7)),
+                "{defects:?}"
+            );
+            if z != 7.3 && l.gamma.is_finite() {
+                for w in defects.windows(2) {
+                    assert!(w[0].abs() / w[1].abs() >= 3.5, "{l:?} z {z}: {defects:?}");
+                }
+            }
+            let steps: Vec<f64> = etas.windows(2).map(|w| (w[0] - w[1]).abs()).collect();
+            for w in steps.windows(2) {
+                assert!(w[0] / w[1] >= 3.5, "{l:?} z {z}: {etas:?}");
+            }
+        }
     }
 }
