@@ -257,9 +257,9 @@ fn bad_configurations_fail_with_one_line_naming_key_and_line() {
             "hammer.mass = 12.0: give either mass (a rigid hammer) or length and area",
         ),
         (
-            good.replace("mass = 12.0", "length = 0.3\narea = 6e-3")
-                .replace("area = 4.5e-3", "area = 4.5e-3\nlength = 1.0"),
-            "bit.length = 1: multiple reflections with an elastic hammer",
+            good.replace("area = 4.5e-3", "area = 4.5e-3\nlength = 1.0")
+                + "\n[pulse]\nspec = \"rect:2\"\n",
+            "bit.length = 1: multiple reflections need the hammer that makes the pulse",
         ),
         (
             good.replace("mass = 12.0", "length = 0.3"),

@@ -233,6 +233,45 @@ fn a_bit_length_runs_the_reflections_solver() {
     }
 }
 
+/// An elastic hammer on a bit of finite length runs the reflections solver with the bar at
+/// the top (docs/model.md §8): the first pass is the single pass of its stepped wave, so the
+/// total is at least the single pass's eta (less the staircase's tail beyond the first round
+/// trip: with z = A_h/A = 4/3 each step is R = 1/7 of the one before, 2/z = 1.5 T* long, and
+/// what is left after tau_b = 5.9 T* is below 1e-6 of the energy) and at most 1. A stepped:z
+/// [pulse] on the rig's hammer mass is the same hammer.
+#[test]
+fn an_elastic_hammer_with_a_bit_length_runs_the_reflections_solver() {
+    let piston = format!("length = {}\narea = 6e-3", length(12.0, 6e-3));
+    let one = config(&piston, "");
+    let w = wobs(&one);
+    let single = rop_curve(&one, &w, Objective::Eta).unwrap();
+    let text = BASE
+        .replace("{HAMMER}", &piston)
+        .replace("{EXTRA}", "")
+        .replace("area = 4.5e-3", "area = 4.5e-3\nlength = 1.0");
+    let c = Config::parse("t.toml", &text).unwrap();
+    let multi = rop_curve(&c, &w, Objective::Eta).unwrap();
+    let mut gained = 0.0f64;
+    for (m, s) in multi.iter().zip(&single) {
+        assert!((0.0..=1.0 + 1e-6).contains(&m.eta), "{}", m.eta);
+        assert!(m.eta >= s.eta - 1e-6, "{} < {}", m.eta, s.eta);
+        gained = gained.max(m.eta - s.eta);
+    }
+    assert!(gained > 1e-3, "the later passes deliver: {gained}");
+    let text = BASE
+        .replace("{HAMMER}", "mass = 12.0")
+        .replace(
+            "{EXTRA}",
+            "[pulse]\nspec = \"stepped:1.3333333333333333\"\n",
+        )
+        .replace("area = 4.5e-3", "area = 4.5e-3\nlength = 1.0");
+    let stepped = Config::parse("t.toml", &text).unwrap();
+    let same = rop_curve(&stepped, &w, Objective::Eta).unwrap();
+    for (a, b) in same.iter().zip(&multi) {
+        assert!((a.eta - b.eta).abs() < 1e-12, "{} {}", a.eta, b.eta);
+    }
+}
+
 /// `mc` on the solver path: with no distribution every sample is the nominal case (std 0,
 /// the mean the nominal eta), and with distributions the mean is that of Space::point over
 /// the same draws.

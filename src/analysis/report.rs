@@ -86,12 +86,20 @@ pub fn point_case(kappa: f64, lambda: f64, model: &Model) -> (Value, f64, f64, V
         let (r, accuracy) = match bit.steps_per_trip {
             Some(_) => {
                 let d = reflections::steps_per_trip(bit.tau_b, bit.steps_per_trip);
-                let r = reflections::reflections(&law, bit.tau_b, d, bit.stop, &mut ring);
+                let r = reflections::reflections_with(
+                    &law,
+                    model.top(),
+                    bit.tau_b,
+                    d,
+                    bit.stop,
+                    &mut ring,
+                );
                 (r, None)
             }
             None => {
-                let a = reflections::reflections_to(
+                let a = reflections::reflections_to_with(
                     &law,
+                    model.top(),
                     bit.tau_b,
                     bit.stop,
                     &mut ring,

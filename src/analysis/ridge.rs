@@ -86,8 +86,9 @@ pub fn model_objective(
         }
         Some(b) => {
             let d = crate::model::reflections::steps_per_trip(b.tau_b, b.steps_per_trip);
-            let r = crate::model::reflections(
+            let r = crate::model::reflections_with(
                 &law,
+                model.top(),
                 b.tau_b,
                 d,
                 b.stop,

@@ -613,16 +613,13 @@ fn physics_slots(
     let gamma_finite = gamma
         .as_ref()
         .filter(|g| g.value != Value::Fixed(f64::INFINITY));
-    if let (Some(l), true) = (bit_length, elastic || !fixed_pulse.is_rigid_hammer()) {
-        let why = if elastic {
-            "multiple reflections with an elastic hammer ([hammer] length, area) are not modelled: the reflections solver has a rigid hammer at the top of the bit (docs/model.md §8); remove bit.length, or give the hammer's mass"
-        } else {
-            "multiple reflections need the hammer that makes the pulse: the reflections solver has a rigid hammer at the top of the bit, whose wave is exp (docs/model.md §8); remove bit.length or [pulse] spec"
-        };
+    let hammer_known =
+        elastic || fixed_pulse.is_rigid_hammer() || matches!(fixed_pulse, Pulse::Stepped { .. });
+    if let (Some(l), false) = (bit_length, hammer_known) {
         return Err(InputError::new(
             format!("{file}:{}: {}", l.line, l.key),
             show_value(&l.value),
-            why,
+            "multiple reflections need the hammer that makes the pulse, and no hammer is known for this [pulse] spec: give a rigid hammer (exp, the default) or an elastic one ([hammer] length, area, or stepped:Z), or remove bit.length (docs/model.md §8)",
         ));
     }
     if !elastic && fixed_pulse.is_rigid_hammer() && gamma_finite.is_none() && bit_length.is_none() {

@@ -371,12 +371,12 @@ fn hammer_and_solver_mistakes_name_the_key() {
         e.contains("pulse.spec = \"rect:2\": the elastic hammer"),
         "{e}"
     );
+    // An elastic hammer on a bit of finite length: the reflections solver with the bar at
+    // the top of the bit (docs/model.md §8), no longer refused.
     let text = piston.replace("area = 3e-3", "area = 3e-3\nlength = 1.2");
-    let e = err(&text);
-    assert!(
-        e.contains("bit.length = 1.2: multiple reflections with an elastic hammer"),
-        "{e}"
-    );
+    let c = Config::parse("t.toml", &text).unwrap();
+    let physics = c.space().physics.expect("beyond the closed form");
+    assert!(physics.hammer.is_some() && physics.bit_length.is_some());
 }
 
 /// MINIMAL with the column's `area` replaced by a half-space's keys.

@@ -200,14 +200,20 @@ impl Model {
                 "the closed form holds only for --pulse exp, --gamma inf and one pass; use --solver transient or auto",
             ));
         }
-        if self.bit.is_some() && !self.pulse.is_rigid_hammer() {
+        if self.bit.is_some() && self.pulse.hammer_top().is_none() {
             return Err(InputError::new(
                 "--pulse",
                 self.pulse.spec(),
-                "multiple reflections model the rigid hammer at the top of the bit (docs/model.md §8): use --pulse exp with --bit-length/--passes",
+                "multiple reflections need the hammer at the top of the bit, and no hammer is known for this pulse: use --pulse exp (rigid hammer) or stepped:Z (elastic hammer) with --bit-length/--passes (docs/model.md §8)",
             ));
         }
         Ok(())
+    }
+
+    /// The hammer at the top of the bit for multiple reflections: the one of the pulse
+    /// (`check` refuses a pulse without one), rigid by default.
+    pub fn top(&self) -> crate::model::Top {
+        self.pulse.hammer_top().unwrap_or(crate::model::Top::Rigid)
     }
 
     /// One line for metadata and logs.

@@ -206,6 +206,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
     let run = |out: &mut [f32],
                kappa_lambda: &dyn Fn(usize) -> (f64, f64),
                table: &Table,
+               top: model::Top,
                ring: &mut model::BitRing| match (m.bit, table) {
         (None, Table::One(inc)) => transient_cases(
             out.len(),
@@ -231,10 +232,11 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
             for (j, o) in out.iter_mut().enumerate() {
                 let (k, l) = kappa_lambda(j);
                 let r = match b.steps_per_trip {
-                    Some(_) => model::reflections(&law(k, l), b.tau_b, d, b.stop, ring),
+                    Some(_) => model::reflections_with(&law(k, l), top, b.tau_b, d, b.stop, ring),
                     None => {
-                        model::reflections::reflections_to(
+                        model::reflections::reflections_to_with(
                             &law(k, l),
+                            top,
                             b.tau_b,
                             b.stop,
                             ring,
@@ -267,9 +269,16 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
             out.par_chunks_mut(g.kappa.n).enumerate().for_each_init(
                 model::BitRing::new,
                 |ring, (row, line)| {
-                    let (lambda, inc) = match &m.pulse_axis {
-                        Some(_) => (m.lambda, &incidents[row]),
-                        None => (g.lambda.value(row), &incidents[0]),
+                    let (lambda, inc, top) = match &m.pulse_axis {
+                        Some(_) => (
+                            m.lambda,
+                            &incidents[row],
+                            m.pulse
+                                .with_parameter(g.lambda.value(row))
+                                .hammer_top()
+                                .unwrap_or(model::Top::Rigid),
+                        ),
+                        None => (g.lambda.value(row), &incidents[0], m.top()),
                     };
                     // A row in chunks of a few lane groups, so that a cancel is seen within
                     // a fraction of a row's time (each case's numbers do not depend on its
@@ -279,7 +288,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                             return;
                         }
                         let base = c * LIST_CHUNK_TRANSIENT;
-                        run(part, &|j| (kappas[base + j], lambda), inc, ring);
+                        run(part, &|j| (kappas[base + j], lambda), inc, top, ring);
                     }
                 },
             );
@@ -292,7 +301,13 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                     if !go() {
                         return;
                     }
-                    run(o, &|j| (cases[j].kappa, cases[j].lambda), &inc, ring);
+                    run(
+                        o,
+                        &|j| (cases[j].kappa, cases[j].lambda),
+                        &inc,
+                        m.top(),
+                        ring,
+                    );
                 });
         }
     }

@@ -264,9 +264,13 @@ pub enum Blow<'a> {
         incident: &'a super::Incident,
         gamma: f64,
     },
-    /// The rigid hammer on a bit of round trip `tau_b` (T*): multiple reflections until the
-    /// stop rule holds (§8).
-    Reflections { tau_b: f64, gamma: f64 },
+    /// The hammer `top` (rigid, or elastic: a bar) on a bit of round trip `tau_b` (T*):
+    /// multiple reflections until the stop rule holds (§8).
+    Reflections {
+        tau_b: f64,
+        gamma: f64,
+        top: super::reflections::Top,
+    },
 }
 
 /// Tolerance of the stop rule of multiple reflections in `wob` and `mc` (docs/model.md §8).
@@ -292,15 +296,16 @@ pub fn blow_efficiencies(kappa: f64, lambda: f64, blow: &Blow) -> (f64, f64) {
             let t = super::transient(&law(gamma), incident, None);
             (t.eta, t.eta_frag)
         }
-        Blow::Reflections { tau_b, gamma } => {
+        Blow::Reflections { tau_b, gamma, top } => {
             thread_local! {
                 static RING: std::cell::RefCell<super::BitRing> =
                     std::cell::RefCell::new(super::BitRing::new());
             }
             let d = super::reflections::steps_per_trip(tau_b, None);
             let r = RING.with(|ring| {
-                super::reflections(
+                super::reflections_with(
                     &law(gamma),
+                    top,
                     tau_b,
                     d,
                     super::Stop::Settled(REFLECTIONS_TOL),

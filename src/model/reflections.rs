@@ -800,7 +800,7 @@ fn top_settled(
         TopState::Bar(b) => {
             let st = b.state(&ring.bar, k as f64 * h);
             let hm = b.as_mass(&st);
-            if !hm.contact && !(hm.gap > 0.0) {
+            if !hm.contact && (hm.gap.is_nan() || hm.gap <= 0.0) {
                 // No room for rules 2 and 3: rule 1 alone.
                 let e = bit_energy(ring, k, d, h) + law.stored(bri.f);
                 return 2.0 * (e + st.energy) < tol;

@@ -142,6 +142,18 @@ impl Physics {
                 p.rop = f64::NAN;
                 return p;
             }
+            if let Some(s) = self.bit_length {
+                // The hammer, a bar, at the top of the bit (docs/model.md §8).
+                let tau_b = bit_round_trip(rig, v[s]);
+                let top = crate::model::Top::Bar { z };
+                return rig_point_blow(
+                    rig,
+                    stiffness,
+                    wob,
+                    objective,
+                    &Blow::Reflections { tau_b, gamma, top },
+                );
+            }
             // One sample is evaluated at many WOBs in a row (`wob`'s curve and sweet spot):
             // the table of the last z is kept per thread.
             thread_local! {
@@ -175,7 +187,16 @@ impl Physics {
                 stiffness,
                 wob,
                 objective,
-                &Blow::Reflections { tau_b, gamma },
+                &Blow::Reflections {
+                    tau_b,
+                    gamma,
+                    top: match self.pulse {
+                        crate::model::Pulse::Stepped { ratio } => {
+                            crate::model::Top::Bar { z: ratio }
+                        }
+                        _ => crate::model::Top::Rigid,
+                    },
+                },
             );
         }
         if self.pulse.is_rigid_hammer() && gamma.is_infinite() {
