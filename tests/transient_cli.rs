@@ -492,3 +492,108 @@ fn the_default_accuracy_is_on_the_output_and_met() {
         );
     }
 }
+
+/// `--pulse stepped:Z` with `--bit-length` runs the elastic hammer, a bar at the top of the
+/// bit (docs/model.md §8): on a long bit pass 1 is the single pass over stepped:Z, the
+/// ledger closes, a stiff heavy bar (Z = 1000) is the rigid hammer, and `map` sweeping Z
+/// along its rows gives the points. A profile no hammer makes stays refused (above).
+#[test]
+fn a_stepped_pulse_with_a_bit_length_runs_the_elastic_hammer() {
+    let one = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.3",
+        "--pulse",
+        "stepped:3",
+    ]);
+    let first = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.3",
+        "--pulse",
+        "stepped:3",
+        "--bit-length",
+        "30",
+        "--passes",
+        "1",
+        "--steps",
+        "30000",
+    ]);
+    let p1 = first["passes"][0].as_f64().unwrap();
+    assert!((p1 - f(&one, "eta")).abs() < 1e-6, "{p1} {one}");
+    let v = json(&[
+        "point",
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.3",
+        "--pulse",
+        "stepped:3",
+        "--bit-length",
+        "4",
+    ]);
+    let sum = f(&v, "eta_total") + f(&v, "rebound") + f(&v, "residual") + f(&v, "sampling_defect");
+    assert!((sum - 1.0).abs() < 1e-9, "{v}");
+    assert!(f(&v, "eta_total") > p1 + 1e-3, "later passes deliver: {v}");
+    let fixed = [
+        "--kappa",
+        "1",
+        "--lambda",
+        "0.3",
+        "--bit-length",
+        "4",
+        "--passes",
+        "8",
+        "--steps",
+        "4000",
+    ];
+    let rigid = json(&[&["point"][..], &fixed].concat());
+    let bar = json(&[&["point", "--pulse", "stepped:1000"][..], &fixed].concat());
+    assert!(
+        (f(&rigid, "eta_total") - f(&bar, "eta_total")).abs() < 1e-5,
+        "{rigid} {bar}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let npy = dir.path().join("d.npy");
+    let m = json(&[
+        "map",
+        "--kappa",
+        "0.5:2:3",
+        "--lambda",
+        "0.3",
+        "--pulse",
+        "stepped:1:3:3",
+        "--bit-length",
+        "4",
+        "--backend",
+        "cpu",
+        "--data",
+        npy.to_str().unwrap(),
+    ]);
+    assert_eq!(m["shape"], serde_json::json!([3, 3]));
+    let bytes = std::fs::read(&npy).unwrap();
+    let data: Vec<f32> = bytes[bytes.len() - 9 * 4..]
+        .chunks(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    // Row 2 is Z = 3, column 1 kappa = 1.25: the point above at kappa 1.25.
+    let p = json(&[
+        "point",
+        "--kappa",
+        "1.25",
+        "--lambda",
+        "0.3",
+        "--pulse",
+        "stepped:3",
+        "--bit-length",
+        "4",
+    ]);
+    assert!(
+        (data[2 * 3 + 1] as f64 - f(&p, "eta")).abs() < 1e-6,
+        "{data:?} {p}"
+    );
+}
