@@ -452,9 +452,12 @@ mod tests {
         }
     }
 
+    /// A piece of a wave: `(t0, t1, a, b)`.
+    type Piece = (f64, f64, f64, f64);
+
     /// The hammer's down-going wave onto a bit from which nothing returns, `n` steps of `h`:
     /// pieces `(t0, t1, a, b)`, and the hammer at the end.
-    fn on_an_endless_bit(z: f64, h: f64, n: usize) -> (Vec<(f64, f64, f64, f64)>, Bar, BarState) {
+    fn on_an_endless_bit(z: f64, h: f64, n: usize) -> (Vec<Piece>, Bar, BarState) {
         let mut nodes = VecDeque::new();
         let mut bar = Bar::new(z, &mut nodes);
         let (mut up, mut gd, mut gu, mut down) =
