@@ -200,7 +200,7 @@ impl Model {
                 "the closed form holds only for --pulse exp, --gamma inf and one pass; use --solver transient or auto",
             ));
         }
-        if self.bit.is_some() && self.pulse.hammer_top().is_none() {
+        if self.bit.is_some() && crate::model::Top::of_pulse(&self.pulse).is_none() {
             return Err(InputError::new(
                 "--pulse",
                 self.pulse.spec(),
@@ -213,7 +213,7 @@ impl Model {
     /// The hammer at the top of the bit for multiple reflections: the one of the pulse
     /// (`check` refuses a pulse without one), rigid by default.
     pub fn top(&self) -> crate::model::Top {
-        self.pulse.hammer_top().unwrap_or(crate::model::Top::Rigid)
+        crate::model::Top::of_pulse(&self.pulse).unwrap_or(crate::model::Top::Rigid)
     }
 
     /// One line for metadata and logs.

@@ -273,9 +273,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                         Some(_) => (
                             m.lambda,
                             &incidents[row],
-                            m.pulse
-                                .with_parameter(g.lambda.value(row))
-                                .hammer_top()
+                            model::Top::of_pulse(&m.pulse.with_parameter(g.lambda.value(row)))
                                 .unwrap_or(model::Top::Rigid),
                         ),
                         None => (g.lambda.value(row), &incidents[0], m.top()),

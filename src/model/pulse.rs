@@ -211,17 +211,6 @@ impl Pulse {
     }
 
     /// Whether this is the paper's rigid hammer, for which the closed form holds.
-    /// The hammer that makes this profile, at the top of a bit of finite length
-    /// (docs/model.md §8): `exp` the rigid one, `stepped:z` the elastic bar of impedance
-    /// ratio `z`; for the others no hammer is known.
-    pub fn hammer_top(&self) -> Option<super::reflections::Top> {
-        match *self {
-            Pulse::Exp => Some(super::reflections::Top::Rigid),
-            Pulse::Stepped { ratio } => Some(super::reflections::Top::Bar { z: ratio }),
-            _ => None,
-        }
-    }
-
     pub fn is_rigid_hammer(&self) -> bool {
         matches!(self, Pulse::Exp)
     }

@@ -54,6 +54,19 @@ pub enum Top {
     Bar { z: f64 },
 }
 
+impl Top {
+    /// The hammer that makes `pulse`, at the top of a bit of finite length: `exp` the rigid
+    /// one, `stepped:z` the elastic bar of impedance ratio `z`; for the other profiles no
+    /// hammer is known.
+    pub fn of_pulse(pulse: &super::Pulse) -> Option<Top> {
+        match *pulse {
+            super::Pulse::Exp => Some(Top::Rigid),
+            super::Pulse::Stepped { ratio } => Some(Top::Bar { z: ratio }),
+            _ => None,
+        }
+    }
+}
+
 /// The top boundary while it runs.
 enum TopState {
     Mass(Hammer),

@@ -602,7 +602,6 @@ mod tests {
                     &Pulse::Stepped { ratio: z }.incident(Steps::Fixed(20_000)),
                     None,
                 );
-                eprintln!("z {z} kappa {kappa} lambda {lambda} gamma {gamma}: pass 1 {:.9} single pass {:.9}", r.passes[0], single.eta);
                 assert!(
                     (r.passes[0] - single.eta).abs() < 1e-6,
                     "z {z}: {} {}",
@@ -644,7 +643,6 @@ mod tests {
                 let diff = (r.eta_total - rigid.eta_total)
                     .abs()
                     .max((r.rebound - rigid.rebound).abs());
-                eprintln!("{l:?} tau_b {tau_b} z {z}: eta {:.6} rigid {:.6} rebound {:.6} rigid {:.6} diff {diff:.3e}", r.eta_total, rigid.eta_total, r.rebound, rigid.rebound);
                 assert!(diff < last, "z {z}: {diff} after {last}");
                 last = diff;
             }
@@ -680,7 +678,6 @@ mod tests {
                 .collect();
             let defects: Vec<f64> = runs.iter().map(|r| r.defect).collect();
             let etas: Vec<f64> = runs.iter().map(|r| r.eta_total).collect();
-            eprintln!("{l:?} z {z}: defects {defects:?} etas {etas:?}");
             assert!(runs.iter().all(|r| balance(r).abs() < 1e-9));
             let finest = defects[3].abs();
             assert!(
