@@ -359,12 +359,14 @@ fn point_answers_what_point_json_prints_and_its_waves() {
 fn a_newer_request_of_the_same_client_cancels_the_older() {
     let s = start(&[]);
     let port = s.port;
-    // Time-stepped work in row chunks: the older request stops at a chunk boundary.
+    // Time-stepped work in row chunks: the older request stops at a chunk boundary. It is
+    // sized to take seconds (262 144 cases, stiff ones among them), far beyond the wait
+    // below, on any machine this runs on; cancelled, it ends at the next chunk.
     let slow = std::thread::spawn(move || {
         let t = Instant::now();
         let r = get(
             port,
-            "/api/map?kappa=0.1:10:64:log&lambda=0:1:256&gamma=2&client=c1&gen=1",
+            "/api/map?kappa=0.01:1000:512:log&lambda=0:1:512&gamma=2&client=c1&gen=1",
         );
         (r.status, t.elapsed())
     });
