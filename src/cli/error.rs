@@ -37,4 +37,15 @@ impl Error {
     }
 }
 
+/// A figure's error is the command's, variant for variant (the same exit codes).
+impl From<crate::figures::Error> for Error {
+    fn from(e: crate::figures::Error) -> Error {
+        match e {
+            crate::figures::Error::Input(e) => Error::Input(e),
+            crate::figures::Error::Engine(e) => Error::Engine(e),
+            crate::figures::Error::Output(e) => Error::Output(e),
+        }
+    }
+}
+
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -4,6 +4,7 @@
 pub mod identify;
 pub mod map;
 pub mod mc;
+pub mod paper;
 pub mod sobol;
 pub mod wob;
 
@@ -15,3 +16,16 @@ pub fn capitalise(s: &str) -> String {
         None => String::new(),
     }
 }
+
+/// What drawing a figure that computes its own data can fail on.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Input(#[from] crate::InputError),
+    #[error(transparent)]
+    Engine(#[from] crate::engine::EngineError),
+    #[error(transparent)]
+    Output(#[from] crate::render::output::OutputError),
+}
+
+pub type Result<T> = std::result::Result<T, Error>;
