@@ -6,7 +6,7 @@
 //! by golden-section search in ln(kappa) on the bracket around the scan's maximum, groups of
 //! rows in lock-step so that the time-stepped solver runs them in its vector lanes.
 
-use crate::engine::{Batch, Engine, EngineError, Model, Quantity};
+use crate::engine::{Batch, CasePoint, Engine, EngineError, Model, Quantity};
 use crate::model::{closed_form, Incident, Law, Objective, Steps};
 use crate::sample::Axis;
 
@@ -367,6 +367,68 @@ pub fn ridge_of(
     let one = |k: f64, l: f64| model_objective(model, &stepping, objective, k, l);
     let many = |cases: &[(f64, f64)]| model_objectives(model, &stepping, objective, cases);
     Ok(refine_rows(&one, &many, lambdas, &kappas, &scan))
+}
+
+/// The optimum of one curve: where it is, its value, and whether it lies inside the range.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Optimum {
+    pub kappa: f64,
+    pub value: f64,
+    pub interior: bool,
+}
+
+/// The optimum marked on a curve of `q`. With an objective (or when `q` is eta or eta_frag,
+/// its own objective), the objective's maximiser refined in f64 by `ridge_of`, and the
+/// value of `q` there; other quantities take the sampled maximum, interior when it is not at
+/// either end.
+pub fn optimum(
+    engine: &dyn Engine,
+    q: Quantity,
+    objective: Option<Objective>,
+    kappa: &Axis,
+    lambda: f64,
+    values: &[f32],
+) -> Result<Optimum, crate::engine::EngineError> {
+    let objective = objective.or(match q {
+        Quantity::Eta => Some(Objective::Eta),
+        Quantity::EtaFrag => Some(Objective::EtaFrag),
+        _ => None,
+    });
+    if let Some(objective) = objective.filter(|_| kappa.n >= 3 && kappa.hi > kappa.lo) {
+        let r = ridge_of(
+            engine,
+            Axis::new(lambda, lambda, 1, false),
+            kappa.lo,
+            kappa.hi,
+            &Default::default(),
+            objective,
+        )?[0];
+        let value = if Quantity::of_objective(objective) == q {
+            r.eta_max
+        } else {
+            let case = CasePoint {
+                kappa: r.kappa_opt,
+                lambda,
+            };
+            engine.evaluate(&Batch::list(vec![case], q))?[0] as f64
+        };
+        return Ok(Optimum {
+            kappa: r.kappa_opt,
+            value,
+            interior: r.interior && r.kappa_opt > kappa.lo,
+        });
+    }
+    let (mut j, mut best) = (0, f32::NEG_INFINITY);
+    for (i, &v) in values.iter().enumerate() {
+        if v > best {
+            (j, best) = (i, v);
+        }
+    }
+    Ok(Optimum {
+        kappa: kappa.value(j),
+        value: best as f64,
+        interior: j > 0 && j + 1 < values.len(),
+    })
 }
 
 /// The impedance ratio above which eta has no interior maximum below `kappa_max`: bisection on

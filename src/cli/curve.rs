@@ -7,11 +7,9 @@ use serde_json::json;
 
 use super::args::{positive_axis, warn_range, KAPPA_RANGE, LAMBDA_MAX};
 use super::progress::{allowed, Progress};
-use crate::analysis::ridge::ridge_of;
-use crate::engine::{self, Backend, Batch, CasePoint, Engine, Quantity};
+use crate::engine::{self, Backend, Batch, CasePoint, Quantity};
 use crate::model::Objective;
-use crate::render::figure::{quantity_label, KAPPA_LABEL};
-use crate::render::plot::{auto_range, line_plot, LinePlot, PlotAxis, Series};
+use crate::render::plot::line_plot;
 use crate::render::text::format_number;
 use crate::render::{export, output};
 use crate::sample::axis::{parse_value, Domain};
@@ -70,13 +68,8 @@ impl CurveArgs {
     /// The quantity plotted: `--quantity`, else the objective's efficiency.
     pub fn quantity(&self) -> Quantity {
         self.quantity
-            .unwrap_or_else(|| objective_quantity(self.objective.unwrap_or_default()))
+            .unwrap_or_else(|| Quantity::of_objective(self.objective.unwrap_or_default()))
     }
-}
-
-/// The engine's quantity of an objective's efficiency.
-pub fn objective_quantity(objective: Objective) -> Quantity {
-    Quantity::of_objective(objective)
 }
 
 /// One curve to draw: its label and the cases along kappa.
@@ -101,68 +94,6 @@ pub fn curve_specs(args: &CurveArgs) -> Vec<CurveSpec> {
             lambda: l,
         })
         .collect()
-}
-
-/// The optimum of one curve: where it is, its value, and whether it lies inside the range.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Optimum {
-    pub kappa: f64,
-    pub value: f64,
-    pub interior: bool,
-}
-
-/// The optimum marked on a curve of `q`. With an objective (or when `q` is eta or eta_frag,
-/// its own objective), the objective's maximiser refined in f64 (analysis::ridge), and the
-/// value of `q` there; other quantities take the sampled maximum, interior when it is not at
-/// either end.
-pub fn optimum(
-    engine: &dyn Engine,
-    q: Quantity,
-    objective: Option<Objective>,
-    kappa: &Axis,
-    lambda: f64,
-    values: &[f32],
-) -> Result<Optimum, crate::engine::EngineError> {
-    let objective = objective.or(match q {
-        Quantity::Eta => Some(Objective::Eta),
-        Quantity::EtaFrag => Some(Objective::EtaFrag),
-        _ => None,
-    });
-    if let Some(objective) = objective.filter(|_| kappa.n >= 3 && kappa.hi > kappa.lo) {
-        let r = ridge_of(
-            engine,
-            Axis::new(lambda, lambda, 1, false),
-            kappa.lo,
-            kappa.hi,
-            &Default::default(),
-            objective,
-        )?[0];
-        let value = if objective_quantity(objective) == q {
-            r.eta_max
-        } else {
-            let case = CasePoint {
-                kappa: r.kappa_opt,
-                lambda,
-            };
-            engine.evaluate(&Batch::list(vec![case], q))?[0] as f64
-        };
-        return Ok(Optimum {
-            kappa: r.kappa_opt,
-            value,
-            interior: r.interior && r.kappa_opt > kappa.lo,
-        });
-    }
-    let (mut j, mut best) = (0, f32::NEG_INFINITY);
-    for (i, &v) in values.iter().enumerate() {
-        if v > best {
-            (j, best) = (i, v);
-        }
-    }
-    Ok(Optimum {
-        kappa: kappa.value(j),
-        value: best as f64,
-        interior: j > 0 && j + 1 < values.len(),
-    })
 }
 
 pub fn run(args: CurveArgs) -> crate::Result<()> {
@@ -201,7 +132,7 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
             })
             .collect();
         let values = engine.evaluate(&Batch::list(cases, quantity))?;
-        let opt = optimum(
+        let opt = crate::analysis::ridge::optimum(
             engine.as_ref(),
             quantity,
             args.objective,
@@ -217,50 +148,21 @@ pub fn run(args: CurveArgs) -> crate::Result<()> {
     // One group: the figure and the data appear together (render::output).
     output::group(|| {
         if let Some(o) = &args.output {
-            let (long, _) = quantity_label(quantity);
-            let series: Vec<Series> = curves
+            let drawn: Vec<crate::figures::curve::Curve> = curves
                 .iter()
-                .map(|(s, v, opt)| Series {
-                    label: s.label.clone(),
-                    points: kappas.iter().zip(v).map(|(&k, &y)| (k, y as f64)).collect(),
-                    marker: opt.interior.then_some((opt.kappa, opt.value)),
+                .map(|(s, v, opt)| crate::figures::curve::Curve {
+                    label: &s.label,
+                    values: v,
+                    optimum: *opt,
                 })
                 .collect();
-            let (ylo, yhi) = auto_range(
-                curves
-                    .iter()
-                    .flat_map(|(_, v, _)| v.iter().map(|&y| y as f64)),
-                false,
-                Some(0.0),
+            let plot = crate::figures::curve::curve_plot(
+                &drawn,
+                &args.kappa,
+                quantity,
+                args.objective,
+                args.title.clone(),
             );
-            let plot = LinePlot {
-                title: args
-                    .title
-                    .clone()
-                    .unwrap_or_else(|| crate::figures::capitalise(long) + " against κ"),
-                x: PlotAxis {
-                    label: KAPPA_LABEL.into(),
-                    lo: args.kappa.lo,
-                    hi: args.kappa.hi,
-                    log: args.kappa.log,
-                },
-                y: PlotAxis {
-                    label: long.into(),
-                    lo: ylo,
-                    hi: yhi,
-                    log: false,
-                },
-                series,
-                refs: Vec::new(),
-                marker_label: Some(match args.objective {
-                    Some(o) if objective_quantity(o) != quantity => {
-                        format!("optimum of {}", quantity_label(objective_quantity(o)).1)
-                    }
-                    _ => "optimum".into(),
-                }),
-                width: 720,
-                height: 440,
-            };
             export::write_scene(o, &line_plot(&plot))?;
         }
         if let Some(d) = &args.data {
