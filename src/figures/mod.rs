@@ -1,6 +1,7 @@
 //! Figure scenes built from results passed in as data: the cli commands compute, then call
 //! these to draw (render draws the scenes).
 
+pub mod calibrate;
 pub mod curve;
 pub mod identify;
 pub mod map;
