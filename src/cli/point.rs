@@ -154,7 +154,10 @@ fn print_table(out: &serde_json::Value) {
         ("ft_max", "peak force |f_tmax| / F*"),
         ("tau_p", "peak time / T*"),
         ("eta_total", "delivered to the rock, all passes"),
-        ("rebound", "hammer energy at the end (with its waves if elastic)"),
+        (
+            "rebound",
+            "hammer energy at the end (with its waves if elastic)",
+        ),
         ("residual", "still in the bit and the interface"),
         ("sampling_defect", "sampling defect of the waves in the bit"),
         ("bit_round_trip", "bit round trip tau_b / T*"),
