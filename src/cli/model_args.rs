@@ -39,10 +39,12 @@ pub struct ModelArgs {
     /// §7).
     #[arg(long, value_parser = tolerance_tol, help_heading = HEADING)]
     pub tol: Option<f64>,
-    /// Bit round trip tau_b = 2 L_b/(c T*), in T*: enables multiple reflections (rigid hammer).
-    /// Any positive value: above 100 it runs as 100 (the passes no longer overlap), below 1e-3
-    /// (0.05 with finite --gamma) without --passes it is the mass-less-link limit; a run is at
-    /// most 2^22 steps (seconds). docs/model.md §8.
+    /// Bit round trip tau_b = 2 L_b/(c T*), in T*: enables multiple reflections, with the rigid
+    /// hammer of --pulse exp or the elastic one of stepped:Z (no other pulse). Any positive
+    /// value: above 100 it runs as 100 (the passes no longer overlap; an elastic hammer adds its
+    /// own round trip); for the rigid hammer below 1e-3 (0.05 with finite --gamma) without
+    /// --passes it is the mass-less-link limit; a run is at most 2^22 steps (seconds).
+    /// docs/model.md §8.
     #[arg(long, value_parser = super::args::positive, help_heading = HEADING)]
     pub bit_length: Option<f64>,
     /// Round trips to simulate (default with --bit-length: until settled, i.e. until no more
