@@ -80,7 +80,7 @@ def timed_numba(name, steps, side, repeat):
         t0 = time.perf_counter()
         numba_run(kappa, lam, fi, h, out)
         best = min(best, time.perf_counter() - t0)
-    return kappa.size / best, out
+    return kappa.size / best
 
 
 def main():
@@ -92,7 +92,7 @@ def main():
     twins = []
     for name, row in PROFILES:
         steps, study = convergence_study(name)
-        rate, out = timed_numba(name, steps, a.side, a.repeat)
+        rate = timed_numba(name, steps, a.side, a.repeat)
         twins.append((name, row, steps, study, rate))
     res = subprocess.run([a.binary, "bench", "--json", "--side", "16", "--map-side", "0",
                           "--repeat", str(a.repeat), "--transient-side", str(a.side),

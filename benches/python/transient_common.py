@@ -16,12 +16,8 @@ SERIES_TERMS = 22
 
 
 def incident(n):
-    """Node times, forces (normalised to energy 1/2) and the step h."""
-    t = np.linspace(0.0, EXP_END, n + 1)
-    f = -np.exp(-t)
-    a, b = f[:-1], f[1:]
-    e = np.sum((t[1:] - t[:-1]) * (a * a + a * b + b * b) / 3.0)
-    return t, f * math.sqrt(0.5 / e), EXP_END / n
+    """Node times, forces (normalised to energy 1/2) and the step h of the exp pulse."""
+    return profile("exp", n)
 
 
 # Supports of the smooth profiles (docs/model.md §2): exp and texp are cut where their

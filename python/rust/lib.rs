@@ -711,44 +711,42 @@ fn mc<'py>(
         return dict(py, &run.json());
     }
     let b = parse_backend(backend)?;
-    if let Some(axis) = at_spot {
-        let (summary, spots) = interruptible(py, &cancel, || {
-            report::mc_at_sweet_spot(&space, axis, n, seed, objective)
-        })?
-        .map_err(py_err)?;
-        let meta = report::McMeta {
-            file: config.file.clone(),
-            keys: space.uncertain_keys(),
-            seed,
-            n,
-            wob,
-            objective,
-            spots: Some(spots),
-        };
-        return dict(py, &report::mc_json(&meta, &summary));
-    }
-    let job = McJob::with_objective(space, wob, seed, n, objective);
-    let samples = job.blocks() * engine::mc::MC_BLOCK;
-    // Beyond the closed form (sample::space::Physics) the samples run on the CPU's solvers:
-    // the GPU Monte Carlo kernel is the closed form.
-    let b = if job.space.physics.is_some() {
-        engine::Backend::Cpu
-    } else {
-        b
+    let keys = space.uncertain_keys();
+    let (summary, spots) = match at_spot {
+        Some(axis) => {
+            let (summary, spots) = interruptible(py, &cancel, || {
+                report::mc_at_sweet_spot(&space, axis, n, seed, objective)
+            })?
+            .map_err(py_err)?;
+            (summary, Some(spots))
+        }
+        None => {
+            let job = McJob::with_objective(space, wob, seed, n, objective);
+            let samples = job.blocks() * engine::mc::MC_BLOCK;
+            // Beyond the closed form (sample::space::Physics) the samples run on the CPU's
+            // solvers: the GPU Monte Carlo kernel is the closed form.
+            let b = if job.space.physics.is_some() {
+                engine::Backend::Cpu
+            } else {
+                b
+            };
+            let engine =
+                engine::select::select_for(b, None, Some(samples), false).map_err(py_err)?;
+            let summary = interruptible(py, &cancel, || {
+                engine.monte_carlo_until(&job, 0..job.blocks(), &cancel)
+            })?
+            .map_err(py_err)?;
+            (summary, None)
+        }
     };
-    let engine = engine::select::select_for(b, None, Some(samples), false).map_err(py_err)?;
-    let summary = interruptible(py, &cancel, || {
-        engine.monte_carlo_until(&job, 0..job.blocks(), &cancel)
-    })?
-    .map_err(py_err)?;
     let meta = report::McMeta {
         file: config.file.clone(),
-        keys: job.space.uncertain_keys(),
+        keys,
         seed,
         n,
         wob,
         objective,
-        spots: None,
+        spots,
     };
     dict(py, &report::mc_json(&meta, &summary))
 }

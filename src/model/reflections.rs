@@ -1211,7 +1211,8 @@ mod tests {
 
     const INF: f64 = f64::INFINITY;
 
-    fn law(kappa: f64, lambda: f64, gamma: f64) -> Law {
+    /// The interface law of a case (also the elastic hammer's tests').
+    pub(super) fn law(kappa: f64, lambda: f64, gamma: f64) -> Law {
         Law {
             kappa,
             lambda,

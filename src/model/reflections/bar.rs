@@ -417,24 +417,16 @@ fn for_each(nodes: &VecDeque<Node>, t: f64, mut piece: impl FnMut(f64, f64, f64)
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::law;
     use super::super::{
         reflections, reflections_with, steps_per_trip, BitRing, Pieces, Reflections, Stop, Top,
         MAX_STEPS_PER_TRIP,
     };
     use super::*;
-    use crate::model::interface::Law;
     use crate::model::pulse::{Pulse, Steps};
     use crate::model::transient::transient;
 
     const INF: f64 = f64::INFINITY;
-
-    fn law(kappa: f64, lambda: f64, gamma: f64) -> Law {
-        Law {
-            kappa,
-            lambda,
-            gamma,
-        }
-    }
 
     fn balance(r: &Reflections) -> f64 {
         r.eta_total + r.rebound + r.residual + r.defect - 1.0
