@@ -323,3 +323,47 @@ fn bad_files_and_flags_give_one_line_and_exit_2() {
         .clone();
     assert!(String::from_utf8(out.stderr).unwrap().contains("--pulse"));
 }
+
+#[test]
+fn the_default_bootstrap_counts_both_noises_in_its_intervals() {
+    // 1% noise on both waves: the incident wave's noise reaches the reflected one through the
+    // model, so intervals that count both noises are wider than those of the output-error
+    // fit, which count the reflected wave's only (docs/model.md §12).
+    let dir = tempfile::tempdir().unwrap();
+    let w = synth(dir.path(), "w.csv", &[]);
+    let fit = |extra: &[&str]| {
+        let out = bin()
+            .arg("identify")
+            .arg(&w)
+            .args(SMALL)
+            .args(["--backend", "cpu", "--json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        json(&out.stdout)
+    };
+    let (boot, plain) = (fit(&[]), fit(&["--incident", "measured"]));
+    assert_eq!(boot["noise"]["incident_model"], "bootstrap");
+    assert_eq!(boot["noise"]["bootstrap_replicas"], 40);
+    assert_eq!(plain["noise"]["incident_model"], "measured");
+    assert_eq!(plain["noise"]["bootstrap_replicas"], 0);
+    let width = |v: &serde_json::Value, k: &str| {
+        v[k][1].as_f64().unwrap().ln() - v[k][0].as_f64().unwrap().ln()
+    };
+    for k in ["kappa_ci", "lambda_ci"] {
+        assert!(width(&boot, k) > width(&plain, k), "{k}: {boot} vs {plain}");
+    }
+    // Both hold the truth (kappa 2, lambda 0.3).
+    for (k, truth) in [("kappa_ci", 2.0), ("lambda_ci", 0.3)] {
+        let ci = &boot[k];
+        assert!(
+            ci[0].as_f64().unwrap() <= truth && truth <= ci[1].as_f64().unwrap(),
+            "{k}: {ci}"
+        );
+    }
+}

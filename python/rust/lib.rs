@@ -777,13 +777,14 @@ fn identify<'py>(
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
     // The incident wave that drives the model (docs/model.md §12), as `--incident`.
     let incident = match incident {
+        "bootstrap" => IncidentModel::Bootstrap,
         "joint" => IncidentModel::Joint,
         "measured" => IncidentModel::Measured,
         other => {
             return Err(py_err(InputError::new(
                 "incident",
                 other,
-                "must be 'joint' or 'measured'",
+                "must be 'bootstrap', 'joint' or 'measured'",
             )))
         }
     };

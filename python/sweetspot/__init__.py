@@ -473,14 +473,15 @@ def identify(
     baseline: Optional[float] = None,
     window: Optional[Tuple[float, float]] = None,
     backend: str = "auto",
-    incident: str = "measured",
+    incident: str = "bootstrap",
 ) -> Dict[str, Any]:
     """Fit kappa and lambda (and gamma, a shift) to measured incident and reflected waves.
 
     `t`, `f_i`, `f_r` are 1-D arrays in units of T* and F* (the reflected wave already
-    shifted to the interface). The options are those of ``identify`` (``incident``: "measured"
-    drives the model with the record's incident wave as it is, "joint" estimates it with kappa
-    and lambda; see identify --help). Returns the dict of
+    shifted to the interface). The options are those of ``identify`` (``incident``:
+    "bootstrap" drives the model with the record's incident wave and removes the bias of its
+    noise by a parametric bootstrap, whose spread gives the intervals; "measured" takes the
+    wave as it is; "joint" estimates it with kappa and lambda; see identify --help). Returns the dict of
     ``identify --json``, where "waves" (the CLI's --waves file) holds the waves of the fit
     as float64 arrays: t, f_i, f_r (measured, at the fitted shift), f_r_model, residual and
     lambda_eq16 (the paper's pointwise estimate, NaN where undefined). Warnings on the

@@ -13,18 +13,26 @@
 //! 3. Uncertainty: the Gauss-Newton covariance `s^2 (J^T J)^-1` at the optimum, with the
 //!    residual variance `s^2 = S/(N - p)` (N compared samples, p parameters); 95% intervals
 //!    `theta +- 1.96 sd`, mapped through exp for kappa and through 1/theta for gamma.
+//! 4. With noise on the incident wave (`IncidentModel::Bootstrap`): the fit's bias and spread
+//!    from a parametric bootstrap ([`bootstrap`]), the estimate corrected by that bias and the
+//!    intervals from that spread.
 
 // Index loops over nodes, cases and shifts, as the WGSL twin writes them.
 #![allow(clippy::needless_range_loop)]
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
+use super::denoise::{piece_penalty, segmented_linear};
 use super::eiv::{self, Inner};
 use super::lsq::{dot, inverse, normal_matrix, solve};
 use super::record::{interp_uniform, Record};
+use super::synth::SplitMix64;
 use crate::engine::misfit::{reflected_uniform, MisfitJob, MisfitMap, MAX_SHIFTS};
 use crate::engine::{Engine, EngineError, Grid};
 use crate::model::Law;
+use crate::numeric::student::{t975, Z975};
 use crate::sample::Axis;
 
 /// Default node count of the brute force's coarse record.
@@ -33,11 +41,12 @@ pub const COARSE_SAMPLES: usize = 96;
 pub const ALIGN_STEPS: usize = 17;
 /// Default level of [`signal_range`].
 pub const TRIM_LEVEL: f64 = 0.05;
-/// Two-sided 95% normal quantile.
-const Z95: f64 = 1.959_963_984_540_054;
 /// Bounds of the refinement (the model's tested range, engine args KAPPA_RANGE/LAMBDA_MAX).
 const LN_KAPPA_BOUNDS: (f64, f64) = (-13.815_510_557_964_274, 13.815_510_557_964_274);
 const LAMBDA_BOUNDS: (f64, f64) = (0.0, 100.0);
+/// Replicas of the parametric bootstrap ([`bootstrap`]), and the seed of their noise.
+pub const BOOTSTRAP_REPLICAS: usize = 40;
+const BOOTSTRAP_SEED: u64 = 0x5eed_0b00_7571_2a9e;
 /// Levenberg-Marquardt limits.
 const MAX_ITERATIONS: usize = 100;
 const SSR_RTOL: f64 = 1e-12;
@@ -62,16 +71,31 @@ pub struct FitOptions {
     pub incident: IncidentModel,
 }
 
-/// How the incident wave that drives the model is taken (docs/model.md §12).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How the incident wave that drives the model is taken (docs/model.md §12). Each is the
+/// measured wave itself when its noise is negligible.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum IncidentModel {
-    /// Estimated jointly with the interface (errors in variables), weighted by the ratio of
-    /// the two channels' noise levels; the measured wave itself when its noise is
-    /// negligible.
+    /// The measured wave drives the model (output error); the bias its noise gives the fit,
+    /// and the fit's spread under both noises, come from a parametric bootstrap
+    /// ([`bootstrap`]): the estimate is corrected by that bias, the intervals are that spread.
     #[default]
+    Bootstrap,
+    /// Estimated jointly with the interface (errors in variables), weighted by the ratio of
+    /// the two channels' noise levels.
     Joint,
     /// The measured wave as it is (output error: its noise is taken as signal).
     Measured,
+}
+
+impl IncidentModel {
+    pub fn name(self) -> &'static str {
+        match self {
+            IncidentModel::Bootstrap => "bootstrap",
+            IncidentModel::Joint => "joint",
+            IncidentModel::Measured => "measured",
+        }
+    }
 }
 
 /// Incident noise below this fraction of the reflected one is taken as none.
@@ -82,8 +106,10 @@ const NEGLIGIBLE_NOISE: f64 = 1e-3;
 pub struct Noise {
     pub incident: f64,
     pub reflected: f64,
-    /// Whether the incident wave was estimated jointly.
-    pub joint: bool,
+    /// How the fit took the incident wave (`Measured` where its noise is negligible).
+    pub model: IncidentModel,
+    /// The bootstrap's replicas (0 without one; their time counts in the refinement's).
+    pub replicas: usize,
 }
 
 /// The brute force's answer and its landscape.
@@ -481,17 +507,32 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
         hi,
         evaluations: 0,
         model: vec![0.0; rec.len()],
-        joint: noise.joint.then(|| {
+        joint: (noise.model == IncidentModel::Joint).then(|| {
             let (si, sr) = (noise.incident, noise.reflected);
             (sr.max(NEGLIGIBLE_NOISE * si) / si).powi(2)
         }),
         incident: rec.fi.clone(),
     };
-    let (p, ssr, iterations) = refine(&mut prob, opts, &brute, shifts);
+    let (mut p, mut ssr, iterations) = refine(&mut prob, opts, &brute, shifts);
 
-    // 3. Covariance at the optimum.
+    // 3. Covariance at the optimum; 4. or the bootstrap's correction and spread.
     let samples = hi - lo;
-    let (kappa, lambda, gamma, shift_est) = estimates(&mut prob, &p, ssr, samples, opts);
+    let mut noise = noise;
+    let (sd, q) = if noise.model == IncidentModel::Bootstrap {
+        let boot = bootstrap(&mut prob, &p, &noise, opts.align);
+        noise.replicas = BOOTSTRAP_REPLICAS;
+        p = boot.corrected;
+        let r = prob.residuals(&p);
+        ssr = dot(&r, &r);
+        // The spread is estimated from the replicas: Student's quantile with B - 1 dof.
+        (boot.sd, t975((BOOTSTRAP_REPLICAS - 1) as f64))
+    } else {
+        (
+            gauss_newton_sd(&mut prob, &p, ssr, samples, opts.align),
+            Z975,
+        )
+    };
+    let (kappa, lambda, gamma, shift_est) = estimates(prob.layout, &p, &sd, q, opts.gamma);
     let s = shift_est.value;
     // Both waves on the whole record: the model where it was fitted, NaN elsewhere.
     prob.residuals(&p);
@@ -613,16 +654,102 @@ fn brute_force(
     })
 }
 
-/// The channels' noise levels on the whole record, and whether the incident wave is
-/// estimated jointly (asked for, and its noise not negligible).
+/// The channels' noise levels on the whole record, and how the incident wave is taken: as
+/// asked, or as measured where its noise is negligible.
 fn noise_of(full: &Record, model: IncidentModel) -> Noise {
     let (si, sr) = (eiv::noise_sd(&full.fi), eiv::noise_sd(&full.fr));
-    let joint = model == IncidentModel::Joint && si > NEGLIGIBLE_NOISE * sr && si > 0.0;
+    let noisy = si > NEGLIGIBLE_NOISE * sr && si > 0.0;
     Noise {
         incident: si,
         reflected: sr,
-        joint,
+        model: if noisy {
+            model
+        } else {
+            IncidentModel::Measured
+        },
+        replicas: 0,
     }
+}
+
+/// What [`bootstrap`] gives: the corrected parameters and the standard deviations of the
+/// fitted coordinates.
+struct Bootstrap {
+    corrected: Vec<f64>,
+    sd: Vec<f64>,
+}
+
+/// Step 4, the parametric bootstrap of the output-error fit (docs/model.md §12). The fit's
+/// error has a part that the incident wave's noise drives through the model, a bias, which
+/// the Gauss-Newton covariance does not see. The bootstrap measures it on records whose truth
+/// is known: the incident wave taken as the noisy one's straight-piece fit `x`
+/// ([`segmented_linear`], Schwarz penalty at the estimated noise), the reflected one as the
+/// model's wave for `x` at the fit `p` (read back at its shift); each replica adds white
+/// noise of the two estimated levels to both and is refitted by Levenberg-Marquardt from
+/// `p`, as the record was. With `B` replicas `p*_b` the corrected fit is `2 p - mean(p*)`
+/// and its standard deviation `sd(p*) sqrt(1 + 1/B)` (the mean's own error included), both
+/// per fitted coordinate (ln kappa, lambda, 1/gamma, shift), held within the bounds.
+fn bootstrap(prob: &mut Problem, p: &[f64], noise: &Noise, align: f64) -> Bootstrap {
+    let (rec, h, n) = (prob.rec, prob.h, prob.rec.len());
+    let x = segmented_linear(&rec.fi, piece_penalty(noise.incident, n));
+    let law = prob.layout.law(p, prob.gamma);
+    let mut model = vec![0.0; n];
+    reflected_uniform(law, h, &x, &mut model);
+    // The fit compares the model at node k with the measured wave at k h + shift.
+    let s = prob.layout.shift.map_or(0.0, |i| p[i]);
+    let fr: Vec<f64> = (0..n)
+        .map(|k| interp_uniform(&model, h, k as f64 * h - s))
+        .collect();
+    let bounds = prob.layout.bounds(align);
+    let free = vec![false; p.len()];
+    let (layout, gamma, lo, hi) = (prob.layout, prob.gamma, prob.lo, prob.hi);
+    let replicas: Vec<(Vec<f64>, usize)> = (0..BOOTSTRAP_REPLICAS as u64)
+        .into_par_iter()
+        .map(|b| {
+            let mut rng = SplitMix64(BOOTSTRAP_SEED ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let mut replica = Record {
+                t: rec.t.clone(),
+                fi: x.clone(),
+                fr: fr.clone(),
+            };
+            for k in 0..n {
+                let (u, v) = rng.normal_pair();
+                replica.fi[k] += noise.incident * u;
+                replica.fr[k] += noise.reflected * v;
+            }
+            let mut q = Problem {
+                rec: &replica,
+                h,
+                gamma,
+                layout,
+                lo,
+                hi,
+                evaluations: 0,
+                model: vec![0.0; n],
+                joint: None,
+                incident: Vec::new(),
+            };
+            let mut pb = p.to_vec();
+            let mut r = q.residuals(&pb);
+            let mut ssr = dot(&r, &r);
+            levenberg_marquardt(&mut q, &mut pb, &mut r, &mut ssr, &bounds, &free);
+            (pb, q.evaluations)
+        })
+        .collect();
+    prob.evaluations += replicas.iter().map(|r| r.1).sum::<usize>();
+    let m = replicas.len() as f64;
+    let mut corrected = Vec::with_capacity(p.len());
+    let mut sd = Vec::with_capacity(p.len());
+    for i in 0..p.len() {
+        let mean = replicas.iter().map(|r| r.0[i]).sum::<f64>() / m;
+        let var = replicas
+            .iter()
+            .map(|r| (r.0[i] - mean).powi(2))
+            .sum::<f64>()
+            / (m - 1.0);
+        corrected.push((2.0 * p[i] - mean).clamp(bounds[i].0, bounds[i].1));
+        sd.push((var * (1.0 + 1.0 / m)).sqrt());
+    }
+    Bootstrap { corrected, sd }
 }
 
 /// Step 2: Levenberg-Marquardt from the brute force's answer (after a scan over 1/gamma when
@@ -693,38 +820,48 @@ fn refine(
     (p, ssr, iterations)
 }
 
-/// Step 3: the estimates and their 95% intervals from the Gauss-Newton covariance at the
-/// optimum `p` (kappa, lambda, gamma, shift).
-fn estimates(
+/// Step 3: the standard deviations of the fitted coordinates from the Gauss-Newton
+/// covariance at the optimum `p`.
+fn gauss_newton_sd(
     prob: &mut Problem,
     p: &[f64],
     ssr: f64,
     samples: usize,
-    opts: &FitOptions,
-) -> (Estimate, Estimate, Estimate, Estimate) {
-    let layout = prob.layout;
+    align: f64,
+) -> Vec<f64> {
     let len = p.len();
-    let bounds = layout.bounds(opts.align);
+    let bounds = prob.layout.bounds(align);
     let cols = prob.jacobian(p, &bounds);
     let a = normal_matrix(&cols);
     let dof = samples.saturating_sub(len).max(1);
     let s2 = ssr / dof as f64;
-    let sd: Vec<f64> = match inverse(&a) {
+    match inverse(&a) {
         Some(inv) => (0..len).map(|i| (s2 * inv[i][i]).max(0.0).sqrt()).collect(),
         None => vec![f64::INFINITY; len],
-    };
+    }
+}
+
+/// The estimates (kappa, lambda, gamma, shift) at `p` and their 95% intervals `+- q sd` from
+/// the standard deviations `sd` of the fitted coordinates.
+fn estimates(
+    layout: Layout,
+    p: &[f64],
+    sd: &[f64],
+    q: f64,
+    gamma: f64,
+) -> (Estimate, Estimate, Estimate, Estimate) {
     let kappa = Estimate {
         value: p[0].exp(),
-        ci: [(p[0] - Z95 * sd[0]).exp(), (p[0] + Z95 * sd[0]).exp()],
+        ci: [(p[0] - q * sd[0]).exp(), (p[0] + q * sd[0]).exp()],
     };
     let lambda = Estimate {
         value: p[1],
-        ci: [(p[1] - Z95 * sd[1]).max(0.0), p[1] + Z95 * sd[1]],
+        ci: [(p[1] - q * sd[1]).max(0.0), p[1] + q * sd[1]],
     };
-    let law = layout.law(p, opts.gamma);
+    let law = layout.law(p, gamma);
     let gamma = match layout.theta {
         Some(i) => {
-            let (a, b) = (p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]);
+            let (a, b) = (p[i] - q * sd[i], p[i] + q * sd[i]);
             // gamma = 1/theta, decreasing: the interval's ends swap; theta <= 0 is gamma = inf.
             let inv = |x: f64| if x > 0.0 { 1.0 / x } else { f64::INFINITY };
             Estimate {
@@ -740,7 +877,7 @@ fn estimates(
     let shift = match layout.shift {
         Some(i) => Estimate {
             value: p[i],
-            ci: [p[i] - Z95 * sd[i], p[i] + Z95 * sd[i]],
+            ci: [p[i] - q * sd[i], p[i] + q * sd[i]],
         },
         None => Estimate {
             value: 0.0,

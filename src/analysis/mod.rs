@@ -2,6 +2,7 @@
 //! Monte Carlo statistics, and identification of the interface from measured waves.
 
 pub mod calibrate;
+pub mod denoise;
 pub mod eiv;
 pub mod eq16;
 pub mod identify;

@@ -1501,7 +1501,8 @@ impl Identified {
             json!({
                 "incident": noise.incident,
                 "reflected": noise.reflected,
-                "incident_model": if noise.joint { "joint" } else { "measured" },
+                "incident_model": noise.model.name(),
+                "bootstrap_replicas": noise.replicas,
             }),
         );
         o.insert("record_warnings".into(), json!(self.record_warnings));

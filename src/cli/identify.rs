@@ -19,6 +19,7 @@ use crate::analysis::record::Record;
 use crate::analysis::report;
 use crate::engine::{self, Backend};
 use crate::figures::identify::{landscape_scene, waves_scene, Units, Waves};
+use crate::render::text::format_number;
 use crate::render::{export, output};
 use crate::sample::pulse_spec::TimeUnit;
 use crate::sample::Axis;
@@ -38,6 +39,9 @@ pub enum ForceUnit {
 /// `--incident`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Incident {
+    /// Measured, with its noise's bias removed and the intervals widened by a parametric
+    /// bootstrap.
+    Bootstrap,
     /// Estimated jointly with the interface (errors in variables).
     Joint,
     /// The measured wave as it is.
@@ -47,6 +51,7 @@ pub enum Incident {
 impl From<Incident> for IncidentModel {
     fn from(i: Incident) -> Self {
         match i {
+            Incident::Bootstrap => IncidentModel::Bootstrap,
             Incident::Joint => IncidentModel::Joint,
             Incident::Measured => IncidentModel::Measured,
         }
@@ -119,11 +124,12 @@ pub struct IdentifyArgs {
     /// 0 fits the whole record.
     #[arg(long, value_parser = non_negative, default_value_t = TRIM_LEVEL)]
     pub trim: f64,
-    /// The incident wave that drives the model: measured takes it as it is; joint estimates
-    /// it with kappa and lambda, weighted by the two waves' noise levels (estimated from the
-    /// record). Joint does not yet remove the bias that noise on the incident wave gives
-    /// lambda (measured in docs/model.md §12), so it is not the default.
-    #[arg(long, value_enum, default_value = "measured")]
+    /// The incident wave that drives the model: bootstrap takes it as measured and removes
+    /// the bias its noise gives the fit, with intervals that count both waves' noise (a
+    /// parametric bootstrap of 40 refits); measured takes it as it is (intervals from the
+    /// reflected wave's noise only); joint estimates it with kappa and lambda (it does not
+    /// remove the bias). Noise levels are estimated from the record; docs/model.md §12.
+    #[arg(long, value_enum, default_value = "bootstrap")]
     pub incident: Incident,
     /// Loading-phase threshold of the paper's estimate, relative to the peaks.
     #[arg(long, value_parser = non_negative, default_value_t = THRESHOLD)]
@@ -347,6 +353,7 @@ pub fn run(args: IdentifyArgs) -> crate::Result<()> {
 
 fn print_table(out: &Value) {
     let fmt = |v: &Value| match v {
+        Value::Number(n) if n.is_u64() => n.to_string(),
         Value::Number(n) => format!("{:.6}", n.as_f64().unwrap_or(f64::NAN)),
         Value::Array(a) => format!(
             "[{}]",
@@ -399,5 +406,20 @@ fn print_table(out: &Value) {
         b["engine"].as_str().unwrap_or(""),
         out["refinement"]["iterations"],
         out["refinement"]["seconds"].as_f64().unwrap_or(0.0)
+    );
+    let n = &out["noise"];
+    let sigma = |k: &str| format_number(n[k].as_f64().unwrap_or(f64::NAN), 3);
+    let how = match n["incident_model"].as_str() {
+        Some("bootstrap") => format!(
+            "bootstrap: the incident noise's bias removed and the intervals from {} refits (in the refinement's time)",
+            n["bootstrap_replicas"]
+        ),
+        Some("joint") => "joint: estimated with kappa and lambda".into(),
+        _ => "measured: taken as it is (intervals from the reflected wave's noise)".into(),
+    };
+    outln!(
+        "incident wave {how}; noise estimated on the record: incident {} F*, reflected {} F*",
+        sigma("incident"),
+        sigma("reflected")
     );
 }

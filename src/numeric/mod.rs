@@ -4,3 +4,4 @@
 pub mod extremes;
 pub mod lane;
 pub mod reduce;
+pub mod student;
