@@ -80,9 +80,10 @@ def rigid_limit():
         _, fi, h = profile(pulse, 400)
         for kappa, lam in CASES:
             t = case(pulse, kappa, lam, 1e9, 400)
-            r = rigid_case(kappa, lam, fi, h)
-            check(abs(t["eta"] - r) < 1e-6, f"gamma -> inf: {pulse} {kappa} {lam}: "
+            r, rf = rigid_case(kappa, lam, fi, h)
+            check(abs(t["eta"] - r) < 1e-7, f"gamma -> inf: {pulse} {kappa} {lam}: "
                   f"{t['eta']} vs rigid {r}")
+            check(abs(t["ft_max"] - rf) < 1e-7, f"gamma -> inf, ft_max: {pulse} {kappa} {lam}")
 
 
 def second_order():

@@ -214,13 +214,21 @@ def one_case(kappa, lam, fi_nodes, h):
     # tail: gamma = inf -> locked or separated, nothing more
     frag = 0.5 * kappa * pmax * pmax
     rad = lam * i_tt
-    return 2.0 * (frag + rad)
+    # the peak force is on the virgin curve, at p_max: ft_max = kappa p_max
+    return 2.0 * (frag + rad), kappa * pmax
 
 
 @njit(parallel=True, cache=True)
 def run(kappa, lam, fi_nodes, h, out):
     for i in prange(kappa.shape[0]):
-        out[i] = one_case(kappa[i], lam[i], fi_nodes, h)
+        out[i] = one_case(kappa[i], lam[i], fi_nodes, h)[0]
+
+
+@njit(parallel=True, cache=True)
+def run_peak(kappa, lam, fi_nodes, h, out, ft_max):
+    """As `run`, with ft_max as well."""
+    for i in prange(kappa.shape[0]):
+        out[i], ft_max[i] = one_case(kappa[i], lam[i], fi_nodes, h)
 
 
 def main():
