@@ -16,9 +16,13 @@ benchmark grid (side 256: 65 536 cases). sweetspot's rows are `accuracy_exp`, `a
 time-stepped solver, steps chosen per case so that eta and ft_max are within 1e-6
 (docs/model.md §7), on the same grid. The twins are given the one N that the study found with
 the reference in hand; sweetspot chooses its steps per case from its own error estimate.
+That estimate is not always conservative: the script also measures sweetspot's largest error
+of eta and ft_max over the side-64 grid (`sweetspot map` against the same reference) and
+times the twin held to that error instead of 1e-6. Timing: K rounds (default 2) of every twin
+then `sweetspot bench`, the best rate of each row over the rounds (the machine is shared).
 
 Usage: python3 benches/python/equal_accuracy.py [--binary target/release/sweetspot]
-       [--side M] [--repeat R]
+       [--side M] [--repeat R] [--rounds K]
 """
 import argparse
 import json
@@ -140,22 +144,39 @@ def main():
     ap.add_argument("--binary", default="target/release/sweetspot")
     ap.add_argument("--side", type=int, default=256)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=2)
     a = ap.parse_args()
     t_start = time.perf_counter()
-    twins = []
+    load = [os.getloadavg()[0]]
+    studies = []
     for name, gamma, row in PROFILES:
         kappa, lam = grid(64)
         ref = reference(name, gamma, kappa, lam)
         worst = achieved(a.binary, name, gamma, ref)
         (steps, steps_w), study = convergence_study(name, gamma, ref, [ACCURACY, worst])
-        rate = timed_twin(name, gamma, steps, a.side, a.repeat)
-        rate_w = timed_twin(name, gamma, steps_w, a.side, a.repeat)
-        twins.append((name, gamma, row, steps, study, rate, worst, steps_w, rate_w))
-    res = subprocess.run([a.binary, "bench", "--json", "--side", "16", "--map-side", "0",
-                          "--repeat", str(a.repeat), "--transient-side", str(a.side),
-                          "--engines", "cpu"], check=True, capture_output=True, text=True)
-    rows = json.loads(res.stdout.strip().splitlines()[-1])["results"]
-    rust = {r["kernel"]: r for r in rows if r.get("accuracy") is not None}
+        studies.append((name, gamma, row, steps, study, worst, steps_w))
+    # Timing: --rounds rounds of (every twin, then `sweetspot bench`), the best rate of each
+    # row over the rounds (the machine is shared: the best is the least disturbed).
+    best = {}
+    rust = {}
+    for _ in range(a.rounds):
+        for name, gamma, row, steps, study, worst, steps_w in studies:
+            for n in (steps, steps_w):
+                r = timed_twin(name, gamma, n, a.side, a.repeat)
+                best[(name, gamma, n)] = max(best.get((name, gamma, n), 0.0), r)
+        res = subprocess.run([a.binary, "bench", "--json", "--side", "16", "--map-side", "0",
+                              "--repeat", str(a.repeat), "--transient-side", str(a.side),
+                              "--engines", "cpu"], check=True, capture_output=True, text=True)
+        rows = json.loads(res.stdout.strip().splitlines()[-1])["results"]
+        for r in rows:
+            if r.get("accuracy") is not None:
+                k = r["kernel"]
+                if k not in rust or r["cases_per_s"] > rust[k]["cases_per_s"]:
+                    rust[k] = r
+        load.append(os.getloadavg()[0])
+    twins = [(name, gamma, row, steps, study, best[(name, gamma, steps)], worst, steps_w,
+              best[(name, gamma, steps_w)])
+             for name, gamma, row, steps, study, worst, steps_w in studies]
     for name, gamma, row, steps, study, rate, worst, steps_w, rate_w in twins:
         print(f"numba {name} gamma {gamma} convergence study (steps, largest error of eta and "
               "of ft_max vs the reference):")
@@ -184,7 +205,8 @@ def main():
         if k not in twinned:
             print(f"  {k:<22} gamma {r.get('gamma')}  n = {r['n']:>6}  {r['cases_per_s']:10.0f}"
                   " cases/s")
-    print(f"({time.perf_counter() - t_start:.0f} s)")
+    print(f"({time.perf_counter() - t_start:.0f} s; 1-minute load average at the start and "
+          f"after each round: {', '.join(f'{x:.2f}' for x in load)})")
 
 
 if __name__ == "__main__":

@@ -328,8 +328,9 @@ fn transient_rows(
 
 /// The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
 /// every profile, on the CPU engines (the GPU kernel runs one table for all cases).
-/// The `_rigid` rows are the smooth profiles with rigid unloading on the time-stepped solver,
-/// the cases of the Numba twin (benches/python/equal_accuracy.py).
+/// The `_rigid` rows are the smooth profiles with rigid unloading on the time-stepped solver.
+/// The smooth profiles' rows at both gammas are the cases of the Numba twins
+/// (benches/python/equal_accuracy.py).
 fn accuracy_rows(
     args: &BenchArgs,
     engines: &BenchEngines,
