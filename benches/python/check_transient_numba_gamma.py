@@ -10,7 +10,8 @@ against sweetspot: exits non-zero on the first failure.
   over 16 stiffnesses (against 64x finer steps) at least 3.5x;
 - with --binary: on equal steps the twin is sweetspot's solver (`point --steps N`) to rounding,
   and the twin converged (2^15 and 2^16 steps, extrapolated) meets `point` at its default
-  accuracy (1e-6 on eta and ft_max, relative above 1e-2, absolute below).
+  accuracy (1e-6 on eta and ft_max, relative above 1e-2, absolute below). That last check is
+  of sweetspot's step choice, not of the twin: it fails where sweetspot misses its accuracy.
 
 Usage: python3 benches/python/check_transient_numba_gamma.py [--binary target/release/sweetspot]
 """
