@@ -266,25 +266,37 @@ fn slot_value(v: Slots, s: u32) -> f32 {
     }
 }
 
-// Draws sample (i_lo, i_hi) into the uncertain slots of `v`.
+// Draws sample (i_lo, i_hi) of stream 0 into the uncertain slots of `v`.
 fn draw(v: ptr<function, Slots>, i_lo: u32, i_hi: u32) {
+    draw_stream(v, i_lo, i_hi, 0u);
+}
+
+// Draws sample (i_lo, i_hi) of stream `stream` (the counter's 4th word, Space::draw's
+// `stream`: 0 for Saltelli's A, 1 for B) into the uncertain slots of `v`.
+fn draw_stream(v: ptr<function, Slots>, i_lo: u32, i_hi: u32, stream: u32) {
     var words = vec4<u32>(0u);
     let key = vec2<u32>(mp.key_lo, mp.key_hi);
     for (var j = 0u; j < mp.n_inputs; j++) {
         if ((j & 3u) == 0u) {
-            words = philox4x32_10(vec4<u32>(i_lo, i_hi, j >> 2u, 0u), key);
+            words = philox4x32_10(vec4<u32>(i_lo, i_hi, j >> 2u, stream), key);
         }
         let d = inputs[j];
         set_slot(v, d.slot, quantile(d, words[j & 3u]));
     }
 }
 
-// The five quantities of a slot vector (Rig::groups, impact_energy, rop_factor; P 11, 12).
+// The five quantities of a slot vector at the job's WOB.
 fn evaluate(v: Slots) -> Sample {
+    return evaluate_at(v, mp.wob);
+}
+
+// The five quantities of a slot vector at `wob` (Rig::groups, impact_energy, rop_factor;
+// P 11, 12); a fixed or table law's K is the job's (at mp.wob).
+fn evaluate_at(v: Slots, wob: f32) -> Sample {
     var k = mp.stiffness;
     if (mp.law == LAW_POWER) {
         // K = K_ref (wob/wob_ref)^p
-        k = v.stiffness_ref * pow(mp.wob / v.wob_ref, v.exponent);
+        k = v.stiffness_ref * pow(wob / v.wob_ref, v.exponent);
     } else if (mp.law == LAW_TABLE) {
         k = v.k_lo + mp.table_t * (v.k_hi - v.k_lo);
     }

@@ -696,6 +696,7 @@ fn mc<'py>(
         let range = config.wob_range.as_ref().map(|r| r.value);
         let run = interruptible(py, &cancel, || {
             report::sobol(
+                &sweetspot::engine::CpuEngine,
                 &config.file,
                 &space,
                 wob,
@@ -715,7 +716,14 @@ fn mc<'py>(
     let (summary, spots) = match at_spot {
         Some(axis) => {
             let (summary, spots) = interruptible(py, &cancel, || {
-                report::mc_at_sweet_spot(&space, axis, n, seed, objective)
+                report::mc_at_sweet_spot(
+                    &sweetspot::engine::CpuEngine,
+                    &space,
+                    axis,
+                    n,
+                    seed,
+                    objective,
+                )
             })?
             .map_err(py_err)?;
             (summary, Some(spots))

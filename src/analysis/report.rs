@@ -22,6 +22,7 @@ use super::sweetspot::{
 use super::synth::{synth, SynthSpec};
 use crate::config::Config;
 use crate::engine::mc::{mc_quantities, McJob, McSummary};
+use crate::engine::sobol::{DesignPoint, SobolJob, Vectors};
 use crate::engine::{check_host_memory, Engine, Model};
 use crate::model::{
     closed_form, reflections, transient, transient_to, BitRing, Ladder, Law, Objective, Physical,
@@ -914,10 +915,11 @@ pub fn mc_json(meta: &McMeta, s: &McSummary) -> Value {
 }
 
 /// `mc --at sweet-spot`: each of `n` samples of `space` at the WOB of its largest ROP over
-/// `axis` (the optimiser of analysis::sweetspot), on the CPU. The statistics are those of a
+/// `axis` (the optimiser of analysis::sweetspot), on `engine`. The statistics are those of a
 /// fixed-WOB run; the sweet-spot WOBs are kept whole for exact, censoring-aware percentiles
 /// (docs/model.md §11).
 pub fn mc_at_sweet_spot(
+    engine: &dyn Engine,
     space: &Space,
     axis: Axis,
     n: u64,
@@ -932,44 +934,52 @@ pub fn mc_at_sweet_spot(
     let nominal = maximise(|w| point(&space.base, w), axis.lo, axis.hi);
     // The nominal sweet spot as the job's WOB: the shift of its sums (against cancellation).
     let job = McJob::with_objective(space.clone(), nominal.point.wob, seed, n, objective);
-    let key = seed_key(seed);
-    let chunk = 1024u64;
-    let chunks = n.div_ceil(chunk);
-    let (summary, wobs, low, high) = (0..chunks)
-        .into_par_iter()
-        .map(|c| {
-            let mut s = job.empty_summary();
-            let mut wobs = Vec::new();
-            let (mut low, mut high) = (0usize, 0usize);
-            let mut v = space.base.clone();
-            for i in c * chunk..((c + 1) * chunk).min(n) {
-                space.draw(key, i, 0, &mut v);
-                let spot = maximise(|w| point(&v, w), axis.lo, axis.hi);
-                let p = spot.point;
-                s.push([
-                    objective.pick(p.eta, p.eta_frag),
-                    p.kappa,
-                    p.lambda,
-                    p.energy,
-                    p.rop,
-                ]);
-                match spot.end(axis.lo, axis.hi) {
-                    Some(RangeEnd::Low) => low += 1,
-                    Some(RangeEnd::High) => high += 1,
-                    None => {}
+    // Each sample's point at its sweet spot from the engine (kernel mc_sobol on A_i alone), a
+    // chunk at a time, reduced in parallel (every merge of the summary is exact).
+    let spot_job = SobolJob {
+        space: space.clone(),
+        wob: f64::NAN,
+        at_spot: true,
+        range: Some(axis),
+        seed,
+        objective,
+        vectors: Vectors::A,
+    };
+    let mut summary = job.empty_summary();
+    let mut wobs = Vec::with_capacity(n as usize);
+    let (mut low, mut high) = (0usize, 0usize);
+    let mut start = 0u64;
+    while start < n {
+        let end = (start + SOBOL_CHUNK).min(n);
+        let part = engine.mc_sobol(&spot_job, start..end)?;
+        let s = part
+            .points
+            .par_chunks(1024)
+            .map(|c| {
+                let mut s = job.empty_summary();
+                for p in c {
+                    s.push(p.q);
                 }
-                wobs.push(p.wob);
+                s
+            })
+            .reduce(
+                || job.empty_summary(),
+                |mut a, b| {
+                    a.merge(&b);
+                    a
+                },
+            );
+        summary.merge(&s);
+        for p in &part.points {
+            match p.end {
+                Some(RangeEnd::Low) => low += 1,
+                Some(RangeEnd::High) => high += 1,
+                None => {}
             }
-            (s, wobs, low, high)
-        })
-        .reduce(
-            || (job.empty_summary(), Vec::new(), 0, 0),
-            |mut a, b| {
-                a.0.merge(&b.0);
-                a.1.extend(b.1);
-                (a.0, a.1, a.2 + b.2, a.3 + b.3)
-            },
-        );
+            wobs.push(p.spot_wob);
+        }
+        start = end;
+    }
     let mut sorted = wobs;
     sorted.sort_by(f64::total_cmp);
     let spots = SpotSample {
@@ -979,6 +989,10 @@ pub fn mc_at_sweet_spot(
     };
     Ok((summary, spots))
 }
+
+/// Samples of a Saltelli design asked of the engine at a time (their design points are held
+/// until their rows are made).
+const SOBOL_CHUNK: u64 = 1 << 16;
 
 /// One output's Sobol indices (`mc --sobol`, docs/model.md §11).
 #[derive(Debug, Clone, PartialEq)]
@@ -1015,11 +1029,13 @@ pub struct SobolRun {
 }
 
 /// Saltelli sampling of `space`: row i has A from stream 0 and B from stream 1 (sample/space.rs
-/// layout), evaluated at `wob` or, with `at_spot`, at each sample's sweet spot over `range`;
+/// layout), evaluated on `engine` (engine::sobol) at `wob` or, with `at_spot`, at each
+/// sample's sweet spot over `range`;
 /// the indices of every output by Jansen's estimators with `bootstrap` resamples for their
 /// 95% intervals.
 #[allow(clippy::too_many_arguments)]
 pub fn sobol(
+    engine: &dyn Engine,
     file: &str,
     space: &Space,
     wob: f64,
@@ -1050,58 +1066,58 @@ pub fn sobol(
     // vectors (all held at once by analysis::sobol).
     let bytes = n
         .saturating_mul(8 * k * (d as u64 + 3))
-        .saturating_add(n.saturating_mul(8 * u64::from(bootstrap)));
+        .saturating_add(n.saturating_mul(8 * u64::from(bootstrap)))
+        .saturating_add(
+            n.min(SOBOL_CHUNK)
+                .saturating_mul((d as u64 + 2) * std::mem::size_of::<DesignPoint>() as u64),
+        );
     check_host_memory(
         &format!(
             "--sobol with -n {n}, {d} uncertain inputs, {k} outputs and --bootstrap {bootstrap}"
         ),
         bytes,
     )?;
-    let key = seed_key(seed);
-    // The outputs of one input vector, and where its sweet spot lies (None: inside).
-    let eval = |v: &[f64]| -> (Vec<f64>, Option<RangeEnd>) {
-        let f = |w: f64| space.point(v, w, objective);
-        let spot = range.map(|r| maximise(f, r.lo, r.hi));
-        let p = match (&spot, at_spot) {
-            (Some(s), true) => s.point,
-            _ => f(wob),
-        };
-        let mut out = vec![objective.pick(p.eta, p.eta_frag), p.energy, p.rop];
-        let mut end = None;
-        if let (Some(s), Some(r)) = (spot, range) {
-            out.push(s.point.wob);
-            end = s.end(r.lo, r.hi);
+    // The design's vectors from the engine (kernel mc_sobol), a chunk of samples at a time,
+    // into one row per sample: f(A_i), f(B_i), f(AB_i^j) of every output.
+    let job = SobolJob {
+        space: space.clone(),
+        wob,
+        at_spot,
+        range,
+        seed,
+        objective,
+        vectors: Vectors::Saltelli,
+    };
+    let outputs_of = |p: &DesignPoint| -> Vec<f64> {
+        let mut out = vec![p.q[0], p.q[3], p.q[4]];
+        if range.is_some() {
+            out.push(p.spot_wob);
         }
-        (out, end)
+        out
     };
-    type Row = (SaltelliRow, [Option<RangeEnd>; 2]);
-    let rows: Vec<Row> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let (mut a, mut b) = (space.base.clone(), space.base.clone());
-            space.draw(key, i, 0, &mut a);
-            space.draw(key, i, 1, &mut b);
-            let ab = space
-                .uncertain
-                .iter()
-                .map(|u| {
-                    let mut x = a.clone();
-                    x[u.slot] = b[u.slot];
-                    eval(&x).0
-                })
-                .collect();
-            let ((fa, ea), (fb, eb)) = (eval(&a), eval(&b));
-            (SaltelliRow { a: fa, b: fb, ab }, [ea, eb])
-        })
-        .collect();
-    let count = |e: RangeEnd| {
-        rows.iter()
-            .flat_map(|r| r.1)
-            .filter(|&x| x == Some(e))
-            .count()
-    };
-    let censored = [count(RangeEnd::Low), count(RangeEnd::High)];
-    let design: Vec<SaltelliRow> = rows.into_iter().map(|r| r.0).collect();
+    let mut design: Vec<SaltelliRow> = Vec::with_capacity(n as usize);
+    let mut censored = [0usize; 2];
+    let mut start = 0u64;
+    while start < n {
+        let end = (start + SOBOL_CHUNK).min(n);
+        let part = engine.mc_sobol(&job, start..end)?;
+        for i in start..end {
+            let s = part.sample(i);
+            for p in &s[..2] {
+                match p.end {
+                    Some(RangeEnd::Low) => censored[0] += 1,
+                    Some(RangeEnd::High) => censored[1] += 1,
+                    None => {}
+                }
+            }
+            design.push(SaltelliRow {
+                a: outputs_of(&s[0]),
+                b: outputs_of(&s[1]),
+                ab: s[2..].iter().map(outputs_of).collect(),
+            });
+        }
+        start = end;
+    }
     let per = sobol_outputs(&design, names.len(), bootstrap, seed);
     drop(design);
     let outputs = names

@@ -10,6 +10,7 @@ use serde_json::{json, Value as Json};
 use super::args::{count, positive, shard, Shard};
 use crate::config::Config;
 use crate::engine::mc::{mc_quantities, McJob, McShard, McSummary};
+use crate::engine::sobol::{SobolJob, Vectors};
 use crate::engine::{self, Backend};
 use crate::figures::mc::histogram_scene;
 use crate::model::Objective;
@@ -61,7 +62,7 @@ pub struct McArgs {
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(10..=10000))]
     pub bootstrap: u32,
     /// Where each sample is evaluated: at one WOB (--wob, default interface.wob_ref) or at
-    /// its own sweet spot over the configuration's wob.range (docs/model.md §10, §11; CPU).
+    /// its own sweet spot over the configuration's wob.range (docs/model.md §10, §11).
     #[arg(long, value_enum, default_value = "wob", value_name = "WHERE")]
     pub at: At,
     /// Print one JSON object on stdout.
@@ -141,19 +142,49 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     let space = config.space();
     let objective = config.objective_or(args.objective);
     let range = config.wob_range.as_ref().map(|r| r.value);
-    if args.backend == Backend::Gpu && (args.sobol || at_spot.is_some()) {
-        // The GPU Monte Carlo kernel evaluates samples at one WOB; the Saltelli design and the
-        // per-sample sweet-spot search run on the CPU.
-        errln!(
-            "note: --backend gpu: {} runs on the CPU engine (no GPU kernel for it)",
-            if args.sobol {
-                "--sobol"
+    if args.sobol || at_spot.is_some() {
+        // The Saltelli design and the per-sample sweet-spot search: the kernel mc_sobol
+        // (shaders/mc_sobol.wgsl, CPU twin engine::cpu::mc_sobol).
+        let job = SobolJob {
+            space: space.clone(),
+            wob,
+            at_spot: at_spot.is_some(),
+            range: if args.sobol { range } else { at_spot },
+            seed: args.seed,
+            objective,
+            vectors: if args.sobol {
+                Vectors::Saltelli
             } else {
-                "--at sweet-spot"
+                Vectors::A
+            },
+        };
+        let what = if args.sobol {
+            "--sobol"
+        } else {
+            "--at sweet-spot"
+        };
+        let engine: Box<dyn engine::Engine> = match job.gpu_unsupported() {
+            Some(why) => {
+                if args.backend != Backend::Cpu {
+                    errln!("note: {why}: {what} runs on the CPU engine");
+                }
+                Box::new(engine::CpuEngine)
             }
-        );
-    }
-    if args.sobol {
+            None => {
+                let vectors = args.n.saturating_mul(job.per_sample() as u64);
+                engine::select::select_for(
+                    args.backend,
+                    args.adapter.as_deref(),
+                    Some(vectors.saturating_mul(job.evaluations_per_vector())),
+                    !args.json,
+                )?
+            }
+        };
+        if !args.sobol {
+            if let Some(axis) = at_spot {
+                return run_at_sweet_spot(&args, &config, space, axis, objective, &*engine);
+            }
+        }
         let sobol = super::sobol::SobolArgs {
             n: args.n,
             seed: args.seed,
@@ -169,10 +200,8 @@ pub fn run(args: McArgs) -> crate::Result<()> {
             at_spot.is_some(),
             range,
             objective,
+            &*engine,
         );
-    }
-    if let Some(axis) = at_spot {
-        return run_at_sweet_spot(&args, &config, space, axis, objective);
     }
     let job = McJob::with_objective(space, wob, args.seed, args.n, objective);
     let shard = args.shard.unwrap_or(Shard { index: 1, count: 1 });
@@ -256,8 +285,17 @@ pub fn run(args: McArgs) -> crate::Result<()> {
 
 pub use crate::analysis::report::McMeta as Meta;
 
+/// Where a design or sweet-spot run ran, for its line on stderr: "the CPU", or the GPU
+/// engine and its device.
+pub fn engine_words(engine: &dyn engine::Engine) -> String {
+    match engine.backend() {
+        Backend::Cpu => "the CPU".into(),
+        _ => engine.describe(),
+    }
+}
+
 /// `mc --at sweet-spot`: each sample at the WOB of its largest ROP over `axis` (the optimiser
-/// of analysis::sweetspot), on the CPU; the statistics are those of a fixed-WOB run, and the
+/// of analysis::sweetspot), on `engine`; the statistics are those of a fixed-WOB run, and the
 /// sweet-spot WOBs are kept whole for exact, censoring-aware percentiles.
 fn run_at_sweet_spot(
     args: &McArgs,
@@ -265,18 +303,21 @@ fn run_at_sweet_spot(
     space: crate::sample::space::Space,
     axis: crate::sample::Axis,
     objective: Objective,
+    engine: &dyn engine::Engine,
 ) -> crate::Result<()> {
     if space.uncertain.is_empty() {
         errln!("warning: --at sweet-spot: the configuration has no distributions; every sample is the nominal case");
     }
     let t0 = std::time::Instant::now();
-    let (summary, spots) =
-        crate::analysis::report::mc_at_sweet_spot(&space, axis, args.n, args.seed, objective)?;
+    let (summary, spots) = crate::analysis::report::mc_at_sweet_spot(
+        engine, &space, axis, args.n, args.seed, objective,
+    )?;
     let (low, high) = (spots.censored_low, spots.censored_high);
     errln!(
-        "mc: {} samples, each at its sweet spot, in {:.3} s on the CPU",
+        "mc: {} samples, each at its sweet spot, in {:.3} s on {}",
         args.n,
-        t0.elapsed().as_secs_f64()
+        t0.elapsed().as_secs_f64(),
+        engine_words(engine)
     );
     if low + high > 0 {
         errln!(

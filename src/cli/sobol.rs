@@ -31,9 +31,11 @@ pub fn run(
     at_spot: bool,
     range: Option<Axis>,
     objective: Objective,
+    engine: &dyn crate::engine::Engine,
 ) -> crate::Result<()> {
     let t0 = std::time::Instant::now();
     let run = report::sobol(
+        engine,
         &config.file,
         &space,
         wob,
@@ -46,9 +48,10 @@ pub fn run(
     )?;
     let (outputs, censored, d, n) = (&run.outputs, run.censored, run.keys.len(), args.n);
     errln!(
-        "sobol: {} model evaluations in {:.3} s on the CPU",
+        "sobol: {} model evaluations in {:.3} s on {}",
         run.evaluations,
-        t0.elapsed().as_secs_f64()
+        t0.elapsed().as_secs_f64(),
+        super::mc::engine_words(engine)
     );
     let keys = &run.keys;
     let place = if at_spot {

@@ -7,8 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 
 use super::lanes::{closed_form_row, DetectedIsa, Lambdas};
+use super::maximise::maximise;
 use super::mc::{McJob, McSummary};
 use super::mc_block::{mc_block_dispatch, Worker};
+use super::sobol::{DesignPoint, SobolDesign, SobolJob, Vectors};
 use super::transient_lanes::{transient_cases, transient_cases_to};
 use super::{Backend, Batch, Cases, Engine, EngineError};
 use crate::model::{self, Law};
@@ -54,6 +56,10 @@ impl Engine for CpuEngine {
         let s = monte_carlo_until(DetectedIsa::best(), job, blocks, cancel);
         super::cancelled(cancel)?;
         Ok(s)
+    }
+
+    fn mc_sobol(&self, job: &SobolJob, samples: Range<u64>) -> Result<SobolDesign, EngineError> {
+        Ok(mc_sobol(job, samples))
     }
 }
 
@@ -180,6 +186,63 @@ pub fn monte_carlo_until(
                 a
             },
         )
+}
+
+/// Twin of shaders/mc_sobol.wgsl: the vectors of samples `samples` of a Saltelli design
+/// (engine::sobol), each at `job.wob` or at its own sweet spot over `job.range` (the f64
+/// maximiser of engine::maximise), in parallel over the samples, in f64.
+pub fn mc_sobol(job: &SobolJob, samples: Range<u64>) -> SobolDesign {
+    let space = &job.space;
+    let key = crate::sample::rng::seed_key(job.seed);
+    let objective = job.objective;
+    // One vector: its point at the WOB or at its sweet spot, and the sweet spot's WOB.
+    let eval = |v: &[f64]| -> DesignPoint {
+        let f = |w: f64| space.point(v, w, objective);
+        let spot = job.range.map(|r| (maximise(f, r.lo, r.hi), r));
+        let p = match (&spot, job.at_spot) {
+            (Some((s, _)), true) => s.point,
+            _ => f(job.wob),
+        };
+        DesignPoint {
+            q: [
+                objective.pick(p.eta, p.eta_frag),
+                p.kappa,
+                p.lambda,
+                p.energy,
+                p.rop,
+            ],
+            spot_wob: spot.map_or(f64::NAN, |(s, _)| s.point.wob),
+            end: spot.and_then(|(s, r)| s.end(r.lo, r.hi)),
+        }
+    };
+    let per_sample = job.per_sample();
+    let points = samples
+        .clone()
+        .into_par_iter()
+        .flat_map_iter(|i| {
+            // A_i from stream 0, B_i from stream 1; AB_i^j is A_i with input j of B_i.
+            let mut a = space.base.clone();
+            space.draw(key, i, 0, &mut a);
+            let mut out = Vec::with_capacity(per_sample);
+            out.push(eval(&a));
+            if job.vectors == Vectors::Saltelli {
+                let mut b = space.base.clone();
+                space.draw(key, i, 1, &mut b);
+                out.push(eval(&b));
+                for u in &space.uncertain {
+                    let mut x = a.clone();
+                    x[u.slot] = b[u.slot];
+                    out.push(eval(&x));
+                }
+            }
+            out
+        })
+        .collect();
+    SobolDesign {
+        first: samples.start,
+        per_sample,
+        points,
+    }
 }
 
 /// Twin of shaders/transient.wgsl (one pass; multiple reflections and swept pulse parameters

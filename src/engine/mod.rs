@@ -9,12 +9,14 @@ pub mod cpu;
 pub mod gpu;
 pub mod heatmap;
 pub mod lanes;
+pub mod maximise;
 pub mod mc;
 pub mod mc_block;
 pub mod misfit;
 pub mod options;
 pub mod select;
 pub mod shard;
+pub mod sobol;
 pub mod tile;
 pub mod transient_lanes;
 
@@ -129,6 +131,13 @@ pub trait Engine: Send + Sync {
         cancelled(cancel)?;
         Ok(s)
     }
+    /// The vectors of samples `samples` of a Saltelli design (engine::sobol; the kernel
+    /// `mc_sobol`, shaders/mc_sobol.wgsl, CPU twin engine::cpu::mc_sobol).
+    fn mc_sobol(
+        &self,
+        job: &sobol::SobolJob,
+        samples: std::ops::Range<u64>,
+    ) -> Result<sobol::SobolDesign, EngineError>;
     /// The `misfit` kernel (engine/misfit.rs) over a grid; the CPU twin unless an engine has
     /// its own.
     fn misfit(&self, job: &MisfitJob) -> Result<MisfitMap, EngineError> {

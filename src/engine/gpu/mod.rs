@@ -9,12 +9,14 @@
 //!   `render`: the heatmap render pass.
 //! - `layout`: the Rust twins of the WGSL structs.
 //! - `monte_carlo`: the Monte Carlo kernel's host side (shaders/monte_carlo.wgsl).
+//! - `mc_sobol`: the Saltelli design's kernel's host side (shaders/mc_sobol.wgsl).
 
 pub mod buffers;
 pub mod chunk;
 pub mod context;
 pub mod dispatch;
 pub mod layout;
+pub mod mc_sobol;
 pub mod misfit;
 pub mod monte_carlo;
 pub mod pipelines;
@@ -102,6 +104,8 @@ pub struct GpuEngine {
     heatmap: pipelines::HeatmapPipeline,
     /// Built on first use (most commands never run Monte Carlo).
     mc: std::sync::OnceLock<monte_carlo::McKernel>,
+    /// The Saltelli design's kernel, built on first use.
+    sobol: std::sync::OnceLock<mc_sobol::SobolKernel>,
     limits: DispatchLimits,
     opts: GpuOptions,
 }
@@ -130,6 +134,7 @@ impl GpuEngine {
             misfit,
             heatmap,
             mc: std::sync::OnceLock::new(),
+            sobol: std::sync::OnceLock::new(),
             limits,
             opts,
         })
@@ -430,6 +435,20 @@ impl Engine for GpuEngine {
             job,
             blocks,
         )
+    }
+
+    /// shaders/mc_sobol.wgsl: one invocation per vector, each with its sweet-spot search.
+    fn mc_sobol(
+        &self,
+        job: &crate::engine::sobol::SobolJob,
+        samples: std::ops::Range<u64>,
+    ) -> Result<crate::engine::sobol::SobolDesign, EngineError> {
+        if let Some(why) = job.gpu_unsupported() {
+            return Err(EngineError::Unsupported(format!(
+                "{why}: run it with --backend cpu"
+            )));
+        }
+        mc_sobol::run(&self.ctx, self.sobol_kernel()?, &self.limits, job, samples)
     }
 
     fn describe(&self) -> String {

@@ -38,7 +38,8 @@ pub const TARGET_CHUNK_BLOCKS: u64 = 16384;
 pub const MAX_FLUSH_BLOCKS: u64 = u32::MAX as u64 / MC_BLOCK;
 
 const LAW_FIXED: u32 = 0;
-const LAW_POWER: u32 = 1;
+/// The power law evaluated per sample and WOB (McParams::law).
+pub const LAW_POWER: u32 = 1;
 const LAW_TABLE: u32 = 2;
 
 const OBJECTIVE_ETA: u32 = 0;

@@ -7,6 +7,7 @@ use std::borrow::Cow;
 use std::num::NonZeroU64;
 
 use super::layout::{HeatParams, McParams, MisfitParams, Params, TransientParams};
+use super::mc_sobol::SobolParams;
 
 /// The WGSL of a kernel: its files of shaders/ one after the other, embedded at build time.
 macro_rules! wgsl {
@@ -38,16 +39,19 @@ pub enum Kernel {
     Misfit,
     /// shaders/monte_carlo.wgsl: draw, evaluate and reduce Monte Carlo blocks.
     MonteCarlo,
+    /// shaders/mc_sobol.wgsl: the vectors of a Saltelli design, each with its sweet spot.
+    McSobol,
 }
 
 impl Kernel {
     /// Every kernel.
-    pub const ALL: [Kernel; 5] = [
+    pub const ALL: [Kernel; 6] = [
         Kernel::ClosedForm,
         Kernel::Heatmap,
         Kernel::Transient,
         Kernel::Misfit,
         Kernel::MonteCarlo,
+        Kernel::McSobol,
     ];
 
     /// The kernel's own file in shaders/ (without `.wgsl`), also the label of its objects.
@@ -58,12 +62,14 @@ impl Kernel {
             Kernel::Transient => "transient",
             Kernel::Misfit => "misfit",
             Kernel::MonteCarlo => "monte_carlo",
+            Kernel::McSobol => "mc_sobol",
         }
     }
 
     /// The files of shaders/ its module is compiled from, in order: common.wgsl, the
     /// time-stepped solver (solver.wgsl) for the kernels that step it, then its own file
-    /// (Monte Carlo reuses the closed form's functions; their bindings stay unused).
+    /// (Monte Carlo reuses the closed form's functions, the Sobol design those of Monte Carlo;
+    /// their bindings stay unused).
     pub fn files(self) -> &'static [&'static str] {
         match self {
             Kernel::ClosedForm => &["common", "closed_form"],
@@ -71,6 +77,7 @@ impl Kernel {
             Kernel::Transient => &["common", "solver", "transient"],
             Kernel::Misfit => &["common", "solver", "misfit"],
             Kernel::MonteCarlo => &["common", "closed_form", "monte_carlo"],
+            Kernel::McSobol => &["common", "closed_form", "monte_carlo", "mc_sobol"],
         }
     }
 
@@ -81,6 +88,7 @@ impl Kernel {
             Kernel::ClosedForm | Kernel::Transient | Kernel::Misfit => &["main"],
             Kernel::Heatmap => &["vs_main", "fs_main"],
             Kernel::MonteCarlo => &["mc_main", "mc_draws"],
+            Kernel::McSobol => &["mc_sobol"],
         }
     }
 
@@ -92,6 +100,7 @@ impl Kernel {
             Kernel::Transient => wgsl!("common", "solver", "transient"),
             Kernel::Misfit => wgsl!("common", "solver", "misfit"),
             Kernel::MonteCarlo => wgsl!("common", "closed_form", "monte_carlo"),
+            Kernel::McSobol => wgsl!("common", "closed_form", "monte_carlo", "mc_sobol"),
         }
     }
 
@@ -103,6 +112,7 @@ impl Kernel {
             Kernel::Transient => twin!(engine::cpu::transient),
             Kernel::Misfit => twin!(engine::misfit::misfit),
             Kernel::MonteCarlo => twin!(engine::cpu::monte_carlo),
+            Kernel::McSobol => twin!(engine::cpu::mc_sobol),
         }
     }
 
@@ -147,6 +157,13 @@ impl Kernel {
                 storage_entry(11, false, 4),
                 storage_entry(12, false, 4),
                 storage_entry(13, false, 4),
+            ],
+            Kernel::McSobol => vec![
+                uniform_entry(8, S::COMPUTE, size_of::<McParams>(), false),
+                storage_entry(9, true, 32),
+                storage_entry(10, true, 4),
+                uniform_entry(14, S::COMPUTE, size_of::<SobolParams>(), false),
+                storage_entry(15, false, 4),
             ],
         }
     }
