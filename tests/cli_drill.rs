@@ -753,12 +753,16 @@ fn at_sweet_spot_refuses_what_it_cannot_do() {
 }
 
 #[test]
-fn work_without_a_gpu_kernel_says_it_runs_on_the_cpu() {
-    // --backend gpu asks for the GPU: where the work has no kernel the user is told, and the
-    // numbers are those of the CPU run.
+fn sobol_and_sweet_spot_runs_take_the_gpu_and_say_so() {
+    // --backend gpu: the Saltelli design and the per-sample sweet spots run on the kernel
+    // mc_sobol, and stderr names the engine (no note that it runs on the CPU). The means of
+    // the fixed-WOB outputs agree with the CPU's within the per-vector f32 bound (a mean of
+    // values each within 4e-5 relative of the CPU's, tests/gpu_sobol.rs, is within 4e-5 of
+    // its mean).
     let cfg = example("dth_granite.toml");
     for extra in [
         &["--sobol", "--bootstrap", "10"][..],
+        &["--sobol", "--bootstrap", "10", "--at", "sweet-spot"][..],
         &["--at", "sweet-spot"][..],
     ] {
         let run = |backend: &str| {
@@ -781,8 +785,68 @@ fn work_without_a_gpu_kernel_says_it_runs_on_the_cpu() {
         };
         let (gpu, cpu) = (run("gpu"), run("cpu"));
         let note = String::from_utf8_lossy(&gpu.stderr).to_string();
+        assert!(note.contains("on gpu: "), "{extra:?}: {note}");
+        assert!(!note.contains("runs on the CPU"), "{extra:?}: {note}");
+        let cnote = String::from_utf8_lossy(&cpu.stderr).to_string();
+        assert!(cnote.contains("on the CPU"), "{extra:?}: {cnote}");
+        let (g, c) = (json_of(&gpu.stdout), json_of(&cpu.stdout));
+        let means: Vec<(f64, f64)> = if extra[0] == "--sobol" {
+            let (go, co) = (
+                g["outputs"].as_array().unwrap(),
+                c["outputs"].as_array().unwrap(),
+            );
+            assert_eq!(go.len(), co.len());
+            go.iter()
+                .zip(co)
+                .filter(|(o, _)| o["quantity"] != "sweet_spot_wob")
+                .map(|(a, b)| (a["mean"].as_f64().unwrap(), b["mean"].as_f64().unwrap()))
+                .collect()
+        } else {
+            ["eta", "energy"]
+                .iter()
+                .map(|q| {
+                    (
+                        g[q]["mean"].as_f64().unwrap(),
+                        c[q]["mean"].as_f64().unwrap(),
+                    )
+                })
+                .collect()
+        };
+        assert!(!means.is_empty());
+        for (a, b) in means {
+            assert!((a - b).abs() <= 4e-5 * b.abs(), "{extra:?}: {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn work_without_a_gpu_kernel_says_it_runs_on_the_cpu() {
+    // A finite gamma needs the time-stepped solver, which mc_sobol does not have: --backend
+    // gpu is told so, and the numbers are those of the CPU run.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(example("dth_granite.toml"))
+        .unwrap()
+        .replace("exponent = 0.7", "exponent = 0.7\ngamma = 3.0");
+    let cfg = dir.path().join("gamma.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let cfg = cfg.to_str().unwrap();
+    for extra in [
+        &["--sobol", "--bootstrap", "10"][..],
+        &["--at", "sweet-spot"][..],
+    ] {
+        let run = |backend: &str| {
+            bin()
+                .args(["mc", "--config", cfg, "-n", "8", "--json", "--backend", backend])
+                .args(extra)
+                .assert()
+                .success()
+                .get_output()
+                .clone()
+        };
+        let (gpu, cpu) = (run("gpu"), run("cpu"));
+        let note = String::from_utf8_lossy(&gpu.stderr).to_string();
         assert!(
-            note.contains("runs on the CPU engine (no GPU kernel for it)"),
+            note.contains("interface.gamma") && note.contains("runs on the CPU engine"),
             "{extra:?}: {note}"
         );
         assert_eq!(json_of(&gpu.stdout), json_of(&cpu.stdout), "{extra:?}");
