@@ -20,7 +20,9 @@
 #    2000-sample synthetic record (no target: reported);
 # 5. Monte Carlo: tests/gpu_mc.rs on the device (same draws as the CPU, statistics within f32
 #    rounding, chunking invariance), the `bench` mc row at MC_N samples and `mc` as a user
-#    runs it.
+#    runs it;
+# 6. the Saltelli design: tests/gpu_sobol.rs on the device (GPU_SOBOL_TEST_BIN for a prebuilt
+#    one) and `mc --sobol --at sweet-spot` at SOBOL_N samples on the GPU and on the CPU.
 # Targets: closed-form kernel >= 1e10 cases/s and map 4096 x 4096 to PNG < 0.5 s;
 # transient kernel (rigid hammer, gamma = inf) >= 1e12 case-steps/s; Monte Carlo
 # 1e9 samples < 0.5 s (bench mc row, generation and reduction included).
@@ -30,7 +32,7 @@ cd "$(dirname "$0")/.."
 OUT_DIR=${1:-${OUT:-gpu-device-out}}
 mkdir -p "$OUT_DIR"
 ADAPTER=${ADAPTER:-NVIDIA}
-SIDE=${SIDE:-16384} MAP_SIDE=${MAP_SIDE:-4096} MC_N=${MC_N:-1e9}
+SIDE=${SIDE:-16384} MAP_SIDE=${MAP_SIDE:-4096} MC_N=${MC_N:-1e9} SOBOL_N=${SOBOL_N:-1e5}
 TR_SIDE=${TR_SIDE:-2048} TR_STEPS=${TR_STEPS:-2000}
 export SWEETSPOT_REQUIRE_GPU=1 WGPU_ADAPTER_NAME="$ADAPTER"
 log() { echo "== $*" | tee -a "$OUT_DIR/summary.txt"; }
@@ -114,6 +116,26 @@ t1=$(date +%s.%N)
 grep "^mc:" "$OUT_DIR/mc.err" | tee -a "$OUT_DIR/summary.txt"
 echo "mc -n $MC_N end to end (process start to JSON): $(echo "$t0 $t1" | awk '{print $2 - $1}') s" \
     | tee -a "$OUT_DIR/summary.txt"
+
+log "Sobol design (tests/gpu_sobol.rs on $ADAPTER; mc --sobol at the sweet spot, $SOBOL_N samples, GPU and CPU)"
+if [ -n "${GPU_SOBOL_TEST_BIN:-}" ]; then
+    timeout 120 "$GPU_SOBOL_TEST_BIN" --test-threads=1 --nocapture \
+        --skip rust_and_wgsl_sobol_structs_agree > "$OUT_DIR/tests_sobol.txt" 2>&1 || status=1
+else
+    timeout 120 cargo test --release --offline --test gpu_sobol -- --test-threads=1 --nocapture \
+        > "$OUT_DIR/tests_sobol.txt" 2>&1 || status=1
+fi
+grep -E "test result|worst|interior|panicked" "$OUT_DIR/tests_sobol.txt" | tee -a "$OUT_DIR/summary.txt"
+for be in gpu cpu; do
+    t0=$(date +%s.%N)
+    "$BIN" mc --config examples/dth_granite.toml -n "$SOBOL_N" --sobol --at sweet-spot \
+        --bootstrap 10 --backend "$be" --json > "$OUT_DIR/sobol_$be.json" 2> "$OUT_DIR/sobol_$be.err" \
+        || status=1
+    t1=$(date +%s.%N)
+    grep "^sobol:" "$OUT_DIR/sobol_$be.err" | tee -a "$OUT_DIR/summary.txt"
+    echo "mc --sobol --at sweet-spot -n $SOBOL_N --backend $be end to end: $(echo "$t0 $t1" | awk '{print $2 - $1}') s" \
+        | tee -a "$OUT_DIR/summary.txt"
+done
 
 log "identify --backend gpu, 1024 x 1024 brute force (2000-sample rect record), best of 3"
 "$BIN" synth --kappa 2 --lambda 0.3 --pulse rect:15 --duration 20 --pre 1 --noise 0.02 --seed 9 \

@@ -836,7 +836,16 @@ fn work_without_a_gpu_kernel_says_it_runs_on_the_cpu() {
     ] {
         let run = |backend: &str| {
             bin()
-                .args(["mc", "--config", cfg, "-n", "8", "--json", "--backend", backend])
+                .args([
+                    "mc",
+                    "--config",
+                    cfg,
+                    "-n",
+                    "8",
+                    "--json",
+                    "--backend",
+                    backend,
+                ])
                 .args(extra)
                 .assert()
                 .success()

@@ -164,10 +164,17 @@ fn design_at_one_wob_matches_the_cpu_twin() {
         assert_eq!(dc.per_sample, j.space.uncertain.len() + 2);
         check_fixed(&j, &dg, &dc);
         // No search: no sweet spot.
-        assert!(dg.points.iter().all(|p| p.spot_wob.is_nan() && p.end.is_none()));
+        assert!(dg
+            .points
+            .iter()
+            .all(|p| p.spot_wob.is_nan() && p.end.is_none()));
         // Past 2^32: the counter's high word, and the carry inside one dispatch.
         let r = (1u64 << 32) - 5..(1u64 << 32) + 5;
-        check_fixed(&j, &g.mc_sobol(&j, r.clone()).unwrap(), &cpu::mc_sobol(&j, r));
+        check_fixed(
+            &j,
+            &g.mc_sobol(&j, r.clone()).unwrap(),
+            &cpu::mc_sobol(&j, r),
+        );
     }
 }
 
@@ -182,7 +189,11 @@ fn a_table_law_runs_at_one_wob_and_its_search_is_refused() {
     let c = config(&text);
     let g = gpu();
     let j = job(&c, 6e3, None, false, Vectors::Saltelli);
-    check_fixed(&j, &g.mc_sobol(&j, 0..200).unwrap(), &cpu::mc_sobol(&j, 0..200));
+    check_fixed(
+        &j,
+        &g.mc_sobol(&j, 0..200).unwrap(),
+        &cpu::mc_sobol(&j, 0..200),
+    );
     let range = c.wob_range.as_ref().map(|r| r.value);
     let j = job(&c, 6e3, range, false, Vectors::Saltelli);
     match g.mc_sobol(&j, 0..10) {
@@ -215,6 +226,7 @@ fn check_spots(j: &SobolJob, g: &SobolDesign, c: &SobolDesign) {
     let axis = j.range.unwrap();
     let levels = SOBOL_ZOOM as f64;
     let (mut interior, mut worst, mut ends_differ) = (0usize, 0f64, 0usize);
+    let (mut widest, mut off_max) = (0f64, 0f64);
     for (t, (dg, dc)) in g.points.iter().zip(&c.points).enumerate() {
         let (i, k) = (c.first + (t / c.per_sample) as u64, t % c.per_sample);
         let v = vector(&j.space, j.seed, i, k);
@@ -222,7 +234,11 @@ fn check_spots(j: &SobolJob, g: &SobolDesign, c: &SobolDesign) {
         let at_gpu = j.space.point(&v, dg.spot_wob, Objective::Eta).rop;
         if best == 0.0 {
             // No WOB of the range drills (threshold above the energy): both keep the low end.
-            assert_eq!((dg.end, dc.end), (dc.end, Some(RangeEnd::Low)), "sample {i}");
+            assert_eq!(
+                (dg.end, dc.end),
+                (dc.end, Some(RangeEnd::Low)),
+                "sample {i}"
+            );
             continue;
         }
         let delta = if dc.end.is_some() {
@@ -233,6 +249,8 @@ fn check_spots(j: &SobolJob, g: &SobolDesign, c: &SobolDesign) {
             let (delta, dx) = spot_bound(&j.space, &v, axis, dc.spot_wob);
             let off = (dg.spot_wob.ln() - dc.spot_wob.ln()).abs();
             worst = worst.max(off / dx);
+            widest = widest.max(dx);
+            off_max = off_max.max(off);
             assert!(
                 off <= dx + 1e-9,
                 "sample {i} vector {k}: ln WOB {off:e} off (bound {dx:e})"
@@ -257,8 +275,9 @@ fn check_spots(j: &SobolJob, g: &SobolDesign, c: &SobolDesign) {
     }
     assert!(interior * 2 >= g.points.len(), "{interior} interior");
     eprintln!(
-        "{interior} interior sweet spots; worst ln WOB offset {worst:.3} of its bound; \
-         {ends_differ} at a range end on one side only"
+        "{interior} interior sweet spots; worst ln WOB offset {worst:.3} of its bound \
+         (largest offset {off_max:.2e}, widest bound {widest:.2e}); {ends_differ} at a range end \
+         on one side only"
     );
 }
 
@@ -308,10 +327,7 @@ fn index_bound(fa: &[f64], fb: &[f64], fab: &[f64], t: [&[f64]; 3]) -> (f64, f64
     }
     let (f, df, tt, dt) = (f / m, df / m, tt / m, dt / m);
     assert!(dv < v, "the bound is no bound: {dv} vs {v}");
-    (
-        (df + f / v * dv) / (v - dv),
-        (dt + tt / v * dv) / (v - dv),
-    )
+    ((df + f / v * dv) / (v - dv), (dt + tt / v * dv) / (v - dv))
 }
 
 #[test]
@@ -360,7 +376,10 @@ fn indices_from_both_designs_agree_within_the_per_vector_bounds() {
                 })
                 .collect()
         };
-        let (ig, ic) = (sobol_outputs(&rows(&dg), 3, 20, 3), sobol_outputs(&rows(&dc), 3, 20, 3));
+        let (ig, ic) = (
+            sobol_outputs(&rows(&dg), 3, 20, 3),
+            sobol_outputs(&rows(&dc), 3, 20, 3),
+        );
         for q in 0..3 {
             let col = |v: usize| -> (Vec<f64>, Vec<f64>) {
                 (0..n as usize)

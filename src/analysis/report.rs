@@ -1097,10 +1097,12 @@ pub fn sobol(
     };
     let mut design: Vec<SaltelliRow> = Vec::with_capacity(n as usize);
     let mut censored = [0usize; 2];
+    let mut spot_resolution = SWEET_SPOT_RESOLUTION;
     let mut start = 0u64;
     while start < n {
         let end = (start + SOBOL_CHUNK).min(n);
         let part = engine.mc_sobol(&job, start..end)?;
+        spot_resolution = part.spot_resolution;
         for i in start..end {
             let s = part.sample(i);
             for p in &s[..2] {
@@ -1129,7 +1131,7 @@ pub fn sobol(
             variance,
             // Indices of an output that does not vary are undefined: null with the reason.
             undefined: if name == "sweet_spot_wob" {
-                undefined_below(mean, variance, SWEET_SPOT_RESOLUTION)
+                undefined_below(mean, variance, spot_resolution)
             } else {
                 undefined_reason(mean, variance)
             },

@@ -33,11 +33,8 @@ pub fn undefined_reason(mean: f64, variance: f64) -> Option<String> {
     undefined_below(mean, variance, 1e-12)
 }
 
-/// The sweet-spot WOB is resolved only to about sqrt(f64 epsilon) ~ 1.5e-8 relative: near a
-/// maximum ROP changes by rounding-sized amounts over that distance, so the optimiser cannot
-/// tell those WOBs apart. A spread below this fraction of the mean is that noise, not a
-/// dependence on the inputs.
-pub const SWEET_SPOT_RESOLUTION: f64 = 1e-6;
+/// The CPU maximiser's resolution of the sweet-spot WOB (engine::maximise::SPOT_RESOLUTION).
+pub const SWEET_SPOT_RESOLUTION: f64 = crate::engine::maximise::SPOT_RESOLUTION;
 
 /// As `undefined_reason`, with spreads below `rel` times the mean counted as none.
 pub fn undefined_below(mean: f64, variance: f64, rel: f64) -> Option<String> {

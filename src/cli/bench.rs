@@ -33,6 +33,11 @@ pub struct BenchArgs {
     /// Samples of the Monte Carlo row (closed form at one WOB, four uncertain inputs).
     #[arg(long, value_parser = super::args::count, default_value = "1e7")]
     pub mc_samples: u64,
+    /// Samples of the Saltelli-design row: the Monte Carlo row's configuration as `mc --sobol
+    /// --at sweet-spot` runs it over WOB 2-40 kN (d + 2 = 6 vectors per sample, each with its
+    /// sweet-spot search; kernel mc_sobol).
+    #[arg(long, value_parser = super::args::count, default_value = "1000")]
+    pub sobol_samples: u64,
     /// Engines to time: all (the CPU and, where there is one, any GPU adapter, software
     /// ones included), cpu or gpu (an error without an adapter).
     #[arg(long, value_enum, default_value = "all")]
@@ -171,6 +176,7 @@ pub fn run(args: BenchArgs) -> crate::Result<()> {
         map_rows(&args, &engines, &mut results)?;
     }
     mc_rows(&args, &engines, &mut results)?;
+    sobol_rows(&args, &engines, &mut results)?;
     transient_rows(&args, &engines, &mut results)?;
     accuracy_rows(&args, &engines, &mut results)?;
     reflection_rows(&args, &engines, &mut results)?;
@@ -251,6 +257,53 @@ fn mc_rows(
             "n": job.n,
             "seconds": s,
             "samples_per_s": job.n as f64 / s,
+        }));
+    }
+    Ok(())
+}
+
+/// The Saltelli design at each vector's sweet spot (kernel mc_sobol; the indices, on the host,
+/// are not timed): vectors per second, each of about 240 closed-form evaluations.
+fn sobol_rows(
+    args: &BenchArgs,
+    engines: &BenchEngines,
+    results: &mut Vec<Value>,
+) -> crate::Result<()> {
+    use crate::engine::sobol::{SobolJob, Vectors};
+    let mc = mc_bench_job(1);
+    let job = SobolJob {
+        space: mc.space,
+        wob: f64::NAN,
+        at_spot: true,
+        range: Some(crate::sample::Axis {
+            lo: 2e3,
+            hi: 4e4,
+            n: 60,
+            log: false,
+        }),
+        seed: 1,
+        objective: crate::model::Objective::Eta,
+        vectors: Vectors::Saltelli,
+    };
+    let n = args.sobol_samples;
+    let vectors = n * job.per_sample() as u64;
+    let sobol_engines = engines
+        .cpu_only()
+        .chain(engines.gpu.as_ref().map(|g| g as &dyn Engine));
+    for e in sobol_engines {
+        let s = best_of(args.repeat, || {
+            std::hint::black_box(e.mc_sobol(&job, 0..n)?);
+            Ok(())
+        })?;
+        results.push(json!({
+            "kernel": "mc_sobol",
+            "measure": "end_to_end",
+            "backend": e.backend(),
+            "device": e.describe(),
+            "n": n,
+            "vectors": vectors,
+            "seconds": s,
+            "vectors_per_s": vectors as f64 / s,
         }));
     }
     Ok(())
@@ -456,6 +509,7 @@ fn print(args: &BenchArgs, results: &[Value]) {
             r["cases_per_s"]
                 .as_f64()
                 .or(r["samples_per_s"].as_f64())
+                .or(r["vectors_per_s"].as_f64())
                 .unwrap_or(0.0)
                 / 1e6,
             r["device"].as_str().unwrap_or("")

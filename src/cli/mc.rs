@@ -285,15 +285,6 @@ pub fn run(args: McArgs) -> crate::Result<()> {
 
 pub use crate::analysis::report::McMeta as Meta;
 
-/// Where a design or sweet-spot run ran, for its line on stderr: "the CPU", or the GPU
-/// engine and its device.
-pub fn engine_words(engine: &dyn engine::Engine) -> String {
-    match engine.backend() {
-        Backend::Cpu => "the CPU".into(),
-        _ => engine.describe(),
-    }
-}
-
 /// `mc --at sweet-spot`: each sample at the WOB of its largest ROP over `axis` (the optimiser
 /// of analysis::sweetspot), on `engine`; the statistics are those of a fixed-WOB run, and the
 /// sweet-spot WOBs are kept whole for exact, censoring-aware percentiles.
@@ -317,7 +308,7 @@ fn run_at_sweet_spot(
         "mc: {} samples, each at its sweet spot, in {:.3} s on {}",
         args.n,
         t0.elapsed().as_secs_f64(),
-        engine_words(engine)
+        super::sobol::engine_words(engine)
     );
     if low + high > 0 {
         errln!(

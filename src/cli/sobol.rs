@@ -11,6 +11,15 @@ use crate::render::text::format_number;
 use crate::sample::space::Space;
 use crate::sample::Axis;
 
+/// Where a design or sweet-spot run ran, for its line on stderr: "the CPU", or the GPU
+/// engine and its device.
+pub fn engine_words(engine: &dyn crate::engine::Engine) -> String {
+    match engine.backend() {
+        crate::engine::Backend::Cpu => "the CPU".into(),
+        _ => engine.describe(),
+    }
+}
+
 /// What `mc --sobol` takes of `mc`'s arguments.
 pub struct SobolArgs<'a> {
     /// The base sample count.
@@ -51,7 +60,7 @@ pub fn run(
         "sobol: {} model evaluations in {:.3} s on {}",
         run.evaluations,
         t0.elapsed().as_secs_f64(),
-        super::mc::engine_words(engine)
+        engine_words(engine)
     );
     let keys = &run.keys;
     let place = if at_spot {

@@ -242,6 +242,7 @@ pub fn mc_sobol(job: &SobolJob, samples: Range<u64>) -> SobolDesign {
         first: samples.start,
         per_sample,
         points,
+        spot_resolution: super::maximise::SPOT_RESOLUTION,
     }
 }
 

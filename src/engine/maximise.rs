@@ -6,6 +6,11 @@
 use crate::model::drilling::WobPoint;
 
 pub const SCAN_POINTS: usize = 192;
+/// The sweet-spot WOB is resolved only to about sqrt(f64 epsilon) ~ 1.5e-8 relative: near a
+/// maximum ROP changes by rounding-sized amounts over that distance, so the optimiser cannot
+/// tell those WOBs apart. A spread below this fraction of the mean is that noise, not a
+/// dependence on the inputs.
+pub const SPOT_RESOLUTION: f64 = 1e-6;
 /// Relative accuracy of the sweet-spot WOB.
 pub const WOB_RTOL: f64 = 1e-9;
 

@@ -88,6 +88,10 @@ pub struct SobolDesign {
     pub first: u64,
     pub per_sample: usize,
     pub points: Vec<DesignPoint>,
+    /// How closely the engine's maximiser places a flat maximum, relative: a spread of the
+    /// sweet-spot WOB below this fraction of its mean is that error, not a dependence on the
+    /// inputs (engine::maximise::SPOT_RESOLUTION on the CPU; the device's is coarser).
+    pub spot_resolution: f64,
 }
 
 impl SobolDesign {

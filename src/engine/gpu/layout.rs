@@ -347,3 +347,21 @@ pub struct McParams {
     /// 0: eta, 1: eta_frag (model::Objective).
     pub objective: u32,
 }
+
+/// WGSL `SobolParams` (shaders/mc_sobol.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
+pub struct SobolParams {
+    pub first_lo: u32,
+    pub first_hi: u32,
+    pub count: u32,
+    pub per_sample: u32,
+    pub groups_x: u32,
+    pub at_spot: u32,
+    pub search: u32,
+    pub _pad0: u32,
+    pub ln_lo: f32,
+    pub ln_hi: f32,
+    pub wob_lo: f32,
+    pub wob_hi: f32,
+}

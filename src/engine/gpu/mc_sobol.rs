@@ -4,10 +4,9 @@
 
 use std::ops::Range;
 
-use bytemuck::{Pod, Zeroable};
-
 use super::buffers::{buffer, buffer_init};
 use super::context::Context;
+pub use super::layout::SobolParams;
 use super::monte_carlo::{McInput, McParams, McSetup, LAW_POWER, MC_WG};
 use super::{DispatchLimits, GpuEngine};
 use crate::engine::maximise::RangeEnd;
@@ -22,24 +21,13 @@ pub const MAX_DISPATCH_VECTORS: u64 = 1 << 18;
 /// Points of the device's sweet-spot scan and its zoom levels (shaders/mc_sobol.wgsl).
 pub const SOBOL_SCAN: usize = 192;
 pub const SOBOL_ZOOM: u32 = 6;
-
-/// WGSL `SobolParams`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable)]
-pub struct SobolParams {
-    pub first_lo: u32,
-    pub first_hi: u32,
-    pub count: u32,
-    pub per_sample: u32,
-    pub groups_x: u32,
-    pub at_spot: u32,
-    pub search: u32,
-    pub _pad0: u32,
-    pub ln_lo: f32,
-    pub ln_hi: f32,
-    pub wob_lo: f32,
-    pub wob_hi: f32,
-}
+/// How closely the device places a flat maximum (relative WOB): its bound is
+/// sqrt(4 (SOBOL_ZOOM + 2) eps_R / c) for an f32 ROP within eps_R of the f64 one and a
+/// curvature c of ln ROP in ln WOB (docs/model.md §11); with the f32 evaluation's own
+/// rounding, a few 1e-7, and the flat maxima of the examples (c ~ 0.05) that is about 1e-2,
+/// of which tests/gpu_sobol.rs sees up to a third. A spread of the sweet-spot WOB below this
+/// fraction of its mean is counted as none.
+pub const DEVICE_SPOT_RESOLUTION: f64 = 1e-2;
 
 /// The layout of `SobolParams`, for the test against naga's layout of the WGSL.
 pub fn layouts() -> Vec<super::layout::StructLayout> {
@@ -116,6 +104,7 @@ pub fn run(
         first: samples.start,
         per_sample: per,
         points: Vec::with_capacity((samples.end.saturating_sub(samples.start)) as usize * per),
+        spot_resolution: DEVICE_SPOT_RESOLUTION,
     };
     if samples.is_empty() {
         return Ok(design);

@@ -6,8 +6,7 @@
 use std::borrow::Cow;
 use std::num::NonZeroU64;
 
-use super::layout::{HeatParams, McParams, MisfitParams, Params, TransientParams};
-use super::mc_sobol::SobolParams;
+use super::layout::{HeatParams, McParams, MisfitParams, Params, SobolParams, TransientParams};
 
 /// The WGSL of a kernel: its files of shaders/ one after the other, embedded at build time.
 macro_rules! wgsl {
