@@ -142,6 +142,15 @@ pub fn run(args: McArgs) -> crate::Result<()> {
     let space = config.space();
     let objective = config.objective_or(args.objective);
     let range = config.wob_range.as_ref().map(|r| r.value);
+    if args.sobol && space.uncertain.is_empty() {
+        // Refused before an engine is opened (report::sobol says the same).
+        return Err(InputError::new(
+            "--sobol",
+            &config.file,
+            "the configuration has no distributions: nothing is uncertain",
+        )
+        .into());
+    }
     if args.sobol || at_spot.is_some() {
         // The Saltelli design and the per-sample sweet-spot search: the kernel mc_sobol
         // (shaders/mc_sobol.wgsl, CPU twin engine::cpu::mc_sobol).
