@@ -14,7 +14,8 @@
 //    f64 instead; in f32 the ROP's values cannot place a flat maximum better than the bound of
 //    docs/model.md §11, which this grid reaches with 240 evaluations.
 // 3. The vector's quantities at the job's WOB, or at its sweet spot (`at_spot`), and the
-//    sweet spot's WOB and range end (0 inside, 1 low, 2 high).
+//    sweet spot's WOB and range end (0 inside, 1 low, 2 high); then its ROP at each WOB of
+//    `curve` (`wob --mc`'s bands), if any.
 
 const SOBOL_SCAN: u32 = 192u;
 const SOBOL_ZOOM: u32 = 6u;
@@ -39,10 +40,16 @@ struct SobolParams {
     ln_hi: f32,
     wob_lo: f32,
     wob_hi: f32,
+    // WOBs of the ROP curve (`curve`), written after each vector's SOBOL_WORDS words.
+    curve_n: u32,
+    _pad1: u32,
+    _pad2: u32,
+    _pad3: u32,
 }
 
 @group(0) @binding(14) var<uniform> sp: SobolParams;
 @group(0) @binding(15) var<storage, read_write> design_out: array<u32>;
+@group(0) @binding(16) var<storage, read> curve: array<f32>;
 
 // Vector `vec` of sample (i_lo, i_hi): 0 = A (stream 0), 1 = B (stream 1), 2 + j = AB^j.
 fn draw_vector(v: ptr<function, Slots>, i_lo: u32, i_hi: u32, vec: u32) {
@@ -126,11 +133,14 @@ fn mc_sobol(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     let q = evaluate_at(v, wob);
-    let o = t * SOBOL_WORDS;
+    let o = t * (SOBOL_WORDS + sp.curve_n);
     for (var k = 0u; k < 5u; k++) {
         design_out[o + k] = bitcast<u32>(q.q[k]);
     }
     design_out[o + 5u] = bitcast<u32>(spot);
     design_out[o + 6u] = end;
     design_out[o + 7u] = 0u;
+    for (var k = 0u; k < sp.curve_n; k++) {
+        design_out[o + SOBOL_WORDS + k] = bitcast<u32>(evaluate_at(v, curve[k]).q[4]);
+    }
 }

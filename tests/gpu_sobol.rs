@@ -99,6 +99,7 @@ fn job(c: &Config, wob: f64, range: Option<Axis>, at_spot: bool, vectors: Vector
         seed: 11,
         objective: Objective::Eta,
         vectors,
+        curve: Vec::new(),
     }
 }
 

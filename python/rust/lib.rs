@@ -619,8 +619,10 @@ fn wob<'py>(
         report::check_samples("mc", n).map_err(py_err)?;
     }
     let cancel = AtomicBool::new(false);
-    let run = interruptible(py, &cancel, || report::wob(&config, objective, mc, seed))?
-        .map_err(py_err)?;
+    let run = interruptible(py, &cancel, || {
+        report::wob(&sweetspot::engine::CpuEngine, &config, objective, mc, seed)
+    })?
+    .map_err(py_err)?;
     let mut warnings = Vec::new();
     if !run.interior {
         warnings.push(format!(

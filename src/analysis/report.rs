@@ -16,9 +16,7 @@ use super::sobol::{
     SWEET_SPOT_RESOLUTION,
 };
 use super::stats::quantile_sorted;
-use super::sweetspot::{
-    maximise, window_json, window_of, RangeEnd, SpotSample, SweetSpot, Window, WINDOWS,
-};
+use super::sweetspot::{maximise, window_json, window_of, RangeEnd, SpotSample, Window, WINDOWS};
 use super::synth::{synth, SynthSpec};
 use crate::config::Config;
 use crate::engine::mc::{mc_quantities, McJob, McSummary};
@@ -28,7 +26,6 @@ use crate::model::{
     closed_form, reflections, transient, transient_to, BitRing, Ladder, Law, Objective, Physical,
     RockContact, Steps, WobPoint,
 };
-use crate::sample::rng::seed_key;
 use crate::sample::space::Space;
 use crate::sample::Axis;
 use crate::InputError;
@@ -744,7 +741,13 @@ pub fn wob_nominal(config: &Config, objective: Option<Objective>) -> crate::Resu
 
 /// Adds to `run` the Monte Carlo of `n` samples of the uncertain inputs (sample i is the same
 /// rock at every WOB): P10/P50/P90 of ROP at each WOB and the sweet spot of every sample.
-pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Result<()> {
+pub fn wob_mc(
+    engine: &dyn Engine,
+    config: &Config,
+    run: &mut WobRun,
+    n: u64,
+    seed: u64,
+) -> crate::Result<()> {
     if n == 0 {
         return Err(InputError::new("--mc", n, "must be a whole number of at least 1").into());
     }
@@ -757,17 +760,29 @@ pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Re
     )?;
     let space = config.space();
     let (objective, axis) = (run.objective, run.axis);
-    let point = |v: &[f64], w: f64| space.point(v, w, objective);
-    let key = seed_key(seed);
-    let per: Vec<(Vec<f64>, SweetSpot)> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let mut v = space.base.clone();
-            space.draw(key, i, 0, &mut v);
-            let rops = wobs.iter().map(|&w| point(&v, w).rop).collect();
-            (rops, maximise(|w| point(&v, w), axis.lo, axis.hi))
-        })
-        .collect();
+    // Each sample's ROP curve and sweet spot from the engine (kernel mc_sobol on A_i alone,
+    // with the curve's WOBs), a chunk of samples at a time.
+    let job = SobolJob {
+        space,
+        wob: f64::NAN,
+        at_spot: true,
+        range: Some(axis),
+        seed,
+        objective,
+        vectors: Vectors::A,
+        curve: wobs.clone(),
+    };
+    let m = wobs.len();
+    let mut per: Vec<(Vec<f64>, (f64, Option<RangeEnd>))> = Vec::with_capacity(n as usize);
+    let mut start = 0u64;
+    while start < n {
+        let end = (start + SOBOL_CHUNK).min(n);
+        let part = engine.mc_sobol(&job, start..end)?;
+        for (t, p) in part.points.iter().enumerate() {
+            per.push((part.curve(t, m).to_vec(), (p.spot_wob, p.end)));
+        }
+        start = end;
+    }
     let mut b = Vec::with_capacity(wobs.len());
     let mut col = vec![0.0; per.len()];
     for j in 0..wobs.len() {
@@ -777,8 +792,7 @@ pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Re
         col.sort_by(f64::total_cmp);
         b.push(bands(&col));
     }
-    let found: Vec<SweetSpot> = per.iter().map(|p| p.1).collect();
-    let spots = SpotSample::new(&found, axis.lo, axis.hi);
+    let spots = SpotSample::from_ends(per.iter().map(|p| p.1));
     run.mc = Some(WobMc { n, bands: b, spots });
     run.seed = seed;
     Ok(())
@@ -787,6 +801,7 @@ pub fn wob_mc(config: &Config, run: &mut WobRun, n: u64, seed: u64) -> crate::Re
 /// The WOB sweep of `config` with `mc` samples of its uncertain inputs when given
 /// (`wob_nominal`, then `wob_mc`).
 pub fn wob(
+    engine: &dyn Engine,
     config: &Config,
     objective: Option<Objective>,
     mc: Option<u64>,
@@ -795,7 +810,7 @@ pub fn wob(
     let mut run = wob_nominal(config, objective)?;
     run.seed = seed;
     if let Some(n) = mc {
-        wob_mc(config, &mut run, n, seed)?;
+        wob_mc(engine, config, &mut run, n, seed)?;
     }
     Ok(run)
 }
@@ -944,6 +959,7 @@ pub fn mc_at_sweet_spot(
         seed,
         objective,
         vectors: Vectors::A,
+        curve: Vec::new(),
     };
     let mut summary = job.empty_summary();
     let mut wobs = Vec::with_capacity(n as usize);
@@ -1087,6 +1103,7 @@ pub fn sobol(
         seed,
         objective,
         vectors: Vectors::Saltelli,
+        curve: Vec::new(),
     };
     let outputs_of = |p: &DesignPoint| -> Vec<f64> {
         let mut out = vec![p.q[0], p.q[3], p.q[4]];

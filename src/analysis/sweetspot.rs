@@ -225,6 +225,28 @@ impl SpotSample {
         }
     }
 
+    /// From each sample's sweet-spot WOB and the end of the range it lies on (None: inside),
+    /// as an engine returns them (engine::sobol::DesignPoint).
+    pub fn from_ends(spots: impl Iterator<Item = (f64, Option<RangeEnd>)>) -> SpotSample {
+        let (mut low, mut high) = (0, 0);
+        let mut sorted: Vec<f64> = spots
+            .map(|(w, end)| {
+                match end {
+                    Some(RangeEnd::Low) => low += 1,
+                    Some(RangeEnd::High) => high += 1,
+                    None => {}
+                }
+                w
+            })
+            .collect();
+        sorted.sort_by(f64::total_cmp);
+        SpotSample {
+            sorted,
+            censored_low: low,
+            censored_high: high,
+        }
+    }
+
     /// The optima inside the range.
     pub fn interior(&self) -> &[f64] {
         let n = self.sorted.len();

@@ -284,6 +284,7 @@ fn sobol_rows(
         seed: 1,
         objective: crate::model::Objective::Eta,
         vectors: Vectors::Saltelli,
+        curve: Vec::new(),
     };
     let n = args.sobol_samples;
     let vectors = n * job.per_sample() as u64;

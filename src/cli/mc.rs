@@ -166,6 +166,7 @@ pub fn run(args: McArgs) -> crate::Result<()> {
             } else {
                 Vectors::A
             },
+            curve: Vec::new(),
         };
         let what = if args.sobol {
             "--sobol"

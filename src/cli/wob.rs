@@ -9,6 +9,8 @@ use super::args::count;
 use crate::analysis::report;
 use crate::analysis::sweetspot::{Bound, SPOT_PERCENTILES, WINDOWS};
 use crate::config::Config;
+use crate::engine::sobol::{SobolJob, Vectors};
+use crate::engine::{self, Backend};
 use crate::figures::wob::wob_scene;
 use crate::model::{Objective, WobPoint};
 use crate::render::{export, output};
@@ -24,6 +26,13 @@ pub struct WobArgs {
     /// Monte Carlo over the uncertain inputs: P10/P50/P90 bands and the sweet-spot distribution.
     #[arg(long, value_parser = count, value_name = "N")]
     pub mc: Option<u64>,
+    /// Engine of --mc: auto takes a GPU when there is one, else the CPU (the closed form with
+    /// a power law on the GPU; anything else on the CPU).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Use the adapter whose name contains this (case-insensitive; see `sweetspot adapters`).
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
     /// Seed of the counter-based generator (with --mc).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -55,7 +64,42 @@ pub fn run(args: WobArgs) -> crate::Result<()> {
         if run.nothing_uncertain {
             errln!("warning: --mc: the configuration has no distributions; the bands are the nominal curve");
         }
-        report::wob_mc(&config, &mut run, n, args.seed)?;
+        // Each sample's curve and sweet spot: the kernel mc_sobol (shaders/mc_sobol.wgsl, CPU
+        // twin engine::cpu::mc_sobol) with the curve's WOBs.
+        let probe = SobolJob {
+            space: config.space(),
+            wob: f64::NAN,
+            at_spot: true,
+            range: Some(run.axis),
+            seed: args.seed,
+            objective: run.objective,
+            vectors: Vectors::A,
+            curve: run.axis.values(),
+        };
+        let engine: Box<dyn engine::Engine> = match probe.gpu_unsupported() {
+            Some(why) => {
+                if args.backend == Backend::Gpu {
+                    errln!("note: {why}: --mc runs on the CPU engine");
+                }
+                Box::new(engine::CpuEngine)
+            }
+            None => engine::select::select_for(
+                args.backend,
+                args.adapter.as_deref(),
+                Some(n.saturating_mul(probe.evaluations_per_vector() + probe.curve.len() as u64)),
+                !args.json,
+            )?,
+        };
+        let t0 = std::time::Instant::now();
+        report::wob_mc(&*engine, &config, &mut run, n, args.seed)?;
+        if engine.backend() != Backend::Cpu {
+            // The device it ran on (a CPU run says nothing, as before the GPU kernel).
+            errln!(
+                "wob --mc: {n} samples in {:.3} s on {}",
+                t0.elapsed().as_secs_f64(),
+                engine.describe()
+            );
+        }
         if let Some(spots) = run
             .mc
             .as_ref()

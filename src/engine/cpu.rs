@@ -216,7 +216,14 @@ pub fn mc_sobol(job: &SobolJob, samples: Range<u64>) -> SobolDesign {
         }
     };
     let per_sample = job.per_sample();
-    let points = samples
+    // Each vector's ROP at the curve's WOBs (`wob --mc`).
+    let curve = |v: &[f64]| -> Vec<f64> {
+        job.curve
+            .iter()
+            .map(|&w| space.point(v, w, objective).rop)
+            .collect()
+    };
+    let (points, curves): (Vec<DesignPoint>, Vec<Vec<f64>>) = samples
         .clone()
         .into_par_iter()
         .flat_map_iter(|i| {
@@ -224,24 +231,25 @@ pub fn mc_sobol(job: &SobolJob, samples: Range<u64>) -> SobolDesign {
             let mut a = space.base.clone();
             space.draw(key, i, 0, &mut a);
             let mut out = Vec::with_capacity(per_sample);
-            out.push(eval(&a));
+            out.push((eval(&a), curve(&a)));
             if job.vectors == Vectors::Saltelli {
                 let mut b = space.base.clone();
                 space.draw(key, i, 1, &mut b);
-                out.push(eval(&b));
+                out.push((eval(&b), curve(&b)));
                 for u in &space.uncertain {
                     let mut x = a.clone();
                     x[u.slot] = b[u.slot];
-                    out.push(eval(&x));
+                    out.push((eval(&x), curve(&x)));
                 }
             }
             out
         })
-        .collect();
+        .unzip();
     SobolDesign {
         first: samples.start,
         per_sample,
         points,
+        curves: curves.concat(),
         spot_resolution: super::maximise::SPOT_RESOLUTION,
     }
 }

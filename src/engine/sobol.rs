@@ -32,12 +32,17 @@ pub struct SobolJob {
     pub seed: u64,
     pub objective: Objective,
     pub vectors: Vectors,
+    /// WOBs at which each vector's ROP is also returned (`wob --mc`'s bands; empty: none).
+    pub curve: Vec<f64>,
 }
 
 impl SobolJob {
     /// Why the GPU kernel cannot evaluate this job, if it cannot: it is the closed form
     /// (shaders/mc_sobol.wgsl), with the power law or, at one WOB, any law.
     pub fn gpu_unsupported(&self) -> Option<String> {
+        if !self.curve.is_empty() && self.range.is_none() {
+            return Some("a ROP curve without a WOB range has no GPU kernel".into());
+        }
         if let Some(ph) = &self.space.physics {
             return Some(format!(
                 "{} needs the time-stepped solver, which has no GPU kernel",
@@ -88,6 +93,8 @@ pub struct SobolDesign {
     pub first: u64,
     pub per_sample: usize,
     pub points: Vec<DesignPoint>,
+    /// Each vector's ROP at the job's `curve` WOBs, `curve.len()` per vector in vector order.
+    pub curves: Vec<f64>,
     /// How closely the engine's maximiser places a flat maximum, relative: a spread of the
     /// sweet-spot WOB below this fraction of its mean is that error, not a dependence on the
     /// inputs (engine::maximise::SPOT_RESOLUTION on the CPU; the device's is coarser).
@@ -99,6 +106,11 @@ impl SobolDesign {
     pub fn sample(&self, i: u64) -> &[DesignPoint] {
         let k = (i - self.first) as usize * self.per_sample;
         &self.points[k..k + self.per_sample]
+    }
+
+    /// The ROP curve of vector `t` (its index in `points`), `m` WOBs long.
+    pub fn curve(&self, t: usize, m: usize) -> &[f64] {
+        &self.curves[t * m..(t + 1) * m]
     }
 
     /// Samples held.

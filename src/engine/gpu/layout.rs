@@ -364,4 +364,9 @@ pub struct SobolParams {
     pub ln_hi: f32,
     pub wob_lo: f32,
     pub wob_hi: f32,
+    /// WOBs of the ROP curve (binding 16), returned after each vector's 8 words.
+    pub curve_n: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub _pad3: u32,
 }

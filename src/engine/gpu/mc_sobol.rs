@@ -48,6 +48,10 @@ pub fn layouts() -> Vec<super::layout::StructLayout> {
             ("ln_hi", offset_of!(SobolParams, ln_hi)),
             ("wob_lo", offset_of!(SobolParams, wob_lo)),
             ("wob_hi", offset_of!(SobolParams, wob_hi)),
+            ("curve_n", offset_of!(SobolParams, curve_n)),
+            ("_pad1", offset_of!(SobolParams, _pad1)),
+            ("_pad2", offset_of!(SobolParams, _pad2)),
+            ("_pad3", offset_of!(SobolParams, _pad3)),
         ],
     )]
 }
@@ -104,8 +108,11 @@ pub fn run(
         first: samples.start,
         per_sample: per,
         points: Vec::with_capacity((samples.end.saturating_sub(samples.start)) as usize * per),
+        curves: Vec::new(),
         spot_resolution: DEVICE_SPOT_RESOLUTION,
     };
+    let m = job.curve.len();
+    let words = SOBOL_WORDS + m;
     if samples.is_empty() {
         return Ok(design);
     }
@@ -114,7 +121,7 @@ pub fn run(
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
     let per_dispatch =
-        (MAX_DISPATCH_VECTORS.min(bind_max / (SOBOL_WORDS as u64 * 4)) / per as u64).max(1);
+        (MAX_DISPATCH_VECTORS.min(bind_max / (words as u64 * 4)) / per as u64).max(1);
     let (lo, hi) = job.range.map_or((1.0, 1.0), |r| (r.lo, r.hi));
     let base_params = SobolParams {
         per_sample: per as u32,
@@ -124,6 +131,7 @@ pub fn run(
         ln_hi: hi.ln() as f32,
         wob_lo: lo as f32,
         wob_hi: hi as f32,
+        curve_n: m as u32,
         ..Default::default()
     };
     ctx.scoped("mc_sobol", || {
@@ -152,7 +160,18 @@ pub fn run(
             bytemuck::bytes_of::<McParams>(&setup.params),
             U::UNIFORM,
         );
-        let cap = per_dispatch * per as u64 * SOBOL_WORDS as u64 * 4;
+        let cap = per_dispatch * per as u64 * words as u64 * 4;
+        let curve: Vec<f32> = if m == 0 {
+            vec![0.0]
+        } else {
+            job.curve.iter().map(|&w| w as f32).collect()
+        };
+        let curve = buffer_init(
+            device,
+            "sobol curve",
+            bytemuck::cast_slice(&curve),
+            U::STORAGE,
+        );
         let sp = buffer(
             device,
             "sobol params",
@@ -176,6 +195,7 @@ pub fn run(
                 e(10, &base),
                 e(14, &sp),
                 e(15, &out),
+                e(16, &curve),
             ],
         });
         let mut first = samples.start;
@@ -195,7 +215,7 @@ pub fn run(
                 ..base_params
             };
             ctx.queue.write_buffer(&sp, 0, bytemuck::bytes_of(&p));
-            let bytes = count * SOBOL_WORDS as u64 * 4;
+            let bytes = count * words as u64 * 4;
             let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("mc_sobol"),
             });
@@ -212,12 +232,13 @@ pub fn run(
                 let view = slice
                     .get_mapped_range()
                     .map_err(|e| EngineError::Device(format!("reading back: {e}")))?;
-                let words: &[u32] = bytemuck::cast_slice(&view);
-                design.points.extend(
-                    words
-                        .chunks_exact(SOBOL_WORDS)
-                        .map(|w| point(job, lo, hi, w)),
-                );
+                let view_words: &[u32] = bytemuck::cast_slice(&view);
+                for w in view_words.chunks_exact(words) {
+                    design.points.push(point(job, lo, hi, w));
+                    design
+                        .curves
+                        .extend(w[SOBOL_WORDS..].iter().map(|&x| f32::from_bits(x) as f64));
+                }
             }
             staging.unmap();
             first += ns;

@@ -163,6 +163,7 @@ impl Kernel {
                 storage_entry(10, true, 4),
                 uniform_entry(14, S::COMPUTE, size_of::<SobolParams>(), false),
                 storage_entry(15, false, 4),
+                storage_entry(16, true, 4),
             ],
         }
     }
