@@ -820,6 +820,39 @@ fn sobol_and_sweet_spot_runs_take_the_gpu_and_say_so() {
 }
 
 #[test]
+fn wob_mc_takes_the_gpu_and_says_so() {
+    // --backend gpu: the bands and sweet spots of `wob --mc` on the kernel mc_sobol. Each band
+    // is an order statistic of ROPs each within 4e-5 of f E (tests/gpu_sobol.rs), and f E is
+    // at most ROP + f E_th; with E_th = 0 here a percentile moves by at most 4e-5 of itself.
+    let cfg = example("dth_granite.toml");
+    let run = |backend: &str| {
+        bin()
+            .args(["wob", "--config", &cfg, "--mc", "200", "--json", "--backend", backend])
+            .assert()
+            .success()
+            .get_output()
+            .clone()
+    };
+    let (gpu, cpu) = (run("gpu"), run("cpu"));
+    let note = String::from_utf8_lossy(&gpu.stderr).to_string();
+    assert!(note.contains("wob --mc: 200 samples") && note.contains("on gpu: "), "{note}");
+    let (g, c) = (json_of(&gpu.stdout), json_of(&cpu.stdout));
+    let (gb, cb) = (
+        g["mc"]["bands"].as_array().unwrap(),
+        c["mc"]["bands"].as_array().unwrap(),
+    );
+    assert_eq!(gb.len(), cb.len());
+    assert!(!gb.is_empty());
+    for (a, b) in gb.iter().zip(cb) {
+        assert_eq!(a["wob"], b["wob"]);
+        for p in ["p10", "p50", "p90"] {
+            let (x, y) = (a[p].as_f64().unwrap(), b[p].as_f64().unwrap());
+            assert!((x - y).abs() <= 4e-5 * y.abs(), "{p} at {}: {x} vs {y}", a["wob"]);
+        }
+    }
+}
+
+#[test]
 fn work_without_a_gpu_kernel_says_it_runs_on_the_cpu() {
     // A finite gamma needs the time-stepped solver, which mc_sobol does not have: --backend
     // gpu is told so, and the numbers are those of the CPU run.

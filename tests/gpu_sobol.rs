@@ -402,3 +402,31 @@ fn indices_from_both_designs_agree_within_the_per_vector_bounds() {
         }
     }
 }
+
+#[test]
+fn wob_mc_curves_and_sweet_spots_match_the_cpu_twin() {
+    // `wob --mc`: A alone with the range's WOBs as the curve; each ROP within TOL of its
+    // scale f E at that WOB, and the sweet spots within their bound.
+    let g = gpu();
+    for c in [granite(), uncertain_law()] {
+        let axis = c.wob_range.as_ref().map(|r| r.value).unwrap();
+        let mut j = job(&c, f64::NAN, Some(axis), true, Vectors::A);
+        j.curve = axis.values();
+        let m = j.curve.len();
+        let (dg, dc) = (g.mc_sobol(&j, 0..100).unwrap(), cpu::mc_sobol(&j, 0..100));
+        assert_eq!(dc.curves.len(), 100 * m);
+        assert_eq!(dg.curves.len(), dc.curves.len());
+        check_spots(&j, &dg, &dc);
+        for t in 0..100 {
+            let v = vector(&j.space, j.seed, t as u64, 0);
+            for (k, (&rg, &rc)) in dg.curve(t, m).iter().zip(dc.curve(t, m)).enumerate() {
+                let s = rop_scale(&j.space, &v, rc);
+                assert!(
+                    (rg - rc).abs() <= TOL * s,
+                    "sample {t} WOB {}: ROP {rg:e} vs {rc:e}",
+                    j.curve[k]
+                );
+            }
+        }
+    }
+}
