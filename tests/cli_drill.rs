@@ -827,7 +827,16 @@ fn wob_mc_takes_the_gpu_and_says_so() {
     let cfg = example("dth_granite.toml");
     let run = |backend: &str| {
         bin()
-            .args(["wob", "--config", &cfg, "--mc", "200", "--json", "--backend", backend])
+            .args([
+                "wob",
+                "--config",
+                &cfg,
+                "--mc",
+                "200",
+                "--json",
+                "--backend",
+                backend,
+            ])
             .assert()
             .success()
             .get_output()
@@ -835,7 +844,10 @@ fn wob_mc_takes_the_gpu_and_says_so() {
     };
     let (gpu, cpu) = (run("gpu"), run("cpu"));
     let note = String::from_utf8_lossy(&gpu.stderr).to_string();
-    assert!(note.contains("wob --mc: 200 samples") && note.contains("on gpu: "), "{note}");
+    assert!(
+        note.contains("wob --mc: 200 samples") && note.contains("on gpu: "),
+        "{note}"
+    );
     let (g, c) = (json_of(&gpu.stdout), json_of(&cpu.stdout));
     let (gb, cb) = (
         g["mc"]["bands"].as_array().unwrap(),
@@ -847,7 +859,11 @@ fn wob_mc_takes_the_gpu_and_says_so() {
         assert_eq!(a["wob"], b["wob"]);
         for p in ["p10", "p50", "p90"] {
             let (x, y) = (a[p].as_f64().unwrap(), b[p].as_f64().unwrap());
-            assert!((x - y).abs() <= 4e-5 * y.abs(), "{p} at {}: {x} vs {y}", a["wob"]);
+            assert!(
+                (x - y).abs() <= 4e-5 * y.abs(),
+                "{p} at {}: {x} vs {y}",
+                a["wob"]
+            );
         }
     }
 }

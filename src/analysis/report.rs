@@ -773,7 +773,9 @@ pub fn wob_mc(
         curve: wobs.clone(),
     };
     let m = wobs.len();
-    let mut per: Vec<(Vec<f64>, (f64, Option<RangeEnd>))> = Vec::with_capacity(n as usize);
+    // Per sample: its ROP curve, and its sweet-spot WOB with the range end it lies on.
+    type Sample = (Vec<f64>, (f64, Option<RangeEnd>));
+    let mut per: Vec<Sample> = Vec::with_capacity(n as usize);
     let mut start = 0u64;
     while start < n {
         let end = (start + SOBOL_CHUNK).min(n);
