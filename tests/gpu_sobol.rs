@@ -1,7 +1,7 @@
 //! The Saltelli design's kernel (shaders/mc_sobol.wgsl) against its CPU twin
 //! (engine::cpu::mc_sobol): the same vectors at one WOB, the sweet spot of each vector within
-//! the f32 maximiser's bound of docs/model.md §11, and Sobol indices from both designs within
-//! the bound that the per-vector bounds give them. Run on an adapter (lavapipe here): these
+//! the f32 maximiser's bound of docs/model.md §11, `wob --mc`'s ROP curves, and Sobol indices
+//! from both designs within the bound that the per-vector bounds give them. Run on an adapter (lavapipe here): these
 //! tests fail, not skip, when there is none.
 //!
 //! Per-vector bound at one WOB (relative to each quantity's scale; the ROP's is f E, as in
