@@ -619,8 +619,10 @@ fn wob<'py>(
         report::check_samples("mc", n).map_err(py_err)?;
     }
     let cancel = AtomicBool::new(false);
-    let run = interruptible(py, &cancel, || report::wob(&config, objective, mc, seed))?
-        .map_err(py_err)?;
+    let run = interruptible(py, &cancel, || {
+        report::wob(&sweetspot::engine::CpuEngine, &config, objective, mc, seed)
+    })?
+    .map_err(py_err)?;
     let mut warnings = Vec::new();
     if !run.interior {
         warnings.push(format!(
@@ -696,6 +698,7 @@ fn mc<'py>(
         let range = config.wob_range.as_ref().map(|r| r.value);
         let run = interruptible(py, &cancel, || {
             report::sobol(
+                &sweetspot::engine::CpuEngine,
                 &config.file,
                 &space,
                 wob,
@@ -715,7 +718,14 @@ fn mc<'py>(
     let (summary, spots) = match at_spot {
         Some(axis) => {
             let (summary, spots) = interruptible(py, &cancel, || {
-                report::mc_at_sweet_spot(&space, axis, n, seed, objective)
+                report::mc_at_sweet_spot(
+                    &sweetspot::engine::CpuEngine,
+                    &space,
+                    axis,
+                    n,
+                    seed,
+                    objective,
+                )
             })?
             .map_err(py_err)?;
             (summary, Some(spots))

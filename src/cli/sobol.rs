@@ -11,6 +11,15 @@ use crate::render::text::format_number;
 use crate::sample::space::Space;
 use crate::sample::Axis;
 
+/// Where a design or sweet-spot run ran, for its line on stderr: "the CPU", or the GPU
+/// engine and its device.
+pub fn engine_words(engine: &dyn crate::engine::Engine) -> String {
+    match engine.backend() {
+        crate::engine::Backend::Cpu => "the CPU".into(),
+        _ => engine.describe(),
+    }
+}
+
 /// What `mc --sobol` takes of `mc`'s arguments.
 pub struct SobolArgs<'a> {
     /// The base sample count.
@@ -31,9 +40,11 @@ pub fn run(
     at_spot: bool,
     range: Option<Axis>,
     objective: Objective,
+    engine: &dyn crate::engine::Engine,
 ) -> crate::Result<()> {
     let t0 = std::time::Instant::now();
     let run = report::sobol(
+        engine,
         &config.file,
         &space,
         wob,
@@ -46,9 +57,10 @@ pub fn run(
     )?;
     let (outputs, censored, d, n) = (&run.outputs, run.censored, run.keys.len(), args.n);
     errln!(
-        "sobol: {} model evaluations in {:.3} s on the CPU",
+        "sobol: {} model evaluations in {:.3} s on {}",
         run.evaluations,
-        t0.elapsed().as_secs_f64()
+        t0.elapsed().as_secs_f64(),
+        engine_words(engine)
     );
     let keys = &run.keys;
     let place = if at_spot {
