@@ -552,7 +552,7 @@ pub fn transient_cases_to(
         let next = level_of(&js, ladder.level(level));
         let mut still = Vec::with_capacity(pending.len());
         for ((j, state), t) in pending.into_iter().zip(next) {
-            match ladder.advance(state, t, level as u32) {
+            match ladder.advance(&laws[j], state, t, level as u32) {
                 Advance::Done(a) => put(j, &a),
                 Advance::More(s) => still.push((j, s)),
             }

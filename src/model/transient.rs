@@ -738,7 +738,7 @@ impl Ladder {
         while j + 1 < self.len() {
             j += 1;
             let next = transient(law, self.level(j), None);
-            match self.advance(state, next, j as u32) {
+            match self.advance(law, state, next, j as u32) {
                 Advance::Done(a) => return a,
                 Advance::More(s) => state = s,
             }
@@ -755,12 +755,60 @@ impl Ladder {
         }
     }
 
-    /// One more level (`next`, the result on level `level >= 2`): with
-    /// `R_j = e_j + (e_j - e_(j-1))/3`, the answer `R_j` where `|R_j - R_(j-1)| <= rel` (that
-    /// difference its estimate), else the state for the next level (docs/model.md §7).
-    pub fn advance(&self, s: Refining, next: Transient, level: u32) -> Advance {
+    /// The a-priori bound of the peak's phase term in `R_j` on level `j` (docs/model.md §7),
+    /// absolute, for `[eta, ft_max]`. While loading, the error `e = f_h - f` of the force obeys
+    /// `e' = a (d - e)` with `d = g_h - g` the chord's defect, `s (h - s)/2 |g''|` inside a
+    /// step `h`: its mean `h^2 |g''|/12` is a smooth `C h^2` that Richardson removes, its
+    /// zero-mean rest depends on where the peak falls inside its step. That rest is at most
+    /// `h^2 |g''|/12` and its integral over any span at most `h^3 |g''|/(36 sqrt 3)`, so
+    /// (by parts through the kernel `a e^(-a u)`) its share of `f_tmax` on one level is at most
+    /// `Phi(h) = |g''| h^2 min(1/12, a h/62)`, and in `R_j = (4 e_j - e_(j-1))/3` at most
+    /// `(4 Phi(h) + Phi(2 h))/3`. `eta` sees it through the loop area `f_tmax^2 (1 - 1/gamma)
+    /// /kappa`. `g'' = 2 f_i''/(1 + lambda)` is the table's largest second difference next to
+    /// the peak's step, `a = kappa (1 + lambda)`.
+    pub fn peak_phase_bound(&self, law: &Law, t: &Transient, level: usize) -> [f64; 2] {
+        let inc = self.level(level);
+        let (x, f) = (&inc.t, &inc.f);
+        let n = x.len().min(f.len());
+        if n < 3 {
+            return [0.0; 2];
+        }
+        // The step [x_(k-1), x_k] that holds the peak (the first of positive length).
+        let mut k = x[..n].partition_point(|&v| v < t.tau_p).clamp(1, n - 1);
+        while k + 1 < n && x[k] - x[k - 1] <= 0.0 {
+            k += 1;
+        }
+        let h = x[k] - x[k - 1];
+        // |f_i''| from the three-point differences on the stencils that share the step.
+        let mut fpp = 0.0f64;
+        for m in [k - 1, k] {
+            if m >= 1 && m + 1 < n {
+                let (h1, h2) = (x[m] - x[m - 1], x[m + 1] - x[m]);
+                if h1 > 0.0 && h2 > 0.0 {
+                    let d = (f[m + 1] - f[m]) / h2 - (f[m] - f[m - 1]) / h1;
+                    fpp = fpp.max((2.0 * d / (h1 + h2)).abs());
+                }
+            }
+        }
+        let one_l = 1.0 + law.lambda;
+        let gpp = law.c() * fpp;
+        let a = law.kappa * one_l;
+        let phi = |h: f64| gpp * h * h * (1.0 / 12.0f64).min(a * h / 62.0);
+        let ft = (4.0 * phi(h) + phi(2.0 * h)) / 3.0;
+        let eta = 2.0 * t.ft_max * (1.0 - 1.0 / law.gamma) / law.kappa * ft;
+        [eta, ft]
+    }
+
+    /// One more level (`next`, the result of `law` on level `level >= 2`): with
+    /// `R_j = e_j + (e_j - e_(j-1))/3`, the answer `R_j` where `|R_j - R_(j-1)|` plus the bound
+    /// of the peak's phase term ([`Ladder::peak_phase_bound`]), for eta and for ft_max each over
+    /// `max(|value|, ACCURACY_FLOOR)`, is at most `rel` (that sum its estimate), else the state
+    /// for the next level (docs/model.md §7).
+    pub fn advance(&self, law: &Law, s: Refining, next: Transient, level: u32) -> Advance {
         let r = Ladder::extrapolate(&s.last, &next);
-        let error = Ladder::difference(&s.r, &r);
+        let [b_eta, b_ft] = self.peak_phase_bound(law, &next, level as usize);
+        let rel = |x: f64, y: f64, b: f64| ((x - y).abs() + b) / y.abs().max(ACCURACY_FLOOR);
+        let error = rel(s.r.eta, r.eta, b_eta).max(rel(s.r.ft_max, r.ft_max, b_ft));
         if error <= self.rel {
             return Advance::Done(Accurate { t: r, error, level });
         }
