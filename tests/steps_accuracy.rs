@@ -186,7 +186,12 @@ fn stiff_cases_meet_the_stated_accuracy_wherever_the_peak_falls_in_its_step() {
             let what = format!("exp kappa {} lambda {}", l.kappa, l.lambda);
             let cf = closed_form(l.kappa, l.lambda);
             assert!(a.error <= rel, "{what}: estimate {}", a.error);
-            assert!(within(a.t.eta, cf.eta, rel), "{what}: eta {} vs {}", a.t.eta, cf.eta);
+            assert!(
+                within(a.t.eta, cf.eta, rel),
+                "{what}: eta {} vs {}",
+                a.t.eta,
+                cf.eta
+            );
             assert!(
                 within(a.t.ft_max, cf.ft_max, rel),
                 "{what}: ft {} vs {}",
@@ -242,7 +247,12 @@ fn stiff_cases_meet_the_stated_accuracy_wherever_the_peak_falls_in_its_step() {
                     l.kappa, l.lambda, l.gamma
                 );
                 assert!(a.error <= rel, "{what}: estimate {}", a.error);
-                assert!(within(a.t.eta, r.eta, rel), "{what}: eta {} vs {}", a.t.eta, r.eta);
+                assert!(
+                    within(a.t.eta, r.eta, rel),
+                    "{what}: eta {} vs {}",
+                    a.t.eta,
+                    r.eta
+                );
                 assert!(
                     within(a.t.ft_max, r.ft_max, rel),
                     "{what}: ft {} vs {}",

@@ -654,8 +654,8 @@ pub struct Ladder {
 pub struct Accurate {
     /// The finest level's result.
     pub t: Transient,
-    /// Estimated error of `t.eta` and `t.ft_max`, each over `max(|value|, ACCURACY_FLOOR)`
-    /// (the larger of the two); 0 for a piecewise-linear profile (exact up to rounding).
+    /// Estimated error of `t.eta` and `t.ft_max` (`|R_j - R_(j-1)|` plus the bound of the
+    /// peak's phase term), each over `max(|value|, ACCURACY_FLOOR)` (the larger of the two); 0 for a piecewise-linear profile (exact up to rounding).
     /// Above the accuracy asked only where the levels ran out.
     pub error: f64,
     /// Level of `t` (0: the coarsest table).
@@ -849,7 +849,8 @@ impl Refining {
 }
 
 /// One case at the accuracy of `ladder`: the solver on levels 0, 1, 2, ... of the ladder
-/// until the step-doubling estimate of eta and ft_max meets it (docs/model.md §7).
+/// until the step-doubling estimate of eta and ft_max, with the bound of the peak's phase term,
+/// meets it (docs/model.md §7).
 pub fn transient_to(law: &Law, ladder: &Ladder) -> Accurate {
     let t0 = transient(law, ladder.level(0), None);
     if ladder.len() == 1 {
