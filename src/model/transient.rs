@@ -655,7 +655,8 @@ pub struct Accurate {
     /// The finest level's result.
     pub t: Transient,
     /// Estimated error of `t.eta` and `t.ft_max` (`|R_j - R_(j-1)|` plus the bound of the
-    /// peak's phase term), each over `max(|value|, ACCURACY_FLOOR)` (the larger of the two); 0 for a piecewise-linear profile (exact up to rounding).
+    /// peak's phase term), each over `max(|value|, ACCURACY_FLOOR)` (the larger of the two);
+    /// 0 for a piecewise-linear profile (exact up to rounding).
     /// Above the accuracy asked only where the levels ran out.
     pub error: f64,
     /// Level of `t` (0: the coarsest table).
@@ -762,7 +763,7 @@ impl Ladder {
     /// zero-mean rest depends on where the peak falls inside its step. That rest is at most
     /// `h^2 |g''|/12` and its integral over any span at most `h^3 |g''|/(36 sqrt 3)`, so
     /// (by parts through the kernel `a e^(-a u)`) its share of `f_tmax` on one level is at most
-    /// `Phi(h) = |g''| h^2 min(1/12, a h/62)`, and in `R_j = (4 e_j - e_(j-1))/3` at most
+    /// `Phi(h) = |g''| h^2 min(1/12, a h/62)` (`36 sqrt 3 = 62.35`), and in `R_j = (4 e_j - e_(j-1))/3` at most
     /// `(4 Phi(h) + Phi(2 h))/3`. `eta` sees it through the loop area `f_tmax^2 (1 - 1/gamma)
     /// /kappa`. `g'' = 2 f_i''/(1 + lambda)` is the table's largest second difference next to
     /// the peak's step, `a = kappa (1 + lambda)`.
