@@ -254,10 +254,11 @@ pub fn mc_sobol(job: &SobolJob, samples: Range<u64>) -> SobolDesign {
     }
 }
 
-/// Twin of shaders/transient.wgsl (one pass; multiple reflections and swept pulse parameters
-/// have no GPU kernel): the time-stepped solver of `batch.model` for every case. The incident
-/// wave's node table is built once per batch (once per row when the rows sweep the pulse
-/// parameter) and shared by all cases. One pass: cases run `LANES` at a time in lock-step
+/// Twin of shaders/transient.wgsl (one pass; multiple reflections have no GPU kernel): the
+/// time-stepped solver of `batch.model` for every case. The incident wave's node table is
+/// built once per batch (once per row, from `Model::row_pulse`, when the rows sweep the pulse
+/// parameter: the GPU runs such a grid row by row on the same rows' pulses) and shared by all
+/// cases. One pass: cases run `LANES` at a time in lock-step
 /// (engine::transient_lanes, the same numbers as `model::transient` per case); with multiple
 /// reflections one by one, with a per-thread ring buffer reused across cases.
 pub fn transient(batch: &Batch, out: &mut [f32]) {
@@ -334,7 +335,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
             let incidents: Vec<Table> = match &m.pulse_axis {
                 Some(_) => (0..g.lambda.n)
                     .into_par_iter()
-                    .map(|r| Table::new(&m.pulse.with_parameter(g.lambda.value(r)), m))
+                    .map(|r| Table::new(&m.row_pulse(&g.lambda, r), m))
                     .collect(),
                 None => vec![Table::new(&m.pulse, m)],
             };
@@ -345,7 +346,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                         Some(_) => (
                             m.lambda,
                             &incidents[row],
-                            model::Top::of_pulse(&m.pulse.with_parameter(g.lambda.value(row)))
+                            model::Top::of_pulse(&m.row_pulse(&g.lambda, row))
                                 .unwrap_or(model::Top::Rigid),
                         ),
                         None => (g.lambda.value(row), &incidents[0], m.top()),

@@ -255,7 +255,11 @@ fn run(
     if total == 0 {
         return Ok(None);
     }
-    let per_chunk = limits.chunk_cases(bytes_per_case(batch, extra.is_some()), target_chunk);
+    // (No larger than the batch: a small batch, such as one row of a swept pulse parameter,
+    // allocates only what it uses.)
+    let per_chunk = limits
+        .chunk_cases(bytes_per_case(batch, extra.is_some()), target_chunk)
+        .min(total);
     if let Cases::Grid(g) = &batch.cases {
         // first_col + local and the axis counts are u32 on the device.
         if g.kappa.n as u64 + per_chunk > u32::MAX as u64 || g.lambda.n as u64 > u32::MAX as u64 {

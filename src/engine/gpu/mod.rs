@@ -81,15 +81,13 @@ pub const SOFTWARE_TRANSIENT_SEGMENT: usize = 256;
 pub const TRANSIENT_SEGMENT: usize = 4096;
 
 /// What of `model` the GPU engine cannot run, if anything: the closed form and the one-pass
-/// time-stepped solver with one incident wave per batch have kernels; multiple reflections
-/// (`--bit-length`) and a swept pulse parameter (one wave per row) do not.
+/// time-stepped solver (one incident wave per batch, or per row when the rows sweep the pulse
+/// parameter) have kernels; multiple reflections (`--bit-length`) do not.
 pub fn cpu_only_model(model: &crate::engine::Model) -> Option<&'static str> {
     if model.uses_closed_form() {
         None
     } else if model.bit.is_some() {
         Some("the multiple-reflection solver (--bit-length)")
-    } else if model.pulse_axis.is_some() {
-        Some("the time-stepped solver with a swept pulse parameter")
     } else {
         None
     }
@@ -189,8 +187,9 @@ impl GpuEngine {
     }
 
     /// The kernel of `batch`'s model: the closed form, or the one-pass time-stepped solver
-    /// (shaders/transient.wgsl) with the batch's incident wave. Multiple reflections and
-    /// swept pulse parameters have no GPU kernel: explicit errors.
+    /// (shaders/transient.wgsl) with the batch's incident wave; a grid whose rows sweep the
+    /// pulse parameter runs row by row, each row on its own wave (`Batch::pulse_row`).
+    /// Multiple reflections have no GPU kernel: an explicit error.
     fn dispatch(
         &self,
         batch: &Batch,
@@ -214,6 +213,11 @@ impl GpuEngine {
                 "{why} has no GPU kernel yet: run it with --backend cpu"
             )));
         }
+        if let (Some(_), crate::engine::Cases::Grid(g)) = (&m.pulse_axis, &batch.cases) {
+            return self.transient_rows(batch, g, out, timed);
+        }
+        // One table for every case: `Steps::Accuracy` is its `--tol` table (Steps::table),
+        // not the CPU's per-case ladder.
         let inc = m.pulse.incident(m.steps);
         dispatch::transient(
             &self.ctx,
@@ -226,6 +230,47 @@ impl GpuEngine {
             out,
             timed,
         )
+    }
+}
+
+impl GpuEngine {
+    /// A grid whose rows sweep the pulse parameter: each row is its own batch (the kappa axis
+    /// at the one lambda) on the table of that row's pulse, built as for an unswept batch
+    /// (`Pulse::incident` of the model's steps), into its slice of `out`; the kernel times
+    /// add up.
+    fn transient_rows(
+        &self,
+        batch: &Batch,
+        g: &crate::engine::Grid,
+        mut out: Option<&mut [f32]>,
+        timed: bool,
+    ) -> Result<Option<f64>, EngineError> {
+        let n = g.kappa.n;
+        let mut total: Option<f64> = None;
+        for row in 0..g.lambda.n {
+            let Some(one) = batch.pulse_row(row) else {
+                return Err(EngineError::Device(format!(
+                    "row {row} of a swept pulse parameter is not a grid row"
+                )));
+            };
+            let inc = one.model.pulse.incident(one.model.steps);
+            let slice = out.as_deref_mut().map(|o| &mut o[row * n..(row + 1) * n]);
+            let t = dispatch::transient(
+                &self.ctx,
+                &self.transient,
+                &self.limits,
+                self.opts.chunk_cases,
+                self.transient_segment(),
+                &one,
+                &inc,
+                slice,
+                timed,
+            )?;
+            if let Some(t) = t {
+                *total.get_or_insert(0.0) += t;
+            }
+        }
+        Ok(total)
     }
 }
 
@@ -259,6 +304,14 @@ pub fn outside_f32_kernel(batch: &Batch) -> Option<String> {
     };
     match &batch.cases {
         crate::engine::Cases::Grid(g) => {
+            // Rows that sweep the pulse parameter hold it, not lambda: every case has the
+            // model's one lambda.
+            let lambda = match batch.model.pulse_axis {
+                Some(_) => {
+                    crate::sample::Axis::new(batch.model.lambda, batch.model.lambda, 1, false)
+                }
+                None => g.lambda,
+            };
             if !kappa_ok(g.kappa.lo) || !kappa_ok(g.kappa.hi) {
                 let bad = if kappa_ok(g.kappa.lo) {
                     g.kappa.hi
@@ -272,12 +325,12 @@ pub fn outside_f32_kernel(batch: &Batch) -> Option<String> {
                     what(bad)
                 ));
             }
-            if !lambda_ok(g.lambda.lo) || !lambda_ok(g.lambda.hi) {
-                return Some(format!(
-                    "lambda {}:{}",
-                    short(g.lambda.lo),
-                    short(g.lambda.hi)
-                ));
+            if !lambda_ok(lambda.lo) || !lambda_ok(lambda.hi) {
+                return Some(if batch.model.pulse_axis.is_some() {
+                    format!("lambda {}", short(lambda.lo))
+                } else {
+                    format!("lambda {}:{}", short(lambda.lo), short(lambda.hi))
+                });
             }
             None
         }
