@@ -278,3 +278,29 @@ fn multiple_reflections_on_gpu_are_an_error_naming_the_cpu_backend() {
     );
     assert!(!png.exists());
 }
+
+/// A map over a swept pulse parameter on the time-stepped solver runs on the GPU engine
+/// (each row on its own wave) and names it; its values are the CPU engine's within the
+/// time-stepped kernel's bound, 1e-4 absolute (shaders/transient.wgsl).
+#[test]
+fn swept_pulse_map_runs_on_gpu_and_matches_the_cpu_engine() {
+    let Some(_) = first_adapter() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let run = |backend: &str| {
+        let npy = dir.path().join(format!("{backend}.npy"));
+        sweetspot()
+            .args(["map", "--kappa", "1e-2:1e2:24:log", "--lambda", "0.3"])
+            .args(["--pulse", "rect:0.5:4:6", "--solver", "transient"])
+            .args(["--backend", backend, "--data"])
+            .arg(&npy)
+            .assert()
+            .success()
+            .stderr(contains(format!("engine: {backend}")).and(contains("no GPU kernel").not()));
+        npy_values(&npy)
+    };
+    let (g, c) = (run("gpu"), run("cpu"));
+    assert_eq!(g.len(), 24 * 6);
+    for (i, (a, b)) in g.iter().zip(&c).enumerate() {
+        assert!((a - b).abs() < 1e-4, "case {i}: gpu {a} cpu {b}");
+    }
+}

@@ -936,6 +936,92 @@ fn transient_long_tables_follow_the_whole_wave() {
     }
 }
 
+/// A grid whose rows sweep the pulse parameter (a map over kappa and D at one lambda): the
+/// GPU runs it row by row, each row on its own incident wave, and agrees with the CPU engine
+/// within the bound of the time-stepped kernel, eta and the peak force within 1e-4 absolute
+/// of the f64 solver (shaders/transient.wgsl, test
+/// transient_matches_cpu_twin_for_every_profile_and_regime). With `--steps` both engines
+/// run the same table per row (`Pulse::incident`). With the default accuracy the GPU takes
+/// the row's `--tol` table at 1e-3 times the accuracy and the CPU its per-case ladder
+/// (docs/model.md §7): each is within the accuracy 1e-6 (relative, of values at most 2) of
+/// the exact answer, so the two differ by a further 4e-6 at most, inside the bound.
+#[test]
+fn swept_pulse_map_matches_cpu_twin() {
+    let Some(gpu) = gpu() else { return };
+    let kappa = Axis::new(0.05, 500.0, 29, true);
+    let rows = Axis::new(0.5, 4.0, 6, false);
+    let ratios = Axis::new(0.5, 3.0, 4, false);
+    for (pulse, rows, gamma) in [
+        (model::Pulse::Rect { duration: 1.0 }, rows, f64::INFINITY),
+        (model::Pulse::HalfSine { duration: 1.0 }, rows, 3.0),
+        // r < 1 rebounds (tension and separation), r > 1 a stepped train.
+        (model::Pulse::Stepped { ratio: 1.0 }, ratios, 1.5),
+    ] {
+        for steps in [model::Steps::default(), model::Steps::Fixed(300)] {
+            let model = sweetspot::engine::Model {
+                pulse_axis: Some(rows),
+                lambda: 0.3,
+                steps,
+                ..transient_model(pulse.clone(), gamma)
+            };
+            for q in [Quantity::Eta, Quantity::FtMax] {
+                let batch = Batch::grid(kappa, rows, q).with_model(model.clone());
+                let (err, at) = transient_error(gpu, &batch);
+                eprintln!(
+                    "swept {} gamma {gamma} {steps:?} {}: max |gpu - cpu| {err:.2e} at case {at}",
+                    pulse.spec(),
+                    q.name()
+                );
+                assert!(
+                    err < 1e-4,
+                    "{} {steps:?} {}: {err} at case {at}",
+                    pulse.spec(),
+                    q.name()
+                );
+            }
+        }
+    }
+}
+
+/// Row r of a swept map is the map at that row's pulse and the one lambda, to the bit (the
+/// same kernel on the same table), and the rows differ: each is run on its own wave.
+#[test]
+fn swept_pulse_rows_are_the_unswept_maps_of_their_pulses() {
+    let Some(gpu) = gpu() else { return };
+    let kappa = Axis::new(0.1, 100.0, 17, true);
+    let rows = Axis::new(0.5, 4.0, 5, true);
+    let model = sweetspot::engine::Model {
+        pulse_axis: Some(rows),
+        lambda: 0.3,
+        steps: model::Steps::Fixed(200),
+        ..transient_model(model::Pulse::HalfSine { duration: 1.0 }, 3.0)
+    };
+    let batch = Batch::grid(kappa, rows, Quantity::Eta).with_model(model.clone());
+    let swept = gpu.evaluate(&batch).unwrap();
+    assert_eq!(swept.len(), kappa.n * rows.n);
+    for r in 0..rows.n {
+        let one = Batch::grid(kappa, Axis::new(0.3, 0.3, 1, false), Quantity::Eta).with_model(
+            sweetspot::engine::Model {
+                pulse: model::Pulse::HalfSine {
+                    duration: rows.value(r),
+                },
+                pulse_axis: None,
+                ..model.clone()
+            },
+        );
+        let want = gpu.evaluate(&one).unwrap();
+        assert_eq!(&swept[r * kappa.n..(r + 1) * kappa.n], &want[..], "row {r}");
+        if r > 0 {
+            assert_ne!(
+                &swept[r * kappa.n..(r + 1) * kappa.n],
+                &swept[(r - 1) * kappa.n..r * kappa.n],
+                "rows {} and {r} are the same wave",
+                r - 1
+            );
+        }
+    }
+}
+
 /// What still has no GPU kernel says so instead of computing something else.
 #[test]
 fn transient_multiple_reflections_are_unsupported_on_the_gpu() {

@@ -578,6 +578,30 @@ mod tests {
     use crate::sample::Axis;
 
     #[test]
+    fn swept_pulse_maps_are_checked_at_their_one_lambda() {
+        // The rows hold the pulse parameter (0.5..4): the range check reads the model's lambda.
+        let rows = Axis::new(0.5, 4.0, 8, false);
+        let swept = |lambda: f64| {
+            Batch::grid(
+                Axis::new(0.1, 10.0, 4, true),
+                rows,
+                crate::engine::Quantity::Eta,
+            )
+            .with_model(crate::engine::Model {
+                pulse: crate::model::Pulse::Rect { duration: 1.0 },
+                pulse_axis: Some(rows),
+                lambda,
+                solver: crate::engine::SolverChoice::Transient,
+                ..crate::engine::Model::default()
+            })
+        };
+        assert_eq!(outside_f32_kernel(&swept(0.3)), None);
+        let got = outside_f32_kernel(&swept(1e13)).expect("lambda 1e13 is beyond f32");
+        assert!(got.contains("lambda 1e13"), "{got}");
+        assert_eq!(cpu_only_model(&swept(0.3).model), None);
+    }
+
+    #[test]
     fn misfit_jobs_beyond_f32_are_named() {
         let n = 64;
         let inc: Vec<f64> = (0..n).map(|k| -(-(k as f64) * 0.1).exp()).collect();
