@@ -16,8 +16,10 @@
 #    SWEETSPOT_REQUIRE_GPU=1 and WGPU_ADAPTER_NAME so they run on the real GPU, not lavapipe;
 # 4. time: `bench` (kernel time by timestamp queries, end to end; the time-stepped rows on
 #    a TR_SIDE x TR_SIDE grid of TR_STEPS steps) and `map` 4096 x 4096 to PNG end to end as a
-#    user runs it; `identify --backend gpu` with its default 1024 x 1024 brute force on a
-#    2000-sample synthetic record (no target: reported);
+#    user runs it; a map over a swept pulse parameter (1024 kappa x 64 D, the time-stepped
+#    solver row by row) on the GPU and the CPU, within 1e-4; `identify --backend gpu` with
+#    its default 1024 x 1024 brute force on a 2000-sample synthetic record (no target:
+#    reported);
 # 5. Monte Carlo: tests/gpu_mc.rs on the device (same draws as the CPU, statistics within f32
 #    rounding, chunking invariance), the `bench` mc row at MC_N samples and `mc` as a user
 #    runs it;
@@ -94,6 +96,28 @@ for p in halfsine:2 exp; do
             | tee -a "$OUT_DIR/summary.txt"
     done
 done
+
+log "swept pulse: map 1024 x 64 over kappa and D (halfsine:0.5:4:64), gamma = 3, 2000 steps (GPU and CPU)"
+for be in gpu cpu; do
+    t0=$(date +%s.%N)
+    "$BIN" map --backend "$be" --adapter "$ADAPTER" --kappa 1e-2:1e2:1024:log --lambda 0.3 \
+        --pulse halfsine:0.5:4:64 --gamma 3 --steps 2000 --solver transient \
+        --data "$OUT_DIR/sweep_${be}.npy" > /dev/null 2>> "$OUT_DIR/map.err" || status=1
+    t1=$(date +%s.%N)
+    echo "$t0 $t1" | awk -v be="$be" '{printf "swept pulse map %s: %.3f s\n", be, $2 - $1}' \
+        | tee -a "$OUT_DIR/summary.txt"
+done
+python3 - "$OUT_DIR/sweep_gpu.npy" "$OUT_DIR/sweep_cpu.npy" <<'PY' | tee -a "$OUT_DIR/summary.txt" || status=1
+import struct, sys
+def load(p):
+    b = open(p, "rb").read()
+    d = b[10 + struct.unpack("<H", b[8:10])[0]:]
+    return struct.unpack(f"<{len(d) // 4}f", d)
+g, c = load(sys.argv[1]), load(sys.argv[2])
+err = max(abs(a - b) for a, b in zip(g, c))
+print(f"swept pulse map: max |gpu - cpu| {err:.2e} (bound 1e-4): {'ok' if err < 1e-4 else 'FAIL'}")
+sys.exit(0 if err < 1e-4 and len(g) == len(c) == 1024 * 64 else 1)
+PY
 
 log "Monte Carlo cross-check (tests/gpu_mc.rs on $ADAPTER)"
 if [ -n "${GPU_MC_TEST_BIN:-}" ]; then
