@@ -4,7 +4,8 @@
 // with phi functions on each smooth sub-step, the regime switches located inside the step
 // (closed-form peak, safeguarded Newton on the elastic branch, exact locked and separated
 // ends), the analytic tail after the last node. The incident node table (t, f_i) is uploaded
-// once per batch and shared by every case.
+// once per batch and shared by every case; when the grid's rows sweep the pulse parameter,
+// each row has its own table, all of them packed one after the other in `nodes`.
 //
 // Segments: one dispatch advances every case of a chunk over the nodes [k_begin, k_end) of
 // the table (TransientParams, one per segment at a dynamic offset); the state (Contact,
@@ -36,6 +37,9 @@
 @group(0) @binding(4) var<storage, read> nodes: array<vec2<f32>>;
 // Each case's state between segments: STATE_VEC4 vec4.
 @group(0) @binding(5) var<storage, read_write> state: array<vec4<f32>>;
+// (first node, node count) of each table in `nodes`: one for a batch of one incident wave
+// (every case reads it), one per grid row when the rows sweep the pulse parameter.
+@group(0) @binding(6) var<storage, read> tables: array<vec2<u32>>;
 
 // What one segment of the batch shares (layout.rs TransientParams).
 struct TransientParams {
@@ -76,10 +80,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (local >= params.count) {
         return;
     }
+    var row = 0u;
     if (params.mode == MODE_GRID) {
         let t = params.first_col + local;
+        row = params.first_row + t / params.kappa.n;
         kappa = axis_value(params.kappa, t % params.kappa.n);
-        lambda = axis_value(params.lambda, params.first_row + t / params.kappa.n);
+        lambda = axis_value(params.lambda, row);
     } else {
         let cs = cases[local];
         kappa = cs.x;
@@ -112,18 +118,23 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         ft_max = v2.z;
         tau_max = v2.w;
     }
-    let k_end = min(tp.k_end, tp.n_nodes);
-    var prev = nodes[max(tp.k_begin, 1u) - 1u];
-    for (var k = max(tp.k_begin, 1u); k < k_end; k = k + 1u) {
-        let nd = nodes[k];
-        let h = nd.x - prev.x;
-        if (h > 0.0) {
-            step(prev.x, h, prev.y, nd.y);
-        } else {
-            // A jump: the new regime at the new value.
-            resolve(nd.y, 0.0);
+    // This case's table; the segments cover the longest one (a shorter one ends early).
+    let table = tables[min(row, arrayLength(&tables) - 1u)];
+    let k_begin = max(tp.k_begin, 1u);
+    let k_end = min(tp.k_end, table.y);
+    if (k_begin < k_end) {
+        var prev = nodes[table.x + k_begin - 1u];
+        for (var k = k_begin; k < k_end; k = k + 1u) {
+            let nd = nodes[table.x + k];
+            let h = nd.x - prev.x;
+            if (h > 0.0) {
+                step(prev.x, h, prev.y, nd.y);
+            } else {
+                // A jump: the new regime at the new value.
+                resolve(nd.y, 0.0);
+            }
+            prev = nd;
         }
-        prev = nd;
     }
     if (tp.last == 0u) {
         state[at] = vec4<f32>(st_f, st_p, st_pmax, f32(st_regime));

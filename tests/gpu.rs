@@ -984,40 +984,62 @@ fn swept_pulse_map_matches_cpu_twin() {
 }
 
 /// Row r of a swept map is the map at that row's pulse and the one lambda, to the bit (the
-/// same kernel on the same table), and the rows differ: each is run on its own wave.
+/// same kernel on the same table; segments change nothing, so neither does running the row
+/// with the others, over the segments of the longest table), and the rows differ: each is
+/// run on its own wave. At the default accuracy the tables differ in length (by a few of
+/// halfsine:D's some 30000 automatic nodes). With tiny limits (bindings of 512 nodes) the rows' tables of 101
+/// nodes go in groups of 5, and the chunks of at most 64 cases split the rows.
 #[test]
 fn swept_pulse_rows_are_the_unswept_maps_of_their_pulses() {
     let Some(gpu) = gpu() else { return };
-    let kappa = Axis::new(0.1, 100.0, 17, true);
-    let rows = Axis::new(0.5, 4.0, 5, true);
-    let model = sweetspot::engine::Model {
-        pulse_axis: Some(rows),
-        lambda: 0.3,
-        steps: model::Steps::Fixed(200),
-        ..transient_model(model::Pulse::HalfSine { duration: 1.0 }, 3.0)
+    let Some(small) = open(GpuOptions {
+        transient_segment: Some(7),
+        ..tiny()
+    }) else {
+        return;
     };
-    let batch = Batch::grid(kappa, rows, Quantity::Eta).with_model(model.clone());
-    let swept = gpu.evaluate(&batch).unwrap();
-    assert_eq!(swept.len(), kappa.n * rows.n);
-    for r in 0..rows.n {
-        let one = Batch::grid(kappa, Axis::new(0.3, 0.3, 1, false), Quantity::Eta).with_model(
-            sweetspot::engine::Model {
-                pulse: model::Pulse::HalfSine {
-                    duration: rows.value(r),
+    let kappa = Axis::new(0.1, 100.0, 17, true);
+    let rows = Axis::new(0.5, 4.0, 7, true);
+    for (steps, engine) in [
+        (model::Steps::default(), gpu),
+        (model::Steps::Fixed(100), gpu),
+        (model::Steps::Fixed(100), &small),
+    ] {
+        let model = sweetspot::engine::Model {
+            pulse_axis: Some(rows),
+            lambda: 0.3,
+            steps,
+            ..transient_model(model::Pulse::HalfSine { duration: 1.0 }, 3.0)
+        };
+        let lengths: Vec<usize> = (0..rows.n)
+            .map(|r| model.row_pulse(&rows, r).incident(steps).t.len())
+            .collect();
+        if steps == model::Steps::default() {
+            // Tables of different lengths: the shorter ones end before the last segment.
+            assert!(lengths.iter().min() < lengths.iter().max(), "{lengths:?}");
+        }
+        let batch = Batch::grid(kappa, rows, Quantity::Eta).with_model(model.clone());
+        let swept = engine.evaluate(&batch).unwrap();
+        assert_eq!(swept.len(), kappa.n * rows.n);
+        for r in 0..rows.n {
+            let one = Batch::grid(kappa, Axis::new(0.3, 0.3, 1, false), Quantity::Eta).with_model(
+                sweetspot::engine::Model {
+                    pulse: model.row_pulse(&rows, r),
+                    pulse_axis: None,
+                    ..model.clone()
                 },
-                pulse_axis: None,
-                ..model.clone()
-            },
-        );
-        let want = gpu.evaluate(&one).unwrap();
-        assert_eq!(&swept[r * kappa.n..(r + 1) * kappa.n], &want[..], "row {r}");
-        if r > 0 {
-            assert_ne!(
-                &swept[r * kappa.n..(r + 1) * kappa.n],
-                &swept[(r - 1) * kappa.n..r * kappa.n],
-                "rows {} and {r} are the same wave",
-                r - 1
             );
+            let want = gpu.evaluate(&one).unwrap();
+            let got = &swept[r * kappa.n..(r + 1) * kappa.n];
+            assert_eq!(got, &want[..], "{steps:?} row {r}");
+            if r > 0 {
+                assert_ne!(
+                    got,
+                    &swept[(r - 1) * kappa.n..r * kappa.n],
+                    "{steps:?}: rows {} and {r} are the same wave",
+                    r - 1
+                );
+            }
         }
     }
 }

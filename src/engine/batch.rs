@@ -105,28 +105,6 @@ impl Batch {
         }
     }
 
-    /// Row `row` of a grid whose rows sweep the pulse parameter, as a batch of its own: the
-    /// kappa axis, every case at the model's one `lambda`, the pulse with that row's
-    /// parameter ([`Model::row_pulse`]) and no sweep. None for any other batch.
-    pub fn pulse_row(&self, row: usize) -> Option<Batch> {
-        let (Cases::Grid(g), Some(_)) = (&self.cases, &self.model.pulse_axis) else {
-            return None;
-        };
-        let lambda = self.model.lambda;
-        Some(Batch {
-            cases: Cases::Grid(Grid {
-                kappa: g.kappa,
-                lambda: Axis::new(lambda, lambda, 1, false),
-            }),
-            quantity: self.quantity,
-            model: Model {
-                pulse: self.model.row_pulse(&g.lambda, row),
-                pulse_axis: None,
-                ..self.model.clone()
-            },
-        })
-    }
-
     /// The same cases with another model.
     pub fn with_model(mut self, model: Model) -> Self {
         self.model = model;

@@ -257,8 +257,8 @@ pub fn mc_sobol(job: &SobolJob, samples: Range<u64>) -> SobolDesign {
 /// Twin of shaders/transient.wgsl (one pass; multiple reflections have no GPU kernel): the
 /// time-stepped solver of `batch.model` for every case. The incident wave's node table is
 /// built once per batch (once per row, from `Model::row_pulse`, when the rows sweep the pulse
-/// parameter: the GPU runs such a grid row by row on the same rows' pulses) and shared by all
-/// cases. One pass: cases run `LANES` at a time in lock-step
+/// parameter: the GPU runs such a grid on the same rows' pulses, one table per row) and shared
+/// by all cases. One pass: cases run `LANES` at a time in lock-step
 /// (engine::transient_lanes, the same numbers as `model::transient` per case); with multiple
 /// reflections one by one, with a per-thread ring buffer reused across cases.
 pub fn transient(batch: &Batch, out: &mut [f32]) {

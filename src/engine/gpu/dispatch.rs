@@ -25,12 +25,14 @@ fn bytes_per_case(batch: &Batch, transient: bool) -> u64 {
 }
 
 /// What the transient kernel shares across a batch: the segments' parameters (one per
-/// `stride` bytes, bound at a dynamic offset) and the node table.
+/// `stride` bytes, bound at a dynamic offset), the node tables one after the other, and
+/// each table's (first node, node count).
 pub struct TransientInputs {
     pub params: wgpu::Buffer,
     pub segments: u32,
     pub stride: u64,
     pub nodes: wgpu::Buffer,
+    pub tables: wgpu::Buffer,
 }
 
 /// The buffers of one in-flight chunk.
@@ -105,6 +107,10 @@ impl Slot {
                 binding: 5,
                 resource: state.as_entire_binding(),
             });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 6,
+                resource: x.tables.as_entire_binding(),
+            });
         }
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("kernel"),
@@ -161,9 +167,18 @@ pub fn closed_form(
     run(ctx, pipe, limits, target_chunk, batch, out, timed, None)
 }
 
-/// Runs the transient kernel (shaders/transient.wgsl) of `batch` (one pass, one incident
-/// wave for the whole batch): the node table is uploaded once, then each chunk runs as
-/// segments of at most `per_segment` steps, one dispatch each.
+/// Nodes that one storage binding of the transient kernel's tables holds.
+pub fn table_capacity(limits: &DispatchLimits) -> usize {
+    let bytes = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    (bytes / 8).min(u32::MAX as u64 / 2) as usize
+}
+
+/// Runs the transient kernel (shaders/transient.wgsl) of `batch` (one pass): `incs` is one
+/// incident wave for the whole batch, or one per grid row (the rows of a swept pulse
+/// parameter). The tables are uploaded once, packed one after the other, then each chunk
+/// runs as segments of at most `per_segment` steps of the longest table, one dispatch each.
 #[allow(clippy::too_many_arguments)]
 pub fn transient(
     ctx: &Context,
@@ -172,29 +187,32 @@ pub fn transient(
     target_chunk: u64,
     per_segment: usize,
     batch: &Batch,
-    inc: &crate::model::Incident,
+    incs: &[crate::model::Incident],
     out: Option<&mut [f32]>,
     timed: bool,
 ) -> Result<Option<f64>, EngineError> {
-    let nodes: Vec<[f32; 2]> = inc
-        .t
-        .iter()
-        .zip(&inc.f)
-        .map(|(&t, &f)| [t as f32, f as f32])
-        .collect();
-    let bytes = (nodes.len().max(1) * 8) as u64;
-    if bytes
-        > limits
-            .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size)
-        || nodes.len() > u32::MAX as usize / 2
-    {
+    let total: usize = incs.iter().map(|inc| inc.t.len()).sum();
+    if total.max(1) > table_capacity(limits) {
         return Err(EngineError::Unsupported(format!(
-            "an incident wave of {} nodes does not fit one GPU storage binding: run it with --backend cpu",
-            nodes.len()
+            "an incident wave of {total} nodes does not fit one GPU storage binding: run it with --backend cpu"
         )));
     }
-    let segments = TransientParams::segments(batch.model.gamma, nodes.len(), per_segment);
+    let mut nodes: Vec<[f32; 2]> = Vec::with_capacity(total);
+    let mut tables: Vec<[u32; 2]> = Vec::with_capacity(incs.len().max(1));
+    for inc in incs {
+        tables.push([nodes.len() as u32, inc.t.len() as u32]);
+        nodes.extend(
+            inc.t
+                .iter()
+                .zip(&inc.f)
+                .map(|(&t, &f)| [t as f32, f as f32]),
+        );
+    }
+    if tables.is_empty() {
+        tables.push([0, 0]);
+    }
+    let longest = incs.iter().map(|inc| inc.t.len()).max().unwrap_or(0);
+    let segments = TransientParams::segments(batch.model.gamma, longest, per_segment);
     let align = ctx.limits.min_uniform_buffer_offset_alignment.max(1) as u64;
     let stride = (std::mem::size_of::<TransientParams>() as u64).div_ceil(align) * align;
     let inputs = ctx.scoped("transient inputs", || {
@@ -221,11 +239,18 @@ pub fn transient(
             bytemuck::cast_slice(&data),
             wgpu::BufferUsages::STORAGE,
         );
+        let tables = buffer_init(
+            &ctx.device,
+            "incident tables",
+            bytemuck::cast_slice(&tables),
+            wgpu::BufferUsages::STORAGE,
+        );
         Ok(TransientInputs {
             params,
             segments: segments.len() as u32,
             stride,
             nodes,
+            tables,
         })
     })?;
     run(

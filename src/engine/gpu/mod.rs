@@ -188,7 +188,7 @@ impl GpuEngine {
 
     /// The kernel of `batch`'s model: the closed form, or the one-pass time-stepped solver
     /// (shaders/transient.wgsl) with the batch's incident wave; a grid whose rows sweep the
-    /// pulse parameter runs row by row, each row on its own wave (`Batch::pulse_row`).
+    /// pulse parameter runs with one wave per row (`transient_rows`).
     /// Multiple reflections have no GPU kernel: an explicit error.
     fn dispatch(
         &self,
@@ -226,7 +226,7 @@ impl GpuEngine {
             self.opts.chunk_cases,
             self.transient_segment(),
             batch,
-            &inc,
+            std::slice::from_ref(&inc),
             out,
             timed,
         )
@@ -234,10 +234,10 @@ impl GpuEngine {
 }
 
 impl GpuEngine {
-    /// A grid whose rows sweep the pulse parameter: each row is its own batch (the kappa axis
-    /// at the one lambda) on the table of that row's pulse, built as for an unswept batch
-    /// (`Pulse::incident` of the model's steps), into its slice of `out`; the kernel times
-    /// add up.
+    /// A grid whose rows sweep the pulse parameter: each row's table is built as the CPU
+    /// engine's row (`Model::row_pulse`) and as an unswept batch's (`Pulse::incident` of the
+    /// model's steps); the rows run together, their tables packed in one binding (in groups
+    /// of consecutive rows where they do not fit one), every case at the model's lambda.
     fn transient_rows(
         &self,
         batch: &Batch,
@@ -245,30 +245,52 @@ impl GpuEngine {
         mut out: Option<&mut [f32]>,
         timed: bool,
     ) -> Result<Option<f64>, EngineError> {
+        let m = &batch.model;
+        let incs: Vec<crate::model::Incident> = (0..g.lambda.n)
+            .map(|r| m.row_pulse(&g.lambda, r).incident(m.steps))
+            .collect();
+        let cap = dispatch::table_capacity(&self.limits);
         let n = g.kappa.n;
         let mut total: Option<f64> = None;
-        for row in 0..g.lambda.n {
-            let Some(one) = batch.pulse_row(row) else {
-                return Err(EngineError::Device(format!(
-                    "row {row} of a swept pulse parameter is not a grid row"
-                )));
+        let mut first = 0;
+        while first < incs.len() {
+            // The next group: at least one row (one too long for a binding is refused by
+            // dispatch::transient, as an unswept batch's), as many more as fit.
+            let mut end = first + 1;
+            let mut nodes = incs[first].t.len();
+            while end < incs.len() && nodes + incs[end].t.len() <= cap {
+                nodes += incs[end].t.len();
+                end += 1;
+            }
+            let rows = end - first;
+            let group = Batch {
+                cases: crate::engine::Cases::Grid(crate::engine::Grid {
+                    kappa: g.kappa,
+                    // lambda on every row (the rows index the tables).
+                    lambda: crate::sample::Axis::new(m.lambda, m.lambda, rows, false),
+                }),
+                quantity: batch.quantity,
+                model: crate::engine::Model {
+                    pulse_axis: None,
+                    ..m.clone()
+                },
             };
-            let inc = one.model.pulse.incident(one.model.steps);
-            let slice = out.as_deref_mut().map(|o| &mut o[row * n..(row + 1) * n]);
+            let slice = out.as_deref_mut().map(|o| &mut o[first * n..end * n]);
             let t = dispatch::transient(
                 &self.ctx,
                 &self.transient,
                 &self.limits,
                 self.opts.chunk_cases,
                 self.transient_segment(),
-                &one,
-                &inc,
+                &group,
+                &incs[first..end],
                 slice,
                 timed,
             )?;
             if let Some(t) = t {
                 *total.get_or_insert(0.0) += t;
             }
+            first = end;
         }
         Ok(total)
     }

@@ -134,6 +134,8 @@ impl Kernel {
                 uniform_entry(3, S::COMPUTE, size_of::<TransientParams>(), true),
                 storage_entry(4, true, 8),
                 storage_entry(5, false, 16),
+                // (first node, node count) of each table in binding 4.
+                storage_entry(6, true, 8),
             ],
             Kernel::Misfit => vec![
                 params,
@@ -259,13 +261,14 @@ fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::Bi
 
 /// A per-case compute kernel: params (uniform), cases (list chunk), out; the transient
 /// kernel adds its segment parameters (uniform at a dynamic offset, binding 3), the incident
-/// node table (storage, binding 4) and the per-case state between segments (binding 5).
+/// node tables (storage, binding 4), the per-case state between segments (binding 5) and
+/// where each table lies in binding 4 (binding 6).
 pub struct ClosedFormPipeline {
     pub layout: wgpu::BindGroupLayout,
     pub pipeline: wgpu::ComputePipeline,
 }
 
-/// The time-stepped kernel (shaders/transient.wgsl): the same struct, two more bindings.
+/// The time-stepped kernel (shaders/transient.wgsl): the same struct, four more bindings.
 pub type TransientPipeline = ClosedFormPipeline;
 
 impl ClosedFormPipeline {
