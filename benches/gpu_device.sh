@@ -17,7 +17,7 @@
 # 4. time: `bench` (kernel time by timestamp queries, end to end; the time-stepped rows on
 #    a TR_SIDE x TR_SIDE grid of TR_STEPS steps) and `map` 4096 x 4096 to PNG end to end as a
 #    user runs it; a map over a swept pulse parameter (1024 kappa x 64 D, the time-stepped
-#    solver row by row) on the GPU and the CPU, within 1e-4; `identify --backend gpu` with
+#    solver, one table per row) on the GPU and the CPU, within 1e-4; `identify --backend gpu` with
 #    its default 1024 x 1024 brute force on a 2000-sample synthetic record (no target:
 #    reported);
 # 5. Monte Carlo: tests/gpu_mc.rs on the device (same draws as the CPU, statistics within f32

@@ -937,9 +937,9 @@ fn transient_long_tables_follow_the_whole_wave() {
 }
 
 /// A grid whose rows sweep the pulse parameter (a map over kappa and D at one lambda): the
-/// GPU runs it row by row, each row on its own incident wave, and agrees with the CPU engine
-/// within the bound of the time-stepped kernel, eta and the peak force within 1e-4 absolute
-/// of the f64 solver (shaders/transient.wgsl, test
+/// GPU runs each row on its own incident wave (the tables packed in one binding) and agrees
+/// with the CPU engine within the bound of the time-stepped kernel, eta and the peak force
+/// within 1e-4 absolute of the f64 solver (shaders/transient.wgsl, test
 /// transient_matches_cpu_twin_for_every_profile_and_regime). With `--steps` both engines
 /// run the same table per row (`Pulse::incident`). With the default accuracy the GPU takes
 /// the row's `--tol` table at 1e-3 times the accuracy and the CPU its per-case ladder
