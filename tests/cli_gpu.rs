@@ -299,6 +299,18 @@ fn swept_pulse_map_runs_on_gpu_and_matches_the_cpu_engine() {
         npy_values(&npy)
     };
     let (g, c) = (run("gpu"), run("cpu"));
+    // auto looks for a GPU for it (none on the Metal backend here) instead of refusing.
+    sweetspot()
+        .env("WGPU_BACKEND", "metal")
+        .args(["map", "--kappa", "1e-2:1e2:24:log", "--lambda", "0.3"])
+        .args(["--pulse", "rect:0.5:4:6", "--solver", "transient"])
+        .assert()
+        .success()
+        .stderr(
+            contains("engine: cpu")
+                .and(contains("no GPU adapter"))
+                .and(contains("no GPU kernel").not()),
+        );
     assert_eq!(g.len(), 24 * 6);
     for (i, (a, b)) in g.iter().zip(&c).enumerate() {
         assert!((a - b).abs() < 1e-4, "case {i}: gpu {a} cpu {b}");
