@@ -210,6 +210,16 @@ impl Model {
         Ok(())
     }
 
+    /// The pulse of row `row` of a grid over (kappa, `rows`): with a swept pulse parameter
+    /// (`pulse_axis`, whose values `rows` holds) the profile with that row's value, else the
+    /// one pulse. Every engine builds a row's incident wave from this.
+    pub fn row_pulse(&self, rows: &Axis, row: usize) -> crate::model::Pulse {
+        match self.pulse_axis {
+            Some(_) => self.pulse.with_parameter(rows.value(row)),
+            None => self.pulse.clone(),
+        }
+    }
+
     /// The hammer at the top of the bit for multiple reflections: the one of the pulse
     /// (`check` refuses a pulse without one), rigid by default.
     pub fn top(&self) -> crate::model::Top {

@@ -81,15 +81,13 @@ pub const SOFTWARE_TRANSIENT_SEGMENT: usize = 256;
 pub const TRANSIENT_SEGMENT: usize = 4096;
 
 /// What of `model` the GPU engine cannot run, if anything: the closed form and the one-pass
-/// time-stepped solver with one incident wave per batch have kernels; multiple reflections
-/// (`--bit-length`) and a swept pulse parameter (one wave per row) do not.
+/// time-stepped solver (one incident wave per batch, or per row when the rows sweep the pulse
+/// parameter) have kernels; multiple reflections (`--bit-length`) do not.
 pub fn cpu_only_model(model: &crate::engine::Model) -> Option<&'static str> {
     if model.uses_closed_form() {
         None
     } else if model.bit.is_some() {
         Some("the multiple-reflection solver (--bit-length)")
-    } else if model.pulse_axis.is_some() {
-        Some("the time-stepped solver with a swept pulse parameter")
     } else {
         None
     }
@@ -189,8 +187,9 @@ impl GpuEngine {
     }
 
     /// The kernel of `batch`'s model: the closed form, or the one-pass time-stepped solver
-    /// (shaders/transient.wgsl) with the batch's incident wave. Multiple reflections and
-    /// swept pulse parameters have no GPU kernel: explicit errors.
+    /// (shaders/transient.wgsl) with the batch's incident wave; a grid whose rows sweep the
+    /// pulse parameter runs with one wave per row (`transient_rows`).
+    /// Multiple reflections have no GPU kernel: an explicit error.
     fn dispatch(
         &self,
         batch: &Batch,
@@ -214,6 +213,11 @@ impl GpuEngine {
                 "{why} has no GPU kernel yet: run it with --backend cpu"
             )));
         }
+        if let (Some(_), crate::engine::Cases::Grid(g)) = (&m.pulse_axis, &batch.cases) {
+            return self.transient_rows(batch, g, out, timed);
+        }
+        // One table for every case: `Steps::Accuracy` is its `--tol` table (Steps::table),
+        // not the CPU's per-case ladder.
         let inc = m.pulse.incident(m.steps);
         dispatch::transient(
             &self.ctx,
@@ -222,10 +226,73 @@ impl GpuEngine {
             self.opts.chunk_cases,
             self.transient_segment(),
             batch,
-            &inc,
+            std::slice::from_ref(&inc),
             out,
             timed,
         )
+    }
+}
+
+impl GpuEngine {
+    /// A grid whose rows sweep the pulse parameter: each row's table is built as the CPU
+    /// engine's row (`Model::row_pulse`) and as an unswept batch's (`Pulse::incident` of the
+    /// model's steps); the rows run together, their tables packed in one binding (in groups
+    /// of consecutive rows where they do not fit one), every case at the model's lambda.
+    fn transient_rows(
+        &self,
+        batch: &Batch,
+        g: &crate::engine::Grid,
+        mut out: Option<&mut [f32]>,
+        timed: bool,
+    ) -> Result<Option<f64>, EngineError> {
+        let m = &batch.model;
+        let incs: Vec<crate::model::Incident> = (0..g.lambda.n)
+            .map(|r| m.row_pulse(&g.lambda, r).incident(m.steps))
+            .collect();
+        let cap = dispatch::table_capacity(&self.limits);
+        let n = g.kappa.n;
+        let mut total: Option<f64> = None;
+        let mut first = 0;
+        while first < incs.len() {
+            // The next group: at least one row (one too long for a binding is refused by
+            // dispatch::transient, as an unswept batch's), as many more as fit.
+            let mut end = first + 1;
+            let mut nodes = incs[first].t.len();
+            while end < incs.len() && nodes + incs[end].t.len() <= cap {
+                nodes += incs[end].t.len();
+                end += 1;
+            }
+            let rows = end - first;
+            let group = Batch {
+                cases: crate::engine::Cases::Grid(crate::engine::Grid {
+                    kappa: g.kappa,
+                    // lambda on every row (the rows index the tables).
+                    lambda: crate::sample::Axis::new(m.lambda, m.lambda, rows, false),
+                }),
+                quantity: batch.quantity,
+                model: crate::engine::Model {
+                    pulse_axis: None,
+                    ..m.clone()
+                },
+            };
+            let slice = out.as_deref_mut().map(|o| &mut o[first * n..end * n]);
+            let t = dispatch::transient(
+                &self.ctx,
+                &self.transient,
+                &self.limits,
+                self.opts.chunk_cases,
+                self.transient_segment(),
+                &group,
+                &incs[first..end],
+                slice,
+                timed,
+            )?;
+            if let Some(t) = t {
+                *total.get_or_insert(0.0) += t;
+            }
+            first = end;
+        }
+        Ok(total)
     }
 }
 
@@ -259,6 +326,14 @@ pub fn outside_f32_kernel(batch: &Batch) -> Option<String> {
     };
     match &batch.cases {
         crate::engine::Cases::Grid(g) => {
+            // Rows that sweep the pulse parameter hold it, not lambda: every case has the
+            // model's one lambda.
+            let lambda = match batch.model.pulse_axis {
+                Some(_) => {
+                    crate::sample::Axis::new(batch.model.lambda, batch.model.lambda, 1, false)
+                }
+                None => g.lambda,
+            };
             if !kappa_ok(g.kappa.lo) || !kappa_ok(g.kappa.hi) {
                 let bad = if kappa_ok(g.kappa.lo) {
                     g.kappa.hi
@@ -272,12 +347,12 @@ pub fn outside_f32_kernel(batch: &Batch) -> Option<String> {
                     what(bad)
                 ));
             }
-            if !lambda_ok(g.lambda.lo) || !lambda_ok(g.lambda.hi) {
-                return Some(format!(
-                    "lambda {}:{}",
-                    short(g.lambda.lo),
-                    short(g.lambda.hi)
-                ));
+            if !lambda_ok(lambda.lo) || !lambda_ok(lambda.hi) {
+                return Some(if batch.model.pulse_axis.is_some() {
+                    format!("lambda {}", short(lambda.lo))
+                } else {
+                    format!("lambda {}:{}", short(lambda.lo), short(lambda.hi))
+                });
             }
             None
         }
@@ -523,6 +598,30 @@ mod tests {
     use super::*;
     use crate::engine::{Grid, MisfitJob};
     use crate::sample::Axis;
+
+    #[test]
+    fn swept_pulse_maps_are_checked_at_their_one_lambda() {
+        // The rows hold the pulse parameter (0.5..4): the range check reads the model's lambda.
+        let rows = Axis::new(0.5, 4.0, 8, false);
+        let swept = |lambda: f64| {
+            Batch::grid(
+                Axis::new(0.1, 10.0, 4, true),
+                rows,
+                crate::engine::Quantity::Eta,
+            )
+            .with_model(crate::engine::Model {
+                pulse: crate::model::Pulse::Rect { duration: 1.0 },
+                pulse_axis: Some(rows),
+                lambda,
+                solver: crate::engine::SolverChoice::Transient,
+                ..crate::engine::Model::default()
+            })
+        };
+        assert_eq!(outside_f32_kernel(&swept(0.3)), None);
+        let got = outside_f32_kernel(&swept(1e13)).expect("lambda 1e13 is beyond f32");
+        assert!(got.contains("lambda 1e13"), "{got}");
+        assert_eq!(cpu_only_model(&swept(0.3).model), None);
+    }
 
     #[test]
     fn misfit_jobs_beyond_f32_are_named() {
