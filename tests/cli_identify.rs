@@ -367,3 +367,40 @@ fn the_default_bootstrap_counts_both_noises_in_its_intervals() {
         );
     }
 }
+
+#[test]
+fn a_shift_search_with_gamma_fitted_finds_the_truth_not_the_coarse_guess() {
+    // An aligned record (true shift 0) with a finite gamma: the brute force's coarse copy
+    // cannot tell shifts 0.006 T* apart, and a refinement that only looked near its guess
+    // settled at shift 0.043 with kappa 2.23 and gamma 5.9, four times the truth's residual.
+    let dir = tempfile::tempdir().unwrap();
+    let w = dir.path().join("g.csv");
+    bin()
+        .args(["synth", "--kappa", "2", "--lambda", "0.3", "--gamma", "4"])
+        .args(["--pulse", "rect:15", "--duration", "20", "--pre", "1"])
+        .args(["--noise", "0.01", "--seed", "1", "-o"])
+        .arg(&w)
+        .assert()
+        .success();
+    let v = json(
+        &bin()
+            .arg("identify")
+            .arg(&w)
+            .args(["--kappa", "1e-2:1e2:256:log", "--lambda", "0:1.5:256"])
+            .args(["--json", "--fit-gamma", "--align", "0.05"])
+            .assert()
+            .success()
+            .get_output()
+            .stdout,
+    );
+    let s = v["shift"].as_f64().unwrap();
+    // Within a tenth of a sample (0.01 T*) of no shift.
+    assert!(s.abs() < 1e-3, "shift {s}: {v}");
+    // Each estimate within 1.5 half-widths of its 95% interval of the truth (about three
+    // standard deviations: one seed's interval may miss by a little, a wrong basin by far).
+    for (k, truth) in [("kappa", 2.0), ("lambda", 0.3), ("gamma", 4.0)] {
+        let (est, ci) = (v[k].as_f64().unwrap(), &v[format!("{k}_ci")]);
+        let half = 0.5 * (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap());
+        assert!((est - truth).abs() <= 1.5 * half, "{k}: {est} {ci}: {v}");
+    }
+}

@@ -796,13 +796,26 @@ fn refine(
     let mut iterations = 0;
     if let Some(i) = shift {
         // The misfit is only piecewise smooth in the shift (the measured wave is linear
-        // between samples), so the shift is first scanned in quarter steps around the brute
-        // force's choice, (kappa, lambda[, gamma]) fitted at each, before the joint fit.
+        // between samples), so the shift is scanned with (kappa, lambda[, gamma]) fitted at
+        // each candidate before the joint fit: first every candidate of the brute force on
+        // the full record (the coarse copy's samples are far wider than the candidates'
+        // spacing, so its choice of shift is only a guess), then quarter steps around the
+        // best of them.
         let spacing = shifts.spacing();
         let mut hold = free.clone();
         hold[i] = true;
-        let start = p.clone();
         let mut best = (p.clone(), r.clone(), ssr);
+        for j in 0..shifts.count {
+            let mut q = p.clone();
+            q[i] = shifts.at(j).clamp(bounds[i].0, bounds[i].1);
+            let mut rq = prob.residuals(&q);
+            let mut sq = dot(&rq, &rq);
+            iterations += levenberg_marquardt(prob, &mut q, &mut rq, &mut sq, &bounds, &hold);
+            if sq < best.2 {
+                best = (q, rq, sq);
+            }
+        }
+        let start = best.0.clone();
         let n_scan = ((3.0 * spacing) / (0.25 * h)).ceil() as i64;
         for j in -n_scan / 2..=n_scan / 2 {
             let mut q = start.clone();
