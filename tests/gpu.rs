@@ -7,6 +7,8 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+mod common;
+
 use sweetspot::engine::gpu::pipelines::Kernel;
 use sweetspot::engine::gpu::{layout, DispatchLimits, GpuEngine, GpuOptions};
 use sweetspot::engine::{Batch, CasePoint, CpuEngine, Engine, EngineError, Quantity};
@@ -233,23 +235,7 @@ fn rust_and_wgsl_struct_layouts_agree() {
         .iter()
         .map(|k| parse(k.name(), k.source()))
         .collect();
-    for (name, size, fields) in layout::layouts() {
-        let ty = modules
-            .iter()
-            .flat_map(|m| m.types.iter())
-            .find(|(_, t)| t.name.as_deref() == Some(name))
-            .unwrap_or_else(|| panic!("no WGSL struct {name}"))
-            .1;
-        let naga::TypeInner::Struct { members, span } = &ty.inner else {
-            panic!("{name} is not a struct");
-        };
-        assert_eq!(*span as usize, size, "{name}: size");
-        assert_eq!(members.len(), fields.len(), "{name}: field count");
-        for (m, (fname, off)) in members.iter().zip(&fields) {
-            assert_eq!(m.name.as_deref(), Some(*fname), "{name}: field order");
-            assert_eq!(m.offset as usize, *off, "{name}.{fname}: offset");
-        }
-    }
+    common::assert_struct_layouts(&modules, layout::layouts());
 }
 
 // ---------------------------------------------------------------------------------------

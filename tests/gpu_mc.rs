@@ -15,6 +15,8 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+mod common;
+
 use sweetspot::analysis::stats::SKETCH_SUB_BITS;
 use sweetspot::config::Config;
 use sweetspot::engine::cpu;
@@ -46,22 +48,9 @@ fn rust_and_wgsl_monte_carlo_structs_agree() {
     let module = naga::front::wgsl::parse_str(&src).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
-    for (name, size, fields) in gmc::layouts() {
-        let (h, ty) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(name))
-            .unwrap_or_else(|| panic!("no WGSL struct {name}"));
-        let naga::TypeInner::Struct { members, span } = &ty.inner else {
-            panic!("{name} is not a struct")
-        };
-        assert_eq!(*span as usize, size, "{name}: size");
+    let modules = [module];
+    for (name, h, size) in common::assert_struct_layouts(&modules, gmc::layouts()) {
         assert_eq!(layouter[h].size as usize, size, "{name}: layouter size");
-        assert_eq!(members.len(), fields.len(), "{name}: field count");
-        for (m, (f, off)) in members.iter().zip(&fields) {
-            assert_eq!(m.name.as_deref(), Some(*f), "{name}: field order");
-            assert_eq!(m.offset as usize, *off, "{name}.{f}: offset");
-        }
     }
 }
 

@@ -11,6 +11,8 @@
 //! magnitude to 7 at most here (kappa: K m_h / (rho_b E_b A_b^2) is 6), 7 x 3.8e-6 < 3e-5, so
 //! TOL = 4 SAMPLE_REL.
 
+mod common;
+
 use sweetspot::analysis::sobol::{sobol_outputs, SaltelliRow};
 use sweetspot::config::Config;
 use sweetspot::engine::cpu;
@@ -33,22 +35,7 @@ fn rust_and_wgsl_sobol_structs_agree() {
         .map(|f| std::fs::read_to_string(dir.join(format!("{f}.wgsl"))).unwrap() + "\n")
         .collect();
     let module = naga::front::wgsl::parse_str(&src).unwrap();
-    for (name, size, fields) in gs::layouts() {
-        let (_, ty) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(name))
-            .unwrap_or_else(|| panic!("no WGSL struct {name}"));
-        let naga::TypeInner::Struct { members, span } = &ty.inner else {
-            panic!("{name} is not a struct")
-        };
-        assert_eq!(*span as usize, size, "{name}: size");
-        assert_eq!(members.len(), fields.len(), "{name}: field count");
-        for (m, (f, off)) in members.iter().zip(&fields) {
-            assert_eq!(m.name.as_deref(), Some(*f), "{name}: field order");
-            assert_eq!(m.offset as usize, *off, "{name}.{f}: offset");
-        }
-    }
+    common::assert_struct_layouts(&[module], gs::layouts());
 }
 
 fn gpu() -> &'static GpuEngine {

@@ -160,6 +160,22 @@ fn grid_kappa(i: usize) -> f64 {
     10f64.powf(-2.0 + 4.0 * i as f64 / 63.0)
 }
 
+/// The default's answer `a` states an estimate within `rel`, and its eta and ft_max are within
+/// `rel` of the reference `(eta, ft_max)`.
+fn meets(what: &str, a: &sweetspot::model::transient::Accurate, (eta, ft): (f64, f64), rel: f64) {
+    assert!(a.error <= rel, "{what}: estimate {}", a.error);
+    assert!(
+        within(a.t.eta, eta, rel),
+        "{what}: eta {} vs {eta}",
+        a.t.eta
+    );
+    assert!(
+        within(a.t.ft_max, ft, rel),
+        "{what}: ft {} vs {ft}",
+        a.t.ft_max
+    );
+}
+
 #[test]
 fn stiff_cases_meet_the_stated_accuracy_wherever_the_peak_falls_in_its_step() {
     // A stiff interface tracks g = 2 f_i/(1 + lambda), so the chord's defect at the peak's
@@ -185,19 +201,7 @@ fn stiff_cases_meet_the_stated_accuracy_wherever_the_peak_falls_in_its_step() {
             let l = laws[c];
             let what = format!("exp kappa {} lambda {}", l.kappa, l.lambda);
             let cf = closed_form(l.kappa, l.lambda);
-            assert!(a.error <= rel, "{what}: estimate {}", a.error);
-            assert!(
-                within(a.t.eta, cf.eta, rel),
-                "{what}: eta {} vs {}",
-                a.t.eta,
-                cf.eta
-            );
-            assert!(
-                within(a.t.ft_max, cf.ft_max, rel),
-                "{what}: ft {} vs {}",
-                a.t.ft_max,
-                cf.ft_max
-            );
+            meets(&what, a, (cf.eta, cf.ft_max), rel);
             worst = worst.max((a.t.ft_max - cf.ft_max).abs() / cf.ft_max.max(ACCURACY_FLOOR));
         },
     );
@@ -246,19 +250,7 @@ fn stiff_cases_meet_the_stated_accuracy_wherever_the_peak_falls_in_its_step() {
                     "{pulse:?} kappa {} lambda {} gamma {}",
                     l.kappa, l.lambda, l.gamma
                 );
-                assert!(a.error <= rel, "{what}: estimate {}", a.error);
-                assert!(
-                    within(a.t.eta, r.eta, rel),
-                    "{what}: eta {} vs {}",
-                    a.t.eta,
-                    r.eta
-                );
-                assert!(
-                    within(a.t.ft_max, r.ft_max, rel),
-                    "{what}: ft {} vs {}",
-                    a.t.ft_max,
-                    r.ft_max
-                );
+                meets(&what, a, (r.eta, r.ft_max), rel);
                 worst = worst.max(Ladder::difference(&a.t, &r));
             },
         );

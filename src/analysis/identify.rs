@@ -255,7 +255,31 @@ struct Problem<'a> {
     incident: Vec<f64>,
 }
 
-impl Problem<'_> {
+impl<'a> Problem<'a> {
+    /// The problem on `rec` comparing the nodes `lo..hi`, with the joint estimate's weight
+    /// `1/rho^2` or (None) the measured incident wave.
+    fn new(
+        rec: &'a Record,
+        h: f64,
+        gamma: f64,
+        layout: Layout,
+        (lo, hi): (usize, usize),
+        joint: Option<f64>,
+    ) -> Problem<'a> {
+        Problem {
+            rec,
+            h,
+            gamma,
+            layout,
+            lo,
+            hi,
+            evaluations: 0,
+            model: vec![0.0; rec.len()],
+            joint,
+            incident: rec.fi.clone(),
+        }
+    }
+
     /// The measured reflected wave at node `k`, read at the shift `s`.
     fn target(&self, k: usize, s: f64) -> f64 {
         if s == 0.0 {
@@ -498,21 +522,11 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
     });
     let layout = Layout { theta, shift };
     let noise = noise_of(full, opts.incident);
-    let mut prob = Problem {
-        rec: &rec,
-        h,
-        gamma: opts.gamma,
-        layout,
-        lo,
-        hi,
-        evaluations: 0,
-        model: vec![0.0; rec.len()],
-        joint: (noise.model == IncidentModel::Joint).then(|| {
-            let (si, sr) = (noise.incident, noise.reflected);
-            (sr.max(NEGLIGIBLE_NOISE * si) / si).powi(2)
-        }),
-        incident: rec.fi.clone(),
-    };
+    let joint = (noise.model == IncidentModel::Joint).then(|| {
+        let (si, sr) = (noise.incident, noise.reflected);
+        (sr.max(NEGLIGIBLE_NOISE * si) / si).powi(2)
+    });
+    let mut prob = Problem::new(&rec, h, opts.gamma, layout, (lo, hi), joint);
     let (mut p, mut ssr, iterations) = refine(&mut prob, opts, &brute, shifts);
 
     // 3. Covariance at the optimum; 4. or the bootstrap's correction and spread.
@@ -522,8 +536,6 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
         let boot = bootstrap(&mut prob, &p, &noise, opts.align);
         noise.replicas = BOOTSTRAP_REPLICAS;
         p = boot.corrected;
-        let r = prob.residuals(&p);
-        ssr = dot(&r, &r);
         // The spread is estimated from the replicas: Student's quantile with B - 1 dof.
         (boot.sd, t975((BOOTSTRAP_REPLICAS - 1) as f64))
     } else {
@@ -534,8 +546,12 @@ pub fn fit(engine: &dyn Engine, full: &Record, h: f64, opts: &FitOptions) -> Res
     };
     let (kappa, lambda, gamma, shift_est) = estimates(prob.layout, &p, &sd, q, opts.gamma);
     let s = shift_est.value;
-    // Both waves on the whole record: the model where it was fitted, NaN elsewhere.
-    prob.residuals(&p);
+    // Both waves on the whole record: the model where it was fitted, NaN elsewhere (and the
+    // sum of squares at the corrected parameters after a bootstrap).
+    let r = prob.residuals(&p);
+    if noise.replicas > 0 {
+        ssr = dot(&r, &r);
+    }
     let nf = full.len();
     let mut model = vec![f64::NAN; nf];
     model[start..end].copy_from_slice(&prob.model);
@@ -716,18 +732,7 @@ fn bootstrap(prob: &mut Problem, p: &[f64], noise: &Noise, align: f64) -> Bootst
                 replica.fi[k] += noise.incident * u;
                 replica.fr[k] += noise.reflected * v;
             }
-            let mut q = Problem {
-                rec: &replica,
-                h,
-                gamma,
-                layout,
-                lo,
-                hi,
-                evaluations: 0,
-                model: vec![0.0; n],
-                joint: None,
-                incident: Vec::new(),
-            };
+            let mut q = Problem::new(&replica, h, gamma, layout, (lo, hi), None);
             let mut pb = p.to_vec();
             let mut r = q.residuals(&pb);
             let mut ssr = dot(&r, &r);
