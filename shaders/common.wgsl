@@ -36,6 +36,7 @@ struct Params {
     lambda: AxisParams,
     // Grid: the chunk's first case is (first_row, first_col); case `local` of the chunk is
     // at column (first_col + local) % n_kappa of row first_row + (first_col + local) / n_kappa.
+    // List: first_col is the index of the chunk's first case in the list.
     first_row: u32,
     first_col: u32,
     // Cases in this chunk.

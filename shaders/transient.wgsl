@@ -38,7 +38,8 @@
 // Each case's state between segments: STATE_VEC4 vec4.
 @group(0) @binding(5) var<storage, read_write> state: array<vec4<f32>>;
 // (first node, node count) of each table in `nodes`: one for a batch of one incident wave
-// (every case reads it), one per grid row when the rows sweep the pulse parameter.
+// (every case reads it), one per grid row when the rows sweep the pulse parameter, or one per
+// case of a list (the step doubling's levels, engine/gpu/ladder.rs).
 @group(0) @binding(6) var<storage, read> tables: array<vec2<u32>>;
 
 // What one segment of the batch shares (layout.rs TransientParams).
@@ -60,6 +61,11 @@ struct TransientParams {
 // (f, p, p_max, regime), (I_ii, I_ti) and (I_tt, ft_max, tau_max) with their Kahan
 // compensations, (the compensation of f, unused x3).
 const STATE_VEC4: u32 = 4u;
+
+// The quantity code that writes all six quantities of a case, Q_ALL_WIDTH words from
+// out[local * Q_ALL_WIDTH] (layout.rs Q_ALL).
+const Q_ALL: u32 = 6u;
+const Q_ALL_WIDTH: u32 = 6u;
 
 // The solver (state, phi functions, resolve, step, log1p_) is in solver.wgsl.
 
@@ -90,6 +96,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let cs = cases[local];
         kappa = cs.x;
         lambda = cs.y;
+        // A list's case i (first_col + local) reads table i, or the only one.
+        row = params.first_col + local;
     }
     let at = local * STATE_VEC4;
     if (tp.first != 0u) {
@@ -147,6 +155,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // transient::transient: energies over the impact energy 1/2.
     let frag = 0.5 * kappa * st_pmax * st_pmax * (1.0 - tp.inv_gamma);
     let rad = lambda * i_tt.x;
+    if (params.quantity == Q_ALL) {
+        // Every quantity, in the order of their codes (the step doubling's levels).
+        let o = local * Q_ALL_WIDTH;
+        out[o] = 2.0 * (frag + rad);
+        out[o + 1u] = 2.0 * frag;
+        out[o + 2u] = 2.0 * rad;
+        out[o + 3u] = 2.0 * (i_ii.x - 2.0 * i_ti.x + i_tt.x);
+        out[o + 4u] = ft_max;
+        out[o + 5u] = tau_max;
+        return;
+    }
     var v: f32;
     switch params.quantity {
         case Q_ETA_FRAG: { v = 2.0 * frag; }

@@ -789,8 +789,9 @@ fn transient_error(gpu: &GpuEngine, batch: &Batch) -> (f64, usize) {
 /// eta, the reflected energy and the peak force within 1e-4 absolute of the f64 solver for every
 /// profile and regime: rigid unloading (gamma = inf), a linear law (gamma = 1: nothing
 /// dissipated), hysteresis (3, 30); kappa 0.01..1e4 (loading slower than the wave, and the
-/// stiff limit), lambda 0..2; the default automatic steps (24860 nodes for exp). The peak
-/// time is not compared: where the peak is flat (small kappa) it is ill-conditioned.
+/// stiff limit), lambda 0..2; one table for both, at `--tol 1e-9` (24860 nodes for exp; the
+/// default step doubling is tests/gpu_ladder.rs). The peak time is not compared: where the
+/// peak is flat (small kappa) it is ill-conditioned.
 #[test]
 fn transient_matches_cpu_twin_for_every_profile_and_regime() {
     let Some(gpu) = gpu() else { return };
@@ -806,8 +807,11 @@ fn transient_matches_cpu_twin_for_every_profile_and_regime() {
         for gamma in [f64::INFINITY, 1.0, 3.0, 30.0] {
             // (eta_refl = incident - eta involves every running integral.)
             for q in [Quantity::Eta, Quantity::EtaRefl, Quantity::FtMax] {
-                let batch =
-                    Batch::list(cases.clone(), q).with_model(transient_model(pulse.clone(), gamma));
+                let model = sweetspot::engine::Model {
+                    steps: model::Steps::Auto { tol: 1e-9 },
+                    ..transient_model(pulse.clone(), gamma)
+                };
+                let batch = Batch::list(cases.clone(), q).with_model(model);
                 let (err, at) = transient_error(gpu, &batch);
                 let c = cases[at];
                 eprintln!(
@@ -927,10 +931,10 @@ fn transient_long_tables_follow_the_whole_wave() {
 /// with the CPU engine within the bound of the time-stepped kernel, eta and the peak force
 /// within 1e-4 absolute of the f64 solver (shaders/transient.wgsl, test
 /// transient_matches_cpu_twin_for_every_profile_and_regime). With `--steps` both engines
-/// run the same table per row (`Pulse::incident`). With the default accuracy the GPU takes
-/// the row's `--tol` table at 1e-3 times the accuracy and the CPU its per-case ladder
-/// (docs/model.md §7): each is within the accuracy 1e-6 (relative, of values at most 2) of
-/// the exact answer, so the two differ by a further 4e-6 at most, inside the bound.
+/// run the same table per row (`Pulse::incident`). With the default accuracy both run the
+/// per-case step doubling on the row's ladder (docs/model.md §7), the GPU to
+/// `GPU_ACCURACY` = 1e-5 and the CPU to 1e-6 (relative, of values at most 2), so the two
+/// differ by a further 2.2e-5 at most, inside the bound.
 #[test]
 fn swept_pulse_map_matches_cpu_twin() {
     let Some(gpu) = gpu() else { return };
@@ -972,8 +976,9 @@ fn swept_pulse_map_matches_cpu_twin() {
 /// Row r of a swept map is the map at that row's pulse and the one lambda, to the bit (the
 /// same kernel on the same table; segments change nothing, so neither does running the row
 /// with the others, over the segments of the longest table), and the rows differ: each is
-/// run on its own wave. At the default accuracy the tables differ in length (by a few of
-/// halfsine:D's some 30000 automatic nodes). With tiny limits (bindings of 512 nodes) the rows' tables of 101
+/// run on its own wave. At the default accuracy every case runs the step doubling on its
+/// row's ladder, its levels from 2 on as a list of the cases not yet done, whatever rows
+/// they come from. With tiny limits (bindings of 512 nodes) the rows' tables of 101
 /// nodes go in groups of 5, and the chunks of at most 64 cases split the rows.
 #[test]
 fn swept_pulse_rows_are_the_unswept_maps_of_their_pulses() {
@@ -997,13 +1002,6 @@ fn swept_pulse_rows_are_the_unswept_maps_of_their_pulses() {
             steps,
             ..transient_model(model::Pulse::HalfSine { duration: 1.0 }, 3.0)
         };
-        let lengths: Vec<usize> = (0..rows.n)
-            .map(|r| model.row_pulse(&rows, r).incident(steps).t.len())
-            .collect();
-        if steps == model::Steps::default() {
-            // Tables of different lengths: the shorter ones end before the last segment.
-            assert!(lengths.iter().min() < lengths.iter().max(), "{lengths:?}");
-        }
         let batch = Batch::grid(kappa, rows, Quantity::Eta).with_model(model.clone());
         let swept = engine.evaluate(&batch).unwrap();
         assert_eq!(swept.len(), kappa.n * rows.n);

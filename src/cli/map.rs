@@ -129,6 +129,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         &format!("evaluating {cases} cases"),
         allowed(args.json),
     );
+    note_gpu_accuracy(engine.as_ref(), &batch.model);
     let values = engine.evaluate(&batch)?;
     warn_capped(&batch);
     let compute_s = t0.elapsed().as_secs_f64();
@@ -168,7 +169,10 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         output::write_npy(d, &values, &[nl, nk])?;
         let meta = output::sibling(d, "json");
         let describe = engine.describe();
-        output::write_json(&meta, &MapMeta::of(&args, &batch, &describe).json(&stats))?;
+        output::write_json(
+            &meta,
+            &MapMeta::of(&args, &batch, &describe, engine.backend()).json(&stats),
+        )?;
         Ok(Some(meta))
     };
     // One group: the image, the data and its sidecar appear together (render::output).
@@ -246,6 +250,22 @@ impl Stats {
 
 /// Says on stderr how many cases of a multiple-reflection map stopped at the cost bound or
 /// the defect bound.
+/// A note on stderr where the GPU's f32 kernel holds the default step control to a looser
+/// accuracy than the one asked (docs/model.md §7).
+fn note_gpu_accuracy(engine: &dyn crate::engine::Engine, model: &crate::engine::Model) {
+    let cpu = model.step_accuracy(crate::engine::Backend::Cpu);
+    if let (Some(held), Some(asked)) = (model.step_accuracy(engine.backend()), cpu) {
+        if held > asked {
+            errln!(
+                "note: the GPU's f32 kernel holds eta and ft_max to {} by step doubling ({} asked); --backend cpu holds {}",
+                crate::error::num(held),
+                crate::error::num(asked),
+                crate::error::num(asked)
+            );
+        }
+    }
+}
+
 fn warn_capped(batch: &Batch) {
     let n = crate::engine::cpu::REFLECTIONS_CAPPED.swap(0, std::sync::atomic::Ordering::Relaxed);
     if let (Some(b), true) = (batch.model.bit, n > 0) {
@@ -272,10 +292,18 @@ pub(crate) struct MapMeta<'a> {
     /// gamma as every JSON output writes it (see `args::gamma_json`).
     pub(crate) gamma: serde_json::Value,
     pub(crate) engine: &'a str,
+    /// The accuracy the default step control held every case to (`Model::step_accuracy`);
+    /// None where there is none, or not known (a merge of tiles).
+    pub(crate) accuracy: Option<f64>,
 }
 
 impl MapMeta<'_> {
-    fn of<'a>(args: &MapArgs, batch: &'a Batch, engine: &'a str) -> MapMeta<'a> {
+    fn of<'a>(
+        args: &MapArgs,
+        batch: &'a Batch,
+        engine: &'a str,
+        backend: crate::engine::Backend,
+    ) -> MapMeta<'a> {
         let (rows, row_axis) = match &batch.model.pulse_axis {
             Some(a) => (
                 batch.model.pulse.parameter_name().unwrap_or("parameter"),
@@ -296,11 +324,12 @@ impl MapMeta<'_> {
             model: batch.model.describe(),
             gamma: super::args::gamma_json(batch.model.gamma),
             engine,
+            accuracy: batch.model.step_accuracy(backend),
         }
     }
 
     pub(crate) fn json(&self, stats: &Stats) -> serde_json::Value {
-        json!({
+        let mut j = json!({
             "program": concat!("sweetspot ", env!("CARGO_PKG_VERSION")),
             "quantity": self.quantity.name(),
             "dtype": "float32",
@@ -316,7 +345,11 @@ impl MapMeta<'_> {
             "engine": self.engine,
             "min": stats.min,
             "max": stats.max,
-        })
+        });
+        if let Some(a) = self.accuracy {
+            j["accuracy"] = json!(a);
+        }
+        j
     }
 }
 
@@ -393,6 +426,9 @@ fn run_shard(
     let engine = engine::select_with(backend, args.adapter.as_deref(), !args.json)?;
     let inputs = MapInputs::new(args.quantity, args.kappa, args.lambda, &model);
     let batch = Batch::list(list, args.quantity).with_model(model);
+    if !args.json {
+        note_gpu_accuracy(engine.as_ref(), &batch.model);
+    }
     let values = engine.evaluate(&batch)?;
     warn_capped(&batch);
     let tile = MapTile::new(

@@ -207,6 +207,7 @@ fn merge_tiles(args: &MergeArgs) -> crate::Result<()> {
             head.inputs.model["gamma"].as_f64().unwrap_or(f64::INFINITY),
         ),
         engine: &head.engine,
+        accuracy: None,
     }
     .json(&stats);
     // One group: image, data and sidecar appear together (render::output).

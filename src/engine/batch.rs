@@ -226,6 +226,27 @@ impl Model {
         crate::model::Top::of_pulse(&self.pulse).unwrap_or(crate::model::Top::Rigid)
     }
 
+    /// The accuracy that the default step control holds each case of a one-pass time-stepped
+    /// batch to on `backend` (eta and `f_tmax`, relative above 1e-2; docs/model.md §7): the
+    /// one asked on the CPU, at least `gpu::ladder::GPU_ACCURACY` on the GPU's f32 kernel for
+    /// a smooth profile.
+    /// None where there is no such control: the closed form, `--steps`, `--tol` and
+    /// multiple reflections (whose runs report their own `accuracy`).
+    pub fn step_accuracy(&self, backend: super::Backend) -> Option<f64> {
+        match (self.steps, self.bit) {
+            (crate::model::Steps::Accuracy { rel }, None) if !self.uses_closed_form() => {
+                // (A piecewise-linear profile is exact on one table on either.)
+                Some(match backend {
+                    super::Backend::Gpu if !self.pulse.is_piecewise_linear() => {
+                        super::gpu::ladder::gpu_accuracy(rel)
+                    }
+                    _ => rel,
+                })
+            }
+            _ => None,
+        }
+    }
+
     /// One line for metadata and logs.
     pub fn describe(&self) -> String {
         let solver = if self.uses_closed_form() {

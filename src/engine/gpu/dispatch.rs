@@ -6,7 +6,7 @@
 use super::buffers::{buffer, buffer_init};
 use super::chunk::{chunks, dispatch_size, DispatchLimits};
 use super::context::Context;
-use super::layout::{Params, TransientParams, TRANSIENT_STATE_WORDS};
+use super::layout::{Params, TransientParams, Q_ALL, Q_ALL_WIDTH, TRANSIENT_STATE_WORDS};
 use super::pipelines::ClosedFormPipeline;
 use crate::engine::{Batch, Cases, EngineError};
 
@@ -51,6 +51,7 @@ impl Slot {
         device: &wgpu::Device,
         pipe: &ClosedFormPipeline,
         per_chunk: u64,
+        width: u64,
         list: bool,
         readback: bool,
         extra: Option<&TransientInputs>,
@@ -67,8 +68,9 @@ impl Slot {
             if list { per_chunk * 8 } else { 8 },
             U::STORAGE | U::COPY_DST,
         );
-        let out = buf("out", per_chunk * 4, U::STORAGE | U::COPY_SRC);
-        let staging = readback.then(|| buf("staging", per_chunk * 4, U::MAP_READ | U::COPY_DST));
+        let out = buf("out", per_chunk * 4 * width, U::STORAGE | U::COPY_SRC);
+        let staging =
+            readback.then(|| buf("staging", per_chunk * 4 * width, U::MAP_READ | U::COPY_DST));
         let mut entries = vec![
             wgpu::BindGroupEntry {
                 binding: 0,
@@ -164,7 +166,17 @@ pub fn closed_form(
     out: Option<&mut [f32]>,
     timed: bool,
 ) -> Result<Option<f64>, EngineError> {
-    run(ctx, pipe, limits, target_chunk, batch, out, timed, None)
+    run(
+        ctx,
+        pipe,
+        limits,
+        target_chunk,
+        batch,
+        out,
+        timed,
+        None,
+        false,
+    )
 }
 
 /// Nodes that one storage binding of the transient kernel's tables holds.
@@ -191,6 +203,39 @@ pub fn transient(
     out: Option<&mut [f32]>,
     timed: bool,
 ) -> Result<Option<f64>, EngineError> {
+    transient_tables(
+        ctx,
+        pipe,
+        limits,
+        target_chunk,
+        per_segment,
+        batch,
+        incs,
+        None,
+        false,
+        out,
+        timed,
+    )
+}
+
+/// [`transient`] where case `i` of a list batch runs on the table `incs[case_table[i]]`
+/// (`case_table` None: as [`transient`]), each distinct table uploaded once. With `all`,
+/// every quantity of each case is written, [`Q_ALL_WIDTH`] values per case in `out`, the
+/// batch's quantity unused.
+#[allow(clippy::too_many_arguments)]
+pub fn transient_tables(
+    ctx: &Context,
+    pipe: &super::pipelines::TransientPipeline,
+    limits: &DispatchLimits,
+    target_chunk: u64,
+    per_segment: usize,
+    batch: &Batch,
+    incs: &[crate::model::Incident],
+    case_table: Option<&[u32]>,
+    all: bool,
+    out: Option<&mut [f32]>,
+    timed: bool,
+) -> Result<Option<f64>, EngineError> {
     let total: usize = incs.iter().map(|inc| inc.t.len()).sum();
     if total.max(1) > table_capacity(limits) {
         return Err(EngineError::Unsupported(format!(
@@ -207,6 +252,18 @@ pub fn transient(
                 .zip(&inc.f)
                 .map(|(&t, &f)| [t as f32, f as f32]),
         );
+    }
+    if let Some(which) = case_table {
+        if !matches!(batch.cases, Cases::List(_)) || which.len() != batch.len() {
+            return Err(EngineError::Device(
+                "per-case tables need a list batch with one table index per case".into(),
+            ));
+        }
+        let per_table = tables;
+        tables = which
+            .iter()
+            .map(|&i| per_table.get(i as usize).copied().unwrap_or([0, 0]))
+            .collect();
     }
     if tables.is_empty() {
         tables.push([0, 0]);
@@ -262,6 +319,7 @@ pub fn transient(
         out,
         timed,
         Some(&inputs),
+        all,
     )
 }
 
@@ -275,15 +333,21 @@ fn run(
     mut out: Option<&mut [f32]>,
     timed: bool,
     extra: Option<&TransientInputs>,
+    all: bool,
 ) -> Result<Option<f64>, EngineError> {
     let total = batch.len() as u64;
+    // f32 values written per case.
+    let width = if all { Q_ALL_WIDTH } else { 1 };
     if total == 0 {
         return Ok(None);
     }
     // (No larger than the batch: a small batch, such as one row of a swept pulse parameter,
     // allocates only what it uses.)
     let per_chunk = limits
-        .chunk_cases(bytes_per_case(batch, extra.is_some()), target_chunk)
+        .chunk_cases(
+            bytes_per_case(batch, extra.is_some()).max(4 * width),
+            target_chunk,
+        )
         .min(total);
     if let Cases::Grid(g) = &batch.cases {
         // first_col + local and the axis counts are u32 on the device.
@@ -302,12 +366,12 @@ fn run(
         let list = matches!(batch.cases, Cases::List(_));
         let readback = out.is_some();
         let slots: Vec<Slot> = (0..2)
-            .map(|_| Slot::new(device, pipe, per_chunk, list, readback, extra))
+            .map(|_| Slot::new(device, pipe, per_chunk, width, list, readback, extra))
             .collect();
         let timer = (timed && ctx.timestamps).then(|| Timer::new(device));
         let period_ns = ctx.queue.get_timestamp_period() as f64;
         let plan: Vec<(u64, u64)> = chunks(total, per_chunk).collect();
-        let q = batch.quantity.id();
+        let q = if all { Q_ALL } else { batch.quantity.id() };
 
         // Records and submits chunk k into its slot; returns the submission.
         let submit = |k: usize| -> Result<wgpu::SubmissionIndex, EngineError> {
@@ -326,7 +390,7 @@ fn run(
                         .collect();
                     ctx.queue
                         .write_buffer(&slot.cases, 0, bytemuck::cast_slice(&cases));
-                    Params::list(count as u32, stride, q)
+                    Params::list(first, count as u32, stride, q)
                 }
             };
             ctx.queue
@@ -360,7 +424,7 @@ fn run(
                 }
             }
             if let Some(staging) = &slot.staging {
-                enc.copy_buffer_to_buffer(&slot.out, 0, staging, 0, count * 4);
+                enc.copy_buffer_to_buffer(&slot.out, 0, staging, 0, count * 4 * width);
             }
             if let Some(t) = &timer {
                 enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
@@ -385,13 +449,13 @@ fn run(
             let (first, count) = plan[k];
             match (&slots[k % 2].staging, out.as_deref_mut()) {
                 (Some(staging), Some(dst)) => {
-                    let slice = staging.slice(..count * 4);
+                    let slice = staging.slice(..count * 4 * width);
                     ctx.map_read(slice, this)?;
                     {
                         let view = slice
                             .get_mapped_range()
                             .map_err(|e| EngineError::Device(format!("reading back: {e}")))?;
-                        dst[first as usize..(first + count) as usize]
+                        dst[(first * width) as usize..((first + count) * width) as usize]
                             .copy_from_slice(bytemuck::cast_slice(&view));
                     }
                     staging.unmap();

@@ -87,9 +87,11 @@ impl Params {
         }
     }
 
-    /// Parameters of a list chunk (its cases are uploaded).
-    pub fn list(count: u32, stride: u32, quantity: u32) -> Self {
+    /// Parameters of a list chunk (its cases are uploaded) whose first case is case `first`
+    /// of the list.
+    pub fn list(first: u64, count: u32, stride: u32, quantity: u32) -> Self {
         Params {
+            first_col: first as u32,
             count,
             stride,
             quantity,
@@ -98,6 +100,13 @@ impl Params {
         }
     }
 }
+
+/// The transient kernel's quantity code (`Params::quantity`) that writes every quantity of
+/// a case, [`Q_ALL_WIDTH`] f32 from `out[case * Q_ALL_WIDTH]` in the order of
+/// `Quantity::id` (shaders/transient.wgsl `Q_ALL`).
+pub const Q_ALL: u32 = 6;
+/// See [`Q_ALL`].
+pub const Q_ALL_WIDTH: u64 = 6;
 
 /// WGSL `TransientParams` (shaders/transient.wgsl): what one segment of a transient batch
 /// shares.

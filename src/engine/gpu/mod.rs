@@ -15,6 +15,7 @@ pub mod buffers;
 pub mod chunk;
 pub mod context;
 pub mod dispatch;
+pub mod ladder;
 pub mod layout;
 pub mod mc_sobol;
 pub mod misfit;
@@ -213,11 +214,29 @@ impl GpuEngine {
                 "{why} has no GPU kernel yet: run it with --backend cpu"
             )));
         }
-        if let (Some(_), crate::engine::Cases::Grid(g)) = (&m.pulse_axis, &batch.cases) {
+        let swept = match (&m.pulse_axis, &batch.cases) {
+            (Some(_), crate::engine::Cases::Grid(g)) => Some(g),
+            _ => None,
+        };
+        // The default accuracy of a smooth profile: the CPU's per-case step doubling, its
+        // levels on the kernel (ladder.rs).
+        if let crate::model::Steps::Accuracy { rel } = m.steps {
+            let rel = ladder::gpu_accuracy(rel);
+            let ladders: Vec<crate::model::Ladder> = match swept {
+                Some(g) => (0..g.lambda.n)
+                    .map(|r| crate::model::Ladder::new(&m.row_pulse(&g.lambda, r), rel))
+                    .collect(),
+                None => vec![crate::model::Ladder::new(&m.pulse, rel)],
+            };
+            if ladders.iter().all(|l| l.len() > 1) {
+                return self.transient_ladder(batch, &ladders, swept.is_some(), out, timed);
+            }
+        }
+        if let Some(g) = swept {
             return self.transient_rows(batch, g, out, timed);
         }
-        // One table for every case: `Steps::Accuracy` is its `--tol` table (Steps::table),
-        // not the CPU's per-case ladder.
+        // One table for every case: a piecewise-linear profile's (exact), or the table of
+        // `--tol` or `--steps`.
         let inc = m.pulse.incident(m.steps);
         dispatch::transient(
             &self.ctx,
