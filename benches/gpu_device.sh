@@ -16,7 +16,8 @@
 #    SWEETSPOT_REQUIRE_GPU=1 and WGPU_ADAPTER_NAME so they run on the real GPU, not lavapipe;
 # 4. time: `bench` (kernel time by timestamp queries, end to end; the time-stepped rows on
 #    a TR_SIDE x TR_SIDE grid of TR_STEPS steps) and `map` 4096 x 4096 to PNG end to end as a
-#    user runs it; a map over a swept pulse parameter (1024 kappa x 64 D, the time-stepped
+#    user runs it; the per-case step doubling on the GPU (tests/gpu_ladder.rs, then a 2048 x
+#    2048 halfsine map at the default accuracy, target 1 s); a map over a swept pulse parameter (1024 kappa x 64 D, the time-stepped
 #    solver, one table per row) on the GPU and the CPU, within 1e-4; `identify --backend gpu` with
 #    its default 1024 x 1024 brute force on a 2000-sample synthetic record (no target:
 #    reported);
@@ -96,6 +97,29 @@ for p in halfsine:2 exp; do
             | tee -a "$OUT_DIR/summary.txt"
     done
 done
+
+log "step doubling on the GPU (tests/gpu_ladder.rs on $ADAPTER; GPU_LADDER_TEST_BIN for a prebuilt one)"
+if [ -n "${GPU_LADDER_TEST_BIN:-}" ]; then
+    timeout 120 "$GPU_LADDER_TEST_BIN" --test-threads=1 --nocapture > "$OUT_DIR/tests_ladder.txt" 2>&1 || status=1
+else
+    timeout 120 cargo test --release --offline --test gpu_ladder -- --test-threads=1 --nocapture \
+        > "$OUT_DIR/tests_ladder.txt" 2>&1 || status=1
+fi
+grep -E "test result|worst over|panicked" "$OUT_DIR/tests_ladder.txt" | tee -a "$OUT_DIR/summary.txt"
+
+log "general pulse at the default accuracy: map 2048 x 2048, halfsine:2, gamma = 3, GPU (target 1 s), best of 2"
+big=999
+for i in 1 2; do
+    t0=$(date +%s.%N)
+    "$BIN" map --backend gpu --adapter "$ADAPTER" --kappa 1e-2:1e2:2048:log --lambda 0:1:2048 \
+        --pulse halfsine:2 --gamma 3 --solver transient --data "$OUT_DIR/tr2048.npy" \
+        > /dev/null 2>> "$OUT_DIR/map.err" || status=1
+    t1=$(date +%s.%N)
+    big=$(echo "$t0 $t1 $big" | awk '{d = $2 - $1; print (d < $3) ? d : $3}')
+done
+echo "$big" | awk '{printf "map 2048 x 2048 halfsine:2 gamma 3 default accuracy gpu: %.3f s (target 1 s): %s\n", $1, ($1 < 1) ? "ok" : "FAIL"}' \
+    | tee -a "$OUT_DIR/summary.txt"
+awk -v b="$big" 'BEGIN { exit !(b < 1) }' || status=1
 
 log "swept pulse: map 1024 x 64 over kappa and D (halfsine:0.5:4:64), gamma = 3, 2000 steps (GPU and CPU)"
 for be in gpu cpu; do

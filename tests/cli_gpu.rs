@@ -226,7 +226,7 @@ fn transient_map_on_gpu_matches_the_cpu_engine() {
             dir.path().join(format!("{backend}.png")),
             dir.path().join(format!("{backend}.npy")),
         );
-        sweetspot()
+        let assert = sweetspot()
             .args([
                 "map",
                 "--bare",
@@ -250,12 +250,24 @@ fn transient_map_on_gpu_matches_the_cpu_engine() {
             .assert()
             .success()
             .stderr(contains(format!("engine: {backend}")));
-        npy_values(&npy)
+        let out = assert.get_output();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let note =
+            "the GPU's f32 kernel holds eta and ft_max to 1e-5 by step doubling (1e-6 asked)";
+        assert_eq!(stderr.contains(note), backend == "gpu", "{stderr}");
+        let meta: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(npy.with_extension("json")).unwrap())
+                .unwrap();
+        (npy_values(&npy), meta["accuracy"].as_f64())
     };
-    let (g, c) = (run("gpu"), run("cpu"));
+    let ((g, ga), (c, ca)) = (run("gpu"), run("cpu"));
+    // The accuracy each engine's step doubling held, stated in the map's metadata.
+    assert_eq!((ga, ca), (Some(1e-5), Some(1e-6)));
     assert_eq!(g.len(), 24 * 5);
+    // Each within its accuracy of the exact values (relative above 1e-2).
     for (i, (a, b)) in g.iter().zip(&c).enumerate() {
-        assert!((a - b).abs() < 1e-4, "case {i}: gpu {a} cpu {b}");
+        let d = (a - b).abs() as f64 / (b.abs() as f64).max(1e-2);
+        assert!(d < 1.2e-5, "case {i}: gpu {a} cpu {b}");
     }
 }
 

@@ -129,6 +129,16 @@ impl BenchEngines {
             .collect()
     }
 
+    /// The GPU engine for the time-stepped rows: a real GPU, or any adapter with `--engines
+    /// gpu` (on a software adapter, lavapipe: ~1e7 case-steps/s, a tenth of the CPU engine,
+    /// they take minutes at the default sizes).
+    fn gpu_transient(&self, args: &BenchArgs) -> Option<&GpuEngine> {
+        self.gpu.as_ref().filter(|g| {
+            args.engines == Engines::Gpu
+                || engine::gpu::context::is_real_gpu(g.context().info.device_type)
+        })
+    }
+
     /// The CPU engines alone.
     fn cpu_only(&self) -> impl Iterator<Item = &dyn Engine> {
         self.cpu
@@ -320,12 +330,7 @@ fn transient_rows(
 ) -> crate::Result<()> {
     let m = args.transient_side as usize;
     let steps = args.transient_steps as usize;
-    // On a software adapter (lavapipe: ~1e7 case-steps/s, a tenth of the CPU engine) the GPU
-    // rows of the time-stepped solver take minutes at the default sizes: only when asked for.
-    let gpu_transient = engines.gpu.as_ref().filter(|g| {
-        args.engines == Engines::Gpu
-            || engine::gpu::context::is_real_gpu(g.context().info.device_type)
-    });
+    let gpu_transient = engines.gpu_transient(args);
     if engines.gpu.is_some() && gpu_transient.is_none() {
         errln!("bench: no GPU rows of the time-stepped solver on a software adapter (--engines gpu times them)");
     }
@@ -381,7 +386,8 @@ fn transient_rows(
 }
 
 /// The default step choice (per-case step doubling to 1e-6, docs/model.md §7) at gamma 3,
-/// every profile, on the CPU engines (the GPU kernel runs one table for all cases).
+/// every profile, on the CPU engines and the GPU one (`BenchEngines::gpu_transient`: its
+/// step doubling holds 1e-5, engine/gpu/ladder.rs).
 /// The `_rigid` rows are the smooth profiles with rigid unloading on the time-stepped solver.
 /// The smooth profiles' rows at both gammas are the cases of the Numba twins
 /// (benches/python/equal_accuracy.py).
@@ -414,7 +420,8 @@ fn accuracy_rows(
             ..Model::default()
         };
         let batch = square(m).with_model(model);
-        for e in engines.cpu_only() {
+        let gpu = engines.gpu_transient(args).map(|g| g as &dyn Engine);
+        for e in engines.cpu_only().chain(gpu) {
             let s = time_evaluate(e, &batch, args.repeat)?;
             results.push(json!({
                 "kernel": name,
@@ -422,7 +429,7 @@ fn accuracy_rows(
                 "backend": e.backend(),
                 "device": e.describe(),
                 "n": batch.len(),
-                "accuracy": crate::model::pulse::DEFAULT_ACCURACY,
+                "accuracy": batch.model.step_accuracy(e.backend()),
                 "gamma": super::args::gamma_json(gamma),
                 "seconds": s,
                 "cases_per_s": batch.len() as f64 / s,

@@ -64,7 +64,7 @@ impl GpuEngine {
         batch: &Batch,
         ladders: &[Ladder],
         rows: bool,
-        mut out: Option<&mut [f32]>,
+        out: Option<&mut [f32]>,
         timed: bool,
     ) -> Result<Option<f64>, EngineError> {
         let m = &batch.model;
@@ -128,7 +128,7 @@ impl GpuEngine {
             }
             active = next;
         }
-        if let Some(out) = out.as_deref_mut() {
+        if let Some(out) = out {
             for (o, s) in out.iter_mut().zip(state) {
                 *o = match s {
                     Some(Case::Done(v)) => v,
