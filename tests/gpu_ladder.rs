@@ -160,3 +160,37 @@ fn a_list_at_default_accuracy_is_each_case_alone() {
         assert_eq!(one[0], all[i], "case {c:?}");
     }
 }
+
+/// Blocks of cases through the levels, chunks of the lists and segments of the tables change
+/// nothing, to the bit: blocks of 7 cases, chunks of 16 and segments of 7 steps against the
+/// defaults, on a grid and on a swept grid.
+#[test]
+fn blocks_chunks_and_segments_change_nothing() {
+    let small = match GpuEngine::first_available(GpuOptions {
+        ladder_block: 7,
+        chunk_cases: 16,
+        transient_segment: Some(7),
+        ..GpuOptions::default()
+    }) {
+        Ok(Some(e)) => e,
+        Ok(None) => panic!("no GPU adapter (install mesa-vulkan-drivers for lavapipe)"),
+        Err(e) => panic!("opening the adapter failed: {e}"),
+    };
+    let kappa = Axis::new(1e-2, 1e3, 11, true);
+    let rows = Axis::new(0.5, 4.0, 3, false);
+    for model in [
+        transient_model(Pulse::Exp, 3.0),
+        Model {
+            pulse_axis: Some(rows),
+            lambda: 0.3,
+            ..transient_model(Pulse::HalfSine { duration: 1.0 }, f64::INFINITY)
+        },
+    ] {
+        for q in [Quantity::Eta, Quantity::TauP] {
+            let batch = Batch::grid(kappa, rows, q).with_model(model.clone());
+            let a = small.evaluate(&batch).unwrap();
+            let b = gpu().evaluate(&batch).unwrap();
+            assert_eq!(a, b, "{} {}", model.pulse.spec(), q.name());
+        }
+    }
+}

@@ -24,6 +24,9 @@ use crate::model::Law;
 /// steps (BENCHMARKS.md).
 pub const GPU_ACCURACY: f64 = 1e-5;
 
+/// Cases that go through their levels together (the host holds each one's last results).
+pub const LADDER_BLOCK: usize = 1 << 18;
+
 /// The accuracy the GPU runs for `rel` asked.
 pub fn gpu_accuracy(rel: f64) -> f64 {
     rel.max(GPU_ACCURACY)
@@ -64,12 +67,38 @@ impl GpuEngine {
         batch: &Batch,
         ladders: &[Ladder],
         rows: bool,
+        mut out: Option<&mut [f32]>,
+        timed: bool,
+    ) -> Result<Option<f64>, EngineError> {
+        let n = batch.len();
+        let mut total: Option<f64> = None;
+        // Blocks of cases, each through all its levels: the host keeps a few hundred bytes
+        // per case of a block.
+        let block = self.opts.ladder_block.max(1);
+        for b0 in (0..n).step_by(block) {
+            let b1 = (b0 + block).min(n);
+            let o = out.as_deref_mut().map(|o| &mut o[b0..b1]);
+            if let Some(t) = self.ladder_block(batch, ladders, rows, b0..b1, o, timed)? {
+                *total.get_or_insert(0.0) += t;
+            }
+        }
+        Ok(total)
+    }
+
+    /// The cases `range` of `batch` through all their levels ([`GpuEngine::transient_ladder`]).
+    fn ladder_block(
+        &self,
+        batch: &Batch,
+        ladders: &[Ladder],
+        rows: bool,
+        range: std::ops::Range<usize>,
         out: Option<&mut [f32]>,
         timed: bool,
     ) -> Result<Option<f64>, EngineError> {
         let m = &batch.model;
-        let n = batch.len();
-        let (points, row_of): (Vec<CasePoint>, Vec<usize>) = (0..n)
+        let n = range.len();
+        // Case `i` of the block is case `range.start + i` of the batch.
+        let (points, row_of): (Vec<CasePoint>, Vec<usize>) = range
             .map(|i| {
                 let c = batch.cases.case(i);
                 match (&batch.cases, rows) {

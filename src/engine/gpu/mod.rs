@@ -56,6 +56,9 @@ pub struct GpuOptions {
     /// Monte Carlo blocks between readings of the bucket counters (at most
     /// `monte_carlo::MAX_FLUSH_BLOCKS`; lower in tests, to run that path).
     pub mc_flush_blocks: u64,
+    /// Cases that go through the step doubling's levels together (`ladder::LADDER_BLOCK`;
+    /// lower in tests).
+    pub ladder_block: usize,
 }
 
 impl Default for GpuOptions {
@@ -68,6 +71,7 @@ impl Default for GpuOptions {
             transient_segment: None,
             mc_chunk_blocks: monte_carlo::TARGET_CHUNK_BLOCKS,
             mc_flush_blocks: monte_carlo::MAX_FLUSH_BLOCKS,
+            ladder_block: ladder::LADDER_BLOCK,
         }
     }
 }
