@@ -124,13 +124,18 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     let style = MapFigureStyle::from(&args.style);
     style.check()?;
     let t0 = Instant::now();
+    // The time-stepped solver (minutes for multiple reflections) counts its cases as they
+    // end; the closed form is done at once.
+    let counted = !batch.model.uses_closed_form();
     let spin = Progress::new(
-        None,
+        counted.then_some(cases),
         &format!("evaluating {cases} cases"),
         allowed(args.json),
     );
     note_gpu_accuracy(engine.as_ref(), &batch.model);
-    let values = engine.evaluate(&batch)?;
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let values = spin.following(&done, || engine.evaluate_counted(&batch, &never, &done))?;
     warn_capped(&batch);
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);

@@ -27,9 +27,11 @@ impl Progress {
         let indicator = match len {
             Some(n) => ProgressBar::with_draw_target(Some(n), ProgressDrawTarget::hidden())
                 .with_style(
-                    ProgressStyle::with_template("{msg:30} [{bar:30}] {pos}/{len} {elapsed}")
-                        .expect("template")
-                        .progress_chars("=> "),
+                    ProgressStyle::with_template(
+                        "{msg:30} [{bar:30}] {pos}/{len} {elapsed}, about {eta} left",
+                    )
+                    .expect("template")
+                    .progress_chars("=> "),
                 ),
             None => ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden()).with_style(
                 ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("template"),
@@ -58,6 +60,33 @@ impl Progress {
 
     pub fn inc(&self) {
         self.indicator.inc(1);
+    }
+
+    /// Runs `work` while the bar follows `done` (steps done so far, read every 200 ms).
+    pub fn following<T: Send>(
+        &self,
+        done: &std::sync::atomic::AtomicUsize,
+        work: impl FnOnce() -> T + Send,
+    ) -> T {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        // Not drawn: nothing to follow.
+        if self.stop.is_none() {
+            return work();
+        }
+        let finished = AtomicBool::new(false);
+        std::thread::scope(|sc| {
+            let watcher = sc.spawn(|| {
+                while !finished.load(Ordering::Relaxed) {
+                    self.indicator
+                        .set_position(done.load(Ordering::Relaxed) as u64);
+                    std::thread::park_timeout(Duration::from_millis(200));
+                }
+            });
+            let out = work();
+            finished.store(true, Ordering::Relaxed);
+            watcher.thread().unpark();
+            out
+        })
     }
 
     pub fn message(&self, m: &str) {

@@ -2,7 +2,7 @@
 //! Each function here is the twin of the shader of the same name in shaders/.
 
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
@@ -33,11 +33,21 @@ impl Engine for CpuEngine {
     }
 
     fn evaluate_until(&self, batch: &Batch, cancel: &AtomicBool) -> Result<Vec<f32>, EngineError> {
+        self.evaluate_counted(batch, cancel, &AtomicUsize::new(0))
+    }
+
+    fn evaluate_counted(
+        &self,
+        batch: &Batch,
+        cancel: &AtomicBool,
+        done: &AtomicUsize,
+    ) -> Result<Vec<f32>, EngineError> {
         let mut out = super::output_buffer(batch.len());
         if batch.model.uses_closed_form() {
             closed_form_until(batch, &mut out, cancel);
+            done.fetch_add(batch.len(), Ordering::Relaxed);
         } else {
-            transient_until(batch, &mut out, cancel);
+            transient_counted(batch, &mut out, cancel, done);
         }
         super::cancelled(cancel)?;
         Ok(out)
@@ -267,6 +277,11 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
 
 /// As `transient`, leaving the rows and chunks not yet begun untouched once `cancel` is set.
 pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
+    transient_counted(batch, out, cancel, &AtomicUsize::new(0));
+}
+
+/// As `transient_until`, adding each chunk's cases to `done` as it ends.
+pub fn transient_counted(batch: &Batch, out: &mut [f32], cancel: &AtomicBool, done: &AtomicUsize) {
     let go = || !cancel.load(Ordering::Relaxed);
     let m = &batch.model;
     let q = batch.quantity;
@@ -360,6 +375,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                         }
                         let base = c * LIST_CHUNK_TRANSIENT;
                         run(part, &|j| (kappas[base + j], lambda), inc, top, ring);
+                        done.fetch_add(part.len(), Ordering::Relaxed);
                     }
                 },
             );
@@ -379,6 +395,7 @@ pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
                         m.top(),
                         ring,
                     );
+                    done.fetch_add(o.len(), Ordering::Relaxed);
                 });
         }
     }
@@ -474,6 +491,35 @@ mod tests {
                 };
                 assert_eq!(v, want as f32, "case {i}, {steps:?}");
             }
+        }
+    }
+
+    /// Every case is counted once, chunk by chunk: the count ends at the batch's size, and
+    /// the values are those of `evaluate`.
+    #[test]
+    fn the_counted_evaluation_counts_every_case_once() {
+        let closed = Batch::grid(
+            Axis::new(1e-2, 1e2, 300, true),
+            Axis::new(0.0, 1.0, 7, false),
+            Quantity::Eta,
+        );
+        let list = Batch::list(
+            (0..150)
+                .map(|i| crate::engine::CasePoint {
+                    kappa: 0.1 + i as f64,
+                    lambda: 0.3,
+                })
+                .collect(),
+            Quantity::Eta,
+        )
+        .with_model(transient_batch().model);
+        for batch in [closed, transient_batch(), list] {
+            let done = AtomicUsize::new(0);
+            let v = CpuEngine
+                .evaluate_counted(&batch, &AtomicBool::new(false), &done)
+                .unwrap();
+            assert_eq!(done.load(Ordering::Relaxed), batch.len());
+            assert_eq!(v, CpuEngine.evaluate(&batch).unwrap());
         }
     }
 

@@ -100,6 +100,19 @@ pub trait Engine: Send + Sync {
         cancelled(cancel)?;
         Ok(values)
     }
+    /// As `evaluate_until`, adding to `done` the cases evaluated as they are (for a progress
+    /// bar: the CPU engine adds each chunk of the time-stepped solver as it ends; the default,
+    /// and the GPU engine, the whole batch at the end).
+    fn evaluate_counted(
+        &self,
+        batch: &Batch,
+        cancel: &AtomicBool,
+        done: &std::sync::atomic::AtomicUsize,
+    ) -> Result<Vec<f32>, EngineError> {
+        let values = self.evaluate_until(batch, cancel)?;
+        done.fetch_add(batch.len(), std::sync::atomic::Ordering::Relaxed);
+        Ok(values)
+    }
     /// RGBA8 heatmap of a `cols x rows` grid of values (row 0 at the bottom), top row first.
     /// The default is the CPU renderer; the GPU engine renders with shaders/heatmap.wgsl.
     fn render_heatmap(
