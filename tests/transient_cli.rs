@@ -597,3 +597,39 @@ fn a_stepped_pulse_with_a_bit_length_runs_the_elastic_hammer() {
         "{data:?} {p}"
     );
 }
+
+/// A map of multiple reflections says how many cases ended above the accuracy asked, and its
+/// JSON states the largest accuracy reached: the largest of the cases' own `accuracy`
+/// (`point --json`), here over a soft interface, whose levels stall, and a stiff one.
+#[test]
+fn a_map_of_multiple_reflections_states_the_accuracy_its_cases_reached() {
+    let dir = tempfile::tempdir().unwrap();
+    let npy = dir.path().join("m.npy");
+    // (The axes' ends are their values exactly.)
+    let (kappas, lambdas) = (["0.02", "100"], ["0", "0.7"]);
+    let out = sweetspot()
+        .args(["map", "--kappa", "0.02:100:2:log", "--lambda", "0:0.7:2"])
+        .args(["--bit-length", "4", "--backend", "cpu", "--data"])
+        .arg(&npy)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let meta: Value =
+        serde_json::from_str(&std::fs::read_to_string(npy.with_extension("json")).unwrap())
+            .unwrap();
+    let mut worst = 0.0f64;
+    let mut short = 0;
+    for k in kappas {
+        for l in lambdas {
+            let p = json(&["point", "--kappa", k, "--lambda", l, "--bit-length", "4"]);
+            let a = p["accuracy"].as_f64().unwrap();
+            worst = worst.max(a);
+            short += usize::from(a > 1e-6);
+        }
+    }
+    assert!(short > 0, "a soft interface stalls");
+    assert_eq!(meta["accuracy"].as_f64(), Some(worst), "{meta}");
+    let line = format!("{short} of 4 cases reached an accuracy of only up to {worst:.1e}");
+    assert!(stderr.contains(&line), "{stderr}");
+}

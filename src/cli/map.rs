@@ -133,10 +133,12 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         allowed(args.json),
     );
     note_gpu_accuracy(engine.as_ref(), &batch.model);
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    let counts = engine::Counts::default();
     let never = std::sync::atomic::AtomicBool::new(false);
-    let values = spin.following(&done, || engine.evaluate_counted(&batch, &never, &done))?;
-    warn_capped(&batch);
+    let values = spin.following(&counts.done, || {
+        engine.evaluate_counted(&batch, &never, &counts)
+    })?;
+    let accuracy = warn_capped(&batch, &counts).or(batch.model.step_accuracy(engine.backend()));
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
@@ -176,7 +178,7 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
         let describe = engine.describe();
         output::write_json(
             &meta,
-            &MapMeta::of(&args, &batch, &describe, engine.backend()).json(&stats),
+            &MapMeta::of(&args, &batch, &describe, accuracy).json(&stats),
         )?;
         Ok(Some(meta))
     };
@@ -271,9 +273,24 @@ fn note_gpu_accuracy(engine: &dyn crate::engine::Engine, model: &crate::engine::
     }
 }
 
-fn warn_capped(batch: &Batch) {
-    let n = crate::engine::cpu::REFLECTIONS_CAPPED.swap(0, std::sync::atomic::Ordering::Relaxed);
-    if let (Some(b), true) = (batch.model.bit, n > 0) {
+/// Warnings for the runs of multiple reflections that stopped on a bound or whose step
+/// control ended above the accuracy asked; returns the largest accuracy the step control
+/// reached over the batch (None without multiple reflections or with `--steps`).
+fn warn_capped(batch: &Batch, counts: &engine::Counts) -> Option<f64> {
+    use std::sync::atomic::Ordering::Relaxed;
+    let b = batch.model.bit?;
+    let short = counts.short.load(Relaxed);
+    let worst = counts.worst_accuracy();
+    if short > 0 {
+        errln!(
+            "warning: --bit-length {}: {short} of {} cases reached an accuracy of only up to {worst:.1e} ({} asked): their step levels stalled or ran out (docs/model.md §8: soft interfaces whose re-contacts move with the step, stiff fronts whose peak force converges at first order); the map's JSON gives the largest as accuracy",
+            b.tau_b,
+            batch.len(),
+            crate::error::num(crate::model::pulse::DEFAULT_ACCURACY)
+        );
+    }
+    let n = counts.capped.load(Relaxed);
+    if n > 0 {
         errln!(
             "warning: --bit-length {}: {n} of {} cases stopped at the cost bound ({} steps) or the sampling-defect bound ({} of the impact energy) before the stop rule held; their values are off by up to the energy still in the bit and the hammer, or by that defect",
             b.tau_b,
@@ -282,6 +299,7 @@ fn warn_capped(batch: &Batch) {
             crate::model::reflections::DEFECT_MAX
         );
     }
+    b.steps_per_trip.is_none().then_some(worst)
 }
 
 /// What a map's metadata (FILE.json beside FILE.npy) says besides its min and max.
@@ -297,8 +315,9 @@ pub(crate) struct MapMeta<'a> {
     /// gamma as every JSON output writes it (see `args::gamma_json`).
     pub(crate) gamma: serde_json::Value,
     pub(crate) engine: &'a str,
-    /// The accuracy the default step control held every case to (`Model::step_accuracy`);
-    /// None where there is none, or not known (a merge of tiles).
+    /// The accuracy the default step control held every case to (`Model::step_accuracy`),
+    /// or for multiple reflections the largest one their runs reached; None where there is
+    /// no step control, or it is not known (a merge of tiles).
     pub(crate) accuracy: Option<f64>,
 }
 
@@ -307,7 +326,7 @@ impl MapMeta<'_> {
         args: &MapArgs,
         batch: &'a Batch,
         engine: &'a str,
-        backend: crate::engine::Backend,
+        accuracy: Option<f64>,
     ) -> MapMeta<'a> {
         let (rows, row_axis) = match &batch.model.pulse_axis {
             Some(a) => (
@@ -329,7 +348,7 @@ impl MapMeta<'_> {
             model: batch.model.describe(),
             gamma: super::args::gamma_json(batch.model.gamma),
             engine,
-            accuracy: batch.model.step_accuracy(backend),
+            accuracy,
         }
     }
 
@@ -434,8 +453,10 @@ fn run_shard(
     if !args.json {
         note_gpu_accuracy(engine.as_ref(), &batch.model);
     }
-    let values = engine.evaluate(&batch)?;
-    warn_capped(&batch);
+    let counts = engine::Counts::default();
+    let values =
+        engine.evaluate_counted(&batch, &std::sync::atomic::AtomicBool::new(false), &counts)?;
+    warn_capped(&batch, &counts);
     let tile = MapTile::new(
         inputs,
         [shard.index, shard.count],

@@ -2,7 +2,7 @@
 //! Each function here is the twin of the shader of the same name in shaders/.
 
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
@@ -12,7 +12,7 @@ use super::mc::{McJob, McSummary};
 use super::mc_block::{mc_block_dispatch, Worker};
 use super::sobol::{DesignPoint, SobolDesign, SobolJob, Vectors};
 use super::transient_lanes::{transient_cases, transient_cases_to};
-use super::{Backend, Batch, Cases, Engine, EngineError};
+use super::{Backend, Batch, Cases, Counts, Engine, EngineError};
 use crate::model::{self, Law};
 
 /// Runs batches on the rayon thread pool.
@@ -33,21 +33,21 @@ impl Engine for CpuEngine {
     }
 
     fn evaluate_until(&self, batch: &Batch, cancel: &AtomicBool) -> Result<Vec<f32>, EngineError> {
-        self.evaluate_counted(batch, cancel, &AtomicUsize::new(0))
+        self.evaluate_counted(batch, cancel, &Counts::default())
     }
 
     fn evaluate_counted(
         &self,
         batch: &Batch,
         cancel: &AtomicBool,
-        done: &AtomicUsize,
+        counts: &Counts,
     ) -> Result<Vec<f32>, EngineError> {
         let mut out = super::output_buffer(batch.len());
         if batch.model.uses_closed_form() {
             closed_form_until(batch, &mut out, cancel);
-            done.fetch_add(batch.len(), Ordering::Relaxed);
+            counts.done.fetch_add(batch.len(), Ordering::Relaxed);
         } else {
-            transient_counted(batch, &mut out, cancel, done);
+            transient_counted(batch, &mut out, cancel, counts);
         }
         super::cancelled(cancel)?;
         Ok(out)
@@ -277,11 +277,12 @@ pub fn transient(batch: &Batch, out: &mut [f32]) {
 
 /// As `transient`, leaving the rows and chunks not yet begun untouched once `cancel` is set.
 pub fn transient_until(batch: &Batch, out: &mut [f32], cancel: &AtomicBool) {
-    transient_counted(batch, out, cancel, &AtomicUsize::new(0));
+    transient_counted(batch, out, cancel, &Counts::default());
 }
 
-/// As `transient_until`, adding each chunk's cases to `done` as it ends.
-pub fn transient_counted(batch: &Batch, out: &mut [f32], cancel: &AtomicBool, done: &AtomicUsize) {
+/// As `transient_until`, keeping `counts`: each chunk's cases as it ends, and the stops and
+/// accuracies of multiple reflections.
+pub fn transient_counted(batch: &Batch, out: &mut [f32], cancel: &AtomicBool, counts: &Counts) {
     let go = || !cancel.load(Ordering::Relaxed);
     let m = &batch.model;
     let q = batch.quantity;
@@ -322,22 +323,24 @@ pub fn transient_counted(batch: &Batch, out: &mut [f32], cancel: &AtomicBool, do
                 let r = match b.steps_per_trip {
                     Some(_) => model::reflections_with(&law(k, l), top, b.tau_b, d, b.stop, ring),
                     None => {
-                        model::reflections::reflections_to_with(
+                        let rel = model::pulse::DEFAULT_ACCURACY;
+                        let a = model::reflections::reflections_to_with(
                             &law(k, l),
                             top,
                             b.tau_b,
                             b.stop,
                             ring,
-                            model::pulse::DEFAULT_ACCURACY,
-                        )
-                        .r
+                            rel,
+                        );
+                        counts.note_accuracy(a.accuracy, rel);
+                        a.r
                     }
                 };
                 if matches!(
                     r.stop,
                     model::reflections::StopReason::Cap | model::reflections::StopReason::Defect
                 ) {
-                    REFLECTIONS_CAPPED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    counts.capped.fetch_add(1, Ordering::Relaxed);
                 }
                 *o = q.of_reflections(&r) as f32;
             }
@@ -375,7 +378,7 @@ pub fn transient_counted(batch: &Batch, out: &mut [f32], cancel: &AtomicBool, do
                         }
                         let base = c * LIST_CHUNK_TRANSIENT;
                         run(part, &|j| (kappas[base + j], lambda), inc, top, ring);
-                        done.fetch_add(part.len(), Ordering::Relaxed);
+                        counts.done.fetch_add(part.len(), Ordering::Relaxed);
                     }
                 },
             );
@@ -395,17 +398,12 @@ pub fn transient_counted(batch: &Batch, out: &mut [f32], cancel: &AtomicBool, do
                         m.top(),
                         ring,
                     );
-                    done.fetch_add(o.len(), Ordering::Relaxed);
+                    counts.done.fetch_add(o.len(), Ordering::Relaxed);
                 });
         }
     }
 }
 
-/// Cases whose multiple reflections stopped at the cost bound or the defect bound before the
-/// stop rule held (model::reflections::StopReason::Cap, Defect), counted for the commands to report; they read
-/// and reset it with `swap(0)`.
-pub static REFLECTIONS_CAPPED: std::sync::atomic::AtomicUsize =
-    std::sync::atomic::AtomicUsize::new(0);
 /// The incident wave of a batch: one node table for every case, or the nested tables of the
 /// per-case step doubling (`Steps::Accuracy`, one pass).
 enum Table {
@@ -514,11 +512,11 @@ mod tests {
         )
         .with_model(transient_batch().model);
         for batch in [closed, transient_batch(), list] {
-            let done = AtomicUsize::new(0);
+            let counts = Counts::default();
             let v = CpuEngine
-                .evaluate_counted(&batch, &AtomicBool::new(false), &done)
+                .evaluate_counted(&batch, &AtomicBool::new(false), &counts)
                 .unwrap();
-            assert_eq!(done.load(Ordering::Relaxed), batch.len());
+            assert_eq!(counts.done.load(Ordering::Relaxed), batch.len());
             assert_eq!(v, CpuEngine.evaluate(&batch).unwrap());
         }
     }

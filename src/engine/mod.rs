@@ -28,7 +28,7 @@ pub use misfit::{MisfitJob, MisfitMap};
 pub use options::ModelOptions;
 pub use select::{select, select_with, Backend};
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
 use thiserror::Error;
 
@@ -84,6 +84,42 @@ impl std::fmt::Display for Bytes {
     }
 }
 
+/// What an evaluation counts as it goes (`Engine::evaluate_counted`).
+#[derive(Debug, Default)]
+pub struct Counts {
+    /// Cases evaluated so far.
+    pub done: AtomicUsize,
+    /// Multiple reflections stopped at the cost bound or the sampling-defect bound before the
+    /// stop rule held (`model::reflections::StopReason::Cap`, `Defect`).
+    pub capped: AtomicUsize,
+    /// Multiple reflections whose step control ended above the accuracy asked (the levels
+    /// stalled or ran out, docs/model.md §8).
+    pub short: AtomicUsize,
+    /// The largest `accuracy` of those runs (f64 bits; 0 when none has one).
+    worst: AtomicU64,
+}
+
+impl Counts {
+    /// Notes one run's `accuracy` against the accuracy asked `rel` (NaN counts as infinite).
+    pub fn note_accuracy(&self, accuracy: f64, rel: f64) {
+        let a = if accuracy.is_nan() {
+            f64::INFINITY
+        } else {
+            accuracy.max(0.0)
+        };
+        if a > rel {
+            self.short.fetch_add(1, Ordering::Relaxed);
+        }
+        // Non-negative floats order as their bits.
+        self.worst.fetch_max(a.to_bits(), Ordering::Relaxed);
+    }
+
+    /// The largest accuracy noted (0 when none).
+    pub fn worst_accuracy(&self) -> f64 {
+        f64::from_bits(self.worst.load(Ordering::Relaxed))
+    }
+}
+
 /// Evaluates batches of cases.
 pub trait Engine: Send + Sync {
     /// Which kind of engine this is.
@@ -100,17 +136,18 @@ pub trait Engine: Send + Sync {
         cancelled(cancel)?;
         Ok(values)
     }
-    /// As `evaluate_until`, adding to `done` the cases evaluated as they are (for a progress
+    /// As `evaluate_until`, keeping `counts` as it goes: the cases evaluated (for a progress
     /// bar: the CPU engine adds each chunk of the time-stepped solver as it ends; the default,
-    /// and the GPU engine, the whole batch at the end).
+    /// and the GPU engine, the whole batch at the end) and what the runs of multiple
+    /// reflections reached.
     fn evaluate_counted(
         &self,
         batch: &Batch,
         cancel: &AtomicBool,
-        done: &std::sync::atomic::AtomicUsize,
+        counts: &Counts,
     ) -> Result<Vec<f32>, EngineError> {
         let values = self.evaluate_until(batch, cancel)?;
-        done.fetch_add(batch.len(), std::sync::atomic::Ordering::Relaxed);
+        counts.done.fetch_add(batch.len(), Ordering::Relaxed);
         Ok(values)
     }
     /// RGBA8 heatmap of a `cols x rows` grid of values (row 0 at the bottom), top row first.
