@@ -147,7 +147,8 @@ def evaluate(
     (relative, docs/model.md §7) unless `steps` (a fixed count; per round trip with a bit)
     or `tol` (node placement by the incident wave's interpolation defect, in (0, 1e-2]) is
     given, not both. `passes` and `residual_tol` set the multiple-reflection stop rule
-    (docs/model.md §8). `backend` is "auto", "cpu" or "gpu", as ``--backend``.
+    (docs/model.md §8). `backend` is "auto", "cpu" or "gpu", as ``--backend``; on a GPU the
+    per-case steps hold eta and ft_max within 1e-5 (f32's limit, docs/model.md §7).
     """
     k = _real_array("kappa", kappa)
     l = _real_array("lam", lam)
