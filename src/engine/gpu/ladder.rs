@@ -12,6 +12,8 @@
 //! 1e-6 on thousands: BENCHMARKS.md) enters the differences of the levels, so an estimate
 //! cannot resolve 1e-6: the GPU's step doubling asks at least [`GPU_ACCURACY`].
 
+use rayon::prelude::*;
+
 use super::dispatch;
 use super::layout::Q_ALL_WIDTH;
 use super::GpuEngine;
@@ -33,6 +35,7 @@ pub fn gpu_accuracy(rel: f64) -> f64 {
 }
 
 /// Where a case stands between levels.
+#[derive(Clone, Copy)]
 enum Case {
     /// Level 0 run.
     First(Transient),
@@ -99,6 +102,7 @@ impl GpuEngine {
         let n = range.len();
         // Case `i` of the block is case `range.start + i` of the batch.
         let (points, row_of): (Vec<CasePoint>, Vec<usize>) = range
+            .into_par_iter()
             .map(|i| {
                 let c = batch.cases.case(i);
                 match (&batch.cases, rows) {
@@ -136,23 +140,34 @@ impl GpuEngine {
                 if let Some(t) = seconds {
                     *total.get_or_insert(0.0) += t;
                 }
-                for (&i, v) in group.iter().zip(values.chunks_exact(Q_ALL_WIDTH as usize)) {
-                    let t = result(v);
-                    let ladder = &ladders[row_of[i].min(ladders.len() - 1)];
-                    state[i] = Some(match state[i].take() {
-                        // A piecewise-linear profile: one level, exact.
-                        None if levels == 1 => Case::Done(q.of_transient(&t)),
-                        None => Case::First(t),
-                        Some(Case::First(t0)) => Case::Refining(Ladder::start(&t0, &t)),
-                        Some(Case::Refining(s)) => match ladder.advance(&law(i), s, t, j as u32) {
-                            Advance::Done(a) => Case::Done(q.of_transient(&a.t)),
-                            Advance::More(s) => Case::Refining(s),
-                        },
-                        Some(done) => done,
-                    });
-                    if !matches!(state[i], Some(Case::Done(_))) {
+                // Each case's next state, in parallel (the host's share of a large map).
+                let updated: Vec<(usize, Case)> = group
+                    .par_iter()
+                    .zip(values.par_chunks_exact(Q_ALL_WIDTH as usize))
+                    .map(|(&i, v)| {
+                        let t = result(v);
+                        let ladder = &ladders[row_of[i].min(ladders.len() - 1)];
+                        let next = match state[i] {
+                            // A piecewise-linear profile: one level, exact.
+                            None if levels == 1 => Case::Done(q.of_transient(&t)),
+                            None => Case::First(t),
+                            Some(Case::First(t0)) => Case::Refining(Ladder::start(&t0, &t)),
+                            Some(Case::Refining(s)) => {
+                                match ladder.advance(&law(i), s, t, j as u32) {
+                                    Advance::Done(a) => Case::Done(q.of_transient(&a.t)),
+                                    Advance::More(s) => Case::Refining(s),
+                                }
+                            }
+                            Some(done) => done,
+                        };
+                        (i, next)
+                    })
+                    .collect();
+                for (i, c) in updated {
+                    if !matches!(c, Case::Done(_)) {
                         next.push(i);
                     }
+                    state[i] = Some(c);
                 }
             }
             active = next;
