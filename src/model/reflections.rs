@@ -233,6 +233,9 @@ struct Jump {
 pub struct BitRing {
     /// Slot `j % d`: step `j`'s value just after its start and just before its end.
     ends: Vec<f64>,
+    /// Slot `j % d`: `int f^2` and `int f` of step `j` as stored (its pieces are those the top
+    /// reads back a round trip later, so these are their energy and impulse there too).
+    held: Vec<[f64; 2]>,
     /// The jumps inside steps, oldest first (emitted and absorbed in time order).
     jumps: VecDeque<Jump>,
     /// An elastic hammer's wave, nodes in time order ([`bar`]).
@@ -332,18 +335,23 @@ impl Pieces {
         self.b[self.n - 1] = b;
     }
 
-    /// `int f` over the step.
-    fn impulse(&self) -> f64 {
-        (0..self.n)
-            .map(|i| 0.5 * (self.s[i + 1] - self.s[i]) * (self.a[i] + self.b[i]))
-            .sum()
-    }
-
     /// `int f^2` over the step, exact for the pieces.
     fn energy(&self) -> f64 {
         (0..self.n)
             .map(|i| lin2(self.s[i + 1] - self.s[i], self.a[i], self.b[i]))
             .sum()
+    }
+
+    /// [`Pieces::energy`] and the impulse `int f` over the step, in one pass.
+    fn energy_impulse(&self) -> (f64, f64) {
+        // (-0.0: the start of a float `sum`, so that the results are the same to the bit.)
+        let (mut e, mut u) = (-0.0, -0.0);
+        for i in 0..self.n {
+            let (len, a, b) = (self.s[i + 1] - self.s[i], self.a[i], self.b[i]);
+            e += lin2(len, a, b);
+            u += 0.5 * len * (a + b);
+        }
+        (e, u)
     }
 }
 
@@ -391,6 +399,8 @@ pub fn reflections_with(
     let h = tau_b / d as f64;
     ring.ends.clear();
     ring.ends.resize(2 * d, 0.0);
+    ring.held.clear();
+    ring.held.resize(d, [0.0; 2]);
     ring.jumps.clear();
     let mut bri = Solver::new();
     let mut defect = 0.0;
@@ -429,7 +439,9 @@ pub fn reflections_with(
             }
             up.end(h, if k >= d { ring.ends[2 * slot + 1] } else { 0.0 });
             if k >= d {
-                (held_e, held_i) = (held_e - up.energy(), held_i - up.impulse());
+                // `up` is step k - d as stored: its energy and impulse were kept then.
+                let [e, u] = ring.held[slot];
+                (held_e, held_i) = (held_e - e, held_i - u);
             }
             // The hammer: the down-going wave with its jumps (module doc).
             match &mut top {
@@ -472,9 +484,10 @@ pub fn reflections_with(
             }
             let last = fr.b[fr.n - 1];
             fr.end(h, last);
-            let stored = fr.energy();
+            let (stored, impulse) = fr.energy_impulse();
             defect += (bri.tally.reflected() - refl0) - stored;
-            (held_e, held_i) = (held_e + stored, held_i + fr.impulse());
+            (held_e, held_i) = (held_e + stored, held_i + impulse);
+            ring.held[slot] = [stored, impulse];
             ring.ends[2 * slot] = fr.a[0];
             ring.ends[2 * slot + 1] = fr.b[fr.n - 1];
             for i in 1..fr.n {

@@ -487,6 +487,14 @@ impl Solver {
 /// Smallest root in `(0, h]` of `q0 + b x + qa x^2` at which it crosses upwards, given
 /// `q0 <= 0`; stable quadratic formula.
 pub(crate) fn first_rise_root(q0: f64, b: f64, qa: f64, h: f64) -> Option<f64> {
+    // Out of reach: on [0, h] `|b x + qa x^2| <= |b| h + |qa| h^2`, a quarter of `-q0` or
+    // less, so every root is beyond 2h (`|q0| <= |b| |r| + |qa| r^2`), and so is each one the
+    // formula below computes (`|q0/t| > 4h/3`, `|t/qa| >= sqrt|q0/qa|`, rounding far inside
+    // the margin): None, as below, without the square root. (A gap far from closing, the
+    // common case of a separated hammer or interface.)
+    if -q0 > 4.0 * (b.abs() * h + qa.abs() * h * h) {
+        return None;
+    }
     let q = |x: f64| q0 + b * x + qa * x * x;
     if qa == 0.0 {
         if b > 0.0 {
