@@ -120,6 +120,59 @@ fn the_default_steps_reach_the_stated_accuracy() {
     }
 }
 
+/// Soft interfaces (docs/model.md §8): the rock loads the interface, which locks and leaves
+/// the rock a dozen times; then bit and hammer part, the bit rings free for a hundred passes
+/// and comes back onto the rock. Every switch of the interface's regime inside a step is a
+/// node of the stored wave (a jump of `f_t`, or a kink), so the errors are second order in the
+/// step and smooth in it, and Richardson's extrapolation applies: the differences of
+/// `eta_total` between successive halvings fall 4x each (3.5x to 6x asserted), with the same
+/// passes at every level and the balance closed; and the default step control reaches its
+/// accuracy 1e-6, within 1e-6 of the same solver at 4096 and 8192 steps per round trip,
+/// extrapolated alike. (With the kinks inside chords, an impulse error `theta (1 - theta)
+/// h^2/2` times the change of slope, `theta` where in its step the switch falls, the
+/// differences changed sign from level to level, and the ladder reported 1e-4 where it
+/// stalled.)
+#[test]
+fn soft_interfaces_converge_at_second_order() {
+    use sweetspot::model::reflections::reflections_to;
+    let mut ring = BitRing::new();
+    let tau_b = 4.0;
+    for (kappa, lambda) in [
+        (0.01, 0.0),
+        (0.01, 0.3),
+        (0.01, 0.7),
+        (0.1, 0.0),
+        (0.1, 0.7),
+    ] {
+        let l = law(kappa, lambda, INF);
+        let case = format!("kappa {kappa} lambda {lambda}");
+        let runs: Vec<_> = [1024, 2048, 4096, 8192]
+            .into_iter()
+            .map(|d| reflections(&l, tau_b, d, Stop::Settled(1e-6), &mut ring))
+            .collect();
+        for r in &runs {
+            assert_eq!(r.stop, StopReason::Settled, "{case}");
+            assert_eq!(r.passes.len(), runs[0].passes.len(), "{case}");
+            let total = r.eta_total + r.rebound + r.residual + r.defect;
+            assert!((total - 1.0).abs() < 1e-9, "{case}: {total}");
+        }
+        let etas: Vec<f64> = runs.iter().map(|r| r.eta_total).collect();
+        let steps: Vec<f64> = etas.windows(2).map(|w| w[0] - w[1]).collect();
+        for w in steps.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!((3.5..=6.0).contains(&ratio), "{case}: {etas:?}");
+        }
+        let reference = etas[3] + (etas[3] - etas[2]) / 3.0;
+        let a = reflections_to(&l, tau_b, Stop::Settled(1e-6), &mut ring, 1e-6);
+        assert!(a.accuracy <= 1e-6, "{case}: estimate {}", a.accuracy);
+        assert!(
+            (a.r.eta_total - reference).abs() <= 1e-6,
+            "{case}: {} against {reference}",
+            a.r.eta_total
+        );
+    }
+}
+
 /// Stiff interfaces (docs/model.md §8, the first level of the step control): at each front
 /// of the incident wave the reflected one starts with a layer `e^(-A s)`, `A = kappa (1 +
 /// lambda)`, that a coarser step than `1/A` stores with more energy than the interface

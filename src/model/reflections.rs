@@ -24,8 +24,11 @@
 //! (its time, the value on either side), so a wave is piecewise linear with nodes where
 //! it jumps and second-order accurate in the step between them (kinks, such as separation,
 //! cost only O(h^2)). Rigid unloading (gamma = inf) re-contacting inside an interface step
-//! also makes f_t jump there: the solver reports it (`Solver::step_noting`) and it becomes a
-//! node of f_r too.
+//! also makes f_t jump there, and every other switch of the interface's regime makes its
+//! slope jump: the solver reports each (`Solver::step_noting`) and it becomes a node of f_r
+//! too. (A kink left inside a chord costs O(h^2) as well, but with a factor that depends on
+//! where in its step the switch falls, which changes with the step: the levels of the step
+//! ladder then do not converge smoothly, docs/model.md §8.)
 //!
 //! Energy (units of the impact energy `m_h V0^2/2`): the interface is exact for the linear
 //! incident pieces it is given ([`super::transient`]) and the hammer is exact for the linear
@@ -473,8 +476,9 @@ pub fn reflections_with(
                     let left = fr.b[fr.n - 1];
                     fr.jump(s0, left, r0);
                 }
-                // Jumps of f_t inside the piece (rigid unloading meeting the rock again):
-                // f_r = f_t - f_i on either side of each, nodes of the wave.
+                // The switches of the interface inside the piece, jumps of f_t (rigid
+                // unloading meeting the rock again) and kinks (every other switch): f_r =
+                // f_t - f_i on either side of each, nodes of the wave (docs/model.md §8).
                 let frp = &mut fr;
                 let ft1 = bri.step_noting(law, k as f64 * h + s0, len, a, b, |s, l, r| {
                     let fi = a + (b - a) * (s / len);

@@ -254,10 +254,14 @@ impl Solver {
         self.step_noting(law, tau0, h, i0, i1, |_, _, _| {})
     }
 
-    /// As [`Solver::step`], calling `jump(s, before, after)` where `f_t` jumps inside the
-    /// step, `s` into it: only rigid unloading does that, when the separated interface meets
-    /// the rock again and the force takes the value `g` at once (docs/model.md §3). The caller
-    /// that stores `f_r` as nodes (model::reflections) makes the jump a node.
+    /// As [`Solver::step`], calling `node(s, before, after)` at each switch of the regime
+    /// inside the step, `s` into it, with `f_t` just before and just after it: a jump where
+    /// rigid unloading meets the rock again and the force takes the value `g` at once
+    /// (docs/model.md §3), a kink (`before == after`, the slope of `f_t` changing) at every
+    /// other switch. The caller that stores `f_r` as nodes (model::reflections) makes each a
+    /// node: a kink stored inside a chord costs an impulse `theta (1 - theta) h^2/2` times the
+    /// change of slope, second order but with a factor that moves with the switch's place
+    /// `theta` in its step, so that the results of successive steps do not converge smoothly.
     #[inline(always)]
     pub fn step_noting(
         &mut self,
@@ -266,7 +270,7 @@ impl Solver {
         h: f64,
         i0: f64,
         i1: f64,
-        mut jump: impl FnMut(f64, f64, f64),
+        mut node: impl FnMut(f64, f64, f64),
     ) -> f64 {
         let di = (i1 - i0) / h;
         let c = law.c();
@@ -296,8 +300,11 @@ impl Solver {
             let before = self.contact.f;
             law.resolve(&mut self.contact, fi, di);
             let after = self.contact.f;
-            if sub > 0 && (after - before).abs() > 1e-12 * (1.0 + before.abs() + after.abs()) {
-                jump(s, before, after);
+            if sub > 0 {
+                // Each sub-step after the first starts at a switch: a jump (above rounding) or
+                // a kink of f_t.
+                let jumped = (after - before).abs() > 1e-12 * (1.0 + before.abs() + after.abs());
+                node(s, before, if jumped { after } else { before });
             }
             let st = &mut self.contact;
             let (g0, g1) = (c * fi, c * di);
