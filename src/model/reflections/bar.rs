@@ -653,7 +653,7 @@ mod tests {
         // that changes with the step, and the defect is O(h^2) in size only (within 100x the
         // finest at the coarsest, 4^3 for exact ratios of 4: -4.9e-3, -2.4e-3, -4.8e-4,
         // -2.0e-4 at gamma = 3), as is that of rigid unloading, whose locked contact leaves a
-        // defect that changes sign (-3.8e-6, 1.6e-5, 9.4e-6, 2.1e-6 at z = 2); eta converges
+        // defect that changes sign (-1.3e-5, 1.2e-5, 7.7e-6, 1.7e-6 at z = 2); eta converges
         // at second order in every case.
         let mut ring = BitRing::new();
         let ds = [120, 240, 480, 960];
