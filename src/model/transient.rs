@@ -1130,6 +1130,36 @@ mod tests {
     }
 
     #[test]
+    fn every_switch_inside_a_step_is_reported() {
+        // kappa = 1, lambda = 0 (a = 1, g = 2 f_i), a fresh interface and one step of length
+        // 1 on which f_i rises from -1 to 1: g = -2 + 4 s. Loading from f = 0,
+        // f' = g - f, reaches its peak f = g at s* = ln(1 + 1/2) (docs/model.md §7: ln1p(-a D0/g1)/a
+        // with D0 = -2, g1 = 4), where the interface locks (gamma = inf): f = g, until g turns
+        // tensile at s = 1/2 and it leaves the rock. Both switches are kinks of f_t, reported
+        // with the force on either side equal; with elastic unloading (gamma = 3) the second
+        // comes later, where the relaxing force reaches 0 (g already tensile).
+        for (gamma, second) in [(INF, Some(0.5)), (3.0, None)] {
+            let l = law(1.0, 0.0, gamma);
+            let mut sv = Solver::new();
+            let mut nodes = Vec::new();
+            sv.step_noting(&l, 0.0, 1.0, -1.0, 1.0, |s, a, b| nodes.push((s, a, b)));
+            assert_eq!(nodes.len(), 2, "gamma {gamma}: {nodes:?}");
+            let peak = 1.5f64.ln();
+            assert!((nodes[0].0 - peak).abs() < 1e-12, "{nodes:?}");
+            assert!(
+                (nodes[0].1 - (-2.0 + 4.0 * peak)).abs() < 1e-12,
+                "{nodes:?}"
+            );
+            match second {
+                Some(s) => assert!((nodes[1].0 - s).abs() < 1e-12, "{nodes:?}"),
+                None => assert!(nodes[1].0 > 0.5 && nodes[1].0 < 1.0, "{nodes:?}"),
+            }
+            assert!(nodes[1].1.abs() < 1e-12, "{nodes:?}");
+            assert!(nodes.iter().all(|&(_, a, b)| a == b), "{nodes:?}");
+        }
+    }
+
+    #[test]
     fn separation_and_recontact_with_memory() {
         // f_i = -1 on [0,1), +1 on [1,2), -1 on [2,4), then 0; kappa = 1, lambda = 0,
         // gamma = inf. Loading to f1 = -2 (1 - e^-1) at tau = 1 (p_max = -f1). Tension:
