@@ -254,10 +254,14 @@ impl Solver {
         self.step_noting(law, tau0, h, i0, i1, |_, _, _| {})
     }
 
-    /// As [`Solver::step`], calling `jump(s, before, after)` where `f_t` jumps inside the
-    /// step, `s` into it: only rigid unloading does that, when the separated interface meets
-    /// the rock again and the force takes the value `g` at once (docs/model.md §3). The caller
-    /// that stores `f_r` as nodes (model::reflections) makes the jump a node.
+    /// As [`Solver::step`], calling `node(s, before, after)` at each switch of the regime
+    /// inside the step, `s` into it, with `f_t` just before and just after it: a jump where
+    /// rigid unloading meets the rock again and the force takes the value `g` at once
+    /// (docs/model.md §3), a kink (`before == after`, the slope of `f_t` changing) at every
+    /// other switch. The caller that stores `f_r` as nodes (model::reflections) makes each a
+    /// node: a kink stored inside a chord costs an impulse `theta (1 - theta) h^2/2` times the
+    /// change of slope, second order but with a factor that moves with the switch's place
+    /// `theta` in its step, so that the results of successive steps do not converge smoothly.
     #[inline(always)]
     pub fn step_noting(
         &mut self,
@@ -266,7 +270,7 @@ impl Solver {
         h: f64,
         i0: f64,
         i1: f64,
-        mut jump: impl FnMut(f64, f64, f64),
+        mut node: impl FnMut(f64, f64, f64),
     ) -> f64 {
         let di = (i1 - i0) / h;
         let c = law.c();
@@ -296,8 +300,11 @@ impl Solver {
             let before = self.contact.f;
             law.resolve(&mut self.contact, fi, di);
             let after = self.contact.f;
-            if sub > 0 && (after - before).abs() > 1e-12 * (1.0 + before.abs() + after.abs()) {
-                jump(s, before, after);
+            if sub > 0 {
+                // Each sub-step after the first starts at a switch: a jump (above rounding) or
+                // a kink of f_t.
+                let jumped = (after - before).abs() > 1e-12 * (1.0 + before.abs() + after.abs());
+                node(s, before, if jumped { after } else { before });
             }
             let st = &mut self.contact;
             let (g0, g1) = (c * fi, c * di);
@@ -487,6 +494,14 @@ impl Solver {
 /// Smallest root in `(0, h]` of `q0 + b x + qa x^2` at which it crosses upwards, given
 /// `q0 <= 0`; stable quadratic formula.
 pub(crate) fn first_rise_root(q0: f64, b: f64, qa: f64, h: f64) -> Option<f64> {
+    // Out of reach: on [0, h] `|b x + qa x^2| <= |b| h + |qa| h^2`, a quarter of `-q0` or
+    // less, so every root is beyond 2h (`|q0| <= |b| |r| + |qa| r^2`), and so is each one the
+    // formula below computes (`|q0/t| > 4h/3`, `|t/qa| >= sqrt|q0/qa|`, rounding far inside
+    // the margin): None, as below, without the square root. (A gap far from closing, the
+    // common case of a separated hammer or interface.)
+    if -q0 > 4.0 * (b.abs() * h + qa.abs() * h * h) {
+        return None;
+    }
     let q = |x: f64| q0 + b * x + qa * x * x;
     if qa == 0.0 {
         if b > 0.0 {
@@ -1112,6 +1127,36 @@ mod tests {
             2.0 * rad
         );
         assert_eq!(t.eta_frag, 0.0);
+    }
+
+    #[test]
+    fn every_switch_inside_a_step_is_reported() {
+        // kappa = 1, lambda = 0 (a = 1, g = 2 f_i), a fresh interface and one step of length
+        // 1 on which f_i rises from -1 to 1: g = -2 + 4 s. Loading from f = 0,
+        // f' = g - f, reaches its peak f = g at s* = ln(1 + 1/2) (docs/model.md §7: ln1p(-a D0/g1)/a
+        // with D0 = -2, g1 = 4), where the interface locks (gamma = inf): f = g, until g turns
+        // tensile at s = 1/2 and it leaves the rock. Both switches are kinks of f_t, reported
+        // with the force on either side equal; with elastic unloading (gamma = 3) the second
+        // comes later, where the relaxing force reaches 0 (g already tensile).
+        for (gamma, second) in [(INF, Some(0.5)), (3.0, None)] {
+            let l = law(1.0, 0.0, gamma);
+            let mut sv = Solver::new();
+            let mut nodes = Vec::new();
+            sv.step_noting(&l, 0.0, 1.0, -1.0, 1.0, |s, a, b| nodes.push((s, a, b)));
+            assert_eq!(nodes.len(), 2, "gamma {gamma}: {nodes:?}");
+            let peak = 1.5f64.ln();
+            assert!((nodes[0].0 - peak).abs() < 1e-12, "{nodes:?}");
+            assert!(
+                (nodes[0].1 - (-2.0 + 4.0 * peak)).abs() < 1e-12,
+                "{nodes:?}"
+            );
+            match second {
+                Some(s) => assert!((nodes[1].0 - s).abs() < 1e-12, "{nodes:?}"),
+                None => assert!(nodes[1].0 > 0.5 && nodes[1].0 < 1.0, "{nodes:?}"),
+            }
+            assert!(nodes[1].1.abs() < 1e-12, "{nodes:?}");
+            assert!(nodes.iter().all(|&(_, a, b)| a == b), "{nodes:?}");
+        }
     }
 
     #[test]
