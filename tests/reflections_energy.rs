@@ -173,6 +173,43 @@ fn soft_interfaces_converge_at_second_order() {
     }
 }
 
+/// A grazing hammer (docs/model.md §8): on a soft interface the hammer leaves the bit 4
+/// times at 128 to 512 steps per round trip and 3 times from 1024 on, so the coarse levels
+/// follow another history, and Richardson's extrapolation across the change (0.99489 at 512,
+/// 0.99910 at 1024) gave `eta_total = 1.0005`, more than the impact energy. The step control
+/// extrapolates only between levels with the same events and starts again where they change:
+/// its answer is at most 1, within its accuracy (1e-6 asked and met) of the same solver at
+/// 4096 and 8192 steps per round trip extrapolated (levels with the events of the finest),
+/// with the balance closed.
+#[test]
+fn a_grazing_hammer_s_levels_are_not_extrapolated_across_its_events() {
+    use sweetspot::model::reflections::reflections_to;
+    let mut ring = BitRing::new();
+    let tau_b = 4.0;
+    // A node of the 256 x 256 map: kappa = 10^(-2 + 4 * 18/255), lambda = 188/255.
+    let l = law(10f64.powf(-2.0 + 4.0 * 18.0 / 255.0), 188.0 / 255.0, INF);
+    let runs: Vec<_> = [512, 1024, 4096, 8192]
+        .into_iter()
+        .map(|d| reflections(&l, tau_b, d, Stop::Settled(1e-6), &mut ring))
+        .collect();
+    // The events change between 512 and 1024 steps per trip, and not after.
+    assert_ne!(runs[0].separations, runs[1].separations);
+    assert!(runs[1..]
+        .iter()
+        .all(|r| r.separations == runs[3].separations));
+    let reference = runs[3].eta_total + (runs[3].eta_total - runs[2].eta_total) / 3.0;
+    let a = reflections_to(&l, tau_b, Stop::Settled(1e-6), &mut ring, 1e-6);
+    assert!(a.accuracy <= 1e-6, "estimate {}", a.accuracy);
+    assert!(a.r.eta_total <= 1.0, "{}", a.r.eta_total);
+    assert!(
+        (a.r.eta_total - reference).abs() <= 1e-6,
+        "{} against {reference}",
+        a.r.eta_total
+    );
+    let total = a.r.eta_total + a.r.rebound + a.r.residual + a.r.defect;
+    assert!((total - 1.0).abs() < 1e-9, "{total}");
+}
+
 /// Stiff interfaces (docs/model.md §8, the first level of the step control): at each front
 /// of the incident wave the reflected one starts with a layer `e^(-A s)`, `A = kappa (1 +
 /// lambda)`, that a coarser step than `1/A` stores with more energy than the interface

@@ -590,6 +590,11 @@ pub struct AccurateReflections {
 fn extrapolate(coarse: &Reflections, fine: &Reflections) -> Reflections {
     let x = |c: f64, f: f64| f + (f - c) / 3.0;
     let mut r = fine.clone();
+    // Across a change of the hammer's events the error is not a power of the step: no
+    // extrapolation (the ladder restarts there once, `reflections_to_with`).
+    if !same_events(coarse, fine) {
+        return r;
+    }
     if coarse.passes.len() == fine.passes.len() {
         for (p, &c) in r.passes.iter_mut().zip(&coarse.passes) {
             *p = x(c, *p);
@@ -606,6 +611,14 @@ fn extrapolate(coarse: &Reflections, fine: &Reflections) -> Reflections {
     r.eta_frag = x(coarse.eta_frag, fine.eta_frag);
     r.ft_max = x(coarse.ft_max, fine.ft_max);
     r
+}
+
+/// Whether two runs of one case have the same hammer events: as many separations and
+/// re-contacts of the hammer. Where a grazing hammer leaves the bit once more at one step than
+/// at the next, the two runs follow different histories, and their difference is no error
+/// term that Richardson's extrapolation could remove.
+fn same_events(a: &Reflections, b: &Reflections) -> bool {
+    a.separations == b.separations && a.recontacts == b.recontacts
 }
 
 /// The larger of the differences of `eta_total` and `ft_max` between two results, each over
@@ -664,13 +677,22 @@ pub fn reflections_to_with(
     let mut accuracy = f64::INFINITY;
     let mut levels = 0;
     let mut last = None;
-    // The halvings are counted from the first level the defect bound did not stop.
+    // The halvings are counted from the first level the defect bound did not stop, or from
+    // the level where the hammer's events changed (once).
     let mut first = 0;
+    let mut restarted = false;
     let mut j = 0;
     while j <= first + LADDER_LEVELS {
         let d = d0 << j;
         if d > MAX_STEPS_PER_TRIP {
             break;
+        }
+        // A level that would pass the cost bound (twice the steps of the last, which settled
+        // or ran its passes) is not run: its run would stop short of the stop rule.
+        if let Some(c) = &coarse {
+            if c.stop != StopReason::Cap && 2 * c.steps > MAX_STEPS {
+                break;
+            }
         }
         let fine = reflections_with(law, top, tau_b, d, stop, ring);
         j += 1;
@@ -680,6 +702,18 @@ pub fn reflections_to_with(
             last = Some(fine);
             first = j;
             continue;
+        }
+        // The hammer's events changed from the previous level: the levels before are on
+        // another history; the ladder starts again from this one, once.
+        if let (Some(c), false) = (&coarse, restarted) {
+            if !same_events(c, &fine) {
+                restarted = true;
+                (extra, accuracy) = (None, f64::INFINITY);
+                last = Some(fine.clone());
+                coarse = Some(fine);
+                first = j - 1;
+                continue;
+            }
         }
         let e = coarse.as_ref().map(|c| extrapolate(c, &fine));
         if let (Some(e), Some(p)) = (&e, &extra) {
