@@ -282,8 +282,13 @@ fn warn_capped(batch: &Batch, counts: &engine::Counts) -> Option<f64> {
     let short = counts.short.load(Relaxed);
     let worst = counts.worst_accuracy();
     if short > 0 {
+        let worst_text = if worst.is_finite() {
+            format!("up to {worst:.1e}")
+        } else {
+            "no estimate for some (one level run)".to_string()
+        };
         errln!(
-            "warning: --bit-length {}: {short} of {} cases reached an accuracy of only up to {worst:.1e} ({} asked): their step levels stalled or ran out (docs/model.md §8: soft interfaces whose re-contacts move with the step, stiff fronts whose peak force converges at first order); the map's JSON gives the largest as accuracy",
+            "warning: --bit-length {}: {short} of {} cases reached an accuracy of only {worst_text} ({} asked): their step levels stalled or ran out (docs/model.md §8: soft interfaces whose re-contacts move with the step, stiff fronts whose peak force converges at first order); the map's JSON gives the largest as accuracy",
             b.tau_b,
             batch.len(),
             crate::error::num(crate::model::pulse::DEFAULT_ACCURACY)

@@ -681,6 +681,7 @@ pub fn reflections_to_with(
     // the level where the hammer's events changed (once).
     let mut first = 0;
     let mut restarted = false;
+    let mut across = f64::INFINITY;
     let mut j = 0;
     while j <= first + LADDER_LEVELS {
         let d = d0 << j;
@@ -705,13 +706,17 @@ pub fn reflections_to_with(
         }
         // The hammer's events changed from the previous level: the levels before are on
         // another history; the ladder starts again from this one, once.
+        // Its halvings end where the first chain's would, or two levels after the restart
+        // (an extrapolation and its estimate), whichever is later; until it has its own
+        // estimate, the two histories' difference stands for one.
         if let (Some(c), false) = (&coarse, restarted) {
             if !same_events(c, &fine) {
                 restarted = true;
+                across = rel_difference(&fine, c);
                 (extra, accuracy) = (None, f64::INFINITY);
                 last = Some(fine.clone());
                 coarse = Some(fine);
-                first = j - 1;
+                first = first.max((j + 1).saturating_sub(LADDER_LEVELS));
                 continue;
             }
         }
@@ -734,10 +739,13 @@ pub fn reflections_to_with(
         extra = e;
         coarse = Some(fine);
     }
-    // One extrapolation only (the finest levels allowed): its correction is the estimate.
+    // One extrapolation only (the finest levels allowed): its correction is the estimate;
+    // none since a restart: the difference across the change of events.
     if !accuracy.is_finite() {
         if let (Some(e), Some(c)) = (&extra, &coarse) {
             accuracy = rel_difference(e, c);
+        } else {
+            accuracy = across;
         }
     }
     AccurateReflections {
