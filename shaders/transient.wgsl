@@ -155,25 +155,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // transient::transient: energies over the impact energy 1/2.
     let frag = 0.5 * kappa * st_pmax * st_pmax * (1.0 - tp.inv_gamma);
     let rad = lambda * i_tt.x;
+    // Every quantity, in the order of their codes; an unknown code is eta.
+    let v = array<f32, 6>(
+        2.0 * (frag + rad),
+        2.0 * frag,
+        2.0 * rad,
+        2.0 * (i_ii.x - 2.0 * i_ti.x + i_tt.x),
+        ft_max,
+        tau_max,
+    );
     if (params.quantity == Q_ALL) {
-        // Every quantity, in the order of their codes (the step doubling's levels).
+        // All six (the step doubling's levels).
         let o = local * Q_ALL_WIDTH;
-        out[o] = 2.0 * (frag + rad);
-        out[o + 1u] = 2.0 * frag;
-        out[o + 2u] = 2.0 * rad;
-        out[o + 3u] = 2.0 * (i_ii.x - 2.0 * i_ti.x + i_tt.x);
-        out[o + 4u] = ft_max;
-        out[o + 5u] = tau_max;
+        for (var q = 0u; q < Q_ALL_WIDTH; q = q + 1u) {
+            out[o + q] = v[q];
+        }
         return;
     }
-    var v: f32;
-    switch params.quantity {
-        case Q_ETA_FRAG: { v = 2.0 * frag; }
-        case Q_ETA_RAD: { v = 2.0 * rad; }
-        case Q_ETA_REFL: { v = 2.0 * (i_ii.x - 2.0 * i_ti.x + i_tt.x); }
-        case Q_FT_MAX: { v = ft_max; }
-        case Q_TAU_P: { v = tau_max; }
-        default: { v = 2.0 * (frag + rad); }
-    }
-    out[local] = v;
+    out[local] = v[select(Q_ETA, params.quantity, params.quantity < Q_ALL_WIDTH)];
 }

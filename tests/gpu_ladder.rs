@@ -9,6 +9,8 @@
 //! step doubling's estimate asks that, and the kernel's f32 rounding adds a few 1e-6 at most
 //! on the tables it runs.
 
+mod common;
+
 use std::sync::OnceLock;
 
 use sweetspot::engine::gpu::ladder::GPU_ACCURACY;
@@ -19,11 +21,7 @@ use sweetspot::sample::Axis;
 
 fn gpu() -> &'static GpuEngine {
     static ENGINE: OnceLock<GpuEngine> = OnceLock::new();
-    ENGINE.get_or_init(|| match GpuEngine::first_available(GpuOptions::default()) {
-        Ok(Some(e)) => e,
-        Ok(None) => panic!("no GPU adapter (install mesa-vulkan-drivers for lavapipe)"),
-        Err(e) => panic!("opening the adapter failed: {e}"),
-    })
+    ENGINE.get_or_init(|| common::open_adapter(GpuOptions::default()))
 }
 
 fn transient_model(pulse: Pulse, gamma: f64) -> Model {
@@ -166,16 +164,12 @@ fn a_list_at_default_accuracy_is_each_case_alone() {
 /// defaults, on a grid and on a swept grid.
 #[test]
 fn blocks_chunks_and_segments_change_nothing() {
-    let small = match GpuEngine::first_available(GpuOptions {
+    let small = common::open_adapter(GpuOptions {
         ladder_block: 7,
         chunk_cases: 16,
         transient_segment: Some(7),
         ..GpuOptions::default()
-    }) {
-        Ok(Some(e)) => e,
-        Ok(None) => panic!("no GPU adapter (install mesa-vulkan-drivers for lavapipe)"),
-        Err(e) => panic!("opening the adapter failed: {e}"),
-    };
+    });
     let kappa = Axis::new(1e-2, 1e3, 11, true);
     let rows = Axis::new(0.5, 4.0, 3, false);
     for model in [

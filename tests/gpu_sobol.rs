@@ -40,11 +40,7 @@ fn rust_and_wgsl_sobol_structs_agree() {
 
 fn gpu() -> &'static GpuEngine {
     static ENGINE: std::sync::OnceLock<GpuEngine> = std::sync::OnceLock::new();
-    ENGINE.get_or_init(|| match GpuEngine::first_available(GpuOptions::default()) {
-        Ok(Some(e)) => e,
-        Ok(None) => panic!("no GPU adapter (install mesa-vulkan-drivers for lavapipe)"),
-        Err(e) => panic!("opening the adapter failed: {e}"),
-    })
+    ENGINE.get_or_init(|| common::open_adapter(GpuOptions::default()))
 }
 
 fn config(text: &str) -> Config {

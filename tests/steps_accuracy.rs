@@ -81,17 +81,7 @@ fn default_steps_meet_the_stated_accuracy_for_every_profile() {
                     let a = transient_to(&law, &ladder);
                     let (eta, ft) = reference(&law, pulse, &ladder);
                     let what = format!("{pulse:?} gamma {gamma} kappa {kappa} lambda {lambda}");
-                    assert!(a.error <= rel, "{what}: estimate {}", a.error);
-                    assert!(
-                        within(a.t.eta, eta, rel),
-                        "{what}: eta {} vs {eta}",
-                        a.t.eta
-                    );
-                    assert!(
-                        within(a.t.ft_max, ft, rel),
-                        "{what}: ft {} vs {ft}",
-                        a.t.ft_max
-                    );
+                    meets(&what, &a, (eta, ft), rel);
                     // The energy balance survives the extrapolation.
                     assert!(
                         (a.t.incident - a.t.eta - a.t.eta_refl).abs() < 1e-9,

@@ -138,7 +138,8 @@ pub fn run(args: MapArgs) -> crate::Result<()> {
     let values = spin.following(&counts.done, || {
         engine.evaluate_counted(&batch, &never, &counts)
     })?;
-    let accuracy = warn_capped(&batch, &counts).or(batch.model.step_accuracy(engine.backend()));
+    let accuracy =
+        report_reflections(&batch, &counts).or(batch.model.step_accuracy(engine.backend()));
     let compute_s = t0.elapsed().as_secs_f64();
     let stats = Stats::of(&values);
 
@@ -276,7 +277,7 @@ fn note_gpu_accuracy(engine: &dyn crate::engine::Engine, model: &crate::engine::
 /// Warnings for the runs of multiple reflections that stopped on a bound or whose step
 /// control ended above the accuracy asked; returns the largest accuracy the step control
 /// reached over the batch (None without multiple reflections or with `--steps`).
-fn warn_capped(batch: &Batch, counts: &engine::Counts) -> Option<f64> {
+fn report_reflections(batch: &Batch, counts: &engine::Counts) -> Option<f64> {
     use std::sync::atomic::Ordering::Relaxed;
     let b = batch.model.bit?;
     let short = counts.short.load(Relaxed);
@@ -461,7 +462,7 @@ fn run_shard(
     let counts = engine::Counts::default();
     let values =
         engine.evaluate_counted(&batch, &std::sync::atomic::AtomicBool::new(false), &counts)?;
-    warn_capped(&batch, &counts);
+    report_reflections(&batch, &counts);
     let tile = MapTile::new(
         inputs,
         [shard.index, shard.count],

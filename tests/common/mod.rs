@@ -1,4 +1,5 @@
-//! Checks shared by the GPU test files.
+//! Checks shared by the GPU test files (each uses some of them).
+#![allow(dead_code)]
 
 use sweetspot::engine::gpu::layout::StructLayout;
 
@@ -28,4 +29,14 @@ pub fn assert_struct_layouts(
         found.push((name, h, size));
     }
     found
+}
+
+/// The first adapter with `opts` (lavapipe where there is no GPU): a failure, not a skip,
+/// when there is none.
+pub fn open_adapter(opts: sweetspot::engine::gpu::GpuOptions) -> sweetspot::engine::gpu::GpuEngine {
+    match sweetspot::engine::gpu::GpuEngine::first_available(opts) {
+        Ok(Some(e)) => e,
+        Ok(None) => panic!("no GPU adapter (install mesa-vulkan-drivers for lavapipe)"),
+        Err(e) => panic!("opening the adapter failed: {e}"),
+    }
 }

@@ -224,7 +224,10 @@ impl GpuEngine {
         };
         // The default accuracy of a smooth profile: the CPU's per-case step doubling, its
         // levels on the kernel (ladder.rs).
-        if let crate::model::Steps::Accuracy { rel } = m.steps {
+        // (A piecewise-linear profile, swept or not, is exact on its one table.)
+        if let (crate::model::Steps::Accuracy { rel }, false) =
+            (m.steps, m.pulse.is_piecewise_linear())
+        {
             let rel = ladder::gpu_accuracy(rel);
             let ladders: Vec<crate::model::Ladder> = match swept {
                 Some(g) => (0..g.lambda.n)
@@ -232,9 +235,7 @@ impl GpuEngine {
                     .collect(),
                 None => vec![crate::model::Ladder::new(&m.pulse, rel)],
             };
-            if ladders.iter().all(|l| l.len() > 1) {
-                return self.transient_ladder(batch, &ladders, swept.is_some(), out, timed);
-            }
+            return self.transient_ladder(batch, &ladders, swept.is_some(), out, timed);
         }
         if let Some(g) = swept {
             return self.transient_rows(batch, g, out, timed);
