@@ -117,10 +117,10 @@ pub fn point_case(kappa: f64, lambda: f64, model: &Model) -> (Value, f64, f64, V
         }
         if r.stop == reflections::StopReason::Cap {
             warnings.push(format!(
-                "warning: --bit-length {}: stopped at the cost bound after {} passes ({} steps) before the stop rule held; {} of the impact energy is still in the bit and {} with the hammer",
+                "warning: --bit-length {}: stopped at the cost bound after {} passes ({} steps computed) before the stop rule held; {} of the impact energy is still in the bit and {} with the hammer",
                 bit.tau_b,
                 r.passes.len(),
-                r.steps,
+                r.stepped,
                 r.residual,
                 r.rebound
             ));

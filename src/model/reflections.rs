@@ -85,8 +85,9 @@ pub const MIN_STEPS_PER_TRIP: usize = 64;
 pub const MAX_STEPS_PER_TRIP: usize = 1 << 20;
 /// Most passes in one run (`--passes` is bounded by it too).
 pub const MAX_PASSES: usize = 10_000;
-/// Most steps in one run, all passes together: the cost bound (about a second on one core of
-/// the reference machine, at some 250 ns a step).
+/// Most steps in one run, all passes together: the cost bound (about half a second on one
+/// core of the reference machine, at some 100 ns a step). The round trips of a free flight
+/// taken at once ([`skip_free_flight`]) cost nothing and do not count.
 /// A run that has not settled by then stops with [`StopReason::Cap`].
 pub const MAX_STEPS: usize = 1 << 22;
 /// Largest sampling defect (fraction of the impact energy) a run until settled may
@@ -197,6 +198,10 @@ pub struct Reflections {
     /// Steps per round trip and in all.
     pub steps_per_trip: usize,
     pub steps: usize,
+    /// The steps the solver computed: `steps` less the round trips of free flight taken at
+    /// once ([`skip_free_flight`]); the cost bound counts these.
+    #[serde(skip)]
+    pub stepped: usize,
     /// Why the run stopped.
     pub stop: StopReason,
     /// The round trip the passes were run with: `tau_b`, or [`TAU_B_LONG`] for a longer bit.
@@ -377,6 +382,21 @@ pub fn reflections_with(
     stop: Stop,
     ring: &mut BitRing,
 ) -> Reflections {
+    run(law, top, tau_b, d, stop, ring, true)
+}
+
+/// [`reflections_with`]; `free` takes the steps and round trips of a free flight at once
+/// ([`free_steps`], [`skip_free_flight`]), the same results to rounding (without: every step
+/// in full, the reference of the tests).
+fn run(
+    law: &Law,
+    top: Top,
+    tau_b: f64,
+    d: usize,
+    stop: Stop,
+    ring: &mut BitRing,
+    free: bool,
+) -> Reflections {
     let (tau_b, d, mut top) = match top {
         Top::Rigid => {
             if let Stop::Settled(tol) = stop {
@@ -415,6 +435,7 @@ pub fn reflections_with(
     };
     let mut reason = StopReason::Cap;
     let mut k = 0usize;
+    let mut stepped = 0usize;
     let e_phi = phis(h); // the hammer's rate is 1: full steps share these
                          // One step of the up-going wave at the top, the down-going one it makes there, and the
                          // reflected one at the interface: scratch reused every step.
@@ -424,11 +445,24 @@ pub fn reflections_with(
     // Energy and impulse of the waves in the bit, `int f_u^2` and `int f_u` over the next
     // round trip, kept step by step: a cheap filter before the stop rule scans the bit.
     let (mut held_e, mut held_i) = (0.0f64, 0.0f64);
-    for pass in 0..max_passes {
-        if k + d > MAX_STEPS {
+    let mut pass = 0;
+    while pass < max_passes {
+        if stepped + d > MAX_STEPS {
             break;
         }
-        for _ in 0..d {
+        let pass_end = k + d;
+        while k < pass_end {
+            // Free at both ends: the steps that need none of the pieces below.
+            if let (TopState::Mass(hammer), true) = (&mut top, free) {
+                if !hammer.contact && bri.contact.regime == Regime::Separated && k >= d {
+                    let next = free_steps(law, hammer, &mut bri, ring, k, pass_end, d, h);
+                    stepped += next - k;
+                    k = next;
+                    if k == pass_end {
+                        break;
+                    }
+                }
+            }
             // The up-going wave at the top over [k, k+1]: step k - d of f_r (nothing before
             // the front, which arrives at node d), with its jumps.
             let slot = k % d;
@@ -503,6 +537,7 @@ pub fn reflections_with(
                 });
             }
             k += 1;
+            stepped += 1;
         }
         let rad = bri.tally.radiated(law);
         let frag = law.dissipated(bri.contact.p_max);
@@ -535,6 +570,23 @@ pub fn reflections_with(
             }
             _ => {}
         }
+        pass += 1;
+        // A free flight's whole round trips, taken at once: one pass is left to step before
+        // the bound on passes, and the stop rule (whose outcome the skipped trips cannot
+        // change unless the bit is nearly empty) is checked again after it.
+        if let (TopState::Mass(hammer), true) = (&mut top, free) {
+            let most = (max_passes - pass).saturating_sub(1);
+            let tol = match stop {
+                Stop::Settled(tol) => tol,
+                Stop::Passes(_) => 0.0,
+            };
+            let m = skip_free_flight(law, hammer, &mut bri, ring, k, d, h, most, tol);
+            if m > 0 {
+                k += m * d;
+                pass += m;
+                passes.resize(passes.len() + m, 0.0);
+            }
+        }
     }
     let rad = bri.tally.radiated(law);
     let frag = law.dissipated(bri.contact.p_max);
@@ -561,6 +613,7 @@ pub fn reflections_with(
         tau_p: bri.tally.tau_max,
         steps_per_trip: d,
         steps: k,
+        stepped,
         stop: reason,
         tau_b_run: tau_b,
     }
@@ -691,7 +744,7 @@ pub fn reflections_to_with(
         // A level that would pass the cost bound (twice the steps of the last, which settled
         // or ran its passes) is not run: its run would stop short of the stop rule.
         if let Some(c) = &coarse {
-            if c.stop != StopReason::Cap && 2 * c.steps > MAX_STEPS {
+            if c.stop != StopReason::Cap && 2 * c.stepped > MAX_STEPS {
                 break;
             }
         }
@@ -957,6 +1010,142 @@ fn free_flight(
     open && big_u - hm.v * tau_b >= 0.0 && big_u <= 0.0
 }
 
+/// The steps `k..` (to `end` at most) of a free flight, taken without building their pieces:
+/// with the hammer off the bit and the bit off the rock, a step that holds no jump and in
+/// which neither gap can close (the bound of `first_rise_root`, so that the full step would
+/// find no root either) stores `f_r = -f_i = f_u`, the very values the ring holds, and moves
+/// the gaps by the quadratics of [`hammer_step`] and the solver's separated regime, with the
+/// same arithmetic. (The full step also adds its rounding to the sampling defect and to the
+/// bit's kept energy; these are left out.) Returns the first step not taken.
+#[allow(clippy::too_many_arguments)]
+fn free_steps(
+    law: &Law,
+    hm: &mut Hammer,
+    bri: &mut Solver,
+    ring: &BitRing,
+    mut k: usize,
+    end: usize,
+    d: usize,
+    h: f64,
+) -> usize {
+    let p_res = law.p_res(bri.contact.p_max);
+    while k < end {
+        if ring.jumps.front().is_some_and(|j| j.step == k - d) {
+            break;
+        }
+        let slot = k % d;
+        let (a, b) = (ring.ends[2 * slot], ring.ends[2 * slot + 1]);
+        // The hammer's gap: g' = 2 f_u - v_h.
+        let du = (b - a) / h;
+        let bh = 2.0 * a - hm.v;
+        let hammer_clear = hm.gap > 4.0 * (bh.abs() * h + du.abs() * h * h);
+        // The bottom's: q = p - p_res, q' = -2 f_i, with f_i = f_d = -f_u.
+        let (i0, i1) = (-a, -b);
+        let di = (i1 - i0) / h;
+        let q0 = bri.contact.p - p_res;
+        let (bq, qa) = (-2.0 * i0, -di);
+        let rock_clear = -q0 > 4.0 * (bq.abs() * h + qa.abs() * h * h);
+        // (false for a NaN as well)
+        if !(hammer_clear && rock_clear) {
+            break;
+        }
+        hm.gap = (hm.gap + bh * h + du * h * h).max(0.0);
+        bri.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * super::transient::THIRD;
+        bri.contact.p = (q0 + bq * h + qa * h * h) + p_res;
+        k += 1;
+    }
+    k
+}
+
+/// Whole round trips of a free flight (docs/model.md §8, *Free flight*), taken in one go.
+/// With the hammer off the bit and the bit off the rock, the top reflects `f_d = -f_u` and
+/// the bottom `f_r = -f_i`, so the waves in the bit come back unchanged every round trip
+/// (the stepped solver stores them again bit for bit) and only the two gaps move: trip `m`
+/// sees the hammer's gap `g0 + m dg + G(s)` and the bottom's `gb0 + m db + B(s)`, with
+/// `G(s) = 2 U(s) - v_h s` and `B(s) = -2 U(s)` over one trip (`U(s) = int_0^s f_u`,
+/// quadratic on each linear piece). The trips where both stay open, less the last one (left
+/// to the steps, so the skipped ones are each open by at least one trip's drift), at most
+/// `most`, are skipped: the gaps, the penetration and `int f_i^2` advance by their drifts
+/// times the trips, the jumps in the bit move on with the clock (each pass delivers
+/// nothing). Not where the bit holds less than `tol` (the stop rule's second case, which
+/// the gap's growth could satisfy in a skipped trip). Returns the trips skipped.
+#[allow(clippy::too_many_arguments)]
+fn skip_free_flight(
+    law: &Law,
+    hm: &mut Hammer,
+    bri: &mut Solver,
+    ring: &mut BitRing,
+    k: usize,
+    d: usize,
+    h: f64,
+    most: usize,
+    tol: f64,
+) -> usize {
+    if most == 0 || hm.contact || bri.contact.regime != Regime::Separated || k < d {
+        return 0;
+    }
+    let (mut g, mut b) = (0.0f64, 0.0f64);
+    let (mut g_min, mut b_min) = (0.0f64, 0.0f64);
+    let (mut e, mut big_u) = (0.0, 0.0);
+    // Least of q0 + q1 s + q2 s^2 over [0, len]: at an end or the vertex.
+    let least = |q0: f64, q1: f64, q2: f64, len: f64| {
+        let mut m = q0.min(q0 + q1 * len + q2 * len * len);
+        if q2 > 0.0 {
+            let x = -q1 / (2.0 * q2);
+            if x > 0.0 && x < len {
+                m = m.min(q0 + q1 * x + q2 * x * x);
+            }
+        }
+        m
+    };
+    for_each_piece(ring, k, d, h, |len, a, bb| {
+        if len <= 0.0 {
+            return;
+        }
+        // 2 int_0^s u = 2 a s + (bb - a) s^2/len on the piece.
+        let (u1, u2) = (2.0 * a, (bb - a) / len);
+        g_min = g_min.min(least(g, u1 - hm.v, u2, len));
+        b_min = b_min.min(least(b, -u1, -u2, len));
+        let du = u1 * len + u2 * len * len;
+        g += du - hm.v * len;
+        b -= du;
+        big_u += du;
+        e += lin2(len, a, bb);
+    });
+    if 2.0 * e < tol {
+        return 0;
+    }
+    let gb0 = law.p_res(bri.contact.p_max) - bri.contact.p;
+    // Trips m = 0, 1, .. with x0 + m drift + least > 0 (clear of rounding): how many.
+    let open = |x0: f64, least: f64, drift: f64| -> f64 {
+        let clear = x0 + least - 1e-9 * (x0.abs() + least.abs());
+        if clear.is_nan() || clear <= 0.0 {
+            0.0
+        } else if drift >= 0.0 {
+            f64::INFINITY
+        } else {
+            (clear / -drift).ceil()
+        }
+    };
+    let trips = open(hm.gap, g_min, g).min(open(gb0, b_min, b));
+    if trips.is_nan() || trips < 1.0 {
+        return 0;
+    }
+    let m = if trips >= most as f64 {
+        most
+    } else {
+        trips as usize
+    };
+    let mf = m as f64;
+    hm.gap += mf * g;
+    bri.contact.p += mf * big_u;
+    bri.tally.i_ii += mf * e;
+    for j in ring.jumps.iter_mut() {
+        j.step += m * d;
+    }
+    m
+}
+
 /// The short-bit limit (docs/model.md §8): as `tau_b -> 0` the bit's mass, `tau_b/2` of the
 /// hammer's, vanishes and it becomes a rigid, mass-less link. The hammer (velocity `v`)
 /// then pushes the interface directly: `dv/dtau = f`, the bit end moves with the hammer and
@@ -1043,6 +1232,7 @@ pub fn short_bit_limit(law: &Law, tol: f64) -> Reflections {
         tau_p,
         steps_per_trip: 0,
         steps: 0,
+        stepped: 0,
         stop: StopReason::ShortBitLimit,
         tau_b_run: 0.0,
     }
@@ -1615,22 +1805,83 @@ mod tests {
     }
 
     #[test]
+    fn free_flights_taken_at_once_change_the_results_by_rounding_only() {
+        // The reference is every step in full. Soft interfaces whose bit flies free for
+        // dozens of round trips between contacts, or chatters on the rock, and stiffer ones
+        // whose hammer leaves and strikes again.
+        let mut ring = BitRing::new();
+        let (mut full_steps, mut fast_steps) = (0, 0);
+        for (kappa, lambda) in [
+            (0.01, 0.66),
+            (0.048, 0.447),
+            (0.0122, 0.255),
+            (0.02, 0.3),
+            (0.1, 0.5),
+            (1.0, 0.7),
+        ] {
+            for gamma in [INF, 3.0] {
+                for d in [128, 512] {
+                    let what = format!("kappa {kappa} lambda {lambda} gamma {gamma} D {d}");
+                    let l = law(kappa, lambda, gamma);
+                    let stop = Stop::Settled(1e-6);
+                    let fast = run(&l, Top::Rigid, 4.0, d, stop, &mut ring, true);
+                    let full = run(&l, Top::Rigid, 4.0, d, stop, &mut ring, false);
+                    let counts = |r: &Reflections| {
+                        (r.passes.len(), r.steps, r.separations, r.recontacts, r.stop)
+                    };
+                    assert_eq!(counts(&fast), counts(&full), "{what}");
+                    for (x, y) in [
+                        (fast.eta_total, full.eta_total),
+                        (fast.eta_frag, full.eta_frag),
+                        (fast.eta_rad, full.eta_rad),
+                        (fast.rebound, full.rebound),
+                        (fast.residual, full.residual),
+                        (fast.ft_max, full.ft_max),
+                        (fast.hammer_velocity, full.hammer_velocity),
+                    ] {
+                        assert!((x - y).abs() < 1e-9, "{what}: {x} against {y}");
+                    }
+                    // Rounding moves the late, grazing contacts of (0.02, 0.3) a little in
+                    // time (their split between two passes by 7e-9 at D = 512).
+                    for (x, y) in fast.passes.iter().zip(&full.passes) {
+                        assert!((x - y).abs() < 1e-7, "{what}: pass {x} against {y}");
+                    }
+                    assert!((fast.defect - full.defect).abs() < 1e-10, "{what}");
+                    assert_eq!(full.stepped, full.steps, "{what}");
+                    (full_steps, fast_steps) = (full_steps + full.steps, fast_steps + fast.stepped);
+                }
+            }
+        }
+        // Most of these runs' steps are free flight: far fewer are computed.
+        assert!(4 * fast_steps < full_steps, "{fast_steps} of {full_steps}");
+    }
+
+    #[test]
     fn runs_are_bounded() {
-        // Every run stops within MAX_STEPS steps: a fixed number of passes on the longest
-        // ring, and a case that never settles.
+        // Every run stops within MAX_STEPS computed steps and MAX_PASSES passes: a fixed
+        // number of passes on the longest ring, and a case that never settles. Step by step
+        // it stops on the steps; its free flights taken at once, it can run all its passes.
         let mut ring = BitRing::new();
         let l = law(1.0, 0.0, 1.0); // no dissipation, no radiation: it rings for ever
-        let r = reflections(
-            &l,
-            2.0,
-            MAX_STEPS_PER_TRIP,
-            Stop::Passes(MAX_PASSES),
-            &mut ring,
-        );
-        assert!(
-            r.steps <= MAX_STEPS && r.stop == StopReason::Cap,
-            "{:?}",
-            r.stop
-        );
+        let stop = Stop::Passes(MAX_PASSES);
+        for free in [false, true] {
+            let r = run(
+                &l,
+                Top::Rigid,
+                2.0,
+                MAX_STEPS_PER_TRIP,
+                stop,
+                &mut ring,
+                free,
+            );
+            assert!(r.stepped <= MAX_STEPS && r.passes.len() <= MAX_PASSES);
+            assert!(r.stepped < r.steps || !free);
+            let expected = if free {
+                StopReason::Passes
+            } else {
+                StopReason::Cap
+            };
+            assert_eq!(r.stop, expected, "free flights at once: {free}");
+        }
     }
 }
