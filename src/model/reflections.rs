@@ -385,9 +385,9 @@ pub fn reflections_with(
     run(law, top, tau_b, d, stop, ring, true)
 }
 
-/// [`reflections_with`]; `free` takes the steps and round trips of a free flight at once
-/// ([`free_steps`], [`skip_free_flight`]), the same results to rounding (without: every step
-/// in full, the reference of the tests).
+/// [`reflections_with`]; `shortcuts` takes the steps and round trips of a free flight at once
+/// ([`free_steps`], [`skip_free_flight`]) and a locked step in one piece ([`locked_step`]):
+/// the same results to rounding (without: every step in full, the reference of the tests).
 fn run(
     law: &Law,
     top: Top,
@@ -395,7 +395,7 @@ fn run(
     d: usize,
     stop: Stop,
     ring: &mut BitRing,
-    free: bool,
+    shortcuts: bool,
 ) -> Reflections {
     let (tau_b, d, mut top) = match top {
         Top::Rigid => {
@@ -452,8 +452,9 @@ fn run(
         }
         let pass_end = k + d;
         while k < pass_end {
-            // Free at both ends: the steps that need none of the pieces below.
-            if let (TopState::Mass(hammer), true) = (&mut top, free) {
+            // Steps that need none of the pieces below: free at both ends, or in one piece on
+            // a locked interface.
+            if let (TopState::Mass(hammer), true) = (&mut top, shortcuts) {
                 if !hammer.contact && bri.contact.regime == Regime::Separated && k >= d {
                     let next = free_steps(law, hammer, &mut bri, ring, k, pass_end, d, h);
                     stepped += next - k;
@@ -461,6 +462,22 @@ fn run(
                     if k == pass_end {
                         break;
                     }
+                }
+                if bri.contact.regime == Regime::Locked
+                    && locked_step(
+                        law,
+                        hammer,
+                        &mut bri,
+                        ring,
+                        (k, d, h),
+                        &e_phi,
+                        &mut defect,
+                        [&mut held_e, &mut held_i],
+                    )
+                {
+                    k += 1;
+                    stepped += 1;
+                    continue;
                 }
             }
             // The up-going wave at the top over [k, k+1]: step k - d of f_r (nothing before
@@ -574,7 +591,7 @@ fn run(
         // A free flight's whole round trips, taken at once: one pass is left to step before
         // the bound on passes, and the stop rule (whose outcome the skipped trips cannot
         // change unless the bit is nearly empty) is checked again after it.
-        if let (TopState::Mass(hammer), true) = (&mut top, free) {
+        if let (TopState::Mass(hammer), true) = (&mut top, shortcuts) {
             let most = (max_passes - pass).saturating_sub(1);
             let tol = match stop {
                 Stop::Settled(tol) => tol,
@@ -1055,6 +1072,89 @@ fn free_steps(
         k += 1;
     }
     k
+}
+
+/// Step `k` in one piece with the bit locked on the rock: the up-going wave has no jump in
+/// it, the hammer does not change its state within it (on the bit and staying compressive,
+/// or off it with its gap clear of closing by the bound of `first_rise_root`), and the
+/// interface stays locked (rigid unloading, `f_t = c f_i` above the deepest penetration's
+/// force). The full step's arithmetic ([`hammer_step`] on one piece, the solver's locked
+/// regime) without building its pieces. `held` is the bit's kept energy and impulse, `full` the phi
+/// functions of `h`. Returns false, having changed nothing, where the full step is needed (a
+/// hammer on the bit whose force ends within 1e-9 of zero is among them, so that no
+/// separation the full step would find can lie inside the step).
+#[allow(clippy::too_many_arguments)]
+fn locked_step(
+    law: &Law,
+    hm: &mut Hammer,
+    bri: &mut Solver,
+    ring: &mut BitRing,
+    (k, d, h): (usize, usize, f64),
+    full: &[f64; 5],
+    defect: &mut f64,
+    [held_e, held_i]: [&mut f64; 2],
+) -> bool {
+    let slot = k % d;
+    let (u0, u1) = if k >= d {
+        if ring.jumps.front().is_some_and(|j| j.step == k - d) {
+            return false;
+        }
+        (ring.ends[2 * slot], ring.ends[2 * slot + 1])
+    } else {
+        (0.0, 0.0)
+    };
+    let du = (u1 - u0) / h;
+    let u_end = u0 + du * h;
+    // The hammer, on a copy.
+    let mut top = *hm;
+    let (i0, i1, emitted) = if hm.contact {
+        // f(s) = f0 + (2u' - f0)(1 - e^-s) is monotone: compressive at both ends, throughout.
+        let f0 = 2.0 * u0 - hm.v;
+        if f0 > 0.0 {
+            return false;
+        }
+        let drive = 2.0 * du - f0;
+        let f1 = f0 + drive * h * full[1];
+        if drive > 0.0 && f1 > -1e-9 * (f0.abs() + drive * h) {
+            return false;
+        }
+        top.v = 2.0 * u_end - f1;
+        let emitted = lin2(h, u0, u_end) - 0.5 * (top.v * top.v - hm.v * hm.v);
+        // f_d = f_u - v_h.
+        (u0 - hm.v, u1 - top.v, emitted)
+    } else {
+        let b = 2.0 * u0 - hm.v;
+        if hm.gap <= 4.0 * (b.abs() * h + du.abs() * h * h) || hm.gap.is_nan() {
+            return false;
+        }
+        top.gap = (hm.gap + b * h + du * h * h).max(0.0);
+        // f_d = -f_u.
+        (-u0, -u1, lin2(h, u0, u_end))
+    };
+    // The interface (`Law::resolve` leaves a locked one as it is and sets f_t = c f_i).
+    if !bri.locked_through(law, i0, i1) {
+        return false;
+    }
+    *hm = top;
+    *defect += emitted - lin2(h, i0, i1);
+    let refl0 = bri.tally.reflected();
+    bri.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * super::transient::THIRD;
+    let ft1 = bri.locked_step(law, h, i0, i1);
+    // f_r = f_t - f_i at both ends.
+    let (r0, r1) = (law.c() * i0 - i0, ft1 - i1);
+    // (-0.0 + x: the sums of `Pieces::energy_impulse` over one piece, to the bit.)
+    let stored = -0.0 + lin2(h, r0, r1);
+    let impulse = -0.0 + 0.5 * h * (r0 + r1);
+    *defect += (bri.tally.reflected() - refl0) - stored;
+    if k >= d {
+        let [e, u] = ring.held[slot];
+        (*held_e, *held_i) = (*held_e - e, *held_i - u);
+    }
+    (*held_e, *held_i) = (*held_e + stored, *held_i + impulse);
+    ring.held[slot] = [stored, impulse];
+    ring.ends[2 * slot] = r0;
+    ring.ends[2 * slot + 1] = r1;
+    true
 }
 
 /// Whole round trips of a free flight (docs/model.md §8, *Free flight*), taken in one go.
@@ -1805,10 +1905,10 @@ mod tests {
     }
 
     #[test]
-    fn free_flights_taken_at_once_change_the_results_by_rounding_only() {
+    fn the_shortcuts_change_the_results_by_rounding_only() {
         // The reference is every step in full. Soft interfaces whose bit flies free for
-        // dozens of round trips between contacts, or chatters on the rock, and stiffer ones
-        // whose hammer leaves and strikes again.
+        // dozens of round trips between contacts, or chatters on the rock, stiffer ones
+        // whose hammer leaves and strikes again, and stiff ones locked under the hammer.
         let mut ring = BitRing::new();
         let (mut full_steps, mut fast_steps) = (0, 0);
         for (kappa, lambda) in [
@@ -1818,6 +1918,12 @@ mod tests {
             (0.02, 0.3),
             (0.1, 0.5),
             (1.0, 0.7),
+            (10.0, 0.5),
+            (100.0, 0.2),
+            // lambda > 1: a locked interface reflects tension, which pulls the bit off the
+            // hammer.
+            (10.0, 2.0),
+            (1.0, 3.0),
         ] {
             for gamma in [INF, 3.0] {
                 for d in [128, 512] {
@@ -1854,6 +1960,64 @@ mod tests {
         }
         // Most of these runs' steps are free flight: far fewer are computed.
         assert!(4 * fast_steps < full_steps, "{fast_steps} of {full_steps}");
+    }
+
+    #[test]
+    fn a_locked_step_leaves_a_hammer_that_separates_in_it_to_the_full_step() {
+        // The up-going wave rises within the step so that the hammer's force turns tensile
+        // (the hammer leaves the bit) while the incident wave, and so the locked interface,
+        // stays compressive: only the hammer's guard sends this step to the full one.
+        let l = law(10.0, 0.5, INF);
+        let (d, h) = (64, 4.0 / 64.0);
+        let mut ring = BitRing::new();
+        ring.ends = vec![0.0; 2 * d];
+        ring.held = vec![[0.0; 2]; d];
+        let k = d + 3;
+        ring.ends[2 * (k % d) + 1] = 0.3;
+        let hammer = Hammer {
+            v: 0.55,
+            gap: 0.0,
+            contact: true,
+            separations: 0,
+            recontacts: 0,
+        };
+        let mut bri = Solver::new();
+        bri.contact = Contact {
+            f: -0.7,
+            p: 1.0,
+            p_max: 1.0,
+            regime: Regime::Locked,
+        };
+        let full = phis(h);
+        // The full step: the hammer leaves, and f_i stays compressive.
+        let (mut hm, mut up, mut down) = (hammer, Pieces::new(), Pieces::new());
+        up.reset(0.0);
+        up.end(h, 0.3);
+        hammer_wave(&mut hm, h, &up, &full, &mut down);
+        assert!(!hm.contact && down.a[0] < 0.0 && down.b[down.n - 1] < 0.0);
+        // Past the hammer's guard, the step in one piece would end at f1 > 0 with f_i
+        // compressive, which the interface's check lets through.
+        let f0 = -hammer.v;
+        let f1 = f0 + (2.0 * 0.3 / h - f0) * h * full[1];
+        assert!(f1 > 0.0 && bri.locked_through(&l, f0, 0.3 - (2.0 * 0.3 - f1)));
+        let mut hm = hammer;
+        let (mut defect, mut e, mut u) = (0.0, 0.0, 0.0);
+        let before = bri;
+        let taken = locked_step(
+            &l,
+            &mut hm,
+            &mut bri,
+            &mut ring,
+            (k, d, h),
+            &full,
+            &mut defect,
+            [&mut e, &mut u],
+        );
+        assert!(!taken);
+        assert_eq!(
+            (hm, bri.contact, defect, e, u),
+            (hammer, before.contact, 0.0, 0.0, 0.0)
+        );
     }
 
     #[test]

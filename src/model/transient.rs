@@ -277,17 +277,9 @@ impl Solver {
         let one_l = 1.0 + law.lambda;
         // I_ii for the whole step: h (a^2 + ab + b^2)/3.
         self.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
-        // Fast path, same arithmetic as the Locked arm below: a locked interface whose g stays
-        // strictly inside [virgin, 0] over the whole step has no switch in it.
-        if self.contact.regime == Regime::Locked {
-            let (g0, g1) = (c * i0, c * i1);
-            let virgin = -law.kappa * self.contact.p_max;
-            if g0 < 0.0 && g1 < 0.0 && g0 > virgin && g1 > virgin && !near(g0, virgin) {
-                self.tally.i_tt += h * (g0 * g0 + g0 * g1 + g1 * g1) * THIRD;
-                self.tally.i_ti += c * h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
-                self.contact.f = g1;
-                return g1;
-            }
+        // Fast path, same arithmetic as the Locked arm below.
+        if self.locked_through(law, i0, i1) {
+            return self.locked_step(law, h, i0, i1);
         }
         let mut s = 0.0;
         for sub in 0..MAX_SUBSTEPS {
@@ -475,6 +467,33 @@ impl Solver {
             }
         }
         self.contact.f
+    }
+
+    /// Whether a locked interface stays locked over a step of the incident wave from `i0` to
+    /// `i1` with no switch in it: its force `c f_i` strictly inside `[virgin, 0]` at both ends.
+    #[inline(always)]
+    pub(crate) fn locked_through(&self, law: &Law, i0: f64, i1: f64) -> bool {
+        let c = law.c();
+        let (g0, g1) = (c * i0, c * i1);
+        let virgin = -law.kappa * self.contact.p_max;
+        self.contact.regime == Regime::Locked
+            && g0 < 0.0
+            && g1 < 0.0
+            && g0 > virgin
+            && g1 > virgin
+            && !near(g0, virgin)
+    }
+
+    /// The step of [`Solver::locked_through`] (its `int f_i^2` already counted): `f_t = c f_i`
+    /// throughout; returns `f_t` at its end.
+    #[inline(always)]
+    pub(crate) fn locked_step(&mut self, law: &Law, h: f64, i0: f64, i1: f64) -> f64 {
+        let c = law.c();
+        let (g0, g1) = (c * i0, c * i1);
+        self.tally.i_tt += h * (g0 * g0 + g0 * g1 + g1 * g1) * THIRD;
+        self.tally.i_ti += c * h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+        self.contact.f = g1;
+        g1
     }
 
     /// After the last node `f_i = 0`: an elastic force relaxes as `f0 e^(-a s)` (so
