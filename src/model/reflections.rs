@@ -1079,10 +1079,10 @@ fn free_steps(
 /// or off it with its gap clear of closing by the bound of `first_rise_root`), and the
 /// interface stays locked (rigid unloading, `f_t = c f_i` above the deepest penetration's
 /// force). The full step's arithmetic ([`hammer_step`] on one piece, the solver's locked
-/// regime) without building its pieces. `held` is the bit's kept energy and impulse, `full` the phi
-/// functions of `h`. Returns false, having changed nothing, where the full step is needed (a
-/// hammer on the bit whose force ends within 1e-9 of zero is among them, so that no
-/// separation the full step would find can lie inside the step).
+/// regime) without building its pieces. `held` is the bit's kept energy and impulse, `full`
+/// the phi functions of `h`. Returns false, having changed nothing, where the full step is
+/// needed (a hammer on the bit whose force ends within 1e-9 of zero is among them, so that
+/// no separation the full step would find can lie inside the step).
 #[allow(clippy::too_many_arguments)]
 fn locked_step(
     law: &Law,
@@ -1163,12 +1163,12 @@ fn locked_step(
 /// (the stepped solver stores them again bit for bit) and only the two gaps move: trip `m`
 /// sees the hammer's gap `g0 + m dg + G(s)` and the bottom's `gb0 + m db + B(s)`, with
 /// `G(s) = 2 U(s) - v_h s` and `B(s) = -2 U(s)` over one trip (`U(s) = int_0^s f_u`,
-/// quadratic on each linear piece). The trips where both stay open, less the last one (left
-/// to the steps, so the skipped ones are each open by at least one trip's drift), at most
-/// `most`, are skipped: the gaps, the penetration and `int f_i^2` advance by their drifts
-/// times the trips, the jumps in the bit move on with the clock (each pass delivers
-/// nothing). Not where the bit holds less than `tol` (the stop rule's second case, which
-/// the gap's growth could satisfy in a skipped trip). Returns the trips skipped.
+/// quadratic on each linear piece). The trips in which both stay open by 1e-9 of their size,
+/// at most `most`, are skipped (the trip in which a gap closes is left to the steps): the
+/// gaps, the penetration and `int f_i^2` advance by their drifts times the trips, the jumps
+/// in the bit move on with the clock, and each pass delivers nothing. Not where the bit holds
+/// less than `tol` (the stop rule's second case, which the gap's growth could satisfy in a
+/// skipped trip). Returns the trips skipped.
 #[allow(clippy::too_many_arguments)]
 fn skip_free_flight(
     law: &Law,

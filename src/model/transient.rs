@@ -473,15 +473,13 @@ impl Solver {
     /// `i1` with no switch in it: its force `c f_i` strictly inside `[virgin, 0]` at both ends.
     #[inline(always)]
     pub(crate) fn locked_through(&self, law: &Law, i0: f64, i1: f64) -> bool {
+        if self.contact.regime != Regime::Locked {
+            return false;
+        }
         let c = law.c();
         let (g0, g1) = (c * i0, c * i1);
         let virgin = -law.kappa * self.contact.p_max;
-        self.contact.regime == Regime::Locked
-            && g0 < 0.0
-            && g1 < 0.0
-            && g0 > virgin
-            && g1 > virgin
-            && !near(g0, virgin)
+        g0 < 0.0 && g1 < 0.0 && g0 > virgin && g1 > virgin && !near(g0, virgin)
     }
 
     /// The step of [`Solver::locked_through`] (its `int f_i^2` already counted): `f_t = c f_i`
