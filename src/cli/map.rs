@@ -298,11 +298,12 @@ fn report_reflections(batch: &Batch, counts: &engine::Counts) -> Option<f64> {
     let n = counts.capped.load(Relaxed);
     if n > 0 {
         errln!(
-            "warning: --bit-length {}: {n} of {} cases stopped at the cost bound ({} steps computed or {} passes) or the sampling-defect bound ({} of the impact energy) before the stop rule held; their values are off by up to the energy still in the bit and the hammer, or by that defect",
+            "warning: --bit-length {}: {n} of {} cases stopped at the cost bound ({} steps or {} passes computed, {} passes in all) or the sampling-defect bound ({} of the impact energy) before the stop rule held; their values are off by up to the energy still in the bit and the hammer, or by that defect",
             b.tau_b,
             batch.len(),
             crate::model::reflections::MAX_STEPS,
             crate::model::reflections::MAX_PASSES,
+            crate::model::reflections::MAX_ALL_PASSES,
             crate::model::reflections::DEFECT_MAX
         );
     }

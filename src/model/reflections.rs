@@ -83,8 +83,12 @@ pub const DEFAULT_STEP: f64 = 2e-3;
 pub const MIN_STEPS_PER_TRIP: usize = 64;
 /// Most steps per round trip (the bit's ring buffer).
 pub const MAX_STEPS_PER_TRIP: usize = 1 << 20;
-/// Most passes in one run (`--passes` is bounded by it too).
+/// Most passes stepped in one run (`--passes` is bounded by it too).
 pub const MAX_PASSES: usize = 10_000;
+/// Most passes in one run until settled, the round trips of a free flight taken at once
+/// ([`skip_free_flight`]) included: the bound of the passes' list (8 MB). A bit that leaves
+/// the rock and drifts back at almost no speed can take 10^5 round trips to settle.
+pub const MAX_ALL_PASSES: usize = 1_000_000;
 /// Most steps in one run, all passes together: the cost bound (about half a second on one
 /// core of the reference machine, at some 100 ns a step). The round trips of a free flight
 /// taken at once ([`skip_free_flight`]) cost nothing and do not count.
@@ -134,7 +138,8 @@ pub enum StopReason {
     Passes,
     /// The stop rule: no more than the tolerance can still reach the rock.
     Settled,
-    /// The cost bound ([`MAX_STEPS`] or [`MAX_PASSES`]) was hit before the rule held.
+    /// The cost bound ([`MAX_STEPS`], [`MAX_PASSES`] or [`MAX_ALL_PASSES`]) was hit before the
+    /// rule held.
     Cap,
     /// The sampling defect passed [`DEFECT_MAX`] before the rule held (runs until settled).
     Defect,
@@ -431,8 +436,9 @@ fn run(
     let (mut rad_prev, mut frag_prev) = (0.0, 0.0);
     let max_passes = match stop {
         Stop::Passes(n) => n.clamp(1, MAX_PASSES),
-        Stop::Settled(_) => MAX_PASSES,
+        Stop::Settled(_) => MAX_ALL_PASSES,
     };
+    let mut stepped_passes = 0;
     let mut reason = StopReason::Cap;
     let mut k = 0usize;
     let mut stepped = 0usize;
@@ -447,9 +453,10 @@ fn run(
     let (mut held_e, mut held_i) = (0.0f64, 0.0f64);
     let mut pass = 0;
     while pass < max_passes {
-        if stepped + d > MAX_STEPS {
+        if stepped + d > MAX_STEPS || stepped_passes == MAX_PASSES {
             break;
         }
+        stepped_passes += 1;
         let pass_end = k + d;
         while k < pass_end {
             // Steps that need none of the pieces below: free at both ends, or in one piece on
@@ -2018,6 +2025,27 @@ mod tests {
             (hm, bri.contact, defect, e, u),
             (hammer, before.contact, 0.0, 0.0, 0.0)
         );
+    }
+
+    #[test]
+    fn a_bit_that_drifts_back_for_many_round_trips_settles() {
+        // A soft interface whose bit leaves the rock and comes back at almost no speed, again
+        // and again: more round trips than may be stepped, most of them free flight taken at
+        // once (142 665 passes at 2 048 steps per trip, a point of the 48 x 48 map). It settles
+        // (the bit flies free for ever), and its energy balance closes.
+        let mut ring = BitRing::new();
+        let r = reflections(
+            &law(0.01, 31.0 / 47.0, INF),
+            4.0,
+            2048,
+            Stop::Settled(1e-6),
+            &mut ring,
+        );
+        assert_eq!(r.stop, StopReason::Settled, "{} passes", r.passes.len());
+        assert!(r.passes.len() > MAX_PASSES && r.stepped < MAX_PASSES * 512 / 10);
+        let sum = r.eta_total + r.rebound + r.residual + r.defect;
+        assert!((sum - 1.0).abs() < 1e-9, "{sum}");
+        assert!(r.residual > 1e-3 && r.passes.iter().all(|&e| e >= -1e-12));
     }
 
     #[test]
