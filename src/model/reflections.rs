@@ -1933,10 +1933,14 @@ mod tests {
             (1.0, 3.0),
         ] {
             for gamma in [INF, 3.0] {
-                for d in [128, 512] {
-                    let what = format!("kappa {kappa} lambda {lambda} gamma {gamma} D {d}");
+                for (d, stop) in [
+                    (128, Stop::Settled(1e-6)),
+                    (512, Stop::Settled(1e-6)),
+                    (128, Stop::Passes(200)),
+                ] {
+                    let what =
+                        format!("kappa {kappa} lambda {lambda} gamma {gamma} D {d} {stop:?}");
                     let l = law(kappa, lambda, gamma);
-                    let stop = Stop::Settled(1e-6);
                     let fast = run(&l, Top::Rigid, 4.0, d, stop, &mut ring, true);
                     let full = run(&l, Top::Rigid, 4.0, d, stop, &mut ring, false);
                     let counts = |r: &Reflections| {
