@@ -633,3 +633,46 @@ fn a_map_of_multiple_reflections_states_the_accuracy_its_cases_reached() {
     let line = format!("{short} of 4 cases reached an accuracy of only up to {worst:.1e}");
     assert!(stderr.contains(&line), "{stderr}");
 }
+
+#[test]
+fn a_long_free_flight_prints_its_passes_as_runs() {
+    // A soft interface whose bit drifts back to the rock for 10^5 round trips, most of them
+    // in free flight (docs/model.md §8): the text output lists a run of equal passes once,
+    // as `v xN`, and the runs add up to the passes counted.
+    let args = [
+        "point",
+        "--kappa",
+        "0.01",
+        "--lambda",
+        "0.6595744680851063",
+        "--bit-length",
+        "4",
+    ];
+    let v = json(&args);
+    assert_eq!(v["stop"], "settled", "{v}");
+    let n = v["passes"].as_array().expect("passes").len();
+    assert!(n > 10_000, "{n} passes");
+    let out = sweetspot().args(args).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap();
+    assert!(
+        head.contains(&n.to_string()) && head.contains("v xN"),
+        "{head}"
+    );
+    let list = lines.next().unwrap();
+    assert!(list.len() < 2_000, "{} characters", list.len());
+    let mut counted = 0;
+    let words: Vec<&str> = list.split_whitespace().collect();
+    for (i, w) in words.iter().enumerate() {
+        match w.strip_prefix('x') {
+            // `v xN` counts N for v, which was counted once already.
+            Some(k) => counted += k.parse::<usize>().unwrap() - 1,
+            None => {
+                assert!(w.parse::<f64>().is_ok(), "{w} at {i}");
+                counted += 1;
+            }
+        }
+    }
+    assert_eq!(counted, n);
+}

@@ -179,18 +179,41 @@ fn print_table(out: &serde_json::Value) {
             .filter_map(|v| v.as_f64())
             .map(|v| format!("{v:.6}"))
             .collect();
+        let shown = runs(&list);
         outln!(
-            "{:<22}{:>22}   eta of each round trip:",
+            "{:<22}{:>22}   eta of each round trip{}:",
             "passes",
-            list.len()
+            list.len(),
+            if shown.len() < list.len() {
+                " (a run of one value as v xN)"
+            } else {
+                ""
+            }
         );
-        outln!("    {}", list.join(" "));
+        outln!("    {}", shown.join(" "));
     }
     for &(key, label) in rows {
         if let Some(v) = out.get(key).and_then(|v| v.as_f64()) {
             outln!("{key:<22}{:>22}   {label}", format_number(v));
         }
     }
+}
+
+/// The passes as printed, with each run of four or more equal values as one `v xN` (a bit in
+/// free flight delivers nothing for thousands of round trips).
+fn runs(list: &[String]) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < list.len() {
+        let n = list[i..].iter().take_while(|v| **v == list[i]).count();
+        if n >= 4 {
+            out.push(format!("{} x{n}", list[i]));
+        } else {
+            out.extend(list[i..i + n].iter().cloned());
+        }
+        i += n;
+    }
+    out
 }
 
 fn format_number(v: f64) -> String {
