@@ -256,8 +256,6 @@ impl Stats {
     }
 }
 
-/// Says on stderr how many cases of a multiple-reflection map stopped at the cost bound or
-/// the defect bound.
 /// A note on stderr where the GPU's f32 kernel holds the default step control to a looser
 /// accuracy than the one asked (docs/model.md §7).
 fn note_gpu_accuracy(engine: &dyn crate::engine::Engine, model: &crate::engine::Model) {

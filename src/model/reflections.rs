@@ -42,7 +42,7 @@
 use std::collections::VecDeque;
 
 use super::interface::{Contact, Law, Regime};
-use super::transient::{phis, Solver};
+use super::transient::{out_of_reach, phis, Solver};
 
 mod bar;
 
@@ -1059,22 +1059,19 @@ fn free_steps(
         }
         let slot = k % d;
         let (a, b) = (ring.ends[2 * slot], ring.ends[2 * slot + 1]);
-        // The hammer's gap: g' = 2 f_u - v_h.
+        // The hammer's gap: g' = 2 f_u - v_h (its root search's terms: -g, -g', -u').
         let du = (b - a) / h;
         let bh = 2.0 * a - hm.v;
-        let hammer_clear = hm.gap > 4.0 * (bh.abs() * h + du.abs() * h * h);
         // The bottom's: q = p - p_res, q' = -2 f_i, with f_i = f_d = -f_u.
         let (i0, i1) = (-a, -b);
         let di = (i1 - i0) / h;
         let q0 = bri.contact.p - p_res;
         let (bq, qa) = (-2.0 * i0, -di);
-        let rock_clear = -q0 > 4.0 * (bq.abs() * h + qa.abs() * h * h);
-        // (false for a NaN as well)
-        if !(hammer_clear && rock_clear) {
+        if !(out_of_reach(-hm.gap, -bh, -du, h) && out_of_reach(q0, bq, qa, h)) {
             break;
         }
         hm.gap = (hm.gap + bh * h + du * h * h).max(0.0);
-        bri.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * super::transient::THIRD;
+        bri.tally.add_incident(h, i0, i1);
         bri.contact.p = (q0 + bq * h + qa * h * h) + p_res;
         k += 1;
     }
@@ -1131,7 +1128,7 @@ fn locked_step(
         (u0 - hm.v, u1 - top.v, emitted)
     } else {
         let b = 2.0 * u0 - hm.v;
-        if hm.gap <= 4.0 * (b.abs() * h + du.abs() * h * h) || hm.gap.is_nan() {
+        if !out_of_reach(-hm.gap, -b, -du, h) {
             return false;
         }
         top.gap = (hm.gap + b * h + du * h * h).max(0.0);
@@ -1145,7 +1142,7 @@ fn locked_step(
     *hm = top;
     *defect += emitted - lin2(h, i0, i1);
     let refl0 = bri.tally.reflected();
-    bri.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * super::transient::THIRD;
+    bri.tally.add_incident(h, i0, i1);
     let ft1 = bri.locked_step(law, h, i0, i1);
     // f_r = f_t - f_i at both ends.
     let (r0, r1) = (law.c() * i0 - i0, ft1 - i1);

@@ -175,6 +175,13 @@ impl Tally {
         2.0 * self.i_ti - (1.0 + law.lambda) * self.i_tt
     }
 
+    /// Adds `int f_i^2` of a step on which `f_i` is linear from `i0` to `i1`:
+    /// `h (a^2 + ab + b^2)/3`.
+    #[inline(always)]
+    pub(crate) fn add_incident(&mut self, h: f64, i0: f64, i1: f64) {
+        self.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+    }
+
     #[inline]
     fn peak(&mut self, f: f64, tau: f64) {
         if -f > self.ft_max {
@@ -275,8 +282,8 @@ impl Solver {
         let di = (i1 - i0) / h;
         let c = law.c();
         let one_l = 1.0 + law.lambda;
-        // I_ii for the whole step: h (a^2 + ab + b^2)/3.
-        self.tally.i_ii += h * (i0 * i0 + i0 * i1 + i1 * i1) * THIRD;
+        // I_ii for the whole step.
+        self.tally.add_incident(h, i0, i1);
         // Fast path, same arithmetic as the Locked arm below.
         if self.locked_through(law, i0, i1) {
             return self.locked_step(law, h, i0, i1);
@@ -508,6 +515,13 @@ impl Solver {
     }
 }
 
+/// Whether `q0 + b x + qa x^2` (`q0 <= 0`) cannot reach 0 on `[0, h]` by a wide margin:
+/// `-q0` more than four times the most `b x + qa x^2` moves there (false for a NaN).
+#[inline(always)]
+pub(crate) fn out_of_reach(q0: f64, b: f64, qa: f64, h: f64) -> bool {
+    -q0 > 4.0 * (b.abs() * h + qa.abs() * h * h)
+}
+
 /// Smallest root in `(0, h]` of `q0 + b x + qa x^2` at which it crosses upwards, given
 /// `q0 <= 0`; stable quadratic formula.
 pub(crate) fn first_rise_root(q0: f64, b: f64, qa: f64, h: f64) -> Option<f64> {
@@ -516,7 +530,7 @@ pub(crate) fn first_rise_root(q0: f64, b: f64, qa: f64, h: f64) -> Option<f64> {
     // formula below computes (`|q0/t| > 4h/3`, `|t/qa| >= sqrt|q0/qa|`, rounding far inside
     // the margin): None, as below, without the square root. (A gap far from closing, the
     // common case of a separated hammer or interface.)
-    if -q0 > 4.0 * (b.abs() * h + qa.abs() * h * h) {
+    if out_of_reach(q0, b, qa, h) {
         return None;
     }
     let q = |x: f64| q0 + b * x + qa * x * x;

@@ -100,7 +100,8 @@ impl GpuEngine {
     ) -> Result<Option<f64>, EngineError> {
         let m = &batch.model;
         let n = range.len();
-        // Case `i` of the block is case `range.start + i` of the batch.
+        // Case `i` of the block is case `range.start + i` of the batch; `row_of[i]` its
+        // ladder (a row of the grid where the rows sweep the pulse parameter, else the one).
         let (points, row_of): (Vec<CasePoint>, Vec<usize>) = range
             .into_par_iter()
             .map(|i| {
@@ -111,7 +112,7 @@ impl GpuEngine {
                             kappa: c.kappa,
                             lambda: m.lambda,
                         },
-                        i / g.kappa.n,
+                        (i / g.kappa.n).min(ladders.len() - 1),
                     ),
                     _ => (c, 0),
                 }
@@ -146,7 +147,7 @@ impl GpuEngine {
                     .zip(values.par_chunks_exact(Q_ALL_WIDTH as usize))
                     .map(|(&i, v)| {
                         let t = result(v);
-                        let ladder = &ladders[row_of[i].min(ladders.len() - 1)];
+                        let ladder = &ladders[row_of[i]];
                         let next = match state[i] {
                             // A piecewise-linear profile: one level, exact.
                             None if levels == 1 => Case::Done(q.of_transient(&t)),
@@ -205,7 +206,7 @@ impl GpuEngine {
         let mut incs = Vec::new();
         let mut case_table = Vec::with_capacity(group.len());
         for &i in group {
-            let r = row_of[i].min(ladders.len() - 1);
+            let r = row_of[i];
             if table_of_row[r] == u32::MAX {
                 table_of_row[r] = incs.len() as u32;
                 incs.push(ladders[r].level(j).clone());
